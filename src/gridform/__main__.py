@@ -1,0 +1,5 @@
+"""``python -m gridform`` runs the command line."""
+
+from gridform.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,85 @@
+"""The ``gridform`` command line.
+
+``main(argv=None) -> int`` builds one :mod:`argparse` parser whose subcommands live
+in the private modules of this package, one module per subcommand (``_transition``,
+``_validate``, ...). Each module defines ``register(subparsers)`` that adds its
+parser and sets ``func`` to a function ``(args) -> int``.
+
+Exit codes: 0 success; 1 a validation found violations (or a campaign failures);
+2 bad input (one readable line on stderr, no traceback); 3 a schedule deadlocked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from ..exceptions import GridformError
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_DEADLOCK", "EXIT_INVALID", "EXIT_OK", "main"]
+
+EXIT_OK = 0
+EXIT_INVALID = 1
+EXIT_BAD_INPUT = 2
+EXIT_DEADLOCK = 3
+
+#: subcommand modules, in the order their commands appear in ``--help``
+_COMMANDS = (
+    "_transition",
+    "_validate",
+    "_verify",
+    "_simulate",
+    "_solve",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``gridform`` argument parser with every subcommand available."""
+    parser = _Parser(
+        prog="gridform",
+        description="Formation control on a discrete grid (transitions, evasion, navigation).",
+    )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"gridform {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in _COMMANDS:
+        try:
+            mod = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"{__name__}.{name}":
+                continue  # subcommand not built yet
+            raise
+        mod.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code.
+
+    Examples
+    --------
+    >>> main(["transition", "--agents", "3", "--from", "line", "--to", "column", "--quiet"])
+    0
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args))
+    except GridformError as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"gridform {args.command}: error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"gridform {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT

@@ -1,0 +1,79 @@
+"""The exception hierarchy of gridform.
+
+Every error the package raises on purpose is a :class:`GridformError`, and each
+class is also the builtin that fits it, so ``except ValueError`` keeps working::
+
+    GridformError
+    ├── InvalidInputError(ValueError)            bad argument value
+    │   ├── InvalidFormationError                a formation that cannot be one
+    │   ├── InvalidObstaclesError                an obstacle matrix that cannot be one
+    │   └── FileFormatError                      a file that is not what it claims
+    ├── InfeasibleError(ValueError)              the input is valid but has no solution
+    │   ├── InfeasibleTransitionError            a target no agent can reach
+    │   ├── NoFreeCellError                      no cell left for an evading agent
+    │   └── NoRouteError                         the group cannot reach its goal
+    └── DeadlockError(RuntimeError)              a schedule stopped before the target
+
+Examples
+--------
+>>> from gridform.exceptions import InvalidFormationError, GridformError
+>>> issubclass(InvalidFormationError, ValueError)
+True
+>>> issubclass(InvalidFormationError, GridformError)
+True
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DeadlockError",
+    "FileFormatError",
+    "GridformError",
+    "InfeasibleError",
+    "InfeasibleTransitionError",
+    "InvalidFormationError",
+    "InvalidInputError",
+    "InvalidObstaclesError",
+    "NoFreeCellError",
+    "NoRouteError",
+]
+
+
+class GridformError(Exception):
+    """Base class of every error raised on purpose by gridform."""
+
+
+class InvalidInputError(GridformError, ValueError):
+    """An argument has a value the function cannot accept."""
+
+
+class InvalidFormationError(InvalidInputError):
+    """A formation (start, target or desired) is malformed or off the grid."""
+
+
+class InvalidObstaclesError(InvalidInputError):
+    """An obstacle matrix is malformed or clashes with the agents."""
+
+
+class FileFormatError(InvalidInputError):
+    """A file does not follow the format it declares (or any gridform format)."""
+
+
+class InfeasibleError(GridformError, ValueError):
+    """The input is well formed but the problem has no solution."""
+
+
+class InfeasibleTransitionError(InfeasibleError):
+    """A target cell cannot be reached by any agent (or the targets cannot all be matched)."""
+
+
+class NoFreeCellError(InfeasibleError):
+    """The evasion formation needs a free cell and the grid has none left."""
+
+
+class NoRouteError(InfeasibleError):
+    """The group's centre cannot reach the goal through the world."""
+
+
+class DeadlockError(GridformError, RuntimeError):
+    """A schedule stopped before reaching its target formation."""

@@ -1,0 +1,395 @@
+"""The formation grid G, formations F and obstacle matrices O.
+
+A formation grid has ``R x C`` cells addressed ``(row, col)``, zero-based, origin
+at the top-left corner (standard matrix notation, as in the paper). For ``N``
+agents the paper's grid is ``(2N+1) x (2N+1)`` with the centre cell ``(N, N)``;
+any size is allowed here.
+
+A formation is given either as a binary *formation matrix* F of shape ``(R, C)``
+(``F[i, j] = 1`` iff an agent is on cell ``(i, j)``) or as an ``(N, 2)`` integer
+array of cells, one row per agent. The obstacle matrix O is a binary ``(R, C)``
+matrix. Agents are numbered in row-major order when a formation comes as a
+matrix, and in the given order when it comes as cells.
+
+Named shapes (:func:`shape_formation`) are laid out with the group heading
+towards row 0 (up) and centred on the grid::
+
+    v        line       column    wedge      diamond    box       circle
+    ..o..    .....      ..o..     ..o..      ..o..      .ooo.     .ooo.
+    .o.o.    ooooo      ..o..     .ooo.      .ooo.      .ooo.     o...o
+    o...o    .....      ..o..     o....      ..o..      .oo..     .ooo.
+
+(illustrations, not to scale). Formations also load from ASCII art
+(:func:`parse_ascii`: ``'.'`` free, ``'#'`` obstacle, ``'o'`` agent) and from
+``.npy`` files (:func:`load_formation`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._typing import BoolGrid, Cells
+from .exceptions import FileFormatError, InvalidFormationError, InvalidObstaclesError
+
+__all__ = [
+    "SHAPES",
+    "as_cells",
+    "as_obstacles",
+    "default_grid_shape",
+    "format_ascii",
+    "load_formation",
+    "parse_ascii",
+    "shape_formation",
+    "to_matrix",
+]
+
+SHAPES = ("v", "line", "column", "wedge", "diamond", "box", "circle")
+
+
+def default_grid_shape(n_agents: int) -> tuple[int, int]:
+    """The paper's ``(2N+1) x (2N+1)`` grid shape for ``N`` agents.
+
+    Examples
+    --------
+    >>> default_grid_shape(5)
+    (11, 11)
+    """
+    if isinstance(n_agents, bool) or not isinstance(n_agents, (int, np.integer)):
+        raise InvalidFormationError(f"n_agents must be an integer, got {n_agents!r}")
+    if n_agents < 1:
+        raise InvalidFormationError(f"n_agents must be at least 1, got {n_agents}")
+    side = 2 * int(n_agents) + 1
+    return (side, side)
+
+
+def _check_shape(shape: Any, name: str = "shape") -> tuple[int, int]:
+    try:
+        rows, cols = (int(v) for v in shape)
+    except (TypeError, ValueError):
+        raise InvalidFormationError(
+            f"{name} must be a pair (rows, cols), got {shape!r}"
+        ) from None
+    if rows < 1 or cols < 1:
+        raise InvalidFormationError(f"{name} must be positive, got ({rows}, {cols})")
+    return rows, cols
+
+
+def as_cells(
+    formation: Any, shape: tuple[int, int] | None = None, *, name: str = "formation"
+) -> Cells:
+    """Return a formation as an ``(N, 2)`` int array of ``(row, col)`` cells.
+
+    Parameters
+    ----------
+    formation : array_like
+        A binary formation matrix F of shape ``(R, C)`` (agents in row-major
+        order), or an ``(N, 2)`` array of cells.
+    shape : (int, int), optional
+        The grid shape. Required to check cells given as an ``(N, 2)`` array;
+        a matrix must have this shape if it is given.
+    name : str
+        The argument's name, used in error messages.
+
+    Raises
+    ------
+    InvalidFormationError
+        Empty formation, duplicate cells, cells off the grid, non-binary matrix.
+
+    Examples
+    --------
+    >>> F = np.array([[0, 1], [1, 0]])
+    >>> as_cells(F).tolist()
+    [[0, 1], [1, 0]]
+    >>> as_cells([[2, 0]], shape=(2, 2))
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidFormationError: formation cell (2, 0) of agent 0 is off the 2x2 grid
+    """
+    arr = np.asarray(formation)
+    if arr.dtype == object:
+        raise InvalidFormationError(f"{name} must be a numeric array, got {formation!r}")
+    if shape is not None:
+        shape = _check_shape(shape)
+    is_matrix = arr.ndim == 2 and (
+        arr.dtype == np.bool_ or (shape is not None and arr.shape == shape) or arr.shape[1] != 2
+    )
+    if arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype != np.bool_ and shape is None:
+        # ambiguous (R, 2) matrix vs (N, 2) cells: a 0/1 matrix with R > 2 rows
+        # is read as cells; pass ``shape`` or a boolean matrix to force a matrix.
+        is_matrix = False
+    if is_matrix:
+        if shape is not None and arr.shape != shape:
+            raise InvalidFormationError(
+                f"{name} matrix has shape {arr.shape}, the grid is {shape[0]}x{shape[1]}"
+            )
+        if not np.isin(arr, (0, 1)).all():
+            raise InvalidFormationError(f"{name} matrix must be binary (0/1)")
+        cells = np.argwhere(arr.astype(bool)).astype(np.int64)
+    else:
+        if arr.size == 0:
+            raise InvalidFormationError(f"{name} has no agents")
+        if arr.ndim != 2 or arr.shape[1] != 2:
+            raise InvalidFormationError(
+                f"{name} must be a binary (R, C) matrix or an (N, 2) array of cells, "
+                f"got an array of shape {arr.shape}"
+            )
+        if not np.issubdtype(arr.dtype, np.integer):
+            if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+                raise InvalidFormationError(f"{name} cells must be integers")
+        cells = arr.astype(np.int64)
+    if len(cells) == 0:
+        raise InvalidFormationError(f"{name} has no agents")
+    if shape is not None:
+        rows, cols = shape
+        bad = (cells[:, 0] < 0) | (cells[:, 0] >= rows) | (cells[:, 1] < 0) | (cells[:, 1] >= cols)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            r, c = cells[k]
+            raise InvalidFormationError(
+                f"{name} cell ({r}, {c}) of agent {k} is off the {rows}x{cols} grid"
+            )
+    uniq, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    if (counts > 1).any():
+        r, c = uniq[int(np.flatnonzero(counts > 1)[0])]
+        agents = np.flatnonzero((cells[:, 0] == r) & (cells[:, 1] == c)).tolist()
+        raise InvalidFormationError(f"{name} has agents {agents} on the same cell ({r}, {c})")
+    return np.ascontiguousarray(cells)
+
+
+def as_obstacles(obstacles: Any, shape: tuple[int, int], *, name: str = "obstacles") -> BoolGrid:
+    """Return the obstacle matrix O as a boolean ``(R, C)`` array.
+
+    ``None`` means no obstacles. A binary matrix must have the grid's shape; an
+    ``(K, 2)`` array (or list) of cells is also accepted.
+
+    Examples
+    --------
+    >>> as_obstacles([[0, 1]], (2, 3)).astype(int).tolist()
+    [[0, 1, 0], [0, 0, 0]]
+    >>> as_obstacles(None, (1, 2)).tolist()
+    [[False, False]]
+    """
+    shape = _check_shape(shape)
+    if obstacles is None:
+        return np.zeros(shape, dtype=bool)
+    arr = np.asarray(obstacles)
+    if arr.size == 0:
+        return np.zeros(shape, dtype=bool)
+    if arr.shape == shape:
+        if arr.dtype != np.bool_ and not np.isin(arr, (0, 1)).all():
+            raise InvalidObstaclesError(f"{name} matrix must be binary (0/1)")
+        return arr.astype(bool)
+    if arr.ndim == 2 and arr.shape[1] == 2:
+        if not np.issubdtype(arr.dtype, np.integer):
+            raise InvalidObstaclesError(f"{name} cells must be integers")
+        rows, cols = shape
+        bad = (arr[:, 0] < 0) | (arr[:, 0] >= rows) | (arr[:, 1] < 0) | (arr[:, 1] >= cols)
+        if bad.any():
+            r, c = arr[int(np.flatnonzero(bad)[0])]
+            raise InvalidObstaclesError(f"{name} cell ({r}, {c}) is off the {rows}x{cols} grid")
+        out = np.zeros(shape, dtype=bool)
+        out[arr[:, 0], arr[:, 1]] = True
+        return out
+    raise InvalidObstaclesError(
+        f"{name} must be a binary matrix of the grid's shape {shape} or a (K, 2) array "
+        f"of cells, got an array of shape {arr.shape}"
+    )
+
+
+def to_matrix(cells: Any, shape: tuple[int, int]) -> BoolGrid:
+    """The binary formation matrix F of shape ``shape`` with agents on ``cells``.
+
+    Examples
+    --------
+    >>> to_matrix([[0, 0], [1, 2]], (2, 3)).astype(int).tolist()
+    [[1, 0, 0], [0, 0, 1]]
+    """
+    c = as_cells(cells, shape)
+    out = np.zeros(_check_shape(shape), dtype=bool)
+    out[c[:, 0], c[:, 1]] = True
+    return out
+
+
+def _offsets(name: str, n: int) -> list[tuple[int, int]]:
+    """Cells of a named shape as offsets from an apex or centre, before centring."""
+    if name == "v":
+        out = [(0, 0)]
+        k = 1
+        while len(out) < n:
+            out.append((k, -k))
+            if len(out) < n:
+                out.append((k, k))
+            k += 1
+        return out
+    if name == "line":
+        return [(0, j) for j in range(n)]
+    if name == "column":
+        return [(i, 0) for i in range(n)]
+    if name == "wedge":
+        out = []
+        r = 0
+        while len(out) < n:
+            for j in sorted(range(-r, r + 1), key=lambda x: (abs(x), x)):
+                if len(out) < n:
+                    out.append((r, j))
+            r += 1
+        return out
+    if name == "diamond":
+        out = [(0, 0)]
+        d = 1
+        while len(out) < n:
+            ring = [(i, j) for i in range(-d, d + 1) for j in range(-d, d + 1) if abs(i) + abs(j) == d]
+            ring.sort(key=lambda p: (math.atan2(p[1], -p[0]) % (2 * math.pi)))
+            out.extend(ring[: n - len(out)])
+            d += 1
+        return out
+    if name == "box":
+        side = math.ceil(math.sqrt(n))
+        return [(k // side, k % side) for k in range(n)]
+    if name == "circle":
+        if n == 1:
+            return [(0, 0)]
+        r = 1
+        while True:
+            ring = [
+                (i, j)
+                for i in range(-r - 1, r + 2)
+                for j in range(-r - 1, r + 2)
+                if round(math.hypot(i, j)) == r
+            ]
+            if len(ring) >= n:
+                break
+            r += 1
+        ring.sort(key=lambda p: (math.atan2(p[1], -p[0]) % (2 * math.pi)))
+        pick = [ring[(k * len(ring)) // n] for k in range(n)]
+        return pick
+    raise InvalidFormationError(f"unknown shape {name!r}; known shapes: {', '.join(SHAPES)}")
+
+
+def shape_formation(name: str, n_agents: int, shape: tuple[int, int] | None = None) -> Cells:
+    """Cells of a named formation of ``n_agents`` agents centred on the grid.
+
+    Parameters
+    ----------
+    name : {'v', 'line', 'column', 'wedge', 'diamond', 'box', 'circle'}
+        ``v`` is the paper's V: apex in front (towards row 0), two diagonal arms.
+    n_agents : int
+        Number of agents N.
+    shape : (int, int), optional
+        Grid shape; default the paper's ``(2N+1, 2N+1)``.
+
+    Returns
+    -------
+    Cells
+        ``(N, 2)`` cells in the shape's own order (apex first for ``v``).
+
+    Raises
+    ------
+    InvalidFormationError
+        Unknown name, or the shape does not fit the grid.
+
+    Examples
+    --------
+    >>> shape_formation("v", 5).tolist()
+    [[4, 5], [5, 4], [5, 6], [6, 3], [6, 7]]
+    >>> shape_formation("line", 3).tolist()
+    [[3, 2], [3, 3], [3, 4]]
+    """
+    if not isinstance(name, str):
+        raise InvalidFormationError(f"shape name must be a string, got {name!r}")
+    grid = default_grid_shape(n_agents) if shape is None else _check_shape(shape)
+    offs = np.array(_offsets(name.lower(), int(n_agents)), dtype=np.int64)
+    lo, hi = offs.min(axis=0), offs.max(axis=0)
+    centre = np.array([(grid[0] - 1) // 2, (grid[1] - 1) // 2])
+    cells = offs - (lo + hi) // 2 + centre
+    if (cells < 0).any() or (cells[:, 0] >= grid[0]).any() or (cells[:, 1] >= grid[1]).any():
+        raise InvalidFormationError(
+            f"shape {name!r} of {n_agents} agents does not fit the {grid[0]}x{grid[1]} grid"
+        )
+    return cells
+
+
+def parse_ascii(text: str) -> tuple[tuple[int, int], BoolGrid, Cells]:
+    """Read a grid from ASCII art: ``'.'`` free, ``'#'`` obstacle, ``'o'`` agent.
+
+    Blank lines at either end are ignored; every other line is one grid row and all
+    rows must have the same length.
+
+    Returns
+    -------
+    shape : (int, int)
+    obstacles : BoolGrid
+    agents : Cells
+        Agents in row-major order.
+
+    Examples
+    --------
+    >>> shape, O, F = parse_ascii('''
+    ... o.#
+    ... .o.
+    ... ''')
+    >>> shape, O.astype(int).tolist(), F.tolist()
+    ((2, 3), [[0, 0, 1], [0, 0, 0]], [[0, 0], [1, 1]])
+    """
+    lines = [ln.strip() for ln in text.strip("\n").splitlines()]
+    while lines and not lines[0]:
+        lines.pop(0)
+    while lines and not lines[-1]:
+        lines.pop()
+    if not lines:
+        raise InvalidFormationError("ascii grid is empty")
+    width = len(lines[0])
+    for i, ln in enumerate(lines):
+        if len(ln) != width:
+            raise InvalidFormationError(
+                f"ascii grid row {i} has {len(ln)} characters, row 0 has {width}"
+            )
+        bad = set(ln) - set(".#o")
+        if bad:
+            raise InvalidFormationError(
+                f"ascii grid row {i} has unknown character {sorted(bad)[0]!r} (use '.', '#', 'o')"
+            )
+    chars = np.array([list(ln) for ln in lines])
+    obstacles = chars == "#"
+    agents = np.argwhere(chars == "o").astype(np.int64)
+    return (len(lines), width), obstacles, agents
+
+
+def format_ascii(
+    shape: tuple[int, int], obstacles: Any = None, agents: Sequence[Sequence[int]] | Any = ()
+) -> str:
+    """Draw a grid as ASCII art, the inverse of :func:`parse_ascii`.
+
+    Examples
+    --------
+    >>> print(format_ascii((2, 3), [[0, 2]], [[0, 0], [1, 1]]))
+    o.#
+    .o.
+    """
+    shape = _check_shape(shape)
+    chars = np.full(shape, ".")
+    chars[as_obstacles(obstacles, shape)] = "#"
+    a = np.asarray(agents, dtype=np.int64).reshape(-1, 2)
+    chars[a[:, 0], a[:, 1]] = "o"
+    return "\n".join("".join(row) for row in chars)
+
+
+def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Cells:
+    """Load a formation from a ``.npy`` file (a binary matrix or ``(N, 2)`` cells).
+
+    Raises
+    ------
+    FileFormatError
+        The file cannot be read as a numpy array.
+    """
+    p = Path(path)
+    try:
+        arr = np.load(p, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise FileFormatError(f"cannot read formation file {str(p)!r}: {exc}") from None
+    return as_cells(arr, shape, name=f"formation in {p.name}")
