@@ -1,0 +1,758 @@
+"""The independent checker of plans and runs: the oracle of every test.
+
+Design. This module re-derives every rule of the semantics in
+``docs/architecture.md`` from the raw positions and imports nothing from the planner
+(only numpy and :mod:`gridform.exceptions`), so a bug in the planner cannot hide
+itself here. Each checker reads plain arrays or JSON-like dicts, never stops at the
+first problem, and returns a list of :class:`Violation` (empty means valid). Bad
+*data* (ragged arrays, missing keys) is reported as a ``"shape"`` violation rather
+than raised, so a broken file still gets a readable report.
+
+Time is discrete, ``k = 0..T``; a *move violation at step k* concerns the move from
+step ``k-1`` to step ``k``. Kinds of violation:
+
+============== ===========================================================
+``shape``      malformed input (wrong array shape, missing key, bad type)
+``off_grid``   an agent outside the grid / world
+``obstacle``   an agent on a static obstacle cell of a plan's grid
+``jump``       a move other than a stay or a 4-neighbour step::
+
+                   . x .
+                   x o x      o may stay or go to an x
+                   . x .
+
+``vertex``     two agents on one cell
+``swap``       two agents exchange cells in one step
+``following``  an agent enters a cell another agent held at step k-1
+               (only checked when ``following=False``, the paper's rule)
+``start``      ``trajectory[0]`` differs from the start, agent by agent
+``target``     the final cells are not the target set (missing / extra)
+``path``       ``targets`` not a permutation of ``target``, or a path that is
+               not 4-connected or does not join start to assigned target
+``shift``      a run's group shift that is not one uniform 8-neighbour offset
+``blocked``    a run's agent on a blocked cell of the world
+``moving_obstacle``  a run's agent on a cell a moving obstacle holds
+``time``       a run's frame times that do not increase by exactly 1
+============== ===========================================================
+
+Examples
+--------
+>>> traj = [[[0, 0], [0, 1]], [[0, 1], [0, 0]]]     # the two agents swap
+>>> [v.kind for v in validate_trajectory(traj, shape=(1, 2), following=True)]
+['swap']
+>>> validate_trajectory([[[0, 0]], [[0, 1]]], shape=(1, 2))
+[]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Violation", "validate", "validate_run", "validate_trajectory"]
+
+RUN_FORMAT = "gridform/run@1"
+PLAN_FORMAT = "gridform/plan@1"
+INSTANCE_FORMAT = "gridform/instance@1"
+
+Cell = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken rule of a plan or a run.
+
+    Attributes
+    ----------
+    kind : str
+        What rule is broken (see the module docstring for the list).
+    step : int or None
+        The step (or frame index of a run) where it happens; for moves, the step the
+        move arrives at. ``None`` when not tied to a step.
+    agents : tuple of int
+        The agents involved, in a stable order (for ``following``: the follower, then
+        the agent whose cell it entered).
+    cells : tuple of (int, int)
+        The ``(row, col)`` cells involved.
+    message : str
+        One readable line.
+
+    Examples
+    --------
+    >>> v = Violation("vertex", 2, (0, 1), ((1, 1),), "step 2: agents 0 and 1 both on (1, 1)")
+    >>> str(v)
+    'vertex: step 2: agents 0 and 1 both on (1, 1)'
+    """
+
+    kind: str
+    step: int | None
+    agents: tuple[int, ...]
+    cells: tuple[Cell, ...]
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.message}"
+
+
+# --------------------------------------------------------------------------- input
+
+
+class _Bad(Exception):
+    """Internal: malformed data, turned into a ``"shape"`` violation."""
+
+
+def _shape_violation(message: str) -> Violation:
+    return Violation("shape", None, (), (), message)
+
+
+def _int_array(value: Any, name: str, ndim: int) -> np.ndarray:
+    """``value`` as an int64 array of ``ndim`` dims ending in 2, or raise :class:`_Bad`."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):
+        raise _Bad(f"{name} is not a rectangular array") from None
+    if arr.size == 0 and arr.ndim < ndim:
+        arr = arr.reshape((0,) * (ndim - 1) + (2,))
+    if arr.dtype == np.bool_ or not (
+        np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)
+    ):
+        raise _Bad(f"{name} must hold integer cells, got dtype {arr.dtype}")
+    if arr.ndim != ndim or arr.shape[-1] != 2:
+        want = "(T+1, N, 2)" if ndim == 3 else "(N, 2)"
+        raise _Bad(f"{name} must have shape {want}, got {arr.shape}")
+    if np.issubdtype(arr.dtype, np.floating):
+        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+            raise _Bad(f"{name} cells must be integers")
+    return arr.astype(np.int64)
+
+
+def _grid_shape(shape: Any) -> tuple[int, int]:
+    try:
+        rows, cols = (v for v in shape)
+        if isinstance(rows, bool) or isinstance(cols, bool):
+            raise TypeError
+        r, c = int(rows), int(cols)
+        if r != rows or c != cols:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise _Bad(f"shape must be a pair (rows, cols), got {shape!r}") from None
+    if r < 1 or c < 1:
+        raise _Bad(f"shape must be positive, got ({r}, {c})")
+    return r, c
+
+
+def _obstacle_grid(obstacles: Any, shape: tuple[int, int], name: str = "obstacles") -> np.ndarray:
+    if obstacles is None:
+        return np.zeros(shape, dtype=bool)
+    try:
+        arr = np.asarray(obstacles)
+    except (TypeError, ValueError):
+        raise _Bad(f"{name} is not a rectangular array") from None
+    if arr.size == 0:
+        return np.zeros(shape, dtype=bool)
+    if arr.shape == shape and (arr.dtype == np.bool_ or np.isin(arr, (0, 1)).all()):
+        return arr.astype(bool)
+    cells = _int_array(arr, name, 2)
+    rows, cols = shape
+    bad = (cells[:, 0] < 0) | (cells[:, 0] >= rows) | (cells[:, 1] < 0) | (cells[:, 1] >= cols)
+    if bad.any():
+        r, c = cells[int(np.flatnonzero(bad)[0])]
+        raise _Bad(f"{name} cell ({r}, {c}) is off the {rows}x{cols} grid")
+    grid = np.zeros(shape, dtype=bool)
+    grid[cells[:, 0], cells[:, 1]] = True
+    return grid
+
+
+def _cell(p: Any) -> Cell:
+    return (int(p[0]), int(p[1]))
+
+
+def _codes(pos: np.ndarray) -> np.ndarray:
+    """One int per cell of ``pos`` (..., 2), equal iff the cells are equal (any ints)."""
+    if pos.size == 0:
+        return np.zeros(pos.shape[:-1], dtype=np.int64)
+    rmin, cmin = int(pos[..., 0].min()), int(pos[..., 1].min())
+    width = int(pos[..., 1].max()) - cmin + 1
+    return (pos[..., 0] - rmin) * width + (pos[..., 1] - cmin)
+
+
+# --------------------------------------------------------------------- per-step rules
+
+
+def _frame(
+    pos: np.ndarray,
+    code: np.ndarray,
+    k: int,
+    shape: tuple[int, int],
+    blocked: np.ndarray | None,
+    blocked_kind: str,
+    out: list[Violation],
+) -> None:
+    """Off-grid, blocked-cell and vertex checks of the positions ``pos`` (N, 2) at step k."""
+    rows, cols = shape
+    off = (pos[:, 0] < 0) | (pos[:, 0] >= rows) | (pos[:, 1] < 0) | (pos[:, 1] >= cols)
+    for i in np.flatnonzero(off):
+        c = _cell(pos[i])
+        out.append(
+            Violation(
+                "off_grid",
+                k,
+                (int(i),),
+                (c,),
+                f"step {k}: agent {i} at {c} is off the {rows}x{cols} grid",
+            )
+        )
+    if blocked is not None and blocked.any():
+        inside = np.flatnonzero(~off)
+        hit = inside[blocked[pos[inside, 0], pos[inside, 1]]]
+        what = "an obstacle" if blocked_kind == "obstacle" else "a blocked cell"
+        for i in hit:
+            c = _cell(pos[i])
+            out.append(
+                Violation(blocked_kind, k, (int(i),), (c,), f"step {k}: agent {i} on {what} {c}")
+            )
+    _vertex(pos, code, k, out)
+
+
+def _vertex(pos: np.ndarray, code: np.ndarray, k: int, out: list[Violation]) -> None:
+    uniq, counts = np.unique(code, return_counts=True)
+    for u in uniq[counts > 1]:
+        agents = tuple(int(a) for a in np.flatnonzero(code == u))
+        c = _cell(pos[agents[0]])
+        names = ", ".join(map(str, agents[:-1])) + f" and {agents[-1]}"
+        out.append(Violation("vertex", k, agents, (c,), f"step {k}: agents {names} both on {c}"))
+
+
+def _moves(
+    prev: np.ndarray,
+    cur: np.ndarray,
+    prev_code: np.ndarray,
+    cur_code: np.ndarray,
+    k: int,
+    following: bool,
+    out: list[Violation],
+) -> None:
+    """Jump, swap and following checks of the move from step k-1 to step k."""
+    dist = np.abs(cur - prev).sum(axis=1)
+    for jumper in np.flatnonzero(dist > 1):
+        a, b = _cell(prev[jumper]), _cell(cur[jumper])
+        out.append(
+            Violation(
+                "jump",
+                k,
+                (int(jumper),),
+                (a, b),
+                f"step {k}: agent {jumper} jumps from {a} to {b} "
+                "(only a stay or a 4-neighbour move is allowed)",
+            )
+        )
+    movers = np.flatnonzero(dist > 0)
+    if movers.size == 0:
+        return
+    order = np.argsort(prev_code, kind="stable")
+    sorted_prev = prev_code[order]
+    lo = np.searchsorted(sorted_prev, cur_code[movers], side="left")
+    hi = np.searchsorted(sorted_prev, cur_code[movers], side="right")
+    for m in np.flatnonzero(hi > lo):
+        i = int(movers[m])
+        for j in (int(x) for x in order[lo[m] : hi[m]]):
+            if j == i:
+                continue
+            if cur_code[j] == prev_code[i]:  # i and j exchange cells
+                if i < j:
+                    a, b = _cell(prev[i]), _cell(prev[j])
+                    out.append(
+                        Violation(
+                            "swap",
+                            k,
+                            (i, j),
+                            (a, b),
+                            f"step {k}: agents {i} and {j} swap cells {a} and {b}",
+                        )
+                    )
+            elif not following:
+                c = _cell(cur[i])
+                out.append(
+                    Violation(
+                        "following",
+                        k,
+                        (i, j),
+                        (c,),
+                        f"step {k}: agent {i} enters {c}, which agent {j} occupied at step {k - 1}",
+                    )
+                )
+
+
+# --------------------------------------------------------------------- trajectories
+
+
+def validate_trajectory(
+    trajectory: Any,
+    *,
+    shape: Any,
+    obstacles: Any = None,
+    start: Any = None,
+    target: Any = None,
+    following: bool = False,
+) -> list[Violation]:
+    """Every violation of the grid semantics in a trajectory.
+
+    Parameters
+    ----------
+    trajectory : array_like, shape (T+1, N, 2)
+        ``trajectory[k, i]`` is the ``(row, col)`` cell of agent ``i`` at step ``k``.
+    shape : (int, int)
+        The grid ``(R, C)``.
+    obstacles : array_like, optional
+        The obstacle matrix O, boolean ``(R, C)``, or a ``(K, 2)`` array of cells.
+    start : array_like, optional
+        ``(N, 2)``; if given, ``trajectory[0]`` must equal it agent by agent.
+    target : array_like, optional
+        ``(N, 2)``, a *set* of cells (order has no meaning); if given, the final
+        cells must be exactly this set.
+    following : bool
+        ``False`` (the paper's rule): an agent may only enter a cell that no agent
+        held at step ``k-1``. ``True`` (standard MAPF): following is allowed; vertex
+        conflicts and swaps are still violations.
+
+    Returns
+    -------
+    list of Violation
+        Empty if the trajectory is valid; otherwise every violation, ordered by
+        step (malformed input gives a single ``"shape"`` violation).
+
+    Examples
+    --------
+    Agent 1 follows agent 0 along a row: fine in MAPF, not under the paper's rule.
+
+    >>> traj = [[[0, 1], [0, 0]], [[0, 2], [0, 1]]]
+    >>> validate_trajectory(traj, shape=(1, 3), following=True)
+    []
+    >>> for v in validate_trajectory(traj, shape=(1, 3), target=[[0, 0], [0, 2]]):
+    ...     print(v)
+    following: step 1: agent 1 enters (0, 1), which agent 0 occupied at step 0
+    target: step 1: agent 1 ends on (0, 1), which is not a target cell
+    target: step 1: target cell (0, 0) is not reached by any agent
+    """
+    try:
+        grid = _grid_shape(shape)
+        traj = _int_array(trajectory, "trajectory", 3)
+        blocked = _obstacle_grid(obstacles, grid)
+        start_arr = None if start is None else _int_array(start, "start", 2)
+        target_arr = None if target is None else _int_array(target, "target", 2)
+    except _Bad as exc:
+        return [_shape_violation(str(exc))]
+    if traj.shape[0] == 0:
+        return [_shape_violation("trajectory has no steps")]
+    n = traj.shape[1]
+    for name, arr in (("start", start_arr), ("target", target_arr)):
+        if arr is not None and len(arr) != n:
+            return [_shape_violation(f"{name} has {len(arr)} agents, the trajectory has {n}")]
+    return _check_trajectory(traj, grid, blocked, start_arr, target_arr, bool(following))
+
+
+def _check_trajectory(
+    traj: np.ndarray,
+    grid: tuple[int, int],
+    blocked: np.ndarray,
+    start: np.ndarray | None,
+    target: np.ndarray | None,
+    following: bool,
+) -> list[Violation]:
+    out: list[Violation] = []
+    if start is not None:
+        for i in np.flatnonzero((traj[0] != start).any(axis=1)):
+            a, b = _cell(traj[0, i]), _cell(start[i])
+            out.append(
+                Violation("start", 0, (int(i),), (a, b), f"agent {i} starts on {a}, not on {b}")
+            )
+    codes = _codes(traj)
+    for k in range(traj.shape[0]):
+        if k > 0:
+            _moves(traj[k - 1], traj[k], codes[k - 1], codes[k], k, following, out)
+        _frame(traj[k], codes[k], k, grid, blocked, "obstacle", out)
+    if target is not None:
+        out.extend(_target(traj[-1], target, traj.shape[0] - 1))
+    return out
+
+
+def _target(final: np.ndarray, target: np.ndarray, k: int) -> list[Violation]:
+    want = {_cell(p) for p in target}
+    if len(want) != len(target):
+        return [_shape_violation("target has duplicate cells")]
+    have = [_cell(p) for p in final]
+    out = [
+        Violation(
+            "target", k, (i,), (c,), f"step {k}: agent {i} ends on {c}, which is not a target cell"
+        )
+        for i, c in enumerate(have)
+        if c not in want
+    ]
+    reached = set(have)
+    out.extend(
+        Violation("target", k, (), (c,), f"step {k}: target cell {c} is not reached by any agent")
+        for c in sorted(want - reached)
+    )
+    return out
+
+
+# --------------------------------------------------------------------------- plans
+
+
+def _get(obj: Any, key: str, default: Any = None) -> Any:
+    if isinstance(obj, Mapping):
+        return obj.get(key, default)
+    return getattr(obj, key, default)
+
+
+def _problem(obj: Any, what: str) -> dict[str, Any]:
+    """shape, obstacles, start, target (and following) of a plan or instance, dict or object."""
+    if isinstance(obj, Mapping):
+        grid = obj.get("grid")
+        if not isinstance(grid, Mapping) or "rows" not in grid or "cols" not in grid:
+            raise _Bad(f"{what} has no 'grid' with 'rows' and 'cols'")
+        shape: Any = (grid["rows"], grid["cols"])
+        for key in ("start", "target"):
+            if key not in obj:
+                raise _Bad(f"{what} has no '{key}'")
+    else:
+        for key in ("shape", "start", "target"):
+            if not hasattr(obj, key):
+                raise _Bad(f"{what} has no attribute '{key}'")
+        shape = obj.shape
+    grid_shape = _grid_shape(shape)
+    return {
+        "shape": grid_shape,
+        "obstacles": _obstacle_grid(_get(obj, "obstacles"), grid_shape),
+        "start": _int_array(_get(obj, "start"), "start", 2),
+        "target": _int_array(_get(obj, "target"), "target", 2),
+        "following": _get(obj, "following", False),
+    }
+
+
+def validate(plan: Any, instance: Any = None) -> list[Violation]:
+    """Every violation in a plan: a ``TransitionPlan`` or a ``gridform/plan@1`` dict.
+
+    Checks the trajectory with :func:`validate_trajectory` (start, kinematics, and
+    the final formation unless ``status == "deadlock"``), then, when present, that
+    ``targets`` is a permutation of the ``target`` set, that a done plan ends each
+    agent on its assigned target, and that each ``paths[i]`` starts on ``start[i]``,
+    ends on ``targets[i]`` and only stays or steps to 4-neighbours on free cells
+    (kind ``"path"``).
+
+    Parameters
+    ----------
+    plan : TransitionPlan-like or dict
+        Anything with the attributes ``shape``, ``obstacles``, ``start``, ``target``,
+        ``trajectory``, ``following``, ``status`` (and optionally ``targets``,
+        ``paths``), or a plan dict as loaded from a ``gridform/plan@1`` file.
+    instance : Instance-like or dict, optional
+        If given, the plan is checked against this problem: its ``shape``,
+        ``obstacles``, ``start``, ``target`` and ``following`` replace the plan's.
+
+    Returns
+    -------
+    list of Violation
+
+    Examples
+    --------
+    >>> plan = {"grid": {"rows": 2, "cols": 2}, "start": [[0, 0]], "target": [[1, 1]],
+    ...         "trajectory": [[[0, 0]], [[1, 0]], [[1, 1]]], "status": "done"}
+    >>> validate(plan)
+    []
+    >>> [v.kind for v in validate({**plan, "trajectory": [[[0, 0]], [[1, 1]]]})]
+    ['jump']
+    """
+    try:
+        prob = _problem(
+            instance if instance is not None else plan,
+            "instance" if instance is not None else "plan",
+        )
+        for key in ("trajectory",):
+            if _get(plan, key) is None:
+                raise _Bad(f"plan has no '{key}'")
+        traj = _int_array(_get(plan, "trajectory"), "trajectory", 3)
+        targets_raw = _get(plan, "targets")
+        targets = None if targets_raw is None else _int_array(targets_raw, "targets", 2)
+        paths_raw = _get(plan, "paths")
+        paths = None
+        if paths_raw is not None:
+            if isinstance(paths_raw, (str, bytes)) or not isinstance(paths_raw, Sequence):
+                raise _Bad("paths must be a list of (L, 2) arrays, one per agent")
+            paths = [_int_array(p, f"paths[{i}]", 2) for i, p in enumerate(paths_raw)]
+    except _Bad as exc:
+        return [_shape_violation(str(exc))]
+    status = _get(plan, "status", "done")
+    if status not in ("done", "deadlock"):
+        return [_shape_violation(f"status must be 'done' or 'deadlock', got {status!r}")]
+    following = prob["following"] if instance is not None else _get(plan, "following", False)
+    if not isinstance(following, (bool, np.bool_)):
+        return [_shape_violation(f"following must be true or false, got {following!r}")]
+    start, target = prob["start"], prob["target"]
+    n = len(start)
+    if traj.shape[0] == 0:
+        return [_shape_violation("trajectory has no steps")]
+    for name, arr in (("target", target), ("targets", targets), ("trajectory", traj[0])):
+        if arr is not None and len(arr) != n:
+            return [_shape_violation(f"{name} has {len(arr)} agents, start has {n}")]
+    if paths is not None and len(paths) != n:
+        return [_shape_violation(f"paths has {len(paths)} agents, start has {n}")]
+    done = status == "done"
+    out = _check_trajectory(
+        traj, prob["shape"], prob["obstacles"], start, target if done else None, bool(following)
+    )
+    if targets is not None:
+        out.extend(_check_targets(targets, target, traj[-1] if done else None))
+    if paths is not None:
+        out.extend(_check_paths(paths, start, targets, prob["shape"], prob["obstacles"]))
+    return out
+
+
+def _check_targets(
+    targets: np.ndarray, target: np.ndarray, final: np.ndarray | None
+) -> list[Violation]:
+    out: list[Violation] = []
+    if sorted(map(_cell, targets)) != sorted(map(_cell, target)):
+        extra = sorted({_cell(p) for p in targets} - {_cell(p) for p in target})
+        out.append(
+            Violation(
+                "path",
+                None,
+                (),
+                tuple(extra),
+                "targets is not a permutation of the target "
+                f"set (cells not in target: {extra or 'none'}; or repeated cells)",
+            )
+        )
+    if final is not None:
+        for i in np.flatnonzero((final != targets).any(axis=1)):
+            a, b = _cell(final[i]), _cell(targets[i])
+            out.append(
+                Violation(
+                    "target",
+                    None,
+                    (int(i),),
+                    (a, b),
+                    f"agent {i} ends on {a}, its assigned target is {b}",
+                )
+            )
+    return out
+
+
+def _check_paths(
+    paths: list[np.ndarray],
+    start: np.ndarray,
+    targets: np.ndarray | None,
+    shape: tuple[int, int],
+    blocked: np.ndarray,
+) -> list[Violation]:
+    out: list[Violation] = []
+    rows, cols = shape
+    for i, p in enumerate(paths):
+        if len(p) == 0:
+            out.append(Violation("path", None, (i,), (), f"path of agent {i} is empty"))
+            continue
+        if (p[0] != start[i]).any():
+            a, b = _cell(p[0]), _cell(start[i])
+            out.append(
+                Violation(
+                    "path",
+                    None,
+                    (i,),
+                    (a, b),
+                    f"path of agent {i} starts on {a}, not on its start {b}",
+                )
+            )
+        if targets is not None and (p[-1] != targets[i]).any():
+            a, b = _cell(p[-1]), _cell(targets[i])
+            out.append(
+                Violation(
+                    "path",
+                    None,
+                    (i,),
+                    (a, b),
+                    f"path of agent {i} ends on {a}, not on its target {b}",
+                )
+            )
+        steps = np.abs(np.diff(p, axis=0)).sum(axis=1)
+        for s in np.flatnonzero(steps > 1):
+            a, b = _cell(p[s]), _cell(p[s + 1])
+            out.append(
+                Violation(
+                    "path", None, (i,), (a, b), f"path of agent {i} is not 4-connected: {a} -> {b}"
+                )
+            )
+        off = (p[:, 0] < 0) | (p[:, 0] >= rows) | (p[:, 1] < 0) | (p[:, 1] >= cols)
+        for s in np.flatnonzero(off):
+            c = _cell(p[s])
+            out.append(
+                Violation("path", None, (i,), (c,), f"path of agent {i} leaves the grid at {c}")
+            )
+        inside = p[~off]
+        for c in map(_cell, inside[blocked[inside[:, 0], inside[:, 1]]]):
+            out.append(
+                Violation("path", None, (i,), (c,), f"path of agent {i} crosses the obstacle {c}")
+            )
+    return out
+
+
+# ---------------------------------------------------------------------------- runs
+
+
+def _cells_or_bad(value: Any, name: str) -> np.ndarray:
+    if value is None:
+        raise _Bad(f"{name} is missing")
+    return _int_array(value, name, 2)
+
+
+def _pair(value: Any, name: str) -> np.ndarray:
+    if value is None:
+        raise _Bad(f"{name} is missing")
+    return _int_array([value], name, 2)[0]
+
+
+def validate_run(run: Mapping[str, Any]) -> list[Violation]:
+    """Every violation in a ``gridform/run@1`` run (a group navigating a world).
+
+    Between consecutive frames either the whole group shifts (the centre and every
+    agent move by the same offset, one of the 8 neighbours; otherwise ``"shift"``),
+    or the centre stays and each agent stays or makes one 4-neighbour move
+    (``"jump"``), with the paper's rule for agent moves (no ``"following"``, no
+    ``"swap"``; a run may set ``"following": true`` to allow following). In every
+    frame no agent is off the world (``"off_grid"``), on a blocked world cell
+    (``"blocked"``), on a moving obstacle of that frame (``"moving_obstacle"``) or
+    on another agent (``"vertex"``). Frame times ``t`` must increase by exactly 1
+    and ``step`` must never decrease (``"time"``). ``step`` of a violation is the
+    frame's ``t``.
+
+    Parameters
+    ----------
+    run : dict
+        The run, as loaded from its JSON file (see ``docs/formats.md``).
+
+    Returns
+    -------
+    list of Violation
+
+    Examples
+    --------
+    >>> run = {"format": "gridform/run@1",
+    ...        "world": {"rows": 3, "cols": 4, "blocked": [[0, 3]]},
+    ...        "moves_per_step": 1, "desired": [[0, 0]], "goal": [1, 2],
+    ...        "frames": [
+    ...            {"t": 0, "step": 0, "center": [1, 1], "agents": [[1, 1]],
+    ...             "moving_obstacles": []},
+    ...            {"t": 1, "step": 1, "center": [1, 2], "agents": [[1, 2]],
+    ...             "moving_obstacles": [[2, 2]]}],
+    ...        "status": "done", "metrics": {}}
+    >>> validate_run(run)
+    []
+    >>> run["frames"][1]["agents"] = [[2, 2]]
+    >>> [v.kind for v in validate_run(run)]
+    ['shift', 'moving_obstacle']
+    """
+    if not isinstance(run, Mapping):
+        return [_shape_violation(f"run must be a JSON object, got {type(run).__name__}")]
+    if run.get("format") != RUN_FORMAT:
+        return [_shape_violation(f"run format must be {RUN_FORMAT!r}, got {run.get('format')!r}")]
+    try:
+        world = run.get("world")
+        if not isinstance(world, Mapping):
+            raise _Bad("run has no 'world' object")
+        shape = _grid_shape((world.get("rows"), world.get("cols")))
+        blocked = _obstacle_grid(world.get("blocked"), shape, "world.blocked")
+        frames = run.get("frames")
+        if not isinstance(frames, Sequence) or isinstance(frames, (str, bytes)) or not frames:
+            raise _Bad("run has no 'frames' list (or it is empty)")
+        parsed = []
+        for f, fr in enumerate(frames):
+            if not isinstance(fr, Mapping):
+                raise _Bad(f"frames[{f}] is not an object")
+            for key in ("t", "step", "center", "agents"):
+                if key not in fr:
+                    raise _Bad(f"frames[{f}] has no '{key}'")
+            t, step = fr["t"], fr["step"]
+            if not all(
+                isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (t, step)
+            ):
+                raise _Bad(f"frames[{f}] 't' and 'step' must be integers, got {t!r}, {step!r}")
+            agents = _cells_or_bad(fr["agents"], f"frames[{f}].agents")
+            center = _pair(fr["center"], f"frames[{f}].center")
+            moving = _int_array(
+                fr.get("moving_obstacles") or [], f"frames[{f}].moving_obstacles", 2
+            )
+            parsed.append((int(t), int(step), center, agents, moving))
+    except _Bad as exc:
+        return [_shape_violation(str(exc))]
+    n = len(parsed[0][3])
+    for f, p in enumerate(parsed):
+        if len(p[3]) != n:
+            return [_shape_violation(f"frames[{f}] has {len(p[3])} agents, frames[0] has {n}")]
+    following = bool(run.get("following", False))
+    positions = np.stack([p[3] for p in parsed])
+    codes = _codes(positions)
+    out: list[Violation] = []
+    for f, (t, step, center, agents, moving) in enumerate(parsed):
+        if f > 0:
+            pt, pstep, pcenter, pagents, _ = parsed[f - 1]
+            if t != pt + 1:
+                out.append(Violation("time", t, (), (), f"frame {f}: t goes from {pt} to {t}"))
+            if step < pstep:
+                out.append(
+                    Violation(
+                        "time", t, (), (), f"frame {f}: step goes back from {pstep} to {step}"
+                    )
+                )
+            _run_move(pcenter, center, pagents, agents, codes[f - 1], codes[f], t, following, out)
+        _frame(agents, codes[f], t, shape, blocked, "blocked", out)
+        if len(moving):
+            mset = {_cell(c) for c in moving}
+            for i, c in enumerate(map(_cell, agents)):
+                if c in mset:
+                    out.append(
+                        Violation(
+                            "moving_obstacle",
+                            t,
+                            (i,),
+                            (c,),
+                            f"t {t}: agent {i} on the moving obstacle at {c}",
+                        )
+                    )
+    return out
+
+
+def _run_move(
+    pcenter: np.ndarray,
+    center: np.ndarray,
+    prev: np.ndarray,
+    cur: np.ndarray,
+    prev_code: np.ndarray,
+    cur_code: np.ndarray,
+    t: int,
+    following: bool,
+    out: list[Violation],
+) -> None:
+    shift = center - pcenter
+    if not shift.any():
+        _moves(prev, cur, prev_code, cur_code, t, following, out)
+        return
+    delta = cur - prev
+    off = np.flatnonzero((delta != shift).any(axis=1))
+    if np.abs(shift).max() > 1 or off.size:
+        a, b = _cell(pcenter), _cell(center)
+        which = (
+            f"agents {off.tolist()} do not move with it" if off.size else "that is no 8-neighbour"
+        )
+        agents = tuple(range(len(prev))) if not off.size else tuple(int(i) for i in off)
+        out.append(
+            Violation(
+                "shift",
+                t,
+                agents,
+                (a, b),
+                f"t {t}: the centre moves {a} -> {b} (offset {_cell(shift)}) but {which}",
+            )
+        )
