@@ -1,0 +1,246 @@
+"""World maps: the static obstacles the group navigates through.
+
+Design. A world is a boolean ``(H, W)`` matrix, ``True`` = blocked, addressed
+``(row, col)`` with the origin at the top-left corner (the same convention as the
+formation grid). :func:`load_world` is the one entry point; it dispatches on what
+it is given:
+
+==========================  ==================================================
+source                      read as
+==========================  ==================================================
+``numpy`` array             a 0/1 or boolean matrix (``True``/1 = blocked)
+``*.map``                   a MovingAI map: ``@ O T`` blocked, ``W`` (water)
+                            blocked unless ``water_blocked=False``; ``. G S``
+                            free
+``*.png`` (any pillow file) black-and-white image: a pixel darker than
+                            ``threshold`` (0..255 grey level) is blocked
+``*.npy``                   a saved matrix, as for arrays
+any other path, or a str    ASCII art (:func:`parse_world_ascii`): ``'.'`` free,
+with a newline in it        ``'#'`` or ``'@'`` blocked
+==========================  ==================================================
+
+MovingAI files go through :func:`gridform.io.movingai.read_map` when that module
+is available and through a small private reader otherwise; both give the same
+matrix (``x`` = column, ``y`` = row).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._typing import BoolGrid
+from ..exceptions import FileFormatError, InvalidInputError
+
+__all__ = ["load_world", "parse_world_ascii", "world_to_ascii"]
+
+_MOVINGAI_FREE = frozenset(".GS")
+_MOVINGAI_BLOCKED = frozenset("@OT")
+_ASCII_FREE = frozenset(".")
+_ASCII_BLOCKED = frozenset("#@")
+_IMAGE_SUFFIXES = frozenset({".png", ".bmp", ".gif", ".pgm", ".pbm", ".tif", ".tiff", ".jpg"})
+
+
+def parse_world_ascii(text: str, *, name: str = "world") -> BoolGrid:
+    """Read a world from ASCII art: ``'.'`` free, ``'#'`` or ``'@'`` blocked.
+
+    Leading and trailing blank lines are ignored; every other line is one row, and
+    all rows must have the same length.
+
+    Raises
+    ------
+    FileFormatError
+        Empty text, ragged rows or an unknown character (the message names its row
+        and column).
+
+    Examples
+    --------
+    >>> parse_world_ascii('''
+    ... ..#
+    ... @..
+    ... ''').astype(int).tolist()
+    [[0, 0, 1], [1, 0, 0]]
+    >>> parse_world_ascii("..x")
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.FileFormatError: world row 0 col 2 has unknown character 'x' (use '.' free, '#' or '@' blocked)
+    """
+    lines = [ln.rstrip("\r").strip() for ln in text.splitlines()]
+    while lines and not lines[0]:
+        lines.pop(0)
+    while lines and not lines[-1]:
+        lines.pop()
+    if not lines:
+        raise FileFormatError(f"{name} ascii map is empty")
+    width = len(lines[0])
+    for i, ln in enumerate(lines):
+        if len(ln) != width:
+            raise FileFormatError(f"{name} row {i} has {len(ln)} characters, row 0 has {width}")
+        for j, ch in enumerate(ln):
+            if ch not in _ASCII_FREE and ch not in _ASCII_BLOCKED:
+                raise FileFormatError(
+                    f"{name} row {i} col {j} has unknown character {ch!r} "
+                    "(use '.' free, '#' or '@' blocked)"
+                )
+    chars = np.array([list(ln) for ln in lines])
+    return np.isin(chars, list(_ASCII_BLOCKED))
+
+
+def world_to_ascii(blocked: Any) -> str:
+    """Draw a world as ASCII art, the inverse of :func:`parse_world_ascii`.
+
+    Examples
+    --------
+    >>> print(world_to_ascii([[0, 1], [0, 0]]))
+    .#
+    ..
+    """
+    arr = _as_world(blocked, "blocked")
+    return "\n".join("".join("#" if b else "." for b in row) for row in arr)
+
+
+def _read_movingai(path: Path, water_blocked: bool) -> BoolGrid:
+    """Private MovingAI ``.map`` reader (header ``type/height/width/map``, then rows)."""
+    try:
+        lines = path.read_text(encoding="ascii").splitlines()
+    except UnicodeDecodeError:
+        raise FileFormatError(f"map file {str(path)!r} is not ASCII text") from None
+    header: dict[str, str] = {}
+    k = 0
+    while k < len(lines) and lines[k].strip().lower() != "map":
+        parts = lines[k].split()
+        if len(parts) == 2:
+            header[parts[0].lower()] = parts[1]
+        elif parts:
+            raise FileFormatError(f"map file {str(path)!r} line {k + 1} is not a header line")
+        k += 1
+    if k == len(lines):
+        raise FileFormatError(f"map file {str(path)!r} has no 'map' line")
+    try:
+        height, width = int(header["height"]), int(header["width"])
+    except (KeyError, ValueError):
+        raise FileFormatError(
+            f"map file {str(path)!r} needs integer 'height' and 'width' header lines"
+        ) from None
+    rows = [ln.rstrip("\r") for ln in lines[k + 1 : k + 1 + height]]
+    if len(rows) != height:
+        raise FileFormatError(f"map file {str(path)!r} has {len(rows)} rows, height is {height}")
+    blocked_chars = set(_MOVINGAI_BLOCKED) | ({"W"} if water_blocked else set())
+    free_chars = set(_MOVINGAI_FREE) | (set() if water_blocked else {"W"})
+    out = np.zeros((height, width), dtype=bool)
+    for i, row in enumerate(rows):
+        if len(row) != width:
+            raise FileFormatError(
+                f"map file {str(path)!r} row {i} has {len(row)} characters, width is {width}"
+            )
+        for j, ch in enumerate(row):
+            if ch in blocked_chars:
+                out[i, j] = True
+            elif ch not in free_chars:
+                raise FileFormatError(
+                    f"map file {str(path)!r} row {i} col {j} has unknown character {ch!r}"
+                )
+    return out
+
+
+def _read_map(path: Path, water_blocked: bool) -> BoolGrid:
+    if water_blocked:
+        try:
+            from ..io.movingai import read_map  # type: ignore[import-not-found,unused-ignore]
+        except ImportError:
+            pass
+        else:
+            return np.asarray(read_map(path), dtype=bool)
+    return _read_movingai(path, water_blocked)
+
+
+def _read_image(path: Path, threshold: int) -> BoolGrid:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as img:
+            if img.mode in ("RGBA", "LA") or "transparency" in img.info:
+                rgba = img.convert("RGBA")
+                white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
+                grey = Image.alpha_composite(white, rgba).convert("L")
+            else:
+                grey = img.convert("L")
+            arr = np.asarray(grey)
+    except UnidentifiedImageError:
+        raise FileFormatError(f"cannot read image {str(path)!r} as a world map") from None
+    return np.ascontiguousarray(arr < threshold)
+
+
+def _as_world(arr: Any, name: str) -> BoolGrid:
+    a = np.asarray(arr)
+    if a.ndim != 2 or a.size == 0:
+        raise InvalidInputError(f"{name} must be a non-empty 2-D matrix, got shape {a.shape}")
+    if a.dtype != np.bool_:
+        if not np.issubdtype(a.dtype, np.number) or not np.isin(a, (0, 1)).all():
+            raise InvalidInputError(f"{name} matrix must be boolean or 0/1")
+    return np.ascontiguousarray(a.astype(bool))
+
+
+def load_world(
+    source: Any, *, water_blocked: bool = True, threshold: int = 128
+) -> BoolGrid:
+    """Load a world map as a boolean ``(H, W)`` matrix, ``True`` = blocked.
+
+    Parameters
+    ----------
+    source : array_like, str or pathlib.Path
+        A matrix, a path to a ``.map`` / image / ``.npy`` / ASCII file, or ASCII art
+        (a string containing a newline). See the module docstring for the formats.
+    water_blocked : bool
+        Whether MovingAI water ``W`` is blocked (default) or free.
+    threshold : int
+        Grey level (0..255) below which an image pixel is blocked.
+
+    Raises
+    ------
+    FileFormatError
+        The file does not follow its format.
+    InvalidInputError
+        A matrix that is not 2-D 0/1, or a bad ``threshold``.
+    OSError
+        The file cannot be opened.
+
+    Examples
+    --------
+    >>> load_world([[0, 1, 0]]).tolist()
+    [[False, True, False]]
+    >>> load_world("..#\\n#..").astype(int).tolist()
+    [[0, 0, 1], [1, 0, 0]]
+    """
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, np.integer)):
+        raise InvalidInputError(f"threshold must be an integer 0..256, got {threshold!r}")
+    if not 0 <= threshold <= 256:
+        raise InvalidInputError(f"threshold must be in 0..256, got {threshold}")
+    if isinstance(source, str) and "\n" in source:
+        return parse_world_ascii(source)
+    if isinstance(source, (str, Path)):
+        path = Path(source)
+        if not path.exists():
+            raise FileNotFoundError(f"world map {str(path)!r} does not exist")
+        suffix = path.suffix.lower()
+        if suffix == ".map":
+            return _read_map(path, water_blocked)
+        if suffix in _IMAGE_SUFFIXES:
+            return _read_image(path, int(threshold))
+        if suffix == ".npy":
+            try:
+                arr = np.load(path, allow_pickle=False)
+            except (OSError, ValueError) as exc:
+                raise FileFormatError(f"cannot read world {str(path)!r}: {exc}") from None
+            try:
+                return _as_world(arr, f"world in {path.name}")
+            except InvalidInputError as exc:
+                raise FileFormatError(str(exc)) from None
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise FileFormatError(f"world file {str(path)!r} is not a text file") from None
+        return parse_world_ascii(text, name=f"world {path.name}")
+    return _as_world(source, "world")
