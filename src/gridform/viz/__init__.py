@@ -1,0 +1,42 @@
+"""Pictures of gridform's plans and runs (a layer: matplotlib is imported lazily).
+
+* :func:`plot_transition`, :func:`save_transition_png` -- one formation
+  transition (a :class:`~gridform.transition.TransitionPlan` or a plan file);
+* :func:`plot_step` -- one obstacle step in the style of the paper's Figs. 1-2;
+* :func:`plot_run_summary`, :func:`save_run_summary`, :func:`plot_formation_error`,
+  :func:`render_frame`, :func:`animate_run` -- a group navigation run
+  (``gridform/run@1``).
+
+Plotting functions take ``ax=None`` and return the Axes; nothing calls
+``plt.show()``. Cells ``(row, col)`` are drawn at ``x = col, y = row`` with row 0
+at the top.
+
+Examples
+--------
+>>> import sys, gridform.viz
+>>> callable(gridform.viz.plot_transition)
+True
+"""
+
+from __future__ import annotations
+
+from .run import (
+    animate_run,
+    plot_formation_error,
+    plot_run_summary,
+    render_frame,
+    save_run_summary,
+)
+from .step import plot_step
+from .transition import plot_transition, save_transition_png
+
+__all__ = [
+    "animate_run",
+    "plot_formation_error",
+    "plot_run_summary",
+    "plot_step",
+    "plot_transition",
+    "render_frame",
+    "save_run_summary",
+    "save_transition_png",
+]

@@ -1,0 +1,440 @@
+"""Pictures of one formation transition (a :class:`~gridform.transition.TransitionPlan`).
+
+Design
+------
+A plan is read through :func:`_plan_view`, which accepts either a plan object
+(duck-typed: ``shape``, ``obstacles``, ``start``, ``target``, ``targets``,
+``paths``, ``trajectory``, ``status``, ``metrics.makespan``), a plan dict loaded
+from a ``gridform/plan@1`` JSON file, or the path of such a file, and returns one
+small frozen view with numpy arrays. The drawing then only knows the view.
+
+Every picture of this package follows the paper's style: cell ``(r, c)`` is
+drawn centred at ``x = c, y = r`` with the y axis inverted (row 0 at the top),
+grid lines on the cell borders, obstacles as black squares, agents in one
+colour each. Sizes are in data units (cells), so the pictures scale with the
+grid. matplotlib is imported inside the functions only; nothing is shown, the
+caller decides (``plt.show()``, ``fig.savefig``); :func:`save_transition_png`
+uses a figure outside pyplot, so it leaves no figure open.
+
+The private helpers here (``_agent_colors``, ``_setup_grid_axes``,
+``_cells_image``, ``_discs``, ``_crosses``) are shared by the other modules of
+:mod:`gridform.viz`.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..exceptions import FileFormatError, InvalidInputError
+from ..grid import as_obstacles
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+
+__all__ = ["plot_transition", "save_transition_png"]
+
+PLAN_FORMAT = "gridform/plan@1"
+
+# tab10 / tab20 colours as RGB in 0..255: agents are coloured without matplotlib
+# in the rasters of run.py, and the same way in the vector pictures.
+_TAB10 = (
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+)
+_TAB20_LIGHT = (
+    (174, 199, 232),
+    (255, 187, 120),
+    (152, 223, 138),
+    (255, 152, 150),
+    (197, 176, 213),
+    (196, 156, 148),
+    (247, 182, 210),
+    (199, 199, 199),
+    (219, 219, 141),
+    (158, 218, 229),
+)
+AGENT_PALETTE: tuple[tuple[int, int, int], ...] = _TAB10 + _TAB20_LIGHT
+
+
+def _agent_colors(n: int) -> np.ndarray:
+    """``(n, 3)`` RGB colours in ``[0, 1]``, one per agent (20 colours, cycled)."""
+    pal = np.asarray(AGENT_PALETTE, dtype=float) / 255.0
+    return pal[np.arange(n) % len(pal)]
+
+
+# --------------------------------------------------------------------------- plan view
+
+
+@dataclass(frozen=True)
+class _PlanView:
+    shape: tuple[int, int]
+    obstacles: np.ndarray  # (R, C) bool
+    start: np.ndarray  # (N, 2)
+    target: np.ndarray  # (N, 2)
+    targets: np.ndarray | None  # (N, 2), assigned target per agent
+    paths: tuple[np.ndarray, ...]
+    trajectory: np.ndarray | None  # (T+1, N, 2)
+    status: str
+    makespan: int | None
+
+
+def _cells_array(value: Any, name: str) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if arr.ndim != 2 or arr.shape[1] != 2 or not np.issubdtype(arr.dtype, np.number):
+        raise InvalidInputError(f"plan {name} must be an (N, 2) array of cells, got {value!r}")
+    return arr.astype(np.int64)
+
+
+def _load_json(path: str | Path, what: str) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InvalidInputError(f"{what} file {str(p)!r} cannot be read: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(f"{what} file {str(p)!r} is not JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise FileFormatError(f"{what} file {str(p)!r} does not hold a JSON object")
+    return data
+
+
+def _plan_view(plan: Any) -> _PlanView:
+    """Read a plan object, a ``gridform/plan@1`` dict or the path of a plan file."""
+    if isinstance(plan, _PlanView):
+        return plan
+    if isinstance(plan, (str, Path)):
+        plan = _load_json(plan, "plan")
+    if isinstance(plan, Mapping):
+        return _plan_view_from_dict(plan)
+    missing = [a for a in ("shape", "obstacles", "start") if not hasattr(plan, a)]
+    if missing:
+        raise InvalidInputError(
+            f"plan must be a TransitionPlan, a {PLAN_FORMAT} dict or a plan file, "
+            f"got {type(plan).__name__} (no attribute {missing[0]!r})"
+        )
+    rows, cols = (int(v) for v in plan.shape)
+    metrics = getattr(plan, "metrics", None)
+    makespan = getattr(metrics, "makespan", None)
+    traj = getattr(plan, "trajectory", None)
+    return _PlanView(
+        shape=(rows, cols),
+        obstacles=as_obstacles(plan.obstacles, (rows, cols), name="plan obstacles"),
+        start=_cells_array(plan.start, "start"),
+        target=_cells_array(getattr(plan, "target", np.zeros((0, 2))), "target"),
+        targets=(
+            None
+            if getattr(plan, "targets", None) is None
+            else _cells_array(plan.targets, "targets")
+        ),
+        paths=tuple(_cells_array(p, "path") for p in (getattr(plan, "paths", None) or ())),
+        trajectory=None if traj is None else np.asarray(traj, dtype=np.int64),
+        status=str(getattr(plan, "status", "")),
+        makespan=None if makespan is None else int(makespan),
+    )
+
+
+def _plan_view_from_dict(d: Mapping[str, Any]) -> _PlanView:
+    fmt = d.get("format")
+    if fmt is not None and fmt != PLAN_FORMAT:
+        raise FileFormatError(f"plan format must be {PLAN_FORMAT!r}, got {fmt!r}")
+    grid = d.get("grid")
+    if isinstance(grid, Mapping) and "rows" in grid and "cols" in grid:
+        rows, cols = int(grid["rows"]), int(grid["cols"])
+    elif "shape" in d:
+        rows, cols = (int(v) for v in d["shape"])
+    else:
+        raise FileFormatError("plan dict has no 'grid' {'rows', 'cols'} entry")
+    if "start" not in d:
+        raise FileFormatError("plan dict has no 'start' entry")
+    metrics = d.get("metrics") or {}
+    makespan = metrics.get("makespan") if isinstance(metrics, Mapping) else None
+    traj = d.get("trajectory")
+    return _PlanView(
+        shape=(rows, cols),
+        obstacles=as_obstacles(d.get("obstacles"), (rows, cols), name="plan obstacles"),
+        start=_cells_array(d["start"], "start"),
+        target=_cells_array(d.get("target", []), "target"),
+        targets=None if d.get("targets") is None else _cells_array(d["targets"], "targets"),
+        paths=tuple(_cells_array(p, "path") for p in (d.get("paths") or ())),
+        trajectory=None if traj is None else np.asarray(traj, dtype=np.int64),
+        status=str(d.get("status", "")),
+        makespan=None if makespan is None else int(makespan),
+    )
+
+
+# --------------------------------------------------------------------------- drawing helpers
+
+
+def _new_axes(ax: Axes | None, rows: int, cols: int) -> Axes:
+    """``ax``, or the axes of a new pyplot figure sized to a ``rows x cols`` grid."""
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=_figsize(rows, cols))
+    return fig.add_subplot()
+
+
+def _figsize(rows: int, cols: int, base: float = 6.0) -> tuple[float, float]:
+    aspect = rows / max(cols, 1)
+    if aspect >= 1:
+        return (max(3.0, base / aspect) + 0.8, base + 0.6)
+    return (base + 0.8, max(2.5, base * aspect) + 0.6)
+
+
+def _setup_grid_axes(
+    ax: Axes, rows: int, cols: int, *, show_grid: bool = True, window: tuple[int, ...] = ()
+) -> None:
+    """Limits, inverted y axis, equal aspect and grid lines on the cell borders."""
+    from matplotlib.ticker import MaxNLocator
+
+    r0, c0, r1, c1 = window if window else (0, 0, rows, cols)
+    ax.set_xlim(c0 - 0.5, c1 - 0.5)
+    ax.set_ylim(r1 - 0.5, r0 - 0.5)  # row 0 at the top
+    ax.set_aspect("equal")
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=10, integer=True))
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=10, integer=True))
+    ax.set_xlabel("col")
+    ax.set_ylabel("row")
+    if show_grid and max(r1 - r0, c1 - c0) <= 200:
+        ax.set_xticks(np.arange(c0 - 0.5, c1, 1.0), minor=True)
+        ax.set_yticks(np.arange(r0 - 0.5, r1, 1.0), minor=True)
+        ax.grid(which="minor", color="0.8", linewidth=0.5)
+        ax.tick_params(which="minor", length=0)
+        ax.set_axisbelow(False)
+
+
+def _cells_image(
+    ax: Axes, layers: Sequence[tuple[np.ndarray, Any]], rows: int, cols: int, zorder: float = 0.5
+) -> Any:
+    """One RGBA raster of ``(mask, colour)`` layers (later layers on top)."""
+    from matplotlib.colors import to_rgba
+
+    img = np.zeros((rows, cols, 4), dtype=float)
+    for mask, color in layers:
+        img[np.asarray(mask, dtype=bool)] = to_rgba(color)
+    return ax.imshow(
+        img,
+        extent=(-0.5, cols - 0.5, rows - 0.5, -0.5),
+        origin="upper",
+        interpolation="nearest",
+        zorder=zorder,
+        aspect="equal",
+    )
+
+
+def _discs(
+    ax: Axes,
+    cells: np.ndarray,
+    colors: Any,
+    *,
+    size: float = 0.7,
+    hollow: bool = False,
+    zorder: float = 3,
+    linewidth: float = 1.5,
+) -> Any:
+    """Discs of diameter ``size`` cells centred on ``cells`` ((row, col))."""
+    from matplotlib.collections import EllipseCollection
+
+    cells = np.asarray(cells, dtype=float).reshape(-1, 2)
+    n = len(cells)
+    coll = EllipseCollection(
+        widths=np.full(n, size),
+        heights=np.full(n, size),
+        angles=np.zeros(n),
+        units="xy",
+        offsets=cells[:, ::-1],
+        offset_transform=ax.transData,
+        facecolors="none" if hollow else colors,
+        edgecolors=colors,
+        linewidths=linewidth,
+        zorder=zorder,
+    )
+    ax.add_collection(coll)
+    return coll
+
+
+def _crosses(
+    ax: Axes, cells: np.ndarray, colors: Any, *, size: float = 0.6, zorder: float = 3
+) -> Any:
+    """Crosses ``x`` of ``size`` cells on ``cells`` ((row, col))."""
+    from matplotlib.collections import LineCollection
+
+    cells = np.asarray(cells, dtype=float).reshape(-1, 2)
+    h = size / 2
+    x, y = cells[:, 1], cells[:, 0]
+    seg1 = np.stack([np.stack([x - h, y - h], 1), np.stack([x + h, y + h], 1)], 1)
+    seg2 = np.stack([np.stack([x - h, y + h], 1), np.stack([x + h, y - h], 1)], 1)
+    if not isinstance(colors, str) and np.ndim(colors) == 2:
+        colors = np.concatenate([colors, colors])
+    coll = LineCollection(
+        list(np.concatenate([seg1, seg2])), colors=colors, linewidths=1.5, zorder=zorder
+    )
+    ax.add_collection(coll)
+    return coll
+
+
+def _polylines(
+    ax: Axes, lines: Sequence[np.ndarray], colors: Any, *, zorder: float = 2, **kw: Any
+) -> Any:
+    """One polyline per agent through its cells ((L, 2) arrays of (row, col))."""
+    from matplotlib.collections import LineCollection
+
+    segs = [np.asarray(p, dtype=float)[:, ::-1] for p in lines]
+    coll = LineCollection(segs, colors=colors, zorder=zorder, **kw)
+    ax.add_collection(coll)
+    return coll
+
+
+# --------------------------------------------------------------------------- public
+
+
+def plot_transition(
+    plan: Any,
+    ax: Axes | None = None,
+    *,
+    show_paths: bool = True,
+    show_grid: bool = True,
+    annotate: bool = False,
+) -> Axes:
+    """Draw a formation transition: grid, obstacles, start, targets and trajectories.
+
+    Obstacles (O) are black squares, start cells hollow discs and assigned
+    target cells crosses, both in the agent's colour; each agent's trajectory
+    (``plan.trajectory[:, i]``, or its allocated path when the plan has no
+    trajectory) is a polyline of that colour. The title gives the number of
+    agents, the makespan and the status.
+
+    Parameters
+    ----------
+    plan : TransitionPlan, dict or path
+        A plan object (duck-typed: ``shape``, ``obstacles``, ``start``,
+        ``target``, ``targets``, ``paths``, ``trajectory``, ``status``,
+        ``metrics.makespan``), a ``gridform/plan@1`` dict, or a plan JSON file.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure is made when omitted.
+    show_paths : bool
+        Draw the trajectories.
+    show_grid : bool
+        Draw the cell borders.
+    annotate : bool
+        Write each agent's index next to its start cell.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    InvalidInputError
+        ``plan`` is none of the accepted kinds.
+    FileFormatError
+        A plan dict or file lacks the grid or the start.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> plan = {"grid": {"rows": 3, "cols": 4}, "start": [[0, 0], [2, 0]],
+    ...         "target": [[0, 3], [2, 3]], "targets": [[0, 3], [2, 3]],
+    ...         "obstacles": [[1, 1]], "status": "done", "metrics": {"makespan": 3},
+    ...         "trajectory": [[[0, c], [2, c]] for c in range(4)]}
+    >>> ax = plot_transition(plan, ax=Figure().add_subplot())
+    >>> ax.get_title()
+    '2 agents, makespan 3, done'
+    """
+    v = _plan_view(plan)
+    rows, cols = v.shape
+    ax = _new_axes(ax, rows, cols)
+    n = len(v.start)
+    colors = _agent_colors(n)
+    _cells_image(ax, [(v.obstacles, "black")], rows, cols)
+    _setup_grid_axes(ax, rows, cols, show_grid=show_grid)
+    if show_paths:
+        if v.trajectory is not None and v.trajectory.ndim == 3 and v.trajectory.shape[1] == n:
+            lines = [v.trajectory[:, i] for i in range(n)]
+        else:
+            lines = list(v.paths)
+        if lines:
+            _polylines(ax, lines, colors[: len(lines)], linewidths=2.0, alpha=0.85)
+    if v.targets is not None and len(v.targets) == n:
+        _crosses(ax, v.targets, colors)
+    elif len(v.target):
+        _crosses(ax, v.target, "0.3")
+    if n:
+        _discs(ax, v.start, colors, hollow=True)
+    if annotate:
+        fs = max(5.0, min(10.0, 200.0 / max(rows, cols)))
+        for i, (r, c) in enumerate(v.start):
+            ax.annotate(
+                str(i),
+                (c, r),
+                xytext=(c + 0.3, r - 0.3),
+                fontsize=fs,
+                color=colors[i],
+                zorder=4,
+            )
+    parts = [f"{n} agents"]
+    if v.makespan is not None:
+        parts.append(f"makespan {v.makespan}")
+    if v.status:
+        parts.append(v.status)
+    ax.set_title(", ".join(parts))
+    return ax
+
+
+def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
+    """Write :func:`plot_transition` of ``plan`` to the PNG file ``path``.
+
+    The figure is made outside pyplot, so nothing is left open.
+
+    Parameters
+    ----------
+    plan : TransitionPlan, dict or path
+        As in :func:`plot_transition`.
+    path : str or Path
+        The PNG file to write.
+    dpi : int
+        Resolution of the picture.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> plan = {"grid": {"rows": 2, "cols": 2}, "start": [[0, 0]], "target": [[1, 1]]}
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "t.png"
+    >>> save_transition_png(plan, out).exists()
+    True
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
+        raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
+    v = _plan_view(plan)
+    fig = Figure(figsize=_figsize(*v.shape), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    plot_transition(v, ax=ax)
+    path = Path(path)
+    fig.savefig(path, format="png", dpi=dpi)
+    return path
