@@ -1,0 +1,67 @@
+"""Files: gridform's JSON instances/plans/runs and other tools' formats.
+
+Every reader returns ``(row, col)`` cells; the ``(x, y)`` = ``(col, row)`` pairs of
+the Moving AI, TSWAP and mapf-visualizer formats are converted here and nowhere
+else. See ``docs/formats.md`` for the formats field by field.
+
+=================================  =============================================
+:func:`load_instance` / save       ``gridform/instance@1`` JSON
+:func:`load_plan` / save           ``gridform/plan@1`` JSON (``plan_to_dict``)
+:func:`load_run`                   ``gridform/run@1`` JSON
+:func:`read_map` / ``write_map``   Moving AI ``.map``
+:func:`read_scen`                  Moving AI ``.scen``
+:func:`read_tswap_instance`        TSWAP instance ``.txt``
+:func:`write_mapf_vis`             mapf-visualizer solution text
+=================================  =============================================
+
+Examples
+--------
+>>> from gridform.io import format_mapf_vis
+>>> format_mapf_vis([[[1, 2]]])
+'0:(2,1),\\n'
+"""
+
+from __future__ import annotations
+
+from .jsonfmt import (
+    INSTANCE_FORMAT,
+    PLAN_FORMAT,
+    RUN_FORMAT,
+    Instance,
+    instance_from_dict,
+    instance_to_dict,
+    load_instance,
+    load_json,
+    load_plan,
+    load_run,
+    plan_to_dict,
+    save_instance,
+    save_plan,
+)
+from .mapfvis import format_mapf_vis, read_mapf_vis, write_mapf_vis
+from .movingai import read_map, read_scen, write_map
+from .tswap import TswapInstance, read_tswap_instance
+
+__all__ = [
+    "INSTANCE_FORMAT",
+    "PLAN_FORMAT",
+    "RUN_FORMAT",
+    "Instance",
+    "TswapInstance",
+    "format_mapf_vis",
+    "instance_from_dict",
+    "instance_to_dict",
+    "load_instance",
+    "load_json",
+    "load_plan",
+    "load_run",
+    "plan_to_dict",
+    "read_map",
+    "read_mapf_vis",
+    "read_scen",
+    "read_tswap_instance",
+    "save_instance",
+    "save_plan",
+    "write_map",
+    "write_mapf_vis",
+]

@@ -1,0 +1,549 @@
+"""gridform's own JSON files: instances (``gridform/instance@1``) and plans (``gridform/plan@1``).
+
+Design. A file is a JSON object whose ``"format"`` key names what it is; cells are
+``[row, col]`` lists, zero-based, origin top-left (see ``docs/formats.md``). Reading
+is split in two: parse the JSON (errors name the file, line and column), then check
+the structure field by field (errors name the file and the field). An instance is
+checked completely (cells on the grid, no duplicates, no agent on an obstacle);
+a plan only structurally, because judging its moves is the job of
+:func:`gridform.validator.validate`. Writers never replace an existing file unless
+asked (``overwrite=True``) and lay lists of cells out one line per agent list, so a
+trajectory reads one step per line.
+
+Examples
+--------
+>>> inst = instance_from_dict({"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 3},
+...                            "start": [[0, 0]], "target": [[1, 2]], "obstacles": [[0, 2]]})
+>>> inst.shape, inst.start.tolist(), int(inst.obstacles.sum())
+((2, 3), [[0, 0]], 1)
+>>> instance_to_dict(inst)["obstacles"]
+[[0, 2]]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._typing import BoolGrid, Cells
+from ..exceptions import FileFormatError, InvalidInputError
+
+__all__ = [
+    "INSTANCE_FORMAT",
+    "PLAN_FORMAT",
+    "RUN_FORMAT",
+    "Instance",
+    "instance_from_dict",
+    "instance_to_dict",
+    "load_instance",
+    "load_json",
+    "load_plan",
+    "load_run",
+    "plan_to_dict",
+    "save_instance",
+    "save_plan",
+]
+
+INSTANCE_FORMAT = "gridform/instance@1"
+PLAN_FORMAT = "gridform/plan@1"
+RUN_FORMAT = "gridform/run@1"
+
+
+@dataclass(frozen=True, eq=False)
+class Instance:
+    """A formation-transition problem: grid, start, target formation and obstacles.
+
+    Attributes
+    ----------
+    shape : (int, int)
+        The grid ``(R, C)``.
+    start : ndarray, shape (N, 2)
+        Start cell of each agent, in agent order.
+    target : ndarray, shape (N, 2)
+        The target formation, a set of ``N`` cells (order has no meaning).
+    obstacles : ndarray of bool, shape (R, C)
+        The obstacle matrix O.
+    following : bool
+        ``True`` allows an agent to enter a cell another agent leaves in the same
+        step (standard MAPF); ``False`` is the paper's rule.
+    name : str or None
+        A label.
+
+    Examples
+    --------
+    >>> inst = Instance((1, 3), [[0, 0]], [[0, 2]])
+    >>> inst.obstacles.shape, inst.start.dtype
+    ((1, 3), dtype('int64'))
+    """
+
+    shape: tuple[int, int]
+    start: Cells
+    target: Cells
+    obstacles: BoolGrid = None  # type: ignore[assignment]  # None: no obstacles
+    following: bool = False
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        shape = (int(self.shape[0]), int(self.shape[1]))
+        object.__setattr__(self, "shape", shape)
+        object.__setattr__(self, "start", np.asarray(self.start, dtype=np.int64).reshape(-1, 2))
+        object.__setattr__(self, "target", np.asarray(self.target, dtype=np.int64).reshape(-1, 2))
+        obstacles = self.obstacles
+        if obstacles is None:
+            obstacles = np.zeros(shape, dtype=bool)
+        obstacles = np.asarray(obstacles)
+        if obstacles.shape != shape:
+            grid = np.zeros(shape, dtype=bool)
+            cells = obstacles.astype(np.int64).reshape(-1, 2)
+            grid[cells[:, 0], cells[:, 1]] = True
+            obstacles = grid
+        object.__setattr__(self, "obstacles", obstacles.astype(bool))
+
+
+# ---------------------------------------------------------------- reading helpers
+
+
+def load_json(path: str | Path) -> Any:
+    """Parse a JSON file; a syntax error becomes a :class:`FileFormatError`.
+
+    Raises
+    ------
+    FileFormatError
+        The file is not valid JSON (the message gives the line and column).
+    OSError
+        The file cannot be read (e.g. :class:`FileNotFoundError`).
+    """
+    path = Path(path)
+    text = path.read_bytes()
+    try:
+        return json.loads(text.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(
+            f"{path}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
+        ) from None
+
+
+def _fail(source: str, key: str, message: str) -> FileFormatError:
+    return FileFormatError(f"{source}: field '{key}': {message}")
+
+
+def _require(d: Mapping[str, Any], key: str, source: str) -> Any:
+    if key not in d:
+        raise FileFormatError(f"{source}: missing field '{key}'")
+    return d[key]
+
+
+def _check_format(d: Any, want: str, source: str) -> None:
+    if not isinstance(d, Mapping):
+        raise FileFormatError(f"{source}: expected a JSON object, got {type(d).__name__}")
+    fmt = _require(d, "format", source)
+    if fmt != want:
+        raise _fail(source, "format", f"expected {want!r}, got {fmt!r}")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
+def _grid(d: Mapping[str, Any], source: str) -> tuple[int, int]:
+    grid = _require(d, "grid", source)
+    if not isinstance(grid, Mapping):
+        raise _fail(source, "grid", f"expected an object {{'rows', 'cols'}}, got {grid!r}")
+    rows, cols = _require(grid, "rows", source), _require(grid, "cols", source)
+    if not (_is_int(rows) and _is_int(cols)) or rows < 1 or cols < 1:
+        raise _fail(
+            source, "grid", f"rows and cols must be positive integers, got {rows!r}, {cols!r}"
+        )
+    return int(rows), int(cols)
+
+
+def _cells(value: Any, key: str, source: str, *, allow_empty: bool = False) -> np.ndarray:
+    """``value`` as an (N, 2) int64 array of ``[row, col]`` pairs (structure only)."""
+    if not isinstance(value, list):
+        raise _fail(source, key, f"expected a list of [row, col] cells, got {type(value).__name__}")
+    for i, cell in enumerate(value):
+        if not (isinstance(cell, list) and len(cell) == 2 and all(_is_int(v) for v in cell)):
+            raise _fail(
+                source, key, f"item {i} must be a [row, col] pair of integers, got {cell!r}"
+            )
+    if not value and not allow_empty:
+        raise _fail(source, key, "has no cells")
+    return np.asarray(value, dtype=np.int64).reshape(-1, 2)
+
+
+def _on_grid(cells: np.ndarray, shape: tuple[int, int], key: str, source: str) -> None:
+    rows, cols = shape
+    bad = (cells[:, 0] < 0) | (cells[:, 0] >= rows) | (cells[:, 1] < 0) | (cells[:, 1] >= cols)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        r, c = cells[i]
+        raise _fail(source, key, f"cell {i} [{r}, {c}] is off the {rows}x{cols} grid")
+
+
+def _distinct(cells: np.ndarray, key: str, source: str) -> None:
+    seen: dict[tuple[int, int], int] = {}
+    for i, (r, c) in enumerate(cells.tolist()):
+        if (r, c) in seen:
+            raise _fail(source, key, f"cells {seen[(r, c)]} and {i} are both [{r}, {c}]")
+        seen[(r, c)] = i
+
+
+def _bool_field(d: Mapping[str, Any], key: str, source: str, default: bool) -> bool:
+    value = d.get(key, default)
+    if not isinstance(value, bool):
+        raise _fail(source, key, f"expected true or false, got {value!r}")
+    return value
+
+
+# ----------------------------------------------------------------------- instance
+
+
+def instance_from_dict(d: Any, *, source: str = "instance") -> Instance:
+    """Check a ``gridform/instance@1`` dict and return the :class:`Instance`.
+
+    Parameters
+    ----------
+    d : dict
+        The parsed JSON object.
+    source : str
+        What to call it in error messages (the file name when loading).
+
+    Raises
+    ------
+    FileFormatError
+        A missing field, a wrong ``format`` string, cells that are not ``[row, col]``
+        integer pairs, cells off the grid, duplicate cells, unequal ``start`` and
+        ``target`` counts, an agent (start or target) on an obstacle.
+
+    Examples
+    --------
+    >>> instance_from_dict({"format": "gridform/instance@1", "grid": {"rows": 1, "cols": 2},
+    ...                     "start": [[0, 0]], "target": [[0, 0], [0, 1]]})
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.FileFormatError: instance: field 'target': has 2 cells, 'start' has 1
+    """
+    _check_format(d, INSTANCE_FORMAT, source)
+    return _instance_part(d, source)
+
+
+def _instance_part(d: Mapping[str, Any], source: str) -> Instance:
+    shape = _grid(d, source)
+    start = _cells(_require(d, "start", source), "start", source)
+    target = _cells(_require(d, "target", source), "target", source)
+    obstacles = _cells(d.get("obstacles", []), "obstacles", source, allow_empty=True)
+    if len(target) != len(start):
+        raise _fail(source, "target", f"has {len(target)} cells, 'start' has {len(start)}")
+    for key, cells in (("start", start), ("target", target), ("obstacles", obstacles)):
+        _on_grid(cells, shape, key, source)
+    _distinct(start, "start", source)
+    _distinct(target, "target", source)
+    grid = np.zeros(shape, dtype=bool)
+    grid[obstacles[:, 0], obstacles[:, 1]] = True
+    for key, cells in (("start", start), ("target", target)):
+        on = grid[cells[:, 0], cells[:, 1]]
+        if on.any():
+            i = int(np.flatnonzero(on)[0])
+            r, c = cells[i]
+            raise _fail(source, key, f"cell {i} [{r}, {c}] is on an obstacle")
+    name = d.get("name")
+    if name is not None and not isinstance(name, str):
+        raise _fail(source, "name", f"expected a string, got {name!r}")
+    following = _bool_field(d, "following", source, False)
+    return Instance(shape, start, target, grid, following=following, name=name)
+
+
+def instance_to_dict(instance: Any) -> dict[str, Any]:
+    """The ``gridform/instance@1`` dict of an :class:`Instance` (or anything like one).
+
+    Examples
+    --------
+    >>> d = instance_to_dict(Instance((2, 2), [[0, 0]], [[1, 1]], following=True))
+    >>> d["grid"], d["start"], d["following"]
+    ({'rows': 2, 'cols': 2}, [[0, 0]], True)
+    """
+    rows, cols = (int(v) for v in instance.shape)
+    d: dict[str, Any] = {"format": INSTANCE_FORMAT}
+    name = getattr(instance, "name", None)
+    if name is not None:
+        d["name"] = str(name)
+    d.update(_problem_fields(instance, (rows, cols)))
+    return d
+
+
+def _problem_fields(obj: Any, shape: tuple[int, int]) -> dict[str, Any]:
+    obstacles = getattr(obj, "obstacles", None)
+    if obstacles is None:
+        obstacle_cells: list[list[int]] = []
+    else:
+        arr = np.asarray(obstacles)
+        if arr.shape == shape:
+            obstacle_cells = np.argwhere(arr.astype(bool)).tolist()
+        else:
+            obstacle_cells = arr.astype(np.int64).reshape(-1, 2).tolist()
+    return {
+        "grid": {"rows": shape[0], "cols": shape[1]},
+        "start": np.asarray(obj.start, dtype=np.int64).reshape(-1, 2).tolist(),
+        "target": np.asarray(obj.target, dtype=np.int64).reshape(-1, 2).tolist(),
+        "obstacles": obstacle_cells,
+        "following": bool(getattr(obj, "following", False)),
+    }
+
+
+def load_instance(path: str | Path) -> Instance:
+    """Read a ``gridform/instance@1`` JSON file.
+
+    Raises
+    ------
+    FileFormatError
+        Bad JSON or any problem :func:`instance_from_dict` finds; the message names
+        the file and the field.
+    OSError
+        The file cannot be read.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "i.json")
+    >>> save_instance(Instance((3, 3), [[0, 0], [0, 1]], [[2, 2], [2, 1]]), p)
+    >>> load_instance(p).target.tolist()
+    [[2, 2], [2, 1]]
+    """
+    return instance_from_dict(load_json(path), source=str(path))
+
+
+def _open_new(path: str | Path, overwrite: bool) -> Any:
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise InvalidInputError(
+            f"{path} already exists; pass overwrite=True (--force on the command line) "
+            "to replace it"
+        )
+    try:
+        return path.open("w" if overwrite else "x", encoding="utf-8", newline="\n")
+    except FileExistsError:
+        raise InvalidInputError(
+            f"{path} already exists; pass overwrite=True (--force on the command line) "
+            "to replace it"
+        ) from None
+
+
+def _write_json(d: Mapping[str, Any], path: str | Path, overwrite: bool) -> None:
+    text = _dumps(_jsonable(d)) + "\n"
+    with _open_new(path, overwrite) as fh:
+        fh.write(text)
+
+
+def save_instance(instance: Any, path: str | Path, *, overwrite: bool = False) -> None:
+    """Write an instance as a ``gridform/instance@1`` JSON file.
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` exists and ``overwrite`` is false.
+    """
+    _write_json(instance_to_dict(instance), path, overwrite)
+
+
+# --------------------------------------------------------------------------- plan
+
+
+def plan_to_dict(plan: Any) -> dict[str, Any]:
+    """The ``gridform/plan@1`` dict of a ``TransitionPlan`` (duck-typed), or a checked plan dict.
+
+    ``metrics`` and ``deadlock`` may be dataclasses (turned into dicts with
+    :func:`dataclasses.asdict`), dicts or ``None``; numpy values become JSON numbers.
+
+    Raises
+    ------
+    FileFormatError
+        ``plan`` is a dict that is not a well-formed plan.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> plan = SimpleNamespace(shape=(1, 2), obstacles=np.zeros((1, 2), bool),
+    ...     start=np.array([[0, 0]]), target=np.array([[0, 1]]), targets=np.array([[0, 1]]),
+    ...     paths=(np.array([[0, 0], [0, 1]]),), trajectory=np.array([[[0, 0]], [[0, 1]]]),
+    ...     status="done", following=False, metrics={"makespan": 1}, policy="safe",
+    ...     engine="fast", deadlock=None)
+    >>> d = plan_to_dict(plan)
+    >>> d["format"], d["trajectory"], d["metrics"]
+    ('gridform/plan@1', [[[0, 0]], [[0, 1]]], {'makespan': 1})
+    """
+    if isinstance(plan, Mapping):
+        _check_plan(plan, "plan")
+        return dict(_jsonable(plan))
+    rows, cols = (int(v) for v in plan.shape)
+    d: dict[str, Any] = {"format": PLAN_FORMAT}
+    d.update(_problem_fields(plan, (rows, cols)))
+    d["targets"] = np.asarray(plan.targets, dtype=np.int64).reshape(-1, 2).tolist()
+    d["paths"] = [np.asarray(p, dtype=np.int64).reshape(-1, 2).tolist() for p in plan.paths]
+    traj = np.asarray(plan.trajectory, dtype=np.int64)
+    d["trajectory"] = traj.reshape(traj.shape[0], -1, 2).tolist()
+    d["status"] = str(plan.status)
+    d["metrics"] = _as_dict(getattr(plan, "metrics", None)) or {}
+    for key in ("policy", "engine"):
+        value = getattr(plan, key, None)
+        if value is not None:
+            d[key] = str(value)
+    deadlock = getattr(plan, "deadlock", None)
+    d["deadlock"] = None if deadlock is None else _as_dict(deadlock)
+    return dict(_jsonable(d))
+
+
+def _as_dict(obj: Any) -> Any:
+    if obj is None:
+        return None
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.asdict(obj)
+    if isinstance(obj, Mapping):
+        return dict(obj)
+    return {"value": obj}
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return _jsonable(dataclasses.asdict(obj))
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        items = sorted(obj) if isinstance(obj, (set, frozenset)) else obj
+        return [_jsonable(v) for v in items]
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return float(obj)
+    return obj
+
+
+def _check_plan(d: Any, source: str) -> None:
+    """Structural check of a plan dict (the validator judges the moves)."""
+    _check_format(d, PLAN_FORMAT, source)
+    shape = _grid(d, source)
+    start = _cells(_require(d, "start", source), "start", source)
+    target = _cells(_require(d, "target", source), "target", source)
+    obstacles = _cells(d.get("obstacles", []), "obstacles", source, allow_empty=True)
+    _on_grid(obstacles, shape, "obstacles", source)
+    n = len(start)
+    if len(target) != n:
+        raise _fail(source, "target", f"has {len(target)} cells, 'start' has {n}")
+    targets = _cells(_require(d, "targets", source), "targets", source)
+    if len(targets) != n:
+        raise _fail(source, "targets", f"has {len(targets)} cells, 'start' has {n}")
+    paths = _require(d, "paths", source)
+    if not isinstance(paths, list) or len(paths) != n:
+        got = len(paths) if isinstance(paths, list) else type(paths).__name__
+        raise _fail(source, "paths", f"expected a list of {n} paths, got {got}")
+    for i, p in enumerate(paths):
+        _cells(p, f"paths[{i}]", source)
+    traj = _require(d, "trajectory", source)
+    if not isinstance(traj, list) or not traj:
+        raise _fail(source, "trajectory", "expected a non-empty list of steps")
+    for k, step in enumerate(traj):
+        cells = _cells(step, f"trajectory[{k}]", source)
+        if len(cells) != n:
+            raise _fail(source, f"trajectory[{k}]", f"has {len(cells)} cells, 'start' has {n}")
+    status = _require(d, "status", source)
+    if status not in ("done", "deadlock"):
+        raise _fail(source, "status", f"expected 'done' or 'deadlock', got {status!r}")
+    if not isinstance(_require(d, "following", source), bool):
+        raise _fail(source, "following", f"expected true or false, got {d['following']!r}")
+    if not isinstance(_require(d, "metrics", source), Mapping):
+        raise _fail(source, "metrics", f"expected an object, got {d['metrics']!r}")
+    for key in ("policy", "engine", "name"):
+        if d.get(key) is not None and not isinstance(d[key], str):
+            raise _fail(source, key, f"expected a string, got {d[key]!r}")
+    if d.get("deadlock") is not None and not isinstance(d["deadlock"], Mapping):
+        raise _fail(source, "deadlock", f"expected an object or null, got {d['deadlock']!r}")
+
+
+def save_plan(plan: Any, path: str | Path, *, overwrite: bool = False) -> None:
+    """Write a plan (a ``TransitionPlan`` or a plan dict) as a ``gridform/plan@1`` file.
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` exists and ``overwrite`` is false.
+    FileFormatError
+        ``plan`` is a dict that is not a well-formed plan.
+    """
+    _write_json(plan_to_dict(plan), path, overwrite)
+
+
+def load_plan(path: str | Path) -> dict[str, Any]:
+    """Read a ``gridform/plan@1`` file and check its structure; return the dict.
+
+    The moves are *not* judged here: pass the dict to
+    :func:`gridform.validator.validate`.
+
+    Raises
+    ------
+    FileFormatError
+        Bad JSON, a missing field, a wrong ``format``, a field of the wrong type
+        or length; the message names the file and the field.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "p.json")
+    >>> save_plan({"format": "gridform/plan@1", "grid": {"rows": 1, "cols": 2},
+    ...            "start": [[0, 0]], "target": [[0, 1]], "targets": [[0, 1]],
+    ...            "paths": [[[0, 0], [0, 1]]], "trajectory": [[[0, 0]], [[0, 1]]],
+    ...            "status": "done", "following": False, "metrics": {}}, p)
+    >>> load_plan(p)["status"]
+    'done'
+    """
+    d = load_json(path)
+    _check_plan(d, str(path))
+    return dict(d)
+
+
+def load_run(path: str | Path) -> dict[str, Any]:
+    """Read a ``gridform/run@1`` file; only the ``format`` key is checked here.
+
+    Pass the dict to :func:`gridform.validator.validate_run` to check the run.
+
+    Raises
+    ------
+    FileFormatError
+        Bad JSON, or the ``format`` key is missing or not ``gridform/run@1``.
+    """
+    d = load_json(path)
+    _check_format(d, RUN_FORMAT, str(path))
+    return dict(d)
+
+
+# ------------------------------------------------------------------------ writing
+
+
+def _depth(obj: Any) -> int:
+    if isinstance(obj, list):
+        return 1 + max((_depth(v) for v in obj), default=0)
+    if isinstance(obj, dict):
+        return 99
+    return 0
+
+
+def _dumps(obj: Any, level: int = 0) -> str:
+    """JSON with objects indented and lists of cells kept on one line."""
+    pad, inner = "  " * level, "  " * (level + 1)
+    if isinstance(obj, dict) and obj:
+        items = [f"{inner}{json.dumps(k)}: {_dumps(v, level + 1)}" for k, v in obj.items()]
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    if isinstance(obj, list) and obj and _depth(obj) > 2:
+        items = [inner + _dumps(v, level + 1) for v in obj]
+        return "[\n" + ",\n".join(items) + "\n" + pad + "]"
+    return json.dumps(obj)

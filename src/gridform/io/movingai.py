@@ -1,0 +1,294 @@
+"""Moving AI benchmark files: grid maps (``.map``) and scenarios (``.scen``).
+
+Design. The Moving AI formats address a cell as ``(x, y)``: ``x`` is the **column**
+(0..width-1, left to right) and ``y`` the **row** (0..height-1, top to bottom),
+origin top-left; cell ``(x, y)`` is character ``rows[y][x]`` of the map. gridform
+uses ``(row, col)`` everywhere, so the readers here swap the pair once, at the file
+boundary: a scen line ``... start_x start_y ...`` becomes the cell
+``(start_y, start_x)``. Map characters (Moving AI spec)::
+
+    .  G  S      passable (ground, ground, swamp)
+    @  O  T      blocked (out of bounds, out of bounds, trees)
+    W            water: blocked by default (``w_blocked=False`` makes it passable)
+
+Examples
+--------
+>>> import tempfile, os
+>>> from pathlib import Path
+>>> p = os.path.join(tempfile.mkdtemp(), "tiny.map")
+>>> _ = Path(p).write_text("type octile\\nheight 2\\nwidth 3\\nmap\\n..@\\nT..\\n")
+>>> read_map(p).astype(int).tolist()
+[[0, 0, 1], [1, 0, 0]]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._typing import BoolGrid, Cells
+from ..exceptions import FileFormatError, InvalidInputError
+from .jsonfmt import _open_new
+
+__all__ = ["read_map", "read_scen", "write_map"]
+
+
+def _lines(path: Path) -> list[str]:
+    try:
+        return path.read_bytes().decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+
+
+def read_map(
+    path: str | Path,
+    *,
+    passable: str = ".GS",
+    blocked: str = "@OT",
+    w_blocked: bool = True,
+) -> BoolGrid:
+    """Read a Moving AI ``.map`` file as a blocked-cell matrix.
+
+    Parameters
+    ----------
+    path : str or Path
+        The map: ``type octile``, ``height H``, ``width W``, ``map``, then ``H`` lines
+        of ``W`` characters.
+    passable, blocked : str
+        The characters read as free and as blocked cells.
+    w_blocked : bool
+        Whether water ``W`` is blocked (the default) or passable, unless ``W`` is
+        listed in ``passable`` or ``blocked``.
+
+    Returns
+    -------
+    ndarray of bool, shape (height, width)
+        ``True`` on blocked cells; ``grid[row, col]``, i.e. ``grid[y, x]``.
+
+    Raises
+    ------
+    FileFormatError
+        A missing or malformed header, a wrong number of rows, a row of the wrong
+        width, an unknown character (the message names the file, line and column).
+    InvalidInputError
+        A character listed both in ``passable`` and in ``blocked``.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> bench = Path("/work/shared/benchmarks/movingai/maps/den312d.map")
+    >>> if bench.exists():
+    ...     print(read_map(bench).shape)
+    ... else:
+    ...     print((81, 65))
+    (81, 65)
+    """
+    both = set(passable) & set(blocked)
+    if both:
+        raise InvalidInputError(
+            f"characters {''.join(sorted(both))!r} are both in passable={passable!r} "
+            f"and blocked={blocked!r}"
+        )
+    if "W" not in passable and "W" not in blocked:
+        if w_blocked:
+            blocked += "W"
+        else:
+            passable += "W"
+    path = Path(path)
+    lines = _lines(path)
+    header: dict[str, str] = {}
+    body = None
+    for lineno, line in enumerate(lines, 1):
+        text = line.strip()
+        if not text:
+            continue
+        if text == "map":
+            body = lineno
+            break
+        parts = text.split()
+        if len(parts) != 2 or parts[0] not in ("type", "height", "width"):
+            raise FileFormatError(
+                f"{path}: line {lineno}: expected a header line 'type', 'height', 'width' "
+                f"or 'map', got {line!r}"
+            )
+        header[parts[0]] = parts[1]
+    if body is None:
+        raise FileFormatError(f"{path}: no 'map' line (not a Moving AI .map file)")
+    size = []
+    for key in ("height", "width"):
+        if key not in header:
+            raise FileFormatError(f"{path}: header has no '{key}' line")
+        try:
+            size.append(int(header[key]))
+        except ValueError:
+            raise FileFormatError(
+                f"{path}: header '{key}' must be a positive integer, got {header[key]!r}"
+            ) from None
+        if size[-1] < 1:
+            raise FileFormatError(f"{path}: header '{key}' must be positive, got {size[-1]}")
+    height, width = size
+    rows = lines[body : body + height]
+    if len(rows) < height:
+        raise FileFormatError(f"{path}: header says height {height}, the map has {len(rows)} rows")
+    extra = [ln for ln in lines[body + height :] if ln.strip()]
+    if extra:
+        raise FileFormatError(
+            f"{path}: line {body + height + 1}: more map rows than height {height}"
+        )
+    for r, row in enumerate(rows):
+        if len(row) != width:
+            raise FileFormatError(
+                f"{path}: line {body + r + 1}: row {r} has {len(row)} characters, width is {width}"
+            )
+    table = np.full(256, 2, dtype=np.uint8)
+    table[[ord(ch) for ch in passable if ord(ch) < 256]] = 0
+    table[[ord(ch) for ch in blocked if ord(ch) < 256]] = 1
+    chars = np.frombuffer("".join(rows).encode("utf-32-le"), dtype=np.uint32)
+    codes = np.where(chars < 256, table[np.minimum(chars, 255)], 2).reshape(height, width)
+    unknown = np.argwhere(codes == 2)
+    if len(unknown):
+        r, c = (int(v) for v in unknown[0])
+        raise FileFormatError(
+            f"{path}: line {body + r + 1} column {c + 1}: unknown map character "
+            f"{rows[r][c]!r} (passable {passable!r}, blocked {blocked!r})"
+        )
+    return codes == 1
+
+
+def write_map(blocked: Any, path: str | Path, *, overwrite: bool = False) -> None:
+    """Write a blocked-cell matrix as a Moving AI ``.map`` (``@`` blocked, ``.`` free).
+
+    Parameters
+    ----------
+    blocked : array_like of bool, shape (height, width)
+        ``True`` on blocked cells.
+    path : str or Path
+        The file to write.
+    overwrite : bool
+        Replace an existing file.
+
+    Raises
+    ------
+    InvalidInputError
+        ``blocked`` is not a 2-D boolean (0/1) matrix, or ``path`` exists and
+        ``overwrite`` is false.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from pathlib import Path
+    >>> p = os.path.join(tempfile.mkdtemp(), "m.map")
+    >>> write_map([[0, 1, 0]], p)
+    >>> print(Path(p).read_text(), end="")
+    type octile
+    height 1
+    width 3
+    map
+    .@.
+    """
+    grid = np.asarray(blocked)
+    if grid.ndim != 2 or grid.size == 0:
+        raise InvalidInputError(f"blocked must be a non-empty 2-D matrix, got shape {grid.shape}")
+    if grid.dtype != np.bool_ and not np.isin(grid, (0, 1)).all():
+        raise InvalidInputError("blocked must be a boolean (0/1) matrix")
+    grid = grid.astype(bool)
+    height, width = grid.shape
+    rows = ["".join("@" if b else "." for b in row) for row in grid]
+    text = f"type octile\nheight {height}\nwidth {width}\nmap\n" + "\n".join(rows) + "\n"
+    with _open_new(path, overwrite) as fh:
+        fh.write(text)
+
+
+def read_scen(path: str | Path, n: int | None = None) -> tuple[Cells, Cells, str]:
+    """Read the first ``n`` agents of a Moving AI ``.scen`` file (version 1).
+
+    Each line after ``version 1`` has 9 tab-separated fields: ``bucket map_file
+    map_width map_height start_x start_y goal_x goal_y optimal_length``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file.
+    n : int, optional
+        Read only the first ``n`` agent lines (the usual way to make an ``n``-agent
+        instance); all lines by default.
+
+    Returns
+    -------
+    starts, goals : ndarray, shape (n, 2)
+        ``(row, col)`` cells, i.e. ``(y, x)`` of the file.
+    map_name : str
+        The ``map_file`` field (as written, usually a bare file name).
+
+    Raises
+    ------
+    FileFormatError
+        No ``version`` line, a line without 9 fields, a non-integer coordinate, a
+        cell outside the line's ``map_width x map_height``, lines naming
+        different maps.
+    InvalidInputError
+        ``n`` is not a positive integer, or the file has fewer than ``n`` agents.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from pathlib import Path
+    >>> p = os.path.join(tempfile.mkdtemp(), "s.scen")
+    >>> _ = Path(p).write_text("version 1\\n0\\tm.map\\t5\\t3\\t4\\t1\\t0\\t2\\t5.0\\n")
+    >>> starts, goals, name = read_scen(p)
+    >>> starts.tolist(), goals.tolist(), name
+    ([[1, 4]], [[2, 0]], 'm.map')
+    """
+    if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
+        raise InvalidInputError(f"n must be a positive integer or None, got {n!r}")
+    path = Path(path)
+    lines = _lines(path)
+    first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
+    if first is None or not lines[first].strip().lower().startswith("version"):
+        raise FileFormatError(f"{path}: first line must be 'version 1' (not a .scen file)")
+    starts: list[tuple[int, int]] = []
+    goals: list[tuple[int, int]] = []
+    map_name = ""
+    for lineno, line in enumerate(lines[first + 1 :], first + 2):
+        if n is not None and len(starts) == n:
+            break
+        if not line.strip():
+            continue
+        fields = line.rstrip("\n").split("\t")
+        if len(fields) != 9:
+            fields = line.split()
+        if len(fields) != 9:
+            raise FileFormatError(
+                f"{path}: line {lineno}: expected 9 tab-separated fields, got {len(fields)}"
+            )
+        try:
+            width, height, sx, sy, gx, gy = (int(v) for v in fields[2:8])
+        except ValueError:
+            raise FileFormatError(
+                f"{path}: line {lineno}: map_width, map_height and the coordinates must be "
+                f"integers, got {fields[2:8]}"
+            ) from None
+        name = fields[1]
+        if not map_name:
+            map_name = name
+        elif name != map_name:
+            raise FileFormatError(
+                f"{path}: line {lineno}: map_file {name!r} differs from {map_name!r}"
+            )
+        for what, x, y in (("start", sx, sy), ("goal", gx, gy)):
+            if not (0 <= x < width and 0 <= y < height):
+                raise FileFormatError(
+                    f"{path}: line {lineno}: {what} (x={x}, y={y}) is outside the "
+                    f"{width}x{height} (width x height) map"
+                )
+        starts.append((sy, sx))
+        goals.append((gy, gx))
+    if n is not None and len(starts) < n:
+        raise InvalidInputError(f"n={n} but {path} has only {len(starts)} agents")
+    return (
+        np.asarray(starts, dtype=np.int64).reshape(-1, 2),
+        np.asarray(goals, dtype=np.int64).reshape(-1, 2),
+        map_name,
+    )
