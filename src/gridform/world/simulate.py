@@ -1,0 +1,755 @@
+"""The simulation loop: a formation navigating a world with moving obstacles.
+
+Design. The world is fixed; the formation grid G (``R x C``, default the paper's
+``(2N+1) x (2N+1)``) rides on the group centre. Grid cell ``(i, j)`` is world
+cell ``centre - g + (i, j)`` with ``g = ((R-1)//2, (C-1)//2)`` the grid's centre
+cell. The centre follows a route (:func:`~gridform.world.plan_route`), at most one
+cell per obstacle step ``l``. Each obstacle step is
+
+1. **agent moves** (centre fixed, time ``l``): the
+   :class:`~gridform.controller.FormationController` plans the evasion formation
+   and the transition to it, at most ``moves_per_step`` agent moves, each agent
+   one 4-neighbour move or a stay per move time, the paper's no-following rule.
+   During these frames the moving obstacles stay at their step-``l`` cells.
+2. **the group shift** (``l -> l+1``): the centre and every agent move by the
+   same offset ``d`` (one of the 8 neighbours, or ``(0, 0)`` when the group
+   holds), while every moving obstacle moves to its step-``l+1`` cells. A frame
+   is recorded even for ``d = (0, 0)``, so frames and obstacle steps line up.
+
+The controller sees two obstacle matrices in the grid frame (cells outside the
+world count as blocked):
+
+* ``O(l)``: static and moving obstacles at time ``l``, grid at the current
+  centre ``c``;
+* ``O(l+1)``: static and moving obstacles at time ``l+1`` with the grid at the
+  *next* centre ``c + d`` -- the agents' grid cells do not change in the shift,
+  so a final formation free of this matrix is exactly a formation whose cells are
+  free after the shift (static walls thus "sweep through" the grid, as in the
+  paper). Two kinds of cells are added so that every shift is legal: the cells a
+  moving obstacle takes at ``l+1`` *before* the shift (an agent there would be
+  swept: the obstacle enters its cell while it leaves), and, for a diagonal
+  ``d``, the cells whose shift would cut a blocked corner.
+
+Holding. If the transition for the next centre needs more than
+``moves_per_step`` moves, or cannot be planned, the centre waits (a *hold*):
+the first ``moves_per_step`` moves of that transition are made (so the group
+makes progress on it and can shift at a later step) if they end on cells that
+are safe at ``l+1``; otherwise the controller plans for the current centre. If
+even that transition needs more than the budget and a moving obstacle makes its
+truncation unsafe, the whole transition is executed anyway -- a *forced move*,
+recorded as a budget violation. Every event is counted in the metrics. After
+the centre has reached the goal the group keeps stepping (``d = (0, 0)``) for up
+to ``settle_steps`` steps until the full desired formation is restored.
+
+Statuses: ``"goal"`` (centre at the goal), ``"stuck"`` (``max_holds``
+consecutive holds, or no safe plan at all), ``"max_steps"``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .._typing import BoolGrid, Cells, Trajectory
+from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
+from ..grid import as_cells, default_grid_shape
+from .maps import load_world
+from .moving import MovingObstacle, moving_cells
+from .navigation import plan_route
+
+__all__ = ["RUN_FORMAT", "Frame", "Run", "save_run", "simulate"]
+
+RUN_FORMAT = "gridform/run@1"
+
+#: a planner maps (positions, O(l), O(l+1)) in grid cells to a trajectory (T+1, N, 2)
+Planner = Callable[[Cells, BoolGrid, BoolGrid], Trajectory]
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One agent-move time of a run (world coordinates).
+
+    Attributes
+    ----------
+    t : int
+        Frame time, ``0, 1, 2, ...``.
+    step : int
+        Obstacle step ``l`` the frame belongs to.
+    center : (int, int)
+        World cell of the grid centre.
+    agents : Cells
+        ``(N, 2)`` world cells, same agent order in every frame.
+    moving_obstacles : Cells
+        ``(K, 2)`` world cells held by moving obstacles at this time.
+    """
+
+    t: int
+    step: int
+    center: tuple[int, int]
+    agents: Cells
+    moving_obstacles: Cells
+
+    def to_dict(self) -> dict[str, Any]:
+        """The frame as in the run file."""
+        return {
+            "t": self.t,
+            "step": self.step,
+            "center": list(self.center),
+            "agents": self.agents.tolist(),
+            "moving_obstacles": self.moving_obstacles.tolist(),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """The result of :func:`simulate`; ``to_dict()`` is the ``gridform/run@1`` file.
+
+    Attributes
+    ----------
+    world : BoolGrid
+        Static obstacles, ``True`` = blocked.
+    desired : Cells
+        Desired formation as ``(drow, dcol)`` offsets from the grid centre.
+    grid_shape : (int, int)
+    start, goal : (int, int)
+        World cells of the centre.
+    route : Cells
+        The planned centre route, ``(K+1, 2)``.
+    moves_per_step : int
+        Agent moves allowed per obstacle step.
+    frames : tuple of Frame
+    status : {'goal', 'stuck', 'max_steps'}
+    metrics : dict
+        Totals and ``metrics["per_step"]`` (see :func:`simulate`).
+    moving_obstacles : tuple of MovingObstacle
+    name : str
+    policy : str
+    """
+
+    world: BoolGrid
+    desired: Cells
+    grid_shape: tuple[int, int]
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    route: Cells
+    moves_per_step: int
+    frames: tuple[Frame, ...]
+    status: str
+    metrics: dict[str, Any]
+    moving_obstacles: tuple[MovingObstacle, ...] = ()
+    name: str = "run"
+    policy: str = "safe"
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """World cells of the agents at every frame, ``(F, N, 2)``."""
+        return np.stack([f.agents for f in self.frames])
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``gridform/run@1`` dict (JSON-ready)."""
+        return {
+            "format": RUN_FORMAT,
+            "name": self.name,
+            "world": {
+                "rows": int(self.world.shape[0]),
+                "cols": int(self.world.shape[1]),
+                "blocked": np.argwhere(self.world).tolist(),
+            },
+            "grid": list(self.grid_shape),
+            "moves_per_step": self.moves_per_step,
+            "policy": self.policy,
+            "following": False,
+            "desired": self.desired.tolist(),
+            "start": list(self.start),
+            "goal": list(self.goal),
+            "route": self.route.tolist(),
+            "moving_obstacle_specs": [ob.to_dict() for ob in self.moving_obstacles],
+            "frames": [f.to_dict() for f in self.frames],
+            "status": self.status,
+            "metrics": self.metrics,
+        }
+
+
+def save_run(run: Run, path: str | Path) -> Path:
+    """Write ``run.to_dict()`` as JSON to ``path`` (overwrites); return the path.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> r = simulate(np.zeros((3, 5), dtype=bool), [[1, 1]], (1, 1), (1, 3), grid_shape=(3, 3))
+    >>> p = save_run(r, os.path.join(tempfile.mkdtemp(), "run.json"))
+    >>> json.loads(p.read_text())["status"]
+    'goal'
+    """
+    p = Path(path)
+    p.write_text(json.dumps(run.to_dict(), separators=(",", ":")) + "\n", encoding="utf-8")
+    return p
+
+
+# ----------------------------------------------------------------------------- planner
+
+
+def _controller_planner(
+    desired: Cells, grid_shape: tuple[int, int], policy: str, epsilon: float
+) -> Planner:
+    """Plans one step with a :class:`~gridform.controller.FormationController`."""
+    try:
+        from ..controller import FormationController
+    except ImportError:
+        return _sequential_planner(desired, epsilon)
+
+    base = FormationController(desired, moves_per_step=None, policy=policy, epsilon=epsilon)
+
+    def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
+        ctrl = copy.deepcopy(base)
+        _set_positions(ctrl, positions)
+        result = ctrl.step(O_now, O_next)
+        if getattr(result, "status", "done") != "done":
+            raise _PlanFailed(f"transition status {result.status!r}")
+        return np.asarray(result.trajectory, dtype=np.int64)
+
+    return plan
+
+
+def _sequential_planner(desired: Cells, epsilon: float) -> Planner:
+    """Fallback without the controller: evasion formation, then one agent at a time.
+
+    Targets come from :func:`gridform.evasion.evasion_formation`; agents are assigned
+    by BFS distance and moved one after the other along BFS paths around the
+    others, so every move enters a free cell. Slow (makespan = sum of path
+    lengths) but simple; used only when :mod:`gridform.controller` is missing.
+    """
+    from collections import deque
+
+    from ..evasion import evasion_formation
+
+    def bfs(free: BoolGrid, a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
+        prev = {a: a}
+        queue = deque([a])
+        while queue:
+            cur = queue.popleft()
+            if cur == b:
+                out = [b]
+                while out[-1] != a:
+                    out.append(prev[out[-1]])
+                return out[::-1]
+            for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                nxt = (cur[0] + dr, cur[1] + dc)
+                if (
+                    0 <= nxt[0] < free.shape[0]
+                    and 0 <= nxt[1] < free.shape[1]
+                    and free[nxt]
+                    and nxt not in prev
+                ):
+                    prev[nxt] = cur
+                    queue.append(nxt)
+        return []
+
+    def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
+        shape = O_now.shape
+        F = np.zeros(shape, dtype=bool)
+        F[desired[:, 0], desired[:, 1]] = True
+        target = np.argwhere(evasion_formation(F, O_now, O_next, epsilon=epsilon))
+        cost = np.abs(positions[:, None, :] - target[None, :, :]).sum(axis=2)
+        _, col = linear_sum_assignment(cost)
+        goal = [tuple(int(v) for v in target[c]) for c in col]
+        cur = [tuple(int(v) for v in p) for p in positions]
+        frames = [np.array(cur)]
+        todo = [i for i in range(len(cur)) if cur[i] != goal[i]]
+        while todo:
+            for i in todo:
+                free = ~O_now.copy()
+                for j, p in enumerate(cur):
+                    if j != i:
+                        free[p] = False
+                route = bfs(free, cur[i], goal[i])
+                if route:
+                    for cell in route[1:]:
+                        cur[i] = cell
+                        frames.append(np.array(cur))
+                    todo.remove(i)
+                    break
+            else:
+                raise _PlanFailed("no agent can reach its evasion cell")
+        return np.stack(frames).astype(np.int64)
+
+    return plan
+
+
+def _set_positions(ctrl: Any, positions: Cells) -> None:
+    try:
+        ctrl.positions = positions.copy()
+    except AttributeError:
+        ctrl._positions = positions.copy()
+
+
+class _PlanFailed(Exception):
+    pass
+
+
+def _check_trajectory(traj: Any, start: Cells, O_now: BoolGrid) -> str | None:
+    """Why ``traj`` is not a valid agent-move sequence (``None`` when it is)."""
+    traj = np.asarray(traj)
+    n = len(start)
+    if traj.ndim != 3 or traj.shape[1:] != (n, 2) or len(traj) == 0:
+        return f"trajectory has shape {traj.shape}"
+    if not (traj[0] == start).all():
+        return "trajectory does not start at the agents' cells"
+    rows, cols = O_now.shape
+    if (traj < 0).any() or (traj[..., 0] >= rows).any() or (traj[..., 1] >= cols).any():
+        return "trajectory leaves the grid"
+    if O_now[traj[..., 0], traj[..., 1]].any():
+        return "trajectory enters O(l)"
+    codes = traj[..., 0] * cols + traj[..., 1]
+    for k in range(len(traj)):
+        if len(np.unique(codes[k])) != n:
+            return f"two agents share a cell at move {k}"
+        if k:
+            step = np.abs(traj[k] - traj[k - 1]).sum(axis=1)
+            if (step > 1).any():
+                return f"an agent jumps at move {k}"
+            moved = step == 1
+            if np.isin(codes[k][moved], codes[k - 1]).any():
+                return f"an agent enters an occupied cell at move {k}"
+    return None
+
+
+# ----------------------------------------------------------------------------- world
+
+
+class _WorldView:
+    """Static + moving obstacles, padded so any grid position can be sliced."""
+
+    def __init__(
+        self, world: BoolGrid, obstacles: Sequence[MovingObstacle], grid_shape: tuple[int, int]
+    ):
+        self.world = world
+        self.obstacles = tuple(obstacles)
+        self.R, self.C = grid_shape
+        self.g = ((self.R - 1) // 2, (self.C - 1) // 2)
+        self.pad = max(self.R, self.C) + 2
+        self.static = np.pad(world, self.pad, constant_values=True)
+        self._cache: dict[int, tuple[Cells, np.ndarray, np.ndarray]] = {}
+
+    def at(self, step: int) -> tuple[Cells, np.ndarray, np.ndarray]:
+        """Moving cells (world), padded moving mask, padded blocked mask at ``step``."""
+        if step not in self._cache:
+            if len(self._cache) > 4:
+                self._cache.pop(min(self._cache))
+            cells = moving_cells(self.obstacles, step, self.world.shape)
+            moving = np.zeros_like(self.static)
+            if len(cells):
+                moving[cells[:, 0] + self.pad, cells[:, 1] + self.pad] = True
+            self._cache[step] = (cells, moving, self.static | moving)
+        return self._cache[step]
+
+    def project(self, padded: np.ndarray, center: Sequence[int]) -> BoolGrid:
+        r0 = int(center[0]) - self.g[0] + self.pad
+        c0 = int(center[1]) - self.g[1] + self.pad
+        return padded[r0 : r0 + self.R, c0 : c0 + self.C].copy()
+
+    def o_now(self, step: int, center: Sequence[int]) -> BoolGrid:
+        return self.project(self.at(step)[2], center)
+
+    def o_next(self, step: int, center: Sequence[int], d: Sequence[int]) -> BoolGrid:
+        """O(l+1) for the shift ``d``: after-shift cells, swept cells, cut corners."""
+        _, moving1, blocked1 = self.at(step + 1)
+        c1 = (center[0] + d[0], center[1] + d[1])
+        out = self.project(blocked1, c1) | self.project(moving1, center)
+        if d[0] and d[1]:
+            out |= self.project(blocked1, (center[0] + d[0], center[1]))
+            out |= self.project(blocked1, (center[0], center[1] + d[1]))
+        return out
+
+    def to_world(self, grid_cells: Cells, center: Sequence[int]) -> Cells:
+        off = np.array([center[0] - self.g[0], center[1] - self.g[1]], dtype=np.int64)
+        return grid_cells + off
+
+
+def _deviation(positions: Cells, desired: Cells) -> tuple[int, int]:
+    """(agents not on a desired cell, min-sum L1 distance to the desired set)."""
+    pos = {tuple(p) for p in positions.tolist()}
+    off = len(desired) - len(pos & {tuple(p) for p in desired.tolist()})
+    cost = np.abs(positions[:, None, :] - desired[None, :, :]).sum(axis=2)
+    r, c = linear_sum_assignment(cost)
+    return off, int(cost[r, c].sum())
+
+
+def _min_separation(frames: Sequence[Frame]) -> float | None:
+    best = math.inf
+    for f in frames:
+        a = f.agents.astype(float)
+        if len(a) < 2:
+            return None
+        d = np.sqrt(((a[:, None, :] - a[None, :, :]) ** 2).sum(axis=2))
+        d[np.diag_indices(len(a))] = np.inf
+        best = min(best, float(d.min()))
+    return best
+
+
+# ----------------------------------------------------------------------------- loop
+
+
+def _pair(value: Any, name: str) -> tuple[int, int]:
+    arr = np.asarray(value)
+    if arr.shape != (2,) or not np.issubdtype(arr.dtype, np.integer):
+        raise InvalidInputError(f"{name} must be a (row, col) pair of integers, got {value!r}")
+    return int(arr[0]), int(arr[1])
+
+
+def _positive(value: Any, name: str, allow_none: bool = True) -> int | None:
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def simulate(
+    world: Any,
+    desired: Any,
+    start: Any,
+    goal: Any,
+    *,
+    moving_obstacles: Sequence[MovingObstacle] = (),
+    grid_shape: tuple[int, int] | None = None,
+    moves_per_step: int | None = None,
+    policy: str = "safe",
+    epsilon: float = 1.5,
+    route: Any = None,
+    clearance: float | None = None,
+    max_steps: int | None = None,
+    max_holds: int = 25,
+    settle_steps: int = 20,
+    name: str = "run",
+    on_step: Callable[[int, int], None] | None = None,
+    planner: Planner | None = None,
+) -> Run:
+    """Drive a formation from ``start`` to ``goal`` through a world.
+
+    Parameters
+    ----------
+    world : array_like or path
+        Static obstacles (anything :func:`~gridform.world.load_world` reads).
+    desired : array_like
+        Desired formation as ``(N, 2)`` cells on the formation grid (e.g.
+        :func:`gridform.grid.shape_formation`).
+    start, goal : (int, int)
+        World cells of the grid centre.
+    moving_obstacles : sequence of MovingObstacle
+    grid_shape : (int, int), optional
+        Formation grid shape; default ``(2N+1, 2N+1)``.
+    moves_per_step : int, optional
+        Agent moves per obstacle step; default ``N + 1`` (the paper's assumption).
+    policy : {'safe', 'paper'}
+        The controller's scheduling policy.
+    epsilon : float
+        Obstacle matching threshold ε of eq. (7).
+    route : array_like, optional
+        A centre route to follow instead of :func:`plan_route` (each cell an
+        8-neighbour of the one before).
+    clearance : float, optional
+        Route planning clearance; default half the formation's larger extent + 1.
+    max_steps : int, optional
+        Stop after this many obstacle steps (default ``4 * len(route) + 50``).
+    max_holds : int
+        Give up (status ``"stuck"``) after this many consecutive holds.
+    settle_steps : int
+        Steps allowed at the goal to restore the formation.
+    name : str
+        Recorded in the run.
+    on_step : callable, optional
+        Called as ``on_step(step, route_index)`` after every obstacle step.
+    planner : callable, optional
+        ``planner(positions, O_now, O_next) -> trajectory`` replacing the
+        controller (for tests and experiments).
+
+    Returns
+    -------
+    Run
+        ``run.metrics`` has ``steps`` (obstacle steps run), ``steps_to_goal``
+        (steps until the centre reached the goal, ``None`` if never),
+        ``route_length``, ``agent_moves``, ``shifts``, ``holds``, ``forced_moves``,
+        ``budget_violations``, ``min_separation``, ``max_off_desired``,
+        ``final_off_desired``, ``final_deviation``, ``max_deviation``,
+        ``planning_time`` (total seconds), ``planning_time_max`` and
+        ``per_step``: one dict per obstacle step with ``step``, ``event``
+        (``advance``/``hold``/``wait``/``forced``/``stuck``), ``off_desired``,
+        ``deviation`` (after the step's agent moves), ``moves``, ``makespan``,
+        ``holds``, ``forced``, ``budget_violation``, ``planning_time``.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad arguments; the desired formation on a blocked cell at the start.
+    NoRouteError
+        The goal cannot be reached.
+
+    Examples
+    --------
+    One agent, an empty 3x6 world, the centre moves 3 cells to the right:
+
+    >>> run = simulate(np.zeros((3, 6), dtype=bool), [[1, 1]], (1, 1), (1, 4),
+    ...                grid_shape=(3, 3))
+    >>> run.status, run.metrics["steps_to_goal"], [f.center for f in run.frames]
+    ('goal', 3, [(1, 1), (1, 2), (1, 3), (1, 4)])
+    """
+    blocked = load_world(world) if not isinstance(world, np.ndarray) else load_world(world)
+    shape = (int(blocked.shape[0]), int(blocked.shape[1]))
+    desired_arr = np.asarray(desired)
+    n_guess = len(desired_arr) if desired_arr.ndim == 2 else 1
+    gshape = default_grid_shape(n_guess) if grid_shape is None else grid_shape
+    try:
+        gshape = (int(gshape[0]), int(gshape[1]))
+    except (TypeError, ValueError, IndexError):
+        raise InvalidInputError(f"grid_shape must be (rows, cols), got {grid_shape!r}") from None
+    F = as_cells(desired, gshape, name="desired")
+    n = len(F)
+    budget = _positive(moves_per_step, "moves_per_step")
+    budget = n + 1 if budget is None else budget
+    _positive(max_holds, "max_holds", allow_none=False)
+    if isinstance(settle_steps, bool) or not isinstance(settle_steps, int) or settle_steps < 0:
+        raise InvalidInputError(f"settle_steps must be a non-negative integer, got {settle_steps!r}")
+    if policy not in ("safe", "paper"):
+        raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
+    for k, ob in enumerate(moving_obstacles):
+        if not isinstance(ob, MovingObstacle):
+            raise InvalidInputError(f"moving_obstacles[{k}] is not a MovingObstacle: {ob!r}")
+    s, g = _pair(start, "start"), _pair(goal, "goal")
+    extent = F.max(axis=0) - F.min(axis=0)
+    if clearance is None:
+        clearance = float(max(extent)) / 2.0 + 1.0
+    if route is None:
+        path = plan_route(blocked, s, g, clearance=clearance)
+    else:
+        path = _check_route(route, s, g, blocked)
+    limit = _positive(max_steps, "max_steps")
+    limit = 4 * len(path) + 50 + settle_steps if limit is None else limit
+    plan = planner or _controller_planner(F, gshape, policy, epsilon)
+
+    view = _WorldView(blocked, moving_obstacles, gshape)
+    center = s
+    positions = F.copy()
+    bad = view.o_now(0, center)[positions[:, 0], positions[:, 1]]
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        cell = tuple(int(v) for v in view.to_world(positions[k : k + 1], center)[0])
+        raise InvalidInputError(
+            f"start {s}: agent {k} of the desired formation would be on the blocked or "
+            f"occupied world cell {cell}"
+        )
+
+    frames: list[Frame] = [Frame(0, 0, center, view.to_world(positions, center), view.at(0)[0])]
+    per_step: list[dict[str, Any]] = []
+    idx = 0  # index of the centre on the route
+    steps_to_goal: int | None = 0 if len(path) == 1 else None
+    consecutive_holds = 0
+    settle = 0
+    status = "max_steps"
+    totals = {"holds": 0, "forced": 0, "budget": 0, "moves": 0, "shifts": 0}
+    fdes = F
+    off0, dev0 = _deviation(positions, fdes)
+    for step in range(limit):
+        at_goal = idx == len(path) - 1
+        if at_goal and (off0 == 0 or settle >= settle_steps):
+            status = "goal"
+            break
+        O_now = view.o_now(step, center)
+        t0 = time.perf_counter()
+        d = (0, 0) if at_goal else (
+            int(path[idx + 1][0] - center[0]),
+            int(path[idx + 1][1] - center[1]),
+        )
+        event, traj = _choose(plan, positions, O_now, view, step, center, d, budget)
+        dt = time.perf_counter() - t0
+        if event == "stuck":
+            status = "stuck"
+            per_step.append(_step_row(step, event, positions, fdes, 0, 0, dt))
+            break
+        shift = d if event == "advance" else (0, 0)
+        # agent-move frames (centre fixed, obstacles at step l)
+        cells_l = view.at(step)[0]
+        for k in range(1, len(traj)):
+            frames.append(
+                Frame(len(frames), step, center, view.to_world(traj[k], center), cells_l)
+            )
+        positions = traj[-1].copy()
+        moves = int((np.abs(np.diff(traj, axis=0)).sum(axis=2) > 0).sum())
+        makespan = len(traj) - 1
+        row = _step_row(step, event, positions, fdes, moves, makespan, dt)
+        off0, dev0 = row["off_desired"], row["deviation"]
+        per_step.append(row)
+        totals["moves"] += moves
+        totals["holds"] += row["holds"]
+        totals["forced"] += row["forced"]
+        totals["budget"] += row["budget_violation"]
+        consecutive_holds = consecutive_holds + 1 if event == "hold" else 0
+        # group shift (obstacles move l -> l+1)
+        center = (center[0] + shift[0], center[1] + shift[1])
+        if shift != (0, 0):
+            idx += 1
+            totals["shifts"] += 1
+        if at_goal:
+            settle += 1
+        if idx == len(path) - 1 and steps_to_goal is None:
+            steps_to_goal = step + 1
+        frames.append(
+            Frame(
+                len(frames),
+                step + 1,
+                center,
+                view.to_world(positions, center),
+                view.at(step + 1)[0],
+            )
+        )
+        if on_step is not None:
+            on_step(step, idx)
+        if consecutive_holds >= max_holds:
+            status = "stuck"
+            break
+    else:
+        if idx == len(path) - 1:
+            status = "goal"
+
+    times = [r["planning_time"] for r in per_step]
+    metrics: dict[str, Any] = {
+        "steps": len(per_step),
+        "steps_to_goal": steps_to_goal,
+        "route_length": len(path) - 1,
+        "frames": len(frames),
+        "agent_moves": totals["moves"],
+        "shifts": totals["shifts"],
+        "holds": totals["holds"],
+        "forced_moves": totals["forced"],
+        "budget_violations": totals["budget"],
+        "min_separation": _min_separation(frames),
+        "max_off_desired": max([r["off_desired"] for r in per_step], default=0),
+        "final_off_desired": off0,
+        "max_deviation": max([r["deviation"] for r in per_step], default=0),
+        "final_deviation": dev0,
+        "planning_time": float(sum(times)),
+        "planning_time_max": float(max(times, default=0.0)),
+        "per_step": per_step,
+    }
+    offsets = F - np.array(view.g, dtype=np.int64)
+    return Run(
+        world=blocked,
+        desired=offsets,
+        grid_shape=gshape,
+        start=s,
+        goal=g,
+        route=path,
+        moves_per_step=budget,
+        frames=tuple(frames),
+        status=status,
+        metrics=metrics,
+        moving_obstacles=tuple(moving_obstacles),
+        name=str(name),
+        policy=policy,
+    )
+
+
+def _step_row(
+    step: int,
+    event: str,
+    positions: Cells,
+    desired: Cells,
+    moves: int,
+    makespan: int,
+    dt: float,
+) -> dict[str, Any]:
+    off, dev = _deviation(positions, desired)
+    return {
+        "step": step,
+        "event": event,
+        "off_desired": off,
+        "deviation": dev,
+        "moves": moves,
+        "makespan": makespan,
+        "holds": int(event == "hold"),
+        "forced": int(event == "forced"),
+        "budget_violation": int(event == "forced"),
+        "planning_time": dt,
+    }
+
+
+def _try(plan: Planner, positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory | None:
+    try:
+        traj = plan(positions, O_now, O_next)
+    except (GridformError, _PlanFailed):
+        return None
+    traj = np.asarray(traj, dtype=np.int64)
+    if _check_trajectory(traj, positions, O_now) is not None:
+        return None
+    # drop trailing idle moves
+    while len(traj) > 1 and (traj[-1] == traj[-2]).all():
+        traj = traj[:-1]
+    return traj
+
+
+def _safe(cells: Cells, O: BoolGrid) -> bool:
+    return not O[cells[:, 0], cells[:, 1]].any()
+
+
+def _choose(
+    plan: Planner,
+    positions: Cells,
+    O_now: BoolGrid,
+    view: _WorldView,
+    step: int,
+    center: tuple[int, int],
+    d: tuple[int, int],
+    budget: int,
+) -> tuple[str, Trajectory]:
+    """The event of this step and the agent moves to make (grid cells, (T+1, N, 2))."""
+    forward = None
+    if d != (0, 0):
+        O_fwd = view.o_next(step, center, d)
+        forward = _try(plan, positions, O_now, O_fwd)
+        if forward is not None and len(forward) - 1 <= budget and _safe(forward[-1], O_fwd):
+            return "advance", forward
+    O_hold = view.o_next(step, center, (0, 0))
+    label = "hold" if d != (0, 0) else "wait"
+    if forward is not None and _safe(forward[min(budget, len(forward) - 1)], O_hold):
+        return label, forward[: budget + 1]
+    here = _try(plan, positions, O_now, O_hold)
+    if here is not None:
+        if len(here) - 1 <= budget:
+            if _safe(here[-1], O_hold):
+                return label, here
+        elif _safe(here[budget], O_hold):
+            return label, here[: budget + 1]
+        elif _safe(here[-1], O_hold):
+            return "forced", here
+    if _safe(positions, O_hold):
+        return label, positions[None].copy()
+    return "stuck", positions[None].copy()
+
+
+def _check_route(route: Any, s: tuple[int, int], g: tuple[int, int], blocked: BoolGrid) -> Cells:
+    try:
+        path = as_cells(route, blocked.shape, name="route")
+    except InvalidFormationError as exc:
+        raise InvalidInputError(str(exc)) from None
+    if tuple(path[0]) != s or tuple(path[-1]) != g:
+        raise InvalidInputError(
+            f"route must run from start {s} to goal {g}, got {tuple(path[0])} .. {tuple(path[-1])}"
+        )
+    jumps = np.abs(np.diff(path, axis=0)).max(axis=1) > 1 if len(path) > 1 else np.zeros(0)
+    if jumps.any():
+        k = int(np.flatnonzero(jumps)[0]) + 1
+        raise InvalidInputError(f"route cell {k} {tuple(path[k])} is no 8-neighbour of cell {k-1}")
+    if blocked[path[:, 0], path[:, 1]].any():
+        k = int(np.flatnonzero(blocked[path[:, 0], path[:, 1]])[0])
+        raise InvalidInputError(f"route cell {k} {tuple(path[k])} is blocked")
+    return path
