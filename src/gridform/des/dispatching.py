@@ -1,0 +1,124 @@
+"""Algorithm 1 (ControlMatrices): the p-invariant LBFS dispatching matrices.
+
+For every resource (cell) ``j`` that more than one rule needs — a column of ``Fr``
+with more than one non-zero — the rules that enter ``j`` share one *token*. Their
+order is last-buffer-first-served as the paper states it: by the distance from
+the rule to the last rule of its path, longest first (``d^x_u = max`` of the
+rule's column of ``D_x``, lines 4–6), ties by rule index. The token starts at the
+first rule of the order (line 7); when a rule fires, the token passes to the next
+rule of the order, and from the last back to the first (line 9: ``S_{d,j}`` is
+``F_{d,j}^T`` with its last row moved to the top — a p-invariant, one token per
+resource, so two agents never enter a shared cell at the same step).
+
+One dispatch variable per (shared resource, rule) pair; variables are grouped by
+resource (ascending) and, inside a group, in LBFS order. ``Fd`` is
+rules x variables, ``Sd`` variables x rules.
+
+Instead of forming ``D_x . F_{d,j}`` (a dense rules x rules product), the maximum
+of each column is computed in closed form, ``d = (last rule of the path) - (rule)``;
+:func:`rule_distance_matrix` builds ``D_x`` itself for small models, and a test
+checks the two agree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import sparse
+
+__all__ = ["control_matrices", "lbfs_distances", "rule_distance_matrix"]
+
+
+def rule_distance_matrix(path_lengths: list[int] | NDArray[np.int64]) -> NDArray[np.int64]:
+    """The rule-distance matrix ``D_x`` (dense).
+
+    ``Dx[i, j] = i - j`` if rules ``x_i`` and ``x_j`` are on the same path and
+    ``i >= j``, else ``-1``.
+
+    Examples
+    --------
+    >>> rule_distance_matrix([3, 2]).tolist()
+    [[0, -1, -1], [1, 0, -1], [-1, -1, 0]]
+    """
+    lengths = np.asarray(path_lengths, dtype=np.int64)
+    agent = np.repeat(np.arange(len(lengths)), lengths - 1)
+    idx = np.arange(len(agent))
+    diff = idx[:, None] - idx[None, :]
+    same = agent[:, None] == agent[None, :]
+    return np.where(same & (diff >= 0), diff, -1).astype(np.int64)
+
+
+def lbfs_distances(path_lengths: NDArray[np.int64]) -> NDArray[np.int64]:
+    """``d^x_u`` of every rule: the number of rules after it on its own path.
+
+    Equal to the column maxima of ``D_x`` (lines 4–6 of Algorithm 1).
+
+    Examples
+    --------
+    >>> lbfs_distances(np.array([3, 2])).tolist()
+    [1, 0, 0]
+    """
+    lengths = np.asarray(path_lengths, dtype=np.int64)
+    n_rules = lengths - 1
+    last = np.cumsum(n_rules) - 1
+    agent = np.repeat(np.arange(len(lengths)), n_rules)
+    return (last[agent] - np.arange(int(n_rules.sum()))).astype(np.int64)
+
+
+def control_matrices(
+    Fr: sparse.spmatrix, path_lengths: NDArray[np.int64], *, policy: str = "lbfs"
+) -> tuple[
+    sparse.csr_matrix,
+    sparse.csr_matrix,
+    NDArray[np.bool_],
+    NDArray[np.int64],
+    NDArray[np.int64],
+]:
+    """Algorithm 1: ``Fd``, ``Sd`` and ``u_d(0)`` from ``Fr`` and the path lengths.
+
+    Returns
+    -------
+    Fd : csr_matrix, bool, rules x variables
+    Sd : csr_matrix, bool, variables x rules
+    ud0 : ndarray of bool
+    dispatch_resource, dispatch_rule : ndarray of int
+        Resource and rule of each dispatch variable.
+
+    Examples
+    --------
+    Two rules need resource 0; the rule with the longer remaining path (rule 0)
+    gets the token first:
+
+    >>> Fr = sparse.csr_matrix(np.array([[1, 0], [0, 1], [1, 0]], dtype=bool))
+    >>> Fd, Sd, ud0, res, rule = control_matrices(Fr, np.array([3, 2]))
+    >>> Fd.toarray().astype(int).tolist(), Sd.toarray().astype(int).tolist()
+    ([[1, 0], [0, 0], [0, 1]], [[0, 0, 1], [1, 0, 0]])
+    >>> ud0.astype(int).tolist()
+    [1, 0]
+    """
+    if policy != "lbfs":
+        raise ValueError(f"unknown dispatching policy {policy!r}")
+    Fr = sparse.csc_matrix(Fr)
+    n_rules, n_res = Fr.shape
+    counts = np.diff(Fr.indptr)
+    res_of_nz = np.repeat(np.arange(n_res), counts)
+    rule_of_nz = Fr.indices.astype(np.int64)
+    shared = counts[res_of_nz] > 1
+    res = res_of_nz[shared].astype(np.int64)
+    rule = rule_of_nz[shared]
+    d = lbfs_distances(np.asarray(path_lengths, dtype=np.int64))[rule] if len(rule) else rule
+    order = np.lexsort((rule, -d, res))  # by resource, then longest remaining, then rule
+    res, rule = res[order], rule[order]
+    n_var = len(rule)
+    var = np.arange(n_var, dtype=np.int64)
+    first = np.ones(n_var, dtype=bool)
+    first[1:] = res[1:] != res[:-1]
+    # next variable in the same group, cyclic
+    group_start = np.maximum.accumulate(np.where(first, var, 0))
+    last = np.ones(n_var, dtype=bool)
+    last[:-1] = res[:-1] != res[1:]
+    nxt = np.where(last, group_start, var + 1)
+    ones = np.ones(n_var, dtype=bool)
+    Fd = sparse.csr_matrix((ones, (rule, var)), shape=(n_rules, n_var))
+    Sd = sparse.csr_matrix((ones, (nxt, rule)), shape=(n_var, n_rules))
+    return Fd, Sd, first.copy(), res, rule

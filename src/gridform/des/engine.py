@@ -1,0 +1,304 @@
+"""The engines that run the matrix model: eqs. (3)–(5), step by step.
+
+Both engines compute exactly the same thing; a differential test over thousands
+of random instances pins it.
+
+* :func:`run_matrix_engine` — the reference, written as the paper writes it:
+  ``x(k)`` from eq. (3) in and/or algebra over the whole sparse model, then
+  ``m(k) = m(k-1) + [S - F^T] x(k)`` (4) and ``u_d(k) = u_d(k-1) + [S_d - F_d^T] x(k)``
+  (5), and the agents' cells read from ``v^c`` in ``m(k)``. Each step costs
+  ``O(nnz)``.
+* :func:`run_fast_engine` — event-driven over the same rules, resources and tokens:
+  only rules whose preconditions may have changed (the agent moved, the cell it
+  waits for was released, its token arrived) are re-evaluated. The cost grows with
+  the total path length plus the waiting, not with rules x steps.
+
+Semantics of one step k (both engines). All rules whose preconditions hold on
+``m(k-1)`` and ``u_d(k-1)`` fire together (a rule holds its resource's token, so two
+agents never enter one cell). With ``following=False`` (the paper's rule (2)) a
+rule needs its cell idle *at k-1*, so an agent never enters a cell vacated in the
+same step. With ``following=True`` (standard MAPF) the preconditions are
+re-evaluated on ``m(k-1)`` plus the cells released by the rules already firing
+at step k, until nothing changes (the least fixpoint): chains of agents move as
+one, while swaps and rotations can never start.
+
+Termination. A rule fires at most once (its job-completed precondition is
+consumed and never restored, and paths visit no cell twice, Lemma 1), so after at
+most ``|rules|`` steps with a firing the engine either reaches the target state
+or meets a step where no rule fires; the state then never changes again and the
+engine stops with ``status="deadlock"``, listing each waiting agent, the cell it
+waits for and why (cell occupied by agent m, or the cell's token held by agent m's
+rule).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._typing import Trajectory
+from .algebra import not_, or_, or_and
+from .model import DESModel
+
+__all__ = ["EngineResult", "Wait", "run_fast_engine", "run_matrix_engine"]
+
+
+@dataclass(frozen=True)
+class Wait:
+    """One agent waiting at a deadlock.
+
+    ``reason`` is ``"occupied"`` (its next cell holds agent ``blocker``) or
+    ``"token"`` (the token of its next cell is held by a rule of agent ``blocker``).
+    """
+
+    agent: int
+    cell: tuple[int, int]
+    next_cell: tuple[int, int]
+    reason: str
+    blocker: int
+
+    def describe(self) -> str:
+        what = "occupied by" if self.reason == "occupied" else "whose token is held by"
+        return (
+            f"agent {self.agent} at {self.cell} waits for {self.next_cell}, "
+            f"{what} agent {self.blocker}"
+        )
+
+
+@dataclass(frozen=True)
+class EngineResult:
+    """What an engine run returns: the trajectory, status and, at a deadlock, the waits."""
+
+    trajectory: Trajectory
+    status: str
+    steps: int
+    waits: tuple[Wait, ...]
+    path_index: NDArray[np.int64]
+
+    @property
+    def done(self) -> bool:
+        return self.status == "done"
+
+
+def _waits(model: DESModel, idx: NDArray[np.int64], occupant: dict, holder_rule) -> tuple:
+    out = []
+    for n, p in enumerate(model.paths):
+        k = int(idx[n])
+        if k >= len(p) - 1:
+            continue
+        rule = int(model.rule_offset[n] + k)
+        res = int(model.rule_resource[rule])
+        cell = (int(p[k, 0]), int(p[k, 1]))
+        nxt = (int(p[k + 1, 0]), int(p[k + 1, 1]))
+        occ = occupant.get(nxt, -1)
+        if occ >= 0:
+            out.append(Wait(n, cell, nxt, "occupied", occ))
+        else:
+            hr = holder_rule(res)
+            out.append(Wait(n, cell, nxt, "token", int(model.rule_agent[hr]) if hr >= 0 else -1))
+    return tuple(out)
+
+
+def _trajectory(model: DESModel, idx_over_time: NDArray[np.int64]) -> Trajectory:
+    allcells = np.concatenate(model.paths, axis=0)
+    jobs = idx_over_time + model.job_offset[None, :]
+    return allcells[jobs]
+
+
+def run_matrix_engine(model: DESModel, *, following: bool = False) -> EngineResult:
+    """Run eqs. (3)–(5) in and/or algebra until the target state or a deadlock.
+
+    Examples
+    --------
+    >>> from gridform.des import build_model
+    >>> m = build_model([np.array([[0, 0], [0, 1], [0, 2]]), np.array([[1, 1], [0, 1]])])
+    >>> r = run_matrix_engine(m)
+    >>> r.status, r.trajectory[:, 1].tolist()
+    ('done', [[1, 1], [1, 1], [1, 1], [0, 1]])
+    """
+    F = model.F
+    S = model.S
+    FT = F.T.tocsr().astype(np.int64)
+    Sint = S.astype(np.int64)
+    Fd = model.Fd
+    FdT = Fd.T.tocsr().astype(np.int64)
+    Sd = model.Sd.astype(np.int64)
+    nj = model.n_jobs
+    m = model.initial_state()
+    u = model.ud0.astype(np.int64)
+    goal = model.target_state()
+    rel = model.Sr.astype(np.int64)  # resources released by each rule
+    history = [np.zeros(model.n_agents, dtype=np.int64)]
+    status = "done"
+    steps = 0
+    while not np.array_equal(m, goal):
+        blocked_token = or_and(Fd, not_(u > 0))
+        x = not_(or_(or_and(F, not_(m > 0)), blocked_token))
+        if following and x.any():
+            while True:  # least fixpoint: cells released by rules firing now count as idle
+                freed = np.asarray(rel @ x.astype(np.int64)).ravel() > 0
+                m_eff = m.copy()
+                m_eff[nj:] = np.maximum(m_eff[nj:], freed.astype(np.int64))
+                x_new = not_(or_(or_and(F, not_(m_eff > 0)), blocked_token))
+                if np.array_equal(x_new, x):
+                    break
+                x = x_new
+        if not x.any():
+            status = "deadlock"
+            break
+        xi = x.astype(np.int64)
+        m = m + Sint @ xi - FT @ xi
+        u = u + Sd @ xi - FdT @ xi
+        steps += 1
+        # one job in progress per agent, and jobs are numbered agent by agent
+        idx = np.flatnonzero(m[:nj] > 0) - model.job_offset
+        history.append(idx)
+    idx_t = np.array(history, dtype=np.int64)
+    waits: tuple = ()
+    if status == "deadlock":
+        pos = _trajectory(model, idx_t[-1:])[0]
+        occupant = {(int(r), int(c)): n for n, (r, c) in enumerate(pos)}
+
+        def holder_rule(res: int) -> int:
+            vars_ = np.flatnonzero(model.dispatch_resource == res)
+            held = vars_[u[vars_] > 0]
+            return int(model.dispatch_rule[held[0]]) if len(held) else -1
+
+        waits = _waits(model, idx_t[-1], occupant, holder_rule)
+    return EngineResult(_trajectory(model, idx_t), status, steps, waits, idx_t[-1])
+
+
+def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult:
+    """The event-driven engine: the same trajectories as :func:`run_matrix_engine`.
+
+    Examples
+    --------
+    >>> from gridform.des import build_model
+    >>> m = build_model([np.array([[0, 0], [0, 1], [0, 2]]), np.array([[1, 1], [0, 1]])])
+    >>> run_fast_engine(m).trajectory[:, 1].tolist()
+    [[1, 1], [1, 1], [1, 1], [0, 1]]
+    """
+    n_agents = model.n_agents
+    lengths = [len(p) for p in model.paths]
+    rule_offset = model.rule_offset.tolist()
+    rule_res = model.rule_resource.tolist()
+    rule_rel = model.rule_release.tolist()
+    n_rules = model.n_rules
+    # dispatch: variable of each rule (-1 if its cell is not shared), next variable
+    rule_var = [-1] * n_rules
+    d_rule = model.dispatch_rule.tolist()
+    for v, r in enumerate(d_rule):
+        rule_var[r] = v
+    nxt_var = [0] * len(d_rule)
+    # Sd[next, rule_of(v)] = 1  ->  next variable of v
+    sd_coo = model.Sd.tocoo()
+    var_of_rule = {r: v for v, r in enumerate(d_rule)}
+    for nv, r in zip(sd_coo.row.tolist(), sd_coo.col.tolist()):
+        nxt_var[var_of_rule[r]] = nv
+    holder: dict[int, int] = {}
+    for v in np.flatnonzero(model.ud0).tolist():
+        holder[int(model.dispatch_resource[v])] = v
+    occ = [-1] * model.n_resources
+    start_res = model.cell_resource(np.array([p[0] for p in model.paths])).tolist()
+    for n, r in enumerate(start_res):
+        occ[r] = n
+    idx = [0] * n_agents
+    waiters: dict[int, list[int]] = {}
+    fire_t: list[int] = []
+    fire_n: list[int] = []
+    cand = [n for n in range(n_agents) if lengths[n] > 1]
+    remaining = len(cand)
+    t = 0
+    status = "done"
+
+    def enabled(n: int, free_now) -> bool:
+        rule = rule_offset[n] + idx[n]
+        res = rule_res[rule]
+        v = rule_var[rule]
+        if v >= 0 and holder.get(res) != v:
+            return False
+        return occ[res] == -1 or free_now(res)
+
+    while remaining:
+        t += 1
+        fired: list[int] = []
+        seen = set()
+        for n in sorted(set(cand)):
+            if idx[n] >= lengths[n] - 1 or n in seen:
+                continue
+            seen.add(n)
+            if enabled(n, lambda r: False):
+                fired.append(n)
+        # register the waits of candidates that did not fire (before this step's
+        # releases, which then wake them for the next step)
+        first = set(fired)
+        for n in seen - first:
+            rule = rule_offset[n] + idx[n]
+            res = rule_res[rule]
+            if occ[res] != -1:
+                waiters.setdefault(res, []).append(n)
+        if following and fired:
+            released = {rule_rel[rule_offset[n] + idx[n]] for n in fired}
+            frontier = list(released)
+            fired_set = set(fired)
+            while frontier:
+                res = frontier.pop()
+                for w in waiters.get(res, ()):
+                    if w in fired_set or idx[w] >= lengths[w] - 1:
+                        continue
+                    rule = rule_offset[w] + idx[w]
+                    if rule_res[rule] != res:
+                        continue
+                    if enabled(w, lambda r: r in released):
+                        fired.append(w)
+                        fired_set.add(w)
+                        r2 = rule_rel[rule]
+                        if r2 not in released:
+                            released.add(r2)
+                            frontier.append(r2)
+        if not fired:
+            status = "deadlock"
+            t -= 1
+            break
+        fired_set = set(fired)
+        new_cand: list[int] = []
+        for n in fired:
+            rule = rule_offset[n] + idx[n]
+            occ[rule_rel[rule]] = -1
+        for n in fired:
+            rule = rule_offset[n] + idx[n]
+            res = rule_res[rule]
+            old = rule_rel[rule]
+            occ[res] = n
+            v = rule_var[rule]
+            if v >= 0:
+                nv = nxt_var[v]
+                holder[res] = nv
+                new_cand.append(int(model.rule_agent[d_rule[nv]]))
+            idx[n] += 1
+            fire_t.append(t)
+            fire_n.append(n)
+            if idx[n] >= lengths[n] - 1:
+                remaining -= 1
+            else:
+                new_cand.append(n)
+            new_cand.extend(waiters.pop(old, ()))
+        cand = new_cand
+    T = t
+    inc = np.zeros((T + 1, n_agents), dtype=np.int64)
+    if fire_t:
+        np.add.at(inc, (np.array(fire_t), np.array(fire_n)), 1)
+    idx_t = np.cumsum(inc, axis=0)
+    waits: tuple = ()
+    if status == "deadlock":
+        pos = _trajectory(model, idx_t[-1:])[0]
+        occupant = {(int(r), int(c)): n for n, (r, c) in enumerate(pos)}
+
+        def holder_rule(res: int) -> int:
+            v = holder.get(res)
+            return d_rule[v] if v is not None else -1
+
+        waits = _waits(model, idx_t[-1], occupant, holder_rule)
+    return EngineResult(_trajectory(model, idx_t), status, T, waits, idx_t[-1])

@@ -1,0 +1,219 @@
+"""Path allocation and path balancing (Section III-A of the paper).
+
+Pipeline position: assignment → *paths* → *balancing* → scheduling.
+
+Tie-breaking (deterministic, documented): an L1 path moves along the rows first
+(vertically, towards the target's row), then along the columns. A BFS path is
+read from the BFS distance field of its target by a greedy descent that, at each
+cell, takes the first neighbour one step closer in the order **up, down, left,
+right**. On an open grid both give the same path (a differential test pins this).
+
+Path balancing (:func:`balance_paths`): the paper says "if agent n crosses any
+cell assigned to agent m and has a longer total path, their goal points are
+swapped". Taken literally (``mode="literal"``) the rule undoes itself: after the
+swap, m's path is the longer one and crosses n's new goal, so the next sweep swaps
+back, forever (a test shows it). What the rule is for is the deadlock of an agent
+that reaches its goal and sits on it before another agent has passed through.
+So ``mode="paper"`` swaps when n reaches m's goal cell *later along its path*
+than m does (index of the cell on n's path > index of the goal on m's path),
+which settles in one exchange per pair. Since the goal of m lies on a shortest path of n, the swap is done by
+exchanging the *tails* of the two paths at that cell: n stops at the shared cell
+and m continues along n's old tail. Both paths stay shortest and the total length
+is unchanged. ``mode="safe"`` also balances at start cells: if agent m's path
+passes through the start cell of agent n (who sits there at k = 0) and m's
+remaining path beyond that cell is longer than n's whole path, their tails are
+exchanged there, so the agent in front always carries the longer remainder, which
+is what the LBFS dispatching then serves first. Both loops stop when nothing
+changes, or after ``max_swaps`` exchanges (default ``4 N``), so they always
+terminate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse.csgraph import shortest_path
+
+from ._typing import BoolGrid, Cells
+from .assignment import NEIGHBOURS, grid_graph
+
+__all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path"]
+
+
+def l1_path(a: Cells, b: Cells) -> Cells:
+    """The shortest L1 path from ``a`` to ``b``: rows first, then columns.
+
+    Examples
+    --------
+    >>> l1_path(np.array([0, 0]), np.array([1, 2])).tolist()
+    [[0, 0], [1, 0], [1, 1], [1, 2]]
+    """
+    (r0, c0), (r1, c1) = (int(v) for v in a), (int(v) for v in b)
+    dr = 1 if r1 >= r0 else -1
+    dc = 1 if c1 >= c0 else -1
+    rows = [(r, c0) for r in range(r0, r1 + dr, dr)]
+    cols = [(r1, c) for c in range(c0 + dc, c1 + dc, dc)]
+    return np.array(rows + cols, dtype=np.int64).reshape(-1, 2)
+
+
+def _descend(dist: np.ndarray, a: Cells) -> Cells:
+    rows, cols = dist.shape
+    cur = (int(a[0]), int(a[1]))
+    out = [cur]
+    d = dist[cur]
+    while d > 0:
+        for dr, dc in NEIGHBOURS:
+            r, c = cur[0] + dr, cur[1] + dc
+            if 0 <= r < rows and 0 <= c < cols and dist[r, c] == d - 1:
+                cur = (int(r), int(c))
+                break
+        out.append(cur)
+        d -= 1
+    return np.array(out, dtype=np.int64)
+
+
+def bfs_path(free: BoolGrid, a: Cells, b: Cells) -> Cells:
+    """A shortest feasible path from ``a`` to ``b`` on the free cells (BFS).
+
+    Raises ``ValueError`` if ``b`` is not reachable (callers check reachability
+    first).
+
+    Examples
+    --------
+    >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
+    >>> bfs_path(free, np.array([0, 1]), np.array([2, 1])).tolist()
+    [[0, 1], [0, 0], [1, 0], [2, 0], [2, 1]]
+    """
+    free = np.asarray(free, dtype=bool)
+    return allocate_paths(np.asarray([a]), np.asarray([b]), free)[0]
+
+
+def allocate_paths(
+    start: Cells,
+    targets: Cells,
+    free: BoolGrid | None = None,
+    *,
+    graph: sparse.csr_matrix | None = None,
+    chunk: int = 64,
+) -> list[Cells]:
+    """Shortest path of each agent from ``start[n]`` to its assigned ``targets[n]``.
+
+    L1 paths when ``free`` is None (open grid), BFS paths otherwise.
+
+    Examples
+    --------
+    >>> [p.tolist() for p in allocate_paths(np.array([[0, 0]]), np.array([[0, 1]]))]
+    [[[0, 0], [0, 1]]]
+    """
+    s = np.asarray(start, dtype=np.int64)
+    t = np.asarray(targets, dtype=np.int64)
+    if free is None:
+        return [l1_path(a, b) for a, b in zip(s, t)]
+    free = np.asarray(free, dtype=bool)
+    g = grid_graph(free) if graph is None else graph
+    cols = free.shape[1]
+    out: list[Cells] = [np.empty((0, 2), dtype=np.int64)] * len(s)
+    # agents whose target is the start need no search
+    moving = [n for n in range(len(s)) if not np.array_equal(s[n], t[n])]
+    for n in range(len(s)):
+        if n not in set(moving):
+            out[n] = s[n : n + 1].copy()
+    for lo in range(0, len(moving), chunk):
+        group = moving[lo : lo + chunk]
+        flat = t[group, 0] * cols + t[group, 1]
+        d = np.atleast_2d(shortest_path(g, method="D", unweighted=True, indices=flat))
+        for k, n in enumerate(group):
+            field = d[k].reshape(free.shape)
+            if not np.isfinite(field[s[n, 0], s[n, 1]]):
+                raise ValueError(f"target {tuple(t[n])} unreachable from {tuple(s[n])}")
+            out[n] = _descend(field, s[n])
+    return out
+
+
+def _index(path: Cells) -> dict[tuple[int, int], int]:
+    return {(int(r), int(c)): k for k, (r, c) in enumerate(path)}
+
+
+def _goal_rule(mode: str, p_n: Cells, k: int, p_m: Cells) -> bool:
+    if mode == "literal":  # the paper's words: n has the longer total path
+        return len(p_n) > len(p_m)
+    # n reaches the shared cell (index k) after m has reached it as its goal
+    return k > len(p_m) - 1
+
+
+def balance_paths(
+    paths: list[Cells], *, mode: str = "paper", max_swaps: int | None = None
+) -> tuple[list[Cells], int]:
+    """Path balancing: exchange path tails at shared goal (and start) cells.
+
+    Parameters
+    ----------
+    paths : list of (L_n, 2) arrays
+        One shortest path per agent (start first, target last).
+    mode : {'paper', 'safe', 'literal'}
+        ``paper``: the goal-cell rule; ``safe``: also the start-cell rule;
+        ``literal``: the goal-cell rule with the paper's literal condition (see the
+        module docstring: it undoes its own swaps and only stops at the bound).
+    max_swaps : int, optional
+        Bound on the number of tail exchanges (default ``4 N``).
+
+    Returns
+    -------
+    paths : list of arrays
+        The balanced paths (new arrays; the input is not changed).
+    swaps : int
+        Number of tail exchanges made.
+
+    Examples
+    --------
+    Agent 1 reaches its goal (0, 2) after one move and would sit there while agent
+    0, two moves away, still has to pass: agent 0 stops at (0, 2) instead, and agent
+    1 goes on to agent 0's old goal.
+
+    >>> p = [np.array([[0, 0], [0, 1], [0, 2], [0, 3]]), np.array([[1, 2], [0, 2]])]
+    >>> new, swaps = balance_paths(p)
+    >>> [q.tolist() for q in new], swaps
+    ([[[0, 0], [0, 1], [0, 2]], [[1, 2], [0, 2], [0, 3]]], 1)
+    """
+    paths = [np.asarray(p, dtype=np.int64).copy() for p in paths]
+    n_agents = len(paths)
+    rounds = 4 * n_agents if max_swaps is None else int(max_swaps)
+    swaps = 0
+    for _ in range(rounds):
+        changed = False
+        # goal cell -> agent, start cell -> agent
+        goal_of = {(int(p[-1, 0]), int(p[-1, 1])): m for m, p in enumerate(paths)}
+        start_of = {(int(p[0, 0]), int(p[0, 1])): m for m, p in enumerate(paths)}
+        for n in range(n_agents):
+            p_n = paths[n]
+            if len(p_n) < 2:
+                continue
+            for k in range(len(p_n) - 1):  # interior cells and the start of n
+                cell = (int(p_n[k, 0]), int(p_n[k, 1]))
+                m = goal_of.get(cell)
+                if m is not None and m != n and k > 0 and _goal_rule(mode, p_n, k, paths[m]):
+                    # n crosses m's goal and has the longer path: n stops here,
+                    # m continues along n's tail.
+                    paths[m] = np.concatenate([paths[m], p_n[k + 1 :]])
+                    paths[n] = p_n[: k + 1].copy()
+                    changed = True
+                    swaps += 1
+                    break
+                if mode == "safe" and k > 0:
+                    s = start_of.get(cell)
+                    if s is not None and s != n:
+                        # n passes through the start cell of s (who is in front)
+                        rest_n = len(p_n) - 1 - k
+                        rest_s = len(paths[s]) - 1
+                        if rest_n > rest_s:
+                            tail_s = paths[s][1:]
+                            paths[s] = np.concatenate([paths[s][:1], p_n[k + 1 :]])
+                            paths[n] = np.concatenate([p_n[: k + 1], tail_s])
+                            changed = True
+                            swaps += 1
+                            break
+            if changed:
+                break
+        if not changed:
+            break
+    return paths, swaps

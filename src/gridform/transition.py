@@ -1,0 +1,451 @@
+"""Formation transitions: the whole pipeline, returning a :class:`TransitionPlan`.
+
+``plan_transition(start, target, obstacles)`` runs, as Section III describes:
+
+1. **target assignment** — Kuhn–Munkres on L1 distances (open grid) or on BFS
+   path lengths (with obstacles), :mod:`gridform.assignment`;
+2. **path allocation** — shortest L1 / BFS paths, :mod:`gridform.paths`;
+3. **path balancing** — tail exchanges at shared goal cells (and, ``safe``, start
+   cells), :func:`gridform.paths.balance_paths`;
+4. **trajectory scheduling** — the matrix model and the p-invariant LBFS
+   dispatching, run by an engine of :mod:`gridform.des`.
+
+Policies
+--------
+``policy="paper"`` is the paper's method exactly as written; it can deadlock
+(Theorem 1 does not hold in general, see ``docs/completeness.md``), and the plan
+then has ``status="deadlock"`` and a :class:`Deadlock` record.
+
+``policy="safe"`` (the default) completes every transition whose targets are
+reachable. It runs the same framework and, if the engine stops, *repairs* from
+the state where it stopped: a new assignment from the agents' current cells to
+the same target set, new paths, balancing, a new model, and the engine again —
+at most ``max_repairs`` times. If it is still stuck, a *completion* phase that
+provably terminates finishes the job: while some target cell t is free, take a
+shortest path from t to the nearest agent standing on a non-target cell and shift
+the agents on that path one place towards t (each agent only enters cells that
+were free at the previous step). Each such round fills one more target and
+empties no target, so at most N rounds are needed. The argument is written out in
+``docs/completeness.md``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._typing import BoolGrid, Cells, Trajectory
+from .assignment import (
+    NEIGHBOURS,
+    assign_targets,
+    bfs_cost_matrix,
+    bfs_distance_field,
+    bottleneck_assignment,
+    grid_graph,
+    l1_cost_matrix,
+)
+from .des import DESModel, Wait, build_model, run_fast_engine, run_matrix_engine
+from .exceptions import InvalidFormationError, InvalidInputError, InvalidObstaclesError
+from .grid import as_cells, as_obstacles, default_grid_shape
+from .paths import allocate_paths, balance_paths
+
+__all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
+
+Policy = Literal["paper", "safe"]
+Engine = Literal["auto", "matrix", "fast"]
+
+#: the fast engine is the default for models with more rules than this
+FAST_ENGINE_ABOVE = 400
+
+
+@dataclass(frozen=True)
+class TransitionMetrics:
+    """How good a transition schedule is, and how far from the lower bounds.
+
+    ``makespan`` is the last step T; ``sum_of_costs`` the sum over agents of the
+    step at which each reaches its final cell for good; ``waiting_steps`` the sum of
+    steps agents spend waiting before arriving; ``moves`` the number of cell
+    changes; ``lb_sum_of_costs`` the min-sum assignment cost (a lower bound of
+    ``sum_of_costs``); ``lb_makespan`` the bottleneck assignment distance (a lower
+    bound of ``makespan``); ``repairs`` and ``completion_rounds`` say how much the
+    ``safe`` policy had to do; ``t_*`` are wall-clock seconds.
+    """
+
+    makespan: int
+    sum_of_costs: int
+    waiting_steps: int
+    moves: int
+    lb_sum_of_costs: int
+    lb_makespan: int
+    balancing_swaps: int = 0
+    repairs: int = 0
+    completion_rounds: int = 0
+    t_assign: float = 0.0
+    t_paths: float = 0.0
+    t_model: float = 0.0
+    t_engine: float = 0.0
+
+    @property
+    def t_total(self) -> float:
+        return self.t_assign + self.t_paths + self.t_model + self.t_engine
+
+
+@dataclass(frozen=True)
+class Deadlock:
+    """Where a schedule stopped: the step and each waiting agent's reason."""
+
+    step: int
+    waits: tuple[Wait, ...]
+
+    def describe(self) -> str:
+        lines = [f"deadlock at step {self.step}:"]
+        lines += ["  " + w.describe() for w in self.waits]
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True, eq=False)
+class TransitionPlan:
+    """A planned formation transition (see ``docs/architecture.md`` for every field).
+
+    Examples
+    --------
+    >>> plan = plan_transition([[0, 0], [0, 1]], [[1, 0], [1, 1]], shape=(2, 2))
+    >>> plan.status, plan.metrics.makespan, plan.trajectory.shape
+    ('done', 1, (2, 2, 2))
+    """
+
+    shape: tuple[int, int]
+    obstacles: BoolGrid
+    start: Cells
+    target: Cells
+    targets: Cells
+    paths: tuple[Cells, ...]
+    model: DESModel | None
+    trajectory: Trajectory
+    status: str
+    deadlock: Deadlock | None
+    metrics: TransitionMetrics
+    policy: str = "safe"
+    following: bool = False
+    engine: str = "fast"
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def done(self) -> bool:
+        return self.status == "done"
+
+    @property
+    def n_agents(self) -> int:
+        return int(len(self.start))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan as a ``gridform/plan@1`` dict (see ``docs/formats.md``)."""
+        from .io import plan_to_dict
+
+        return plan_to_dict(self)
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Draw the plan (:func:`gridform.viz.plot_transition`)."""
+        from .viz import plot_transition
+
+        return plot_transition(self, ax=ax, **kwargs)
+
+
+def _resolve_shape(start: Any, target: Any, obstacles: Any, shape: Any) -> tuple[int, int]:
+    if shape is not None:
+        try:
+            r, c = (int(v) for v in shape)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"shape must be a pair (rows, cols), got {shape!r}") from None
+        if r < 1 or c < 1:
+            raise InvalidInputError(f"shape must be positive, got ({r}, {c})")
+        return (r, c)
+    for arr in (start, target, obstacles):
+        a = np.asarray(arr) if arr is not None else None
+        if a is not None and a.ndim == 2 and (a.dtype == np.bool_ or a.shape[1] != 2):
+            return (int(a.shape[0]), int(a.shape[1]))
+    n = len(np.asarray(start).reshape(-1, 2))
+    return default_grid_shape(max(n, 1))
+
+
+def _check_inputs(start: Any, target: Any, obstacles: Any, shape: Any):
+    shape = _resolve_shape(start, target, obstacles, shape)
+    s = as_cells(start, shape, name="start")
+    t = as_cells(target, shape, name="target")
+    if len(s) != len(t):
+        raise InvalidFormationError(f"target has {len(t)} agents, start has {len(s)}")
+    O = as_obstacles(obstacles, shape)
+    for name, cells in (("start", s), ("target", t)):
+        on = O[cells[:, 0], cells[:, 1]]
+        if on.any():
+            k = int(np.flatnonzero(on)[0])
+            raise InvalidObstaclesError(
+                f"{name} cell ({cells[k, 0]}, {cells[k, 1]}) of agent {k} is on an obstacle"
+            )
+    return shape, s, t, O
+
+
+def _arrival_metrics(traj: Trajectory) -> tuple[int, int, int]:
+    T = len(traj) - 1
+    if T == 0:
+        return 0, 0, 0
+    changed = np.any(traj[1:] != traj[:-1], axis=2)  # (T, N)
+    moves = int(changed.sum())
+    any_move = changed.any(axis=0)
+    last = T - np.argmax(changed[::-1], axis=0)  # last step with a change
+    arrival = np.where(any_move, last, 0)
+    soc = int(arrival.sum())
+    waiting = int((arrival - changed.sum(axis=0)).sum())
+    return soc, waiting, moves
+
+
+def _cost_matrix(free: BoolGrid | None, s: Cells, t: Cells, graph: Any) -> NDArray[np.float64]:
+    if free is None:
+        return l1_cost_matrix(s, t)
+    return bfs_cost_matrix(free, s, t, graph=graph)
+
+
+def _schedule(
+    s: Cells,
+    t: Cells,
+    free: BoolGrid | None,
+    graph: Any,
+    *,
+    policy: str,
+    engine: str,
+    following: bool,
+    balance: bool,
+    cost: NDArray[np.float64] | None = None,
+):
+    """One pass of the pipeline from cells ``s`` to the target set ``t``."""
+    t0 = time.perf_counter()
+    if cost is None:
+        cost = _cost_matrix(free, s, t, graph)
+    perm = assign_targets(cost, t)
+    targets = t[perm]
+    t1 = time.perf_counter()
+    paths = allocate_paths(s, targets, free, graph=graph)
+    swaps = 0
+    if balance:
+        paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
+    t2 = time.perf_counter()
+    model = build_model(paths)
+    t3 = time.perf_counter()
+    use = engine
+    if use == "auto":
+        use = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
+    run = run_fast_engine if use == "fast" else run_matrix_engine
+    result = run(model, following=following)
+    t4 = time.perf_counter()
+    times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
+    return cost, perm, paths, swaps, model, result, use, times
+
+
+def _complete_by_shifts(
+    pos: Cells, t: Cells, free: BoolGrid
+) -> tuple[list[NDArray[np.int64]], int]:
+    """The completion phase: fill free targets one by one by shifting agents along a path.
+
+    Returns the list of configurations after each step and the number of rounds.
+    """
+    rows, cols = free.shape
+    pos = pos.copy()
+    target_set = {(int(r), int(c)) for r, c in t}
+    frames: list[NDArray[np.int64]] = []
+    rounds = 0
+    graph = grid_graph(free)
+    while True:
+        occupied = {(int(r), int(c)): n for n, (r, c) in enumerate(pos)}
+        empty_targets = sorted(c for c in target_set if c not in occupied)
+        if not empty_targets:
+            return frames, rounds
+        goal = empty_targets[0]
+        dist = bfs_distance_field(free, goal, graph=graph)
+        # nearest agent standing on a non-target cell (ties: agent index)
+        cand = [
+            (dist[r, c], n)
+            for (r, c), n in occupied.items()
+            if (r, c) not in target_set and np.isfinite(dist[r, c])
+        ]
+        _, a = min(cand)
+        # the path from the agent down the distance field to the goal
+        path = [(int(pos[a, 0]), int(pos[a, 1]))]
+        while path[-1] != goal:
+            r, c = path[-1]
+            for dr, dc in NEIGHBOURS:
+                q = (r + int(dr), c + int(dc))
+                if 0 <= q[0] < rows and 0 <= q[1] < cols and dist[q] == dist[r, c] - 1:
+                    path.append(q)
+                    break
+        path = path[::-1]  # goal first
+        on_path = [(i, occupied[cell]) for i, cell in enumerate(path) if cell in occupied]
+        # agent j (j-th on the path from the goal) moves to slot i_{j-1}; the first to 0
+        slots = {n: (on_path[j - 1][0] if j else 0) for j, (_, n) in enumerate(on_path)}
+        where = {n: i for i, n in on_path}
+        while any(where[n] != slots[n] for n in where):
+            occ_prev = {(int(r), int(c)) for r, c in pos}
+            for n in where:
+                if where[n] != slots[n]:
+                    nxt = path[where[n] - 1]
+                    if nxt not in occ_prev:
+                        where[n] -= 1
+                        pos[n] = nxt
+            frames.append(pos.copy())
+        rounds += 1
+
+
+def plan_transition(
+    start: Any,
+    target: Any,
+    obstacles: Any = None,
+    *,
+    shape: tuple[int, int] | None = None,
+    policy: Policy = "safe",
+    engine: Engine = "auto",
+    following: bool = False,
+    distance: Literal["auto", "l1", "bfs"] = "auto",
+    balance: bool = True,
+    max_repairs: int = 3,
+) -> TransitionPlan:
+    """Plan a collision-free transition from formation ``start`` to ``target``.
+
+    Parameters
+    ----------
+    start, target : array_like
+        Binary formation matrices F^(s), F^(t) or ``(N, 2)`` arrays of cells.
+        ``target`` is a set of cells: which agent takes which is the assignment.
+    obstacles : array_like, optional
+        The obstacle matrix O (or ``(K, 2)`` cells).
+    shape : (int, int), optional
+        Grid shape; by default the shape of a matrix argument, else ``(2N+1, 2N+1)``.
+    policy : {'safe', 'paper'}
+        ``paper``: the paper's method as written (may deadlock). ``safe``: the same
+        framework with start-cell balancing, repair and completion; always done.
+    engine : {'auto', 'matrix', 'fast'}
+        Which engine runs the model; both give identical trajectories. ``auto``
+        uses the matrix engine up to ``FAST_ENGINE_ABOVE`` rules.
+    following : bool
+        ``False`` (the paper's rule): enter only cells free at the previous step.
+        ``True``: standard MAPF semantics (following allowed, swaps not).
+    distance : {'auto', 'l1', 'bfs'}
+        Distances for the assignment; ``auto`` is L1 without obstacles, BFS with.
+    balance : bool
+        Run path balancing.
+    max_repairs : int
+        ``safe`` only: how many times to re-plan from a stopped state before the
+        completion phase.
+
+    Returns
+    -------
+    TransitionPlan
+
+    Raises
+    ------
+    InvalidFormationError, InvalidObstaclesError, InvalidInputError
+        Malformed or inconsistent input (the message names the argument).
+    InfeasibleTransitionError
+        A target cell cannot be reached.
+
+    Examples
+    --------
+    Five agents from the paper's V to a line:
+
+    >>> from gridform.grid import shape_formation
+    >>> plan = plan_transition(shape_formation("v", 5), shape_formation("line", 5))
+    >>> plan.status, plan.metrics.makespan >= plan.metrics.lb_makespan
+    ('done', True)
+    """
+    if policy not in ("paper", "safe"):
+        raise InvalidInputError(f"policy must be 'paper' or 'safe', got {policy!r}")
+    if engine not in ("auto", "matrix", "fast"):
+        raise InvalidInputError(f"engine must be 'auto', 'matrix' or 'fast', got {engine!r}")
+    if distance not in ("auto", "l1", "bfs"):
+        raise InvalidInputError(f"distance must be 'auto', 'l1' or 'bfs', got {distance!r}")
+    if not isinstance(following, (bool, np.bool_)):
+        raise InvalidInputError(f"following must be True or False, got {following!r}")
+    if isinstance(max_repairs, bool) or not isinstance(max_repairs, (int, np.integer)):
+        raise InvalidInputError(f"max_repairs must be an integer, got {max_repairs!r}")
+    if max_repairs < 0:
+        raise InvalidInputError(f"max_repairs must be >= 0, got {max_repairs}")
+    shape, s, t, O = _check_inputs(start, target, obstacles, shape)
+    if distance == "l1" and O.any():
+        raise InvalidInputError("distance='l1' cannot be used with obstacles; use 'bfs' or 'auto'")
+    use_bfs = distance == "bfs" or (distance == "auto" and bool(O.any()))
+    free = ~O if use_bfs else None
+    graph = grid_graph(free) if free is not None else None
+
+    cost, perm, paths, swaps, model, result, used, times = _schedule(
+        s, t, free, graph, policy=policy, engine=engine, following=following, balance=balance
+    )
+    assigned = cost[np.arange(len(s)), perm]
+    lb_sum = int(round(assigned.sum()))
+    finite = np.isfinite(cost)
+    lo = max(float(np.where(finite, cost, np.inf).min(axis=1).max()), 0.0)
+    lb_make = int(round(bottleneck_assignment(np.where(cost <= assigned.max(), cost, np.inf))))
+    lb_make = max(lb_make, int(round(lo)))
+    t_acc = list(times)
+    traj = result.trajectory
+    status = result.status
+    waits = result.waits
+    deadlock = None
+    repairs = 0
+    rounds = 0
+    if status == "deadlock" and policy == "safe":
+        free_all = ~O
+        graph_all = graph if graph is not None else grid_graph(free_all)
+        while status == "deadlock" and repairs < max_repairs:
+            repairs += 1
+            pos = traj[-1]
+            _, _, _, _, _, res2, _, tm = _schedule(
+                pos, t, free_all, graph_all, policy="safe", engine=used,
+                following=following, balance=balance,
+            )  # fmt: skip
+            t_acc = [a + b for a, b in zip(t_acc, tm)]
+            traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
+            status, waits = res2.status, res2.waits
+        if status == "deadlock":
+            tc = time.perf_counter()
+            frames, rounds = _complete_by_shifts(traj[-1], t, free_all)
+            if frames:
+                traj = np.concatenate([traj, np.array(frames, dtype=np.int64)], axis=0)
+            t_acc[3] += time.perf_counter() - tc
+            status, waits = "done", ()
+    if status == "deadlock":
+        deadlock = Deadlock(step=len(traj) - 1, waits=waits)
+    soc, waiting, moves = _arrival_metrics(traj)
+    metrics = TransitionMetrics(
+        makespan=len(traj) - 1,
+        sum_of_costs=soc,
+        waiting_steps=waiting,
+        moves=moves,
+        lb_sum_of_costs=lb_sum,
+        lb_makespan=lb_make,
+        balancing_swaps=swaps,
+        repairs=repairs,
+        completion_rounds=rounds,
+        t_assign=t_acc[0],
+        t_paths=t_acc[1],
+        t_model=t_acc[2],
+        t_engine=t_acc[3],
+    )
+    targets_final = t[perm]
+    return TransitionPlan(
+        shape=shape,
+        obstacles=O,
+        start=s,
+        target=t,
+        targets=targets_final,
+        paths=tuple(paths),
+        model=model,
+        trajectory=traj,
+        status=status,
+        deadlock=deadlock,
+        metrics=metrics,
+        policy=policy,
+        following=bool(following),
+        engine=used,
+    )
