@@ -1,0 +1,97 @@
+"""``gridform validate FILE``: check a plan, a run or an instance file.
+
+Design. The file's ``"format"`` key picks the check: a ``gridform/plan@1`` plan goes
+through :func:`gridform.validator.validate`, a ``gridform/run@1`` run through
+:func:`gridform.validator.validate_run`, a ``gridform/instance@1`` instance through
+:func:`gridform.io.load_instance` (well-formed or an error). Each violation is
+printed on one line, then a summary. Exit 0 when valid, 1 when violations were
+found; a missing, unreadable or malformed file raises a
+:class:`~gridform.exceptions.GridformError` that :func:`gridform.cli.main` turns
+into exit 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import FileFormatError
+from ..io import INSTANCE_FORMAT, PLAN_FORMAT, RUN_FORMAT, load_instance, load_json, load_plan
+from ..validator import validate, validate_run
+
+__all__ = ["register"]
+
+EXIT_OK = 0
+EXIT_INVALID = 1
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``validate`` subcommand to ``subparsers``."""
+    p = subparsers.add_parser(
+        "validate",
+        help="check a plan, run or instance JSON file",
+        description=(
+            "Check a gridform JSON file. Plans (gridform/plan@1) and runs "
+            "(gridform/run@1) are checked move by move; instances "
+            "(gridform/instance@1) for being well formed. Exit 0 valid, 1 violations "
+            "found, 2 unreadable or malformed file."
+        ),
+    )
+    p.add_argument("file", metavar="FILE", help="the JSON file to check")
+    p.add_argument(
+        "--max-violations",
+        type=int,
+        default=None,
+        metavar="K",
+        help="print at most K violations (the summary still counts them all)",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="print only the summary line")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``gridform validate``; return the exit code."""
+    path = Path(args.file)
+    if not path.is_file():
+        raise FileFormatError(f"{path}: no such file")
+    try:
+        doc = load_json(path)
+    except OSError as exc:
+        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    fmt = doc.get("format") if isinstance(doc, dict) else None
+    if fmt == INSTANCE_FORMAT:
+        inst = load_instance(path)
+        rows, cols = inst.shape
+        print(
+            f"{path}: well-formed {INSTANCE_FORMAT} ({len(inst.start)} agents, "
+            f"{rows}x{cols} grid, {int(inst.obstacles.sum())} obstacle cells)"
+        )
+        return EXIT_OK
+    if fmt == PLAN_FORMAT:
+        plan = load_plan(path)
+        violations = validate(plan)
+        what = f"{len(plan['trajectory']) - 1} steps, {len(plan['start'])} agents"
+    elif fmt == RUN_FORMAT:
+        violations = validate_run(doc)
+        frames = doc.get("frames")
+        what = f"{len(frames) if isinstance(frames, list) else 0} frames"
+    else:
+        raise FileFormatError(
+            f"{path}: field 'format' must be one of {PLAN_FORMAT!r}, {RUN_FORMAT!r}, "
+            f"{INSTANCE_FORMAT!r}, got {fmt!r}"
+        )
+    if not args.quiet:
+        shown = violations if args.max_violations is None else violations[: args.max_violations]
+        for v in shown:
+            print(v)
+    if violations:
+        kinds: dict[str, int] = {}
+        for v in violations:
+            kinds[v.kind] = kinds.get(v.kind, 0) + 1
+        detail = ", ".join(f"{k} {n}" for k, n in kinds.items())
+        print(f"{path}: {len(violations)} violation(s) in {fmt} ({what}): {detail}")
+        return EXIT_INVALID
+    print(f"{path}: valid {fmt} ({what})")
+    return EXIT_OK
