@@ -273,11 +273,19 @@ def _formation_errors(v: _RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _snapshot_frames(v: _RunView, snapshots: int) -> list[int]:
-    """Frames to show: evenly spaced obstacle steps plus the formation-error peaks."""
+    """Frames to show: evenly spaced obstacle steps plus the formation-error peaks.
+
+    Up to ``max(1, snapshots // 3)`` peaks (largest ``off_desired +
+    deviation``, at least ``gap`` steps apart), then ``snapshots`` evenly
+    spaced steps, dropping those closer than ``gap`` to a peak (the first and
+    last steps stay); each step is shown at its last frame.
+    """
     if snapshots == 0:
         return []
     steps, ends = _last_frames(v)
-    picks = set(np.unique(np.rint(np.linspace(0, len(ends) - 1, snapshots)).astype(int)).tolist())
+    n_steps = len(ends)
+    gap = max(1, n_steps // (2 * snapshots))
+    peaks: list[int] = []
     try:
         e_steps, off, dev = _formation_errors(v)
     except InvalidInputError:
@@ -285,11 +293,18 @@ def _snapshot_frames(v: _RunView, snapshots: int) -> list[int]:
         off = dev = np.zeros(0)
     if len(e_steps):
         err = np.where(np.isnan(dev), 0.0, dev) + np.where(np.isnan(off), 0.0, off)
-        order = np.argsort(-err, kind="stable")[: max(1, snapshots // 3)]
         pos = {int(s): i for i, s in enumerate(steps.tolist())}
-        for j in order:
-            if err[j] > 0 and int(e_steps[j]) in pos:
-                picks.add(pos[int(e_steps[j])])
+        for j in np.argsort(-err, kind="stable"):
+            if len(peaks) >= max(1, snapshots // 3) or err[j] <= 0:
+                break
+            i = pos.get(int(e_steps[j]))
+            if i is not None and all(abs(i - p) >= gap for p in peaks):
+                peaks.append(i)
+    even = np.unique(np.rint(np.linspace(0, n_steps - 1, snapshots)).astype(int)).tolist()
+    picks = set(peaks)
+    for i in even:
+        if i in (0, n_steps - 1) or all(abs(i - p) >= gap for p in peaks):
+            picks.add(i)
     return sorted(int(ends[i]) for i in picks)
 
 
@@ -599,10 +614,6 @@ def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.n
         border[:, 0] = True
         lines = np.tile(border, (h, w)) & ((out == _FREE) | (out == _DESIRED))
         out[lines] = _LINE
-    fg_up = np.repeat(np.repeat(fg, scale, axis=0), scale, axis=1)
-    disc = np.tile(_disc(scale), (h, w))
-    on = (fg_up > 0) & disc
-    out[on] = fg_up[on]
     d = (v.next_center[k] - v.center[k]).astype(float)
     if d.any():
         start = (v.center[k] - origin + 0.5) * scale
@@ -615,6 +626,10 @@ def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.n
                 p = pts + np.array([dr - thick // 2, dc - thick // 2])
                 p = _inside(p, h * scale, w * scale)
                 out[p[:, 0], p[:, 1]] = _HEADING
+    fg_up = np.repeat(np.repeat(fg, scale, axis=0), scale, axis=1)
+    disc = np.tile(_disc(scale), (h, w))
+    on = (fg_up > 0) & disc
+    out[on] = fg_up[on]
     return out
 
 
@@ -683,8 +698,10 @@ def animate_run(
     """Write an animation of a run, one picture per frame, as a GIF (or an MP4).
 
     Each picture is :func:`render_frame` (the window follows the group) under a
-    banner with the time ``t`` and the obstacle step ``l``. GIFs are written
-    with pillow from palette images (fast, exact colours, looping forever);
+    banner with the time ``t`` and the obstacle step ``l`` (when the picture is
+    at least 80 pixels wide). GIFs are written with pillow from palette images
+    (fast, exact colours, looping forever); pillow merges identical consecutive
+    pictures into one frame of the summed duration.
     a path ending in ``.mp4`` needs imageio with imageio-ffmpeg (the ``video``
     extra).
 
@@ -695,7 +712,7 @@ def animate_run(
     path : str or Path
         The ``.gif`` (or ``.mp4``) file to write.
     fps : float
-        Pictures per second.
+        Pictures per second (a GIF rounds each picture's time to 10 ms).
     window : None, int or (int, int)
         As in :func:`render_frame`.
     dpi : int
@@ -771,7 +788,7 @@ def animate_run(
         format="GIF",
         save_all=True,
         append_images=images[1:],
-        duration=max(1, round(1000 / float(fps))),
+        duration=max(10, 10 * round(100 / float(fps))),  # GIF times are centiseconds
         loop=0,
         optimize=False,
         disposal=1,
