@@ -1,0 +1,399 @@
+"""The per-step formation controller: evasion among moving obstacles (Section IV).
+
+A :class:`FormationController` holds the desired formation F and the agents' current
+cells. At each obstacle step ``l`` the caller passes O(l) and the prediction O(l+1);
+:meth:`FormationController.step` then runs steps 1-4 of the paper's evasion strategy:
+
+1. motion of every obstacle (:mod:`gridform.obstacles`);
+2. the evasion formation F_e by Algorithm 2, *from the desired formation* F
+   (:func:`gridform.evasion.evasion_formation`), so agents whose designated cells
+   are no longer threatened go back to them;
+3. BFS distances, BFS shortest paths and
+4. the (safe) schedule: :func:`gridform.transition.plan_transition` from the current
+   cells to F_e with ``distance="bfs"``.
+
+**What the obstacles of the transition are, and the guarantee.** During the
+transition of step ``l`` the obstacles are at O(l); at its end they move to O(l+1).
+The agents start off O(l) (the previous step put them off it -- checked, else
+:class:`~gridform.exceptions.InvalidObstaclesError`), but some may start on cells
+of O(l+1), which they have to leave. The transition is therefore planned with the
+obstacle matrix ``(O(l) | O(l+1)) & ~start`` -- the union with the agents' own start
+cells removed. No target is on those cells (F_e avoids O(l) | O(l+1)), so an agent
+starting on an O(l+1) cell leaves it and nobody ends on it; another agent may pass
+over it during the transition, which is safe because the obstacle only gets there
+at the end of the step. Hence, checked by :func:`gridform.validator.validate_trajectory`
+in the tests: **no agent is ever on a cell of O(l) during the transition of step l,
+and at its end no agent is on a cell of O(l+1)**; and the usual rules (no two agents
+in a cell, 4-neighbour moves, no swaps, no following) hold.
+
+**Reachability.** FindFree works on the matrix. Cells the agents cannot reach in
+the free space of the transition (pockets cut off by obstacles) are passed to
+Algorithm 2 as ``blocked``, so no evasion cell is chosen there. If an obstacle still
+cuts the free space into several regions holding agents, each region must receive
+as many targets as it holds agents: a region with too many targets gives up the
+ones that are not desired cells (then the desired ones), farthest from the region's
+agents first; a region with too few gets the free cells nearest (L1) to its
+trapped agents. If a region has no free cell for its agents,
+:class:`~gridform.exceptions.NoFreeCellError`.
+
+**Move budget.** The paper assumes an agent can make at least N+1 moves per
+obstacle step. ``moves_per_step`` (default N+1) is that budget; a step whose
+transition needs more time steps (its makespan) triggers a :class:`BudgetWarning`
+and is flagged in :attr:`StepMetrics.over_budget`. The plan is still carried out.
+
+**Agent identity.** Agent ``k`` is the ``k``-th cell of the desired formation in
+row-major order, and stays agent ``k``: each step's trajectory is in the order of
+:attr:`FormationController.positions`. Targets are assigned afresh at each step, so
+which desired cell an agent ends on may change; formation-level metrics
+(:class:`StepMetrics`) therefore compare the *set* of positions with the *set* of
+desired cells.
+
+Examples
+--------
+>>> import numpy as np
+>>> from gridform.grid import shape_formation, to_matrix
+>>> ctrl = FormationController(to_matrix(shape_formation("v", 5), (11, 11)))
+>>> O = [np.zeros((11, 11), dtype=bool) for _ in range(4)]
+>>> O[0][4, 3] = O[1][5, 4] = O[2][6, 5] = True   # one cell crossing the left arm
+>>> plan = ctrl.step(O[0], O[1])     # (5, 4) is threatened: its agent evades
+>>> ctrl.history[-1].off_desired
+1
+>>> plan = ctrl.step(O[1], O[2])     # (5, 4) is still under O(1): stay away
+>>> ctrl.history[-1].off_desired
+1
+>>> plan = ctrl.step(O[2], O[3])     # the obstacle has passed: back to the V
+>>> ctrl.history[-1].off_desired, ctrl.restored
+(0, True)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from scipy import ndimage
+from scipy.optimize import linear_sum_assignment
+
+from ._typing import BoolGrid, Cells
+from .evasion import evasion_formation
+from .exceptions import (
+    DeadlockError,
+    InvalidFormationError,
+    InvalidInputError,
+    InvalidObstaclesError,
+    NoFreeCellError,
+)
+from .grid import as_cells, as_obstacles
+from .obstacles import EPSILON, _check_epsilon
+from .transition import TransitionPlan, plan_transition
+
+__all__ = ["BudgetWarning", "FormationController", "StepMetrics"]
+
+
+class BudgetWarning(UserWarning):
+    """A step's transition needs more moves than the per-step budget ``moves_per_step``."""
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """What one obstacle step cost and how far the formation is from the desired one.
+
+    Attributes
+    ----------
+    step : int
+        The obstacle step ``l`` (0 for the first call of ``step``).
+    makespan : int
+        Time steps of the transition (moves of the busiest agent, waits included).
+    moves : int
+        Cell changes made by all agents together.
+    budget : int
+        ``moves_per_step``.
+    over_budget : bool
+        ``makespan > budget`` (a :class:`BudgetWarning` was issued).
+    evading : int
+        Desired cells replaced in the evasion formation F_e (threatened cells).
+    off_desired : int
+        Agents, at the end of the step, on no cell of the desired formation.
+    total_deviation : int
+        Sum of L1 distances from the agents to the desired cells under the
+        min-sum matching of agents to desired cells (0 iff the formation is
+        restored).
+    regions_rebalanced : int
+        Free-space regions whose targets had to be rebalanced (see Reachability in
+        the module docstring); usually 0.
+    """
+
+    step: int
+    makespan: int
+    moves: int
+    budget: int
+    over_budget: bool
+    evading: int
+    off_desired: int
+    total_deviation: int
+    regions_rebalanced: int = 0
+
+
+def _deviation(pos: Cells, desired: Cells) -> tuple[int, int]:
+    on = {(int(r), int(c)) for r, c in desired}
+    off = sum((int(r), int(c)) not in on for r, c in pos)
+    cost = np.abs(pos[:, None, :] - desired[None, :, :]).sum(axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return off, int(cost[rows, cols].sum())
+
+
+class FormationController:
+    """Keep a formation on the grid while obstacles sweep through it (Section IV).
+
+    Parameters
+    ----------
+    desired : array_like of bool, shape (R, C)
+        The desired formation matrix F; its shape is the grid. The agents start on
+        its cells, agent ``k`` on the ``k``-th cell in row-major order.
+    moves_per_step : int, optional
+        Moves an agent can make per obstacle step; default ``N + 1`` (the paper's
+        assumption). Steps needing more raise a :class:`BudgetWarning`.
+    policy : {'safe', 'paper'}
+        Scheduling policy of :func:`gridform.transition.plan_transition`.
+    epsilon : float, default 1.5
+        Obstacle matching threshold ε, eq. (7).
+
+    Attributes
+    ----------
+    shape : (int, int)
+    desired : Cells
+        ``(N, 2)`` desired cells, row-major.
+    history : list of StepMetrics
+        One entry per completed step.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> F = np.zeros((3, 3), dtype=bool); F[1, 1] = True
+    >>> ctrl = FormationController(F)
+    >>> ctrl.positions.tolist(), ctrl.moves_per_step
+    ([[1, 1]], 2)
+    >>> O_next = np.zeros((3, 3), dtype=bool); O_next[1, 1] = True
+    >>> plan = ctrl.step(np.zeros((3, 3), dtype=bool), O_next)
+    >>> plan.trajectory[0].tolist(), ctrl.positions.tolist()   # a new obstacle: (1, 1) motion
+    ([[1, 1]], [[0, 2]])
+    """
+
+    def __init__(
+        self,
+        desired: Any,
+        *,
+        moves_per_step: int | None = None,
+        policy: Literal["safe", "paper"] = "safe",
+        epsilon: float = EPSILON,
+    ) -> None:
+        arr = np.asarray(desired)
+        if arr.ndim != 2 or arr.dtype == object or arr.size == 0:
+            raise InvalidFormationError(
+                f"desired must be a binary (R, C) formation matrix, got an array of shape "
+                f"{arr.shape}"
+            )
+        self.shape: tuple[int, int] = (int(arr.shape[0]), int(arr.shape[1]))
+        self.desired: Cells = as_cells(arr, self.shape, name="desired")
+        n = len(self.desired)
+        if moves_per_step is None:
+            moves_per_step = n + 1
+        if isinstance(moves_per_step, bool) or not isinstance(moves_per_step, (int, np.integer)):
+            raise InvalidInputError(f"moves_per_step must be an integer, got {moves_per_step!r}")
+        if moves_per_step < 1:
+            raise InvalidInputError(f"moves_per_step must be at least 1, got {moves_per_step}")
+        if policy not in ("safe", "paper"):
+            raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
+        self.moves_per_step = int(moves_per_step)
+        self.policy = policy
+        self.epsilon = _check_epsilon(epsilon)
+        self._desired_matrix = np.zeros(self.shape, dtype=bool)
+        self._desired_matrix[self.desired[:, 0], self.desired[:, 1]] = True
+        self._positions = self.desired.copy()
+        self.history: list[StepMetrics] = []
+
+    @property
+    def positions(self) -> Cells:
+        """Current cells of the agents, ``(N, 2)``, agent order fixed (a copy)."""
+        return self._positions.copy()
+
+    @property
+    def desired_matrix(self) -> BoolGrid:
+        """The desired formation matrix F (a copy)."""
+        return self._desired_matrix.copy()
+
+    @property
+    def restored(self) -> bool:
+        """Whether the agents occupy exactly the desired cells."""
+        occ = np.zeros(self.shape, dtype=bool)
+        occ[self._positions[:, 0], self._positions[:, 1]] = True
+        return bool((occ == self._desired_matrix).all())
+
+    def step(self, O_now: Any, O_next: Any) -> TransitionPlan:
+        """Plan and carry out the transition of one obstacle step.
+
+        Parameters
+        ----------
+        O_now, O_next : array_like of bool, shape (R, C)
+            O(l) and the predicted O(l+1) (or ``(K, 2)`` cells).
+
+        Returns
+        -------
+        TransitionPlan
+            The transition from :attr:`positions` to the evasion formation F_e, its
+            trajectory in agent order; ``plan.obstacles`` is the matrix it was
+            planned with (``(O(l) | O(l+1)) & ~start``). ``plan.extra`` holds
+            ``"step_metrics"`` (:class:`StepMetrics`), ``"evasion_formation"``
+            (F_e), ``"O_now"`` and ``"O_next"``.
+
+        Raises
+        ------
+        InvalidObstaclesError
+            O(l) covers an agent (the obstacle sequence broke its own prediction),
+            or a matrix of the wrong shape.
+        NoFreeCellError
+            Not enough free cells for the agents.
+        DeadlockError
+            ``policy="paper"`` and the schedule deadlocked (the error's ``plan``
+            attribute holds the plan); the positions are left unchanged.
+
+        Warns
+        -----
+        BudgetWarning
+            The transition's makespan exceeds ``moves_per_step``.
+        """
+        O_l = as_obstacles(O_now, self.shape, name="O_now")
+        O_l1 = as_obstacles(O_next, self.shape, name="O_next")
+        pos = self._positions
+        on = O_l[pos[:, 0], pos[:, 1]]
+        if on.any():
+            k = int(np.flatnonzero(on)[0])
+            raise InvalidObstaclesError(
+                f"O_now covers agent {k} at cell ({pos[k, 0]}, {pos[k, 1]}); agents must be "
+                f"off O(l) at the start of a step (was O_next of the previous step wrong?)"
+            )
+        start_mask = np.zeros(self.shape, dtype=bool)
+        start_mask[pos[:, 0], pos[:, 1]] = True
+        O_union = O_l | O_l1
+        plan_obstacles = O_union & ~start_mask
+
+        labels, _ = ndimage.label(~plan_obstacles)  # 4-connected regions of free space
+        agent_regions = np.unique(labels[pos[:, 0], pos[:, 1]])
+        blocked = ~np.isin(labels, agent_regions) & ~O_union
+        F_e = evasion_formation(
+            self._desired_matrix, O_l, O_l1, epsilon=self.epsilon, blocked=blocked
+        )
+        F_e, rebalanced = _rebalance_regions(F_e, labels, pos, O_union, self._desired_matrix)
+
+        plan = plan_transition(
+            pos,
+            np.argwhere(F_e),
+            obstacles=plan_obstacles,
+            shape=self.shape,
+            policy=self.policy,
+            distance="bfs",
+        )
+        if plan.status != "done":
+            detail = plan.deadlock.describe() if plan.deadlock is not None else plan.status
+            err = DeadlockError(f"step {len(self.history)}: the transition stopped: {detail}")
+            err.plan = plan  # type: ignore[attr-defined]
+            raise err
+        makespan = int(plan.metrics.makespan)
+        over = makespan > self.moves_per_step
+        if over:
+            warnings.warn(
+                BudgetWarning(
+                    f"step {len(self.history)} needs {makespan} moves, more than "
+                    f"moves_per_step={self.moves_per_step}"
+                ),
+                stacklevel=2,
+            )
+        self._positions = np.ascontiguousarray(plan.trajectory[-1], dtype=np.int64)
+        off, dev = _deviation(self._positions, self.desired)
+        metrics = StepMetrics(
+            step=len(self.history),
+            makespan=makespan,
+            moves=int(plan.metrics.moves),
+            budget=self.moves_per_step,
+            over_budget=over,
+            evading=int((self._desired_matrix & ~F_e).sum()),
+            off_desired=off,
+            total_deviation=dev,
+            regions_rebalanced=rebalanced,
+        )
+        self.history.append(metrics)
+        extra = dict(plan.extra)
+        extra.update(step_metrics=metrics, evasion_formation=F_e, O_now=O_l, O_next=O_l1)
+        return dataclasses.replace(plan, extra=extra)
+
+    def run(self, obstacles: Sequence[Any]) -> list[TransitionPlan]:
+        """Run :meth:`step` over a sequence O(0), ..., O(L): ``L`` steps.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> F = np.zeros((5, 5), dtype=bool); F[2, 2] = True
+        >>> O = [np.zeros((5, 5), dtype=bool) for _ in range(4)]
+        >>> O[1][1, 2] = O[2][2, 2] = O[3][3, 2] = True   # coming down column 2
+        >>> ctrl = FormationController(F)
+        >>> [p.trajectory[-1].tolist() for p in ctrl.run(O)]
+        [[[2, 2]], [[2, 3]], [[2, 3]]]
+        >>> ctrl.step(O[3], np.zeros((5, 5), dtype=bool)).trajectory[-1].tolist()
+        [[2, 2]]
+        """
+        seq = list(obstacles)
+        if len(seq) < 2:
+            raise InvalidInputError(
+                f"obstacles must hold at least two matrices O(l), O(l+1), got {len(seq)}"
+            )
+        return [self.step(seq[k], seq[k + 1]) for k in range(len(seq) - 1)]
+
+
+def _rebalance_regions(
+    F_e: BoolGrid, labels: Any, pos: Cells, O_union: BoolGrid, desired: BoolGrid
+) -> tuple[BoolGrid, int]:
+    """Give every free-space region as many targets as it holds agents."""
+    F_e = F_e.copy()
+    regions = labels[pos[:, 0], pos[:, 1]]
+    ids = [int(r) for r in np.unique(regions)]
+    if len(ids) == 1:
+        return F_e, 0
+    rebalanced = 0
+    surplus: list[tuple[int, int]] = []
+    need: dict[int, int] = {}
+    for rid in ids:
+        in_region = labels == rid
+        n_agents = int((regions == rid).sum())
+        n_targets = int((F_e & in_region).sum())
+        if n_targets == n_agents:
+            continue
+        rebalanced += 1
+        if n_targets > n_agents:
+            agents = pos[regions == rid]
+            tc = np.argwhere(F_e & in_region)
+            dist = np.abs(tc[:, None, :] - agents[None, :, :]).sum(axis=2).min(axis=1)
+            is_desired = desired[tc[:, 0], tc[:, 1]]
+            # drop non-desired targets first, farthest from the region's agents first
+            order = np.lexsort((-dist, is_desired))
+            for k in order[: n_targets - n_agents]:
+                F_e[tc[k, 0], tc[k, 1]] = False
+                surplus.append((int(tc[k, 0]), int(tc[k, 1])))
+        else:
+            need[rid] = n_agents - n_targets
+    for rid, count in need.items():
+        agents = pos[regions == rid]
+        for _ in range(count):
+            cand = np.argwhere((labels == rid) & ~O_union & ~F_e)
+            if len(cand) == 0:
+                raise NoFreeCellError(
+                    f"no free cell left for the {len(agents)} agents cut off by obstacles "
+                    f"in the region of cell ({agents[0, 0]}, {agents[0, 1]})"
+                )
+            dist = np.abs(cand[:, None, :] - agents[None, :, :]).sum(axis=2).min(axis=1)
+            k = int(np.argmin(dist))  # ties: row-major (argwhere order)
+            F_e[cand[k, 0], cand[k, 1]] = True
+    return F_e, rebalanced
