@@ -466,7 +466,7 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     (l1,) = ax.step(steps, off, where="mid", color="tab:blue", label="agents off desired cells")
     ax.set_xlabel("obstacle step l")
     ax.set_ylabel("agents off desired cells", color="tab:blue")
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, max(1.0, 1.1 * float(np.nanmax(off, initial=0.0))))
     for p in v.per_step:
         if p.get("budget_violation"):
             s = float(p.get("step", 0))
@@ -474,7 +474,7 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     right = ax.twinx()
     (l2,) = right.plot(steps, dev, color="tab:red", label="total deviation")
     right.set_ylabel("total deviation", color="tab:red")
-    right.set_ylim(bottom=0)
+    right.set_ylim(0, max(1.0, 1.1 * float(np.nanmax(dev, initial=0.0))))
     ax.legend(handles=[l1, l2], loc="upper right", fontsize=8)
     ax.right_ax = right  # type: ignore[attr-defined]
     return ax
