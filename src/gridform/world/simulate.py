@@ -51,6 +51,7 @@ import copy
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,7 +62,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
-from ..grid import as_cells, default_grid_shape
+from ..grid import as_cells, default_grid_shape, to_matrix
 from .maps import load_world
 from .moving import MovingObstacle, moving_cells
 from .navigation import plan_route
@@ -208,12 +209,19 @@ def _controller_planner(
     except ImportError:
         return _sequential_planner(desired, epsilon)
 
-    base = FormationController(desired, moves_per_step=None, policy=policy, epsilon=epsilon)
+    from ..controller import BudgetWarning
+
+    base = FormationController(
+        to_matrix(desired, grid_shape), moves_per_step=None, policy=policy, epsilon=epsilon
+    )
 
     def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
         ctrl = copy.deepcopy(base)
         _set_positions(ctrl, positions)
-        result = ctrl.step(O_now, O_next)
+        with warnings.catch_warnings():
+            # the budget is this module's business (holds, forced moves)
+            warnings.simplefilter("ignore", BudgetWarning)
+            result = ctrl.step(O_now, O_next)
         if getattr(result, "status", "done") != "done":
             raise _PlanFailed(f"transition status {result.status!r}")
         return np.asarray(result.trajectory, dtype=np.int64)
@@ -570,11 +578,12 @@ def simulate(
             int(path[idx + 1][0] - center[0]),
             int(path[idx + 1][1] - center[1]),
         )
-        event, traj = _choose(plan, positions, O_now, view, step, center, d, budget)
+        notes: list[str] = []
+        event, traj = _choose(plan, positions, O_now, view, step, center, d, budget, notes)
         dt = time.perf_counter() - t0
         if event == "stuck":
             status = "stuck"
-            per_step.append(_step_row(step, event, positions, fdes, 0, 0, dt))
+            per_step.append(_step_row(step, event, positions, fdes, 0, 0, dt, notes))
             break
         shift = d if event == "advance" else (0, 0)
         # agent-move frames (centre fixed, obstacles at step l)
@@ -586,7 +595,7 @@ def simulate(
         positions = traj[-1].copy()
         moves = int((np.abs(np.diff(traj, axis=0)).sum(axis=2) > 0).sum())
         makespan = len(traj) - 1
-        row = _step_row(step, event, positions, fdes, moves, makespan, dt)
+        row = _step_row(step, event, positions, fdes, moves, makespan, dt, notes)
         off0, dev0 = row["off_desired"], row["deviation"]
         per_step.append(row)
         totals["moves"] += moves
@@ -637,6 +646,7 @@ def simulate(
         "final_off_desired": off0,
         "max_deviation": max([r["deviation"] for r in per_step], default=0),
         "final_deviation": dev0,
+        "planner_failures": sum(bool(r["note"]) for r in per_step),
         "planning_time": float(sum(times)),
         "planning_time_max": float(max(times, default=0.0)),
         "per_step": per_step,
@@ -667,6 +677,7 @@ def _step_row(
     moves: int,
     makespan: int,
     dt: float,
+    notes: list[str],
 ) -> dict[str, Any]:
     off, dev = _deviation(positions, desired)
     return {
@@ -680,16 +691,22 @@ def _step_row(
         "forced": int(event == "forced"),
         "budget_violation": int(event == "forced"),
         "planning_time": dt,
+        "note": "; ".join(notes),
     }
 
 
-def _try(plan: Planner, positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory | None:
+def _try(
+    plan: Planner, positions: Cells, O_now: BoolGrid, O_next: BoolGrid, notes: list[str]
+) -> Trajectory | None:
     try:
         traj = plan(positions, O_now, O_next)
-    except (GridformError, _PlanFailed):
+    except (GridformError, _PlanFailed) as exc:
+        notes.append(f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
         return None
     traj = np.asarray(traj, dtype=np.int64)
-    if _check_trajectory(traj, positions, O_now) is not None:
+    why = _check_trajectory(traj, positions, O_now)
+    if why is not None:
+        notes.append(f"planner output rejected: {why}")
         return None
     # drop trailing idle moves
     while len(traj) > 1 and (traj[-1] == traj[-2]).all():
@@ -710,19 +727,20 @@ def _choose(
     center: tuple[int, int],
     d: tuple[int, int],
     budget: int,
+    notes: list[str],
 ) -> tuple[str, Trajectory]:
     """The event of this step and the agent moves to make (grid cells, (T+1, N, 2))."""
     forward = None
     if d != (0, 0):
         O_fwd = view.o_next(step, center, d)
-        forward = _try(plan, positions, O_now, O_fwd)
+        forward = _try(plan, positions, O_now, O_fwd, notes)
         if forward is not None and len(forward) - 1 <= budget and _safe(forward[-1], O_fwd):
             return "advance", forward
     O_hold = view.o_next(step, center, (0, 0))
     label = "hold" if d != (0, 0) else "wait"
     if forward is not None and _safe(forward[min(budget, len(forward) - 1)], O_hold):
         return label, forward[: budget + 1]
-    here = _try(plan, positions, O_now, O_hold)
+    here = _try(plan, positions, O_now, O_hold, notes)
     if here is not None:
         if len(here) - 1 <= budget:
             if _safe(here[-1], O_hold):

@@ -1,0 +1,433 @@
+"""Scenario files: a world, a formation, a start, a goal and moving obstacles.
+
+Design. A scenario is a TOML file (stdlib :mod:`tomllib`; YAML with the same keys
+when pyyaml is installed) read into a frozen :class:`Scenario` by
+:func:`load_scenario`. Every field is checked once, and a bad one raises
+:class:`~gridform.exceptions.FileFormatError` whose message names the file and
+the field. Unknown keys are errors too (they are usually typos). The keys::
+
+    name = "corridor"                 # optional, default the file name
+    description = "..."               # optional
+    agents = 5                        # N (needed with a formation shape)
+    start = [24, 7]                   # world cell (row, col) of the grid centre
+    goal = [3, 7]
+    moves_per_step = 6                # optional, default N + 1
+    policy = "safe"                   # optional: "safe" | "paper"
+    seed = 0                          # optional, draws [random_obstacles]
+    max_steps = 200                   # optional
+
+    [world]                           # exactly one of map / ascii
+    map = "maps/corridor.map"         # .map, image, .npy or ASCII file, relative
+                                      # to the scenario file
+    ascii = '''
+    ....
+    .##.
+    '''
+    water_blocked = true              # optional, MovingAI 'W'
+    threshold = 128                   # optional, image grey level
+
+    [formation]                       # exactly one of shape / offsets
+    shape = "v"                       # gridform.grid.SHAPES
+    offsets = [[-1, 0], [0, -1]]      # (drow, dcol) from the grid centre
+    grid = [11, 11]                   # optional, default (2N+1, 2N+1)
+
+    [[moving_obstacles]]              # any number
+    name = "cart"
+    path = [[5, 0], [5, 1], [6, 2]]   # scripted anchor per step, or:
+    start = [5, 0]                    #   start cell and
+    velocity = [0, 1]                 #   velocity (components -1, 0, 1)
+    steps = 10                        #   optional: stop after 10 steps
+    shape = [[0, 0], [0, 1]]          # optional offsets from the anchor
+    after = "stay"                    # path only: "stay" | "vanish" | "loop"
+    start_step = 0                    # optional
+
+    [random_obstacles]                # optional: `count` obstacles, seeded
+    count = 10
+    velocity = [0, 1]
+    rows = [5, 20]                    # start row range (inclusive)
+    cols = [0, 3]                     # start column range (inclusive)
+    shape = [[0, 0]]                  # optional
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._typing import BoolGrid, Cells
+from ..exceptions import FileFormatError, GridformError
+from ..grid import SHAPES, as_cells, default_grid_shape, shape_formation
+from .maps import load_world, parse_world_ascii
+from .moving import MovingObstacle
+from .simulate import Run, simulate
+
+__all__ = ["Scenario", "load_scenario", "run_scenario", "scenario_from_dict"]
+
+_TOP = {
+    "name", "description", "agents", "start", "goal", "moves_per_step", "policy",
+    "seed", "max_steps", "world", "formation", "moving_obstacles", "random_obstacles",
+}  # fmt: skip
+_WORLD = {"map", "ascii", "water_blocked", "threshold"}
+_FORMATION = {"shape", "offsets", "grid"}
+_MOVER = {"name", "path", "start", "velocity", "steps", "shape", "after", "start_step"}
+_RANDOM = {"count", "velocity", "rows", "cols", "shape"}
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario, ready for :func:`run_scenario`.
+
+    Attributes
+    ----------
+    name, description : str
+    world : BoolGrid
+        Static obstacles, ``True`` = blocked.
+    desired : Cells
+        Desired formation as cells of the formation grid.
+    grid_shape : (int, int)
+    start, goal : (int, int)
+        World cells of the grid centre.
+    moving_obstacles : tuple of MovingObstacle
+    moves_per_step : int or None
+        ``None``: the default ``N + 1``.
+    policy : {'safe', 'paper'}
+    seed : int or None
+    max_steps : int or None
+    source : str or None
+        The file the scenario came from.
+    """
+
+    name: str
+    world: BoolGrid
+    desired: Cells
+    grid_shape: tuple[int, int]
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    moving_obstacles: tuple[MovingObstacle, ...] = ()
+    moves_per_step: int | None = None
+    policy: str = "safe"
+    seed: int | None = None
+    max_steps: int | None = None
+    description: str = ""
+    source: str | None = None
+
+    @property
+    def n_agents(self) -> int:
+        """Number of agents N."""
+        return len(self.desired)
+
+
+def run_scenario(
+    scenario: Scenario, *, on_step: Callable[[int, int], None] | None = None
+) -> Run:
+    """Simulate a scenario (:func:`gridform.world.simulate` with its settings).
+
+    Examples
+    --------
+    >>> sc = scenario_from_dict({"agents": 1, "start": [1, 1], "goal": [1, 3],
+    ...     "world": {"ascii": "....\\n....\\n...."}, "formation": {"shape": "v"}})
+    >>> run_scenario(sc).metrics["steps_to_goal"]
+    2
+    """
+    return simulate(
+        scenario.world,
+        scenario.desired,
+        scenario.start,
+        scenario.goal,
+        moving_obstacles=scenario.moving_obstacles,
+        grid_shape=scenario.grid_shape,
+        moves_per_step=scenario.moves_per_step,
+        policy=scenario.policy,
+        max_steps=scenario.max_steps,
+        name=scenario.name,
+        on_step=on_step,
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario file (``.toml``, or ``.yaml``/``.yml`` with pyyaml).
+
+    Raises
+    ------
+    FileFormatError
+        Not valid TOML/YAML, or a field with a bad value (the message names it).
+    OSError
+        The file (or its map) cannot be read.
+    """
+    p = Path(path)
+    text = p.read_text(encoding="utf-8")
+    suffix = p.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        try:
+            import yaml
+        except ImportError:
+            raise FileFormatError(
+                f"scenario {p.name}: reading YAML needs pyyaml (pip install pyyaml)"
+            ) from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise FileFormatError(f"scenario {p.name} is not valid YAML: {exc}") from None
+    else:
+        import tomllib
+
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise FileFormatError(f"scenario {p.name} is not valid TOML: {exc}") from None
+    if not isinstance(data, Mapping):
+        raise FileFormatError(f"scenario {p.name} must be a table of keys")
+    return scenario_from_dict(data, base_dir=p.parent, source=str(p))
+
+
+class _Fields:
+    """Reads fields of one table, raising errors that name the file and the key."""
+
+    def __init__(self, label: str):
+        self.label = label
+
+    def fail(self, key: str, msg: str) -> FileFormatError:
+        return FileFormatError(f"scenario {self.label}: {key} {msg}")
+
+    def table(self, data: Any, key: str, allowed: set[str]) -> Mapping[str, Any]:
+        if not isinstance(data, Mapping):
+            raise self.fail(key, f"must be a table, got {data!r}")
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            where = "at the top level" if key == "scenario" else f"in {key}"
+            raise FileFormatError(
+                f"scenario {self.label}: unknown key {unknown[0]!r} {where} "
+                f"(known: {', '.join(sorted(allowed))})"
+            )
+        return data
+
+    def integer(self, value: Any, key: str, low: int | None = None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, f"must be an integer, got {value!r}")
+        if low is not None and value < low:
+            raise self.fail(key, f"must be at least {low}, got {value}")
+        return value
+
+    def cell(self, value: Any, key: str) -> tuple[int, int]:
+        if (
+            not isinstance(value, (list, tuple))
+            or len(value) != 2
+            or any(isinstance(v, bool) or not isinstance(v, int) for v in value)
+        ):
+            raise self.fail(key, f"must be a [row, col] pair of integers, got {value!r}")
+        return int(value[0]), int(value[1])
+
+    def cells(self, value: Any, key: str) -> list[tuple[int, int]]:
+        if not isinstance(value, (list, tuple)) or not value:
+            raise self.fail(key, f"must be a non-empty list of [row, col] pairs, got {value!r}")
+        return [self.cell(v, f"{key}[{k}]") for k, v in enumerate(value)]
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any], *, base_dir: str | Path | None = None, source: str | None = None
+) -> Scenario:
+    """Build a :class:`Scenario` from a dict with the scenario file's keys.
+
+    ``base_dir`` resolves a relative ``world.map`` path.
+
+    Examples
+    --------
+    >>> sc = scenario_from_dict({"agents": 5, "start": [10, 5], "goal": [2, 5],
+    ...     "world": {"ascii": "\\n".join(["." * 11] * 14)}, "formation": {"shape": "v"}})
+    >>> sc.n_agents, sc.grid_shape, sc.desired[0].tolist()
+    (5, (11, 11), [4, 5])
+    >>> scenario_from_dict({"agents": 5, "start": [1, 1], "goal": [2, "x"],
+    ...     "world": {"ascii": "..."}, "formation": {"shape": "v"}})
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.FileFormatError: scenario <dict>: goal must be a [row, col] pair of integers, got [2, 'x']
+    """
+    label = Path(source).name if source else "<dict>"
+    f = _Fields(label)
+    data = f.table(data, "scenario", _TOP)
+    name = data.get("name", Path(source).stem if source else "scenario")
+    if not isinstance(name, str) or not name:
+        raise f.fail("name", f"must be a non-empty string, got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise f.fail("description", f"must be a string, got {description!r}")
+    base = Path(base_dir) if base_dir is not None else Path.cwd()
+
+    for key in ("world", "start", "goal", "formation"):
+        if key not in data:
+            raise FileFormatError(f"scenario {label}: missing required key {key!r}")
+    world = _world(f, data["world"], base)
+    start = f.cell(data["start"], "start")
+    goal = f.cell(data["goal"], "goal")
+    for key, c in (("start", start), ("goal", goal)):
+        if not (0 <= c[0] < world.shape[0] and 0 <= c[1] < world.shape[1]):
+            raise f.fail(key, f"{c} is off the {world.shape[0]}x{world.shape[1]} world")
+        if world[c]:
+            raise f.fail(key, f"{c} is a blocked cell of the world")
+    agents = None if "agents" not in data else f.integer(data["agents"], "agents", 1)
+    desired, grid = _formation(f, data["formation"], agents)
+
+    moves = data.get("moves_per_step")
+    moves = None if moves is None else f.integer(moves, "moves_per_step", 1)
+    policy = data.get("policy", "safe")
+    if policy not in ("safe", "paper"):
+        raise f.fail("policy", f"must be 'safe' or 'paper', got {policy!r}")
+    seed = data.get("seed")
+    seed = None if seed is None else f.integer(seed, "seed", 0)
+    max_steps = data.get("max_steps")
+    max_steps = None if max_steps is None else f.integer(max_steps, "max_steps", 1)
+
+    movers = data.get("moving_obstacles", [])
+    if not isinstance(movers, list):
+        raise f.fail("moving_obstacles", f"must be a list of tables, got {movers!r}")
+    obstacles = [_mover(f, m, k) for k, m in enumerate(movers)]
+    if "random_obstacles" in data:
+        obstacles += _random(f, data["random_obstacles"], seed, len(obstacles))
+    return Scenario(
+        name=name,
+        world=world,
+        desired=desired,
+        grid_shape=grid,
+        start=start,
+        goal=goal,
+        moving_obstacles=tuple(obstacles),
+        moves_per_step=moves,
+        policy=policy,
+        seed=seed,
+        max_steps=max_steps,
+        description=description,
+        source=source,
+    )
+
+
+def _world(f: _Fields, spec: Any, base: Path) -> BoolGrid:
+    spec = f.table(spec, "world", _WORLD)
+    has = [k for k in ("map", "ascii") if k in spec]
+    if len(has) != 1:
+        raise f.fail("world", f"needs exactly one of 'map' or 'ascii', got {has or 'neither'}")
+    water = spec.get("water_blocked", True)
+    if not isinstance(water, bool):
+        raise f.fail("world.water_blocked", f"must be true or false, got {water!r}")
+    threshold = f.integer(spec.get("threshold", 128), "world.threshold", 0)
+    try:
+        if "ascii" in spec:
+            if not isinstance(spec["ascii"], str):
+                raise f.fail("world.ascii", f"must be a string, got {spec['ascii']!r}")
+            return parse_world_ascii(spec["ascii"], name="world.ascii")
+        if not isinstance(spec["map"], str):
+            raise f.fail("world.map", f"must be a file path string, got {spec['map']!r}")
+        path = base / spec["map"]
+        if not path.exists():
+            raise f.fail("world.map", f"file {str(path)!r} does not exist")
+        return load_world(path, water_blocked=water, threshold=threshold)
+    except FileFormatError as exc:
+        if str(exc).startswith("scenario "):
+            raise
+        raise FileFormatError(f"scenario {f.label}: world: {exc}") from None
+
+
+def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[int, int]]:
+    spec = f.table(spec, "formation", _FORMATION)
+    has = [k for k in ("shape", "offsets") if k in spec]
+    if len(has) != 1:
+        raise f.fail("formation", f"needs exactly one of 'shape' or 'offsets', got {has or 'neither'}")
+    if "offsets" in spec:
+        offs = np.array(f.cells(spec["offsets"], "formation.offsets"), dtype=np.int64)
+        if agents is not None and agents != len(offs):
+            raise f.fail("agents", f"is {agents} but formation.offsets has {len(offs)} cells")
+        n = len(offs)
+    else:
+        if agents is None:
+            raise FileFormatError(f"scenario {f.label}: formation.shape needs the key 'agents'")
+        if spec["shape"] not in SHAPES:
+            raise f.fail("formation.shape", f"must be one of {', '.join(SHAPES)}, got {spec['shape']!r}")
+        n = agents
+    if "grid" in spec:
+        r, c = f.cell(spec["grid"], "formation.grid")
+        if r < 1 or c < 1:
+            raise f.fail("formation.grid", f"must be positive, got {[r, c]}")
+        grid = (r, c)
+    else:
+        grid = default_grid_shape(n)
+    try:
+        if "offsets" in spec:
+            g = np.array([(grid[0] - 1) // 2, (grid[1] - 1) // 2], dtype=np.int64)
+            cells = as_cells(offs + g, grid, name="formation.offsets")
+        else:
+            cells = shape_formation(spec["shape"], n, grid)
+    except GridformError as exc:
+        raise FileFormatError(f"scenario {f.label}: formation: {exc}") from None
+    return cells, grid
+
+
+def _mover(f: _Fields, spec: Any, k: int) -> MovingObstacle:
+    key = f"moving_obstacles[{k}]"
+    spec = f.table(spec, key, _MOVER)
+    name = spec.get("name", f"obstacle {k}")
+    if not isinstance(name, str):
+        raise f.fail(f"{key}.name", f"must be a string, got {name!r}")
+    shape = None if "shape" not in spec else f.cells(spec["shape"], f"{key}.shape")
+    start_step = f.integer(spec.get("start_step", 0), f"{key}.start_step", 0)
+    try:
+        if "path" in spec:
+            if "velocity" in spec or "start" in spec:
+                raise f.fail(key, "has both 'path' and 'start'/'velocity'; give one")
+            return MovingObstacle.from_path(
+                f.cells(spec["path"], f"{key}.path"),
+                shape=shape,
+                name=name,
+                after=spec.get("after", "stay"),
+                start_step=start_step,
+            )
+        if "velocity" not in spec or "start" not in spec:
+            raise f.fail(key, "needs 'path', or 'start' and 'velocity'")
+        if "after" in spec:
+            raise f.fail(f"{key}.after", "only applies to a 'path'")
+        steps = spec.get("steps")
+        return MovingObstacle.from_velocity(
+            f.cell(spec["start"], f"{key}.start"),
+            f.cell(spec["velocity"], f"{key}.velocity"),
+            steps=None if steps is None else f.integer(steps, f"{key}.steps", 0),
+            shape=shape,
+            name=name,
+            start_step=start_step,
+        )
+    except FileFormatError:
+        raise
+    except GridformError as exc:
+        raise FileFormatError(f"scenario {f.label}: {key}: {exc}") from None
+
+
+def _random(f: _Fields, spec: Any, seed: int | None, first: int) -> list[MovingObstacle]:
+    spec = f.table(spec, "random_obstacles", _RANDOM)
+    for key in ("count", "velocity", "rows", "cols"):
+        if key not in spec:
+            raise f.fail("random_obstacles", f"needs the key {key!r}")
+    count = f.integer(spec["count"], "random_obstacles.count", 0)
+    rows = f.cell(spec["rows"], "random_obstacles.rows")
+    cols = f.cell(spec["cols"], "random_obstacles.cols")
+    for key, (lo, hi) in (("rows", rows), ("cols", cols)):
+        if hi < lo:
+            raise f.fail(f"random_obstacles.{key}", f"range [{lo}, {hi}] is empty")
+    velocity = f.cell(spec["velocity"], "random_obstacles.velocity")
+    shape = None if "shape" not in spec else f.cells(spec["shape"], "random_obstacles.shape")
+    rng = np.random.default_rng(seed)
+    cells = [(r, c) for r in range(rows[0], rows[1] + 1) for c in range(cols[0], cols[1] + 1)]
+    if count > len(cells):
+        raise f.fail("random_obstacles.count", f"is {count}, the start ranges hold {len(cells)} cells")
+    pick = rng.choice(len(cells), size=count, replace=False) if count else np.zeros(0, int)
+    try:
+        return [
+            MovingObstacle.from_velocity(
+                cells[int(i)], velocity, shape=shape, name=f"random {first + k}"
+            )
+            for k, i in enumerate(sorted(pick.tolist()))
+        ]
+    except GridformError as exc:
+        raise FileFormatError(f"scenario {f.label}: random_obstacles: {exc}") from None
+
+
