@@ -233,7 +233,7 @@ def _schedule(
     if balance:
         paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
     t2 = time.perf_counter()
-    model = build_model(paths)
+    model = build_model(paths, policy="lbfs-arrival" if policy == "safe" else "lbfs")
     t3 = time.perf_counter()
     use = engine
     if use == "auto":

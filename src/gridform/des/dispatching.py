@@ -5,7 +5,10 @@ with more than one non-zero — the rules that enter ``j`` share one *token*. Th
 order is last-buffer-first-served as the paper states it: by the distance from
 the rule to the last rule of its path, longest first (``d^x_u = max`` of the
 rule's column of ``D_x``, lines 4–6), ties by rule index. The token starts at the
-first rule of the order (line 7); when a rule fires, the token passes to the next
+first rule of the order (line 7). ``policy="lbfs-arrival"`` (used by the ``safe``
+transition policy) breaks ties of equal remaining distance by how soon each agent
+reaches the cell along its path, so an agent already in front is not made to
+wait for one behind it; when a rule fires, the token passes to the next
 rule of the order, and from the last back to the first (line 9: ``S_{d,j}`` is
 ``F_{d,j}^T`` with its last row moved to the top — a p-invariant, one token per
 resource, so two agents never enter a shared cell at the same step).
@@ -96,7 +99,7 @@ def control_matrices(
     >>> ud0.astype(int).tolist()
     [1, 0]
     """
-    if policy != "lbfs":
+    if policy not in ("lbfs", "lbfs-arrival"):
         raise ValueError(f"unknown dispatching policy {policy!r}")
     Fr = sparse.csc_matrix(Fr)
     n_rules, n_res = Fr.shape
@@ -107,7 +110,15 @@ def control_matrices(
     res = res_of_nz[shared].astype(np.int64)
     rule = rule_of_nz[shared]
     d = lbfs_distances(np.asarray(path_lengths, dtype=np.int64))[rule] if len(rule) else rule
-    order = np.lexsort((rule, -d, res))  # by resource, then longest remaining, then rule
+    if policy == "lbfs-arrival":
+        # ties broken by how soon the agent reaches the cell along its path
+        lengths = np.asarray(path_lengths, dtype=np.int64)
+        offsets = np.concatenate([[0], np.cumsum(lengths - 1)[:-1]])
+        agent = np.repeat(np.arange(len(lengths)), lengths - 1)
+        arrival = np.arange(int((lengths - 1).sum())) - offsets[agent] + 1
+        order = np.lexsort((rule, arrival[rule], -d, res))
+    else:
+        order = np.lexsort((rule, -d, res))  # by resource, longest remaining, rule
     res, rule = res[order], rule[order]
     n_var = len(rule)
     var = np.arange(n_var, dtype=np.int64)

@@ -178,8 +178,9 @@ def build_model(paths: list[Cells] | tuple[Cells, ...], *, policy: str = "lbfs")
     ----------
     paths : list of (L_n, 2) int arrays
         One path per agent, first cell = current cell, last = target.
-    policy : {'lbfs'}
-        The dispatching policy (the paper's p-invariant LBFS).
+    policy : {'lbfs', 'lbfs-arrival'}
+        The dispatching policy: the paper's p-invariant LBFS, or LBFS with ties
+        broken by arrival order (see :mod:`gridform.des.dispatching`).
 
     Examples
     --------
