@@ -490,3 +490,74 @@ def test_validator_imports_no_planner_code():
             imported.update(a.name for a in node.names)
     allowed = {"__future__", "collections.abc", "dataclasses", "typing", "numpy", ".exceptions"}
     assert imported <= allowed, imported - allowed
+
+
+# ------------------------------------------------------------------ integration
+
+
+@pytest.mark.parametrize("following", [False, True])
+@pytest.mark.parametrize(("a", "b"), [("v", "line"), ("line", "column"), ("box", "circle")])
+def test_planned_transitions_validate_and_survive_a_file_round_trip(tmp_path, a, b, following):
+    import gridform
+    from gridform.io import load_plan, save_plan
+
+    plan = gridform.plan_transition(
+        gridform.shape_formation(a, 7), gridform.shape_formation(b, 7), following=following
+    )
+    assert validate(plan) == []
+    save_plan(plan, tmp_path / "plan.json")
+    assert validate(load_plan(tmp_path / "plan.json")) == []
+
+
+def random_plans(balance: bool = True) -> list[Any]:
+    import gridform
+
+    rng = np.random.default_rng(7)
+    plans = []
+    for _ in range(20):
+        cells = rng.permutation([(r, c) for r in range(9) for c in range(9)])
+        start, target, obstacles = cells[:6], cells[6:12], cells[12:22]
+        try:
+            plans.append(
+                gridform.plan_transition(start, target, obstacles, shape=(9, 9), balance=balance)
+            )
+        except gridform.InfeasibleError:
+            continue
+    assert len(plans) >= 10
+    return plans
+
+
+def test_planned_transitions_with_random_obstacles_are_kinematically_valid():
+    for plan in random_plans():
+        out = validate_trajectory(
+            plan.trajectory,
+            shape=plan.shape,
+            obstacles=plan.obstacles,
+            start=plan.start,
+            target=plan.target if plan.status == "done" else None,
+            following=plan.following,
+        )
+        assert out == [], out
+
+
+@pytest.mark.xfail(
+    reason="transition.py: after balance_paths swaps, and after repairs/completion rounds, "
+    "plan.targets is not updated, so trajectory[-1] != targets and paths[i][-1] != targets[i] "
+    "(the contract says trajectory[-1] == targets when done)",
+    strict=True,
+)
+def test_planned_transitions_keep_targets_paths_and_trajectory_consistent():
+    bad = [validate(plan) for plan in random_plans()]
+    assert not any(bad), [v for out in bad for v in out][:4]
+
+
+def test_tampered_plan_is_caught():
+    import gridform
+
+    plan = gridform.plan_transition(
+        gridform.shape_formation("line", 5), gridform.shape_formation("column", 5)
+    )
+    traj = np.delete(plan.trajectory, 1, axis=0)  # drop a step: somebody jumps
+    assert "jump" in kinds(
+        validate_trajectory(traj, shape=plan.shape, start=plan.start, target=plan.target)
+    )
