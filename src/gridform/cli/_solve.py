@@ -1,0 +1,213 @@
+"""``gridform solve``: unlabeled MAPF on a Moving AI map or a TSWAP instance.
+
+Design. The instance comes either from ``--map MAP --scen SCEN -N N`` (the first N
+agents of a Moving AI scenario; the start/goal pairing is dropped) or from
+``--tswap-instance FILE`` (its map looked up as :func:`gridform.solve.find_tswap_map`
+says). :func:`gridform.solve.solve_unlabeled` plans it, the plan is checked by
+:func:`gridform.validator.validate` (the independent checker), and a short summary is
+printed. Files named by ``--out`` (a ``gridform/plan@1`` JSON) and ``--mapf-vis`` (a
+mapf-visualizer solution, with the map copied beside it when it is not already
+there) are never overwritten without ``--force``; that is checked *before* planning.
+
+Exit codes: 0 done and valid; 1 the validator found violations; 3 the schedule
+deadlocked (``--policy paper`` only; the plan is still written); 2 bad input (a
+:class:`~gridform.exceptions.GridformError` that :func:`gridform.cli.main` prints
+as one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import InvalidInputError
+from ..io import save_plan, write_mapf_vis
+from ..solve import find_tswap_map, from_movingai, from_tswap_instance, solve_unlabeled
+from ..validator import validate
+
+__all__ = ["register", "run"]
+
+EXIT_OK = 0
+EXIT_INVALID = 1
+EXIT_DEADLOCK = 3
+
+#: how many violations the summary lists
+SHOW_VIOLATIONS = 5
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``solve`` subcommand to ``subparsers``."""
+    p = subparsers.add_parser(
+        "solve",
+        help="unlabeled MAPF on a Moving AI map/scen or a TSWAP instance",
+        description=(
+            "Solve an unlabeled (anonymous) MAPF instance with gridform's transition "
+            "planner: give --map MAP --scen SCEN -N N (the first N agents of the "
+            "scenario; any agent may take any goal) or --tswap-instance FILE. The plan "
+            "is validated and summarised. Exit 0 done and valid, 1 invalid plan, "
+            "2 bad input, 3 deadlock."
+        ),
+    )
+    src = p.add_argument_group("instance")
+    src.add_argument("--map", metavar="MAP", help="Moving AI .map file (with --scen)")
+    src.add_argument("--scen", metavar="SCEN", help="Moving AI .scen file (with --map)")
+    src.add_argument(
+        "-N",
+        "--agents",
+        type=int,
+        default=None,
+        metavar="N",
+        help="use the first N agents of SCEN (default: all)",
+    )
+    src.add_argument(
+        "--tswap-instance",
+        metavar="FILE",
+        help="TSWAP instance file; its map_file is looked up next to FILE, then in "
+        "--map-dir, then in ../movingai/maps/ relative to FILE's folder",
+    )
+    src.add_argument("--map-dir", metavar="DIR", help="folder holding the TSWAP instance's map")
+    plan = p.add_argument_group("planning")
+    plan.add_argument(
+        "--following",
+        action="store_true",
+        help="standard MAPF semantics (enter a cell another agent leaves in the same "
+        "step); default: the paper's rule (enter only cells free at the previous step)",
+    )
+    plan.add_argument(
+        "--policy",
+        choices=("safe", "paper"),
+        default="safe",
+        help="safe (default, always completes) or paper (as written, may deadlock)",
+    )
+    plan.add_argument(
+        "--engine",
+        choices=("auto", "matrix", "fast"),
+        default="auto",
+        help="scheduling engine (identical trajectories; default auto)",
+    )
+    out = p.add_argument_group("output")
+    out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@1 JSON")
+    out.add_argument(
+        "--mapf-vis",
+        metavar="FILE",
+        help="write the solution for mapf-visualizer; the map to open with it is the "
+        "Moving AI map given (or the instance's map), copied next to FILE if it is not "
+        "already there",
+    )
+    out.add_argument(
+        "--force", action="store_true", help="overwrite existing --out/--mapf-vis files"
+    )
+    out.add_argument("-q", "--quiet", action="store_true", help="print only the last line")
+    p.set_defaults(func=run)
+    return p
+
+
+def _instance(args: argparse.Namespace) -> tuple[Any, Any, Any, Path, str]:
+    """(blocked, starts, goals, map path, instance description) from the arguments."""
+    if args.tswap_instance is not None:
+        if args.map is not None or args.scen is not None:
+            raise InvalidInputError(
+                "--tswap-instance cannot be combined with --map/--scen, got "
+                f"--tswap-instance {args.tswap_instance!r}"
+            )
+        if args.agents is not None:
+            raise InvalidInputError(
+                "-N/--agents is for --scen; a TSWAP instance has its own agents, "
+                f"got -N {args.agents}"
+            )
+        blocked, starts, goals = from_tswap_instance(args.tswap_instance, args.map_dir)
+        from ..io import read_tswap_instance
+
+        name = read_tswap_instance(args.tswap_instance).map_file
+        map_path = find_tswap_map(args.tswap_instance, name, args.map_dir)
+        return blocked, starts, goals, map_path, str(args.tswap_instance)
+    if args.map is None or args.scen is None:
+        raise InvalidInputError(
+            "give --map MAP --scen SCEN (and -N N) or --tswap-instance FILE, got "
+            f"--map {args.map!r} --scen {args.scen!r}"
+        )
+    if args.map_dir is not None:
+        raise InvalidInputError(
+            f"--map-dir is for --tswap-instance, got --map-dir {args.map_dir!r}"
+        )
+    if args.agents is not None and args.agents < 1:
+        raise InvalidInputError(f"-N/--agents must be a positive integer, got {args.agents}")
+    blocked, starts, goals = from_movingai(args.map, args.scen, args.agents)
+    return blocked, starts, goals, Path(args.map), f"{args.scen} ({len(starts)} agents)"
+
+
+def _refuse_existing(path: str | None, force: bool, flag: str) -> None:
+    if path is not None and Path(path).exists() and not force:
+        raise InvalidInputError(f"{flag} {path} already exists; pass --force to replace it")
+
+
+def _map_beside(map_path: Path, vis_path: Path, force: bool) -> Path:
+    """Copy the map next to the mapf-visualizer file unless it is there already."""
+    dest = vis_path.parent / map_path.name
+    if dest.exists():
+        if dest.resolve() == map_path.resolve() or dest.read_bytes() == map_path.read_bytes():
+            return dest
+        if not force:
+            raise InvalidInputError(
+                f"--mapf-vis: {dest} exists and differs from the map {map_path}; "
+                "pass --force to replace it"
+            )
+    shutil.copyfile(map_path, dest)
+    return dest
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``gridform solve``; return the exit code."""
+    blocked, starts, goals, map_path, what = _instance(args)
+    _refuse_existing(args.out, args.force, "--out")
+    _refuse_existing(args.mapf_vis, args.force, "--mapf-vis")
+    if args.out is not None and args.mapf_vis is not None:
+        if Path(args.out).resolve() == Path(args.mapf_vis).resolve():
+            raise InvalidInputError(f"--out and --mapf-vis name the same file {args.out!r}")
+    t0 = time.perf_counter()
+    plan = solve_unlabeled(
+        blocked, starts, goals, following=args.following, policy=args.policy, engine=args.engine
+    )
+    wall = time.perf_counter() - t0
+    violations = validate(plan)
+    if args.out is not None:
+        save_plan(plan, args.out, overwrite=args.force)
+    map_copy = None
+    if args.mapf_vis is not None:
+        write_mapf_vis(plan.trajectory, args.mapf_vis, overwrite=args.force)
+        map_copy = _map_beside(map_path, Path(args.mapf_vis), args.force)
+    m = plan.metrics
+    if not args.quiet:
+        print(f"instance: {what} on {map_path.name} ({blocked.shape[0]}x{blocked.shape[1]})")
+        print(
+            f"agents {plan.n_agents}; following={plan.following}, policy={plan.policy}, "
+            f"engine={plan.engine}"
+        )
+        print(f"status {plan.status}; makespan {m.makespan} (lower bound {m.lb_makespan})")
+        print(f"sum of costs {m.sum_of_costs} (lower bound {m.lb_sum_of_costs})")
+        print(
+            f"planning time {wall:.3f} s (assign {m.t_assign:.3f}, paths {m.t_paths:.3f}, "
+            f"model {m.t_model:.3f}, engine {m.t_engine:.3f}); repairs {m.repairs}, "
+            f"completion rounds {m.completion_rounds}"
+        )
+        if plan.deadlock is not None:
+            print(plan.deadlock.describe().splitlines()[0])
+        if args.out is not None:
+            print(f"wrote {args.out}")
+        if args.mapf_vis is not None:
+            print(f"wrote {args.mapf_vis} (map: {map_copy})")
+        for v in violations[:SHOW_VIOLATIONS]:
+            print(f"  {v}", file=sys.stderr)
+    if violations:
+        kinds: dict[str, int] = {}
+        for v in violations:
+            kinds[v.kind] = kinds.get(v.kind, 0) + 1
+        detail = ", ".join(f"{k} {n}" for k, n in kinds.items())
+        print(f"valid: no ({len(violations)} violation(s): {detail})")
+        return EXIT_INVALID
+    print("valid: yes")
+    return EXIT_DEADLOCK if plan.status == "deadlock" else EXIT_OK
