@@ -561,3 +561,16 @@ def test_tampered_plan_is_caught():
     assert "jump" in kinds(
         validate_trajectory(traj, shape=plan.shape, start=plan.start, target=plan.target)
     )
+
+
+@pytest.mark.parametrize("name", ["corridor", "pillars"])
+def test_simulated_runs_validate(name):
+    from gridform.world import builtin_scenario, run_scenario
+
+    run = json.loads(json.dumps(run_scenario(builtin_scenario(name)).to_dict()))
+    assert validate_run(run) == []
+    # and the oracle notices a teleport in the middle of the run
+    k = len(run["frames"]) // 2
+    r, c = run["frames"][k]["agents"][0]
+    run["frames"][k]["agents"][0] = [r + 3, c]
+    assert {"jump", "shift"} & set(kinds(validate_run(run)))
