@@ -19,9 +19,8 @@ any other path, or a str    ASCII art (:func:`parse_world_ascii`): ``'.'`` free,
 with a newline in it        ``'#'`` or ``'@'`` blocked
 ==========================  ==================================================
 
-MovingAI files go through :func:`gridform.io.movingai.read_map` when that module
-is available and through a small private reader otherwise; both give the same
-matrix (``x`` = column, ``y`` = row).
+MovingAI files are read by :func:`gridform.io.movingai.read_map` (``x`` = column,
+``y`` = row).
 """
 
 from __future__ import annotations
@@ -36,8 +35,6 @@ from ..exceptions import FileFormatError, InvalidInputError
 
 __all__ = ["load_world", "parse_world_ascii", "world_to_ascii"]
 
-_MOVINGAI_FREE = frozenset(".GS")
-_MOVINGAI_BLOCKED = frozenset("@OT")
 _ASCII_FREE = frozenset(".")
 _ASCII_BLOCKED = frozenset("#@")
 _IMAGE_SUFFIXES = frozenset({".png", ".bmp", ".gif", ".pgm", ".pbm", ".tif", ".tiff", ".jpg"})
@@ -101,59 +98,10 @@ def world_to_ascii(blocked: Any) -> str:
     return "\n".join("".join("#" if b else "." for b in row) for row in arr)
 
 
-def _read_movingai(path: Path, water_blocked: bool) -> BoolGrid:
-    """Private MovingAI ``.map`` reader (header ``type/height/width/map``, then rows)."""
-    try:
-        lines = path.read_text(encoding="ascii").splitlines()
-    except UnicodeDecodeError:
-        raise FileFormatError(f"map file {str(path)!r} is not ASCII text") from None
-    header: dict[str, str] = {}
-    k = 0
-    while k < len(lines) and lines[k].strip().lower() != "map":
-        parts = lines[k].split()
-        if len(parts) == 2:
-            header[parts[0].lower()] = parts[1]
-        elif parts:
-            raise FileFormatError(f"map file {str(path)!r} line {k + 1} is not a header line")
-        k += 1
-    if k == len(lines):
-        raise FileFormatError(f"map file {str(path)!r} has no 'map' line")
-    try:
-        height, width = int(header["height"]), int(header["width"])
-    except (KeyError, ValueError):
-        raise FileFormatError(
-            f"map file {str(path)!r} needs integer 'height' and 'width' header lines"
-        ) from None
-    rows = [ln.rstrip("\r") for ln in lines[k + 1 : k + 1 + height]]
-    if len(rows) != height:
-        raise FileFormatError(f"map file {str(path)!r} has {len(rows)} rows, height is {height}")
-    blocked_chars = set(_MOVINGAI_BLOCKED) | ({"W"} if water_blocked else set())
-    free_chars = set(_MOVINGAI_FREE) | (set() if water_blocked else {"W"})
-    out = np.zeros((height, width), dtype=bool)
-    for i, row in enumerate(rows):
-        if len(row) != width:
-            raise FileFormatError(
-                f"map file {str(path)!r} row {i} has {len(row)} characters, width is {width}"
-            )
-        for j, ch in enumerate(row):
-            if ch in blocked_chars:
-                out[i, j] = True
-            elif ch not in free_chars:
-                raise FileFormatError(
-                    f"map file {str(path)!r} row {i} col {j} has unknown character {ch!r}"
-                )
-    return out
-
-
 def _read_map(path: Path, water_blocked: bool) -> BoolGrid:
-    if water_blocked:
-        try:
-            from ..io.movingai import read_map  # type: ignore[import-not-found,unused-ignore]
-        except ImportError:
-            pass
-        else:
-            return np.asarray(read_map(path), dtype=bool)
-    return _read_movingai(path, water_blocked)
+    from ..io.movingai import read_map
+
+    return np.asarray(read_map(path, w_blocked=water_blocked), dtype=bool)
 
 
 def _read_image(path: Path, threshold: int) -> BoolGrid:

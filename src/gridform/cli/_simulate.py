@@ -1,0 +1,224 @@
+"""``gridform simulate SCENARIO`` and ``gridform demo NAME``: run a group through a world.
+
+Design. Both commands load a scenario (a file, or a built-in of
+:mod:`gridform.world.builtin`), run :func:`gridform.world.run_scenario` with a tqdm
+progress bar on stderr (only on a terminal, never with ``--quiet``), and write
+into the output directory:
+
+==========================  =================================================
+``run.json``                the run (``gridform/run@1``)
+``metrics.csv``             one row per obstacle step (``metrics["per_step"]``)
+``summary.png``             world, route and snapshots, formation error below
+``formation_error.png``     agents off their desired cells and total deviation
+``transition.png``          the step with the longest transition, on its grid
+``run.gif``                 the animation (``run.mp4`` too when imageio-ffmpeg
+                            is installed)
+==========================  =================================================
+
+``simulate`` refuses to overwrite any of these files unless ``--force`` (its
+default directory is ``out/<scenario name>``). ``demo`` always overwrites its own
+outputs (``make demo`` writes into ``out/`` again and again). Exit codes: 0 the
+group reached the goal, 1 it did not (stuck / out of steps), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import InvalidInputError
+from ..world import (
+    BUILTIN_SCENARIOS,
+    Run,
+    Scenario,
+    builtin_scenario,
+    load_scenario,
+    run_scenario,
+    save_run,
+)
+
+__all__ = ["register"]
+
+EXIT_OK = 0
+EXIT_NOT_REACHED = 1
+
+_PER_STEP = (
+    "step", "event", "off_desired", "deviation", "moves", "makespan", "holds",
+    "forced", "budget_violation", "planning_time", "note",
+)  # fmt: skip
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``simulate`` and ``demo`` subcommands to ``subparsers``."""
+    p = subparsers.add_parser(
+        "simulate",
+        help="run a scenario file: a formation navigating a world",
+        description=(
+            "Run a scenario (TOML, or YAML with pyyaml) and write run.json, metrics.csv, "
+            "summary.png, formation_error.png, transition.png and run.gif into --out. "
+            "Existing files are kept unless --force. Exit 0 goal reached, 1 not reached, "
+            "2 bad input."
+        ),
+    )
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml/.yaml)")
+    p.add_argument("--out", metavar="DIR", default=None, help="output directory (out/<name>)")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    _common(p)
+    p.set_defaults(func=_run_simulate)
+
+    d = subparsers.add_parser(
+        "demo",
+        help="run a built-in scenario (the paper's corridor/diagonal, pillars, crossing)",
+        description=(
+            "Run a built-in scenario and write its pictures into --out (default out/), "
+            "overwriting the demo's own previous outputs."
+        ),
+    )
+    d.add_argument("name", choices=BUILTIN_SCENARIOS, metavar="NAME",
+                   help=f"one of {', '.join(BUILTIN_SCENARIOS)}")  # fmt: skip
+    d.add_argument("--out", metavar="DIR", default="out", help="output directory (out/)")
+    _common(d)
+    d.set_defaults(func=_run_demo)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, less output")
+    p.add_argument("--no-animation", action="store_true", help="skip run.gif / run.mp4")
+
+
+def _outputs(animation: bool) -> list[str]:
+    names = ["run.json", "metrics.csv", "summary.png", "formation_error.png", "transition.png"]
+    if animation:
+        names.append("run.gif")
+        if _has_ffmpeg():
+            names.append("run.mp4")
+    return names
+
+
+def _has_ffmpeg() -> bool:
+    try:
+        import imageio.v2  # noqa: F401
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
+    path = Path(args.scenario)
+    if not path.is_file():
+        raise InvalidInputError(f"scenario file {str(path)!r} does not exist")
+    scenario = load_scenario(path)
+    out = Path(args.out) if args.out else Path("out") / scenario.name
+    if not args.force:
+        existing = [n for n in _outputs(not args.no_animation) if (out / n).exists()]
+        if existing:
+            raise InvalidInputError(
+                f"output {str(out / existing[0])!r} exists; pass --force to overwrite"
+            )
+    return _execute(scenario, out, args)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    return _execute(builtin_scenario(args.name), Path(args.out), args)
+
+
+def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    run = _simulate_with_progress(scenario, quiet=args.quiet)
+    written = write_outputs(run, out, animation=not args.no_animation)
+    m = run.metrics
+    print(
+        f"{scenario.name}: {run.status} after {m['steps']} obstacle steps "
+        f"({m['agent_moves']} agent moves, {m['holds']} holds, "
+        f"{m['budget_violations']} budget violations, final off-desired "
+        f"{m['final_off_desired']})"
+    )
+    pictures = [p for p in written if p.suffix in (".png", ".gif", ".mp4")]
+    print(f"pictures written to {out}/: " + ", ".join(p.name for p in pictures))
+    if not args.quiet:
+        print(f"run written to {out / 'run.json'}, metrics to {out / 'metrics.csv'}")
+    return EXIT_OK if run.status == "goal" else EXIT_NOT_REACHED
+
+
+def _simulate_with_progress(scenario: Scenario, *, quiet: bool) -> Run:
+    from tqdm import tqdm
+
+    disable = quiet or not sys.stderr.isatty()
+    with tqdm(
+        desc=scenario.name, unit="step", file=sys.stderr, disable=disable, leave=False
+    ) as bar:
+
+        def on_step(step: int, route_index: int) -> None:
+            bar.update(1)
+            bar.set_postfix_str(f"route cell {route_index}")
+
+        return run_scenario(scenario, on_step=on_step)
+
+
+def write_metrics_csv(run: Run, path: Path) -> Path:
+    """One row per obstacle step of ``run.metrics["per_step"]``."""
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(_PER_STEP), extrasaction="ignore")
+        w.writeheader()
+        for row in run.metrics["per_step"]:
+            w.writerow(row)
+    return path
+
+
+def busiest_transition(run: Run) -> dict[str, Any]:
+    """The step with the longest transition as a plan dict on its formation grid."""
+    rows = run.metrics["per_step"]
+    best = max(rows, key=lambda r: (r["makespan"], -r["step"]), default=None)
+    step = 0 if best is None else int(best["step"])
+    frames = [f for f in run.frames if f.step == step]
+    # the step's agent moves start at its first frame (the shift into step l, or t=0)
+    R, C = run.grid_shape
+    g = np.array([(R - 1) // 2, (C - 1) // 2], dtype=np.int64)
+    center = np.array(frames[0].center, dtype=np.int64)
+    frames = [f for f in frames if tuple(f.center) == tuple(center)]
+    traj = np.stack([f.agents for f in frames]) - center + g
+    world = run.world | False
+    moving = frames[0].moving_obstacles
+    padded = np.pad(world, max(R, C) + 1, constant_values=True)
+    if len(moving):
+        padded[moving[:, 0] + max(R, C) + 1, moving[:, 1] + max(R, C) + 1] = True
+    r0, c0 = center - g + max(R, C) + 1
+    obstacles = padded[r0 : r0 + R, c0 : c0 + C]
+    return {
+        "grid": {"rows": R, "cols": C},
+        "obstacles": np.argwhere(obstacles).tolist(),
+        "start": traj[0].tolist(),
+        "target": traj[-1].tolist(),
+        "targets": traj[-1].tolist(),
+        "trajectory": traj.tolist(),
+        "status": "done",
+        "metrics": {"makespan": len(traj) - 1},
+    }
+
+
+def write_outputs(run: Run, out: Path, *, animation: bool = True) -> list[Path]:
+    """Write every output file of a run into ``out`` (overwriting); return the paths."""
+    from ..viz import animate_run, plot_formation_error, save_run_summary, save_transition_png
+
+    written = [save_run(run, out / "run.json"), write_metrics_csv(run, out / "metrics.csv")]
+    data = run.to_dict()
+    written.append(save_run_summary(data, out / "summary.png"))
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.0, 2.8))
+    plot_formation_error(data, ax=fig.add_subplot())
+    fig.tight_layout()
+    fig.savefig(out / "formation_error.png", dpi=100)
+    written.append(out / "formation_error.png")
+    written.append(save_transition_png(busiest_transition(run), out / "transition.png"))
+    if animation:
+        written.append(animate_run(data, out / "run.gif"))
+        if _has_ffmpeg():
+            written.append(animate_run(data, out / "run.mp4"))
+    return written
