@@ -484,3 +484,11 @@ def test_read_mapf_vis_malformed(text, match):
     buf = io.StringIO(text)
     with pytest.raises(FileFormatError, match=r"<stream>: " + match):
         read_mapf_vis(buf)
+
+
+def test_instance_obstacles_on_a_two_column_grid_are_cells():
+    inst = Instance((3, 2), [[0, 0]], [[2, 1]], [[0, 1], [1, 0], [1, 1]])
+    assert np.argwhere(inst.obstacles).tolist() == [[0, 1], [1, 0], [1, 1]]
+    matrix = np.zeros((3, 2), bool)
+    matrix[2, 0] = True
+    assert np.argwhere(Instance((3, 2), [[0, 0]], [[2, 1]], matrix).obstacles).tolist() == [[2, 0]]

@@ -574,3 +574,19 @@ def test_simulated_runs_validate(name):
     r, c = run["frames"][k]["agents"][0]
     run["frames"][k]["agents"][0] = [r + 3, c]
     assert {"jump", "shift"} & set(kinds(validate_run(run)))
+
+
+def test_plan_dict_obstacles_are_cells_even_on_a_two_column_grid():
+    # grid 3x2, obstacle *cells* (0,1), (1,0), (1,1): not to be read as a 0/1 matrix
+    plan = {
+        "grid": {"rows": 3, "cols": 2},
+        "start": [[0, 0]],
+        "target": [[2, 1]],
+        "obstacles": [[0, 1], [1, 0], [1, 1]],
+        "trajectory": [[[0, 0]], [[1, 0]], [[2, 0]], [[2, 1]]],
+    }
+    out = validate(plan)
+    assert [(v.kind, v.step) for v in out] == [("obstacle", 1)]
+    traj = plan["trajectory"]
+    assert validate_trajectory(traj, shape=(3, 2), obstacles=np.array([[1, 0], [0, 0], [1, 0]]))
+    assert kinds(validate_trajectory(traj, shape=(3, 2), obstacles=[[2, 0]])) == ["obstacle"]

@@ -144,7 +144,15 @@ def _grid_shape(shape: Any) -> tuple[int, int]:
     return r, c
 
 
-def _obstacle_grid(obstacles: Any, shape: tuple[int, int], name: str = "obstacles") -> np.ndarray:
+def _obstacle_grid(
+    obstacles: Any, shape: tuple[int, int], name: str = "obstacles", *, cells_only: bool = False
+) -> np.ndarray:
+    """The blocked matrix from a bool (R, C) matrix or (K, 2) cells.
+
+    A non-boolean array of the grid's shape is read as a 0/1 matrix, except when the
+    grid has 2 columns (then ``(R, 2)`` is ambiguous and is read as cells); JSON
+    sources (``cells_only``) always hold cells.
+    """
     if obstacles is None:
         return np.zeros(shape, dtype=bool)
     try:
@@ -153,8 +161,9 @@ def _obstacle_grid(obstacles: Any, shape: tuple[int, int], name: str = "obstacle
         raise _Bad(f"{name} is not a rectangular array") from None
     if arr.size == 0:
         return np.zeros(shape, dtype=bool)
-    if arr.shape == shape and (arr.dtype == np.bool_ or np.isin(arr, (0, 1)).all()):
-        return arr.astype(bool)
+    if not cells_only and arr.shape == shape:
+        if arr.dtype == np.bool_ or (shape[1] != 2 and np.isin(arr, (0, 1)).all()):
+            return arr.astype(bool)
     cells = _int_array(arr, name, 2)
     rows, cols = shape
     bad = (cells[:, 0] < 0) | (cells[:, 0] >= rows) | (cells[:, 1] < 0) | (cells[:, 1] >= cols)
@@ -426,7 +435,9 @@ def _problem(obj: Any, what: str) -> dict[str, Any]:
     grid_shape = _grid_shape(shape)
     return {
         "shape": grid_shape,
-        "obstacles": _obstacle_grid(_get(obj, "obstacles"), grid_shape),
+        "obstacles": _obstacle_grid(
+            _get(obj, "obstacles"), grid_shape, cells_only=isinstance(obj, Mapping)
+        ),
         "start": _int_array(_get(obj, "start"), "start", 2),
         "target": _int_array(_get(obj, "target"), "target", 2),
         "following": _get(obj, "following", False),
@@ -663,7 +674,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
         if not isinstance(world, Mapping):
             raise _Bad("run has no 'world' object")
         shape = _grid_shape((world.get("rows"), world.get("cols")))
-        blocked = _obstacle_grid(world.get("blocked"), shape, "world.blocked")
+        blocked = _obstacle_grid(world.get("blocked"), shape, "world.blocked", cells_only=True)
         frames = run.get("frames")
         if not isinstance(frames, Sequence) or isinstance(frames, (str, bytes)) or not frames:
             raise _Bad("run has no 'frames' list (or it is empty)")

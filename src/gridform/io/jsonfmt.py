@@ -68,7 +68,9 @@ class Instance:
     target : ndarray, shape (N, 2)
         The target formation, a set of ``N`` cells (order has no meaning).
     obstacles : ndarray of bool, shape (R, C)
-        The obstacle matrix O.
+        The obstacle matrix O; the constructor also takes ``None`` (no obstacles)
+        or a ``(K, 2)`` array of cells (a non-boolean ``(R, 2)`` array on a grid of 2
+        columns counts as cells).
     following : bool
         ``True`` allows an agent to enter a cell another agent leaves in the same
         step (standard MAPF); ``False`` is the paper's rule.
@@ -98,7 +100,8 @@ class Instance:
         if obstacles is None:
             obstacles = np.zeros(shape, dtype=bool)
         obstacles = np.asarray(obstacles)
-        if obstacles.shape != shape:
+        is_matrix = obstacles.shape == shape and (obstacles.dtype == np.bool_ or shape[1] != 2)
+        if not is_matrix:
             grid = np.zeros(shape, dtype=bool)
             cells = obstacles.astype(np.int64).reshape(-1, 2)
             grid[cells[:, 0], cells[:, 1]] = True
@@ -285,7 +288,7 @@ def _problem_fields(obj: Any, shape: tuple[int, int]) -> dict[str, Any]:
         obstacle_cells: list[list[int]] = []
     else:
         arr = np.asarray(obstacles)
-        if arr.shape == shape:
+        if arr.shape == shape and (arr.dtype == np.bool_ or shape[1] != 2):
             obstacle_cells = np.argwhere(arr.astype(bool)).tolist()
         else:
             obstacle_cells = arr.astype(np.int64).reshape(-1, 2).tolist()
