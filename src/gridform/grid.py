@@ -102,7 +102,7 @@ def as_cells(
 
     Examples
     --------
-    >>> F = np.array([[0, 1], [1, 0]])
+    >>> F = np.array([[0, 1, 0], [1, 0, 0]])
     >>> as_cells(F).tolist()
     [[0, 1], [1, 0]]
     >>> as_cells([[2, 0]], shape=(2, 2))
@@ -115,13 +115,10 @@ def as_cells(
         raise InvalidFormationError(f"{name} must be a numeric array, got {formation!r}")
     if shape is not None:
         shape = _check_shape(shape)
-    is_matrix = arr.ndim == 2 and (
-        arr.dtype == np.bool_ or (shape is not None and arr.shape == shape) or arr.shape[1] != 2
-    )
-    if arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype != np.bool_ and shape is None:
-        # ambiguous (R, 2) matrix vs (N, 2) cells: a 0/1 matrix with R > 2 rows
-        # is read as cells; pass ``shape`` or a boolean matrix to force a matrix.
-        is_matrix = False
+    # a boolean array, or a 2-D array that is not (N, 2), is a formation matrix;
+    # an integer (N, 2) array is a list of cells (pass a boolean matrix for a
+    # formation matrix on a grid with two columns)
+    is_matrix = arr.ndim == 2 and (arr.dtype == np.bool_ or arr.shape[1] != 2)
     if is_matrix:
         if shape is not None and arr.shape != shape:
             raise InvalidFormationError(

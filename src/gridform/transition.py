@@ -298,6 +298,12 @@ def _complete_by_shifts(
         rounds += 1
 
 
+def _walked(cells: NDArray[np.int64]) -> Cells:
+    keep = np.ones(len(cells), dtype=bool)
+    keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
+    return cells[keep].copy()
+
+
 def plan_transition(
     start: Any,
     target: Any,
@@ -432,7 +438,12 @@ def plan_transition(
         t_model=t_acc[2],
         t_engine=t_acc[3],
     )
-    targets_final = t[perm]
+    targets_final = np.array([p[-1] for p in paths], dtype=np.int64)  # after balancing
+    if repairs or rounds:
+        # the schedule was repaired: report where agents really went and the paths
+        # they really walked (the first model stays, for reference)
+        targets_final = traj[-1].copy()
+        paths = [_walked(traj[:, n]) for n in range(len(s))]
     return TransitionPlan(
         shape=shape,
         obstacles=O,

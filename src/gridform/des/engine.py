@@ -107,8 +107,13 @@ def _trajectory(model: DESModel, idx_over_time: NDArray[np.int64]) -> Trajectory
     return allcells[jobs]
 
 
-def run_matrix_engine(model: DESModel, *, following: bool = False) -> EngineResult:
+def run_matrix_engine(
+    model: DESModel, *, following: bool = False, dense: bool = False
+) -> EngineResult:
     """Run eqs. (3)–(5) in and/or algebra until the target state or a deadlock.
+
+    ``dense=True`` runs the same updates on dense numpy matrices (for teaching and
+    as a differential check of the sparse path; only for small models).
 
     Examples
     --------
@@ -125,11 +130,15 @@ def run_matrix_engine(model: DESModel, *, following: bool = False) -> EngineResu
     Fd = model.Fd
     FdT = Fd.T.tocsr().astype(np.int64)
     Sd = model.Sd.astype(np.int64)
+    rel = model.Sr.astype(np.int64)  # resources released by each rule
+    if dense:
+        F, FT, Sint, Fd, FdT, Sd, rel = (
+            a.toarray() for a in (F, FT, Sint, Fd, FdT, Sd, rel)
+        )
     nj = model.n_jobs
     m = model.initial_state()
     u = model.ud0.astype(np.int64)
     goal = model.target_state()
-    rel = model.Sr.astype(np.int64)  # resources released by each rule
     history = [np.zeros(model.n_agents, dtype=np.int64)]
     status = "done"
     steps = 0

@@ -1,0 +1,104 @@
+"""``gridform transition``: plan one formation transition and report it.
+
+Either an instance file (``gridform/instance@1``) or the shorthand
+``--agents N --from SHAPE --to SHAPE`` on the (2N+1)-grid. Exit codes: 0 done,
+3 deadlock (only possible with ``--policy paper``), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..exceptions import InvalidInputError
+from ..grid import SHAPES, shape_formation
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "transition",
+        help="plan a formation transition (instance file or --agents/--from/--to)",
+        description="Plan a collision-free formation transition and print a summary.",
+    )
+    p.add_argument("instance", nargs="?", help="instance JSON file (gridform/instance@1)")
+    p.add_argument("--agents", type=int, help="number of agents N (shorthand mode)")
+    p.add_argument("--from", dest="from_shape", choices=SHAPES, help="start shape")
+    p.add_argument("--to", dest="to_shape", choices=SHAPES, help="target shape")
+    p.add_argument("--policy", choices=("safe", "paper"), default="safe")
+    p.add_argument("--engine", choices=("auto", "matrix", "fast"), default="auto")
+    p.add_argument("--following", action="store_true", help="standard MAPF semantics")
+    p.add_argument("--out", help="write the plan JSON (gridform/plan@1) here")
+    p.add_argument("--png", help="write a picture of the plan here")
+    p.add_argument("--mapf-vis", dest="mapf_vis", help="write a mapf-visualizer solution here")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=run)
+
+
+def _check_new(path: str | None, force: bool, option: str) -> None:
+    if path and Path(path).exists() and not force:
+        raise InvalidInputError(f"{option} {path} exists; pass --force to overwrite it")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..transition import plan_transition
+
+    for path, opt in ((args.out, "--out"), (args.png, "--png"), (args.mapf_vis, "--mapf-vis")):
+        _check_new(path, args.force, opt)
+    following = args.following
+    if args.instance:
+        if args.agents is not None or args.from_shape or args.to_shape:
+            raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
+        from ..io import load_instance
+
+        inst = load_instance(args.instance)
+        start, target, obstacles, shape = inst.start, inst.target, inst.obstacles, inst.shape
+        following = following or inst.following
+    else:
+        if args.agents is None or not args.from_shape or not args.to_shape:
+            raise InvalidInputError(
+                "give an instance file, or all of --agents N --from SHAPE --to SHAPE"
+            )
+        if args.agents < 1:
+            raise InvalidInputError(f"--agents must be at least 1, got {args.agents}")
+        start = shape_formation(args.from_shape, args.agents)
+        target = shape_formation(args.to_shape, args.agents)
+        obstacles, shape = None, None
+    plan = plan_transition(
+        start,
+        target,
+        obstacles,
+        shape=shape,
+        policy=args.policy,
+        engine=args.engine,
+        following=following,
+    )
+    m = plan.metrics
+    if not args.quiet:
+        print(
+            f"agents {plan.n_agents}  grid {plan.shape[0]}x{plan.shape[1]}  "
+            f"status {plan.status}  makespan {m.makespan} (lower bound {m.lb_makespan})  "
+            f"sum of costs {m.sum_of_costs} (lower bound {m.lb_sum_of_costs})  "
+            f"waiting {m.waiting_steps}  time {m.t_total:.3f} s"
+        )
+        if plan.deadlock is not None:
+            print(plan.deadlock.describe())
+    if args.out:
+        from ..io import save_plan
+
+        save_plan(plan, args.out, overwrite=args.force)
+    if args.mapf_vis:
+        from ..io import write_mapf_vis
+
+        write_mapf_vis(plan.trajectory, args.mapf_vis)
+    if args.png:
+        from ..viz import save_transition_png
+
+        save_transition_png(plan, args.png)
+    for path in (args.out, args.mapf_vis, args.png):
+        if path and not args.quiet:
+            print(f"wrote {path}", file=sys.stderr)
+    return 0 if plan.done else 3

@@ -1,0 +1,197 @@
+"""The matrix model, Algorithm 1 and both engines, against hand-computed examples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gridform.des import (
+    build_model,
+    control_matrices,
+    lbfs_distances,
+    rule_distance_matrix,
+    run_fast_engine,
+    run_matrix_engine,
+)
+from gridform.des.algebra import not_, or_, or_and
+
+
+def dense(m):
+    return m.toarray().astype(int).tolist()
+
+
+# --------------------------------------------------------------- two agents
+# P0 = (0,0) -> (0,1) -> (0,2); P1 = (1,1) -> (0,1). Cell (0,1) is shared.
+TWO = [np.array([[0, 0], [0, 1], [0, 2]]), np.array([[1, 1], [0, 1]])]
+
+
+def test_two_agent_matrices_by_hand():
+    m = build_model(TWO)
+    # jobs: v0_0 (0,0), v0_1 (0,1), v0_2 (0,2), v1_0 (1,1), v1_1 (0,1)
+    # rules: x0 enter (0,1) [agent 0], x1 enter (0,2) [agent 0], x2 enter (0,1) [agent 1]
+    # resources: r0 (0,0), r1 (0,1), r2 (0,2), r3 (1,1)
+    assert m.resource_cells.tolist() == [[0, 0], [0, 1], [0, 2], [1, 1]]
+    assert dense(m.Fv) == [[1, 0, 0, 0, 0], [0, 1, 0, 0, 0], [0, 0, 0, 1, 0]]
+    assert dense(m.Fr) == [[0, 1, 0, 0], [0, 0, 1, 0], [0, 1, 0, 0]]
+    assert dense(m.Sv) == [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 0, 1]]
+    assert dense(m.Sr) == [[1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 0, 1]]
+    assert m.Dx.tolist() == [[0, -1, -1], [1, 0, -1], [-1, -1, 0]]
+    # shared r1: x0 has 1 rule left on its path, x2 none -> x0 first
+    assert dense(m.Fd) == [[1, 0], [0, 0], [0, 1]]
+    assert dense(m.Sd) == [[0, 0, 1], [1, 0, 0]]
+    assert m.ud0.astype(int).tolist() == [1, 0]
+    assert dense(m.F) == [r1 + r2 for r1, r2 in zip(dense(m.Fv), dense(m.Fr))]
+    assert dense(m.S) == dense(m.Sv) + dense(m.Sr)
+    # m(0): v0_0 and v1_0 in progress; r1, r2 idle (r0, r3 occupied)
+    assert m.initial_state().tolist() == [1, 0, 0, 1, 0, 0, 1, 1, 0]
+
+
+def test_two_agent_engine_by_hand():
+    m = build_model(TWO)
+    r = run_matrix_engine(m)
+    assert r.status == "done"
+    assert r.trajectory[:, 0].tolist() == [[0, 0], [0, 1], [0, 2], [0, 2]]
+    # agent 1 waits for the token, then for (0,1) to be released at k=2
+    assert r.trajectory[:, 1].tolist() == [[1, 1], [1, 1], [1, 1], [0, 1]]
+
+
+# ------------------------------------------------------------- three agents
+# P0 = (1,0)->(1,1)->(1,2); P1 = (0,1)->(1,1)->(2,1); P2 = (2,0)->(2,1)->(2,2)
+THREE = [
+    np.array([[1, 0], [1, 1], [1, 2]]),
+    np.array([[0, 1], [1, 1], [2, 1]]),
+    np.array([[2, 0], [2, 1], [2, 2]]),
+]
+
+
+def test_three_agent_matrices_by_hand():
+    m = build_model(THREE)
+    # resources r0 (0,1) r1 (1,0) r2 (1,1) r3 (1,2) r4 (2,0) r5 (2,1) r6 (2,2)
+    assert m.resource_cells.tolist() == [[0, 1], [1, 0], [1, 1], [1, 2], [2, 0], [2, 1], [2, 2]]
+    fv = np.zeros((6, 9), int)
+    for x, j in [(0, 0), (1, 1), (2, 3), (3, 4), (4, 6), (5, 7)]:
+        fv[x, j] = 1
+    fr = np.zeros((6, 7), int)
+    for x, r in [(0, 2), (1, 3), (2, 2), (3, 5), (4, 5), (5, 6)]:
+        fr[x, r] = 1
+    sv = np.zeros((9, 6), int)
+    for j, x in [(1, 0), (2, 1), (4, 2), (5, 3), (7, 4), (8, 5)]:
+        sv[j, x] = 1
+    sr = np.zeros((7, 6), int)
+    for r, x in [(1, 0), (2, 1), (0, 2), (2, 3), (4, 4), (5, 5)]:
+        sr[r, x] = 1
+    assert dense(m.Fv) == fv.tolist()
+    assert dense(m.Fr) == fr.tolist()
+    assert dense(m.Sv) == sv.tolist()
+    assert dense(m.Sr) == sr.tolist()
+    # shared r2: x0 (d=1), x2 (d=1): tie, rule order -> c0=x0, c1=x2
+    # shared r5: x3 (d=0), x4 (d=1): x4 first -> c2=x4, c3=x3
+    fd = np.zeros((6, 4), int)
+    for x, c in [(0, 0), (2, 1), (4, 2), (3, 3)]:
+        fd[x, c] = 1
+    sd = np.zeros((4, 6), int)
+    for c, x in [(1, 0), (0, 2), (3, 4), (2, 3)]:
+        sd[c, x] = 1
+    assert dense(m.Fd) == fd.tolist()
+    assert dense(m.Sd) == sd.tolist()
+    assert m.ud0.astype(int).tolist() == [1, 0, 1, 0]
+
+
+def test_three_agent_engine_by_hand():
+    r = run_matrix_engine(build_model(THREE))
+    assert r.status == "done"
+    assert r.trajectory[:, 0].tolist() == [[1, 0], [1, 1], [1, 2], [1, 2], [1, 2]]
+    assert r.trajectory[:, 1].tolist() == [[0, 1], [0, 1], [0, 1], [1, 1], [2, 1]]
+    assert r.trajectory[:, 2].tolist() == [[2, 0], [2, 1], [2, 2], [2, 2], [2, 2]]
+
+
+def test_lbfs_distances_are_column_maxima_of_Dx():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        lengths = rng.integers(1, 7, size=rng.integers(1, 6))
+        Dx = rule_distance_matrix(lengths)
+        if Dx.size == 0:
+            continue
+        assert lbfs_distances(lengths).tolist() == Dx.max(axis=0).tolist()
+
+
+def test_control_matrices_rejects_unknown_policy():
+    m = build_model(TWO)
+    with pytest.raises(ValueError, match="unknown dispatching policy 'fifo'"):
+        control_matrices(m.Fr, np.array([3, 2]), policy="fifo")
+
+
+def test_and_or_algebra():
+    a = np.array([True, False])
+    assert or_(a, ~a).all()
+    assert not_(a).tolist() == [False, True]
+    m = build_model(TWO)
+    # rule x2 of agent 1 has no token at k=0: blocked by the dispatching term of eq. (3)
+    assert or_and(m.Fd, ~m.ud0).tolist() == [False, False, True]
+
+
+def test_deadlock_reported_with_reasons():
+    # the counterexample of issue 3: agent 0 in front waits for the token of (0, 1),
+    # which LBFS gives to agent 1 (longer remaining path), who is behind agent 0
+    paths = [
+        np.array([[1, 1], [0, 1], [0, 0]]),
+        np.array([[2, 1], [1, 1], [0, 1], [0, 2], [0, 3]]),
+    ]
+    for run in (run_matrix_engine, run_fast_engine):
+        r = run(build_model(paths))
+        assert r.status == "deadlock"
+        assert r.steps == 0
+        reasons = {(w.agent, w.reason, w.blocker) for w in r.waits}
+        assert reasons == {(0, "token", 1), (1, "occupied", 0)}
+
+
+def _random_paths(rng, side, n):
+    from gridform.transition import plan_transition
+
+    cells = np.argwhere(np.ones((side, side)))
+    s = cells[rng.permutation(len(cells))[:n]]
+    t = cells[rng.permutation(len(cells))[:n]]
+    O = np.zeros((side, side), bool)
+    free = np.setdiff1d(np.arange(side * side), np.r_[s[:, 0] * side + s[:, 1], t[:, 0] * side + t[:, 1]])
+    k = rng.integers(0, max(1, len(free) // 5))
+    O.flat[rng.choice(free, size=k, replace=False)] = True
+    try:
+        return plan_transition(s, t, O, policy=str(rng.choice(["paper", "safe"])))
+    except ValueError:
+        return None
+
+
+def test_dense_and_sparse_matrix_engines_agree():
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(150):
+        plan = _random_paths(rng, int(rng.integers(3, 7)), int(rng.integers(2, 6)))
+        if plan is None:
+            continue
+        for following in (False, True):
+            a = run_matrix_engine(plan.model, following=following)
+            b = run_matrix_engine(plan.model, following=following, dense=True)
+            assert a.status == b.status
+            np.testing.assert_array_equal(a.trajectory, b.trajectory)
+        checked += 1
+    assert checked > 100
+
+
+def test_fast_engine_equals_matrix_engine_on_thousands_of_instances():
+    """The differential test of issue 6: identical trajectories, both policies and semantics."""
+    rng = np.random.default_rng(2026)
+    checked = deadlocks = 0
+    for _ in range(1200):
+        plan = _random_paths(rng, int(rng.integers(3, 9)), int(rng.integers(2, 9)))
+        if plan is None:
+            continue
+        for following in (False, True):
+            a = run_matrix_engine(plan.model, following=following)
+            b = run_fast_engine(plan.model, following=following)
+            assert a.status == b.status
+            assert a.steps == b.steps
+            np.testing.assert_array_equal(a.trajectory, b.trajectory)
+            deadlocks += a.status == "deadlock"
+            checked += 1
+    assert checked > 2000
+    assert deadlocks > 0  # the comparison covers deadlocked runs too
