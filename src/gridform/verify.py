@@ -1,0 +1,858 @@
+"""Verification at scale: random campaigns and exhaustive small-grid checks.
+
+Design. Everything here treats the planner as a black box and the independent
+:func:`gridform.validator.validate` as the oracle.
+
+*Campaign* (:func:`run_campaign`). Trial ``i`` of seed ``S`` is the instance
+:func:`generate_instance(S, i) <generate_instance>`, drawn from
+``numpy.random.default_rng([S, i])`` alone, so a campaign's results do not depend
+on how the trials are spread over workers. The draw, in this order:
+
+1. ``N`` uniform in the ``agents`` range (inclusive), the grid ``(2N+1, 2N+1)``;
+2. an obstacle density ``d`` uniform in the ``obstacles`` range, then
+   ``round(d R C)`` obstacle cells (at most ``R C - N``) uniformly without
+   replacement;
+3. ``N`` distinct start cells uniformly among the free cells;
+4. per 4-connected component of free cells holding ``k`` starts, ``k`` distinct
+   target cells uniformly in that component (targets may be start cells).
+
+Step 4 makes every generated instance feasible by construction (each component
+has as many targets as starts), so ``InfeasibleTransitionError`` from the
+planner is a wrong answer; it is counted as ``infeasible`` and saved like the
+other failures. Each trial is planned, validated against its instance, and
+summarised in a small record; records are sorted by trial index before any
+statistics, so 1 worker, K processes and a Dask cluster give the same report
+(timings aside). Outcomes:
+
+=============  ==========================================================
+``done``       status ``done`` and no violation
+``deadlock``   status ``deadlock`` and no violation (a failure)
+``invalid``    the validator found a violation (a failure)
+``infeasible`` the planner raised ``InfeasibleTransitionError`` (a failure)
+``error``      any other exception (a failure)
+=============  ==========================================================
+
+Work runs in-process (``workers=1``), in a
+:class:`concurrent.futures.ProcessPoolExecutor` (chunks of trials per task), or
+on a Dask cluster (``dask="local"`` starts a loopback ``LocalCluster``,
+``dask="tcp://host:port"`` joins a scheduler; needs the ``gridform[dask]``
+extra). Failing instances are written as ``gridform/instance@1`` files that
+``gridform transition FILE.json`` replays.
+
+*Exhaustive check* (:func:`enumerate_instances`, :func:`exhaustive_check`).
+Every obstacle pattern with a given number of cells, every set of start cells
+and every set of target cells on a small grid (starts are taken as sorted sets:
+the planner's agents differ only by index). Feasibility is decided
+independently of the planner: per 4-connected component of free cells, the
+number of starts must equal the number of targets.
+
+Examples
+--------
+>>> inst = generate_instance(1, 0, agents=(3, 3), obstacles=(0.0, 0.0))
+>>> inst.shape, len(inst.start)
+((7, 7), 3)
+>>> report = run_campaign(CampaignConfig(trials=4, agents=(3, 4), seed=1, workers=1))
+>>> report.counts["done"], report.failures
+(4, ())
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from ._typing import BoolGrid, Cells
+from .exceptions import InfeasibleTransitionError, InvalidInputError
+from .io import Instance, save_instance
+from .transition import plan_transition
+from .validator import validate
+
+__all__ = [
+    "OUTCOMES",
+    "CampaignConfig",
+    "CampaignReport",
+    "ExhaustiveReport",
+    "RatioStats",
+    "TimeStats",
+    "TrialResult",
+    "enumerate_instances",
+    "exhaustive_check",
+    "feasible",
+    "generate_instance",
+    "parse_range",
+    "run_campaign",
+    "run_trial",
+]
+
+#: the outcome of one trial, in report order
+OUTCOMES = ("done", "deadlock", "invalid", "infeasible", "error")
+#: outcomes that count as failures (saved, and exit code 1 on the command line)
+FAILURES = ("deadlock", "invalid", "infeasible", "error")
+
+Policy = Literal["paper", "safe"]
+
+
+# ------------------------------------------------------------------ instances
+
+
+def _check_int_range(value: Any, name: str) -> tuple[int, int]:
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be a pair (lo, hi), got {value!r}") from None
+    for v in (lo, hi):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InvalidInputError(f"{name} must be a pair of integers, got {value!r}")
+    if not 1 <= lo <= hi:
+        raise InvalidInputError(f"{name} must satisfy 1 <= lo <= hi, got {value!r}")
+    return int(lo), int(hi)
+
+
+def _check_density_range(value: Any, name: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"{name} must be a pair (lo, hi) of numbers, got {value!r}"
+        ) from None
+    if not (0.0 <= lo <= hi < 1.0):
+        raise InvalidInputError(f"{name} must satisfy 0 <= lo <= hi < 1, got {value!r}")
+    return lo, hi
+
+
+def generate_instance(
+    seed: int,
+    i: int,
+    agents: tuple[int, int] = (5, 50),
+    obstacles: tuple[float, float] = (0.0, 0.3),
+    *,
+    following: bool = False,
+) -> Instance:
+    """Trial ``i`` of campaign ``seed``: a random feasible transition instance.
+
+    The draw is described in the module docstring; it uses only
+    ``numpy.random.default_rng([seed, i])``.
+
+    Parameters
+    ----------
+    seed, i : int
+        Campaign seed and trial index (both >= 0).
+    agents : (int, int)
+        Inclusive range of the number of agents ``N``; the grid is ``(2N+1, 2N+1)``.
+    obstacles : (float, float)
+        Range of the obstacle density, ``0 <= lo <= hi < 1``.
+    following : bool
+        Stored in the instance (the planner's semantics).
+
+    Returns
+    -------
+    Instance
+        Named ``"verify seed=S trial=i"``.
+
+    Examples
+    --------
+    >>> a = generate_instance(7, 3, agents=(5, 8))
+    >>> b = generate_instance(7, 3, agents=(5, 8))
+    >>> bool((a.start == b.start).all() and (a.obstacles == b.obstacles).all())
+    True
+    """
+    for name, v in (("seed", seed), ("i", i)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
+    lo, hi = _check_int_range(agents, "agents")
+    dlo, dhi = _check_density_range(obstacles, "obstacles")
+    return _generate(int(seed), int(i), (lo, hi), (dlo, dhi), bool(following))
+
+
+def _generate(
+    seed: int, i: int, agents: tuple[int, int], obstacles: tuple[float, float], following: bool
+) -> Instance:
+    rng = np.random.default_rng([seed, i])
+    n = int(rng.integers(agents[0], agents[1] + 1))
+    side = 2 * n + 1
+    size = side * side
+    density = float(rng.uniform(obstacles[0], obstacles[1]))
+    k = min(round(density * size), size - n)
+    grid = np.zeros(size, dtype=bool)
+    grid[rng.choice(size, size=k, replace=False)] = True
+    free_idx = np.flatnonzero(~grid)
+    grid2 = grid.reshape(side, side)
+    start_idx = rng.choice(free_idx, size=n, replace=False)
+    labels, _ = ndimage.label(~grid2)
+    flat = labels.ravel()
+    target_idx = np.empty(n, dtype=np.int64)
+    # per component (in increasing label order), as many targets as starts
+    comp_of_start = flat[start_idx]
+    pos = 0
+    for lab in np.unique(comp_of_start):
+        cnt = int((comp_of_start == lab).sum())
+        cells = np.flatnonzero(flat == lab)
+        target_idx[pos : pos + cnt] = rng.choice(cells, size=cnt, replace=False)
+        pos += cnt
+    target_idx = rng.permutation(target_idx)
+    start = np.stack(np.unravel_index(start_idx, (side, side)), axis=1).astype(np.int64)
+    target = np.stack(np.unravel_index(target_idx, (side, side)), axis=1).astype(np.int64)
+    return Instance(
+        (side, side),
+        start,
+        target,
+        grid2,
+        following=following,
+        name=f"verify seed={seed} trial={i}",
+    )
+
+
+def feasible(obstacles: BoolGrid, start: Cells, target: Cells) -> bool:
+    """Whether every target can be reached: per 4-connected free component, #starts == #targets.
+
+    Independent of the planner (``scipy.ndimage.label`` with the 4-neighbour cross).
+
+    Examples
+    --------
+    >>> O = np.array([[0, 1, 0]], dtype=bool)      # . # .
+    >>> feasible(O, np.array([[0, 0]]), np.array([[0, 2]]))
+    False
+    >>> feasible(O, np.array([[0, 0]]), np.array([[0, 0]]))
+    True
+    """
+    labels, _ = ndimage.label(~np.asarray(obstacles, dtype=bool))
+    s = np.sort(labels[start[:, 0], start[:, 1]])
+    t = np.sort(labels[target[:, 0], target[:, 1]])
+    return bool(len(s) == len(t) and (s == t).all() and (s > 0).all())
+
+
+# --------------------------------------------------------------------- trials
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """What one trial gave: outcome, quality and effort, and the plan time (seconds)."""
+
+    index: int
+    n_agents: int
+    outcome: str
+    makespan: int = 0
+    sum_of_costs: int = 0
+    lb_makespan: int = 0
+    lb_sum_of_costs: int = 0
+    repairs: int = 0
+    completion_rounds: int = 0
+    plan_time: float = 0.0
+    message: str = ""
+
+
+def run_trial(
+    instance: Instance,
+    *,
+    policy: Policy = "safe",
+    index: int = 0,
+    plan: Callable[..., Any] | None = None,
+) -> TrialResult:
+    """Plan one instance, validate the plan against it, and classify the outcome.
+
+    Parameters
+    ----------
+    instance : Instance
+        The problem.
+    policy : {'safe', 'paper'}
+        Passed to :func:`gridform.transition.plan_transition`.
+    index : int
+        Stored in the result.
+    plan : callable, optional
+        The planner (default :func:`gridform.transition.plan_transition`); for tests.
+
+    Examples
+    --------
+    >>> from gridform.io import Instance
+    >>> run_trial(Instance((1, 3), [[0, 0]], [[0, 2]])).outcome
+    'done'
+    """
+    if plan is None:
+        plan = plan_transition
+    n = len(instance.start)
+    t0 = time.perf_counter()
+    try:
+        p = plan(
+            instance.start,
+            instance.target,
+            instance.obstacles,
+            shape=instance.shape,
+            policy=policy,
+            following=instance.following,
+        )
+    except InfeasibleTransitionError as exc:
+        return TrialResult(index, n, "infeasible", plan_time=time.perf_counter() - t0,
+                           message=str(exc))  # fmt: skip
+    except Exception as exc:  # a campaign records every crash
+        msg = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=-3)}"
+        return TrialResult(index, n, "error", plan_time=time.perf_counter() - t0, message=msg)
+    dt = time.perf_counter() - t0
+    try:
+        violations = validate(p, instance)
+    except Exception as exc:
+        return TrialResult(index, n, "error", plan_time=dt,
+                           message=f"validator raised {type(exc).__name__}: {exc}")  # fmt: skip
+    m = p.metrics
+    if violations:
+        outcome, msg = "invalid", f"{len(violations)} violation(s), first: {violations[0]}"
+    elif p.status == "done":
+        outcome, msg = "done", ""
+    else:
+        outcome = "deadlock"
+        msg = p.deadlock.describe() if p.deadlock is not None else "deadlock"
+    return TrialResult(
+        index, n, outcome,
+        makespan=int(m.makespan), sum_of_costs=int(m.sum_of_costs),
+        lb_makespan=int(m.lb_makespan), lb_sum_of_costs=int(m.lb_sum_of_costs),
+        repairs=int(m.repairs), completion_rounds=int(m.completion_rounds),
+        plan_time=dt, message=msg,
+    )  # fmt: skip
+
+
+def _run_chunk(
+    seed: int,
+    indices: Sequence[int],
+    agents: tuple[int, int],
+    obstacles: tuple[float, float],
+    policy: str,
+    following: bool,
+) -> list[TrialResult]:
+    """Worker task: run the trials ``indices`` (top level, so it pickles)."""
+    out = []
+    for i in indices:
+        inst = _generate(seed, int(i), agents, obstacles, following)
+        out.append(run_trial(inst, policy=policy, index=int(i)))  # type: ignore[arg-type]
+    return out
+
+
+# --------------------------------------------------------------------- config
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """A verification campaign: which instances, which policy, where to run.
+
+    Attributes
+    ----------
+    trials : int
+        Number of trials (instances ``0..trials-1``).
+    agents : (int, int)
+        Inclusive range of the number of agents.
+    obstacles : (float, float)
+        Range of the obstacle density.
+    policy : {'safe', 'paper'}
+        The planner's policy.
+    seed : int
+        Campaign seed.
+    workers : int or None
+        Local processes (``None``: all cores; ``1``: in this process); with
+        ``dask``, the ``LocalCluster`` size (``None``: 2).
+    dask : str or None
+        ``None`` (local processes), ``"local"`` (a loopback ``LocalCluster``) or a
+        scheduler address ``"tcp://host:port"``.
+    failures_dir : str or None
+        Where failing instances are written (``None``: not written).
+    chunk_size : int or None
+        Trials per task (``None``: about 8 tasks per worker, at most 200 trials).
+    following : bool
+        Standard MAPF semantics instead of the paper's rule.
+    progress : bool
+        Show a tqdm progress bar on stderr.
+    """
+
+    trials: int = 1000
+    agents: tuple[int, int] = (5, 50)
+    obstacles: tuple[float, float] = (0.0, 0.3)
+    policy: Policy = "safe"
+    seed: int = 0
+    workers: int | None = None
+    dask: str | None = None
+    failures_dir: str | None = None
+    chunk_size: int | None = None
+    following: bool = False
+    progress: bool = False
+
+    def __post_init__(self) -> None:
+        if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)):
+            raise InvalidInputError(f"trials must be an integer, got {self.trials!r}")
+        if self.trials < 0:
+            raise InvalidInputError(f"trials must be >= 0, got {self.trials}")
+        object.__setattr__(self, "agents", _check_int_range(self.agents, "agents"))
+        object.__setattr__(self, "obstacles", _check_density_range(self.obstacles, "obstacles"))
+        if self.policy not in ("paper", "safe"):
+            raise InvalidInputError(f"policy must be 'paper' or 'safe', got {self.policy!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise InvalidInputError(f"seed must be an integer, got {self.seed!r}")
+        if self.seed < 0:
+            raise InvalidInputError(f"seed must be >= 0, got {self.seed}")
+        for name in ("workers", "chunk_size"):
+            v = getattr(self, name)
+            if v is not None and (
+                isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1
+            ):
+                raise InvalidInputError(f"{name} must be an integer >= 1 or None, got {v!r}")
+        if self.dask is not None and not isinstance(self.dask, str):
+            raise InvalidInputError(f"dask must be 'local', an address or None, got {self.dask!r}")
+
+
+@dataclass(frozen=True)
+class RatioStats:
+    """Mean, median, 95th percentile and maximum of a ratio (``nan`` when empty)."""
+
+    mean: float
+    median: float
+    p95: float
+    max: float
+
+    @classmethod
+    def of(cls, values: NDArray[np.float64]) -> RatioStats:
+        if len(values) == 0:
+            return cls(math.nan, math.nan, math.nan, math.nan)
+        return cls(
+            float(np.mean(values)),
+            float(np.median(values)),
+            float(np.percentile(values, 95)),
+            float(np.max(values)),
+        )
+
+
+@dataclass(frozen=True)
+class TimeStats:
+    """Wall time of the campaign and mean / median / max plan time, in seconds."""
+
+    wall: float
+    plan_mean: float
+    plan_median: float
+    plan_max: float
+
+
+@dataclass(frozen=True)
+class CampaignReport:
+    """The result of :func:`run_campaign`.
+
+    ``counts`` maps each of :data:`OUTCOMES` to its number of trials; the ratio
+    statistics are over the ``done`` trials (a zero lower bound counts as ratio 1
+    when the value is 0 too); ``repaired`` / ``completed`` count the trials where
+    the ``safe`` policy needed a repair / the completion phase, and
+    ``repairs_total`` / ``completion_rounds_total`` sum them; ``failures`` lists
+    ``(index, outcome, file or None, message)`` of each failing trial.
+    """
+
+    config: CampaignConfig
+    counts: dict[str, int]
+    makespan_ratio: RatioStats
+    soc_ratio: RatioStats
+    repaired: int
+    completed: int
+    repairs_total: int
+    completion_rounds_total: int
+    failures: tuple[tuple[int, str, str | None, str], ...]
+    timings: TimeStats
+    backend: str = "local"
+
+    @property
+    def n_failures(self) -> int:
+        return len(self.failures)
+
+    def to_dict(self, *, timings: bool = True) -> dict[str, Any]:
+        """A JSON-able dict (``format: gridform/verify@1``); ``timings=False`` drops
+        the machine-dependent parts (timings, backend, workers), for comparisons."""
+        cfg = asdict(self.config)
+        cfg["agents"], cfg["obstacles"] = list(self.config.agents), list(self.config.obstacles)
+        if not timings:
+            for key in ("workers", "dask", "chunk_size", "progress"):
+                cfg.pop(key)
+        d: dict[str, Any] = {
+            "format": "gridform/verify@1",
+            "config": cfg,
+            "counts": dict(self.counts),
+            "failures_total": self.n_failures,
+            "makespan_ratio": asdict(self.makespan_ratio),
+            "soc_ratio": asdict(self.soc_ratio),
+            "repaired": self.repaired,
+            "completed": self.completed,
+            "repairs_total": self.repairs_total,
+            "completion_rounds_total": self.completion_rounds_total,
+            "failures": [
+                {"index": i, "outcome": o, "file": f, "message": m} for i, o, f, m in self.failures
+            ],
+        }
+        if timings:
+            d["backend"] = self.backend
+            d["timings"] = asdict(self.timings)
+        return d
+
+    def summary(self) -> str:
+        """A few lines for people (what ``gridform verify`` prints)."""
+        c, cfg = self.counts, self.config
+        lines = [
+            f"verify: {cfg.trials} trials, policy={cfg.policy}, "
+            f"agents {cfg.agents[0]}..{cfg.agents[1]}, "
+            f"obstacles {cfg.obstacles[0]:g}..{cfg.obstacles[1]:g}, seed {cfg.seed} "
+            f"({self.backend})",
+            "  " + ", ".join(f"{k} {c[k]}" for k in OUTCOMES),
+        ]
+        for name, r in (("makespan/lb", self.makespan_ratio), ("soc/lb", self.soc_ratio)):
+            lines.append(
+                f"  {name:<12} mean {r.mean:.4f}  median {r.median:.4f}  "
+                f"p95 {r.p95:.4f}  max {r.max:.4f}"
+            )
+        lines.append(
+            f"  repaired {self.repaired} ({self.repairs_total} repairs), "
+            f"completion phase {self.completed} ({self.completion_rounds_total} rounds)"
+        )
+        t = self.timings
+        lines.append(
+            f"  wall {t.wall:.2f} s; plan time mean {t.plan_mean * 1e3:.2f} ms, "
+            f"median {t.plan_median * 1e3:.2f} ms, max {t.plan_max * 1e3:.2f} ms"
+        )
+        for i, o, f, m in self.failures[:10]:
+            first = m.splitlines()[0] if m else ""
+            lines.append(f"  FAIL trial {i}: {o}{' -> ' + f if f else ''}  {first}")
+        if len(self.failures) > 10:
+            lines.append(f"  ... and {len(self.failures) - 10} more failures")
+        return "\n".join(lines)
+
+
+def parse_range(text: str, *, name: str, kind: type = int) -> tuple[Any, Any]:
+    """Parse ``"LO..HI"`` (or a single value ``"V"``, meaning ``V..V``).
+
+    Raises
+    ------
+    InvalidInputError
+        Not of that form, or ``LO > HI``; the message names ``name`` and ``text``.
+
+    Examples
+    --------
+    >>> parse_range("5..50", name="--agents")
+    (5, 50)
+    >>> parse_range("0..0.3", name="--obstacles", kind=float)
+    (0.0, 0.3)
+    >>> parse_range("7", name="--agents")
+    (7, 7)
+    """
+    what = "integers" if kind is int else "numbers"
+    parts = str(text).split("..")
+    if len(parts) == 1:
+        parts = parts * 2
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        lo, hi = (kind(p.strip()) for p in parts)
+    except ValueError:
+        raise InvalidInputError(
+            f"{name} must be a range LO..HI of {what} (e.g. "
+            f"{'5..50' if kind is int else '0..0.3'}), got {text!r}"
+        ) from None
+    if kind is float and not all(math.isfinite(v) for v in (lo, hi)):
+        raise InvalidInputError(f"{name} must be finite, got {text!r}")
+    if lo > hi:
+        raise InvalidInputError(f"{name} must have LO <= HI, got {text!r}")
+    return lo, hi
+
+
+# ------------------------------------------------------------------- campaign
+
+
+def _chunks(trials: int, size: int) -> list[range]:
+    return [range(a, min(a + size, trials)) for a in range(0, trials, size)]
+
+
+def _iter_local(
+    cfg: CampaignConfig, chunks: list[range], workers: int
+) -> Iterator[list[TrialResult]]:
+    args = (cfg.seed, cfg.agents, cfg.obstacles, cfg.policy, cfg.following)
+    if workers == 1:
+        for ch in chunks:
+            yield _run_chunk(args[0], ch, *args[1:])
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = [pool.submit(_run_chunk, args[0], ch, *args[1:]) for ch in chunks]
+        for fut in as_completed(futs):
+            yield fut.result()
+
+
+def _iter_dask(cfg: CampaignConfig, chunks: list[range]) -> Iterator[list[TrialResult]]:
+    try:
+        from distributed import Client, LocalCluster
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise InvalidInputError(
+            "dask=" + repr(cfg.dask) + " needs the optional extra: pip install 'gridform[dask]'"
+        ) from None
+    cluster = None
+    if cfg.dask == "local":
+        cluster = LocalCluster(
+            host="127.0.0.1", n_workers=cfg.workers or 2, threads_per_worker=1,
+            processes=True, dashboard_address=None,
+        )  # fmt: skip
+        client = Client(cluster)
+    else:
+        client = Client(cfg.dask)
+    try:
+        args = (cfg.agents, cfg.obstacles, cfg.policy, cfg.following)
+        futs = [client.submit(_run_chunk, cfg.seed, list(ch), *args, pure=False) for ch in chunks]
+        for fut in dask_completed(futs):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _ratios(values: NDArray[np.int64], lbs: NDArray[np.int64]) -> NDArray[np.float64]:
+    v, lb = values.astype(np.float64), lbs.astype(np.float64)
+    safe = np.where(lb > 0, lb, 1.0)
+    return np.where(lb > 0, v / safe, np.where(v == 0, 1.0, np.inf))
+
+
+def _failure_file(cfg: CampaignConfig, i: int) -> str:
+    assert cfg.failures_dir is not None
+    return str(Path(cfg.failures_dir) / f"verify-{cfg.policy}-seed{cfg.seed}-trial{i}.json")
+
+
+def run_campaign(config: CampaignConfig) -> CampaignReport:
+    """Run a verification campaign and summarise it (see the module docstring).
+
+    Parameters
+    ----------
+    config : CampaignConfig
+
+    Returns
+    -------
+    CampaignReport
+
+    Raises
+    ------
+    InvalidInputError
+        ``config.dask`` is set and the ``dask`` extra is not installed.
+
+    Examples
+    --------
+    >>> cfg = CampaignConfig(trials=3, agents=(2, 3), obstacles=(0.0, 0.2), seed=5, workers=1)
+    >>> r = run_campaign(cfg)
+    >>> sum(r.counts.values()), r.makespan_ratio.max >= 1.0
+    (3, True)
+    """
+    cfg = config
+    t0 = time.perf_counter()
+    if cfg.dask is not None:
+        workers, backend = cfg.workers or 2, f"dask {cfg.dask}"
+    else:
+        workers = cfg.workers or os.cpu_count() or 1
+        backend = f"local {workers} process{'es' if workers > 1 else ''}"
+    size = cfg.chunk_size or max(1, min(200, math.ceil(cfg.trials / (8 * workers))))
+    chunks = _chunks(cfg.trials, size)
+    results: list[TrialResult] = []
+    bar = None
+    if cfg.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.trials, unit="trial", desc=f"verify {cfg.policy}", leave=False)
+    try:
+        it = _iter_dask(cfg, chunks) if cfg.dask is not None else _iter_local(cfg, chunks, workers)
+        for part in it:
+            results.extend(part)
+            if bar is not None:
+                bar.update(len(part))
+                fails = sum(r.outcome in FAILURES for r in results)
+                bar.set_postfix(failures=fails, refresh=False)
+    finally:
+        if bar is not None:
+            bar.close()
+    results.sort(key=lambda r: r.index)
+    return _report(cfg, results, time.perf_counter() - t0, backend)
+
+
+def _report(
+    cfg: CampaignConfig, results: list[TrialResult], wall: float, backend: str
+) -> CampaignReport:
+    counts = {k: 0 for k in OUTCOMES}
+    for r in results:
+        counts[r.outcome] += 1
+    done = [r for r in results if r.outcome == "done"]
+    mk = _ratios(np.array([r.makespan for r in done], dtype=np.int64),
+                 np.array([r.lb_makespan for r in done], dtype=np.int64))  # fmt: skip
+    sc = _ratios(np.array([r.sum_of_costs for r in done], dtype=np.int64),
+                 np.array([r.lb_sum_of_costs for r in done], dtype=np.int64))  # fmt: skip
+    failures = []
+    for r in results:
+        if r.outcome not in FAILURES:
+            continue
+        path = None
+        if cfg.failures_dir is not None:
+            Path(cfg.failures_dir).mkdir(parents=True, exist_ok=True)
+            path = _failure_file(cfg, r.index)
+            inst = _generate(cfg.seed, r.index, cfg.agents, cfg.obstacles, cfg.following)
+            save_instance(inst, path, overwrite=True)
+        failures.append((r.index, r.outcome, path, r.message))
+    pt = np.array([r.plan_time for r in results], dtype=np.float64)
+    timings = TimeStats(
+        wall=wall,
+        plan_mean=float(pt.mean()) if len(pt) else math.nan,
+        plan_median=float(np.median(pt)) if len(pt) else math.nan,
+        plan_max=float(pt.max()) if len(pt) else math.nan,
+    )
+    return CampaignReport(
+        config=cfg,
+        counts=counts,
+        makespan_ratio=RatioStats.of(mk),
+        soc_ratio=RatioStats.of(sc),
+        repaired=sum(r.repairs > 0 for r in results),
+        completed=sum(r.completion_rounds > 0 for r in results),
+        repairs_total=sum(r.repairs for r in results),
+        completion_rounds_total=sum(r.completion_rounds for r in results),
+        failures=tuple(failures),
+        timings=timings,
+        backend=backend,
+    )
+
+
+# ----------------------------------------------------------------- exhaustive
+
+_Case = tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]
+
+
+def _symmetries(rows: int, cols: int) -> list[Callable[[tuple[int, int]], tuple[int, int]]]:
+    R, C = rows - 1, cols - 1
+    maps: list[Callable[[tuple[int, int]], tuple[int, int]]] = [
+        lambda p: p,
+        lambda p: (R - p[0], p[1]),
+        lambda p: (p[0], C - p[1]),
+        lambda p: (R - p[0], C - p[1]),
+    ]
+    if rows == cols:
+        maps += [
+            lambda p: (p[1], p[0]),
+            lambda p: (C - p[1], p[0]),
+            lambda p: (p[1], R - p[0]),
+            lambda p: (C - p[1], R - p[0]),
+        ]
+    return maps
+
+
+def _canonical(case: _Case, maps: Sequence[Callable[[Any], Any]]) -> _Case:
+    return min(tuple(tuple(sorted(map(f, part))) for part in case) for f in maps)  # type: ignore[return-value]
+
+
+def enumerate_instances(
+    shape: tuple[int, int],
+    n_agents: int,
+    n_obstacles: int | Iterable[int] = 0,
+    *,
+    symmetry: bool = False,
+) -> Iterator[tuple[BoolGrid, Cells, Cells]]:
+    """Every ``(obstacles, start, target)`` on a small grid.
+
+    Every obstacle pattern with ``n_obstacles`` cells (or each count of an
+    iterable), every set of ``n_agents`` distinct free start cells (sorted, row
+    major) and every set of ``n_agents`` distinct free target cells. With
+    ``symmetry=True`` only one representative of each class under the symmetries
+    of the rectangle (8 for a square, else 4) is produced; the planner is not
+    equivariant under them, so this *reduces coverage* and is for the larger classes.
+
+    Examples
+    --------
+    >>> sum(1 for _ in enumerate_instances((2, 2), 1))
+    16
+    >>> sum(1 for _ in enumerate_instances((2, 2), 1, symmetry=True))
+    3
+    """
+    rows, cols = (int(v) for v in shape)
+    counts = [n_obstacles] if isinstance(n_obstacles, (int, np.integer)) else list(n_obstacles)
+    cells = [(r, c) for r in range(rows) for c in range(cols)]
+    maps = _symmetries(rows, cols) if symmetry else None
+    for k in counts:
+        for obs in itertools.combinations(cells, int(k)):
+            grid = np.zeros((rows, cols), dtype=bool)
+            for p in obs:
+                grid[p] = True
+            free = [p for p in cells if not grid[p]]
+            for s in itertools.combinations(free, n_agents):
+                s_arr = np.array(s, dtype=np.int64).reshape(-1, 2)
+                for t in itertools.combinations(free, n_agents):
+                    if maps is not None and _canonical((obs, s, t), maps) != (obs, s, t):
+                        continue
+                    yield grid, s_arr, np.array(t, dtype=np.int64).reshape(-1, 2)
+
+
+@dataclass(frozen=True)
+class ExhaustiveReport:
+    """Counts of :func:`exhaustive_check`.
+
+    ``cases`` instances in all; ``counts`` by outcome as in :data:`OUTCOMES`;
+    ``infeasible_expected`` how many the component count says are infeasible;
+    ``mismatches`` the cases where the planner and the component count disagree
+    on feasibility (also counted among failures); ``failures`` up to 20 examples
+    ``(obstacle cells, start, target, outcome, message)``.
+    """
+
+    cases: int
+    counts: dict[str, int]
+    infeasible_expected: int
+    mismatches: int
+    failures: tuple[tuple[Any, ...], ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        """No deadlock, invalid plan, error or feasibility mismatch."""
+        c = self.counts
+        return self.mismatches == 0 and c["deadlock"] == c["invalid"] == c["error"] == 0
+
+
+def exhaustive_check(
+    shape: tuple[int, int],
+    n_agents: int,
+    n_obstacles: int | Iterable[int] = 0,
+    *,
+    policy: Policy = "safe",
+    symmetry: bool = False,
+    instances: Iterable[tuple[BoolGrid, Cells, Cells]] | None = None,
+) -> ExhaustiveReport:
+    """Plan and validate every instance of :func:`enumerate_instances`.
+
+    An ``InfeasibleTransitionError`` counts as ``infeasible``; it must happen
+    exactly when :func:`feasible` is false, else the case is a *mismatch*.
+
+    Examples
+    --------
+    One agent on a 1x3 grid, with no obstacle or one (``. # .`` walls it off):
+
+    >>> r = exhaustive_check((1, 3), 1, [0, 1])
+    >>> r.cases, r.counts["done"], r.counts["infeasible"], r.infeasible_expected, r.ok
+    (21, 19, 2, 2, True)
+    """
+    if instances is None:
+        instances = enumerate_instances(shape, n_agents, n_obstacles, symmetry=symmetry)
+    counts = {k: 0 for k in OUTCOMES}
+    cases = expected = mismatches = 0
+    failures: list[tuple[Any, ...]] = []
+    rows, cols = (int(v) for v in shape)
+    for grid, s, t in instances:
+        cases += 1
+        ok = feasible(grid, s, t)
+        expected += not ok
+        inst = Instance((rows, cols), s, t, grid)
+        r = run_trial(inst, policy=policy, index=cases - 1)
+        counts[r.outcome] += 1
+        bad = r.outcome in ("deadlock", "invalid", "error")
+        wrong = (r.outcome == "infeasible") == ok
+        if wrong:
+            mismatches += 1
+        if (bad and not (policy == "paper" and r.outcome == "deadlock")) or wrong:
+            if len(failures) < 20:
+                failures.append((np.argwhere(grid).tolist(), s.tolist(), t.tolist(),
+                                 r.outcome, r.message))  # fmt: skip
+    return ExhaustiveReport(cases, counts, expected, mismatches, tuple(failures))
