@@ -540,12 +540,6 @@ def test_planned_transitions_with_random_obstacles_are_kinematically_valid():
         assert out == [], out
 
 
-@pytest.mark.xfail(
-    reason="transition.py: after balance_paths swaps, and after repairs/completion rounds, "
-    "plan.targets is not updated, so trajectory[-1] != targets and paths[i][-1] != targets[i] "
-    "(the contract says trajectory[-1] == targets when done)",
-    strict=True,
-)
 def test_planned_transitions_keep_targets_paths_and_trajectory_consistent():
     bad = [validate(plan) for plan in random_plans()]
     assert not any(bad), [v for out in bad for v in out][:4]
