@@ -17,8 +17,9 @@ obstacle step, with
   Euclidean distance (:func:`scipy.ndimage.distance_transform_edt`) from the
   entered cell to the nearest blocked cell, cells outside the world counting as
   blocked (:func:`wall_distance`). Far from walls the cost is the plain length; in
-  a one-cell corridor it is about ``1 + weight``. So the group takes the widest
-  way that exists unless it is much longer.
+  a one-cell corridor it is ``1 + weight * (clearance - 1) / clearance``. With the
+  default ``weight = 4`` the group takes the widest way that exists unless it
+  is much longer.
 
 The octile distance is an admissible heuristic (every multiplier is >= 1), so the
 route is optimal for this cost. Moving obstacles are ignored here: the formation
@@ -91,7 +92,7 @@ def plan_route(
     goal: Any,
     *,
     clearance: float = 3.0,
-    weight: float = 1.0,
+    weight: float = 4.0,
 ) -> Cells:
     """The centre's route from ``start`` to ``goal``: 8-connected A*, wide passages first.
 
