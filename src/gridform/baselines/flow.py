@@ -1,0 +1,453 @@
+"""The optimal makespan of unlabeled (anonymous) MAPF on a 4-connected grid.
+
+Design
+------
+The agents are interchangeable: the goals form a set and any agent may end on any
+goal. For a makespan ``T`` the question "can all ``N`` agents be on the goals at step
+``T``?" is answered on the *time-expanded network* (Yu & LaValle, "Multi-agent path
+planning and network flow", WAFR 2012), with one layer per step ``t = 0 .. T``::
+
+    layer t                 layer t+1
+    u_in -> u_out ----------> u_in -> u_out        wait arc (u stays)
+              \\               ^
+               g1 -> g2 ------+                    edge gadget of the grid edge {u, v}:
+              /               v                    one unit may cross it per step,
+    v_in -> v_out ----------> v_in -> v_out        in either direction: no swaps
+
+Every arc has capacity 1; ``x_in -> x_out`` caps each cell at one agent per step. A
+super source feeds the start cells of layer 0 and the goal cells of layer ``T`` drain
+into a super sink. A flow of value ``N`` is a plan of makespan ``T`` in the standard
+MAPF semantics (``following=True``: an agent may enter a cell that another leaves in
+the same step; rotations of three or more agents are allowed; vertex conflicts and
+swaps are not). Max flow is computed by :func:`scipy.sparse.csgraph.maximum_flow`
+(Dinic), and unit paths are read off the flow into a trajectory.
+
+The paper's stricter rule (``following=False``: an agent may enter only a cell that
+was free at the previous step) is not a flow constraint; that test is an integer
+program over the same network (:mod:`gridform.baselines.milp`).
+
+Both tests are monotone in ``T`` (agents can wait on their goals), so the optimum is
+found by galloping from a lower bound (``T, T+1, T+3, T+7, ...``) and then bisecting.
+The lower bound is the bottleneck assignment, the least over start/goal matchings of
+the largest BFS distance; under the strict rule, the flow optimum is used as the
+lower bound of the integer program.
+
+Pruning: a cell is kept in layer ``t`` only if a start is within ``t`` steps and a
+goal within ``T - t`` steps, which makes the networks much smaller than ``T`` copies
+of the grid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import (
+    connected_components,
+    maximum_bipartite_matching,
+    maximum_flow,
+    shortest_path,
+)
+
+from .._typing import BoolGrid, Cells, Trajectory
+from ..exceptions import (
+    InfeasibleTransitionError,
+    InvalidFormationError,
+    InvalidInputError,
+    InvalidObstaclesError,
+)
+from ..grid import as_cells
+from .milp import MAX_MILP_VARIABLES, milp_arcs, strict_paths_milp
+
+__all__ = ["OptimalPlan", "bottleneck_lower_bound", "optimal_makespan"]
+
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class OptimalPlan:
+    """A minimum-makespan plan of an unlabeled MAPF instance.
+
+    Attributes
+    ----------
+    makespan : int
+        The optimal makespan ``T`` (the least number of steps).
+    trajectory : ndarray of int, shape (T+1, N, 2)
+        ``trajectory[k, i]`` is the ``(row, col)`` cell of agent ``i`` (in start
+        order) at step ``k``; ``trajectory[0]`` are the starts and ``trajectory[-1]``
+        a permutation of the goals.
+    following : bool
+        The semantics the plan obeys (``True``: standard MAPF; ``False``: the
+        paper's rule, enter only cells free at the previous step).
+    lower_bound : int
+        The bottleneck-assignment lower bound the search started from.
+    """
+
+    makespan: int
+    trajectory: Trajectory
+    following: bool
+    lower_bound: int
+
+
+@dataclass(frozen=True)
+class _Graph:
+    """The free cells of a grid as a graph: vertex ``k`` is cell ``cells[k]``."""
+
+    cells: Cells  # (V, 2)
+    index: NDArray[np.int64]  # (R, C), vertex of a cell or -1
+    edges: IntArray  # (E, 2) undirected, each pair once
+    adjacency: csr_array  # (V, V) symmetric 0/1
+
+
+def _check_free(free: Any) -> BoolGrid:
+    arr = np.asarray(free)
+    if arr.ndim != 2 or arr.size == 0 or arr.dtype == object:
+        raise InvalidObstaclesError(
+            f"free must be a non-empty boolean (R, C) matrix, got an array of shape {arr.shape}"
+        )
+    if arr.dtype != np.bool_:
+        if not np.isin(arr, (0, 1)).all():
+            raise InvalidObstaclesError("free matrix must be binary (True/1 = passable)")
+    return arr.astype(bool)
+
+
+def _check_instance(free: Any, starts: Any, goals: Any) -> tuple[BoolGrid, Cells, Cells]:
+    grid = _check_free(free)
+    shape = (int(grid.shape[0]), int(grid.shape[1]))
+    s = as_cells(starts, shape, name="starts")
+    g = as_cells(goals, shape, name="goals")
+    if len(s) != len(g):
+        raise InvalidFormationError(f"goals has {len(g)} agents, starts has {len(s)}")
+    for name, cells in (("starts", s), ("goals", g)):
+        blocked = ~grid[cells[:, 0], cells[:, 1]]
+        if blocked.any():
+            k = int(np.flatnonzero(blocked)[0])
+            r, c = cells[k]
+            raise InvalidObstaclesError(f"{name} cell ({r}, {c}) of agent {k} is not free")
+    return grid, s, g
+
+
+def _build_graph(free: BoolGrid) -> _Graph:
+    cells = np.argwhere(free).astype(np.int64)
+    index = np.full(free.shape, -1, dtype=np.int64)
+    index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    right = free[:, :-1] & free[:, 1:]
+    down = free[:-1, :] & free[1:, :]
+    r, c = np.nonzero(right)
+    e1 = np.stack([index[r, c], index[r, c + 1]], axis=1)
+    r, c = np.nonzero(down)
+    e2 = np.stack([index[r, c], index[r + 1, c]], axis=1)
+    edges = np.concatenate([e1, e2]).astype(np.int64).reshape(-1, 2)
+    V = len(cells)
+    rows = np.concatenate([edges[:, 0], edges[:, 1]])
+    cols = np.concatenate([edges[:, 1], edges[:, 0]])
+    adjacency = csr_array((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(V, V))
+    return _Graph(cells, index, edges, adjacency)
+
+
+def _check_components(graph: _Graph, s_idx: IntArray, g_idx: IntArray) -> None:
+    _, label = connected_components(graph.adjacency, directed=False)
+    n_labels = int(label.max()) + 1
+    ns = np.bincount(label[s_idx], minlength=n_labels)
+    ng = np.bincount(label[g_idx], minlength=n_labels)
+    bad = np.flatnonzero(ns != ng)
+    if len(bad):
+        comp = int(bad[0])
+        name, idx = ("goals", g_idx) if ng[comp] > ns[comp] else ("starts", s_idx)
+        k = int(np.flatnonzero(label[idx] == comp)[0])
+        r, c = graph.cells[idx[k]]
+        raise InfeasibleTransitionError(
+            f"{name} cell ({r}, {c}) cannot be matched: its connected region holds "
+            f"{ns[comp]} starts and {ng[comp]} goals"
+        )
+
+
+def _distances(graph: _Graph, sources: IntArray) -> NDArray[np.float64]:
+    """BFS distances ``(len(sources), V)`` on the free cells (``inf`` if unreachable)."""
+    d = shortest_path(graph.adjacency, directed=False, unweighted=True, indices=sources)
+    return np.atleast_2d(np.asarray(d, dtype=np.float64))
+
+
+def _bottleneck(cost: NDArray[np.float64]) -> int:
+    """The least ``b`` such that a perfect matching uses only entries ``<= b``."""
+    values = np.unique(cost[np.isfinite(cost)])
+    lo, hi = 0, len(values) - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        ok = csr_array((cost <= values[mid]).astype(np.int8))
+        match = maximum_bipartite_matching(ok, perm_type="column")
+        if (match >= 0).all():
+            hi = mid
+        else:
+            lo = mid + 1
+    return int(values[lo])
+
+
+def bottleneck_lower_bound(free: Any, starts: Any, goals: Any) -> int:
+    """The bottleneck lower bound on the makespan: min over matchings of the max distance.
+
+    Distances are 4-connected BFS distances through the free cells. No plan (in
+    either semantics) can be shorter than this.
+
+    Parameters
+    ----------
+    free : array_like of bool, shape (R, C)
+        ``True`` on passable cells (the complement of the obstacle matrix O).
+    starts, goals : array_like of int, shape (N, 2)
+        ``(row, col)`` cells; ``goals`` is an unordered set.
+
+    Raises
+    ------
+    InvalidObstaclesError, InvalidFormationError
+        Malformed input (see :func:`optimal_makespan`).
+    InfeasibleTransitionError
+        Some goal (or start) cannot be matched in its connected region.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> free = np.ones((1, 4), dtype=bool)
+    >>> bottleneck_lower_bound(free, [[0, 0], [0, 1]], [[0, 2], [0, 3]])
+    2
+    """
+    grid, s, g = _check_instance(free, starts, goals)
+    graph = _build_graph(grid)
+    s_idx = graph.index[s[:, 0], s[:, 1]]
+    g_idx = graph.index[g[:, 0], g[:, 1]]
+    _check_components(graph, s_idx, g_idx)
+    return _bottleneck(_distances(graph, s_idx)[:, g_idx])
+
+
+def _flow_paths(
+    graph: _Graph, ds: IntArray, dg: IntArray, s_idx: IntArray, g_idx: IntArray, T: int
+) -> IntArray | None:
+    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan with following, or ``None``."""
+    ea, eb = graph.edges[:, 0], graph.edges[:, 1]
+    t = np.arange(T + 1)[:, None]
+    U = (ds[None, :] <= t) & (dg[None, :] <= T - t)  # (T+1, V)
+    G = (U[:-1][:, ea] & U[1:][:, eb]) | (U[:-1][:, eb] & U[1:][:, ea])  # (T, E)
+    n_u, n_g = int(U.sum()), int(G.sum())
+    in_id = np.full(U.shape, -1, dtype=np.int64)
+    out_id = np.full(U.shape, -1, dtype=np.int64)
+    in_id[U] = 2 + np.arange(n_u)
+    out_id[U] = 2 + n_u + np.arange(n_u)
+    g1 = np.full(G.shape, -1, dtype=np.int64)
+    g2 = np.full(G.shape, -1, dtype=np.int64)
+    base = 2 + 2 * n_u
+    g1[G] = base + np.arange(n_g)
+    g2[G] = base + n_g + np.arange(n_g)
+    n_nodes = base + 2 * n_g
+    W = U[:-1] & U[1:]
+    tails: list[IntArray] = [
+        np.zeros(len(s_idx), dtype=np.int64),
+        in_id[U],
+        out_id[:-1][W],
+        g1[G],
+        out_id[T, g_idx],
+    ]
+    heads: list[IntArray] = [
+        in_id[0, s_idx],
+        out_id[U],
+        in_id[1:][W],
+        g2[G],
+        np.ones(len(g_idx), dtype=np.int64),
+    ]
+    for end in (ea, eb):
+        m = G & U[:-1][:, end]
+        tails.append(out_id[:-1][:, end][m])
+        heads.append(g1[m])
+        m = G & U[1:][:, end]
+        tails.append(g2[m])
+        heads.append(in_id[1:][:, end][m])
+    tail = np.concatenate(tails)
+    head = np.concatenate(heads)
+    if (tail < 0).any() or (head < 0).any():  # a start or goal pruned away: T too small
+        return None
+    cap = csr_array(
+        (np.ones(len(tail), dtype=np.int32), (tail.astype(np.int32), head.astype(np.int32))),
+        shape=(n_nodes, n_nodes),
+    )
+    res = maximum_flow(cap, 0, 1)
+    if res.flow_value < len(s_idx):
+        return None
+    flow = res.flow.tocoo()
+    pos = flow.data > 0
+    succ = np.full(n_nodes, -1, dtype=np.int64)
+    succ[flow.row[pos]] = flow.col[pos]
+    succ[0] = -1
+    is_g1 = np.zeros(n_nodes, dtype=bool)
+    is_g1[g1[G]] = True
+    vertex_of = np.full(n_nodes, -1, dtype=np.int64)
+    vertex_of[in_id[U]] = np.nonzero(U)[1]
+    out = np.empty((T + 1, len(s_idx)), dtype=np.int64)
+    out[0] = s_idx
+    cur = in_id[0, s_idx]
+    for k in range(1, T + 1):
+        nxt = succ[succ[cur]]  # in(t) -> out(t) -> in(t+1) or g1
+        via = is_g1[nxt]
+        nxt[via] = succ[succ[nxt[via]]]  # g1 -> g2 -> in(t+1)
+        cur = nxt
+        out[k] = vertex_of[cur]
+    return out
+
+
+def _gallop(lo: int, hi: int | None, test: Callable[[int], IntArray | None]) -> IntArray | None:
+    """The result of ``test`` at the least ``T`` in ``[lo, hi]`` where it is not ``None``.
+
+    ``test`` must be monotone (feasible at ``T`` implies feasible at ``T + 1``).
+    """
+    step = 1
+    bad = lo - 1
+    T = lo
+    while True:
+        if hi is not None:
+            T = min(T, hi)
+        found = test(T)
+        if found is not None:
+            break
+        bad = T
+        if hi is not None and T >= hi:
+            return None
+        T += step
+        step *= 2
+    good = T
+    while good - bad > 1:
+        mid = (good + bad) // 2
+        attempt = test(mid)
+        if attempt is None:
+            bad = mid
+        else:
+            good, found = mid, attempt
+    return found
+
+
+def optimal_makespan(
+    free: Any,
+    starts: Any,
+    goals: Any,
+    *,
+    following: bool = True,
+    max_makespan: int | None = None,
+) -> OptimalPlan:
+    """The minimum makespan of an unlabeled MAPF instance, with a plan that attains it.
+
+    Agents move on the free cells of a 4-connected grid; at each step every agent
+    stays or moves to a neighbour, never two agents on one cell, never a swap along
+    an edge. ``goals`` is an unordered set: any agent may end on any goal.
+
+    Parameters
+    ----------
+    free : array_like of bool, shape (R, C)
+        ``True`` (or 1) on passable cells; this is ``~O`` for an obstacle matrix O.
+    starts : array_like of int, shape (N, 2)
+        ``(row, col)`` start cells, one per agent; the trajectory follows this order.
+    goals : array_like of int, shape (N, 2)
+        ``(row, col)`` goal cells, a set (order has no meaning).
+    following : bool, default True
+        ``True``: standard MAPF, an agent may enter a cell another agent leaves in
+        the same step (max flow on the time-expanded network; fast, hundreds of
+        agents on 32x32 maps in seconds). ``False``: the paper's rule, an agent may
+        enter a cell only if it was free at the previous step (a 0/1 integer program
+        solved with HiGHS; for small and medium instances, see Raises).
+    max_makespan : int, optional
+        Give up beyond this makespan. Without it the search goes on until a plan is
+        found (every instance whose connected regions hold as many starts as goals
+        has one, in both semantics).
+
+    Returns
+    -------
+    OptimalPlan
+        ``makespan``, ``trajectory`` of shape ``(makespan+1, N, 2)``, ``following``
+        and the bottleneck ``lower_bound``. The plan is optimal in makespan only;
+        agents may make detours that a sum-of-costs optimum would not.
+
+    Raises
+    ------
+    InvalidObstaclesError
+        ``free`` is not a binary 2-D matrix, or a start/goal is on a blocked cell.
+    InvalidFormationError
+        ``starts``/``goals`` malformed, off the grid, with duplicates, or of
+        different lengths.
+    InvalidInputError
+        ``max_makespan`` is not a non-negative integer, or (``following=False``)
+        the integer program for the next makespan to test would have more than
+        ``gridform.baselines.milp.MAX_MILP_VARIABLES`` binaries (about a
+        16x16 open grid at makespan 40; solving gets slow well before, from
+        about 50,000 binaries on crowded instances).
+    InfeasibleTransitionError
+        A connected region holds more goals than starts (or the reverse); or no
+        plan has makespan ``<= max_makespan``.
+
+    Examples
+    --------
+    Three agents in a row shift right by one cell. With following they move
+    together; under the paper's rule the front agent must go first:
+
+    >>> import numpy as np
+    >>> free = np.ones((1, 4), dtype=bool)
+    >>> starts = [[0, 0], [0, 1], [0, 2]]
+    >>> goals = [[0, 1], [0, 2], [0, 3]]
+    >>> optimal_makespan(free, starts, goals).makespan
+    1
+    >>> plan = optimal_makespan(free, starts, goals, following=False)
+    >>> plan.makespan
+    3
+    >>> plan.trajectory[:, :, 1].tolist()
+    [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]
+    """
+    grid, s, g = _check_instance(free, starts, goals)
+    if max_makespan is not None:
+        if isinstance(max_makespan, bool) or not isinstance(max_makespan, (int, np.integer)):
+            raise InvalidInputError(f"max_makespan must be an integer, got {max_makespan!r}")
+        if max_makespan < 0:
+            raise InvalidInputError(f"max_makespan must be non-negative, got {max_makespan}")
+        max_makespan = int(max_makespan)
+    graph = _build_graph(grid)
+    s_idx = graph.index[s[:, 0], s[:, 1]]
+    g_idx = graph.index[g[:, 0], g[:, 1]]
+    _check_components(graph, s_idx, g_idx)
+    d_start = _distances(graph, s_idx)  # (N, V)
+    d_goal = _distances(graph, g_idx)
+    lb = _bottleneck(d_start[:, g_idx])
+    big = np.iinfo(np.int64).max // 4
+    ds = np.where(np.isfinite(d_start.min(axis=0)), d_start.min(axis=0), big).astype(np.int64)
+    dg = np.where(np.isfinite(d_goal.min(axis=0)), d_goal.min(axis=0), big).astype(np.int64)
+
+    def too_long(bound: int) -> InfeasibleTransitionError:
+        return InfeasibleTransitionError(
+            f"no plan with makespan <= max_makespan={max_makespan} (the lower bound is {bound})"
+        )
+
+    if max_makespan is not None and lb > max_makespan:
+        raise too_long(lb)
+
+    paths = _gallop(lb, max_makespan, lambda T: _flow_paths(graph, ds, dg, s_idx, g_idx, T))
+    if paths is None:
+        raise too_long(lb)
+    if not following:
+        flow_opt = len(paths) - 1
+
+        def strict(T: int) -> IntArray | None:
+            n_vars = len(milp_arcs(graph.edges, ds, dg, T)[0])
+            if n_vars > MAX_MILP_VARIABLES:
+                raise InvalidInputError(
+                    f"following=False at makespan {T} needs {n_vars} binary variables, "
+                    f"more than MAX_MILP_VARIABLES={MAX_MILP_VARIABLES}; use a smaller "
+                    f"instance, a smaller max_makespan or following=True"
+                )
+            return strict_paths_milp(len(graph.cells), graph.edges, ds, dg, s_idx, T)
+
+        paths = _gallop(flow_opt, max_makespan, strict)
+        if paths is None:
+            raise too_long(flow_opt)
+    trajectory = np.ascontiguousarray(graph.cells[paths])
+    return OptimalPlan(
+        makespan=len(paths) - 1,
+        trajectory=trajectory,
+        following=bool(following),
+        lower_bound=lb,
+    )
