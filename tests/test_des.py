@@ -152,7 +152,9 @@ def _random_paths(rng, side, n):
     s = cells[rng.permutation(len(cells))[:n]]
     t = cells[rng.permutation(len(cells))[:n]]
     O = np.zeros((side, side), bool)
-    free = np.setdiff1d(np.arange(side * side), np.r_[s[:, 0] * side + s[:, 1], t[:, 0] * side + t[:, 1]])
+    free = np.setdiff1d(
+        np.arange(side * side), np.r_[s[:, 0] * side + s[:, 1], t[:, 0] * side + t[:, 1]]
+    )
     k = rng.integers(0, max(1, len(free) // 5))
     O.flat[rng.choice(free, size=k, replace=False)] = True
     try:

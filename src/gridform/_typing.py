@@ -7,7 +7,7 @@ matrix F or an obstacle matrix O; ``Trajectory`` an ``(T+1, N, 2)`` int array.
 
 from __future__ import annotations
 
-from typing import TypeAlias, Union
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,4 +18,4 @@ Coord: TypeAlias = tuple[int, int]
 Cells: TypeAlias = NDArray[np.int64]
 BoolGrid: TypeAlias = NDArray[np.bool_]
 Trajectory: TypeAlias = NDArray[np.int64]
-RngLike: TypeAlias = Union[int, np.random.Generator, None]
+RngLike: TypeAlias = int | np.random.Generator | None

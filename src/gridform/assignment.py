@@ -76,9 +76,7 @@ def grid_graph(free: BoolGrid) -> sparse.csr_matrix:
     b = np.concatenate([idx[:, 1:][right], idx[1:, :][down]])
     data = np.ones(2 * len(a), dtype=np.int8)
     n = rows * cols
-    return sparse.csr_matrix(
-        (data, (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)
-    )
+    return sparse.csr_matrix((data, (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n))
 
 
 def bfs_distance_field(
@@ -101,9 +99,7 @@ def bfs_distance_field(
     return d
 
 
-def _fields_chunks(
-    free: BoolGrid, sources: Cells, graph: sparse.csr_matrix, chunk: int
-) -> Any:
+def _fields_chunks(free: BoolGrid, sources: Cells, graph: sparse.csr_matrix, chunk: int) -> Any:
     cols = free.shape[1]
     flat = sources[:, 0] * cols + sources[:, 1]
     for lo in range(0, len(flat), chunk):

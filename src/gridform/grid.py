@@ -71,9 +71,7 @@ def _check_shape(shape: Any, name: str = "shape") -> tuple[int, int]:
     try:
         rows, cols = (int(v) for v in shape)
     except (TypeError, ValueError):
-        raise InvalidFormationError(
-            f"{name} must be a pair (rows, cols), got {shape!r}"
-        ) from None
+        raise InvalidFormationError(f"{name} must be a pair (rows, cols), got {shape!r}") from None
     if rows < 1 or cols < 1:
         raise InvalidFormationError(f"{name} must be positive, got ({rows}, {cols})")
     return rows, cols
@@ -150,7 +148,7 @@ def as_cells(
             raise InvalidFormationError(
                 f"{name} cell ({r}, {c}) of agent {k} is off the {rows}x{cols} grid"
             )
-    uniq, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    uniq, counts = np.unique(cells, axis=0, return_counts=True)
     if (counts > 1).any():
         r, c = uniq[int(np.flatnonzero(counts > 1)[0])]
         agents = np.flatnonzero((cells[:, 0] == r) & (cells[:, 1] == c)).tolist()
@@ -240,8 +238,10 @@ def _offsets(name: str, n: int) -> list[tuple[int, int]]:
         out = [(0, 0)]
         d = 1
         while len(out) < n:
-            ring = [(i, j) for i in range(-d, d + 1) for j in range(-d, d + 1) if abs(i) + abs(j) == d]
-            ring.sort(key=lambda p: (math.atan2(p[1], -p[0]) % (2 * math.pi)))
+            ring = [
+                (i, j) for i in range(-d, d + 1) for j in range(-d, d + 1) if abs(i) + abs(j) == d
+            ]
+            ring.sort(key=lambda p: math.atan2(p[1], -p[0]) % (2 * math.pi))
             out.extend(ring[: n - len(out)])
             d += 1
         return out
@@ -262,7 +262,7 @@ def _offsets(name: str, n: int) -> list[tuple[int, int]]:
             if len(ring) >= n:
                 break
             r += 1
-        ring.sort(key=lambda p: (math.atan2(p[1], -p[0]) % (2 * math.pi)))
+        ring.sort(key=lambda p: math.atan2(p[1], -p[0]) % (2 * math.pi))
         pick = [ring[(k * len(ring)) // n] for k in range(n)]
         return pick
     raise InvalidFormationError(f"unknown shape {name!r}; known shapes: {', '.join(SHAPES)}")

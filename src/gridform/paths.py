@@ -16,8 +16,9 @@ back, forever (a test shows it). What the rule is for is the deadlock of an agen
 that reaches its goal and sits on it before another agent has passed through.
 So ``mode="paper"`` swaps when n reaches m's goal cell *later along its path*
 than m does (index of the cell on n's path > index of the goal on m's path),
-which settles in one exchange per pair. Since the goal of m lies on a shortest path of n, the swap is done by
-exchanging the *tails* of the two paths at that cell: n stops at the shared cell
+which settles in one exchange per pair. Since the goal of m lies on a shortest
+path of n, the swap is done by exchanging the *tails* of the two paths at that
+cell: n stops at the shared cell
 and m continues along n's old tail. Both paths stay shortest and the total length
 is unchanged. ``mode="safe"`` also balances at start cells: if agent m's path
 passes through the start cell of agent n (who sits there at k = 0) and m's

@@ -132,9 +132,7 @@ def run_matrix_engine(
     Sd = model.Sd.astype(np.int64)
     rel = model.Sr.astype(np.int64)  # resources released by each rule
     if dense:
-        F, FT, Sint, Fd, FdT, Sd, rel = (
-            a.toarray() for a in (F, FT, Sint, Fd, FdT, Sd, rel)
-        )
+        F, FT, Sint, Fd, FdT, Sd, rel = (a.toarray() for a in (F, FT, Sint, Fd, FdT, Sd, rel))
     nj = model.n_jobs
     m = model.initial_state()
     u = model.ud0.astype(np.int64)
@@ -177,6 +175,10 @@ def run_matrix_engine(
 
         waits = _waits(model, idx_t[-1], occupant, holder_rule)
     return EngineResult(_trajectory(model, idx_t), status, steps, waits, idx_t[-1])
+
+
+def _never(res: int) -> bool:
+    return False
 
 
 def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult:
@@ -238,7 +240,7 @@ def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult
             if idx[n] >= lengths[n] - 1 or n in seen:
                 continue
             seen.add(n)
-            if enabled(n, lambda r: False):
+            if enabled(n, _never):
                 fired.append(n)
         # register the waits of candidates that did not fire (before this step's
         # releases, which then wake them for the next step)
@@ -260,7 +262,7 @@ def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult
                     rule = rule_offset[w] + idx[w]
                     if rule_res[rule] != res:
                         continue
-                    if enabled(w, lambda r: r in released):
+                    if enabled(w, released.__contains__):
                         fired.append(w)
                         fired_set.add(w)
                         r2 = rule_rel[rule]
