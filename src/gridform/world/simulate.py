@@ -759,15 +759,15 @@ def _check_route(route: Any, s: tuple[int, int], g: tuple[int, int], blocked: Bo
         path = as_cells(route, blocked.shape, name="route")
     except InvalidFormationError as exc:
         raise InvalidInputError(str(exc)) from None
-    if tuple(path[0]) != s or tuple(path[-1]) != g:
+    cells = [(int(r), int(c)) for r, c in path]
+    if cells[0] != s or cells[-1] != g:
         raise InvalidInputError(
-            f"route must run from start {s} to goal {g}, got {tuple(path[0])} .. {tuple(path[-1])}"
+            f"route must run from start {s} to goal {g}, got {cells[0]} .. {cells[-1]}"
         )
-    jumps = np.abs(np.diff(path, axis=0)).max(axis=1) > 1 if len(path) > 1 else np.zeros(0)
-    if jumps.any():
-        k = int(np.flatnonzero(jumps)[0]) + 1
-        raise InvalidInputError(f"route cell {k} {tuple(path[k])} is no 8-neighbour of cell {k-1}")
-    if blocked[path[:, 0], path[:, 1]].any():
-        k = int(np.flatnonzero(blocked[path[:, 0], path[:, 1]])[0])
-        raise InvalidInputError(f"route cell {k} {tuple(path[k])} is blocked")
+    for k in range(1, len(cells)):
+        if max(abs(cells[k][0] - cells[k - 1][0]), abs(cells[k][1] - cells[k - 1][1])) > 1:
+            raise InvalidInputError(f"route cell {k} {cells[k]} is no 8-neighbour of cell {k - 1}")
+    for k, cell in enumerate(cells):
+        if blocked[cell]:
+            raise InvalidInputError(f"route cell {k} {cell} is blocked")
     return path
