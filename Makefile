@@ -17,8 +17,10 @@ $(VENV)/.installed-test: $(VENV)/.installed
 	touch $@
 
 demo: $(VENV)/.installed
-	$(VENV)/bin/gridform demo corridor --out out/
-	@echo "pictures written to out/ (summary.png, run.gif, transition.png)"
+	mkdir -p out
+	$(VENV)/bin/gridform transition examples/v_to_line.json --out out/plan.json --png out/transition.png --force
+	$(VENV)/bin/gridform demo corridor --out out/corridor
+	@echo "pictures: out/transition.png, out/corridor/summary.png, out/corridor/formation_error.png, out/corridor/run.gif"
 
 lint: $(VENV)/.installed-test
 	$(VENV)/bin/ruff check src tests benchmarks examples
