@@ -13,21 +13,25 @@ cells. At each obstacle step ``l`` the caller passes O(l) and the prediction O(l
    cells to F_e with ``distance="bfs"``.
 
 **What the obstacles of the transition are, and the guarantee.** During the
-transition of step ``l`` the obstacles are at O(l); at its end they move to O(l+1).
-The agents start off O(l) (the previous step put them off it -- checked, else
-:class:`~gridform.exceptions.InvalidObstaclesError`), but some may start on cells
-of O(l+1), which they have to leave. The transition is therefore planned with the
+transition of step ``l`` the obstacles are at O(l); at its end they move to O(l+1)
+(the paper plans the paths "taking into account the obstacle set O(l)"). The agents
+start off O(l) (the previous step put them off it -- checked, else
+:class:`~gridform.exceptions.InvalidObstaclesError`), but some may start on cells of
+O(l+1), which they have to leave. The transition is planned, cautiously, with the
 obstacle matrix ``(O(l) | O(l+1)) & ~start`` -- the union with the agents' own start
-cells removed. No target is on those cells (F_e avoids O(l) | O(l+1)), so an agent
-starting on an O(l+1) cell leaves it and nobody ends on it; another agent may pass
-over it during the transition, which is safe because the obstacle only gets there
-at the end of the step. Hence, checked by :func:`gridform.validator.validate_trajectory`
-in the tests: **no agent is ever on a cell of O(l) during the transition of step l,
-and at its end no agent is on a cell of O(l+1)**; and the usual rules (no two agents
-in a cell, 4-neighbour moves, no swaps, no following) hold.
+cells removed, so an agent on an O(l+1) cell may leave it; no target is on such a
+cell (F_e avoids O(l) | O(l+1)), so nobody ends on it. Only if that cautious
+obstacle set cuts some agents off from their evasion cells (e.g. an agent
+surrounded by O(l+1) cells) is the step planned with O(l) alone, which the model
+allows because the obstacle only gets to O(l+1) at the end of the step
+(:attr:`StepMetrics.crossed_next`). Either way, and checked by
+:func:`gridform.validator.validate_trajectory` in the tests: **no agent is ever on a
+cell of O(l) during the transition of step l, and at its end no agent is on a cell
+of O(l+1)**; and the usual rules (no two agents in a cell, 4-neighbour moves, no
+swaps, no following) hold.
 
 **Reachability.** FindFree works on the matrix. Cells the agents cannot reach in
-the free space of the transition (pockets cut off by obstacles) are passed to
+the free space of the transition, ``~O(l)`` (pockets cut off by obstacles), are passed to
 Algorithm 2 as ``blocked``, so no evasion cell is chosen there. If an obstacle still
 cuts the free space into several regions holding agents, each region must receive
 as many targets as it holds agents: a region with too many targets gives up the
@@ -35,6 +39,16 @@ ones that are not desired cells (then the desired ones), farthest from the regio
 agents first; a region with too few gets the free cells nearest (L1) to its
 trapped agents. If a region has no free cell for its agents,
 :class:`~gridform.exceptions.NoFreeCellError`.
+
+**Traps (a finding).** The paper's assumptions (obstacle cells move to one of
+their 8 neighbours per step, one step of prediction, N+1 moves per step) do not
+rule out that an obstacle closes around an agent: an agent that went back to its
+desired cell inside a concave obstacle (or between two obstacles about to merge)
+is cut off at step l and covered at step l+1, and no schedule can save it. The
+controller then raises :class:`~gridform.exceptions.NoFreeCellError` (and only
+then; the property test checks this against an independent region count) and
+leaves its state unchanged. Random runs of ``tests/test_controller.py``'s
+generator hit this about once in 1500 sequences.
 
 **Move budget.** The paper assumes an agent can make at least N+1 moves per
 obstacle step. ``moves_per_step`` (default N+1) is that budget; a step whose
@@ -125,6 +139,9 @@ class StepMetrics:
     regions_rebalanced : int
         Free-space regions whose targets had to be rebalanced (see Reachability in
         the module docstring); usually 0.
+    crossed_next : bool
+        The transition was planned against O(l) only, because O(l+1) cut the agents
+        off from their evasion cells (see the module docstring); usually False.
     """
 
     step: int
@@ -136,6 +153,7 @@ class StepMetrics:
     off_desired: int
     total_deviation: int
     regions_rebalanced: int = 0
+    crossed_next: bool = False
 
 
 def _deviation(pos: Cells, desired: Cells) -> tuple[int, int]:
@@ -246,7 +264,7 @@ class FormationController:
         TransitionPlan
             The transition from :attr:`positions` to the evasion formation F_e, its
             trajectory in agent order; ``plan.obstacles`` is the matrix it was
-            planned with (``(O(l) | O(l+1)) & ~start``). ``plan.extra`` holds
+            planned with (``(O(l) | O(l+1)) & ~start``, or ``O(l)``, see above). ``plan.extra`` holds
             ``"step_metrics"`` (:class:`StepMetrics`), ``"evasion_formation"``
             (F_e), ``"O_now"`` and ``"O_next"``.
 
@@ -279,15 +297,19 @@ class FormationController:
         start_mask = np.zeros(self.shape, dtype=bool)
         start_mask[pos[:, 0], pos[:, 1]] = True
         O_union = O_l | O_l1
-        plan_obstacles = O_union & ~start_mask
-
-        labels, _ = ndimage.label(~plan_obstacles)  # 4-connected regions of free space
+        # reachability in the free space of the transition: during step l the
+        # obstacles are at O(l)
+        labels, _ = ndimage.label(~O_l)  # 4-connected regions
         agent_regions = np.unique(labels[pos[:, 0], pos[:, 1]])
         blocked = ~np.isin(labels, agent_regions) & ~O_union
         F_e = evasion_formation(
             self._desired_matrix, O_l, O_l1, epsilon=self.epsilon, blocked=blocked
         )
         F_e, rebalanced = _rebalance_regions(F_e, labels, pos, O_union, self._desired_matrix)
+        # prefer the cautious plan that also keeps off O(l+1), except the start cells
+        cautious = O_union & ~start_mask
+        crossed = not _balanced(cautious, pos, F_e)
+        plan_obstacles = O_l if crossed else cautious
 
         plan = plan_transition(
             pos,
@@ -324,6 +346,7 @@ class FormationController:
             off_desired=off,
             total_deviation=dev,
             regions_rebalanced=rebalanced,
+            crossed_next=crossed,
         )
         self.history.append(metrics)
         extra = dict(plan.extra)
@@ -351,6 +374,15 @@ class FormationController:
                 f"obstacles must hold at least two matrices O(l), O(l+1), got {len(seq)}"
             )
         return [self.step(seq[k], seq[k + 1]) for k in range(len(seq) - 1)]
+
+
+def _balanced(obstacles: BoolGrid, pos: Cells, F_e: BoolGrid) -> bool:
+    """Whether every free region of ``~obstacles`` holds as many targets as agents."""
+    labels, count = ndimage.label(~obstacles)
+    tc = np.argwhere(F_e)
+    agents = np.bincount(labels[pos[:, 0], pos[:, 1]], minlength=count + 1)
+    targets = np.bincount(labels[tc[:, 0], tc[:, 1]], minlength=count + 1)
+    return bool((agents == targets).all())
 
 
 def _rebalance_regions(
