@@ -1,0 +1,91 @@
+"""``gridform simulate`` and ``gridform demo``."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+from gridform.cli import main
+from gridform.validator import validate_run
+
+TINY = """
+name = "tiny"
+agents = 1
+start = [1, 1]
+goal = [1, 4]
+
+[world]
+ascii = '''
+......
+......
+......
+'''
+
+[formation]
+shape = "v"
+"""
+
+STUCK = """
+agents = 2
+start = [5, 1]
+goal = [0, 1]
+max_steps = 4
+
+[world]
+ascii = '''
+...
+#.#
+#.#
+#.#
+#.#
+...
+'''
+
+[formation]
+offsets = [[0, -1], [0, 1]]
+grid = [1, 3]
+"""
+
+
+def test_demo_writes_everything_and_overwrites_its_own_outputs(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["demo", "corridor", "--out", str(out), "--quiet"]) == 0
+    for name in ("run.json", "metrics.csv", "summary.png", "formation_error.png",
+                 "transition.png", "run.gif"):  # fmt: skip
+        assert (out / name).stat().st_size > 0, name
+    text = capsys.readouterr().out
+    assert "corridor: goal" in text and f"pictures written to {out}/" in text
+    run = json.loads((out / "run.json").read_text())
+    assert validate_run(run) == []
+    with (out / "metrics.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == run["metrics"]["steps"]
+    assert {"step", "off_desired", "deviation", "moves", "holds", "budget_violation",
+            "planning_time"} <= set(rows[0])  # fmt: skip
+    # again into the same directory: allowed for demo
+    assert main(["demo", "corridor", "--out", str(out), "--quiet", "--no-animation"]) == 0
+
+
+def test_simulate_refuses_to_overwrite_without_force(tmp_path, capsys):
+    sc = tmp_path / "tiny.toml"
+    sc.write_text(TINY)
+    out = tmp_path / "res"
+    args = ["simulate", str(sc), "--out", str(out), "--quiet", "--no-animation"]
+    assert main(args) == 0
+    assert (out / "run.json").exists() and not (out / "run.gif").exists()
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "run.json' exists; pass --force to overwrite" in err
+    assert main([*args, "--force"]) == 0
+
+
+def test_simulate_not_reached_and_bad_input(tmp_path, capsys):
+    sc = tmp_path / "stuck.toml"
+    sc.write_text(STUCK)
+    assert main(["simulate", str(sc), "--out", str(tmp_path / "o"), "-q", "--no-animation"]) == 1
+    assert main(["simulate", str(tmp_path / "none.toml"), "-q"]) == 2
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace('shape = "v"', 'shape = "star"'))
+    assert main(["simulate", str(bad), "--out", str(tmp_path / "b"), "-q"]) == 2
+    assert "formation.shape must be one of" in capsys.readouterr().err
