@@ -264,9 +264,9 @@ class FormationController:
         TransitionPlan
             The transition from :attr:`positions` to the evasion formation F_e, its
             trajectory in agent order; ``plan.obstacles`` is the matrix it was
-            planned with (``(O(l) | O(l+1)) & ~start``, or ``O(l)``, see above). ``plan.extra`` holds
-            ``"step_metrics"`` (:class:`StepMetrics`), ``"evasion_formation"``
-            (F_e), ``"O_now"`` and ``"O_next"``.
+            planned with (``(O(l) | O(l+1)) & ~start``, or ``O(l)``, see above).
+            ``plan.extra`` holds ``"step_metrics"`` (:class:`StepMetrics`),
+            ``"evasion_formation"`` (F_e), ``"O_now"`` and ``"O_next"``.
 
         Raises
         ------
