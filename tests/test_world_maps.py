@@ -43,7 +43,10 @@ def test_hand_made_map_file_rows_and_water(tmp_path):
     p.write_text("type octile\nheight 2\nwidth 3\nmap\n.@W\nT.G\n")
     w = load_world(p)
     assert w.tolist() == [[False, True, True], [True, False, False]]
-    assert load_world(p, water_blocked=False).tolist() == [[False, True, False], [True, False, False]]
+    assert load_world(p, water_blocked=False).tolist() == [
+        [False, True, False],
+        [True, False, False],
+    ]
 
 
 def test_ascii_file_and_text(tmp_path):
@@ -95,7 +98,7 @@ def test_bad_worlds():
         load_world(np.zeros(3))
     with pytest.raises(FileNotFoundError, match="does not exist"):
         load_world("no/such/map.map")
-    with pytest.raises(InvalidInputError, match="threshold must be in 0..256"):
+    with pytest.raises(InvalidInputError, match=r"threshold must be in 0\.\.256"):
         load_world(np.zeros((2, 2)), threshold=300)
 
 
@@ -130,7 +133,9 @@ def test_moving_shape_velocity_and_clipping():
 
 
 def test_moving_errors_name_obstacle_and_step():
-    with pytest.raises(InvalidInputError, match=r"'cart' jumps from \(1, 1\) at step 1 to \(3, 1\) at step 2"):
+    with pytest.raises(
+        InvalidInputError, match=r"'cart' jumps from \(1, 1\) at step 1 to \(3, 1\) at step 2"
+    ):
         MovingObstacle.from_path([(0, 0), (1, 1), (3, 1)], name="cart")
     with pytest.raises(InvalidInputError, match=r"'ring' jumps .* the loop back to step 0"):
         MovingObstacle.from_path([(0, 0), (0, 1), (0, 2)], name="ring", after="loop")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -11,18 +13,14 @@ from gridform.world import parse_world_ascii, plan_route, wall_distance
 # A wall across the world with a one-cell gap on the straight line (col 10) and a
 # five-cell gap a little to the side (cols 15..19).
 TWO_GAPS = parse_world_ascii(
-    "\n".join(
-        ["." * 25] * 8
-        + ["#" * 10 + "." + "#" * 4 + "....." + "#" * 5]
-        + ["." * 25] * 8
-    )
+    "\n".join(["." * 25] * 8 + ["#" * 10 + "." + "#" * 4 + "....." + "#" * 5] + ["." * 25] * 8)
 )
 
 
 def _check_route(world, route):
     assert (np.abs(np.diff(route, axis=0)).max(axis=1) <= 1).all()
     assert not world[route[:, 0], route[:, 1]].any()
-    for a, b in zip(route[:-1], route[1:]):
+    for a, b in itertools.pairwise(route):
         d = b - a
         if d[0] and d[1]:  # no corner cutting
             assert not world[a[0] + d[0], a[1]] and not world[a[0], a[1] + d[1]]

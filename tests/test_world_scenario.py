@@ -85,9 +85,11 @@ def test_yaml_gives_the_same_scenario(tmp_path):
 
 def test_map_path_relative_to_the_file(tmp_path):
     (tmp_path / "maps").mkdir()
-    (tmp_path / "maps" / "w.map").write_text("type octile\nheight 3\nwidth 4\nmap\n....\n.@..\n....\n")
+    (tmp_path / "maps" / "w.map").write_text(
+        "type octile\nheight 3\nwidth 4\nmap\n....\n.@..\n....\n"
+    )
     text = 'agents = 1\nstart = [0, 0]\ngoal = [2, 3]\n[world]\nmap = "maps/w.map"\n'
-    text += '[formation]\noffsets = [[0, 0]]\ngrid = [3, 3]\n'
+    text += "[formation]\noffsets = [[0, 0]]\ngrid = [3, 3]\n"
     sc = load_scenario(_write(tmp_path, text))
     assert sc.world.shape == (3, 4) and sc.world[1, 1]
 
@@ -160,8 +162,14 @@ BAD = [
         _with(moving_obstacles=[{"start": [0, 0], "velocity": [0, 2]}]),
         r"moving_obstacles\[0\]: velocity of moving obstacle 'obstacle 0' is \(0, 2\)",
     ),
-    (_with(moving_obstacles=[{"start": [0, 0]}]), r"moving_obstacles\[0\] needs 'path', or 'start'"),
-    (_with(moving_obstacles=[{"path": [[0, 0]], "speed": 1}]), r"unknown key 'speed' in moving_obstacles\[0\]"),
+    (
+        _with(moving_obstacles=[{"start": [0, 0]}]),
+        r"moving_obstacles\[0\] needs 'path', or 'start'",
+    ),
+    (
+        _with(moving_obstacles=[{"path": [[0, 0]], "speed": 1}]),
+        r"unknown key 'speed' in moving_obstacles\[0\]",
+    ),
     (_with(moving_obstacles={"path": [[0, 0]]}), r"moving_obstacles must be a list of tables"),
     (_with(random_obstacles={"count": 1}), r"random_obstacles needs the key 'velocity'"),
 ]

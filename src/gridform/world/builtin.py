@@ -53,9 +53,9 @@ def builtin_scenario(name: str) -> Scenario:
     >>> sc = builtin_scenario("corridor")
     >>> sc.n_agents, sc.grid_shape, sc.start, sc.goal
     (5, (11, 11), (26, 8), (3, 8))
-    >>> builtin_scenario("maze")
+    >>> builtin_scenario("maze")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    gridform.exceptions.InvalidInputError: unknown built-in scenario 'maze'; known: corridor, diagonal, pillars, crossing
+    gridform.exceptions.InvalidInputError: unknown built-in scenario 'maze'; known: corridor, ...
     """
     return load_scenario(builtin_scenario_path(name))

@@ -59,10 +59,10 @@ def parse_world_ascii(text: str, *, name: str = "world") -> BoolGrid:
     ... @..
     ... ''').astype(int).tolist()
     [[0, 0, 1], [1, 0, 0]]
-    >>> parse_world_ascii("..x")
+    >>> parse_world_ascii("..x")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    gridform.exceptions.FileFormatError: world row 0 col 2 has unknown character 'x' (use '.' free, '#' or '@' blocked)
+    gridform.exceptions.FileFormatError: world row 0 col 2 has unknown character 'x' (use ...)
     """
     lines = [ln.rstrip("\r").strip() for ln in text.splitlines()]
     while lines and not lines[0]:
@@ -131,9 +131,7 @@ def _as_world(arr: Any, name: str) -> BoolGrid:
     return np.ascontiguousarray(a.astype(bool))
 
 
-def load_world(
-    source: Any, *, water_blocked: bool = True, threshold: int = 128
-) -> BoolGrid:
+def load_world(source: Any, *, water_blocked: bool = True, threshold: int = 128) -> BoolGrid:
     """Load a world map as a boolean ``(H, W)`` matrix, ``True`` = blocked.
 
     Parameters

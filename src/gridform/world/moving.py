@@ -44,7 +44,9 @@ _AFTER = ("stay", "vanish", "loop")
 def _int_cells(value: Any, what: str) -> Cells:
     arr = np.asarray(value)
     if arr.dtype == object or arr.size == 0:
-        raise InvalidInputError(f"{what} must be a non-empty list of [row, col] cells, got {value!r}")
+        raise InvalidInputError(
+            f"{what} must be a non-empty list of [row, col] cells, got {value!r}"
+        )
     arr = arr.reshape(-1, 2) if arr.ndim == 1 and arr.size == 2 else arr
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidInputError(f"{what} must be a list of [row, col] cells, got shape {arr.shape}")
@@ -83,10 +85,10 @@ class MovingObstacle:
     >>> ob = MovingObstacle.from_velocity((0, 0), (1, 1), shape=[(0, 0), (0, 1)])
     >>> ob.cells_at(2).tolist()
     [[2, 2], [2, 3]]
-    >>> MovingObstacle.from_path([(0, 0), (0, 1), (0, 3)], name="cart")
+    >>> MovingObstacle.from_path([(0, 0), (0, 1), (0, 3)], name="cart")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    gridform.exceptions.InvalidInputError: moving obstacle 'cart' jumps from (0, 1) at step 1 to (0, 3) at step 2; it may move at most to one of its 8 neighbours per step
+    gridform.exceptions.InvalidInputError: moving obstacle 'cart' jumps from (0, 1) at step 1 ...
     """
 
     name: str

@@ -57,7 +57,7 @@ def wall_distance(blocked: BoolGrid) -> np.ndarray:
     np.float64(3.0)
     """
     padded = np.pad(~np.asarray(blocked, dtype=bool), 1, constant_values=False)
-    return ndimage.distance_transform_edt(padded)[1:-1, 1:-1]  # type: ignore[no-any-return]
+    return np.asarray(ndimage.distance_transform_edt(padded))[1:-1, 1:-1]
 
 
 def route_cost_field(blocked: BoolGrid, clearance: float, weight: float) -> np.ndarray:
@@ -132,10 +132,10 @@ def plan_route(
     ... ''')
     >>> plan_route(w, (1, 0), (1, 3), weight=0).tolist()   # no cutting past '#'
     [[1, 0], [0, 0], [0, 1], [0, 2], [0, 3], [1, 3]]
-    >>> plan_route(np.array([[0, 1, 0]], dtype=bool), (0, 0), (0, 2))
+    >>> plan_route(np.array([[0, 1, 0]], dtype=bool), (0, 0), (0, 2))  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    gridform.exceptions.NoRouteError: goal (0, 2) cannot be reached from start (0, 0): no free 8-connected route (without corner cutting) joins them
+    gridform.exceptions.NoRouteError: goal (0, 2) cannot be reached from start (0, 0): ...
     """
     world = np.asarray(blocked, dtype=bool)
     if world.ndim != 2 or world.size == 0:
@@ -155,9 +155,7 @@ def plan_route(
     return _astar(world, field, s, g)
 
 
-def _astar(
-    world: BoolGrid, field: np.ndarray, s: tuple[int, int], g: tuple[int, int]
-) -> Cells:
+def _astar(world: BoolGrid, field: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> Cells:
     rows, cols = world.shape
     free = ~world
 

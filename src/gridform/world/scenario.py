@@ -121,9 +121,7 @@ class Scenario:
         return len(self.desired)
 
 
-def run_scenario(
-    scenario: Scenario, *, on_step: Callable[[int, int], None] | None = None
-) -> Run:
+def run_scenario(scenario: Scenario, *, on_step: Callable[[int, int], None] | None = None) -> Run:
     """Simulate a scenario (:func:`gridform.world.simulate` with its settings).
 
     Examples
@@ -241,10 +239,10 @@ def scenario_from_dict(
     >>> sc.n_agents, sc.grid_shape, sc.desired[0].tolist()
     (5, (11, 11), [4, 5])
     >>> scenario_from_dict({"agents": 5, "start": [1, 1], "goal": [2, "x"],
-    ...     "world": {"ascii": "..."}, "formation": {"shape": "v"}})
+    ...     "world": {"ascii": "..."}, "formation": {"shape": "v"}})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    gridform.exceptions.FileFormatError: scenario <dict>: goal must be a [row, col] pair of integers, got [2, 'x']
+    gridform.exceptions.FileFormatError: scenario <dict>: goal must be a [row, col] pair ...
     """
     label = Path(source).name if source else "<dict>"
     f = _Fields(label)
@@ -334,7 +332,9 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
     spec = f.table(spec, "formation", _FORMATION)
     has = [k for k in ("shape", "offsets") if k in spec]
     if len(has) != 1:
-        raise f.fail("formation", f"needs exactly one of 'shape' or 'offsets', got {has or 'neither'}")
+        raise f.fail(
+            "formation", f"needs exactly one of 'shape' or 'offsets', got {has or 'neither'}"
+        )
     if "offsets" in spec:
         offs = np.array(f.cells(spec["offsets"], "formation.offsets"), dtype=np.int64)
         if agents is not None and agents != len(offs):
@@ -344,7 +344,9 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
         if agents is None:
             raise FileFormatError(f"scenario {f.label}: formation.shape needs the key 'agents'")
         if spec["shape"] not in SHAPES:
-            raise f.fail("formation.shape", f"must be one of {', '.join(SHAPES)}, got {spec['shape']!r}")
+            raise f.fail(
+                "formation.shape", f"must be one of {', '.join(SHAPES)}, got {spec['shape']!r}"
+            )
         n = agents
     if "grid" in spec:
         r, c = f.cell(spec["grid"], "formation.grid")
@@ -418,7 +420,9 @@ def _random(f: _Fields, spec: Any, seed: int | None, first: int) -> list[MovingO
     rng = np.random.default_rng(seed)
     cells = [(r, c) for r in range(rows[0], rows[1] + 1) for c in range(cols[0], cols[1] + 1)]
     if count > len(cells):
-        raise f.fail("random_obstacles.count", f"is {count}, the start ranges hold {len(cells)} cells")
+        raise f.fail(
+            "random_obstacles.count", f"is {count}, the start ranges hold {len(cells)} cells"
+        )
     pick = rng.choice(len(cells), size=count, replace=False) if count else np.zeros(0, int)
     try:
         return [
@@ -429,5 +433,3 @@ def _random(f: _Fields, spec: Any, seed: int | None, first: int) -> list[MovingO
         ]
     except GridformError as exc:
         raise FileFormatError(f"scenario {f.label}: random_obstacles: {exc}") from None
-
-

@@ -204,15 +204,13 @@ def _controller_planner(
     desired: Cells, grid_shape: tuple[int, int], policy: str, epsilon: float
 ) -> Planner:
     """Plans one step with a :class:`~gridform.controller.FormationController`."""
-    try:
-        from ..controller import FormationController
-    except ImportError:
-        return _sequential_planner(desired, epsilon)
-
-    from ..controller import BudgetWarning
+    from ..controller import BudgetWarning, FormationController
 
     base = FormationController(
-        to_matrix(desired, grid_shape), moves_per_step=None, policy=policy, epsilon=epsilon
+        to_matrix(desired, grid_shape),
+        moves_per_step=None,
+        policy=policy,  # type: ignore[arg-type]
+        epsilon=epsilon,
     )
 
     def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
@@ -225,71 +223,6 @@ def _controller_planner(
         if getattr(result, "status", "done") != "done":
             raise _PlanFailed(f"transition status {result.status!r}")
         return np.asarray(result.trajectory, dtype=np.int64)
-
-    return plan
-
-
-def _sequential_planner(desired: Cells, epsilon: float) -> Planner:
-    """Fallback without the controller: evasion formation, then one agent at a time.
-
-    Targets come from :func:`gridform.evasion.evasion_formation`; agents are assigned
-    by BFS distance and moved one after the other along BFS paths around the
-    others, so every move enters a free cell. Slow (makespan = sum of path
-    lengths) but simple; used only when :mod:`gridform.controller` is missing.
-    """
-    from collections import deque
-
-    from ..evasion import evasion_formation
-
-    def bfs(free: BoolGrid, a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
-        prev = {a: a}
-        queue = deque([a])
-        while queue:
-            cur = queue.popleft()
-            if cur == b:
-                out = [b]
-                while out[-1] != a:
-                    out.append(prev[out[-1]])
-                return out[::-1]
-            for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-                nxt = (cur[0] + dr, cur[1] + dc)
-                if (
-                    0 <= nxt[0] < free.shape[0]
-                    and 0 <= nxt[1] < free.shape[1]
-                    and free[nxt]
-                    and nxt not in prev
-                ):
-                    prev[nxt] = cur
-                    queue.append(nxt)
-        return []
-
-    def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
-        shape = O_now.shape
-        F = np.zeros(shape, dtype=bool)
-        F[desired[:, 0], desired[:, 1]] = True
-        target = np.argwhere(evasion_formation(F, O_now, O_next, epsilon=epsilon))
-        cost = np.abs(positions[:, None, :] - target[None, :, :]).sum(axis=2)
-        _, col = linear_sum_assignment(cost)
-        goal = [tuple(int(v) for v in target[c]) for c in col]
-        cur = [tuple(int(v) for v in p) for p in positions]
-        frames = [np.array(cur)]
-        todo = [i for i in range(len(cur)) if cur[i] != goal[i]]
-        while todo:
-            for i in todo:
-                free = ~O_now.copy()
-                for j, p in enumerate(cur):
-                    if j != i:
-                        free[p] = False
-                route = bfs(free, cur[i], goal[i])
-                if route:
-                    for cell in route[1:]:
-                        cur[i] = cell
-                        frames.append(np.array(cur))
-                    todo.remove(i)
-                    break
-            else:
-                raise _PlanFailed("no agent can reach its evasion cell")
-        return np.stack(frames).astype(np.int64)
 
     return plan
 
@@ -512,8 +445,7 @@ def simulate(
     >>> run.status, run.metrics["steps_to_goal"], [f.center for f in run.frames]
     ('goal', 3, [(1, 1), (1, 2), (1, 3), (1, 4)])
     """
-    blocked = load_world(world) if not isinstance(world, np.ndarray) else load_world(world)
-    shape = (int(blocked.shape[0]), int(blocked.shape[1]))
+    blocked = load_world(world)
     desired_arr = np.asarray(desired)
     n_guess = len(desired_arr) if desired_arr.ndim == 2 else 1
     gshape = default_grid_shape(n_guess) if grid_shape is None else grid_shape
@@ -527,7 +459,9 @@ def simulate(
     budget = n + 1 if budget is None else budget
     _positive(max_holds, "max_holds", allow_none=False)
     if isinstance(settle_steps, bool) or not isinstance(settle_steps, int) or settle_steps < 0:
-        raise InvalidInputError(f"settle_steps must be a non-negative integer, got {settle_steps!r}")
+        raise InvalidInputError(
+            f"settle_steps must be a non-negative integer, got {settle_steps!r}"
+        )
     if policy not in ("safe", "paper"):
         raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
     for k, ob in enumerate(moving_obstacles):
@@ -574,9 +508,13 @@ def simulate(
             break
         O_now = view.o_now(step, center)
         t0 = time.perf_counter()
-        d = (0, 0) if at_goal else (
-            int(path[idx + 1][0] - center[0]),
-            int(path[idx + 1][1] - center[1]),
+        d = (
+            (0, 0)
+            if at_goal
+            else (
+                int(path[idx + 1][0] - center[0]),
+                int(path[idx + 1][1] - center[1]),
+            )
         )
         notes: list[str] = []
         event, traj = _choose(plan, positions, O_now, view, step, center, d, budget, notes)
@@ -589,9 +527,7 @@ def simulate(
         # agent-move frames (centre fixed, obstacles at step l)
         cells_l = view.at(step)[0]
         for k in range(1, len(traj)):
-            frames.append(
-                Frame(len(frames), step, center, view.to_world(traj[k], center), cells_l)
-            )
+            frames.append(Frame(len(frames), step, center, view.to_world(traj[k], center), cells_l))
         positions = traj[-1].copy()
         moves = int((np.abs(np.diff(traj, axis=0)).sum(axis=2) > 0).sum())
         makespan = len(traj) - 1
