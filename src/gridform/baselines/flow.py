@@ -154,14 +154,13 @@ def _check_components(graph: _Graph, s_idx: IntArray, g_idx: IntArray) -> None:
     n_labels = int(label.max()) + 1
     ns = np.bincount(label[s_idx], minlength=n_labels)
     ng = np.bincount(label[g_idx], minlength=n_labels)
-    bad = np.flatnonzero(ns != ng)
-    if len(bad):
-        comp = int(bad[0])
-        name, idx = ("goals", g_idx) if ng[comp] > ns[comp] else ("starts", s_idx)
-        k = int(np.flatnonzero(label[idx] == comp)[0])
-        r, c = graph.cells[idx[k]]
+    short = np.flatnonzero(ng > ns)  # totals are equal, so any mismatch shows up here
+    if len(short):
+        comp = int(short[0])
+        k = int(np.flatnonzero(label[g_idx] == comp)[0])
+        r, c = graph.cells[g_idx[k]]
         raise InfeasibleTransitionError(
-            f"{name} cell ({r}, {c}) cannot be matched: its connected region holds "
+            f"goals cell ({r}, {c}) cannot be reached: its connected region holds "
             f"{ns[comp]} starts and {ng[comp]} goals"
         )
 
@@ -205,7 +204,7 @@ def bottleneck_lower_bound(free: Any, starts: Any, goals: Any) -> int:
     InvalidObstaclesError, InvalidFormationError
         Malformed input (see :func:`optimal_makespan`).
     InfeasibleTransitionError
-        Some goal (or start) cannot be matched in its connected region.
+        A goal cannot be reached: its connected region holds fewer starts than goals.
 
     Examples
     --------
@@ -379,8 +378,8 @@ def optimal_makespan(
         16x16 open grid at makespan 40; solving gets slow well before, from
         about 50,000 binaries on crowded instances).
     InfeasibleTransitionError
-        A connected region holds more goals than starts (or the reverse); or no
-        plan has makespan ``<= max_makespan``.
+        A connected region holds more goals than starts (the message names one
+        of its goal cells); or no plan has makespan ``<= max_makespan``.
 
     Examples
     --------
