@@ -361,3 +361,34 @@ def test_an_agent_enclosed_by_an_obstacle_that_closes_in_raises() -> None:
     ):
         ctrl.step(ring, closed)
     assert ctrl.history == [] and ctrl.restored  # state unchanged
+
+
+def test_rebalance_regions_moves_targets_to_the_region_of_the_agents() -> None:
+    # private kernel: two regions of ~O(l); the pocket {(0,0), (0,1)} holds agent 0 and
+    # two targets (its desired (0,0) and a relocated (0,1)), the big region holds
+    # agent 1 and none. The non-desired pocket target goes; the free cell nearest to
+    # agent 1 in its region comes -- its own cell.
+    from gridform.controller import _rebalance_regions
+
+    shape = (5, 5)
+    O = empty(shape)
+    O[0, 2] = O[1, 0] = O[1, 1] = O[1, 2] = True
+    labels, _ = ndimage.label(~O)
+    pos = np.array([[0, 0], [3, 3]])
+    desired = empty(shape)
+    desired[0, 0] = desired[2, 2] = True
+    F_e = empty(shape)
+    F_e[0, 0] = F_e[0, 1] = True
+    out, n = _rebalance_regions(F_e, labels, pos, O, desired)
+    assert n == 2
+    assert np.argwhere(out).tolist() == [[0, 0], [3, 3]]
+    O[3, 3] = True  # not free (e.g. under O(l+1)): L1 1, row-major first
+    out, _ = _rebalance_regions(F_e, labels, pos, O, desired)
+    assert np.argwhere(out).tolist() == [[0, 0], [2, 3]]
+
+
+def test_paper_policy_on_the_fig2_setting() -> None:
+    seq = [diagonal_block(k, size=3, row_offset=0) for k in range(17)]
+    ctrl = FormationController(V5, policy="paper")
+    run_checked(ctrl, [*seq, empty()])
+    assert ctrl.restored
