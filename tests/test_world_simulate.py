@@ -42,6 +42,32 @@ def _never_swept(run):
     return True
 
 
+def _no_corner_cutting(run):
+    """At every diagonal group shift, both corner cells of every agent are free."""
+    world = run.world
+    for a, b in zip(run.frames[:-1], run.frames[1:]):
+        d = np.subtract(b.center, a.center)
+        if d[0] and d[1]:
+            moving = _cells(b.moving_obstacles)
+            for r, c in a.agents:
+                for cell in ((r + d[0], c), (r, c + d[1])):
+                    if world[cell] or cell in moving:
+                        return False
+    return True
+
+
+def test_diagonal_shift_never_cuts_a_corner():
+    # the centre goes diagonally up-right; the agent at offset (0, +1) would cut
+    # the corner (5, 4) when the centre moves (5, 2) -> (4, 3): it evades first
+    world = np.zeros((8, 8), dtype=bool)
+    world[5, 4] = True
+    route = [(6 - k, 1 + k) for k in range(6)]
+    run = simulate(world, [[1, 2]], (6, 1), (1, 6), grid_shape=(3, 3), route=route)
+    assert run.status == "goal" and validate_run(run.to_dict()) == []
+    assert _no_corner_cutting(run)
+    assert run.metrics["max_off_desired"] == 1 and _restored(run)
+
+
 def test_open_straight_route_steps_equal_route_length():
     world = np.zeros((20, 11), dtype=bool)
     run = simulate(world, shape_formation("v", 5), (15, 5), (5, 5))
@@ -200,7 +226,7 @@ def test_large_builtins(name):
     assert run.status == "goal"
     assert validate_run(run.to_dict()) == []
     assert _restored(run)
-    assert _never_swept(run)
+    assert _never_swept(run) and _no_corner_cutting(run)
     assert run.metrics["steps_to_goal"] >= run.metrics["route_length"]
 
 

@@ -150,8 +150,9 @@ def _simulate_with_progress(scenario: Scenario, *, quiet: bool) -> Run:
     from tqdm import tqdm
 
     disable = quiet or not sys.stderr.isatty()
+    # delay: quick runs (most built-ins) finish before a bar would appear
     with tqdm(
-        desc=scenario.name, unit="step", file=sys.stderr, disable=disable, leave=False
+        desc=scenario.name, unit="step", file=sys.stderr, disable=disable, leave=False, delay=0.5
     ) as bar:
 
         def on_step(step: int, route_index: int) -> None:

@@ -53,7 +53,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -149,7 +149,6 @@ class Run:
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     name: str = "run"
     policy: str = "safe"
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def trajectory(self) -> Trajectory:
