@@ -1,0 +1,372 @@
+"""Unlabeled-MAPF benchmark (issue 6): TSWAP instances and formation-like instances.
+
+Design. Two families of instances:
+
+* the TSWAP instances in ``shared/benchmarks/tswap-instances`` (random-32-32-20,
+  random-64-64-20, den520d, lak303d, brc202d; 30 to 2000 agents), grouped by
+  (map, agents); ``--instances K`` of each group (default 1), ``--groups`` filters;
+  planned by :func:`gridform.solve.solve_unlabeled` (BFS distances on the map);
+* generated formation-like instances on an open grid -- a block to a block (opposite
+  corners), a line to a square (``box``), a V to a wedge -- at 16, 64, 144 and 400
+  agents, planned by :func:`gridform.transition.plan_transition` with L1 distances
+  (equal to BFS distances on an open grid; the paper's setting).
+
+Each instance is planned with ``following=False`` (the paper's rule) and ``True``
+(standard MAPF), policy ``safe``, each run in a fresh process (``--worker``) under a
+time limit (``--time-limit``, default 30 s, the TSWAP paper's limit). A run *succeeds*
+when it finishes within the limit, ``status == "done"`` and the trajectory passes
+:func:`gridform.validator.validate_trajectory` (moves, collisions and obstacles
+under the run's semantics, and the final cells are exactly the goal set). The full
+:func:`gridform.validator.validate` (which also checks the plan's ``targets`` and
+``paths`` bookkeeping) is reported separately. When a group times out, the larger
+groups of the same map and semantics are skipped.
+
+For ``following=True`` the minimum makespan (:func:`gridform.baselines.optimal_makespan`,
+max flow on the time-expanded network) is computed when ``free cells x lower bound``
+is at most ``--opt-size`` (default 200,000), in its own process and time limit.
+
+Usage::
+
+    python benchmarks/bench_mapf.py [--instances K] [--groups G1,G2] [--time-limit S]
+                                    [--no-generated] [--write docs/benchmarks.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import (
+    SHARED,
+    command_line,
+    machine_info,
+    md_table,
+    replace_section,
+    run_worker,
+    worker_output,
+)
+
+SECTION = "bench_mapf"
+TSWAP_DIR = SHARED / "tswap-instances"
+GENERATED = ("block-block", "line-square", "v-wedge")
+GENERATED_N = (16, 64, 144, 400)
+_NAME = re.compile(r"^(?P<map>.+)_(?P<n>\d+)agents_(?P<i>\d+)\.txt$")
+
+
+# --------------------------------------------------------------------------- instances
+
+
+def generated_instance(kind: str, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(blocked, starts, goals)`` of a formation-like instance on an open grid."""
+    from gridform.grid import shape_formation
+
+    if kind == "block-block":
+        side = math.ceil(math.sqrt(n))
+        size = 2 * side + 4
+        blk = np.array([(r, c) for r in range(side) for c in range(side)][:n], dtype=np.int64)
+        starts = blk + 1
+        goals = blk + side + 3
+        return np.zeros((size, size), dtype=bool), starts, goals
+    first, second = {"line-square": ("line", "box"), "v-wedge": ("v", "wedge")}[kind]
+    shape = (n // 2 + 4, n + 4)
+    return (
+        np.zeros(shape, dtype=bool),
+        shape_formation(first, n, shape),
+        shape_formation(second, n, shape),
+    )
+
+
+def _load(spec: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if spec["family"] == "tswap":
+        from gridform.solve import from_tswap_instance
+
+        return from_tswap_instance(spec["path"])
+    return generated_instance(spec["kind"], spec["n"])
+
+
+# ------------------------------------------------------------------------------ workers
+
+
+def _worker(payload: dict[str, Any]) -> None:
+    from gridform.validator import validate, validate_trajectory
+
+    blocked, starts, goals = _load(payload["spec"])
+    following = bool(payload["following"])
+    if payload["task"] == "opt":
+        from gridform.baselines import optimal_makespan
+
+        t0 = time.perf_counter()
+        opt = optimal_makespan(~blocked, starts, goals, following=following)
+        worker_output({"opt": int(opt.makespan), "wall": time.perf_counter() - t0})
+        return
+    t0 = time.perf_counter()
+    if payload["spec"]["family"] == "tswap":
+        from gridform.solve import solve_unlabeled
+
+        plan = solve_unlabeled(blocked, starts, goals, following=following)
+    else:
+        from gridform.transition import plan_transition
+
+        plan = plan_transition(starts, goals, shape=blocked.shape, following=following)
+    wall = time.perf_counter() - t0
+    traj_bad = validate_trajectory(
+        plan.trajectory,
+        shape=blocked.shape,
+        obstacles=blocked,
+        start=starts,
+        target=goals,
+        following=following,
+    )
+    plan_bad = validate(plan)
+    m = plan.metrics
+    worker_output(
+        {
+            "status": plan.status,
+            "wall": wall,
+            "makespan": m.makespan,
+            "sum_of_costs": m.sum_of_costs,
+            "lb_makespan": m.lb_makespan,
+            "lb_sum_of_costs": m.lb_sum_of_costs,
+            "repairs": m.repairs,
+            "completion_rounds": m.completion_rounds,
+            "t_assign": m.t_assign,
+            "t_paths": m.t_paths,
+            "t_model": m.t_model,
+            "t_engine": m.t_engine,
+            "traj_violations": len(traj_bad),
+            "plan_violations": len(plan_bad),
+            "plan_violation_kinds": sorted({v.kind for v in plan_bad}),
+            "free_cells": int((~blocked).sum()),
+            "grid": list(blocked.shape),
+        }
+    )
+
+
+# ------------------------------------------------------------------------------- driver
+
+
+def tswap_groups(k: int, filters: list[str]) -> list[tuple[str, int, list[dict[str, Any]]]]:
+    groups: dict[tuple[str, int], list[tuple[int, Path]]] = {}
+    for path in sorted(TSWAP_DIR.glob("*.txt")):
+        m = _NAME.match(path.name)
+        if m is None:
+            continue
+        key = (m["map"], int(m["n"]))
+        groups.setdefault(key, []).append((int(m["i"]), path))
+    out = []
+    for (name, n), files in sorted(groups.items()):
+        label = f"{name}_{n}agents"
+        if filters and not any(f in label for f in filters):
+            continue
+        files.sort()
+        specs = [{"family": "tswap", "path": str(p), "n": n} for _, p in files[:k]]
+        out.append((name, n, specs))
+    return out
+
+
+def generated_groups(filters: list[str]) -> list[tuple[str, int, list[dict[str, Any]]]]:
+    out = []
+    for kind in GENERATED:
+        for n in GENERATED_N:
+            if filters and not any(f in f"{kind}_{n}agents" for f in filters):
+                continue
+            out.append((kind, n, [{"family": "generated", "kind": kind, "n": n}]))
+    return out
+
+
+def _median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
+
+
+def _fmt(v: float | None, digits: int = 2) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def run_group(
+    name: str,
+    n: int,
+    specs: list[dict[str, Any]],
+    following: bool,
+    args: argparse.Namespace,
+) -> dict[str, Any]:
+    runs = []
+    for spec in specs:
+        r = run_worker(
+            __file__, {"task": "plan", "spec": spec, "following": following}, args.time_limit
+        )
+        if "error" not in r and following:
+            if r["free_cells"] * max(r["lb_makespan"], 1) <= args.opt_size:
+                o = run_worker(
+                    __file__, {"task": "opt", "spec": spec, "following": True}, args.opt_time
+                )
+                r["opt"] = o.get("opt")
+                r["opt_wall"] = o.get("wall")
+                r["opt_error"] = o.get("error")
+        runs.append(r)
+        print(json.dumps({"group": name, "n": n, "following": following, **r}),
+              file=sys.stderr, flush=True)  # fmt: skip
+    ok = [
+        r for r in runs if "error" not in r and r["status"] == "done" and r["traj_violations"] == 0
+    ]
+    done = [r for r in runs if "error" not in r]
+    opt_ratios = [r["makespan"] / r["opt"] for r in ok if r.get("opt")]
+    return {
+        "group": name,
+        "n": n,
+        "following": following,
+        "runs": len(runs),
+        "solved": len(ok),
+        "timeouts": sum(r.get("error") == "timeout" for r in runs),
+        "errors": [r["error"] for r in runs if "error" in r and r["error"] != "timeout"],
+        "grid": done[0]["grid"] if done else None,
+        "wall": _median([r["wall"] for r in done]),
+        "makespan": _median([r["makespan"] for r in ok]),
+        "mk_lb": _median([r["makespan"] / max(r["lb_makespan"], 1) for r in ok]),
+        "mk_opt": _median(opt_ratios),
+        "n_opt": len(opt_ratios),
+        "opt": _median([r["opt"] for r in ok if r.get("opt")]),
+        "soc": _median([r["sum_of_costs"] for r in ok]),
+        "soc_lb": _median([r["sum_of_costs"] / max(r["lb_sum_of_costs"], 1) for r in ok]),
+        "repairs": _median([r["repairs"] for r in done]),
+        "plan_valid": sum(r["plan_violations"] == 0 for r in done),
+        "rss": max((r["peak_rss_mb"] for r in done), default=None),
+    }
+
+
+def _row(g: dict[str, Any]) -> list[Any]:
+    grid = f"{g['grid'][0]}x{g['grid'][1]}" if g["grid"] else "-"
+    solved = f"{g['solved']}/{g['runs']}"
+    if g.get("skipped"):
+        solved = "skipped"
+    elif g["timeouts"]:
+        solved += f" ({g['timeouts']} timeout)"
+    if g["errors"]:
+        solved += f" (error: {g['errors'][0][:60]})"
+    mk_opt = "-" if g["mk_opt"] is None else f"{g['mk_opt']:.2f} (opt {g['opt']:.0f})"
+    return [
+        g["group"],
+        g["n"],
+        grid,
+        "yes" if g["following"] else "no",
+        solved,
+        _fmt(g["wall"]),
+        _fmt(g["makespan"], 0),
+        _fmt(g["mk_lb"]),
+        mk_opt,
+        _fmt(g["soc"], 0),
+        _fmt(g["soc_lb"]),
+        _fmt(g["repairs"], 0),
+        f"{g['plan_valid']}/{g['runs']}" if not g.get("skipped") else "-",
+        _fmt(g["rss"], 0),
+    ]
+
+
+HEADERS = [
+    "group",
+    "N",
+    "grid",
+    "following",
+    "solved",
+    "median s",
+    "makespan",
+    "mk/LB",
+    "mk/opt",
+    "SoC",
+    "SoC/LB",
+    "repairs",
+    "plan valid",
+    "peak RSS MiB",
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--instances", type=int, default=1, metavar="K", help="per TSWAP group")
+    p.add_argument("--groups", default="", help="comma-separated substrings of group names")
+    p.add_argument("--time-limit", type=float, default=30.0, help="per run, seconds")
+    p.add_argument("--opt-size", type=int, default=200_000, help="free cells x LB limit")
+    p.add_argument("--opt-time", type=float, default=60.0, help="per optimum, seconds")
+    p.add_argument("--no-generated", action="store_true", help="TSWAP instances only")
+    p.add_argument("--no-tswap", action="store_true", help="generated instances only")
+    p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
+    p.add_argument("--worker", help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args.worker:
+        _worker(json.loads(args.worker))
+        return 0
+    cmd = command_line()
+    t0 = time.perf_counter()
+    filters = [f for f in args.groups.split(",") if f]
+    families = []
+    if not args.no_tswap:
+        if not TSWAP_DIR.is_dir():
+            print(f"no TSWAP instances at {TSWAP_DIR}", file=sys.stderr)
+            return 2
+        families.append(("TSWAP instances", tswap_groups(args.instances, filters)))
+    if not args.no_generated:
+        families.append(("Generated formation-like instances", generated_groups(filters)))
+    sections = []
+    for title, groups in families:
+        results = []
+        for following in (False, True):
+            failed_maps: set[str] = set()
+            for name, n, specs in groups:
+                if name in failed_maps:
+                    results.append(
+                        {"group": name, "n": n, "following": following, "runs": len(specs),
+                         "solved": 0, "skipped": True, "timeouts": 0, "errors": [],
+                         "grid": None, "wall": None, "makespan": None, "mk_lb": None,
+                         "mk_opt": None, "opt": None, "soc": None, "soc_lb": None,
+                         "repairs": None, "plan_valid": 0, "rss": None}
+                    )  # fmt: skip
+                    continue
+                g = run_group(name, n, specs, following, args)
+                if g["timeouts"]:
+                    failed_maps.add(name)
+                results.append(g)
+        results.sort(key=lambda g: (g["group"], g["n"], g["following"]))
+        sections.append((title, md_table(HEADERS, [_row(g) for g in results])))
+    total = time.perf_counter() - t0
+    text = [
+        "## Unlabeled MAPF (`benchmarks/bench_mapf.py`)",
+        "",
+        f"Command: `{cmd}` (total {total:.0f} s).  ",
+        f"Machine: {machine_info()}; run while other jobs shared the 2 cores.",
+        "",
+        f"Policy `safe`, engine `auto`; each run in its own process with a "
+        f"{args.time_limit:g} s limit (the time includes no process start-up). *solved*: "
+        "finished in time, `status == done` and the trajectory valid "
+        "(`validate_trajectory`: moves, collisions, obstacles, the final cells are the goal "
+        "set). *plan valid*: the full `validate(plan)` is clean (it also checks the "
+        "plan's `targets`/`paths` bookkeeping). Medians over the group's instances; "
+        "makespan, SoC and their ratios over the solved runs. *mk/LB*: makespan over the "
+        "bottleneck-assignment lower bound; *SoC/LB*: sum of costs over the min-sum "
+        "assignment cost; *mk/opt*: makespan over the optimum of "
+        "`gridform.baselines.optimal_makespan` (standard MAPF, so only for "
+        f"`following = yes`, and only where free cells x LB <= {args.opt_size:,}). "
+        "*skipped*: a smaller group of the same map timed out. Peak RSS: the largest "
+        "`ru_maxrss` of the group's plan processes.",
+    ]
+    for title, table in sections:
+        text += ["", f"### {title}", "", table]
+    md = "\n".join(text) + "\n"
+    print(md)
+    if args.write:
+        replace_section(args.write, SECTION, md)
+        print(f"wrote section {SECTION!r} of {args.write}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
