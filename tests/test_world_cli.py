@@ -89,3 +89,14 @@ def test_simulate_not_reached_and_bad_input(tmp_path, capsys):
     bad.write_text(TINY.replace('shape = "v"', 'shape = "star"'))
     assert main(["simulate", str(bad), "--out", str(tmp_path / "b"), "-q"]) == 2
     assert "formation.shape must be one of" in capsys.readouterr().err
+
+
+def test_world_tour_example(capsys):
+    import runpy
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "world_tour.py"
+    tour = runpy.run_path(str(path), run_name="world_tour")
+    assert tour["main"](["corridor", "diagonal"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and "corridor" in lines[1] and lines[1].split()[2] == "goal"
