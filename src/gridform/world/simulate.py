@@ -16,6 +16,11 @@ cell per obstacle step ``l``. Each obstacle step is
    holds), while every moving obstacle moves to its step-``l+1`` cells. A frame
    is recorded even for ``d = (0, 0)``, so frames and obstacle steps line up.
 
+Only moves that happen are recorded: a step whose transition takes ``T`` move
+times adds ``T`` agent-move frames (``T = 0`` when nothing has to move) and one
+shift frame; frame time ``t`` counts recorded frames. The budget counts agent
+move times only, not the shift.
+
 The controller sees two obstacle matrices in the grid frame (cells outside the
 world count as blocked):
 
@@ -37,7 +42,9 @@ makes progress on it and can shift at a later step) if they end on cells that
 are safe at ``l+1``; otherwise the controller plans for the current centre. If
 even that transition needs more than the budget and a moving obstacle makes its
 truncation unsafe, the whole transition is executed anyway -- a *forced move*,
-recorded as a budget violation. Every event is counted in the metrics. After
+recorded as a budget violation. A planner error (no free cell, a deadlock)
+also makes the centre wait; its message is kept in the step's ``note``. Every
+event is counted in the metrics. After
 the centre has reached the goal the group keeps stepping (``d = (0, 0)``) for up
 to ``settle_steps`` steps until the full desired formation is restored.
 
