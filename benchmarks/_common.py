@@ -2,7 +2,8 @@
 
 Design. Each benchmark case that needs its own peak memory or a time limit runs in a
 fresh Python process: the script calls itself with ``--worker JSON`` and the worker
-prints one JSON line with its results and ``resource.getrusage`` peak RSS.
+prints one JSON line with its results and its peak RSS (``VmHWM``, see
+:func:`peak_rss_mb`).
 :func:`run_worker` starts it and enforces the timeout. The other helpers build
 markdown (tables, the machine line, the exact command) and replace a section of
 ``docs/benchmarks.md`` between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``.

@@ -356,7 +356,7 @@ def main(argv: list[str] | None = None) -> int:
         "`gridform.baselines.optimal_makespan` (standard MAPF, so only for "
         f"`following = yes`, and only where free cells x LB <= {args.opt_size:,}). "
         "*skipped*: a smaller group of the same map timed out. Peak RSS: the largest "
-        "`ru_maxrss` of the group's plan processes.",
+        "peak RSS (`VmHWM`) of the group's plan processes.",
     ]
     for title, table in sections:
         text += ["", f"### {title}", "", table]

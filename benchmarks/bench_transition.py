@@ -11,7 +11,8 @@ engines produced the same trajectory.
 
 The target cases of the issue (N = 100 with the matrix engine; N = 500, 1000 on a free
 grid and N = 200 with 10 % obstacles with the fast engine) run each in a fresh
-process (``--worker``) so that the peak RSS (``resource.getrusage``) is the case's
+process (``--worker``) so that the peak RSS (``VmHWM``; ``getrusage``'s
+``ru_maxrss`` would carry the parent's peak over ``fork``/``exec``) is the case's
 own. ``--profile`` runs cProfile on the target cases and prints the top functions by
 own time.
 
@@ -282,7 +283,9 @@ def main(argv: list[str] | None = None) -> int:
         "",
         "### Large cases (issue 6 targets), each in a fresh process",
         "",
-        "Peak RSS is the process's `ru_maxrss` (imports alone shown in brackets).",
+        "Peak RSS is the worker process's high-water mark (`VmHWM` of /proc/self/status; "
+        "`getrusage` would report the parent's peak after fork/exec); in brackets the "
+        "peak after the imports, before planning.",
         "",
         ttable,
     ]

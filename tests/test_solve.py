@@ -224,6 +224,7 @@ def test_cli_map_copy_conflict_needs_force(tmp_path: Path) -> None:
     (tmp_path / EMPTY_MAP.name).write_text("a different file")
     vis = tmp_path / "sol.txt"
     assert main(_movingai_args("--mapf-vis", str(vis), "-q")) == 2
+    assert not vis.exists()  # refused before anything was written
     assert main(_movingai_args("--mapf-vis", str(vis), "-q", "--force")) == 0
     assert (tmp_path / EMPTY_MAP.name).read_bytes() == EMPTY_MAP.read_bytes()
 

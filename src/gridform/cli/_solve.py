@@ -145,8 +145,11 @@ def _refuse_existing(path: str | None, force: bool, flag: str) -> None:
         raise InvalidInputError(f"{flag} {path} already exists; pass --force to replace it")
 
 
-def _map_beside(map_path: Path, vis_path: Path, force: bool) -> Path:
-    """Copy the map next to the mapf-visualizer file unless it is there already."""
+def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> Path:
+    """Copy the map next to the mapf-visualizer file unless it is there already.
+
+    With ``copy=False`` only check that it can be done (before planning).
+    """
     dest = vis_path.parent / map_path.name
     if dest.exists():
         if dest.resolve() == map_path.resolve() or dest.read_bytes() == map_path.read_bytes():
@@ -156,7 +159,8 @@ def _map_beside(map_path: Path, vis_path: Path, force: bool) -> Path:
                 f"--mapf-vis: {dest} exists and differs from the map {map_path}; "
                 "pass --force to replace it"
             )
-    shutil.copyfile(map_path, dest)
+    if copy:
+        shutil.copyfile(map_path, dest)
     return dest
 
 
@@ -168,6 +172,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and args.mapf_vis is not None:
         if Path(args.out).resolve() == Path(args.mapf_vis).resolve():
             raise InvalidInputError(f"--out and --mapf-vis name the same file {args.out!r}")
+    if args.mapf_vis is not None:
+        _map_beside(map_path, Path(args.mapf_vis), args.force, copy=False)
     t0 = time.perf_counter()
     plan = solve_unlabeled(
         blocked, starts, goals, following=args.following, policy=args.policy, engine=args.engine
@@ -179,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
     map_copy = None
     if args.mapf_vis is not None:
         write_mapf_vis(plan.trajectory, args.mapf_vis, overwrite=args.force)
-        map_copy = _map_beside(map_path, Path(args.mapf_vis), args.force)
+        map_copy = _map_beside(map_path, Path(args.mapf_vis), args.force, copy=True)
     m = plan.metrics
     if not args.quiet:
         print(f"instance: {what} on {map_path.name} ({blocked.shape[0]}x{blocked.shape[1]})")
