@@ -196,4 +196,10 @@ def test_bad_files(tmp_path):
 def test_dict_scenario_desired_cells():
     sc = scenario_from_dict(_with(formation={"offsets": [[0, 0]], "grid": [3, 5]}))
     assert sc.desired.tolist() == [[1, 2]] and sc.grid_shape == (3, 5)
+    sc = scenario_from_dict(_with(formation={"cells": [[0, 4]], "grid": [3, 5]}))
+    assert sc.desired.tolist() == [[0, 4]]
+    with pytest.raises(FileFormatError, match=r"formation.cells cell \(3, 0\) of agent 0 is off"):
+        scenario_from_dict(_with(formation={"cells": [[3, 0]], "grid": [3, 5]}))
+    with pytest.raises(FileFormatError, match="needs exactly one of 'shape', 'offsets' or 'cells'"):
+        scenario_from_dict(_with(formation={"cells": [[0, 0]], "shape": "v"}))
     assert isinstance(sc.world, np.ndarray)

@@ -26,9 +26,10 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
     water_blocked = true              # optional, MovingAI 'W'
     threshold = 128                   # optional, image grey level
 
-    [formation]                       # exactly one of shape / offsets
+    [formation]                       # exactly one of shape / offsets / cells
     shape = "v"                       # gridform.grid.SHAPES
     offsets = [[-1, 0], [0, -1]]      # (drow, dcol) from the grid centre
+    cells = [[4, 5], [5, 4]]          # (row, col) cells of the formation grid
     grid = [11, 11]                   # optional, default (2N+1, 2N+1)
 
     [[moving_obstacles]]              # any number
@@ -72,7 +73,7 @@ _TOP = {
     "seed", "max_steps", "world", "formation", "moving_obstacles", "random_obstacles",
 }  # fmt: skip
 _WORLD = {"map", "ascii", "water_blocked", "threshold"}
-_FORMATION = {"shape", "offsets", "grid"}
+_FORMATION = {"shape", "offsets", "cells", "grid"}
 _MOVER = {"name", "path", "start", "velocity", "steps", "shape", "after", "start_step"}
 _RANDOM = {"count", "velocity", "rows", "cols", "shape"}
 
@@ -330,15 +331,17 @@ def _world(f: _Fields, spec: Any, base: Path) -> BoolGrid:
 
 def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[int, int]]:
     spec = f.table(spec, "formation", _FORMATION)
-    has = [k for k in ("shape", "offsets") if k in spec]
+    has = [k for k in ("shape", "offsets", "cells") if k in spec]
     if len(has) != 1:
         raise f.fail(
-            "formation", f"needs exactly one of 'shape' or 'offsets', got {has or 'neither'}"
+            "formation",
+            f"needs exactly one of 'shape', 'offsets' or 'cells', got {has or 'none'}",
         )
-    if "offsets" in spec:
-        offs = np.array(f.cells(spec["offsets"], "formation.offsets"), dtype=np.int64)
+    listed = next((k for k in ("offsets", "cells") if k in spec), None)
+    if listed is not None:
+        offs = np.array(f.cells(spec[listed], f"formation.{listed}"), dtype=np.int64)
         if agents is not None and agents != len(offs):
-            raise f.fail("agents", f"is {agents} but formation.offsets has {len(offs)} cells")
+            raise f.fail("agents", f"is {agents} but formation.{listed} has {len(offs)} cells")
         n = len(offs)
     else:
         if agents is None:
@@ -356,9 +359,11 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
     else:
         grid = default_grid_shape(n)
     try:
-        if "offsets" in spec:
+        if listed == "offsets":
             g = np.array([(grid[0] - 1) // 2, (grid[1] - 1) // 2], dtype=np.int64)
             cells = as_cells(offs + g, grid, name="formation.offsets")
+        elif listed == "cells":
+            cells = as_cells(offs, grid, name="formation.cells")
         else:
             cells = shape_formation(spec["shape"], n, grid)
     except GridformError as exc:
