@@ -212,6 +212,42 @@ def test_trajectory_is_valid_on_small_grids(seed, rows, cols, n, following):
     _assert_valid(plan, free, starts, goals, following)
 
 
+def test_swap_free_network_agrees_with_the_gadget_network():
+    # differential: the default network (swaps removed afterwards) against Yu & LaValle's
+    # edge gadget, at the optimum and one step below it
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        shape = (int(rng.integers(2, 7)), int(rng.integers(2, 7)))
+        inst = _random_instance(rng, shape, int(rng.integers(1, 9)), p_block=0.15)
+        if inst is None:
+            continue
+        free, starts, goals = inst
+        try:
+            plan = optimal_makespan(free, starts, goals)
+        except InfeasibleTransitionError:
+            continue
+        graph = flow_mod._build_graph(free)
+        s_idx = graph.index[starts[:, 0], starts[:, 1]]
+        g_idx = graph.index[goals[:, 0], goals[:, 1]]
+        ds = flow_mod._nearest(flow_mod._distances(graph, s_idx))
+        dg = flow_mod._nearest(flow_mod._distances(graph, g_idx))
+        for T in (plan.makespan - 1, plan.makespan):
+            if T < 0:
+                continue
+            got = flow_mod._flow_paths(graph, ds, dg, s_idx, g_idx, T, gadget=True)
+            assert (got is not None) == (T == plan.makespan)
+            if got is not None:
+                gadget_plan = OptimalPlan(T, graph.cells[got], True, plan.lower_bound)
+                _assert_valid(gadget_plan, free, starts, goals, True)
+
+
+def test_uncross_swaps():
+    # agents 0 and 1 swap cells 0 and 1 at step 1, then go on
+    paths = np.array([[0, 1, 5], [1, 0, 5], [2, 0, 6]])
+    fixed = flow_mod._uncross_swaps(paths)
+    assert fixed.tolist() == [[0, 1, 5], [0, 1, 5], [0, 2, 6]]
+
+
 # -------------------------------------------------- never above gridform's plans
 
 

@@ -22,6 +22,14 @@ the same step; rotations of three or more agents are allowed; vertex conflicts a
 swaps are not). Max flow is computed by :func:`scipy.sparse.csgraph.maximum_flow`
 (Dinic), and unit paths are read off the flow into a trajectory.
 
+Because the agents are interchangeable, the gadget is not needed for the *answer*: a
+swap ``u <-> v`` in a flow can be replaced by two waits, the two agents exchanging
+their futures, without changing which cells are occupied when. So the network used
+by default has plain arcs ``u_out(t) -> v_in(t+1)`` in both directions (a third of
+the nodes of the gadget network) and the swaps are removed from the extracted paths;
+the gadget network is kept (``_flow_paths(..., gadget=True)``) and the tests check
+that both give the same optimum.
+
 The paper's stricter rule (``following=False``: an agent may enter only a cell that
 was free at the previous step) is not a flow constraint; that test is an integer
 program over the same network (:mod:`gridform.baselines.milp`).
@@ -171,6 +179,12 @@ def _distances(graph: _Graph, sources: IntArray) -> NDArray[np.float64]:
     return np.atleast_2d(np.asarray(d, dtype=np.float64))
 
 
+def _nearest(dist: NDArray[np.float64]) -> IntArray:
+    """Distance of every vertex to the nearest source, as int (huge if unreachable)."""
+    d = dist.min(axis=0)
+    return np.where(np.isfinite(d), d, np.iinfo(np.int64).max // 4).astype(np.int64)
+
+
 def _bottleneck(cost: NDArray[np.float64]) -> int:
     """The least ``b`` such that a perfect matching uses only entries ``<= b``."""
     values = np.unique(cost[np.isfinite(cost)])
@@ -221,47 +235,90 @@ def bottleneck_lower_bound(free: Any, starts: Any, goals: Any) -> int:
     return _bottleneck(_distances(graph, s_idx)[:, g_idx])
 
 
+def _uncross_swaps(paths: IntArray) -> IntArray:
+    """Replace every swap ``u <-> v`` by two waits, exchanging the agents' futures.
+
+    With interchangeable agents this keeps the set of occupied cells at every step,
+    so vertex conflicts, following and makespan are unchanged.
+    """
+    out = paths.copy()
+    for t in range(len(out) - 1):
+        moved = np.flatnonzero(out[t] != out[t + 1])
+        if len(moved) < 2:
+            continue
+        arrive = {int(out[t + 1, i]): int(i) for i in moved}
+        for i in moved.tolist():
+            j = arrive.get(int(out[t, i]))
+            if j is not None and i < j and out[t + 1, i] == out[t, j]:
+                pair, swapped = np.array([i, j]), np.array([j, i])
+                out[t + 1 :, pair] = out[t + 1 :, swapped]
+    return out
+
+
 def _flow_paths(
-    graph: _Graph, ds: IntArray, dg: IntArray, s_idx: IntArray, g_idx: IntArray, T: int
+    graph: _Graph,
+    ds: IntArray,
+    dg: IntArray,
+    s_idx: IntArray,
+    g_idx: IntArray,
+    T: int,
+    *,
+    gadget: bool = False,
 ) -> IntArray | None:
-    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan with following, or ``None``."""
+    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan with following, or ``None``.
+
+    ``gadget=True`` builds Yu & LaValle's edge gadget (no swap in any flow);
+    ``gadget=False`` (faster: about a third of the nodes) uses one arc per direction
+    of every grid edge and removes the swaps of the flow afterwards
+    (:func:`_uncross_swaps`). Both give the same feasibility answer.
+    """
     ea, eb = graph.edges[:, 0], graph.edges[:, 1]
     t = np.arange(T + 1)[:, None]
     U = (ds[None, :] <= t) & (dg[None, :] <= T - t)  # (T+1, V)
-    G = (U[:-1][:, ea] & U[1:][:, eb]) | (U[:-1][:, eb] & U[1:][:, ea])  # (T, E)
-    n_u, n_g = int(U.sum()), int(G.sum())
+    n_u = int(U.sum())
     in_id = np.full(U.shape, -1, dtype=np.int64)
     out_id = np.full(U.shape, -1, dtype=np.int64)
     in_id[U] = 2 + np.arange(n_u)
     out_id[U] = 2 + n_u + np.arange(n_u)
-    g1 = np.full(G.shape, -1, dtype=np.int64)
-    g2 = np.full(G.shape, -1, dtype=np.int64)
-    base = 2 + 2 * n_u
-    g1[G] = base + np.arange(n_g)
-    g2[G] = base + n_g + np.arange(n_g)
-    n_nodes = base + 2 * n_g
+    n_nodes = 2 + 2 * n_u
     W = U[:-1] & U[1:]
     tails: list[IntArray] = [
         np.zeros(len(s_idx), dtype=np.int64),
         in_id[U],
         out_id[:-1][W],
-        g1[G],
         out_id[T, g_idx],
     ]
     heads: list[IntArray] = [
         in_id[0, s_idx],
         out_id[U],
         in_id[1:][W],
-        g2[G],
         np.ones(len(g_idx), dtype=np.int64),
     ]
-    for end in (ea, eb):
-        m = G & U[:-1][:, end]
-        tails.append(out_id[:-1][:, end][m])
-        heads.append(g1[m])
-        m = G & U[1:][:, end]
-        tails.append(g2[m])
-        heads.append(in_id[1:][:, end][m])
+    is_g1 = np.zeros(0, dtype=bool)
+    if gadget:
+        G = (U[:-1][:, ea] & U[1:][:, eb]) | (U[:-1][:, eb] & U[1:][:, ea])  # (T, E)
+        n_g = int(G.sum())
+        g1 = np.full(G.shape, -1, dtype=np.int64)
+        g2 = np.full(G.shape, -1, dtype=np.int64)
+        g1[G] = n_nodes + np.arange(n_g)
+        g2[G] = n_nodes + n_g + np.arange(n_g)
+        n_nodes += 2 * n_g
+        tails.append(g1[G])
+        heads.append(g2[G])
+        for end in (ea, eb):
+            m = G & U[:-1][:, end]
+            tails.append(out_id[:-1][:, end][m])
+            heads.append(g1[m])
+            m = G & U[1:][:, end]
+            tails.append(g2[m])
+            heads.append(in_id[1:][:, end][m])
+        is_g1 = np.zeros(n_nodes, dtype=bool)
+        is_g1[g1[G]] = True
+    else:
+        for a, b in ((ea, eb), (eb, ea)):
+            m = U[:-1][:, a] & U[1:][:, b]
+            tails.append(out_id[:-1][:, a][m])
+            heads.append(in_id[1:][:, b][m])
     tail = np.concatenate(tails)
     head = np.concatenate(heads)
     if (tail < 0).any() or (head < 0).any():  # a start or goal pruned away: T too small
@@ -277,21 +334,18 @@ def _flow_paths(
     pos = flow.data > 0
     succ = np.full(n_nodes, -1, dtype=np.int64)
     succ[flow.row[pos]] = flow.col[pos]
-    succ[0] = -1
-    is_g1 = np.zeros(n_nodes, dtype=bool)
-    is_g1[g1[G]] = True
     vertex_of = np.full(n_nodes, -1, dtype=np.int64)
     vertex_of[in_id[U]] = np.nonzero(U)[1]
     out = np.empty((T + 1, len(s_idx)), dtype=np.int64)
     out[0] = s_idx
     cur = in_id[0, s_idx]
     for k in range(1, T + 1):
-        nxt = succ[succ[cur]]  # in(t) -> out(t) -> in(t+1) or g1
-        via = is_g1[nxt]
-        nxt[via] = succ[succ[nxt[via]]]  # g1 -> g2 -> in(t+1)
-        cur = nxt
+        cur = succ[succ[cur]]  # in(t) -> out(t) -> in(t+1), or -> g1 with the gadget
+        if gadget:
+            via = is_g1[cur]
+            cur[via] = succ[succ[cur[via]]]  # g1 -> g2 -> in(t+1)
         out[k] = vertex_of[cur]
-    return out
+    return out if gadget else _uncross_swaps(out)
 
 
 def _gallop(lo: int, hi: int | None, test: Callable[[int], IntArray | None]) -> IntArray | None:
@@ -412,9 +466,7 @@ def optimal_makespan(
     d_start = _distances(graph, s_idx)  # (N, V)
     d_goal = _distances(graph, g_idx)
     lb = _bottleneck(d_start[:, g_idx])
-    big = np.iinfo(np.int64).max // 4
-    ds = np.where(np.isfinite(d_start.min(axis=0)), d_start.min(axis=0), big).astype(np.int64)
-    dg = np.where(np.isfinite(d_goal.min(axis=0)), d_goal.min(axis=0), big).astype(np.int64)
+    ds, dg = _nearest(d_start), _nearest(d_goal)
 
     def too_long(bound: int) -> InfeasibleTransitionError:
         return InfeasibleTransitionError(
