@@ -23,18 +23,21 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
+from scipy import ndimage, sparse
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse.csgraph import maximum_bipartite_matching, shortest_path
+from scipy.sparse.csgraph import dijkstra, maximum_bipartite_matching, shortest_path
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
 
 __all__ = [
     "assign_targets",
+    "bfs_assignment",
     "bfs_cost_matrix",
     "bfs_distance_field",
     "bottleneck_assignment",
+    "bounded_distance_field",
+    "check_components",
     "grid_graph",
     "l1_cost_matrix",
 ]
@@ -99,11 +102,58 @@ def bfs_distance_field(
     return d
 
 
-def _fields_chunks(free: BoolGrid, sources: Cells, graph: sparse.csr_matrix, chunk: int) -> Any:
+def bounded_distance_field(
+    free: BoolGrid, source: Any, radius: float
+) -> tuple[NDArray[np.float64], tuple[int, int]]:
+    """BFS distances from ``source`` up to ``radius``, on the window that can hold them.
+
+    Every path of length <= ``radius`` stays inside the L1 ball around the source, so
+    searching the free cells of the square window ``source ± radius`` gives the
+    exact distance of every cell within ``radius``; farther cells are ``inf``.
+
+    Returns
+    -------
+    field : (h, w) array
+        Distances on the window (``inf`` beyond ``radius``, on blocked cells and
+        outside the reach).
+    origin : (int, int)
+        Grid cell of the window's top-left corner.
+
+    Examples
+    --------
+    >>> field, origin = bounded_distance_field(np.ones((5, 5), dtype=bool), (2, 2), 1)
+    >>> origin, field.tolist()
+    ((1, 1), [[inf, 1.0, inf], [1.0, 0.0, 1.0], [inf, 1.0, inf]])
+    """
+    rows, cols = free.shape
+    r, c = int(source[0]), int(source[1])
+    k = int(min(radius, rows + cols))
+    r0, r1 = max(0, r - k), min(rows, r + k + 1)
+    c0, c1 = max(0, c - k), min(cols, c + k + 1)
+    win = free[r0:r1, c0:c1]
+    g = grid_graph(win)
+    src = (r - r0) * (c1 - c0) + (c - c0)
+    d = dijkstra(g, unweighted=True, indices=src, limit=float(radius))
+    d = np.asarray(d, dtype=np.float64).reshape(win.shape)
+    d[~win] = np.inf
+    return d, (r0, c0)
+
+
+def _fields_chunks(
+    free: BoolGrid,
+    sources: Cells,
+    graph: sparse.csr_matrix,
+    chunk: int,
+    limit: float | None = None,
+) -> Any:
     cols = free.shape[1]
     flat = sources[:, 0] * cols + sources[:, 1]
     for lo in range(0, len(flat), chunk):
-        d = shortest_path(graph, method="D", unweighted=True, indices=flat[lo : lo + chunk])
+        idx = flat[lo : lo + chunk]
+        if limit is None:
+            d = shortest_path(graph, method="D", unweighted=True, indices=idx)
+        else:  # BFS that stops beyond ``limit``: inf there
+            d = dijkstra(graph, unweighted=True, indices=idx, limit=float(limit))
         yield lo, np.atleast_2d(d)
 
 
@@ -114,8 +164,11 @@ def bfs_cost_matrix(
     *,
     graph: sparse.csr_matrix | None = None,
     chunk: int = 64,
+    limit: float | None = None,
 ) -> NDArray[np.float64]:
     """Shortest feasible path lengths ``C[n, m]`` from ``start[n]`` to ``target[m]``.
+
+    With ``limit``, the searches stop at that distance and longer pairs get ``inf``.
 
     Examples
     --------
@@ -129,9 +182,118 @@ def bfs_cost_matrix(
     g = grid_graph(free) if graph is None else graph
     sflat = s[:, 0] * free.shape[1] + s[:, 1]
     out = np.empty((len(s), len(t)), dtype=np.float64)
-    for lo, d in _fields_chunks(free, t, g, chunk):
+    for lo, d in _fields_chunks(free, t, g, chunk, limit):
         out[:, lo : lo + d.shape[0]] = d[:, sflat].T
     return out
+
+
+def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:
+    """Label the 4-connected free components and check each has as many starts as targets.
+
+    Returns the label image (0 on blocked cells). This is exactly the condition for a
+    transition to be feasible: a perfect matching of finite cost exists iff every
+    component holds as many agents as target cells.
+
+    Raises
+    ------
+    InfeasibleTransitionError
+        Naming a target cell of a component with too few agents (or, if targets are
+        missing, a start cell whose component has too few targets).
+
+    Examples
+    --------
+    >>> free = np.array([[True, False, True]])
+    >>> check_components(free, np.array([[0, 0]]), np.array([[0, 2]]))
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InfeasibleTransitionError: target cell (0, 2) cannot be reached by any agent
+    """
+    labels, _ = ndimage.label(free)
+    ls = labels[start[:, 0], start[:, 1]]
+    lt = labels[target[:, 0], target[:, 1]]
+    n_lab = int(labels.max()) + 1
+    cs = np.bincount(ls, minlength=n_lab)
+    ct = np.bincount(lt, minlength=n_lab)
+    short = np.flatnonzero(ct > cs)
+    if len(short):
+        lab = int(short[0])
+        m = int(np.flatnonzero(lt == lab)[0])
+        r, c = int(target[m, 0]), int(target[m, 1])
+        if cs[lab] == 0:
+            raise InfeasibleTransitionError(
+                f"target cell ({r}, {c}) cannot be reached by any agent"
+            )
+        raise InfeasibleTransitionError(
+            f"target cell ({r}, {c}) cannot be matched: its region holds {ct[lab]} target "
+            f"cells but only {cs[lab]} agents"
+        )
+    return labels.astype(np.int64)
+
+
+def bfs_assignment(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    *,
+    graph: sparse.csr_matrix | None = None,
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """The min-sum assignment on BFS distances, searching only as far as needed.
+
+    The BFS from target m stops at a radius ``L_m`` (on the window that can hold it,
+    :func:`bounded_distance_field`). Pairs farther than that get the lower bound
+    ``max(L_m + 1, L1 distance)`` instead of their true distance. If the optimal
+    assignment on these costs uses only exact pairs, it is optimal for the true
+    costs too (every other assignment costs at least its lower bound); otherwise the
+    radii of the targets it matched inexactly double and the search repeats.
+    ``L_m`` starts at 1.25 times the L1 length of target m's pair in the L1
+    assignment, plus 4.
+
+    Returns
+    -------
+    perm : (N,) int array
+        Target index of each agent.
+    cost : (N, N) array
+        Exact BFS distances where known, lower bounds elsewhere, ``inf`` between
+        different components. Good for lower bounds (see :func:`bottleneck_assignment`).
+
+    Examples
+    --------
+    >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
+    >>> perm, cost = bfs_assignment(free, np.array([[0, 1], [2, 1]]), np.array([[2, 0], [0, 0]]))
+    >>> perm.tolist(), cost[np.arange(2), perm].tolist()
+    ([1, 0], [1.0, 1.0])
+    """
+    free = np.asarray(free, dtype=bool)
+    s = np.asarray(start, dtype=np.int64)
+    t = np.asarray(target, dtype=np.int64)
+    n = len(s)
+    labels = check_components(free, s, t)
+    l1 = l1_cost_matrix(s, t)
+    apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
+    perm0 = assign_targets(np.where(apart, np.inf, l1), t)
+    whole = float(free.shape[0] + free.shape[1] + free.size)
+    radius = np.empty(n, dtype=np.float64)
+    radius[perm0] = 1.25 * l1[np.arange(n), perm0] + 4.0
+    exact = np.full((n, n), np.inf)
+    todo = np.arange(n)
+    while True:
+        for m in todo.tolist():
+            field, (r0, c0) = bounded_distance_field(free, t[m], radius[m])
+            h, w = field.shape
+            rr, cc = s[:, 0] - r0, s[:, 1] - c0
+            inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+            col = np.full(n, np.inf)
+            col[inside] = field[rr[inside], cc[inside]]
+            exact[:, m] = col
+        known = np.isfinite(exact)
+        cost = np.where(known, exact, np.maximum(l1, np.floor(radius)[None, :] + 1.0))
+        cost[apart] = np.inf
+        perm = assign_targets(cost, t)
+        bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
+        if not bad.any():
+            return perm, cost
+        todo = perm[bad]
+        radius[todo] = np.minimum(2.0 * radius[todo], whole)
 
 
 def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> NDArray[np.int64]:

@@ -32,11 +32,9 @@ terminate.
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
-from scipy.sparse.csgraph import shortest_path
 
 from ._typing import BoolGrid, Cells
-from .assignment import NEIGHBOURS, grid_graph
+from .assignment import NEIGHBOURS, bounded_distance_field
 
 __all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path"]
 
@@ -93,9 +91,6 @@ def allocate_paths(
     start: Cells,
     targets: Cells,
     free: BoolGrid | None = None,
-    *,
-    graph: sparse.csr_matrix | None = None,
-    chunk: int = 64,
 ) -> list[Cells]:
     """Shortest path of each agent from ``start[n]`` to its assigned ``targets[n]``.
 
@@ -111,23 +106,25 @@ def allocate_paths(
     if free is None:
         return [l1_path(a, b) for a, b in zip(s, t)]
     free = np.asarray(free, dtype=bool)
-    g = grid_graph(free) if graph is None else graph
-    cols = free.shape[1]
     out: list[Cells] = [np.empty((0, 2), dtype=np.int64)] * len(s)
     # agents whose target is the start need no search
     moving = [n for n in range(len(s)) if not np.array_equal(s[n], t[n])]
     for n in range(len(s)):
         if n not in set(moving):
             out[n] = s[n : n + 1].copy()
-    for lo in range(0, len(moving), chunk):
-        group = moving[lo : lo + chunk]
-        flat = t[group, 0] * cols + t[group, 1]
-        d = np.atleast_2d(shortest_path(g, method="D", unweighted=True, indices=flat))
-        for k, n in enumerate(group):
-            field = d[k].reshape(free.shape)
-            if not np.isfinite(field[s[n, 0], s[n, 1]]):
+    for n in moving:
+        # grow the window until the start is inside the reach (the first try is
+        # exact whenever the path is at most 25% longer than the L1 distance)
+        radius = 1.25 * float(np.abs(s[n] - t[n]).sum()) + 4.0
+        while True:
+            field, (r0, c0) = bounded_distance_field(free, t[n], radius)
+            rr, cc = int(s[n, 0]) - r0, int(s[n, 1]) - c0
+            if 0 <= rr < field.shape[0] and 0 <= cc < field.shape[1] and np.isfinite(field[rr, cc]):
+                break
+            if radius > free.size:
                 raise ValueError(f"target {tuple(t[n])} unreachable from {tuple(s[n])}")
-            out[n] = _descend(field, s[n])
+            radius *= 2.0
+        out[n] = _descend(field, np.array([rr, cc])) + np.array([r0, c0])
     return out
 
 

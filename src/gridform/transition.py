@@ -42,7 +42,7 @@ from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
     NEIGHBOURS,
     assign_targets,
-    bfs_cost_matrix,
+    bfs_assignment,
     bfs_distance_field,
     bottleneck_assignment,
     grid_graph,
@@ -203,12 +203,6 @@ def _arrival_metrics(traj: Trajectory) -> tuple[int, int, int]:
     return soc, waiting, moves
 
 
-def _cost_matrix(free: BoolGrid | None, s: Cells, t: Cells, graph: Any) -> NDArray[np.float64]:
-    if free is None:
-        return l1_cost_matrix(s, t)
-    return bfs_cost_matrix(free, s, t, graph=graph)
-
-
 def _schedule(
     s: Cells,
     t: Cells,
@@ -219,16 +213,17 @@ def _schedule(
     engine: str,
     following: bool,
     balance: bool,
-    cost: NDArray[np.float64] | None = None,
 ):
     """One pass of the pipeline from cells ``s`` to the target set ``t``."""
     t0 = time.perf_counter()
-    if cost is None:
-        cost = _cost_matrix(free, s, t, graph)
-    perm = assign_targets(cost, t)
+    if free is None:
+        cost = l1_cost_matrix(s, t)
+        perm = assign_targets(cost, t)
+    else:
+        perm, cost = bfs_assignment(free, s, t, graph=graph)
     targets = t[perm]
     t1 = time.perf_counter()
-    paths = allocate_paths(s, targets, free, graph=graph)
+    paths = allocate_paths(s, targets, free)
     swaps = 0
     if balance:
         paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
