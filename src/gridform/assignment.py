@@ -299,6 +299,10 @@ def bfs_assignment(
 def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> NDArray[np.int64]:
     """Kuhn–Munkres min-sum assignment: ``perm[n]`` is the target index of agent ``n``.
 
+    Among the assignments of least total distance, one that moves the fewest agents
+    is chosen (an agent standing on a target cell keeps it whenever that costs
+    nothing), so agents nobody needs to move stay put.
+
     Parameters
     ----------
     cost : (N, N) array
@@ -328,8 +332,11 @@ def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> ND
     dead = np.flatnonzero(~finite.any(axis=0))
     if len(dead):
         raise InfeasibleTransitionError(f"{_name(int(dead[0]))} cannot be reached by any agent")
-    big = (np.nanmax(np.where(finite, cost, 0.0)) + 1.0) * (n + 1)
-    rows, cols = linear_sum_assignment(np.where(finite, cost, big))
+    # lexicographic: least total distance first, then fewest agents that move
+    # (an agent already on a target cell keeps it when that costs nothing extra)
+    work = np.where(finite, cost, 0.0) * (n + 1) + (cost > 0)
+    big = (float(work.max()) + 1.0) * (n + 1)
+    rows, cols = linear_sum_assignment(np.where(finite, work, big))
     perm = np.empty(n, dtype=np.int64)
     perm[rows] = cols
     bad = ~finite[np.arange(n), perm]
