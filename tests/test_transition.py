@@ -199,8 +199,8 @@ def test_following_semantics():
 
 
 def test_top_level_api():
-    for name in ("plan_transition", "TransitionPlan", "DESModel", "validate"):
-        assert hasattr(gridform, name)
+    for name in gridform.__all__:  # every exported name resolves (lazy ones too)
+        assert getattr(gridform, name) is not None
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         _ = gridform.nope
 

@@ -219,7 +219,7 @@ def write_outputs(run: Run, out: Path, *, animation: bool = True) -> list[Path]:
     written.append(out / "formation_error.png")
     written.append(save_transition_png(busiest_transition(run), out / "transition.png"))
     if animation:
-        written.append(animate_run(data, out / "run.gif"))
+        written.append(animate_run(data, out / "run.gif", dpi=160))
         if _has_ffmpeg():
-            written.append(animate_run(data, out / "run.mp4"))
+            written.append(animate_run(data, out / "run.mp4", dpi=160))
     return written

@@ -11,7 +11,7 @@ that joins both:
   velocity, single cells or shapes, at most one 8-neighbour per step);
 * :mod:`~gridform.world.navigation` -- :func:`plan_route`, 8-connected A* that
   prefers wide passages;
-* :mod:`~gridform.world.simulate` -- :func:`simulate`, the loop of controller
+* :mod:`~gridform.world.simulation` -- :func:`simulate`, the loop of controller
   steps and group shifts, giving a :class:`Run` (``gridform/run@1``);
 * :mod:`~gridform.world.scenario` -- scenario files (:func:`load_scenario`);
 * :mod:`~gridform.world.builtin` -- :func:`builtin_scenario`: ``corridor`` and
@@ -32,7 +32,7 @@ from .maps import load_world, parse_world_ascii, world_to_ascii
 from .moving import MovingObstacle, moving_cells, moving_occupancy
 from .navigation import plan_route, route_cost_field, wall_distance
 from .scenario import Scenario, load_scenario, run_scenario, scenario_from_dict
-from .simulate import RUN_FORMAT, Frame, Run, save_run, simulate
+from .simulation import RUN_FORMAT, Frame, Run, save_run, simulate
 
 __all__ = [
     "BUILTIN_SCENARIOS",

@@ -64,7 +64,7 @@ from ..exceptions import FileFormatError, GridformError
 from ..grid import SHAPES, as_cells, default_grid_shape, shape_formation
 from .maps import load_world, parse_world_ascii
 from .moving import MovingObstacle
-from .simulate import Run, simulate
+from .simulation import Run, simulate
 
 __all__ = ["Scenario", "load_scenario", "run_scenario", "scenario_from_dict"]
 
