@@ -16,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gridform.baselines.flow as flow_mod
+import gridform.baselines.milp as milp_mod
 from gridform.baselines import OptimalPlan, bottleneck_lower_bound, optimal_makespan
 from gridform.exceptions import (
     InfeasibleTransitionError,
@@ -362,6 +363,19 @@ def test_bad_max_makespan(bad):
         optimal_makespan(_FREE, [[0, 0]], [[0, 1]], max_makespan=bad)
 
 
+@pytest.mark.parametrize("bad", [1, "yes", None])
+def test_bad_following(bad):
+    with pytest.raises(InvalidInputError, match="following must be True or False"):
+        optimal_makespan(_FREE, [[0, 0]], [[0, 1]], following=bad)
+
+
+def test_starts_as_formation_matrix():
+    starts = np.array([[True, False, False], [True, False, False]])
+    plan = optimal_makespan(_FREE, starts, [[0, 2], [1, 2]])
+    assert plan.makespan == 2
+    assert plan.trajectory[0].tolist() == [[0, 0], [1, 0]]
+
+
 def test_max_makespan_too_small():
     free = np.ones((1, 4), dtype=bool)
     starts, goals = [[0, 0], [0, 1], [0, 2]], [[0, 1], [0, 2], [0, 3]]
@@ -376,7 +390,7 @@ def test_max_makespan_too_small():
 
 
 def test_milp_size_guard(monkeypatch):
-    monkeypatch.setattr(flow_mod, "MAX_MILP_VARIABLES", 5)
+    monkeypatch.setattr(milp_mod, "MAX_MILP_VARIABLES", 5)
     free = np.ones((1, 4), dtype=bool)
     starts, goals = [[0, 0], [0, 1], [0, 2]], [[0, 1], [0, 2], [0, 3]]
     with pytest.raises(InvalidInputError, match="more than MAX_MILP_VARIABLES=5"):

@@ -69,7 +69,7 @@ from ..exceptions import (
     InvalidObstaclesError,
 )
 from ..grid import as_cells
-from .milp import MAX_MILP_VARIABLES, milp_arcs, strict_paths_milp
+from . import milp as _milp
 
 __all__ = ["OptimalPlan", "bottleneck_lower_bound", "optimal_makespan"]
 
@@ -398,6 +398,8 @@ def optimal_makespan(
         ``True`` (or 1) on passable cells; this is ``~O`` for an obstacle matrix O.
     starts : array_like of int, shape (N, 2)
         ``(row, col)`` start cells, one per agent; the trajectory follows this order.
+        (A boolean formation matrix of the grid's shape is also read, agents in
+        row-major order, as by :func:`gridform.grid.as_cells`.)
     goals : array_like of int, shape (N, 2)
         ``(row, col)`` goal cells, a set (order has no meaning).
     following : bool, default True
@@ -426,11 +428,12 @@ def optimal_makespan(
         ``starts``/``goals`` malformed, off the grid, with duplicates, or of
         different lengths.
     InvalidInputError
-        ``max_makespan`` is not a non-negative integer, or (``following=False``)
+        ``following`` is not a bool, ``max_makespan`` is not a non-negative
+        integer, or (``following=False``)
         the integer program for the next makespan to test would have more than
-        ``gridform.baselines.milp.MAX_MILP_VARIABLES`` binaries (about a
-        16x16 open grid at makespan 40; solving gets slow well before, from
-        about 50,000 binaries on crowded instances).
+        ``gridform.baselines.milp.MAX_MILP_VARIABLES`` binaries (150,000 unless
+        raised; 30 agents on random-64-64-20 need 160,000 at makespan 28, while
+        30 agents on random-32-32-20 need about 20,000 and take 2-15 s).
     InfeasibleTransitionError
         A connected region holds more goals than starts (the message names one
         of its goal cells); or no plan has makespan ``<= max_makespan``.
@@ -453,6 +456,8 @@ def optimal_makespan(
     [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]
     """
     grid, s, g = _check_instance(free, starts, goals)
+    if not isinstance(following, (bool, np.bool_)):
+        raise InvalidInputError(f"following must be True or False, got {following!r}")
     if max_makespan is not None:
         if isinstance(max_makespan, bool) or not isinstance(max_makespan, (int, np.integer)):
             raise InvalidInputError(f"max_makespan must be an integer, got {max_makespan!r}")
@@ -483,14 +488,15 @@ def optimal_makespan(
         flow_opt = len(paths) - 1
 
         def strict(T: int) -> IntArray | None:
-            n_vars = len(milp_arcs(graph.edges, ds, dg, T)[0])
-            if n_vars > MAX_MILP_VARIABLES:
+            n_vars = len(_milp.milp_arcs(graph.edges, ds, dg, T)[0])
+            limit = _milp.MAX_MILP_VARIABLES
+            if n_vars > limit:
                 raise InvalidInputError(
                     f"following=False at makespan {T} needs {n_vars} binary variables, "
-                    f"more than MAX_MILP_VARIABLES={MAX_MILP_VARIABLES}; use a smaller "
+                    f"more than MAX_MILP_VARIABLES={limit}; use a smaller "
                     f"instance, a smaller max_makespan or following=True"
                 )
-            return strict_paths_milp(len(graph.cells), graph.edges, ds, dg, s_idx, T)
+            return _milp.strict_paths_milp(len(graph.cells), graph.edges, ds, dg, s_idx, T)
 
         paths = _gallop(flow_opt, max_makespan, strict)
         if paths is None:

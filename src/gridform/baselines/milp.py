@@ -28,7 +28,7 @@ this is a feasibility problem, and the returned witness is *a* plan of makespan
 
 Size: the program has about ``T * (V + 2E)`` binaries before pruning (``V`` free
 cells, ``E`` grid edges), usually far fewer after. The caller guards the count
-(see :data:`MAX_MILP_VARIABLES`).
+(see ``MAX_MILP_VARIABLES``).
 """
 
 from __future__ import annotations
@@ -40,9 +40,10 @@ from scipy.sparse import csr_array
 
 __all__ = ["MAX_MILP_VARIABLES", "milp_arcs", "strict_paths_milp"]
 
-#: The largest number of binary arc variables :func:`strict_paths_milp` is asked to
-#: handle through :func:`gridform.baselines.optimal_makespan` (about a 16x16 open grid
-#: with a makespan of 40). Beyond it HiGHS can take minutes per makespan.
+#: The largest number of binary arc variables :func:`gridform.baselines.optimal_makespan`
+#: hands to HiGHS (read at call time, so it can be raised). For scale: 30 agents on the
+#: 32x32 map random-32-32-20 need about 20,000 at their optimum (2-15 s per instance);
+#: 30 agents on random-64-64-20 need 160,000.
 MAX_MILP_VARIABLES = 150_000
 
 IntArray = NDArray[np.int64]
