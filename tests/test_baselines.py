@@ -230,8 +230,10 @@ def test_swap_free_network_agrees_with_the_gadget_network():
         graph = flow_mod._build_graph(free)
         s_idx = graph.index[starts[:, 0], starts[:, 1]]
         g_idx = graph.index[goals[:, 0], goals[:, 1]]
-        ds = flow_mod._nearest(flow_mod._distances(graph, s_idx))
-        dg = flow_mod._nearest(flow_mod._distances(graph, g_idx))
+        ds, dg = flow_mod._nearest(graph, s_idx), flow_mod._nearest(graph, g_idx)
+        d = flow_mod._distances(graph, s_idx).min(axis=0)  # the super-source BFS is right
+        reach = np.isfinite(d)
+        assert (ds[reach] == d[reach]).all() and (ds[~reach] > 10**9).all()
         for T in (plan.makespan - 1, plan.makespan):
             if T < 0:
                 continue

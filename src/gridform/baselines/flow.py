@@ -179,9 +179,24 @@ def _distances(graph: _Graph, sources: IntArray) -> NDArray[np.float64]:
     return np.atleast_2d(np.asarray(d, dtype=np.float64))
 
 
-def _nearest(dist: NDArray[np.float64]) -> IntArray:
-    """Distance of every vertex to the nearest source, as int (huge if unreachable)."""
-    d = dist.min(axis=0)
+def _cost_matrix(graph: _Graph, s_idx: IntArray, g_idx: IntArray) -> NDArray[np.float64]:
+    """BFS distance from every start to every goal, ``(N, N)``, in chunks of starts."""
+    chunk = max(1, 4_000_000 // max(1, len(graph.cells)))  # at most ~32 MB per chunk
+    rows = [_distances(graph, s_idx[k : k + chunk])[:, g_idx] for k in range(0, len(s_idx), chunk)]
+    return np.concatenate(rows, axis=0)
+
+
+def _nearest(graph: _Graph, sources: IntArray) -> IntArray:
+    """Distance of every vertex to the nearest source (one BFS from a super source).
+
+    Unreachable vertices get a huge value, so that every ``<= t`` test fails.
+    """
+    V = len(graph.cells)
+    adj = graph.adjacency.tocoo()
+    rows = np.concatenate([adj.row, np.full(len(sources), V)])
+    cols = np.concatenate([adj.col, sources])
+    super_adj = csr_array((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(V + 1, V + 1))
+    d = shortest_path(super_adj, directed=True, unweighted=True, indices=V)[:V] - 1.0
     return np.where(np.isfinite(d), d, np.iinfo(np.int64).max // 4).astype(np.int64)
 
 
@@ -232,7 +247,7 @@ def bottleneck_lower_bound(free: Any, starts: Any, goals: Any) -> int:
     s_idx = graph.index[s[:, 0], s[:, 1]]
     g_idx = graph.index[g[:, 0], g[:, 1]]
     _check_components(graph, s_idx, g_idx)
-    return _bottleneck(_distances(graph, s_idx)[:, g_idx])
+    return _bottleneck(_cost_matrix(graph, s_idx, g_idx))
 
 
 def _uncross_swaps(paths: IntArray) -> IntArray:
@@ -468,10 +483,8 @@ def optimal_makespan(
     s_idx = graph.index[s[:, 0], s[:, 1]]
     g_idx = graph.index[g[:, 0], g[:, 1]]
     _check_components(graph, s_idx, g_idx)
-    d_start = _distances(graph, s_idx)  # (N, V)
-    d_goal = _distances(graph, g_idx)
-    lb = _bottleneck(d_start[:, g_idx])
-    ds, dg = _nearest(d_start), _nearest(d_goal)
+    lb = _bottleneck(_cost_matrix(graph, s_idx, g_idx))
+    ds, dg = _nearest(graph, s_idx), _nearest(graph, g_idx)
 
     def too_long(bound: int) -> InfeasibleTransitionError:
         return InfeasibleTransitionError(
