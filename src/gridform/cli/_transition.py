@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.mapf_vis:
         from ..io import write_mapf_vis
 
-        write_mapf_vis(plan.trajectory, args.mapf_vis)
+        write_mapf_vis(plan.trajectory, args.mapf_vis, overwrite=args.force)
     if args.png:
         from ..viz import save_transition_png
 

@@ -1,0 +1,72 @@
+"""``gridform transition``: exit codes, outputs and one-line errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from gridform.cli import main
+from gridform.validator import validate
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_shorthand(capsys):
+    assert main(["transition", "--agents", "5", "--from", "v", "--to", "line"]) == 0
+    out = capsys.readouterr().out
+    assert "agents 5" in out and "status done" in out and "makespan 1 (lower bound 1)" in out
+
+
+def test_instance_with_all_outputs(tmp_path, capsys):
+    out, png, vis = tmp_path / "p.json", tmp_path / "p.png", tmp_path / "p.txt"
+    args = ["transition", str(EXAMPLES / "v_to_line.json"), "--out", str(out)]
+    args += ["--png", str(png), "--mapf-vis", str(vis)]
+    assert main(args) == 0
+    plan = json.loads(out.read_text())
+    assert plan["format"] == "gridform/plan@1" and plan["status"] == "done"
+    assert validate(plan) == []
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert vis.read_text().splitlines()[0].startswith("0:(")
+    # nothing is overwritten without --force
+    assert main(args) == 2
+    assert "exists; pass --force" in capsys.readouterr().err
+    assert main([*args, "--force"]) == 0
+
+
+def test_deadlock_exit_code(capsys):
+    code = main(["transition", str(EXAMPLES / "counterexample.json"), "--policy", "paper"])
+    assert code == 3
+    assert "whose token is held by agent 1" in capsys.readouterr().out
+    assert main(["transition", str(EXAMPLES / "counterexample.json")]) == 0
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["transition"], "give an instance file, or all of --agents N --from SHAPE --to SHAPE"),
+        (["transition", "--agents", "0", "--from", "v", "--to", "box"], "--agents must be"),
+        (["transition", "nope.json"], "nope.json"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(args, match, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert match in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_bad_option_value_exit_2(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["transition", "--agents", "3", "--from", "v", "--to", "star"])
+    assert exc.value.code == 2
+    assert "invalid choice: 'star'" in capsys.readouterr().err
+
+
+def test_malformed_instance(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "gridform/instance@1", "grid": {"rows": 2}}')
+    assert main(["transition", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "bad.json" in err
