@@ -43,6 +43,12 @@ lower bound of the integer program.
 Pruning: a cell is kept in layer ``t`` only if a start is within ``t`` steps and a
 goal within ``T - t`` steps, which makes the networks much smaller than ``T`` copies
 of the grid.
+
+Timings (one core): with following, 30 or 110 agents on random-32-32-20 take
+0.02-0.06 s, 1000 agents on random-64-64-20 about 2 s, 1000 agents on den520d
+(makespan 43) about a minute, almost all of it in the max flow. Under the strict rule,
+30 agents on random-32-32-20 take 2-15 s, 110 agents about 1 s, a 9x9 block shifted
+by 10 cells on a 15x30 grid about 9 s.
 """
 
 from __future__ import annotations
@@ -92,7 +98,9 @@ class OptimalPlan:
         The semantics the plan obeys (``True``: standard MAPF; ``False``: the
         paper's rule, enter only cells free at the previous step).
     lower_bound : int
-        The bottleneck-assignment lower bound the search started from.
+        The bottleneck-assignment lower bound (min over matchings of the largest
+        BFS distance). The flow search starts from it; under ``following=False``
+        the integer-program search starts from the flow optimum.
     """
 
     makespan: int
