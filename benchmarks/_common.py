@@ -29,6 +29,7 @@ __all__ = [
     "REPO",
     "SHARED",
     "command_line",
+    "git_revision",
     "machine_info",
     "md_table",
     "peak_rss_mb",
@@ -84,6 +85,25 @@ def machine_info() -> str:
         f"{cpu}, {os.cpu_count()} cores{mem}; Linux {platform.release()}; "
         f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}"
     )
+
+
+def git_revision() -> str:
+    """The repository's commit, and the changed files under ``src/`` if any."""
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(
+            ["git", "-C", str(REPO), "status", "--porcelain", "--", "src"],
+            capture_output=True, text=True, check=True,
+        ).stdout.split("\n")  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown commit"
+    changed = [ln[3:] for ln in dirty if ln.strip()]
+    if changed:
+        return f"commit {head} with uncommitted changes in {', '.join(changed)}"
+    return f"commit {head}"
 
 
 def command_line() -> str:

@@ -50,6 +50,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (
     SHARED,
     command_line,
+    git_revision,
     machine_info,
     md_table,
     replace_section,
@@ -244,11 +245,21 @@ def run_group(
     }
 
 
+def _not_run(name: str, n: int, following: bool, runs: int, budget: bool) -> dict[str, Any]:
+    return {
+        "group": name, "n": n, "following": following, "runs": runs, "solved": 0,
+        "skipped": "not run (budget)" if budget else "skipped", "timeouts": 0,
+        "errors": [], "grid": None, "wall": None, "makespan": None, "mk_lb": None,
+        "mk_opt": None, "opt": None, "soc": None, "soc_lb": None, "repairs": None,
+        "plan_valid": 0, "rss": None,
+    }  # fmt: skip
+
+
 def _row(g: dict[str, Any]) -> list[Any]:
     grid = f"{g['grid'][0]}x{g['grid'][1]}" if g["grid"] else "-"
     solved = f"{g['solved']}/{g['runs']}"
     if g.get("skipped"):
-        solved = "skipped"
+        solved = g["skipped"]
     elif g["timeouts"]:
         solved += f" ({g['timeouts']} timeout)"
     if g["errors"]:
@@ -297,6 +308,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time-limit", type=float, default=30.0, help="per run, seconds")
     p.add_argument("--opt-size", type=int, default=200_000, help="free cells x LB limit")
     p.add_argument("--opt-time", type=float, default=60.0, help="per optimum, seconds")
+    p.add_argument(
+        "--budget", type=float, default=None, help="stop starting groups after S seconds"
+    )
     p.add_argument("--no-generated", action="store_true", help="TSWAP instances only")
     p.add_argument("--no-tswap", action="store_true", help="generated instances only")
     p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
@@ -306,34 +320,30 @@ def main(argv: list[str] | None = None) -> int:
         _worker(json.loads(args.worker))
         return 0
     cmd = command_line()
+    rev = git_revision()
     t0 = time.perf_counter()
     filters = [f for f in args.groups.split(",") if f]
     families = []
+    if not args.no_generated:
+        families.append(("Generated formation-like instances", generated_groups(filters)))
     if not args.no_tswap:
         if not TSWAP_DIR.is_dir():
             print(f"no TSWAP instances at {TSWAP_DIR}", file=sys.stderr)
             return 2
         families.append(("TSWAP instances", tswap_groups(args.instances, filters)))
-    if not args.no_generated:
-        families.append(("Generated formation-like instances", generated_groups(filters)))
     sections = []
     for title, groups in families:
         results = []
-        for following in (False, True):
-            failed_maps: set[str] = set()
-            for name, n, specs in groups:
-                if name in failed_maps:
-                    results.append(
-                        {"group": name, "n": n, "following": following, "runs": len(specs),
-                         "solved": 0, "skipped": True, "timeouts": 0, "errors": [],
-                         "grid": None, "wall": None, "makespan": None, "mk_lb": None,
-                         "mk_opt": None, "opt": None, "soc": None, "soc_lb": None,
-                         "repairs": None, "plan_valid": 0, "rss": None}
-                    )  # fmt: skip
+        failed: set[tuple[str, bool]] = set()
+        for name, n, specs in groups:
+            for following in (False, True):
+                over = args.budget is not None and time.perf_counter() - t0 > args.budget
+                if over or (name, following) in failed:
+                    results.append(_not_run(name, n, following, len(specs), over))
                     continue
                 g = run_group(name, n, specs, following, args)
                 if g["timeouts"]:
-                    failed_maps.add(name)
+                    failed.add((name, following))
                 results.append(g)
         results.sort(key=lambda g: (g["group"], g["n"], g["following"]))
         sections.append((title, md_table(HEADERS, [_row(g) for g in results])))
@@ -341,7 +351,7 @@ def main(argv: list[str] | None = None) -> int:
     text = [
         "## Unlabeled MAPF (`benchmarks/bench_mapf.py`)",
         "",
-        f"Command: `{cmd}` (total {total:.0f} s).  ",
+        f"Command: `{cmd}` (total {total:.0f} s), gridform at {rev}.  ",
         f"Machine: {machine_info()}; run while other jobs shared the 2 cores.",
         "",
         f"Policy `safe`, engine `auto`; each run in its own process with a "
@@ -355,7 +365,8 @@ def main(argv: list[str] | None = None) -> int:
         "assignment cost; *mk/opt*: makespan over the optimum of "
         "`gridform.baselines.optimal_makespan` (standard MAPF, so only for "
         f"`following = yes`, and only where free cells x LB <= {args.opt_size:,}). "
-        "*skipped*: a smaller group of the same map timed out. Peak RSS: the largest "
+        "*skipped*: a smaller group of the same map and semantics timed out; *not run "
+        "(budget)*: the `--budget` was used up. Peak RSS: the largest "
         "peak RSS (`VmHWM`) of the group's plan processes.",
     ]
     for title, table in sections:

@@ -40,6 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import (
     command_line,
+    git_revision,
     machine_info,
     md_table,
     peak_rss_mb,
@@ -258,6 +259,7 @@ def main(argv: list[str] | None = None) -> int:
         _worker(json.loads(args.worker))
         return 0
     cmd = command_line()
+    rev = git_revision()
     t0 = time.perf_counter()
     sizes = QUICK_SIZES if args.quick else SIZES
     targets = QUICK_TARGETS if args.quick else TARGETS
@@ -268,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     text = [
         "## Formation transitions (`benchmarks/bench_transition.py`)",
         "",
-        f"Command: `{cmd}` (total {total:.0f} s).  ",
+        f"Command: `{cmd}` (total {total:.0f} s), gridform at {rev}.  ",
         f"Machine: {machine_info()}; run while other jobs shared the 2 cores.",
         "",
         "Random start and target formations (N cells drawn uniformly, independently) on "
