@@ -40,11 +40,11 @@ from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transi
 __version__ = "0.1.0"
 
 __all__ = [
+    "BudgetWarning",
     "DESModel",
     "Deadlock",
     "DeadlockError",
     "FileFormatError",
-    "BudgetWarning",
     "FormationController",
     "GridformError",
     "InfeasibleError",

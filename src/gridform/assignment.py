@@ -28,7 +28,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import dijkstra, maximum_bipartite_matching, shortest_path
 
 from ._typing import BoolGrid, Cells
-from .exceptions import InfeasibleTransitionError
+from .exceptions import InfeasibleTransitionError, InvalidInputError
 
 __all__ = [
     "assign_targets",
@@ -38,6 +38,7 @@ __all__ = [
     "bottleneck_assignment",
     "bounded_distance_field",
     "check_components",
+    "constrained_assignment",
     "grid_graph",
     "l1_cost_matrix",
 ]
@@ -236,8 +237,12 @@ def bfs_assignment(
     target: Cells,
     *,
     graph: sparse.csr_matrix | None = None,
+    objective: str = "sum",
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """The min-sum assignment on BFS distances, searching only as far as needed.
+
+    ``objective="bottleneck"``: the min-sum assignment among those whose longest
+    pair is the shortest possible (see :func:`constrained_assignment`).
 
     The BFS from target m stops at a radius ``L_m`` (on the window that can hold it,
     :func:`bounded_distance_field`). Pairs farther than that get the lower bound
@@ -288,7 +293,7 @@ def bfs_assignment(
         known = np.isfinite(exact)
         cost = np.where(known, exact, np.maximum(l1, np.floor(radius)[None, :] + 1.0))
         cost[apart] = np.inf
-        perm = assign_targets(cost, t)
+        perm = constrained_assignment(cost, t, objective=objective)
         bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
         if not bad.any():
             return perm, cost
@@ -348,8 +353,46 @@ def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> ND
     return perm
 
 
-def bottleneck_assignment(cost: NDArray[np.float64]) -> float:
+def constrained_assignment(
+    cost: NDArray[np.float64], target: Cells | None = None, *, objective: str = "sum"
+) -> NDArray[np.int64]:
+    """Assignment by ``objective``: ``"sum"`` (Kuhn–Munkres, the paper's) or ``"bottleneck"``.
+
+    ``"bottleneck"`` first finds the bottleneck value b (:func:`bottleneck_assignment`)
+    and then the min-sum assignment using only pairs of cost <= b: the longest path
+    is as short as it can be, and the total as small as it can be given that.
+
+    Examples
+    --------
+    Min-sum takes the pairs (0, 0) and (1, 1): total 7, longest 7; the bottleneck
+    objective takes (0, 1) and (1, 0): total 8, longest 4.
+
+    >>> c = np.array([[0.0, 4.0], [4.0, 7.0]])
+    >>> constrained_assignment(c).tolist()
+    [0, 1]
+    >>> constrained_assignment(c, objective="bottleneck").tolist()
+    [1, 0]
+    """
+    perm = assign_targets(cost, target)
+    if objective == "sum":
+        return perm
+    if objective != "bottleneck":
+        raise InvalidInputError(f"objective must be 'sum' or 'bottleneck', got {objective!r}")
+    n = len(perm)
+    top = float(cost[np.arange(n), perm].max())
+    b = bottleneck_assignment(cost, upper=top)
+    if b >= top:
+        return perm
+    return assign_targets(np.where(cost <= b, cost, np.inf), target)
+
+
+def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = None) -> float:
     """The bottleneck value ``min over assignments of max cost`` (a makespan lower bound).
+
+    Binary search over the distinct costs between the largest row/column minimum
+    (no assignment can do better) and ``upper`` (the maximum of any known
+    assignment; default: the largest finite cost), checking each threshold with a
+    maximum bipartite matching.
 
     Examples
     --------
@@ -358,17 +401,21 @@ def bottleneck_assignment(cost: NDArray[np.float64]) -> float:
     """
     cost = np.asarray(cost, dtype=np.float64)
     n = cost.shape[0]
-    values = np.unique(cost[np.isfinite(cost)])
-    lo, hi = 0, len(values) - 1
-    if hi < 0:
+    finite = np.isfinite(cost)
+    if not finite.any():
         raise InfeasibleTransitionError("no target can be reached by any agent")
+    masked = np.where(finite, cost, np.inf)
+    floor = max(float(masked.min(axis=1).max()), float(masked.min(axis=0).max()))
+    top = float(cost[finite].max()) if upper is None else float(upper)
+    values = np.unique(cost[finite & (cost >= floor) & (cost <= top)])
+    lo, hi = 0, len(values) - 1
 
     def perfect(th: float) -> bool:
         m = sparse.csr_matrix(cost <= th)
         match = maximum_bipartite_matching(m, perm_type="column")
         return bool((match >= 0).sum() == n)
 
-    if not perfect(values[hi]):
+    if hi < 0 or not perfect(values[hi]):
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
     while lo < hi:
         mid = (lo + hi) // 2

@@ -36,7 +36,7 @@ import numpy as np
 from ._typing import BoolGrid, Cells
 from .assignment import NEIGHBOURS, bounded_distance_field
 
-__all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path"]
+__all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path", "remove_loops"]
 
 
 def l1_path(a: Cells, b: Cells) -> Cells:
@@ -132,6 +132,28 @@ def _index(path: Cells) -> dict[tuple[int, int], int]:
     return {(int(r), int(c)): k for k, (r, c) in enumerate(path)}
 
 
+def remove_loops(path: Cells) -> Cells:
+    """Cut every loop out of a path (keep the first visit, jump to the last).
+
+    Tail exchanges keep paths shortest when the assignment is min-sum; under other
+    objectives a joined path may come back to a cell, which this removes (Lemma 1).
+
+    Examples
+    --------
+    >>> remove_loops(np.array([[0, 0], [0, 1], [1, 1], [0, 1], [0, 2]])).tolist()
+    [[0, 0], [0, 1], [0, 2]]
+    """
+    last = {}
+    for k, (r, c) in enumerate(path.tolist()):
+        last[(r, c)] = k
+    out = []
+    k = 0
+    while k < len(path):
+        out.append(k)
+        k = last[(int(path[k, 0]), int(path[k, 1]))] + 1
+    return path[out]
+
+
 def _goal_rule(mode: str, p_n: Cells, k: int, p_m: Cells) -> bool:
     if mode == "literal":  # the paper's words: n has the longer total path
         return len(p_n) > len(p_m)
@@ -192,7 +214,7 @@ def balance_paths(
                 if m is not None and m != n and k > 0 and _goal_rule(mode, p_n, k, paths[m]):
                     # n crosses m's goal and has the longer path: n stops here,
                     # m continues along n's tail.
-                    paths[m] = np.concatenate([paths[m], p_n[k + 1 :]])
+                    paths[m] = remove_loops(np.concatenate([paths[m], p_n[k + 1 :]]))
                     paths[n] = p_n[: k + 1].copy()
                     changed = True
                     swaps += 1
@@ -205,8 +227,8 @@ def balance_paths(
                         rest_s = len(paths[s]) - 1
                         if rest_n > rest_s:
                             tail_s = paths[s][1:]
-                            paths[s] = np.concatenate([paths[s][:1], p_n[k + 1 :]])
-                            paths[n] = np.concatenate([p_n[: k + 1], tail_s])
+                            paths[s] = remove_loops(np.concatenate([paths[s][:1], p_n[k + 1 :]]))
+                            paths[n] = remove_loops(np.concatenate([p_n[: k + 1], tail_s]))
                             changed = True
                             swaps += 1
                             break

@@ -45,6 +45,7 @@ from .assignment import (
     bfs_assignment,
     bfs_distance_field,
     bottleneck_assignment,
+    constrained_assignment,
     grid_graph,
     l1_cost_matrix,
 )
@@ -213,14 +214,15 @@ def _schedule(
     engine: str,
     following: bool,
     balance: bool,
+    objective: str = "sum",
 ):
     """One pass of the pipeline from cells ``s`` to the target set ``t``."""
     t0 = time.perf_counter()
     if free is None:
         cost = l1_cost_matrix(s, t)
-        perm = assign_targets(cost, t)
+        perm = constrained_assignment(cost, t, objective=objective)
     else:
-        perm, cost = bfs_assignment(free, s, t, graph=graph)
+        perm, cost = bfs_assignment(free, s, t, graph=graph, objective=objective)
     targets = t[perm]
     t1 = time.perf_counter()
     paths = allocate_paths(s, targets, free)
@@ -310,6 +312,7 @@ def plan_transition(
     following: bool = False,
     distance: Literal["auto", "l1", "bfs"] = "auto",
     balance: bool = True,
+    objective: Literal["auto", "sum", "bottleneck"] = "auto",
     max_repairs: int = 3,
 ) -> TransitionPlan:
     """Plan a collision-free transition from formation ``start`` to ``target``.
@@ -336,6 +339,11 @@ def plan_transition(
         Distances for the assignment; ``auto`` is L1 without obstacles, BFS with.
     balance : bool
         Run path balancing.
+    objective : {'auto', 'sum', 'bottleneck'}
+        Target assignment objective. ``sum``: Kuhn–Munkres min-sum (the paper's).
+        ``bottleneck``: min-sum among the assignments whose longest path is as short
+        as possible (better makespans). ``auto``: ``sum`` for ``policy="paper"``,
+        ``bottleneck`` for ``safe``.
     max_repairs : int
         ``safe`` only: how many times to re-plan from a stopped state before the
         completion phase.
@@ -370,6 +378,12 @@ def plan_transition(
         raise InvalidInputError(f"following must be True or False, got {following!r}")
     if isinstance(max_repairs, bool) or not isinstance(max_repairs, (int, np.integer)):
         raise InvalidInputError(f"max_repairs must be an integer, got {max_repairs!r}")
+    if objective not in ("auto", "sum", "bottleneck"):
+        raise InvalidInputError(
+            f"objective must be 'auto', 'sum' or 'bottleneck', got {objective!r}"
+        )
+    if objective == "auto":
+        objective = "sum" if policy == "paper" else "bottleneck"
     if max_repairs < 0:
         raise InvalidInputError(f"max_repairs must be >= 0, got {max_repairs}")
     shape, s, t, O = _check_inputs(start, target, obstacles, shape)
@@ -380,14 +394,14 @@ def plan_transition(
     graph = grid_graph(free) if free is not None else None
 
     cost, perm, paths, swaps, model, result, used, times = _schedule(
-        s, t, free, graph, policy=policy, engine=engine, following=following, balance=balance
-    )
+        s, t, free, graph, policy=policy, engine=engine, following=following,
+        balance=balance, objective=objective,
+    )  # fmt: skip
+    # lower bounds from the cost matrix (exact distances or lower bounds of them)
     assigned = cost[np.arange(len(s)), perm]
-    lb_sum = int(round(assigned.sum()))
-    finite = np.isfinite(cost)
-    lo = max(float(np.where(finite, cost, np.inf).min(axis=1).max()), 0.0)
-    lb_make = int(round(bottleneck_assignment(np.where(cost <= assigned.max(), cost, np.inf))))
-    lb_make = max(lb_make, int(round(lo)))
+    minsum = perm if objective == "sum" else assign_targets(cost, t)
+    lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
+    lb_make = int(round(bottleneck_assignment(cost, upper=float(assigned.max()))))
     t_acc = list(times)
     traj = result.trajectory
     status = result.status
@@ -403,7 +417,7 @@ def plan_transition(
             pos = traj[-1]
             _, _, _, _, _, res2, _, tm = _schedule(
                 pos, t, free_all, graph_all, policy="safe", engine=used,
-                following=following, balance=balance,
+                following=following, balance=balance, objective=objective,
             )  # fmt: skip
             t_acc = [a + b for a, b in zip(t_acc, tm)]
             traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
