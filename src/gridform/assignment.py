@@ -19,6 +19,7 @@ Unreachable pairs have cost ``inf`` in every cost matrix.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,8 @@ from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
 
 __all__ = [
+    "FieldCache",
+    "FreeGraph",
     "assign_targets",
     "bfs_assignment",
     "bfs_cost_matrix",
@@ -39,6 +42,7 @@ __all__ = [
     "bounded_distance_field",
     "check_components",
     "constrained_assignment",
+    "free_graph",
     "grid_graph",
     "l1_cost_matrix",
 ]
@@ -231,6 +235,90 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
     return labels.astype(np.int64)
 
 
+@dataclass(frozen=True, eq=False)
+class FreeGraph:
+    """The 4-connected graph of the free cells only, with a neighbour table.
+
+    ``node[r, c]`` is the node of cell ``(r, c)`` (-1 if blocked), ``cells[k]`` the
+    cell of node k, ``csr`` the adjacency, ``nbr[k]`` the up, down, left, right
+    neighbours of node k (-1 where there is none).
+    """
+
+    node: NDArray[np.int64]
+    cells: Cells
+    csr: sparse.csr_matrix
+    nbr: NDArray[np.int64]
+
+
+def free_graph(free: BoolGrid) -> FreeGraph:
+    """Build the :class:`FreeGraph` of a free-cell mask.
+
+    Examples
+    --------
+    >>> g = free_graph(np.array([[True, True], [False, True]]))
+    >>> g.cells.tolist(), g.nbr.tolist()
+    ([[0, 0], [0, 1], [1, 1]], [[-1, -1, -1, 1], [-1, 2, 0, -1], [1, -1, -1, -1]])
+    """
+    free = np.asarray(free, dtype=bool)
+    rows, cols = free.shape
+    cells = np.argwhere(free).astype(np.int64)
+    node = np.full(free.shape, -1, dtype=np.int64)
+    node[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    padded = np.full((rows + 2, cols + 2), -1, dtype=np.int64)
+    padded[1:-1, 1:-1] = node
+    r, c = cells[:, 0] + 1, cells[:, 1] + 1
+    nbr = np.stack([padded[r - 1, c], padded[r + 1, c], padded[r, c - 1], padded[r, c + 1]], axis=1)
+    src = np.repeat(np.arange(len(cells)), 4)
+    dst = nbr.ravel()
+    ok = dst >= 0
+    n = len(cells)
+    csr = sparse.csr_matrix(
+        (np.ones(int(ok.sum()), dtype=np.int8), (src[ok], dst[ok])), shape=(n, n)
+    )
+    return FreeGraph(node=node, cells=cells, csr=csr, nbr=nbr)
+
+
+@dataclass
+class FieldCache:
+    """BFS fields of the targets kept by :func:`bfs_assignment` for path allocation.
+
+    ``fields[m]`` holds the distance to target m of every free node (``unreached``
+    where unreachable); ``graph`` is the :class:`FreeGraph` they refer to.
+    """
+
+    graph: FreeGraph | None = None
+    fields: NDArray[np.integer] | None = None
+    unreached: int = 0
+
+
+#: keep the targets' BFS fields for path allocation when they fit in this many bytes
+FIELD_CACHE_BYTES = 1 << 30
+
+
+def _full_bfs_costs(
+    free: BoolGrid, s: Cells, t: Cells, cache: FieldCache | None, chunk: int = 64
+) -> NDArray[np.float64]:
+    fg = free_graph(free)
+    n_free = len(fg.cells)
+    sn = fg.node[s[:, 0], s[:, 1]]
+    tn = fg.node[t[:, 0], t[:, 1]]
+    dtype = np.uint16 if n_free < 65535 else np.uint32
+    unreached = int(np.iinfo(dtype).max)
+    keep = cache is not None and len(t) * n_free * np.dtype(dtype).itemsize <= FIELD_CACHE_BYTES
+    fields = np.empty((len(t), n_free), dtype=dtype) if keep else None
+    out = np.empty((len(s), len(t)), dtype=np.float64)
+    for lo in range(0, len(t), chunk):
+        d = np.atleast_2d(
+            shortest_path(fg.csr, method="D", unweighted=True, indices=tn[lo : lo + chunk])
+        )
+        out[:, lo : lo + d.shape[0]] = d[:, sn].T
+        if fields is not None:
+            fields[lo : lo + d.shape[0]] = np.where(np.isfinite(d), d, unreached).astype(dtype)
+    if cache is not None and fields is not None:
+        cache.graph, cache.fields, cache.unreached = fg, fields, unreached
+    return out
+
+
 def bfs_assignment(
     free: BoolGrid,
     start: Cells,
@@ -238,11 +326,16 @@ def bfs_assignment(
     *,
     graph: sparse.csr_matrix | None = None,
     objective: str = "sum",
+    cache: FieldCache | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """The min-sum assignment on BFS distances, searching only as far as needed.
 
     ``objective="bottleneck"``: the min-sum assignment among those whose longest
     pair is the shortest possible (see :func:`constrained_assignment`).
+
+    When the windows would cover more than a third of ``N x (free cells)``, one full
+    BFS per target over the free-cell graph is cheaper and is used instead; its
+    fields are then kept in ``cache`` (a :class:`FieldCache`) for the paths.
 
     The BFS from target m stops at a radius ``L_m`` (on the window that can hold it,
     :func:`bounded_distance_field`). Pairs farther than that get the lower bound
@@ -279,6 +372,16 @@ def bfs_assignment(
     whole = float(free.shape[0] + free.shape[1] + free.size)
     radius = np.empty(n, dtype=np.float64)
     radius[perm0] = 1.25 * l1[np.arange(n), perm0] + 4.0
+    # cost model (seconds, measured on the development machine): a windowed search
+    # pays ~0.4 ms of setup plus ~0.1 us per window cell, a full one ~0.25 us per
+    # free cell; the windowed one may need more rounds, so it must win clearly
+    window = np.minimum((2 * radius + 1) ** 2, free.size)
+    windowed = float((4e-4 + 1e-7 * window).sum())
+    full = n * 2.5e-7 * float(free.sum())
+    if full <= 2.0 * windowed:
+        cost = _full_bfs_costs(free, s, t, cache)
+        cost[apart] = np.inf
+        return constrained_assignment(cost, t, objective=objective), cost
     exact = np.full((n, n), np.inf)
     todo = np.arange(n)
     while True:
@@ -407,11 +510,17 @@ def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = No
     masked = np.where(finite, cost, np.inf)
     floor = max(float(masked.min(axis=1).max()), float(masked.min(axis=0).max()))
     top = float(cost[finite].max()) if upper is None else float(upper)
-    values = np.unique(cost[finite & (cost >= floor) & (cost <= top)])
+    # the candidate edges sorted by cost, so each threshold is a prefix of them
+    rows, cols = np.nonzero(finite & (cost <= top))
+    vals = cost[rows, cols]
+    order = np.argsort(vals, kind="stable")
+    rows, cols, vals = rows[order], cols[order], vals[order]
+    values = np.unique(vals[vals >= floor])
     lo, hi = 0, len(values) - 1
 
     def perfect(th: float) -> bool:
-        m = sparse.csr_matrix(cost <= th)
+        k = int(np.searchsorted(vals, th, side="right"))
+        m = sparse.csr_matrix((np.ones(k, dtype=np.int8), (rows[:k], cols[:k])), shape=(n, n))
         match = maximum_bipartite_matching(m, perm_type="column")
         return bool((match >= 0).sum() == n)
 

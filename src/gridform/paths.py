@@ -32,9 +32,10 @@ terminate.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._typing import BoolGrid, Cells
-from .assignment import NEIGHBOURS, bounded_distance_field
+from .assignment import NEIGHBOURS, FieldCache, bounded_distance_field
 
 __all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path", "remove_loops"]
 
@@ -71,6 +72,31 @@ def _descend(dist: np.ndarray, a: Cells) -> Cells:
     return np.array(out, dtype=np.int64)
 
 
+def _descend_fields(cache: FieldCache, starts: Cells, tidx: NDArray[np.int64]) -> list[Cells]:
+    """Greedy descent (up, down, left, right) on cached fields, vectorised over agents."""
+    fg = cache.graph
+    fields = cache.fields
+    assert fg is not None and fields is not None
+    cur = fg.node[starts[:, 0], starts[:, 1]].copy()
+    d = fields[tidx, cur].astype(np.int64)
+    if (d == cache.unreached).any():
+        k = int(np.flatnonzero(d == cache.unreached)[0])
+        raise ValueError(f"target unreachable from {tuple(starts[k])}")
+    steps = [cur.copy()]
+    length = d.copy()
+    big = np.iinfo(np.int64).max
+    while (d > 0).any():
+        act = np.flatnonzero(d > 0)
+        nb = fg.nbr[cur[act]]  # (k, 4)
+        nd = np.where(nb >= 0, fields[tidx[act, None], np.maximum(nb, 0)].astype(np.int64), big)
+        pick = np.argmax(nd == (d[act] - 1)[:, None], axis=1)
+        cur[act] = nb[np.arange(len(act)), pick]
+        d[act] -= 1
+        steps.append(cur.copy())
+    walk = np.stack(steps, axis=1)  # (N, max_len + 1) node indices
+    return [fg.cells[walk[k, : length[k] + 1]] for k in range(len(starts))]
+
+
 def bfs_path(free: BoolGrid, a: Cells, b: Cells) -> Cells:
     """A shortest feasible path from ``a`` to ``b`` on the free cells (BFS).
 
@@ -91,10 +117,16 @@ def allocate_paths(
     start: Cells,
     targets: Cells,
     free: BoolGrid | None = None,
+    *,
+    cache: FieldCache | None = None,
+    target_index: NDArray[np.int64] | None = None,
 ) -> list[Cells]:
     """Shortest path of each agent from ``start[n]`` to its assigned ``targets[n]``.
 
-    L1 paths when ``free`` is None (open grid), BFS paths otherwise.
+    L1 paths when ``free`` is None (open grid), BFS paths otherwise. With a filled
+    ``cache`` from :func:`gridform.assignment.bfs_assignment` and ``target_index``
+    (the index of each agent's target in the cached fields), the paths are read
+    from the kept fields (same tie-breaking), all agents at once.
 
     Examples
     --------
@@ -108,10 +140,14 @@ def allocate_paths(
     free = np.asarray(free, dtype=bool)
     out: list[Cells] = [np.empty((0, 2), dtype=np.int64)] * len(s)
     # agents whose target is the start need no search
-    moving = [n for n in range(len(s)) if not np.array_equal(s[n], t[n])]
-    for n in range(len(s)):
-        if n not in set(moving):
-            out[n] = s[n : n + 1].copy()
+    still = np.all(s == t, axis=1)
+    moving = np.flatnonzero(~still).tolist()
+    for n in np.flatnonzero(still).tolist():
+        out[n] = s[n : n + 1].copy()
+    if cache is not None and cache.fields is not None and target_index is not None:
+        for n, p in zip(moving, _descend_fields(cache, s[moving], target_index[moving])):
+            out[n] = p
+        return out
     for n in moving:
         # grow the window until the start is inside the reach (the first try is
         # exact whenever the path is at most 25% longer than the L1 distance)
@@ -197,43 +233,51 @@ def balance_paths(
     """
     paths = [np.asarray(p, dtype=np.int64).copy() for p in paths]
     n_agents = len(paths)
-    rounds = 4 * n_agents if max_swaps is None else int(max_swaps)
+    limit = 4 * n_agents if max_swaps is None else int(max_swaps)
     swaps = 0
-    for _ in range(rounds):
+    # goal cell -> agent; start cells never change (exchanges keep first cells)
+    goal_of = {(int(p[-1, 0]), int(p[-1, 1])): m for m, p in enumerate(paths)}
+    start_of = {(int(p[0, 0]), int(p[0, 1])): m for m, p in enumerate(paths)}
+
+    def exchange(a: int, b: int, new_a: Cells, new_b: Cells) -> None:
+        ga, gb = (int(new_a[-1, 0]), int(new_a[-1, 1])), (int(new_b[-1, 0]), int(new_b[-1, 1]))
+        paths[a], paths[b] = new_a, new_b
+        goal_of[ga], goal_of[gb] = a, b
+
+    def first_exchange(n: int) -> bool:
+        p_n = paths[n]
+        for k in range(1, len(p_n) - 1):  # interior cells of n's path
+            cell = (int(p_n[k, 0]), int(p_n[k, 1]))
+            m = goal_of.get(cell)
+            if m is not None and m != n and _goal_rule(mode, p_n, k, paths[m]):
+                # n crosses m's goal: n stops here, m continues along n's tail
+                exchange(
+                    n,
+                    m,
+                    p_n[: k + 1].copy(),
+                    remove_loops(np.concatenate([paths[m], p_n[k + 1 :]])),
+                )
+                return True
+            if mode == "safe":
+                s_ = start_of.get(cell)
+                if s_ is not None and s_ != n and len(p_n) - 1 - k > len(paths[s_]) - 1:
+                    # n passes the start cell of s_ (who is in front) with the longer
+                    # remainder: the one in front takes it
+                    tail_s = paths[s_][1:]
+                    exchange(
+                        s_,
+                        n,
+                        remove_loops(np.concatenate([paths[s_][:1], p_n[k + 1 :]])),
+                        remove_loops(np.concatenate([p_n[: k + 1], tail_s])),
+                    )
+                    return True
+        return False
+
+    changed = True
+    while changed and swaps < limit:
         changed = False
-        # goal cell -> agent, start cell -> agent
-        goal_of = {(int(p[-1, 0]), int(p[-1, 1])): m for m, p in enumerate(paths)}
-        start_of = {(int(p[0, 0]), int(p[0, 1])): m for m, p in enumerate(paths)}
         for n in range(n_agents):
-            p_n = paths[n]
-            if len(p_n) < 2:
-                continue
-            for k in range(len(p_n) - 1):  # interior cells and the start of n
-                cell = (int(p_n[k, 0]), int(p_n[k, 1]))
-                m = goal_of.get(cell)
-                if m is not None and m != n and k > 0 and _goal_rule(mode, p_n, k, paths[m]):
-                    # n crosses m's goal and has the longer path: n stops here,
-                    # m continues along n's tail.
-                    paths[m] = remove_loops(np.concatenate([paths[m], p_n[k + 1 :]]))
-                    paths[n] = p_n[: k + 1].copy()
-                    changed = True
-                    swaps += 1
-                    break
-                if mode == "safe" and k > 0:
-                    s = start_of.get(cell)
-                    if s is not None and s != n:
-                        # n passes through the start cell of s (who is in front)
-                        rest_n = len(p_n) - 1 - k
-                        rest_s = len(paths[s]) - 1
-                        if rest_n > rest_s:
-                            tail_s = paths[s][1:]
-                            paths[s] = remove_loops(np.concatenate([paths[s][:1], p_n[k + 1 :]]))
-                            paths[n] = remove_loops(np.concatenate([p_n[: k + 1], tail_s]))
-                            changed = True
-                            swaps += 1
-                            break
-            if changed:
-                break
-        if not changed:
-            break
+            while swaps < limit and first_exchange(n):
+                swaps += 1
+                changed = True
     return paths, swaps

@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
     NEIGHBOURS,
+    FieldCache,
     assign_targets,
     bfs_assignment,
     bfs_distance_field,
@@ -218,14 +219,15 @@ def _schedule(
 ):
     """One pass of the pipeline from cells ``s`` to the target set ``t``."""
     t0 = time.perf_counter()
+    cache = FieldCache()
     if free is None:
         cost = l1_cost_matrix(s, t)
         perm = constrained_assignment(cost, t, objective=objective)
     else:
-        perm, cost = bfs_assignment(free, s, t, graph=graph, objective=objective)
+        perm, cost = bfs_assignment(free, s, t, graph=graph, objective=objective, cache=cache)
     targets = t[perm]
     t1 = time.perf_counter()
-    paths = allocate_paths(s, targets, free)
+    paths = allocate_paths(s, targets, free, cache=cache, target_index=perm)
     swaps = 0
     if balance:
         paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
