@@ -342,7 +342,9 @@ def bfs_assignment(
     ``max(L_m + 1, L1 distance)`` instead of their true distance. If the optimal
     assignment on these costs uses only exact pairs, it is optimal for the true
     costs too (every other assignment costs at least its lower bound); otherwise the
-    radii of the targets it matched inexactly double and the search repeats.
+    radii of the targets it matched inexactly double and the search repeats, until
+    the windows have cost (by a simple cost model) as much as one full search per
+    target would, which then finishes the job.
     ``L_m`` starts at 1.25 times the L1 length of target m's pair in the L1
     assignment, plus 4.
 
@@ -373,17 +375,18 @@ def bfs_assignment(
     radius = np.empty(n, dtype=np.float64)
     radius[perm0] = 1.25 * l1[np.arange(n), perm0] + 4.0
     # cost model (seconds, measured on the development machine): a windowed search
-    # pays ~0.4 ms of setup plus ~0.1 us per window cell, a full one ~0.25 us per
+    # pays ~0.4 ms of setup plus ~0.1 us per window cell, a full one ~0.1 us per
     # free cell; the windowed one may need more rounds, so it must win clearly
     window = np.minimum((2 * radius + 1) ** 2, free.size)
     windowed = float((4e-4 + 1e-7 * window).sum())
-    full = n * 2.5e-7 * float(free.sum())
+    full = n * 1e-7 * float(free.sum())
     if full <= 2.0 * windowed:
         cost = _full_bfs_costs(free, s, t, cache)
         cost[apart] = np.inf
         return constrained_assignment(cost, t, objective=objective), cost
     exact = np.full((n, n), np.inf)
     todo = np.arange(n)
+    spent = windowed
     while True:
         for m in todo.tolist():
             field, (r0, c0) = bounded_distance_field(free, t[m], radius[m])
@@ -402,6 +405,13 @@ def bfs_assignment(
             return perm, cost
         todo = perm[bad]
         radius[todo] = np.minimum(2.0 * radius[todo], whole)
+        # each round costs its new windows plus another assignment (~1 us per pair)
+        spent += float((4e-4 + 1e-7 * np.minimum((2 * radius[todo] + 1) ** 2, free.size)).sum())
+        spent += 1e-6 * n * n
+        if spent >= full:  # the windows keep missing: one full search per target is cheaper
+            cost = _full_bfs_costs(free, s, t, cache)
+            cost[apart] = np.inf
+            return constrained_assignment(cost, t, objective=objective), cost
 
 
 def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> NDArray[np.int64]:
@@ -442,17 +452,19 @@ def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> ND
         raise InfeasibleTransitionError(f"{_name(int(dead[0]))} cannot be reached by any agent")
     # lexicographic: least total distance first, then fewest agents that move
     # (an agent already on a target cell keeps it when that costs nothing extra)
-    work = np.where(finite, cost, 0.0) * (n + 1) + (cost > 0)
-    big = (float(work.max()) + 1.0) * (n + 1)
-    rows, cols = linear_sum_assignment(np.where(finite, work, big))
-    perm = np.empty(n, dtype=np.int64)
-    perm[rows] = cols
-    bad = ~finite[np.arange(n), perm]
-    if bad.any():
-        m = int(perm[np.flatnonzero(bad)[0]])
+    work = np.where(finite, cost * (n + 1) + (cost > 0), np.inf)
+    try:  # inf entries are forbidden pairs for linear_sum_assignment
+        rows, cols = linear_sum_assignment(work)
+    except ValueError:  # no assignment avoids them: name a target that loses out
+        big = (float(np.where(finite, work, 0.0).max()) + 1.0) * (n + 1)
+        rows, cols = linear_sum_assignment(np.where(finite, work, big))
+        bad = ~finite[rows, cols]
+        m = int(cols[np.flatnonzero(bad)[0]])
         raise InfeasibleTransitionError(
             f"{_name(m)} cannot be matched: too few agents can reach the targets around it"
-        )
+        ) from None
+    perm = np.empty(n, dtype=np.int64)
+    perm[rows] = cols
     return perm
 
 
@@ -524,7 +536,17 @@ def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = No
         match = maximum_bipartite_matching(m, perm_type="column")
         return bool((match >= 0).sum() == n)
 
-    if hi < 0 or not perfect(values[hi]):
+    if hi < 0:
+        raise InfeasibleTransitionError("the targets cannot all be matched to agents")
+    # gallop up from the floor (the answer is usually at or just above it), then bisect
+    step = 1
+    probe = 0
+    while probe < hi and not perfect(values[probe]):
+        lo = probe + 1
+        probe = min(hi, probe + step)
+        step *= 2
+    hi = probe
+    if lo == hi and not perfect(values[hi]):
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
     while lo < hi:
         mid = (lo + hi) // 2
