@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage, sparse
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse.csgraph import dijkstra, maximum_bipartite_matching, shortest_path
+from scipy.sparse.csgraph import dijkstra, shortest_path
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
@@ -504,10 +504,10 @@ def constrained_assignment(
 def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = None) -> float:
     """The bottleneck value ``min over assignments of max cost`` (a makespan lower bound).
 
-    Binary search over the distinct costs between the largest row/column minimum
-    (no assignment can do better) and ``upper`` (the maximum of any known
-    assignment; default: the largest finite cost), checking each threshold with a
-    maximum bipartite matching.
+    Search over the distinct costs between the largest row/column minimum (no
+    assignment can do better) and ``upper`` (the maximum of any known assignment;
+    default: the largest finite cost), checking each threshold for a perfect
+    matching (:func:`scipy.optimize.linear_sum_assignment` on a 0/1 matrix).
 
     Examples
     --------
@@ -515,26 +515,22 @@ def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = No
     5.0
     """
     cost = np.asarray(cost, dtype=np.float64)
-    n = cost.shape[0]
     finite = np.isfinite(cost)
     if not finite.any():
         raise InfeasibleTransitionError("no target can be reached by any agent")
     masked = np.where(finite, cost, np.inf)
     floor = max(float(masked.min(axis=1).max()), float(masked.min(axis=0).max()))
     top = float(cost[finite].max()) if upper is None else float(upper)
-    # the candidate edges sorted by cost, so each threshold is a prefix of them
-    rows, cols = np.nonzero(finite & (cost <= top))
-    vals = cost[rows, cols]
-    order = np.argsort(vals, kind="stable")
-    rows, cols, vals = rows[order], cols[order], vals[order]
-    values = np.unique(vals[vals >= floor])
+    values = np.unique(cost[finite & (cost >= floor) & (cost <= top)])
     lo, hi = 0, len(values) - 1
 
     def perfect(th: float) -> bool:
-        k = int(np.searchsorted(vals, th, side="right"))
-        m = sparse.csr_matrix((np.ones(k, dtype=np.int8), (rows[:k], cols[:k])), shape=(n, n))
-        match = maximum_bipartite_matching(m, perm_type="column")
-        return bool((match >= 0).sum() == n)
+        # a perfect matching on the pairs of cost <= th exists iff the assignment
+        # minimising the number of pairs above th uses none; linear_sum_assignment
+        # on this 0/1 matrix is steadier than Hopcroft-Karp near the threshold
+        over = (cost > th).astype(np.float64)
+        r, c = linear_sum_assignment(over)
+        return bool(over[r, c].sum() == 0)
 
     if hi < 0:
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
