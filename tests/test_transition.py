@@ -252,6 +252,7 @@ def test_unmatchable_targets_name_a_cell():
         ({"distance": "l2"}, "distance must be 'auto', 'l1' or 'bfs', got 'l2'"),
         ({"following": "yes"}, "following must be True or False, got 'yes'"),
         ({"max_repairs": -1}, "max_repairs must be >= 0, got -1"),
+        ({"objective": "max"}, "objective must be 'auto', 'sum' or 'bottleneck', got 'max'"),
         ({"shape": (0, 3)}, r"shape must be positive, got \(0, 3\)"),
     ],
 )
@@ -271,3 +272,38 @@ def test_allocate_paths_bfs_reports_unreachable():
     free = np.array([[True, False, True]])
     with pytest.raises(ValueError, match="unreachable"):
         allocate_paths(np.array([[0, 0]]), np.array([[0, 2]]), free)
+
+
+def test_safe_repair_and_completion_phase_are_exercised():
+    # without balancing and with the paper's min-sum assignment, the counterexample
+    # stops the engine at step 0; each repair re-plans from the same state and stops
+    # again, so the completion phase has to finish the job
+    plan = plan_transition(CE_START, CE_TARGET, shape=CE_SHAPE, objective="sum", balance=False)
+    assert plan.status == "done"
+    assert plan.metrics.repairs == 3
+    assert plan.metrics.completion_rounds >= 1
+    assert validate(plan) == []
+    # the paths reported are the ones walked, ending where the agents end
+    assert [tuple(p[-1]) for p in plan.paths] == [tuple(c) for c in plan.trajectory[-1]]
+    again = plan_transition(
+        CE_START, CE_TARGET, shape=CE_SHAPE, objective="sum", balance=False, max_repairs=0
+    )
+    assert again.status == "done" and again.metrics.repairs == 0
+    assert validate(again) == []
+
+
+@given(instances(dense=True))
+def test_property_completion_phase_alone_reaches_the_targets(inst):
+    from gridform.transition import _complete_by_shifts
+
+    s, t, O = inst
+    try:
+        plan_transition(s, t, O)  # only to filter out infeasible instances
+    except InfeasibleTransitionError:
+        return
+    frames, rounds = _complete_by_shifts(s, t, ~O)
+    traj = np.concatenate([s[None], np.array(frames, dtype=np.int64).reshape(-1, len(s), 2)])
+    from gridform.validator import validate_trajectory
+
+    assert validate_trajectory(traj, shape=O.shape, obstacles=O, start=s, target=t) == []
+    assert rounds <= len(s)
