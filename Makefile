@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test test-dask lint bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ lint: $(VENV)/.installed-test
 
 test: $(VENV)/.installed-test lint
 	MPLBACKEND=Agg $(PY) -m pytest -q
+
+# the optional Dask extra and its tests (skipped by `make test` when dask is absent)
+test-dask: $(VENV)/.installed-test
+	$(PIP) install -q -e ".[dask]"
+	MPLBACKEND=Agg $(PY) -m pytest -q tests/test_verify.py
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_transition.py
