@@ -86,7 +86,8 @@ def test_engines_give_the_same_solution(engine: str) -> None:
 
 
 def test_paper_policy_can_deadlock_safe_completes() -> None:
-    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 8)
+    # the first 21 agents of the scen: found by search to deadlock the paper's method
+    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 21)
     paper = solve_unlabeled(blocked, starts, goals, policy="paper")
     assert paper.status == "deadlock" and paper.deadlock is not None
     assert validate(paper) == []  # a deadlocked plan is still collision-free
@@ -245,7 +246,7 @@ def test_cli_tswap_map_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
 
 def test_cli_deadlock_exit_3(capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["solve", "--map", str(EMPTY_MAP), "--scen", str(EMPTY_SCEN), "-N", "8"]
+    args = ["solve", "--map", str(EMPTY_MAP), "--scen", str(EMPTY_SCEN), "-N", "21"]
     assert main([*args, "--policy", "paper"]) == 3
     text = capsys.readouterr().out
     assert "status deadlock" in text and "deadlock at step" in text and "valid: yes" in text

@@ -286,7 +286,7 @@ def test_cli_bad_input_exits_2(
 
 def test_cli_failures_dir_option(tmp_path: Path) -> None:
     fail = tmp_path / "here"
-    argv = ["verify", "--trials", "4", "--agents", "5..8", "--policy", "paper", "--seed", "1",
+    argv = ["verify", "--trials", "12", "--agents", "5..20", "--policy", "paper", "--seed", "1",
             "--workers", "1", "--failures", str(fail), "--quiet"]  # fmt: skip
     assert main(argv) == 1
     assert any(fail.glob("verify-paper-seed1-trial*.json"))

@@ -383,7 +383,7 @@ def bfs_assignment(
     if full <= 2.0 * windowed:
         cost = _full_bfs_costs(free, s, t, cache)
         cost[apart] = np.inf
-        return constrained_assignment(cost, t, objective=objective), cost
+        return constrained_assignment(cost, t, objective=objective, start=s), cost
     exact = np.full((n, n), np.inf)
     todo = np.arange(n)
     spent = windowed
@@ -399,7 +399,7 @@ def bfs_assignment(
         known = np.isfinite(exact)
         cost = np.where(known, exact, np.maximum(l1, np.floor(radius)[None, :] + 1.0))
         cost[apart] = np.inf
-        perm = constrained_assignment(cost, t, objective=objective)
+        perm = constrained_assignment(cost, t, objective=objective, start=s)
         bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
         if not bad.any():
             return perm, cost
@@ -411,15 +411,20 @@ def bfs_assignment(
         if spent >= full:  # the windows keep missing: one full search per target is cheaper
             cost = _full_bfs_costs(free, s, t, cache)
             cost[apart] = np.inf
-            return constrained_assignment(cost, t, objective=objective), cost
+            return constrained_assignment(cost, t, objective=objective, start=s), cost
 
 
-def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> NDArray[np.int64]:
+def assign_targets(
+    cost: NDArray[np.float64], target: Cells | None = None, *, start: Cells | None = None
+) -> NDArray[np.int64]:
     """Kuhn–Munkres min-sum assignment: ``perm[n]`` is the target index of agent ``n``.
 
     Among the assignments of least total distance, one that moves the fewest agents
     is chosen (an agent standing on a target cell keeps it whenever that costs
-    nothing), so agents nobody needs to move stay put.
+    nothing), so agents nobody needs to move stay put. When ``start`` is given too,
+    the remaining ties go to the least sum of squared Euclidean displacements: a
+    translated formation is then matched as a translation (on an open grid every
+    matching of a block to a block below-right of it has the same L1 total).
 
     Parameters
     ----------
@@ -452,7 +457,12 @@ def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> ND
         raise InfeasibleTransitionError(f"{_name(int(dead[0]))} cannot be reached by any agent")
     # lexicographic: least total distance first, then fewest agents that move
     # (an agent already on a target cell keeps it when that costs nothing extra)
-    work = np.where(finite, cost * (n + 1) + (cost > 0), np.inf)
+    moved = (cost > 0).astype(np.float64)
+    if start is not None and target is not None:
+        d = np.asarray(start, dtype=np.float64)[:, None, :] - np.asarray(target)[None, :, :]
+        sq = (d**2).sum(axis=2)
+        moved = moved * (n * float(sq.max()) + 1.0) + sq
+    work = np.where(finite, cost * (n * float(moved.max()) + 1.0) + moved, np.inf)
     try:  # inf entries are forbidden pairs for linear_sum_assignment
         rows, cols = linear_sum_assignment(work)
     except ValueError:  # no assignment avoids them: name a target that loses out
@@ -469,7 +479,11 @@ def assign_targets(cost: NDArray[np.float64], target: Cells | None = None) -> ND
 
 
 def constrained_assignment(
-    cost: NDArray[np.float64], target: Cells | None = None, *, objective: str = "sum"
+    cost: NDArray[np.float64],
+    target: Cells | None = None,
+    *,
+    objective: str = "sum",
+    start: Cells | None = None,
 ) -> NDArray[np.int64]:
     """Assignment by ``objective``: ``"sum"`` (Kuhn–Munkres, the paper's) or ``"bottleneck"``.
 
@@ -488,7 +502,7 @@ def constrained_assignment(
     >>> constrained_assignment(c, objective="bottleneck").tolist()
     [1, 0]
     """
-    perm = assign_targets(cost, target)
+    perm = assign_targets(cost, target, start=start)
     if objective == "sum":
         return perm
     if objective != "bottleneck":
@@ -498,7 +512,7 @@ def constrained_assignment(
     b = bottleneck_assignment(cost, upper=top)
     if b >= top:
         return perm
-    return assign_targets(np.where(cost <= b, cost, np.inf), target)
+    return assign_targets(np.where(cost <= b, cost, np.inf), target, start=start)
 
 
 def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = None) -> float:

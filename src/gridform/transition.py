@@ -222,7 +222,7 @@ def _schedule(
     cache = FieldCache()
     if free is None:
         cost = l1_cost_matrix(s, t)
-        perm = constrained_assignment(cost, t, objective=objective)
+        perm = constrained_assignment(cost, t, objective=objective, start=s)
     else:
         perm, cost = bfs_assignment(free, s, t, graph=graph, objective=objective, cache=cache)
     targets = t[perm]
@@ -401,7 +401,7 @@ def plan_transition(
     )  # fmt: skip
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
     assigned = cost[np.arange(len(s)), perm]
-    minsum = perm if objective == "sum" else assign_targets(cost, t)
+    minsum = perm if objective == "sum" else assign_targets(cost, t, start=s)
     lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
     lb_make = int(round(bottleneck_assignment(cost, upper=float(assigned.max()))))
     t_acc = list(times)
