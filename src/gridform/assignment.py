@@ -280,15 +280,20 @@ def free_graph(free: BoolGrid) -> FreeGraph:
 
 @dataclass
 class FieldCache:
-    """BFS fields of the targets kept by :func:`bfs_assignment` for path allocation.
+    """What an assignment found on the way, kept for the next steps of the pipeline.
 
-    ``fields[m]`` holds the distance to target m of every free node (``unreached``
-    where unreachable); ``graph`` is the :class:`FreeGraph` they refer to.
+    ``fields[m]`` holds the BFS distance to target m of every free node
+    (``unreached`` where unreachable) and ``graph`` the :class:`FreeGraph` they refer
+    to (kept by :func:`bfs_assignment` for path allocation); ``minsum`` is the min-sum
+    assignment and ``bottleneck`` the bottleneck value of the final cost matrix
+    (kept by :func:`constrained_assignment` for the lower bounds).
     """
 
     graph: FreeGraph | None = None
     fields: NDArray[np.integer] | None = None
     unreached: int = 0
+    minsum: NDArray[np.int64] | None = None
+    bottleneck: float | None = None
 
 
 #: keep the targets' BFS fields for path allocation when they fit in this many bytes
@@ -383,7 +388,7 @@ def bfs_assignment(
     if full <= 2.0 * windowed:
         cost = _full_bfs_costs(free, s, t, cache)
         cost[apart] = np.inf
-        return constrained_assignment(cost, t, objective=objective, start=s), cost
+        return constrained_assignment(cost, t, objective=objective, start=s, cache=cache), cost
     exact = np.full((n, n), np.inf)
     todo = np.arange(n)
     spent = windowed
@@ -399,7 +404,7 @@ def bfs_assignment(
         known = np.isfinite(exact)
         cost = np.where(known, exact, np.maximum(l1, np.floor(radius)[None, :] + 1.0))
         cost[apart] = np.inf
-        perm = constrained_assignment(cost, t, objective=objective, start=s)
+        perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
         bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
         if not bad.any():
             return perm, cost
@@ -411,7 +416,7 @@ def bfs_assignment(
         if spent >= full:  # the windows keep missing: one full search per target is cheaper
             cost = _full_bfs_costs(free, s, t, cache)
             cost[apart] = np.inf
-            return constrained_assignment(cost, t, objective=objective, start=s), cost
+            return constrained_assignment(cost, t, objective=objective, start=s, cache=cache), cost
 
 
 def assign_targets(
@@ -484,6 +489,7 @@ def constrained_assignment(
     *,
     objective: str = "sum",
     start: Cells | None = None,
+    cache: FieldCache | None = None,
 ) -> NDArray[np.int64]:
     """Assignment by ``objective``: ``"sum"`` (Kuhn–Munkres, the paper's) or ``"bottleneck"``.
 
@@ -502,14 +508,18 @@ def constrained_assignment(
     >>> constrained_assignment(c, objective="bottleneck").tolist()
     [1, 0]
     """
+    if objective not in ("sum", "bottleneck"):
+        raise InvalidInputError(f"objective must be 'sum' or 'bottleneck', got {objective!r}")
     perm = assign_targets(cost, target, start=start)
+    if cache is not None:
+        cache.minsum, cache.bottleneck = perm, None
     if objective == "sum":
         return perm
-    if objective != "bottleneck":
-        raise InvalidInputError(f"objective must be 'sum' or 'bottleneck', got {objective!r}")
     n = len(perm)
     top = float(cost[np.arange(n), perm].max())
     b = bottleneck_assignment(cost, upper=top)
+    if cache is not None:
+        cache.bottleneck = b
     if b >= top:
         return perm
     return assign_targets(np.where(cost <= b, cost, np.inf), target, start=start)

@@ -222,7 +222,7 @@ def _schedule(
     cache = FieldCache()
     if free is None:
         cost = l1_cost_matrix(s, t)
-        perm = constrained_assignment(cost, t, objective=objective, start=s)
+        perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
     else:
         perm, cost = bfs_assignment(free, s, t, graph=graph, objective=objective, cache=cache)
     targets = t[perm]
@@ -241,7 +241,7 @@ def _schedule(
     result = run(model, following=following)
     t4 = time.perf_counter()
     times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
-    return cost, perm, paths, swaps, model, result, use, times
+    return cost, perm, paths, swaps, model, result, use, times, cache
 
 
 def _complete_by_shifts(
@@ -395,15 +395,18 @@ def plan_transition(
     free = ~O if use_bfs else None
     graph = grid_graph(free) if free is not None else None
 
-    cost, perm, paths, swaps, model, result, used, times = _schedule(
+    cost, perm, paths, swaps, model, result, used, times, cache = _schedule(
         s, t, free, graph, policy=policy, engine=engine, following=following,
         balance=balance, objective=objective,
     )  # fmt: skip
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
     assigned = cost[np.arange(len(s)), perm]
-    minsum = perm if objective == "sum" else assign_targets(cost, t, start=s)
+    minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
     lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
-    lb_make = int(round(bottleneck_assignment(cost, upper=float(assigned.max()))))
+    b = cache.bottleneck
+    if b is None:
+        b = bottleneck_assignment(cost, upper=float(assigned.max()))
+    lb_make = int(round(b))
     t_acc = list(times)
     traj = result.trajectory
     status = result.status
@@ -417,7 +420,7 @@ def plan_transition(
         while status == "deadlock" and repairs < max_repairs:
             repairs += 1
             pos = traj[-1]
-            _, _, _, _, _, res2, _, tm = _schedule(
+            _, _, _, _, _, res2, _, tm, _ = _schedule(
                 pos, t, free_all, graph_all, policy="safe", engine=used,
                 following=following, balance=balance, objective=objective,
             )  # fmt: skip
