@@ -17,7 +17,9 @@ Policies
 then has ``status="deadlock"`` and a :class:`Deadlock` record.
 
 ``policy="safe"`` (the default) completes every transition whose targets are
-reachable. It runs the same framework and, if the engine stops, *repairs* from
+reachable, and by default assigns targets by the bottleneck-constrained min-sum
+objective (the least total among the assignments with the shortest longest path),
+which keeps makespans at or near the lower bound. It runs the same framework and, if the engine stops, *repairs* from
 the state where it stopped: a new assignment from the agents' current cells to
 the same target set, new paths, balancing, a new model, and the engine again —
 at most ``max_repairs`` times. If it is still stuck, a *completion* phase that
