@@ -385,7 +385,8 @@ def bfs_assignment(
     window = np.minimum((2 * radius + 1) ** 2, free.size)
     windowed = float((4e-4 + 1e-7 * window).sum())
     full = n * 1e-7 * float(free.sum())
-    if full <= 2.0 * windowed:
+    # windows that cover a good part of the map rarely find every pair: go full
+    if full <= 2.0 * windowed or float(window.mean()) > 0.25 * free.size:
         cost = _full_bfs_costs(free, s, t, cache)
         cost[apart] = np.inf
         return constrained_assignment(cost, t, objective=objective, start=s, cache=cache), cost
@@ -404,8 +405,15 @@ def bfs_assignment(
         known = np.isfinite(exact)
         cost = np.where(known, exact, np.maximum(l1, np.floor(radius)[None, :] + 1.0))
         cost[apart] = np.inf
-        perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
+        # the min-sum assignment first (one solve): while it uses unknown pairs, the
+        # windows must grow anyway; only then the (dearer) bottleneck objective
+        perm = assign_targets(cost, t, start=s)
         bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
+        if not bad.any() and objective != "sum":
+            perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
+            bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
+        elif not bad.any() and cache is not None:
+            cache.minsum, cache.bottleneck = perm, None
         if not bad.any():
             return perm, cost
         todo = perm[bad]
@@ -464,9 +472,12 @@ def assign_targets(
     # (an agent already on a target cell keeps it when that costs nothing extra)
     moved = (cost > 0).astype(np.float64)
     if start is not None and target is not None:
-        d = np.asarray(start, dtype=np.float64)[:, None, :] - np.asarray(target)[None, :, :]
-        sq = (d**2).sum(axis=2)
-        moved = moved * (n * float(sq.max()) + 1.0) + sq
+        a = np.asarray(start, dtype=np.float64)
+        b = np.asarray(target, dtype=np.float64)
+        # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b, without an (N, N, 2) temporary
+        sq = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * (a @ b.T)
+        moved *= n * float(sq.max()) + 1.0
+        moved += sq
     work = np.where(finite, cost * (n * float(moved.max()) + 1.0) + moved, np.inf)
     try:  # inf entries are forbidden pairs for linear_sum_assignment
         rows, cols = linear_sum_assignment(work)

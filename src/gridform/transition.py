@@ -19,15 +19,16 @@ then has ``status="deadlock"`` and a :class:`Deadlock` record.
 ``policy="safe"`` (the default) completes every transition whose targets are
 reachable, and by default assigns targets by the bottleneck-constrained min-sum
 objective (the least total among the assignments with the shortest longest path),
-which keeps makespans at or near the lower bound. It runs the same framework and, if the engine stops, *repairs* from
-the state where it stopped: a new assignment from the agents' current cells to
-the same target set, new paths, balancing, a new model, and the engine again —
-at most ``max_repairs`` times. If it is still stuck, a *completion* phase that
-provably terminates finishes the job: while some target cell t is free, take a
-shortest path from t to the nearest agent standing on a non-target cell and shift
-the agents on that path one place towards t (each agent only enters cells that
-were free at the previous step). Each such round fills one more target and
-empties no target, so at most N rounds are needed. The argument is written out in
+which keeps makespans at or near the lower bound. It runs the same framework and,
+if the engine stops, *repairs* from the state where it stopped: a new assignment
+from the agents' current cells to the same target set, new paths, balancing, a
+new model, and the engine again, at most ``max_repairs`` times. If it is still
+stuck, a *completion* phase that provably terminates finishes the job: while some
+target cell t is free, take a shortest path from t to the nearest agent standing
+on a non-target cell and shift the agents on that path one place towards t (each
+agent only enters cells that were free at the previous step). Each such round
+fills one more target and empties no target, so at most N rounds are needed.
+The argument is written out in
 ``docs/completeness.md``.
 """
 
