@@ -77,13 +77,13 @@ def read_map(
 
     Examples
     --------
-    >>> from pathlib import Path
-    >>> bench = Path("/work/shared/benchmarks/movingai/maps/den312d.map")
-    >>> if bench.exists():
-    ...     print(read_map(bench).shape)
-    ... else:
-    ...     print((81, 65))
-    (81, 65)
+    A map 3 cells wide and 2 high (rows are the lines after ``map``):
+
+    >>> import tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tiny.map"
+    >>> _ = path.write_text("type octile\nheight 2\nwidth 3\nmap\n..@\nT..\n")
+    >>> read_map(path).astype(int).tolist()
+    [[0, 0, 1], [1, 0, 0]]
     """
     both = set(passable) & set(blocked)
     if both:
