@@ -81,7 +81,7 @@ def read_map(
 
     >>> import tempfile, pathlib
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "tiny.map"
-    >>> _ = path.write_text("type octile\nheight 2\nwidth 3\nmap\n..@\nT..\n")
+    >>> _ = path.write_text("type octile\\nheight 2\\nwidth 3\\nmap\\n..@\\nT..\\n")
     >>> read_map(path).astype(int).tolist()
     [[0, 0, 1], [1, 0, 0]]
     """
