@@ -102,9 +102,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sample", type=int, default=2000, help="4-agent sample size (0: none)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--policies", default="paper,safe")
+    ap.add_argument(
+        "--class",
+        dest="classes",
+        action="append",
+        default=[],
+        metavar="RxC:N:K[:sym]",
+        help="run only this class (repeatable), e.g. 4x4:3:1:sym",
+    )
     args = ap.parse_args(argv)
     policies = args.policies.split(",")
     specs = DEFAULT + (FULL if args.full else [])
+    if args.classes:
+        specs = []
+        for text in args.classes:
+            try:
+                grid, n, k, *rest = text.split(":")
+                r, c = (int(v) for v in grid.split("x"))
+                specs.append(((r, c), int(n), int(k), rest == ["sym"]))
+            except ValueError:
+                ap.error(f"--class must look like 4x4:3:1:sym, got {text!r}")
     W = args.workers
     header = (f"{'class':<22}{'policy':<7}{'cases':>8}{'done':>8}{'deadlk':>8}{'invalid':>8}"
               f"{'infeas':>8}{'(bfs)':>7}{'error':>6}{'mism':>5}{'sec':>7}")  # fmt: skip
