@@ -29,6 +29,7 @@ __all__ = [
     "REPO",
     "SHARED",
     "command_line",
+    "emit",
     "git_revision",
     "machine_info",
     "md_table",
@@ -140,6 +141,16 @@ def md_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join(align) + "|"]
     lines += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def emit(md: str, write: str | None, section: str) -> None:
+    """Print the markdown ``md`` and, if ``write`` names a file, replace its ``section``."""
+    import sys
+
+    print(md)
+    if write:
+        replace_section(write, section, md)
+        print(f"wrote section {section!r} of {write}", file=sys.stderr)
 
 
 def replace_section(path: str | Path, name: str, text: str) -> None:

@@ -50,10 +50,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (
     SHARED,
     command_line,
+    emit,
     git_revision,
     machine_info,
     md_table,
-    replace_section,
     run_worker,
     worker_output,
 )
@@ -372,10 +372,7 @@ def main(argv: list[str] | None = None) -> int:
     for title, table in sections:
         text += ["", f"### {title}", "", table]
     md = "\n".join(text) + "\n"
-    print(md)
-    if args.write:
-        replace_section(args.write, SECTION, md)
-        print(f"wrote section {SECTION!r} of {args.write}", file=sys.stderr)
+    emit(md, args.write, SECTION)
     return 0
 
 

@@ -40,12 +40,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import (
     command_line,
+    emit,
     git_revision,
     machine_info,
     md_table,
     peak_rss_mb,
     random_instance,
-    replace_section,
     run_worker,
     worker_output,
 )
@@ -301,10 +301,7 @@ def main(argv: list[str] | None = None) -> int:
             "```",
         ]
     md = "\n".join(text) + "\n"
-    print(md)
-    if args.write:
-        replace_section(args.write, SECTION, md)
-        print(f"wrote section {SECTION!r} of {args.write}", file=sys.stderr)
+    emit(md, args.write, SECTION)
     return 0
 
 

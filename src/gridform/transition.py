@@ -43,7 +43,6 @@ from numpy.typing import NDArray
 
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
-    NEIGHBOURS,
     FieldCache,
     assign_targets,
     bfs_assignment,
@@ -55,8 +54,8 @@ from .assignment import (
 )
 from .des import DESModel, Wait, build_model, run_fast_engine, run_matrix_engine
 from .exceptions import InvalidFormationError, InvalidInputError, InvalidObstaclesError
-from .grid import as_cells, as_obstacles, default_grid_shape
-from .paths import allocate_paths, balance_paths
+from .grid import _check_shape, as_cells, as_obstacles, default_grid_shape
+from .paths import _descend, allocate_paths, balance_paths
 
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
 
@@ -162,13 +161,7 @@ class TransitionPlan:
 
 def _resolve_shape(start: Any, target: Any, obstacles: Any, shape: Any) -> tuple[int, int]:
     if shape is not None:
-        try:
-            r, c = (int(v) for v in shape)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"shape must be a pair (rows, cols), got {shape!r}") from None
-        if r < 1 or c < 1:
-            raise InvalidInputError(f"shape must be positive, got ({r}, {c})")
-        return (r, c)
+        return _check_shape(shape)
     for arr in (start, target, obstacles):
         a = np.asarray(arr) if arr is not None else None
         if a is not None and a.ndim == 2 and (a.dtype == np.bool_ or a.shape[1] != 2):
@@ -254,7 +247,6 @@ def _complete_by_shifts(
 
     Returns the list of configurations after each step and the number of rounds.
     """
-    rows, cols = free.shape
     pos = pos.copy()
     target_set = {(int(r), int(c)) for r, c in t}
     frames: list[NDArray[np.int64]] = []
@@ -274,16 +266,8 @@ def _complete_by_shifts(
             if (r, c) not in target_set and np.isfinite(dist[r, c])
         ]
         _, a = min(cand)
-        # the path from the agent down the distance field to the goal
-        path = [(int(pos[a, 0]), int(pos[a, 1]))]
-        while path[-1] != goal:
-            r, c = path[-1]
-            for dr, dc in NEIGHBOURS:
-                q = (r + int(dr), c + int(dc))
-                if 0 <= q[0] < rows and 0 <= q[1] < cols and dist[q] == dist[r, c] - 1:
-                    path.append(q)
-                    break
-        path = path[::-1]  # goal first
+        # the path from the agent down the distance field to the goal, goal first
+        path = [(int(r), int(c)) for r, c in _descend(dist, pos[a])[::-1]]
         on_path = [(i, occupied[cell]) for i, cell in enumerate(path) if cell in occupied]
         # agent j (j-th on the path from the goal) moves to slot i_{j-1}; the first to 0
         slots = {n: (on_path[j - 1][0] if j else 0) for j, (_, n) in enumerate(on_path)}
