@@ -10,9 +10,12 @@ Pipeline position: *assignment* → paths → balancing → scheduling.
 * :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`)
   minimising the total distance; a target that no agent can reach raises
   :class:`~gridform.exceptions.InfeasibleTransitionError` naming the cell.
+* :func:`bfs_assignment` — the same assignments on BFS distances without the full
+  matrix: one :func:`scipy.sparse.csgraph.dijkstra` search per target on the
+  free-cell graph, stopped at a radius (``limit``), with lower bounds beyond it and
+  a certificate that the chosen pairs are exact; the radii grow until it holds.
 * :func:`bottleneck_assignment` — the min–max assignment value, the makespan lower
-  bound, by binary search over the distinct costs with
-  :func:`scipy.sparse.csgraph.maximum_bipartite_matching`.
+  bound, by the threshold algorithm with augmenting paths (vectorised BFS).
 
 Unreachable pairs have cost ``inf`` in every cost matrix.
 """
@@ -61,7 +64,10 @@ def l1_cost_matrix(start: Cells, target: Cells) -> NDArray[np.float64]:
     """
     s = np.asarray(start, dtype=np.int64)
     t = np.asarray(target, dtype=np.int64)
-    return np.abs(s[:, None, :] - t[None, :, :]).sum(axis=2).astype(np.float64)
+    s, t = s.astype(np.float64), t.astype(np.float64)
+    out = np.abs(s[:, None, 0] - t[None, :, 0])
+    out += np.abs(s[:, None, 1] - t[None, :, 1])
+    return out
 
 
 def grid_graph(free: BoolGrid) -> sparse.csr_matrix:
@@ -300,28 +306,71 @@ class FieldCache:
 FIELD_CACHE_BYTES = 1 << 30
 
 
-def _full_bfs_costs(
-    free: BoolGrid, s: Cells, t: Cells, cache: FieldCache | None, chunk: int = 64
-) -> NDArray[np.float64]:
-    fg = free_graph(free)
-    n_free = len(fg.cells)
-    sn = fg.node[s[:, 0], s[:, 1]]
-    tn = fg.node[t[:, 0], t[:, 1]]
-    dtype = np.uint16 if n_free < 65535 else np.uint32
-    unreached = int(np.iinfo(dtype).max)
-    keep = cache is not None and len(t) * n_free * np.dtype(dtype).itemsize <= FIELD_CACHE_BYTES
-    fields = np.empty((len(t), n_free), dtype=dtype) if keep else None
-    out = np.empty((len(s), len(t)), dtype=np.float64)
-    for lo in range(0, len(t), chunk):
-        d = np.atleast_2d(
-            shortest_path(fg.csr, method="D", unweighted=True, indices=tn[lo : lo + chunk])
-        )
-        out[:, lo : lo + d.shape[0]] = d[:, sn].T
-        if fields is not None:
-            fields[lo : lo + d.shape[0]] = np.where(np.isfinite(d), d, unreached).astype(dtype)
-    if cache is not None and fields is not None:
-        cache.graph, cache.fields, cache.unreached = fg, fields, unreached
-    return out
+class _Searches:
+    """BFS fields from the targets on the free-cell graph, each up to its own radius.
+
+    ``exact[n, m]`` is the distance from start n to target m where target m's search
+    reached it (``inf`` elsewhere) and ``limit[m]`` the radius searched so far (-1:
+    not yet); a pair beyond the radius is at least ``max(L1, limit + 1)`` away
+    (:meth:`costs`). The searches are :func:`scipy.sparse.csgraph.dijkstra` with
+    ``limit`` on one shared graph, in chunks of targets of similar radius, so a
+    small radius costs only the cells within it. The fields are kept (as unsigned
+    integers, ``unreached`` beyond the radius) when they fit in
+    :data:`FIELD_CACHE_BYTES`: a shortest path of length <= ``limit[m]`` only
+    passes cells within that radius, so path allocation can read it off them.
+    """
+
+    def __init__(self, free: BoolGrid, s: Cells, t: Cells, keep: bool, chunk: int = 64):
+        self.graph = free_graph(free)
+        n_free = len(self.graph.cells)
+        self.sn = self.graph.node[s[:, 0], s[:, 1]]
+        self.tn = self.graph.node[t[:, 0], t[:, 1]]
+        self.whole = float(n_free)  # no distance reaches the number of free cells
+        n = len(t)
+        self.exact_t = np.full((n, len(s)), np.inf)  # [m, n]: target-major, rows written whole
+        self.limit = np.full(n, -1.0)
+        self.l1 = l1_cost_matrix(s, t)
+        self.chunk = chunk
+        self.spent = 0.0  # cells the searches could have visited (a cost measure)
+        dtype = np.uint16 if n_free < 65535 else np.uint32
+        self.unreached = int(np.iinfo(dtype).max)
+        keep = keep and n * n_free * np.dtype(dtype).itemsize <= FIELD_CACHE_BYTES
+        self.fields = np.empty((n, n_free), dtype=dtype) if keep else None
+
+    def search(self, which: NDArray[np.int64], radius: NDArray[np.float64]) -> None:
+        """Search targets ``which`` up to ``radius`` (each; ``>= whole`` means all)."""
+        order = np.argsort(radius, kind="stable")
+        which, radius = which[order], radius[order]
+        for lo in range(0, len(which), self.chunk):
+            idx = which[lo : lo + self.chunk]
+            lim = float(radius[lo : lo + self.chunk].max())
+            lim = np.inf if lim >= self.whole else lim
+            d = np.atleast_2d(
+                dijkstra(self.graph.csr, unweighted=True, indices=self.tn[idx], limit=lim)
+            )
+            self.exact_t[idx] = d[:, self.sn]
+            self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
+            self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
+            if self.fields is not None:
+                np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
+                self.fields[idx] = d
+
+    def costs(self, apart: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """Exact distances where known, lower bounds elsewhere, ``inf`` across components."""
+        exact = self.exact_t.T
+        cost = np.maximum(self.l1, self.limit[None, :] + 1.0)
+        known = np.isfinite(exact)
+        cost[known] = exact[known]
+        cost[apart] = np.inf
+        return cost
+
+    def exact_pairs(self, perm: NDArray[np.int64]) -> NDArray[np.bool_]:
+        n = np.arange(len(perm))
+        return np.isfinite(self.exact_t[perm, n]) | (self.limit[perm] >= self.whole)
+
+    def store(self, cache: FieldCache | None) -> None:
+        if cache is not None and self.fields is not None:
+            cache.graph, cache.fields, cache.unreached = self.graph, self.fields, self.unreached
 
 
 def bfs_assignment(
@@ -333,25 +382,33 @@ def bfs_assignment(
     objective: str = "sum",
     cache: FieldCache | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """The min-sum assignment on BFS distances, searching only as far as needed.
+    """The optimal assignment on BFS distances, searching only as far as needed.
 
-    ``objective="bottleneck"``: the min-sum assignment among those whose longest
-    pair is the shortest possible (see :func:`constrained_assignment`).
+    Every target's BFS (on the free-cell graph, :class:`FreeGraph`) stops at a
+    radius ``L_m``; a pair farther than that gets the lower bound
+    ``max(L_m + 1, L1 distance)`` instead of its true distance. An assignment that
+    is optimal on these costs and uses only exact pairs is optimal for the true
+    costs too, since every other assignment costs at least its lower bound.
 
-    When the windows would cover more than a third of ``N x (free cells)``, one full
-    BFS per target over the free-cell graph is cheaper and is used instead; its
-    fields are then kept in ``cache`` (a :class:`FieldCache`) for the paths.
+    * ``objective="sum"`` (min-sum): ``L_m`` starts at 1.25 times the L1 length of
+      target m's pair in the L1 assignment, plus 4; while the optimal assignment
+      uses an inexact pair, the radii of those targets double (and once the
+      searches have visited as many cells as one full search per target would,
+      every target is searched in full).
+    * ``objective="bottleneck"``: the min-sum assignment among those whose longest
+      pair is the shortest possible (see :func:`constrained_assignment`). One
+      radius ``L`` for all targets: if the bottleneck value ``b`` of the bounded
+      costs is at most ``L``, every pair of cost <= ``b`` is exact, so ``b`` is the
+      true bottleneck and the min-sum assignment on the pairs <= ``b`` is exact as
+      well; otherwise ``L`` grows to ``max(2 L, 1.25 b + 4)`` and the searches
+      repeat. ``L`` starts at ``1.25 b1 + 4``, with ``b1`` the bottleneck value of
+      the L1 distances (a lower bound of the true one). The min-sum
+      assignment kept in ``cache.minsum`` (for the sum-of-costs lower bound) is then
+      the one of the bounded costs: its total is a lower bound of the true one.
 
-    The BFS from target m stops at a radius ``L_m`` (on the window that can hold it,
-    :func:`bounded_distance_field`). Pairs farther than that get the lower bound
-    ``max(L_m + 1, L1 distance)`` instead of their true distance. If the optimal
-    assignment on these costs uses only exact pairs, it is optimal for the true
-    costs too (every other assignment costs at least its lower bound); otherwise the
-    radii of the targets it matched inexactly double and the search repeats, until
-    the windows have cost (by a simple cost model) as much as one full search per
-    target would, which then finishes the job.
-    ``L_m`` starts at 1.25 times the L1 length of target m's pair in the L1
-    assignment, plus 4.
+    ``graph`` is accepted for backward compatibility and not used. The targets'
+    fields are kept in ``cache`` (a :class:`FieldCache`) for path allocation when
+    they fit in :data:`FIELD_CACHE_BYTES`.
 
     Returns
     -------
@@ -367,64 +424,64 @@ def bfs_assignment(
     >>> perm, cost = bfs_assignment(free, np.array([[0, 1], [2, 1]]), np.array([[2, 0], [0, 0]]))
     >>> perm.tolist(), cost[np.arange(2), perm].tolist()
     ([1, 0], [1.0, 1.0])
+    >>> perm, cost = bfs_assignment(free, np.array([[0, 1], [2, 1]]), np.array([[2, 0], [0, 0]]),
+    ...                             objective="bottleneck")
+    >>> perm.tolist(), cost[np.arange(2), perm].tolist()
+    ([1, 0], [1.0, 1.0])
     """
+    if objective not in ("sum", "bottleneck"):
+        raise InvalidInputError(f"objective must be 'sum' or 'bottleneck', got {objective!r}")
     free = np.asarray(free, dtype=bool)
     s = np.asarray(start, dtype=np.int64)
     t = np.asarray(target, dtype=np.int64)
     n = len(s)
     labels = check_components(free, s, t)
-    l1 = l1_cost_matrix(s, t)
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
-    perm0 = assign_targets(np.where(apart, np.inf, l1), t)
-    whole = float(free.shape[0] + free.shape[1] + free.size)
+    bfs = _Searches(free, s, t, keep=cache is not None)
+    every = np.arange(n)
+    if objective == "bottleneck":
+        b_low = bottleneck_assignment(np.where(apart, np.inf, bfs.l1))
+        reach = 1.25 * b_low + 4.0
+        while True:
+            bfs.search(every, np.full(n, reach))
+            cost = bfs.costs(apart)
+            b = bottleneck_assignment(cost, lower=b_low)
+            if b <= reach or reach >= bfs.whole:
+                break
+            b_low, reach = b, max(2.0 * reach, 1.25 * b + 4.0)
+        perm = assign_targets(np.where(cost <= b, cost, np.inf), t, start=s)
+        if cache is not None:
+            cache.minsum, cache.bottleneck = _plain_assignment(cost), b
+        bfs.store(cache)
+        return perm, cost
+    perm0 = assign_targets(np.where(apart, np.inf, bfs.l1), t)
     radius = np.empty(n, dtype=np.float64)
-    radius[perm0] = 1.25 * l1[np.arange(n), perm0] + 4.0
-    # cost model (seconds, measured on the development machine): a windowed search
-    # pays ~0.4 ms of setup plus ~0.1 us per window cell, a full one ~0.1 us per
-    # free cell; the windowed one may need more rounds, so it must win clearly
-    window = np.minimum((2 * radius + 1) ** 2, free.size)
-    windowed = float((4e-4 + 1e-7 * window).sum())
-    full = n * 1e-7 * float(free.sum())
-    # windows that cover a good part of the map rarely find every pair: go full
-    if full <= 2.0 * windowed or float(window.mean()) > 0.25 * free.size:
-        cost = _full_bfs_costs(free, s, t, cache)
-        cost[apart] = np.inf
-        return constrained_assignment(cost, t, objective=objective, start=s, cache=cache), cost
-    exact = np.full((n, n), np.inf)
-    todo = np.arange(n)
-    spent = windowed
+    radius[perm0] = 1.25 * bfs.l1[every, perm0] + 4.0
+    todo = every
     while True:
-        for m in todo.tolist():
-            field, (r0, c0) = bounded_distance_field(free, t[m], radius[m])
-            h, w = field.shape
-            rr, cc = s[:, 0] - r0, s[:, 1] - c0
-            inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-            col = np.full(n, np.inf)
-            col[inside] = field[rr[inside], cc[inside]]
-            exact[:, m] = col
-        known = np.isfinite(exact)
-        cost = np.where(known, exact, np.maximum(l1, np.floor(radius)[None, :] + 1.0))
-        cost[apart] = np.inf
-        # the min-sum assignment first (one solve): while it uses unknown pairs, the
-        # windows must grow anyway; only then the (dearer) bottleneck objective
+        bfs.search(todo, radius[todo])
+        cost = bfs.costs(apart)
         perm = assign_targets(cost, t, start=s)
-        bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
-        if not bad.any() and objective != "sum":
-            perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
-            bad = ~known[np.arange(n), perm] & (radius[perm] < whole)
-        elif not bad.any() and cache is not None:
-            cache.minsum, cache.bottleneck = perm, None
+        bad = ~bfs.exact_pairs(perm)
         if not bad.any():
-            return perm, cost
+            break
         todo = perm[bad]
-        radius[todo] = np.minimum(2.0 * radius[todo], whole)
-        # each round costs its new windows plus another assignment (~1 us per pair)
-        spent += float((4e-4 + 1e-7 * np.minimum((2 * radius[todo] + 1) ** 2, free.size)).sum())
-        spent += 1e-6 * n * n
-        if spent >= full:  # the windows keep missing: one full search per target is cheaper
-            cost = _full_bfs_costs(free, s, t, cache)
-            cost[apart] = np.inf
-            return constrained_assignment(cost, t, objective=objective, start=s, cache=cache), cost
+        radius[todo] = 2.0 * bfs.limit[todo] + 2.0
+        if bfs.spent >= n * bfs.whole:  # the radii keep missing: search in full
+            todo = np.flatnonzero(bfs.limit < bfs.whole)
+            radius[todo] = bfs.whole
+    if cache is not None:
+        cache.minsum, cache.bottleneck = perm, None
+    bfs.store(cache)
+    return perm, cost
+
+
+def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
+    """A min-sum assignment without tie-breaking (for lower bounds)."""
+    rows, cols = linear_sum_assignment(cost)
+    perm = np.empty(len(rows), dtype=np.int64)
+    perm[rows] = cols
+    return perm
 
 
 def assign_targets(
@@ -528,7 +585,7 @@ def constrained_assignment(
         return perm
     n = len(perm)
     top = float(cost[np.arange(n), perm].max())
-    b = bottleneck_assignment(cost, upper=top)
+    b = bottleneck_assignment(cost)
     if cache is not None:
         cache.bottleneck = b
     if b >= top:
@@ -536,53 +593,102 @@ def constrained_assignment(
     return assign_targets(np.where(cost <= b, cost, np.inf), target, start=start)
 
 
-def bottleneck_assignment(cost: NDArray[np.float64], *, upper: float | None = None) -> float:
+def bottleneck_assignment(
+    cost: NDArray[np.float64],
+    *,
+    lower: float | None = None,
+) -> float:
     """The bottleneck value ``min over assignments of max cost`` (a makespan lower bound).
 
-    Search over the distinct costs between the largest row/column minimum (no
-    assignment can do better) and ``upper`` (the maximum of any known assignment;
-    default: the largest finite cost), checking each threshold for a perfect
-    matching (:func:`scipy.optimize.linear_sum_assignment` on a 0/1 matrix).
+    The threshold algorithm with augmenting paths: start at the largest row or
+    column minimum (no assignment can do better; or at ``lower`` if that is
+    larger, a value known not to exceed the answer) with an empty matching, and
+    match the agents one by one along augmenting paths in the graph of pairs with cost <= the
+    threshold (a breadth-first search, vectorised over the frontier). When an agent
+    has no augmenting path, no perfect matching exists at this threshold (an
+    unmatched agent without an augmenting path has none in any larger matching
+    either), and the threshold rises to the cheapest pair leaving the agents that
+    search reached: no threshold below it changes the search. The last threshold
+    is the answer, and the matching is a bottleneck assignment.
+
+    Each search costs at most ``O(N^2)``, and most stop at the first step; there is
+    one per agent and one per rise of the threshold. (scipy's
+    ``maximum_bipartite_matching`` was tried for the tests of perfection and took
+    over a minute on some 2000 x 2000 threshold graphs, exactly at the answer.)
+
+    Raises
+    ------
+    InfeasibleTransitionError
+        No assignment of finite cost exists.
 
     Examples
     --------
     >>> bottleneck_assignment(np.array([[1.0, 5.0], [2.0, 9.0]]))
     5.0
+    >>> bottleneck_assignment(np.array([[1.0, 5.0], [2.0, 9.0]]), lower=3.0)
+    5.0
+    >>> bottleneck_assignment(np.array([[1.0, np.inf], [np.inf, np.inf]]))
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InfeasibleTransitionError: the targets cannot all be matched to agents
     """
     cost = np.asarray(cost, dtype=np.float64)
+    n = cost.shape[0]
     finite = np.isfinite(cost)
     if not finite.any():
         raise InfeasibleTransitionError("no target can be reached by any agent")
-    masked = np.where(finite, cost, np.inf)
-    floor = max(float(masked.min(axis=1).max()), float(masked.min(axis=0).max()))
-    top = float(cost[finite].max()) if upper is None else float(upper)
-    values = np.unique(cost[finite & (cost >= floor) & (cost <= top)])
-    lo, hi = 0, len(values) - 1
-
-    def perfect(th: float) -> bool:
-        # a perfect matching on the pairs of cost <= th exists iff the assignment
-        # minimising the number of pairs above th uses none; linear_sum_assignment
-        # on this 0/1 matrix is steadier than Hopcroft-Karp near the threshold
-        over = (cost > th).astype(np.float64)
-        r, c = linear_sum_assignment(over)
-        return bool(over[r, c].sum() == 0)
-
-    if hi < 0:
+    th = max(float(cost.min(axis=1).max()), float(cost.min(axis=0).max()))
+    if lower is not None:
+        th = max(th, float(lower))
+    if not np.isfinite(th):
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
-    # gallop up from the floor (the answer is usually at or just above it), then bisect
-    step = 1
-    probe = 0
-    while probe < hi and not perfect(values[probe]):
-        lo = probe + 1
-        probe = min(hi, probe + step)
-        step *= 2
-    hi = probe
-    if lo == hi and not perfect(values[hi]):
-        raise InfeasibleTransitionError("the targets cannot all be matched to agents")
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if perfect(values[mid]):
-            hi = mid
-        else:
-            lo = mid + 1
-    return float(values[lo])
+    adj = cost <= th
+    col_of_row = np.full(n, -1, dtype=np.int64)
+    row_of_col = np.full(n, -1, dtype=np.int64)
+    for r in range(n):
+        while True:
+            reached = _augment(adj, col_of_row, row_of_col, r)
+            if reached is None:
+                break
+            rows, seen = reached
+            th = float(cost[np.ix_(rows, ~seen)].min()) if not seen.all() else np.inf
+            if not np.isfinite(th):
+                raise InfeasibleTransitionError("the targets cannot all be matched to agents")
+            adj = cost <= th
+    return th
+
+
+def _augment(
+    adj: NDArray[np.bool_],
+    col_of_row: NDArray[np.int64],
+    row_of_col: NDArray[np.int64],
+    r0: int,
+) -> tuple[NDArray[np.int64], NDArray[np.bool_]] | None:
+    """Augment the matching from free row ``r0`` along a shortest augmenting path.
+
+    Returns None on success (the matching is updated in place), else the rows and
+    the columns (mask) the alternating search reached.
+    """
+    seen = np.zeros(adj.shape[1], dtype=bool)
+    via = np.full(adj.shape[1], -1, dtype=np.int64)
+    frontier = np.array([r0], dtype=np.int64)
+    visited = [frontier]
+    while len(frontier):
+        cand = adj[frontier] & ~seen
+        cols = np.flatnonzero(cand.any(axis=0))
+        if not len(cols):
+            break
+        via[cols] = frontier[np.argmax(cand[:, cols], axis=0)]
+        seen[cols] = True
+        free = cols[row_of_col[cols] < 0]
+        if len(free):
+            c = int(free[0])
+            while c >= 0:  # flip the path back to r0
+                r = int(via[c])
+                c_prev = int(col_of_row[r])
+                col_of_row[r], row_of_col[c] = c, r
+                c = c_prev
+            return None
+        frontier = row_of_col[cols]
+        visited.append(frontier)
+    return np.concatenate(visited), seen

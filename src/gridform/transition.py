@@ -382,17 +382,16 @@ def plan_transition(
     free = ~O if use_bfs else None
     graph = grid_graph(free) if free is not None else None
 
-    cost, perm, paths, swaps, model, result, used, times, cache = _schedule(
+    cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(
         s, t, free, graph, policy=policy, engine=engine, following=following,
         balance=balance, objective=objective,
     )  # fmt: skip
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
-    assigned = cost[np.arange(len(s)), perm]
     minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
     lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
     b = cache.bottleneck
     if b is None:
-        b = bottleneck_assignment(cost, upper=float(assigned.max()))
+        b = bottleneck_assignment(cost)
     lb_make = int(round(b))
     t_acc = list(times)
     traj = result.trajectory

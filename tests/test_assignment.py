@@ -1,0 +1,175 @@
+"""Target assignment: bounded BFS searches and the bottleneck value against oracles.
+
+The oracles are plain: the full BFS cost matrix (:func:`bfs_cost_matrix`, one
+unbounded search per target), :func:`scipy.optimize.linear_sum_assignment` on it,
+and for the bottleneck a brute force over all permutations or a bisection over the
+distinct costs with a 0/1 assignment at each threshold.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import linear_sum_assignment
+
+from gridform.assignment import (
+    FieldCache,
+    bfs_assignment,
+    bfs_cost_matrix,
+    bottleneck_assignment,
+    constrained_assignment,
+    l1_cost_matrix,
+)
+from gridform.exceptions import InfeasibleTransitionError
+from gridform.paths import allocate_paths
+
+
+def _brute_bottleneck(cost: np.ndarray) -> float:
+    n = len(cost)
+    return min(max(cost[i, p[i]] for i in range(n)) for p in itertools.permutations(range(n)))
+
+
+def _threshold_bottleneck(cost: np.ndarray) -> float:
+    """Smallest distinct cost at which a perfect matching of cheaper pairs exists."""
+    for v in np.unique(cost[np.isfinite(cost)]):
+        over = (cost > v).astype(float)
+        r, c = linear_sum_assignment(over)
+        if over[r, c].sum() == 0:
+            return float(v)
+    return np.inf
+
+
+@given(st.integers(1, 6), st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.3, 0.6]))
+def test_bottleneck_equals_brute_force(n, seed, holes):
+    rng = np.random.default_rng(seed)
+    cost = rng.integers(0, 12, size=(n, n)).astype(float)
+    cost[rng.random((n, n)) < holes] = np.inf
+    want = _brute_bottleneck(cost)
+    if not np.isfinite(want):
+        with pytest.raises(InfeasibleTransitionError):
+            bottleneck_assignment(cost)
+        return
+    assert bottleneck_assignment(cost) == want
+    # a lower bound at or below the answer changes nothing
+    assert bottleneck_assignment(cost, lower=want - 1) == want
+
+
+@given(st.integers(20, 120), st.integers(0, 2**32 - 1))
+def test_bottleneck_equals_threshold_search_on_larger_matrices(n, seed):
+    rng = np.random.default_rng(seed)
+    pts = rng.integers(0, 40, size=(2 * n, 2))
+    cost = l1_cost_matrix(pts[:n], pts[n:])
+    assert bottleneck_assignment(cost) == _threshold_bottleneck(cost)
+
+
+def test_bottleneck_of_non_integer_costs():
+    cost = np.array([[0.5, 2.25], [1.75, 0.5]])
+    assert bottleneck_assignment(cost) == 0.5
+    assert bottleneck_assignment(np.array([[0.5, 2.25], [1.75, 3.5]])) == 2.25
+
+
+@st.composite
+def maps(draw):
+    """A random map: scattered obstacles, or a serpentine maze (paths >> L1)."""
+    kind = draw(st.sampled_from(["scatter", "maze"]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    if kind == "scatter":
+        rows, cols = draw(st.integers(3, 24)), draw(st.integers(3, 24))
+        blocked = rng.random((rows, cols)) < draw(st.sampled_from([0.0, 0.15, 0.3]))
+    else:  # walls on every other row with one gap, alternating sides
+        rows, cols = 2 * draw(st.integers(2, 8)) + 1, draw(st.integers(4, 20))
+        blocked = np.zeros((rows, cols), dtype=bool)
+        for k, r in enumerate(range(1, rows, 2)):
+            blocked[r] = True
+            blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+    # agents on the largest free region
+    from scipy import ndimage
+
+    labels, count = ndimage.label(~blocked)
+    if count == 0:
+        blocked[:] = False
+        labels[:] = 1
+        count = 1
+    big = 1 + int(np.argmax(np.bincount(labels.ravel())[1:]))
+    free = np.flatnonzero(labels.ravel() == big)
+    n = draw(st.integers(1, max(1, min(30, len(free) // 2))))
+    cols = blocked.shape[1]
+    pick = lambda: free[rng.permutation(len(free))[:n]]  # noqa: E731
+    to_cells = lambda f: np.stack([f // cols, f % cols], axis=1)  # noqa: E731
+    return blocked, to_cells(pick()), to_cells(pick())
+
+
+@given(maps())
+def test_bfs_assignment_min_sum_is_optimal(inst):
+    blocked, s, t = inst
+    free = ~blocked
+    full = bfs_cost_matrix(free, s, t)
+    r, c = linear_sum_assignment(full)
+    cache = FieldCache()
+    perm, cost = bfs_assignment(free, s, t, cache=cache)
+    n = np.arange(len(s))
+    assert full[n, perm].sum() == full[r, c].sum()
+    assert np.array_equal(cost[n, perm], full[n, perm])  # the chosen pairs are exact
+    assert (cost <= full).all()  # lower bounds elsewhere
+
+
+@given(maps())
+def test_bfs_assignment_bottleneck_is_optimal(inst):
+    blocked, s, t = inst
+    free = ~blocked
+    full = bfs_cost_matrix(free, s, t)
+    b = _threshold_bottleneck(full)
+    r, c = linear_sum_assignment(np.where(full <= b, full, np.inf))
+    cache = FieldCache()
+    perm, cost = bfs_assignment(free, s, t, objective="bottleneck", cache=cache)
+    n = np.arange(len(s))
+    assert cache.bottleneck == b
+    assert full[n, perm].max() == b
+    assert full[n, perm].sum() == full[r, c].sum()
+    assert np.array_equal(cost[n, perm], full[n, perm])
+    assert (cost <= full).all()
+    # the kept min-sum assignment is a lower bound of the true min-sum total
+    r2, c2 = linear_sum_assignment(full)
+    assert cost[n, cache.minsum].sum() <= full[r2, c2].sum()
+
+
+@given(maps(), st.sampled_from(["sum", "bottleneck"]))
+def test_paths_from_kept_fields_are_shortest_and_free(inst, objective):
+    blocked, s, t = inst
+    free = ~blocked
+    cache = FieldCache()
+    perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache)
+    assert cache.fields is not None
+    paths = allocate_paths(s, t[perm], free, cache=cache, target_index=perm)
+    plain = allocate_paths(s, t[perm], free)  # bounded windows, no cache
+    for k, p in enumerate(paths):
+        assert len(p) == cost[k, perm[k]] + 1
+        assert free[p[:, 0], p[:, 1]].all()
+        assert (np.abs(np.diff(p, axis=0)).sum(axis=1) == 1).all()
+        assert np.array_equal(p, plain[k])  # the same tie-breaking either way
+
+
+def test_maze_needs_more_than_the_first_radius():
+    """A serpentine corridor: BFS distances far above L1, so the first radii miss."""
+    rows, cols = 15, 12
+    blocked = np.zeros((rows, cols), dtype=bool)
+    for k, r in enumerate(range(1, rows, 2)):
+        blocked[r] = True
+        blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+    s = np.array([[0, c] for c in range(6)])
+    t = np.array([[rows - 1, c] for c in range(6)])
+    free = ~blocked
+    full = bfs_cost_matrix(free, s, t)
+    first = 1.25 * bottleneck_assignment(l1_cost_matrix(s, t)) + 4
+    assert _threshold_bottleneck(full) > first  # the first radius cannot certify
+    for objective in ("sum", "bottleneck"):
+        perm, _ = bfs_assignment(free, s, t, objective=objective)
+        n = np.arange(len(s))
+        want = constrained_assignment(full, t, objective=objective, start=s)
+        assert full[n, perm].sum() == full[n, want].sum()
+        assert full[n, perm].max() == full[n, want].max()
