@@ -88,6 +88,30 @@ def machine_info() -> str:
     )
 
 
+def load_note() -> str:
+    """The 1-minute load average now, as a phrase for the report."""
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return "load average unknown"
+    return f"1-minute load average {load:.1f} at the start"
+
+
+def warm_up_memory(mib: int) -> float:
+    """Touch ``mib`` MiB once and free them; returns the seconds it took.
+
+    On the project's VM the first touch of memory that no process has used since
+    boot costs about 4 ms per MiB (the host backs guest pages lazily), ten times a
+    reuse; a fresh worker process then pays it inside the timed part. Touching the
+    memory once before the runs makes the timings independent of what ran before.
+    """
+    t0 = time.perf_counter()
+    if mib > 0:
+        block = np.ones(mib * (1 << 20) // 8)
+        del block
+    return time.perf_counter() - t0
+
+
 def git_revision() -> str:
     """The repository's commit, and the changed files under ``src/`` if any."""
     try:

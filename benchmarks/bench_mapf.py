@@ -52,9 +52,11 @@ from _common import (
     command_line,
     emit,
     git_revision,
+    load_note,
     machine_info,
     md_table,
     run_worker,
+    warm_up_memory,
     worker_output,
 )
 
@@ -62,6 +64,8 @@ SECTION = "bench_mapf"
 TSWAP_DIR = SHARED / "tswap-instances"
 GENERATED = ("block-block", "line-square", "v-wedge")
 GENERATED_N = (16, 64, 144, 400)
+#: re-plans tried by the planner (``improve`` of :func:`gridform.transition.plan_transition`)
+IMPROVE = 2
 _NAME = re.compile(r"^(?P<map>.+)_(?P<n>\d+)agents_(?P<i>\d+)\.txt$")
 
 
@@ -115,12 +119,25 @@ def _worker(payload: dict[str, Any]) -> None:
     if payload["spec"]["family"] == "tswap":
         from gridform.solve import solve_unlabeled
 
-        plan = solve_unlabeled(blocked, starts, goals, following=following)
+        plan = solve_unlabeled(blocked, starts, goals, following=following, improve=IMPROVE)
     else:
         from gridform.transition import plan_transition
 
-        plan = plan_transition(starts, goals, shape=blocked.shape, following=following)
+        plan = plan_transition(
+            starts, goals, shape=blocked.shape, following=following, improve=IMPROVE
+        )
     wall = time.perf_counter() - t0
+    # the exact min-sum bound, outside the timed part: on large maps the plan's own
+    # bound comes from bounded searches and may be lower than this
+    lb_soc = int(plan.metrics.lb_sum_of_costs)
+    if payload["spec"]["family"] == "tswap":
+        from scipy.optimize import linear_sum_assignment
+
+        from gridform.assignment import bfs_cost_matrix
+
+        full = bfs_cost_matrix(~blocked, starts, goals)
+        r, c = linear_sum_assignment(full)
+        lb_soc = int(full[r, c].sum())
     traj_bad = validate_trajectory(
         plan.trajectory,
         shape=blocked.shape,
@@ -138,8 +155,10 @@ def _worker(payload: dict[str, Any]) -> None:
             "makespan": m.makespan,
             "sum_of_costs": m.sum_of_costs,
             "lb_makespan": m.lb_makespan,
-            "lb_sum_of_costs": m.lb_sum_of_costs,
+            "lb_sum_of_costs": lb_soc,
+            "plan_lb_sum_of_costs": m.lb_sum_of_costs,
             "repairs": m.repairs,
+            "replans": m.replans,
             "completion_rounds": m.completion_rounds,
             "t_assign": m.t_assign,
             "t_paths": m.t_paths,
@@ -240,6 +259,7 @@ def run_group(
         "soc": _median([r["sum_of_costs"] for r in ok]),
         "soc_lb": _median([r["sum_of_costs"] / max(r["lb_sum_of_costs"], 1) for r in ok]),
         "repairs": _median([r["repairs"] for r in done]),
+        "replans": _median([r["replans"] for r in done]),
         "plan_valid": sum(r["plan_violations"] == 0 for r in done),
         "rss": max((r["peak_rss_mb"] for r in done), default=None),
     }
@@ -251,7 +271,7 @@ def _not_run(name: str, n: int, following: bool, runs: int, budget: bool) -> dic
         "skipped": "not run (budget)" if budget else "skipped", "timeouts": 0,
         "errors": [], "grid": None, "wall": None, "makespan": None, "mk_lb": None,
         "mk_opt": None, "opt": None, "soc": None, "soc_lb": None, "repairs": None,
-        "plan_valid": 0, "rss": None,
+        "replans": None, "plan_valid": 0, "rss": None,
     }  # fmt: skip
 
 
@@ -278,6 +298,7 @@ def _row(g: dict[str, Any]) -> list[Any]:
         _fmt(g["soc"], 0),
         _fmt(g["soc_lb"]),
         _fmt(g["repairs"], 0),
+        _fmt(g["replans"], 0),
         f"{g['plan_valid']}/{g['runs']}" if not g.get("skipped") else "-",
         _fmt(g["rss"], 0),
     ]
@@ -296,6 +317,7 @@ HEADERS = [
     "SoC",
     "SoC/LB",
     "repairs",
+    "re-plans",
     "plan valid",
     "peak RSS MiB",
 ]
@@ -311,6 +333,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--budget", type=float, default=None, help="stop starting groups after S seconds"
     )
+    p.add_argument("--warm-up", type=int, default=2048, metavar="MIB", help="memory to touch first")
     p.add_argument("--no-generated", action="store_true", help="TSWAP instances only")
     p.add_argument("--no-tswap", action="store_true", help="generated instances only")
     p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
@@ -321,6 +344,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     cmd = command_line()
     rev = git_revision()
+    load = load_note()
+    warm = warm_up_memory(args.warm_up)
     t0 = time.perf_counter()
     filters = [f for f in args.groups.split(",") if f]
     families = []
@@ -352,9 +377,12 @@ def main(argv: list[str] | None = None) -> int:
         "## Unlabeled MAPF (`benchmarks/bench_mapf.py`)",
         "",
         f"Command: `{cmd}` (total {total:.0f} s), gridform at {rev}.  ",
-        f"Machine: {machine_info()}; run while other jobs shared the 2 cores.",
+        f"Machine: {machine_info()}; {load}; {args.warm_up} MiB of memory touched "
+        f"first ({warm:.1f} s, see `warm_up_memory` in `benchmarks/_common.py`).",
         "",
-        f"Policy `safe`, engine `auto`; each run in its own process with a "
+        f"Policy `safe`, engine `auto`, `improve={IMPROVE}` (up to {IMPROVE} re-plans from "
+        "intermediate states, kept when the makespan gets shorter; their time is "
+        "included); each run in its own process with a "
         f"{args.time_limit:g} s limit (the time includes no process start-up). *solved*: "
         "finished in time, `status == done` and the trajectory valid "
         "(`validate_trajectory`: moves, collisions, obstacles, the final cells are the goal "
@@ -362,7 +390,9 @@ def main(argv: list[str] | None = None) -> int:
         "plan's `targets`/`paths` bookkeeping). Medians over the group's instances; "
         "makespan, SoC and their ratios over the solved runs. *mk/LB*: makespan over the "
         "bottleneck-assignment lower bound; *SoC/LB*: sum of costs over the min-sum "
-        "assignment cost; *mk/opt*: makespan over the optimum of "
+        "assignment cost (for the TSWAP instances computed after the timed part from the "
+        "full BFS cost matrix; the plan's own bound comes from bounded searches); "
+        "*re-plans*: how many re-plans were kept; *mk/opt*: makespan over the optimum of "
         "`gridform.baselines.optimal_makespan` (standard MAPF, so only for "
         f"`following = yes`, and only where free cells x LB <= {args.opt_size:,}). "
         "*skipped*: a smaller group of the same map and semantics timed out; *not run "

@@ -42,11 +42,13 @@ from _common import (
     command_line,
     emit,
     git_revision,
+    load_note,
     machine_info,
     md_table,
     peak_rss_mb,
     random_instance,
     run_worker,
+    warm_up_memory,
     worker_output,
 )
 
@@ -252,6 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--profile", action="store_true", help="cProfile the target cases")
     p.add_argument("--timeout", type=float, default=300.0, help="per target case, seconds")
+    p.add_argument("--warm-up", type=int, default=2048, metavar="MIB", help="memory to touch first")
     p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -260,6 +263,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     cmd = command_line()
     rev = git_revision()
+    load = load_note()
+    warm = warm_up_memory(args.warm_up)
     t0 = time.perf_counter()
     sizes = QUICK_SIZES if args.quick else SIZES
     targets = QUICK_TARGETS if args.quick else TARGETS
@@ -271,7 +276,8 @@ def main(argv: list[str] | None = None) -> int:
         "## Formation transitions (`benchmarks/bench_transition.py`)",
         "",
         f"Command: `{cmd}` (total {total:.0f} s), gridform at {rev}.  ",
-        f"Machine: {machine_info()}; run while other jobs shared the 2 cores.",
+        f"Machine: {machine_info()}; {load}; {args.warm_up} MiB of memory touched "
+        f"first ({warm:.1f} s, see `warm_up_memory` in `benchmarks/_common.py`).",
         "",
         "Random start and target formations (N cells drawn uniformly, independently) on "
         "the (2N+1)x(2N+1) grid, with no obstacles (L1 distances) and with 10 % random "

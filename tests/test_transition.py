@@ -307,3 +307,45 @@ def test_property_completion_phase_alone_reaches_the_targets(inst):
 
     assert validate_trajectory(traj, shape=O.shape, obstacles=O, start=s, target=t) == []
     assert rounds <= len(s)
+
+
+def _crowded_instance(seed: int = 101, side: int = 12, n: int = 40):
+    rng = np.random.default_rng(seed)
+    O = rng.random((side, side)) < 0.2
+    free = np.flatnonzero(~O.ravel())
+    cells = lambda f: np.stack([f // side, f % side], axis=1)  # noqa: E731
+    s = cells(free[rng.permutation(len(free))[:n]])
+    t = cells(free[rng.permutation(len(free))[:n]])
+    return s, t, O
+
+
+def test_improve_replans_to_a_shorter_makespan():
+    s, t, O = _crowded_instance()
+    base = plan_transition(s, t, O, following=True)
+    better = plan_transition(s, t, O, following=True, improve=2)
+    assert better.metrics.replans >= 1
+    assert better.metrics.makespan < base.metrics.makespan
+    assert better.metrics.makespan >= better.metrics.lb_makespan
+    assert validate(better) == []
+    # the re-planned schedule starts as the first one did
+    tau = max(1, round(better.metrics.lb_makespan / 3))
+    assert np.array_equal(better.trajectory[: tau + 1], base.trajectory[: tau + 1])
+
+
+@given(instances(dense=True), st.booleans())
+def test_property_improve_never_worse_and_valid(inst, following):
+    s, t, O = inst
+    try:
+        base = plan_transition(s, t, O, following=following)
+    except InfeasibleTransitionError:
+        return
+    plan = plan_transition(s, t, O, following=following, improve=2)
+    assert plan.status == "done"
+    assert validate(plan) == []
+    assert plan.metrics.makespan <= base.metrics.makespan
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "2"])
+def test_bad_improve(bad):
+    with pytest.raises(InvalidInputError, match="improve"):
+        plan_transition([[0, 0]], [[0, 1]], shape=(1, 2), improve=bad)

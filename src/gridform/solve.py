@@ -71,6 +71,7 @@ def solve_unlabeled(
     following: bool = False,
     policy: Literal["paper", "safe"] = "safe",
     engine: Literal["auto", "matrix", "fast"] = "auto",
+    improve: int = 2,
 ) -> TransitionPlan:
     """Solve an unlabeled MAPF instance on a map with gridform's transition planner.
 
@@ -91,6 +92,9 @@ def solve_unlabeled(
         ``status == "deadlock"``.
     engine : {'auto', 'matrix', 'fast'}
         The scheduling engine (identical trajectories).
+    improve : int
+        Re-plans from intermediate states to try for a shorter makespan (see
+        :func:`~gridform.transition.plan_transition`; 0 = off).
 
     Returns
     -------
@@ -127,6 +131,7 @@ def solve_unlabeled(
         following=following,
         policy=policy,
         engine=engine,
+        improve=improve,
     )
 
 

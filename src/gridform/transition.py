@@ -76,7 +76,8 @@ class TransitionMetrics:
     changes; ``lb_sum_of_costs`` the min-sum assignment cost (a lower bound of
     ``sum_of_costs``); ``lb_makespan`` the bottleneck assignment distance (a lower
     bound of ``makespan``); ``repairs`` and ``completion_rounds`` say how much the
-    ``safe`` policy had to do; ``t_*`` are wall-clock seconds.
+    ``safe`` policy had to do; ``replans`` how many of the ``improve`` re-plans were
+    kept; ``t_*`` are wall-clock seconds (all tries included).
     """
 
     makespan: int
@@ -88,6 +89,7 @@ class TransitionMetrics:
     balancing_swaps: int = 0
     repairs: int = 0
     completion_rounds: int = 0
+    replans: int = 0
     t_assign: float = 0.0
     t_paths: float = 0.0
     t_model: float = 0.0
@@ -290,6 +292,57 @@ def _walked(cells: NDArray[np.int64]) -> Cells:
     return cells[keep].copy()
 
 
+def _finish(
+    result: Any,
+    t: Cells,
+    free_all: BoolGrid,
+    graph: Any,
+    t_acc: list[float],
+    *,
+    policy: str,
+    engine: str,
+    following: bool,
+    balance: bool,
+    objective: str,
+    max_repairs: int,
+) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
+    """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
+
+    Returns the trajectory, status, waits, repairs and completion rounds; adds the
+    times spent to ``t_acc``.
+    """
+    traj, status, waits = result.trajectory, result.status, result.waits
+    repairs = rounds = 0
+    if status != "deadlock" or policy != "safe":
+        return traj, status, waits, repairs, rounds
+    graph_all = graph if graph is not None else grid_graph(free_all)
+    while status == "deadlock" and repairs < max_repairs:
+        repairs += 1
+        _, _, _, _, _, res2, _, tm, _ = _schedule(
+            traj[-1], t, free_all, graph_all, policy="safe", engine=engine,
+            following=following, balance=balance, objective=objective,
+        )  # fmt: skip
+        for k in range(4):
+            t_acc[k] += tm[k]
+        traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
+        status, waits = res2.status, res2.waits
+    if status == "deadlock":
+        tc = time.perf_counter()
+        frames, rounds = _complete_by_shifts(traj[-1], t, free_all)
+        if frames:
+            traj = np.concatenate([traj, np.array(frames, dtype=np.int64)], axis=0)
+        t_acc[3] += time.perf_counter() - tc
+        status, waits = "done", ()
+    return traj, status, waits, repairs, rounds
+
+
+def _better(a: Trajectory, b: Trajectory) -> bool:
+    """Is trajectory ``a`` better than ``b``: shorter makespan, then smaller SoC?"""
+    if len(a) != len(b):
+        return len(a) < len(b)
+    return _arrival_metrics(a)[0] < _arrival_metrics(b)[0]
+
+
 def plan_transition(
     start: Any,
     target: Any,
@@ -303,6 +356,7 @@ def plan_transition(
     balance: bool = True,
     objective: Literal["auto", "sum", "bottleneck"] = "auto",
     max_repairs: int = 3,
+    improve: int = 0,
 ) -> TransitionPlan:
     """Plan a collision-free transition from formation ``start`` to ``target``.
 
@@ -336,6 +390,14 @@ def plan_transition(
     max_repairs : int
         ``safe`` only: how many times to re-plan from a stopped state before the
         completion phase.
+    improve : int
+        ``safe`` only: after a complete schedule, re-plan up to this many times from
+        the state at steps ``round(i * LB / (improve + 1))``, ``i = 1 .. improve``
+        (``LB`` = the makespan lower bound), and keep a re-planned schedule when its
+        makespan (then sum of costs) is smaller. A re-plan is the whole pipeline
+        from where the agents are, so agents that fell behind get nearer targets;
+        it pays off on crowded maps. No (further) re-plan is tried once the makespan
+        is within one step or 5 % of the lower bound. Default 0.
 
     Returns
     -------
@@ -375,6 +437,10 @@ def plan_transition(
         objective = "sum" if policy == "paper" else "bottleneck"
     if max_repairs < 0:
         raise InvalidInputError(f"max_repairs must be >= 0, got {max_repairs}")
+    if isinstance(improve, bool) or not isinstance(improve, (int, np.integer)) or improve < 0:
+        raise InvalidInputError(f"improve must be an integer >= 0, got {improve!r}")
+    if policy == "paper":
+        improve = 0
     shape, s, t, O = _check_inputs(start, target, obstacles, shape)
     if distance == "l1" and O.any():
         raise InvalidInputError("distance='l1' cannot be used with obstacles; use 'bfs' or 'auto'")
@@ -394,32 +460,30 @@ def plan_transition(
         b = bottleneck_assignment(cost)
     lb_make = int(round(b))
     t_acc = list(times)
-    traj = result.trajectory
-    status = result.status
-    waits = result.waits
+    traj, status, waits, repairs, rounds = _finish(
+        result, t, ~O, graph, t_acc, policy=policy, engine=used, following=following,
+        balance=balance, objective=objective, max_repairs=max_repairs,
+    )  # fmt: skip
+    replans = 0
+    for i in range(1, improve + 1 if status == "done" else 1):
+        if len(traj) - 1 <= max(lb_make + 1, 1.05 * lb_make):  # close enough to the bound
+            break
+        tau = max(1, round(i * lb_make / (improve + 1)))
+        if tau >= len(traj) - 1:
+            break
+        _, _, _, _, _, res_i, _, tm, _ = _schedule(
+            traj[tau], t, free, graph, policy=policy, engine=used, following=following,
+            balance=balance, objective=objective,
+        )  # fmt: skip
+        t_acc = [a + b for a, b in zip(t_acc, tm)]
+        tail, st_i, _, _, _ = _finish(
+            res_i, t, ~O, graph, t_acc, policy=policy, engine=used, following=following,
+            balance=balance, objective=objective, max_repairs=max_repairs,
+        )  # fmt: skip
+        cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
+        if st_i == "done" and _better(cand, traj):
+            traj, replans = cand, replans + 1
     deadlock = None
-    repairs = 0
-    rounds = 0
-    if status == "deadlock" and policy == "safe":
-        free_all = ~O
-        graph_all = graph if graph is not None else grid_graph(free_all)
-        while status == "deadlock" and repairs < max_repairs:
-            repairs += 1
-            pos = traj[-1]
-            _, _, _, _, _, res2, _, tm, _ = _schedule(
-                pos, t, free_all, graph_all, policy="safe", engine=used,
-                following=following, balance=balance, objective=objective,
-            )  # fmt: skip
-            t_acc = [a + b for a, b in zip(t_acc, tm)]
-            traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
-            status, waits = res2.status, res2.waits
-        if status == "deadlock":
-            tc = time.perf_counter()
-            frames, rounds = _complete_by_shifts(traj[-1], t, free_all)
-            if frames:
-                traj = np.concatenate([traj, np.array(frames, dtype=np.int64)], axis=0)
-            t_acc[3] += time.perf_counter() - tc
-            status, waits = "done", ()
     if status == "deadlock":
         deadlock = Deadlock(step=len(traj) - 1, waits=waits)
     soc, waiting, moves = _arrival_metrics(traj)
@@ -433,14 +497,15 @@ def plan_transition(
         balancing_swaps=swaps,
         repairs=repairs,
         completion_rounds=rounds,
+        replans=replans,
         t_assign=t_acc[0],
         t_paths=t_acc[1],
         t_model=t_acc[2],
         t_engine=t_acc[3],
     )
     targets_final = np.array([p[-1] for p in paths], dtype=np.int64)  # after balancing
-    if repairs or rounds:
-        # the schedule was repaired: report where agents really went and the paths
+    if repairs or rounds or replans:
+        # the schedule was repaired or re-planned: report where agents really went and the paths
         # they really walked (the first model stays, for reference)
         targets_final = traj[-1].copy()
         paths = [_walked(traj[:, n]) for n in range(len(s))]

@@ -89,6 +89,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         default="auto",
         help="scheduling engine (identical trajectories; default auto)",
     )
+    plan.add_argument(
+        "--improve",
+        type=int,
+        default=2,
+        metavar="K",
+        help="re-plans from intermediate states to try for a shorter makespan (default 2; 0 = off)",
+    )
     out = p.add_argument_group("output")
     out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@1 JSON")
     out.add_argument(
@@ -167,6 +174,8 @@ def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> P
 def run(args: argparse.Namespace) -> int:
     """Run ``gridform solve``; return the exit code."""
     blocked, starts, goals, map_path, what = _instance(args)
+    if args.improve < 0:
+        raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
     _refuse_existing(args.out, args.force, "--out")
     _refuse_existing(args.mapf_vis, args.force, "--mapf-vis")
     if args.out is not None and args.mapf_vis is not None:
@@ -176,8 +185,9 @@ def run(args: argparse.Namespace) -> int:
         _map_beside(map_path, Path(args.mapf_vis), args.force, copy=False)
     t0 = time.perf_counter()
     plan = solve_unlabeled(
-        blocked, starts, goals, following=args.following, policy=args.policy, engine=args.engine
-    )
+        blocked, starts, goals, following=args.following, policy=args.policy,
+        engine=args.engine, improve=args.improve,
+    )  # fmt: skip
     wall = time.perf_counter() - t0
     violations = validate(plan)
     if args.out is not None:
@@ -198,7 +208,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"planning time {wall:.3f} s (assign {m.t_assign:.3f}, paths {m.t_paths:.3f}, "
             f"model {m.t_model:.3f}, engine {m.t_engine:.3f}); repairs {m.repairs}, "
-            f"completion rounds {m.completion_rounds}"
+            f"completion rounds {m.completion_rounds}, re-plans kept {m.replans}"
         )
         if plan.deadlock is not None:
             print(plan.deadlock.describe().splitlines()[0])
