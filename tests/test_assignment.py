@@ -173,3 +173,26 @@ def test_maze_needs_more_than_the_first_radius():
         want = constrained_assignment(full, t, objective=objective, start=s)
         assert full[n, perm].sum() == full[n, want].sum()
         assert full[n, perm].max() == full[n, want].max()
+
+
+def test_kept_fields_widen_when_the_radius_outgrows_them():
+    """Distances above 255 in a long corridor: the uint8 fields of the first round widen."""
+    rows, cols = 21, 30
+    blocked = np.zeros((rows, cols), dtype=bool)
+    for k, r in enumerate(range(1, rows, 2)):
+        blocked[r] = True
+        blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+    free = ~blocked
+    s = np.array([[0, 0], [0, 1], [0, 2]])
+    t = np.array([[rows - 1, 0], [rows - 1, 1], [rows - 1, 2]])
+    full = bfs_cost_matrix(free, s, t)
+    assert full.min() > 255
+    for objective in ("sum", "bottleneck"):
+        cache = FieldCache()
+        perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache)
+        assert cache.fields is not None and cache.fields.dtype == np.uint16
+        n = np.arange(len(s))
+        assert np.array_equal(cost[n, perm], full[n, perm])
+        paths = allocate_paths(s, t[perm], free, cache=cache, target_index=perm)
+        assert [len(p) - 1 for p in paths] == full[n, perm].astype(int).tolist()
+        assert all(free[p[:, 0], p[:, 1]].all() for p in paths)

@@ -314,8 +314,9 @@ class _Searches:
     not yet); a pair beyond the radius is at least ``max(L1, limit + 1)`` away
     (:meth:`costs`). The searches are :func:`scipy.sparse.csgraph.dijkstra` with
     ``limit`` on one shared graph, in chunks of targets of similar radius, so a
-    small radius costs only the cells within it. The fields are kept (as unsigned
-    integers, ``unreached`` beyond the radius) when they fit in
+    small radius costs only the cells within it. The fields are kept (as the
+    smallest unsigned integers that hold the radius, ``unreached`` = their largest
+    value beyond it) when they fit in
     :data:`FIELD_CACHE_BYTES`: a shortest path of length <= ``limit[m]`` only
     passes cells within that radius, so path allocation can read it off them.
     """
@@ -332,10 +333,31 @@ class _Searches:
         self.l1 = l1_cost_matrix(s, t)
         self.chunk = chunk
         self.spent = 0.0  # cells the searches could have visited (a cost measure)
-        dtype = np.uint16 if n_free < 65535 else np.uint32
-        self.unreached = int(np.iinfo(dtype).max)
-        keep = keep and n * n_free * np.dtype(dtype).itemsize <= FIELD_CACHE_BYTES
-        self.fields = np.empty((n, n_free), dtype=dtype) if keep else None
+        self.keep = keep
+        self.fields: NDArray[np.unsignedinteger] | None = None
+        self.unreached = 0
+
+    def _room(self, lim: float) -> None:
+        """Make the kept fields able to hold distances up to ``lim`` (smallest dtype)."""
+        need = self.whole if not np.isfinite(lim) else lim
+        kind: type[np.unsignedinteger] = (
+            np.uint8 if need < 255 else np.uint16 if need < 65535 else np.uint32
+        )
+        dtype = np.dtype(kind)
+        if self.fields is not None and dtype.itemsize <= self.fields.dtype.itemsize:
+            return
+        n, n_free = len(self.tn), int(self.whole)
+        if n * n_free * dtype.itemsize > FIELD_CACHE_BYTES:
+            self.keep, self.fields = False, None
+            return
+        unreached = int(np.iinfo(kind).max)
+        if self.fields is None:  # every target is searched in the first round
+            self.fields = np.empty((n, n_free), dtype=dtype)
+        else:
+            old = self.fields
+            self.fields = old.astype(dtype)
+            self.fields[old == self.unreached] = unreached
+        self.unreached = unreached
 
     def search(self, which: NDArray[np.int64], radius: NDArray[np.float64]) -> None:
         """Search targets ``which`` up to ``radius`` (each; ``>= whole`` means all)."""
@@ -351,6 +373,8 @@ class _Searches:
             self.exact_t[idx] = d[:, self.sn]
             self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
             self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
+            if self.keep:
+                self._room(lim)
             if self.fields is not None:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
                 self.fields[idx] = d
@@ -646,6 +670,10 @@ def bottleneck_assignment(
     col_of_row = np.full(n, -1, dtype=np.int64)
     row_of_col = np.full(n, -1, dtype=np.int64)
     for r in range(n):
+        direct = np.flatnonzero(adj[r] & (row_of_col < 0))
+        if len(direct):  # a free target within the threshold: no search needed
+            col_of_row[r], row_of_col[direct[0]] = direct[0], r
+            continue
         while True:
             reached = _augment(adj, col_of_row, row_of_col, r)
             if reached is None:
