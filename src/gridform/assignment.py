@@ -416,9 +416,9 @@ def bfs_assignment(
 
     * ``objective="sum"`` (min-sum): ``L_m`` starts at 1.25 times the L1 length of
       target m's pair in the L1 assignment, plus 4; while the optimal assignment
-      uses an inexact pair, the radii of those targets double (and once the
-      searches have visited as many cells as one full search per target would,
-      every target is searched in full).
+      uses inexact pairs, their targets are searched in full (every target, when
+      more than 5 % of them miss or the rounds have cost, by a simple cost model,
+      as much as one full search per target).
     * ``objective="bottleneck"``: the min-sum assignment among those whose longest
       pair is the shortest possible (see :func:`constrained_assignment`). One
       radius ``L`` for all targets: if the bottleneck value ``b`` of the bounded
@@ -490,8 +490,12 @@ def bfs_assignment(
         if not bad.any():
             break
         todo = perm[bad]
-        radius[todo] = 2.0 * bfs.limit[todo] + 2.0
-        if bfs.spent >= n * bfs.whole:  # the radii keep missing: search in full
+        radius[todo] = bfs.whole  # a target matched beyond its radius: search it in full
+        # each round also costs an assignment, about as much as one searched cell per
+        # pair (measured); when many targets miss (the next rounds would find more) or
+        # the rounds have cost one full search per target, search every target in full
+        bfs.spent += 1.0 * n * n
+        if len(todo) > 0.05 * n or bfs.spent >= n * bfs.whole:
             todo = np.flatnonzero(bfs.limit < bfs.whole)
             radius[todo] = bfs.whole
     if cache is not None:
