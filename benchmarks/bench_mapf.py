@@ -65,7 +65,7 @@ TSWAP_DIR = SHARED / "tswap-instances"
 GENERATED = ("block-block", "line-square", "v-wedge")
 GENERATED_N = (16, 64, 144, 400)
 #: re-plans tried by the planner (``improve`` of :func:`gridform.transition.plan_transition`)
-IMPROVE = 2
+IMPROVE = 3
 _NAME = re.compile(r"^(?P<map>.+)_(?P<n>\d+)agents_(?P<i>\d+)\.txt$")
 
 

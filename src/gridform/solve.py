@@ -71,7 +71,7 @@ def solve_unlabeled(
     following: bool = False,
     policy: Literal["paper", "safe"] = "safe",
     engine: Literal["auto", "matrix", "fast"] = "auto",
-    improve: int = 2,
+    improve: int = 3,
 ) -> TransitionPlan:
     """Solve an unlabeled MAPF instance on a map with gridform's transition planner.
 

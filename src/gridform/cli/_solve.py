@@ -92,7 +92,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     plan.add_argument(
         "--improve",
         type=int,
-        default=2,
+        default=3,
         metavar="K",
         help="re-plans from intermediate states to try for a shorter makespan (default 2; 0 = off)",
     )
