@@ -94,7 +94,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         type=int,
         default=3,
         metavar="K",
-        help="re-plans from intermediate states to try for a shorter makespan (default 2; 0 = off)",
+        help="re-plans from intermediate states to try for a shorter makespan (default 3; 0 = off)",
     )
     out = p.add_argument_group("output")
     out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@1 JSON")
