@@ -1,8 +1,9 @@
-"""Exhaustive small-grid classes and a 4-agent sample, under ``paper`` and ``safe``.
+"""Exhaustive small-grid classes and a random sample, under ``paper`` and ``safe``.
 
 Usage::
 
-    python benchmarks/exhaustive_sample.py [--workers K] [--full] [--sample M] [--seed S]
+    python benchmarks/exhaustive_sample.py [--workers K] [--full] [--sample M]
+        [--sample-agents A] [--seed S] [--policies paper,safe] [--class RxC:N:K[:sym]]
 
 Part 1 enumerates whole classes (every obstacle pattern with k cells, every set of
 start cells, every set of target cells; ``sym`` = one representative per class of
@@ -10,10 +11,12 @@ the 8 symmetries of the square, see :func:`gridform.verify.enumerate_instances`)
 and plans each case under both policies; the default set is the one of
 ``tests/test_exhaustive.py`` plus the classes too slow for the test suite;
 ``--full`` adds the 4x4 classes with obstacles and 3 agents. Part 2 samples ``M``
-random 4-agent instances: grid 3x3 or 4x4, 0, 1 or 2 obstacle cells, start and
+random instances of ``A`` agents (default 4): grid 3x3 or 4x4, 0, 1 or 2 obstacle
+cells, start and
 target sets uniform among the free cells (instance ``i`` from
-``numpy.random.default_rng([S, i])``). Each case counts as done / deadlock /
-invalid / infeasible / error; ``infeasible`` must match the component count
+``numpy.random.default_rng([S, i])``); with ``A = 3`` it samples every placement,
+not one per symmetry class, so it covers the orientations that ``sym`` leaves out.
+Each case counts as done / deadlock / invalid / infeasible / error; ``infeasible`` must match the component count
 (``mismatch`` otherwise). Prints one table; exit 1 if ``safe`` failed anywhere.
 """
 
@@ -59,7 +62,9 @@ def _class_part(spec: tuple[Any, ...], policy: str, part: int, parts: int) -> di
     }
 
 
-def _sample_case(seed: int, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:
+def _sample_case(
+    seed: int, i: int, n: int = 4
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:
     rng = np.random.default_rng([seed, i])
     side = int(rng.integers(3, 5))
     k = int(rng.integers(0, 3))
@@ -67,22 +72,22 @@ def _sample_case(seed: int, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     O = np.zeros(cells, dtype=bool)
     O[rng.choice(cells, k, replace=False)] = True
     free = np.flatnonzero(~O)
-    s = np.sort(rng.choice(free, 4, replace=False))
-    t = np.sort(rng.choice(free, 4, replace=False))
+    s = np.sort(rng.choice(free, n, replace=False))
+    t = np.sort(rng.choice(free, n, replace=False))
     sh = (side, side)
     to_cells = lambda a: np.stack(np.unravel_index(a, sh), axis=1).astype(np.int64)  # noqa: E731
     return O.reshape(sh), to_cells(s), to_cells(t), sh
 
 
-def _sample_part(seed: int, indices: range, policy: str) -> dict[str, Any]:
+def _sample_part(seed: int, indices: range, policy: str, n: int = 4) -> dict[str, Any]:
     out = {"cases": 0, **{o: 0 for o in OUTCOMES}, "expected": 0, "mismatch": 0}
     for shape in ((3, 3), (4, 4)):
         cases = []
         for i in indices:
-            O, s, t, sh = _sample_case(seed, i)
+            O, s, t, sh = _sample_case(seed, i, n)
             if sh == shape:
                 cases.append((O, s, t))
-        r = exhaustive_check(shape, 4, policy=policy, instances=cases)  # type: ignore[arg-type]
+        r = exhaustive_check(shape, n, policy=policy, instances=cases)  # type: ignore[arg-type]
         out["cases"] += r.cases
         for o in OUTCOMES:
             out[o] += r.counts[o]
@@ -99,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--full", action="store_true", help="add the larger 4x4 classes")
-    ap.add_argument("--sample", type=int, default=2000, help="4-agent sample size (0: none)")
+    ap.add_argument("--sample", type=int, default=2000, help="sample size (0: none)")
+    ap.add_argument("--sample-agents", type=int, default=4, help="agents per sampled case")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--policies", default="paper,safe")
     ap.add_argument(
@@ -139,8 +145,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.sample:
             chunks = [range(a, min(a + 100, args.sample)) for a in range(0, args.sample, 100)]
             for pol in policies:
-                futs = [pool.submit(_sample_part, args.seed, ch, pol) for ch in chunks]
-                jobs.append((f"4 agents sample s={args.seed}", pol, futs))
+                futs = [
+                    pool.submit(_sample_part, args.seed, ch, pol, args.sample_agents)
+                    for ch in chunks
+                ]
+                jobs.append((f"{args.sample_agents} agents sample s={args.seed}", pol, futs))
         t0 = time.perf_counter()
         for name, pol, futs in jobs:
             tot: dict[str, Any] = {}
