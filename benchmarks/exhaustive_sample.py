@@ -12,12 +12,12 @@ and plans each case under both policies; the default set is the one of
 ``tests/test_exhaustive.py`` plus the classes too slow for the test suite;
 ``--full`` adds the 4x4 classes with obstacles and 3 agents. Part 2 samples ``M``
 random instances of ``A`` agents (default 4): grid 3x3 or 4x4, 0, 1 or 2 obstacle
-cells, start and
-target sets uniform among the free cells (instance ``i`` from
+cells, start and target sets uniform among the free cells (instance ``i`` from
 ``numpy.random.default_rng([S, i])``); with ``A = 3`` it samples every placement,
 not one per symmetry class, so it covers the orientations that ``sym`` leaves out.
-Each case counts as done / deadlock / invalid / infeasible / error; ``infeasible`` must match the component count
-(``mismatch`` otherwise). Prints one table; exit 1 if ``safe`` failed anywhere.
+Each case counts as done / deadlock / invalid / infeasible / error; ``infeasible``
+must match the component count (``mismatch`` otherwise). Prints one table; exit 1
+if ``safe`` failed anywhere.
 """
 
 from __future__ import annotations
