@@ -30,6 +30,13 @@ agent only enters cells that were free at the previous step). Each such round
 fills one more target and empties no target, so at most N rounds are needed.
 The argument is written out in
 ``docs/completeness.md``.
+
+Re-planning (``improve=K``, ``safe`` only, off by default): after a complete
+schedule, the whole pipeline runs again from the agents' cells at steps
+``round(i * LB / (K + 1))``, ``i = 1 .. K``, and a re-planned schedule replaces the
+rest of the first when its makespan (then sum of costs) is smaller: agents that
+fell behind on a crowded map get targets nearer to where they are. Every try is a
+complete schedule, so the result is never worse than without it.
 """
 
 from __future__ import annotations
