@@ -35,6 +35,14 @@ def test_instance_with_all_outputs(tmp_path, capsys):
     assert main([*args, "--force"]) == 0
 
 
+def test_improve_option(tmp_path, capsys):
+    out = tmp_path / "p.json"
+    args = ["transition", "--agents", "12", "--from", "box", "--to", "line", "--following"]
+    assert main([*args, "--improve", "2", "--out", str(out)]) == 0
+    plan = json.loads(out.read_text())
+    assert validate(plan) == [] and "replans" in plan["metrics"]
+
+
 def test_deadlock_exit_code(capsys):
     code = main(["transition", str(EXAMPLES / "counterexample.json"), "--policy", "paper"])
     assert code == 3
@@ -48,6 +56,10 @@ def test_deadlock_exit_code(capsys):
         (["transition"], "give an instance file, or all of --agents N --from SHAPE --to SHAPE"),
         (["transition", "--agents", "0", "--from", "v", "--to", "box"], "--agents must be"),
         (["transition", "nope.json"], "nope.json"),
+        (
+            ["transition", "--agents", "5", "--from", "v", "--to", "box", "--improve", "-2"],
+            "--improve must be an integer >= 0, got -2",
+        ),
     ],
 )
 def test_bad_input_is_one_line_exit_2(args, match, capsys):

@@ -30,6 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", choices=("safe", "paper"), default="safe")
     p.add_argument("--engine", choices=("auto", "matrix", "fast"), default="auto")
     p.add_argument("--following", action="store_true", help="standard MAPF semantics")
+    p.add_argument(
+        "--improve",
+        type=int,
+        default=0,
+        metavar="K",
+        help="re-plans from intermediate states to try for a shorter makespan (default 0)",
+    )
     p.add_argument("--out", help="write the plan JSON (gridform/plan@1) here")
     p.add_argument("--png", help="write a picture of the plan here")
     p.add_argument("--mapf-vis", dest="mapf_vis", help="write a mapf-visualizer solution here")
@@ -67,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
         start = shape_formation(args.from_shape, args.agents)
         target = shape_formation(args.to_shape, args.agents)
         obstacles, shape = None, None
+    if args.improve < 0:
+        raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
     plan = plan_transition(
         start,
         target,
@@ -75,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         policy=args.policy,
         engine=args.engine,
         following=following,
+        improve=args.improve,
     )
     m = plan.metrics
     if not args.quiet:
