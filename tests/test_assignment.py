@@ -196,3 +196,18 @@ def test_kept_fields_widen_when_the_radius_outgrows_them():
         paths = allocate_paths(s, t[perm], free, cache=cache, target_index=perm)
         assert [len(p) - 1 for p in paths] == full[n, perm].astype(int).tolist()
         assert all(free[p[:, 0], p[:, 1]].all() for p in paths)
+
+
+@given(maps())
+def test_bfs_assignment_balanced_is_optimal(inst):
+    """Same longest path as the bottleneck objective, least sum of cubes below it."""
+    blocked, s, t = inst
+    free = ~blocked
+    full = bfs_cost_matrix(free, s, t)
+    b = _threshold_bottleneck(full)
+    r, c = linear_sum_assignment(np.where(full <= b, full**3, np.inf))
+    perm, cost = bfs_assignment(free, s, t, objective="balanced")
+    n = np.arange(len(s))
+    assert full[n, perm].max() == b
+    assert (full[n, perm] ** 3).sum() == (full[r, c] ** 3).sum()
+    assert np.array_equal(cost[n, perm], full[n, perm])

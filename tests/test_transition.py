@@ -252,7 +252,10 @@ def test_unmatchable_targets_name_a_cell():
         ({"distance": "l2"}, "distance must be 'auto', 'l1' or 'bfs', got 'l2'"),
         ({"following": "yes"}, "following must be True or False, got 'yes'"),
         ({"max_repairs": -1}, "max_repairs must be >= 0, got -1"),
-        ({"objective": "max"}, "objective must be 'auto', 'sum' or 'bottleneck', got 'max'"),
+        (
+            {"objective": "max"},
+            "objective must be 'auto', 'sum', 'bottleneck' or 'balanced', got 'max'",
+        ),
         ({"shape": (0, 3)}, r"shape must be positive, got \(0, 3\)"),
     ],
 )
@@ -321,8 +324,8 @@ def _crowded_instance(seed: int = 101, side: int = 12, n: int = 40):
 
 def test_improve_replans_to_a_shorter_makespan():
     s, t, O = _crowded_instance()
-    base = plan_transition(s, t, O, following=True)
-    better = plan_transition(s, t, O, following=True, improve=2)
+    base = plan_transition(s, t, O, following=True, objective="bottleneck")
+    better = plan_transition(s, t, O, following=True, objective="bottleneck", improve=2)
     assert better.metrics.replans >= 1
     assert better.metrics.makespan < base.metrics.makespan
     assert better.metrics.makespan >= better.metrics.lb_makespan

@@ -453,8 +453,7 @@ def bfs_assignment(
     >>> perm.tolist(), cost[np.arange(2), perm].tolist()
     ([1, 0], [1.0, 1.0])
     """
-    if objective not in ("sum", "bottleneck"):
-        raise InvalidInputError(f"objective must be 'sum' or 'bottleneck', got {objective!r}")
+    _check_objective(objective)
     free = np.asarray(free, dtype=bool)
     s = np.asarray(start, dtype=np.int64)
     t = np.asarray(target, dtype=np.int64)
@@ -463,7 +462,7 @@ def bfs_assignment(
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
     bfs = _Searches(free, s, t, keep=cache is not None)
     every = np.arange(n)
-    if objective == "bottleneck":
+    if objective != "sum":
         b_low = bottleneck_assignment(np.where(apart, np.inf, bfs.l1))
         reach = 1.25 * b_low + 4.0
         while True:
@@ -473,7 +472,7 @@ def bfs_assignment(
             if b <= reach or reach >= bfs.whole:
                 break
             b_low, reach = b, max(2.0 * reach, 1.25 * b + 4.0)
-        perm = assign_targets(np.where(cost <= b, cost, np.inf), t, start=s)
+        perm = _within_bottleneck(cost, b, objective, t, s)
         if cache is not None:
             cache.minsum, cache.bottleneck = _plain_assignment(cost), b
         bfs.store(cache)
@@ -587,11 +586,16 @@ def constrained_assignment(
     start: Cells | None = None,
     cache: FieldCache | None = None,
 ) -> NDArray[np.int64]:
-    """Assignment by ``objective``: ``"sum"`` (Kuhn–Munkres, the paper's) or ``"bottleneck"``.
+    """Assignment by ``objective``: ``"sum"``, ``"bottleneck"`` or ``"balanced"``.
 
-    ``"bottleneck"`` first finds the bottleneck value b (:func:`bottleneck_assignment`)
-    and then the min-sum assignment using only pairs of cost <= b: the longest path
-    is as short as it can be, and the total as small as it can be given that.
+    ``"sum"`` is Kuhn–Munkres on the costs (the paper's). ``"bottleneck"`` first finds
+    the bottleneck value b (:func:`bottleneck_assignment`) and then the min-sum
+    assignment using only pairs of cost <= b: the longest path is as short as it can
+    be, and the total as small as it can be given that. ``"balanced"`` keeps the
+    same longest path b but minimises the sum of *cubed* costs among the pairs <= b:
+    it spreads the lengths, so fewer agents have a path of length b (on crowded maps
+    each such agent is a place where one step of waiting lengthens the makespan),
+    at the price of a somewhat larger total.
 
     Examples
     --------
@@ -603,9 +607,17 @@ def constrained_assignment(
     [0, 1]
     >>> constrained_assignment(c, objective="bottleneck").tolist()
     [1, 0]
+
+    Three agents with b = 3: the bottleneck objective takes lengths (3, 0, 3),
+    total 6; the balanced one (1, 2, 3), also total 6, with one agent at b, not two.
+
+    >>> c = np.array([[3.0, 1.0, 3.0], [2.0, 0.0, 4.0], [4.0, 3.0, 3.0]])
+    >>> p = constrained_assignment(c, objective="bottleneck"); c[range(3), p].tolist()
+    [3.0, 0.0, 3.0]
+    >>> p = constrained_assignment(c, objective="balanced"); c[range(3), p].tolist()
+    [1.0, 2.0, 3.0]
     """
-    if objective not in ("sum", "bottleneck"):
-        raise InvalidInputError(f"objective must be 'sum' or 'bottleneck', got {objective!r}")
+    _check_objective(objective)
     perm = assign_targets(cost, target, start=start)
     if cache is not None:
         cache.minsum, cache.bottleneck = perm, None
@@ -616,9 +628,32 @@ def constrained_assignment(
     b = bottleneck_assignment(cost)
     if cache is not None:
         cache.bottleneck = b
-    if b >= top:
+    if b >= top and objective == "bottleneck":
         return perm
-    return assign_targets(np.where(cost <= b, cost, np.inf), target, start=start)
+    return _within_bottleneck(cost, b, objective, target, start)
+
+
+OBJECTIVES = ("sum", "bottleneck", "balanced")
+
+
+def _check_objective(objective: str) -> None:
+    if objective not in OBJECTIVES:
+        raise InvalidInputError(
+            f"objective must be 'sum', 'bottleneck' or 'balanced', got {objective!r}"
+        )
+
+
+def _within_bottleneck(
+    cost: NDArray[np.float64],
+    b: float,
+    objective: str,
+    target: Cells | None,
+    start: Cells | None,
+) -> NDArray[np.int64]:
+    """The assignment on the pairs of cost <= b: least total, or least sum of cubes."""
+    allowed = cost <= b
+    weight = cost**3 if objective == "balanced" else cost
+    return assign_targets(np.where(allowed, weight, np.inf), target, start=start)
 
 
 def bottleneck_assignment(

@@ -17,9 +17,10 @@ Policies
 then has ``status="deadlock"`` and a :class:`Deadlock` record.
 
 ``policy="safe"`` (the default) completes every transition whose targets are
-reachable, and by default assigns targets by the bottleneck-constrained min-sum
-objective (the least total among the assignments with the shortest longest path),
-which keeps makespans at or near the lower bound. It runs the same framework and,
+reachable, and by default assigns targets by the *balanced* objective: among the
+assignments with the shortest longest path, the least sum of cubed path lengths,
+so that few agents have the longest path; this keeps makespans at or near the
+lower bound. It runs the same framework and,
 if the engine stops, *repairs* from the state where it stopped: a new assignment
 from the agents' current cells to the same target set, new paths, balancing, a
 new model, and the engine again, at most ``max_repairs`` times. If it is still
@@ -361,7 +362,7 @@ def plan_transition(
     following: bool = False,
     distance: Literal["auto", "l1", "bfs"] = "auto",
     balance: bool = True,
-    objective: Literal["auto", "sum", "bottleneck"] = "auto",
+    objective: Literal["auto", "sum", "bottleneck", "balanced"] = "auto",
     max_repairs: int = 3,
     improve: int = 0,
 ) -> TransitionPlan:
@@ -389,11 +390,14 @@ def plan_transition(
         Distances for the assignment; ``auto`` is L1 without obstacles, BFS with.
     balance : bool
         Run path balancing.
-    objective : {'auto', 'sum', 'bottleneck'}
+    objective : {'auto', 'sum', 'bottleneck', 'balanced'}
         Target assignment objective. ``sum``: Kuhn–Munkres min-sum (the paper's).
         ``bottleneck``: min-sum among the assignments whose longest path is as short
-        as possible (better makespans). ``auto``: ``sum`` for ``policy="paper"``,
-        ``bottleneck`` for ``safe``.
+        as possible (better makespans). ``balanced``: the same longest path, and
+        among those the least sum of cubed lengths, so fewer agents have the
+        longest path (shorter makespans on crowded maps, a slightly larger total;
+        see :func:`~gridform.assignment.constrained_assignment`). ``auto``: ``sum``
+        for ``policy="paper"``, ``balanced`` for ``safe``.
     max_repairs : int
         ``safe`` only: how many times to re-plan from a stopped state before the
         completion phase.
@@ -436,12 +440,12 @@ def plan_transition(
         raise InvalidInputError(f"following must be True or False, got {following!r}")
     if isinstance(max_repairs, bool) or not isinstance(max_repairs, (int, np.integer)):
         raise InvalidInputError(f"max_repairs must be an integer, got {max_repairs!r}")
-    if objective not in ("auto", "sum", "bottleneck"):
+    if objective not in ("auto", "sum", "bottleneck", "balanced"):
         raise InvalidInputError(
-            f"objective must be 'auto', 'sum' or 'bottleneck', got {objective!r}"
+            f"objective must be 'auto', 'sum', 'bottleneck' or 'balanced', got {objective!r}"
         )
     if objective == "auto":
-        objective = "sum" if policy == "paper" else "bottleneck"
+        objective = "sum" if policy == "paper" else "balanced"
     if max_repairs < 0:
         raise InvalidInputError(f"max_repairs must be >= 0, got {max_repairs}")
     if isinstance(improve, bool) or not isinstance(improve, (int, np.integer)) or improve < 0:
