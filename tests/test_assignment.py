@@ -211,3 +211,35 @@ def test_bfs_assignment_balanced_is_optimal(inst):
     assert full[n, perm].max() == b
     assert (full[n, perm] ** 3).sum() == (full[r, c] ** 3).sum()
     assert np.array_equal(cost[n, perm], full[n, perm])
+
+
+@pytest.mark.parametrize("objective", ["sum", "bottleneck", "balanced"])
+def test_window_searches_on_large_maps_give_the_same_assignment(objective, monkeypatch):
+    """Above WINDOWS_ABOVE free cells small searches run on windows: same answer."""
+    import gridform.assignment as A
+
+    rng = np.random.default_rng(7)
+    blocked = rng.random((120, 120)) < 0.15
+    blocked[40:80, 40:80] = False  # starts and targets in an open middle
+    near = np.argwhere(~blocked[50:62, 50:62]) + 50
+    pick = rng.choice(len(near), 40, replace=False)
+    s, t = near[pick[:20]], near[pick[20:]]
+    perm_shared, _ = bfs_assignment(~blocked, s, t, objective=objective)
+    monkeypatch.setattr(A, "WINDOWS_ABOVE", 100)
+    monkeypatch.setattr(A, "WINDOW_FRACTION", 0.5)
+    calls = []
+    original = A._Searches._search_windows
+    monkeypatch.setattr(
+        A._Searches, "_search_windows", lambda self, *a: calls.append(1) or original(self, *a)
+    )
+    cache = FieldCache()
+    perm_win, cost_win = bfs_assignment(~blocked, s, t, objective=objective, cache=cache)
+    assert calls  # the windows were used
+    assert cache.fields is None  # not kept with windows; paths search again
+    full = bfs_cost_matrix(~blocked, s, t)
+    n = np.arange(len(s))
+    assert full[n, perm_win].sum() == full[n, perm_shared].sum()
+    assert full[n, perm_win].max() == full[n, perm_shared].max()
+    assert (cost_win <= full).all()
+    paths = allocate_paths(s, t[perm_win], ~blocked, cache=cache, target_index=perm_win)
+    assert [len(p) - 1 for p in paths] == full[n, perm_win].astype(int).tolist()

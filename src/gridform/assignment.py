@@ -305,6 +305,18 @@ class FieldCache:
 #: keep the targets' BFS fields for path allocation when they fit in this many bytes
 FIELD_CACHE_BYTES = 1 << 30
 
+#: above this many free cells, small searches run on windows around their targets
+#: (a search on the shared graph writes a dense row of all free cells per target)
+WINDOWS_ABOVE = 250_000
+
+#: ... when the search's square window holds less than this fraction of the free cells
+#: (a window costs ~150 ns per cell to build; a shared-graph search ~2 ns per free
+#: cell to set up its output row, measured)
+WINDOW_FRACTION = 1.0 / 50.0
+
+#: bytes of dense search output per chunk of targets on the shared graph
+CHUNK_BYTES = 1 << 27
+
 
 class _Searches:
     """BFS fields from the targets on the free-cell graph, each up to its own radius.
@@ -319,11 +331,19 @@ class _Searches:
     value beyond it) when they fit in
     :data:`FIELD_CACHE_BYTES`: a shortest path of length <= ``limit[m]`` only
     passes cells within that radius, so path allocation can read it off them.
+
+    On maps of more than :data:`WINDOWS_ABOVE` free cells, a search whose square
+    window holds less than :data:`WINDOW_FRACTION` of them runs on that window alone
+    (:func:`bounded_distance_field`, exact within the radius, see there); the
+    fields are then not kept (path allocation searches again, per agent).
     """
 
     def __init__(self, free: BoolGrid, s: Cells, t: Cells, keep: bool, chunk: int = 64):
+        self.free, self.s, self.t = free, s, t
         self.graph = free_graph(free)
         n_free = len(self.graph.cells)
+        self.windows = n_free > WINDOWS_ABOVE
+        chunk = max(1, min(chunk, CHUNK_BYTES // (8 * max(n_free, 1))))
         self.sn = self.graph.node[s[:, 0], s[:, 1]]
         self.tn = self.graph.node[t[:, 0], t[:, 1]]
         self.whole = float(n_free)  # no distance reaches the number of free cells
@@ -367,6 +387,9 @@ class _Searches:
             idx = which[lo : lo + self.chunk]
             lim = float(radius[lo : lo + self.chunk].max())
             lim = np.inf if lim >= self.whole else lim
+            if self.windows and (2.0 * lim + 1.0) ** 2 < WINDOW_FRACTION * self.whole:
+                self._search_windows(idx, lim)
+                continue
             d = np.atleast_2d(
                 dijkstra(self.graph.csr, unweighted=True, indices=self.tn[idx], limit=lim)
             )
@@ -378,6 +401,20 @@ class _Searches:
             if self.fields is not None:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
                 self.fields[idx] = d
+
+    def _search_windows(self, idx: NDArray[np.int64], lim: float) -> None:
+        self.keep, self.fields = False, None  # windows leave no whole fields to keep
+        s = self.s
+        for m in idx.tolist():
+            field, (r0, c0) = bounded_distance_field(self.free, self.t[m], lim)
+            h, w = field.shape
+            rr, cc = s[:, 0] - r0, s[:, 1] - c0
+            inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+            row = np.full(len(s), np.inf)
+            row[inside] = field[rr[inside], cc[inside]]
+            self.exact_t[m] = row
+        self.limit[idx] = np.floor(lim)
+        self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
 
     def costs(self, apart: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Exact distances where known, lower bounds elsewhere, ``inf`` across components."""
