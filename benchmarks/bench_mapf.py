@@ -254,6 +254,7 @@ def run_group(
         "makespan": _median([r["makespan"] for r in ok]),
         "mk_lb": _median([r["makespan"] / max(r["lb_makespan"], 1) for r in ok]),
         "mk_opt": _median(opt_ratios),
+        "mk_opt_max": max(opt_ratios, default=None),
         "n_opt": len(opt_ratios),
         "opt": _median([r["opt"] for r in ok if r.get("opt")]),
         "soc": _median([r["sum_of_costs"] for r in ok]),
@@ -285,6 +286,8 @@ def _row(g: dict[str, Any]) -> list[Any]:
     if g["errors"]:
         solved += f" (error: {g['errors'][0][:60]})"
     mk_opt = "-" if g["mk_opt"] is None else f"{g['mk_opt']:.2f} (opt {g['opt']:.0f})"
+    if g.get("n_opt", 0) > 1:
+        mk_opt += f", max {g['mk_opt_max']:.2f}"
     return [
         g["group"],
         g["n"],
@@ -392,7 +395,8 @@ def main(argv: list[str] | None = None) -> int:
         "bottleneck-assignment lower bound; *SoC/LB*: sum of costs over the min-sum "
         "assignment cost (for the TSWAP instances computed after the timed part from the "
         "full BFS cost matrix; the plan's own bound comes from bounded searches); "
-        "*re-plans*: how many re-plans were kept; *mk/opt*: makespan over the optimum of "
+        "*re-plans*: how many re-plans were kept; *mk/opt*: the median (and, over several "
+        "instances, the largest) ratio of the makespan to the optimum of "
         "`gridform.baselines.optimal_makespan` (standard MAPF, so only for "
         f"`following = yes`, and only where free cells x LB <= {args.opt_size:,}). "
         "*skipped*: a smaller group of the same map and semantics timed out; *not run "
