@@ -321,8 +321,8 @@ CHUNK_BYTES = 1 << 27
 class _Searches:
     """BFS fields from the targets on the free-cell graph, each up to its own radius.
 
-    ``exact[n, m]`` is the distance from start n to target m where target m's search
-    reached it (``inf`` elsewhere) and ``limit[m]`` the radius searched so far (-1:
+    ``exact_t[m, n]`` is the distance from start n to target m where target m's
+    search reached it (``inf`` elsewhere) and ``limit[m]`` the radius searched so far (-1:
     not yet); a pair beyond the radius is at least ``max(L1, limit + 1)`` away
     (:meth:`costs`). The searches are :func:`scipy.sparse.csgraph.dijkstra` with
     ``limit`` on one shared graph, in chunks of targets of similar radius, so a
@@ -456,11 +456,12 @@ def bfs_assignment(
       uses inexact pairs, their targets are searched in full (every target, when
       more than 5 % of them miss or the rounds have cost, by a simple cost model,
       as much as one full search per target).
-    * ``objective="bottleneck"``: the min-sum assignment among those whose longest
-      pair is the shortest possible (see :func:`constrained_assignment`). One
+    * ``objective="bottleneck"`` or ``"balanced"``: the least total (or least sum
+      of cubes) among the assignments whose longest pair is the shortest possible
+      (see :func:`constrained_assignment`). One
       radius ``L`` for all targets: if the bottleneck value ``b`` of the bounded
       costs is at most ``L``, every pair of cost <= ``b`` is exact, so ``b`` is the
-      true bottleneck and the min-sum assignment on the pairs <= ``b`` is exact as
+      true bottleneck and the assignment on the pairs <= ``b`` is exact as
       well; otherwise ``L`` grows to ``max(2 L, 1.25 b + 4)`` and the searches
       repeat. ``L`` starts at ``1.25 b1 + 4``, with ``b1`` the bottleneck value of
       the L1 distances (a lower bound of the true one). The min-sum

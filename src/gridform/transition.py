@@ -486,14 +486,15 @@ def plan_transition(
             traj[tau], t, free, graph, policy=policy, engine=used, following=following,
             balance=balance, objective=objective,
         )  # fmt: skip
-        t_acc = [a + b for a, b in zip(t_acc, tm)]
-        tail, st_i, _, _, _ = _finish(
+        t_acc = [x + y for x, y in zip(t_acc, tm)]
+        tail, st_i, _, rep_i, rounds_i = _finish(
             res_i, t, ~O, graph, t_acc, policy=policy, engine=used, following=following,
             balance=balance, objective=objective, max_repairs=max_repairs,
         )  # fmt: skip
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):
             traj, replans = cand, replans + 1
+            repairs, rounds = repairs + rep_i, rounds + rounds_i
     deadlock = None
     if status == "deadlock":
         deadlock = Deadlock(step=len(traj) - 1, waits=waits)
