@@ -215,7 +215,6 @@ def _schedule(
     s: Cells,
     t: Cells,
     free: BoolGrid | None,
-    graph: Any,
     *,
     policy: str,
     engine: str,
@@ -230,7 +229,7 @@ def _schedule(
         cost = l1_cost_matrix(s, t)
         perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
     else:
-        perm, cost = bfs_assignment(free, s, t, graph=graph, objective=objective, cache=cache)
+        perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache)
     targets = t[perm]
     t1 = time.perf_counter()
     paths = allocate_paths(s, targets, free, cache=cache, target_index=perm)
@@ -304,7 +303,6 @@ def _finish(
     result: Any,
     t: Cells,
     free_all: BoolGrid,
-    graph: Any,
     t_acc: list[float],
     *,
     policy: str,
@@ -323,11 +321,10 @@ def _finish(
     repairs = rounds = 0
     if status != "deadlock" or policy != "safe":
         return traj, status, waits, repairs, rounds
-    graph_all = graph if graph is not None else grid_graph(free_all)
     while status == "deadlock" and repairs < max_repairs:
         repairs += 1
         _, _, _, _, _, res2, _, tm, _ = _schedule(
-            traj[-1], t, free_all, graph_all, policy="safe", engine=engine,
+            traj[-1], t, free_all, policy="safe", engine=engine,
             following=following, balance=balance, objective=objective,
         )  # fmt: skip
         for k in range(4):
@@ -457,10 +454,9 @@ def plan_transition(
         raise InvalidInputError("distance='l1' cannot be used with obstacles; use 'bfs' or 'auto'")
     use_bfs = distance == "bfs" or (distance == "auto" and bool(O.any()))
     free = ~O if use_bfs else None
-    graph = grid_graph(free) if free is not None else None
 
     cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(
-        s, t, free, graph, policy=policy, engine=engine, following=following,
+        s, t, free, policy=policy, engine=engine, following=following,
         balance=balance, objective=objective,
     )  # fmt: skip
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
@@ -472,7 +468,7 @@ def plan_transition(
     lb_make = int(round(b))
     t_acc = list(times)
     traj, status, waits, repairs, rounds = _finish(
-        result, t, ~O, graph, t_acc, policy=policy, engine=used, following=following,
+        result, t, ~O, t_acc, policy=policy, engine=used, following=following,
         balance=balance, objective=objective, max_repairs=max_repairs,
     )  # fmt: skip
     replans = 0
@@ -483,12 +479,12 @@ def plan_transition(
         if tau >= len(traj) - 1:
             break
         _, _, _, _, _, res_i, _, tm, _ = _schedule(
-            traj[tau], t, free, graph, policy=policy, engine=used, following=following,
+            traj[tau], t, free, policy=policy, engine=used, following=following,
             balance=balance, objective=objective,
         )  # fmt: skip
         t_acc = [x + y for x, y in zip(t_acc, tm)]
         tail, st_i, _, rep_i, rounds_i = _finish(
-            res_i, t, ~O, graph, t_acc, policy=policy, engine=used, following=following,
+            res_i, t, ~O, t_acc, policy=policy, engine=used, following=following,
             balance=balance, objective=objective, max_repairs=max_repairs,
         )  # fmt: skip
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
