@@ -11,6 +11,7 @@ markdown (tables, the machine line, the exact command) and replace a section of
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -20,6 +21,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -110,6 +112,40 @@ def warm_up_memory(mib: int) -> float:
         block = np.ones(mib * (1 << 20) // 8)
         del block
     return time.perf_counter() - t0
+
+
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
+    """The options every benchmark script has: ``--warm-up``, ``--write`` and the
+    hidden ``--worker`` (a fresh process running one case)."""
+    p.add_argument("--warm-up", type=int, default=2048, metavar="MIB", help="memory to touch first")
+    p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
+    p.add_argument("--worker", help=argparse.SUPPRESS)
+
+
+@dataclass(frozen=True)
+class RunHeader:
+    """What a report says about its own run: command, commit, load, memory warm-up."""
+
+    command: str
+    revision: str
+    load: str
+    warm_mib: int
+    warm_seconds: float
+
+    def lines(self, total: float) -> list[str]:
+        """The report's ``Command:`` and ``Machine:`` lines, ``total`` seconds of run."""
+        return [
+            f"Command: `{self.command}` (total {total:.0f} s), gridform at {self.revision}.  ",
+            f"Machine: {machine_info()}; {self.load}; {self.warm_mib} MiB of memory touched "
+            f"first ({self.warm_seconds:.1f} s, see `warm_up_memory` in "
+            "`benchmarks/_common.py`).",
+        ]
+
+
+def start_run(warm_mib: int) -> RunHeader:
+    """Record command, commit and load, then warm the memory up (:func:`warm_up_memory`)."""
+    command, revision, load = command_line(), git_revision(), load_note()
+    return RunHeader(command, revision, load, warm_mib, warm_up_memory(warm_mib))
 
 
 def git_revision() -> str:

@@ -49,14 +49,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import (
     SHARED,
-    command_line,
+    add_run_arguments,
     emit,
-    git_revision,
-    load_note,
-    machine_info,
     md_table,
     run_worker,
-    warm_up_memory,
+    start_run,
     worker_output,
 )
 
@@ -336,19 +333,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--budget", type=float, default=None, help="stop starting groups after S seconds"
     )
-    p.add_argument("--warm-up", type=int, default=2048, metavar="MIB", help="memory to touch first")
     p.add_argument("--no-generated", action="store_true", help="TSWAP instances only")
     p.add_argument("--no-tswap", action="store_true", help="generated instances only")
-    p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
-    p.add_argument("--worker", help=argparse.SUPPRESS)
+    add_run_arguments(p)
     args = p.parse_args(argv)
     if args.worker:
         _worker(json.loads(args.worker))
         return 0
-    cmd = command_line()
-    rev = git_revision()
-    load = load_note()
-    warm = warm_up_memory(args.warm_up)
+    run = start_run(args.warm_up)
     t0 = time.perf_counter()
     filters = [f for f in args.groups.split(",") if f]
     families = []
@@ -379,9 +371,7 @@ def main(argv: list[str] | None = None) -> int:
     text = [
         "## Unlabeled MAPF (`benchmarks/bench_mapf.py`)",
         "",
-        f"Command: `{cmd}` (total {total:.0f} s), gridform at {rev}.  ",
-        f"Machine: {machine_info()}; {load}; {args.warm_up} MiB of memory touched "
-        f"first ({warm:.1f} s, see `warm_up_memory` in `benchmarks/_common.py`).",
+        *run.lines(total),
         "",
         f"Policy `safe`, engine `auto`, `improve={IMPROVE}` (up to {IMPROVE} re-plans from "
         "intermediate states, kept when the makespan gets shorter; their time is "

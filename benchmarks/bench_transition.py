@@ -39,16 +39,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import (
-    command_line,
+    add_run_arguments,
     emit,
-    git_revision,
-    load_note,
-    machine_info,
     md_table,
     peak_rss_mb,
     random_instance,
     run_worker,
-    warm_up_memory,
+    start_run,
     worker_output,
 )
 
@@ -254,17 +251,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--profile", action="store_true", help="cProfile the target cases")
     p.add_argument("--timeout", type=float, default=300.0, help="per target case, seconds")
-    p.add_argument("--warm-up", type=int, default=2048, metavar="MIB", help="memory to touch first")
-    p.add_argument("--write", metavar="DOC", help="replace this script's section of DOC")
-    p.add_argument("--worker", help=argparse.SUPPRESS)
+    add_run_arguments(p)
     args = p.parse_args(argv)
     if args.worker:
         _worker(json.loads(args.worker))
         return 0
-    cmd = command_line()
-    rev = git_revision()
-    load = load_note()
-    warm = warm_up_memory(args.warm_up)
+    run = start_run(args.warm_up)
     t0 = time.perf_counter()
     sizes = QUICK_SIZES if args.quick else SIZES
     targets = QUICK_TARGETS if args.quick else TARGETS
@@ -275,9 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     text = [
         "## Formation transitions (`benchmarks/bench_transition.py`)",
         "",
-        f"Command: `{cmd}` (total {total:.0f} s), gridform at {rev}.  ",
-        f"Machine: {machine_info()}; {load}; {args.warm_up} MiB of memory touched "
-        f"first ({warm:.1f} s, see `warm_up_memory` in `benchmarks/_common.py`).",
+        *run.lines(total),
         "",
         "Random start and target formations (N cells drawn uniformly, independently) on "
         "the (2N+1)x(2N+1) grid, with no obstacles (L1 distances) and with 10 % random "
