@@ -72,6 +72,15 @@ def test_bottleneck_of_non_integer_costs():
     assert bottleneck_assignment(np.array([[0.5, 2.25], [1.75, 3.5]])) == 2.25
 
 
+def _serpentine(rows: int, cols: int) -> np.ndarray:
+    """Walls on every other row, each with one gap, on alternating sides: one long corridor."""
+    blocked = np.zeros((rows, cols), dtype=bool)
+    for k, r in enumerate(range(1, rows, 2)):
+        blocked[r] = True
+        blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+    return blocked
+
+
 @st.composite
 def maps(draw):
     """A random map: scattered obstacles, or a serpentine maze (paths >> L1)."""
@@ -82,11 +91,7 @@ def maps(draw):
         rows, cols = draw(st.integers(3, 24)), draw(st.integers(3, 24))
         blocked = rng.random((rows, cols)) < draw(st.sampled_from([0.0, 0.15, 0.3]))
     else:  # walls on every other row with one gap, alternating sides
-        rows, cols = 2 * draw(st.integers(2, 8)) + 1, draw(st.integers(4, 20))
-        blocked = np.zeros((rows, cols), dtype=bool)
-        for k, r in enumerate(range(1, rows, 2)):
-            blocked[r] = True
-            blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+        blocked = _serpentine(2 * draw(st.integers(2, 8)) + 1, draw(st.integers(4, 20)))
     # agents on the largest free region
     from scipy import ndimage
 
@@ -157,10 +162,7 @@ def test_paths_from_kept_fields_are_shortest_and_free(inst, objective):
 def test_maze_needs_more_than_the_first_radius():
     """A serpentine corridor: BFS distances far above L1, so the first radii miss."""
     rows, cols = 15, 12
-    blocked = np.zeros((rows, cols), dtype=bool)
-    for k, r in enumerate(range(1, rows, 2)):
-        blocked[r] = True
-        blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+    blocked = _serpentine(rows, cols)
     s = np.array([[0, c] for c in range(6)])
     t = np.array([[rows - 1, c] for c in range(6)])
     free = ~blocked
@@ -178,10 +180,7 @@ def test_maze_needs_more_than_the_first_radius():
 def test_kept_fields_widen_when_the_radius_outgrows_them():
     """Distances above 255 in a long corridor: the uint8 fields of the first round widen."""
     rows, cols = 21, 30
-    blocked = np.zeros((rows, cols), dtype=bool)
-    for k, r in enumerate(range(1, rows, 2)):
-        blocked[r] = True
-        blocked[r, cols - 1 if k % 2 == 0 else 0] = False
+    blocked = _serpentine(rows, cols)
     free = ~blocked
     s = np.array([[0, 0], [0, 1], [0, 2]])
     t = np.array([[rows - 1, 0], [rows - 1, 1], [rows - 1, 2]])
