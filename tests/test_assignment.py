@@ -21,6 +21,7 @@ from gridform.assignment import (
     bfs_assignment,
     bfs_cost_matrix,
     bottleneck_assignment,
+    check_components,
     constrained_assignment,
     l1_cost_matrix,
 )
@@ -242,3 +243,40 @@ def test_window_searches_on_large_maps_give_the_same_assignment(objective, monke
     assert (cost_win <= full).all()
     paths = allocate_paths(s, t[perm_win], ~blocked, cache=cache, target_index=perm_win)
     assert [len(p) - 1 for p in paths] == full[n, perm_win].astype(int).tolist()
+
+
+@given(maps(), st.sampled_from(["sum", "bottleneck", "balanced"]), st.integers(0, 2**32 - 1))
+def test_a_cache_passed_again_reuses_the_searches_for_new_starts(inst, objective, seed):
+    """A re-plan: same free cells and targets, new starts; the kept searches are reused
+    and the assignment is as good as a fresh one."""
+    blocked, s, t = inst
+    free = ~blocked
+    rng = np.random.default_rng(seed)
+    cells = np.argwhere(free)
+    # new starts in the start's component: the cells of the old starts, shuffled around
+    labels = check_components(free, s, t)
+    same = cells[labels[cells[:, 0], cells[:, 1]] == labels[s[0, 0], s[0, 1]]]
+    s2 = same[rng.permutation(len(same))[: len(s)]]
+    cache = FieldCache()
+    bfs_assignment(free, s, t, objective=objective, cache=cache)
+    first = cache.searches
+    cache.lower_bounds = False
+    perm, cost = bfs_assignment(free, s2, t, objective=objective, cache=cache)
+    if first is not None:
+        assert cache.searches is first  # searched on, not from scratch
+    assert cache.minsum is None or objective == "sum"
+    fresh, _ = bfs_assignment(free, s2, t, objective=objective)
+    full = bfs_cost_matrix(free, s2, t)
+    n = np.arange(len(s2))
+    assert np.array_equal(cost[n, perm], full[n, perm])  # exact where chosen
+    assert (cost <= full).all()
+    assert full[n, perm].max() == full[n, fresh].max()
+    power = 3 if objective == "balanced" else 1
+    if objective == "sum":
+        assert full[n, perm].sum() == full[n, fresh].sum()
+    else:
+        assert (full[n, perm] ** power).sum() == (full[n, fresh] ** power).sum()
+    # other targets: not reused, still right
+    perm3, cost3 = bfs_assignment(free, s2, s, objective=objective, cache=cache)
+    full3 = bfs_cost_matrix(free, s2, s)
+    assert np.array_equal(cost3[n, perm3], full3[n, perm3])

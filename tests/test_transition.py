@@ -335,6 +335,22 @@ def test_improve_replans_to_a_shorter_makespan():
     assert np.array_equal(better.trajectory[: tau + 1], base.trajectory[: tau + 1])
 
 
+def test_replans_reuse_the_first_plans_searches(monkeypatch):
+    """Re-plans go to the same targets on the same map: the BFS searches are made once."""
+    import gridform.assignment as A
+
+    made = []
+    original = A._Searches.__init__
+    monkeypatch.setattr(
+        A._Searches, "__init__", lambda self, *a, **k: made.append(1) or original(self, *a, **k)
+    )
+    s, t, O = _crowded_instance()
+    plan = plan_transition(s, t, O, following=True, objective="bottleneck", improve=2)
+    assert plan.metrics.replans >= 1
+    assert len(made) == 1
+    assert validate(plan) == []
+
+
 @given(instances(dense=True), st.booleans())
 def test_property_improve_never_worse_and_valid(inst, following):
     s, t, O = inst

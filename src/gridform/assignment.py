@@ -278,8 +278,9 @@ def free_graph(free: BoolGrid) -> FreeGraph:
     dst = nbr.ravel()
     ok = dst >= 0
     n = len(cells)
+    # float64 and int32 indices, as csgraph works on: no conversion per search
     csr = sparse.csr_matrix(
-        (np.ones(int(ok.sum()), dtype=np.int8), (src[ok], dst[ok])), shape=(n, n)
+        (np.ones(int(ok.sum()), dtype=np.float64), (src[ok], dst[ok])), shape=(n, n)
     )
     return FreeGraph(node=node, cells=cells, csr=csr, nbr=nbr)
 
@@ -293,6 +294,11 @@ class FieldCache:
     to (kept by :func:`bfs_assignment` for path allocation); ``minsum`` is the min-sum
     assignment and ``bottleneck`` the bottleneck value of the final cost matrix
     (kept by :func:`constrained_assignment` for the lower bounds).
+
+    A cache passed again to :func:`bfs_assignment` with the same free cells and
+    targets (new starts: a re-plan) reuses the searches kept in ``searches``
+    instead of searching again. With ``lower_bounds=False`` the min-sum assignment
+    (one more assignment, for the sum-of-costs bound only) is not computed.
     """
 
     graph: FreeGraph | None = None
@@ -300,6 +306,8 @@ class FieldCache:
     unreached: int = 0
     minsum: NDArray[np.int64] | None = None
     bottleneck: float | None = None
+    searches: _Searches | None = None
+    lower_bounds: bool = True
 
 
 #: keep the targets' BFS fields for path allocation when they fit in this many bytes
@@ -356,6 +364,23 @@ class _Searches:
         self.keep = keep
         self.fields: NDArray[np.unsignedinteger] | None = None
         self.unreached = 0
+
+    def restart(self, free: BoolGrid, s: Cells, t: Cells) -> bool:
+        """Reuse the kept fields for new starts ``s`` (same ``free`` and ``t``).
+
+        Returns False (and changes nothing) when no fields are kept or the free
+        cells or the targets differ.
+        """
+        if self.fields is None or not (
+            np.array_equal(t, self.t) and np.array_equal(free, self.free)
+        ):
+            return False
+        self.s = s
+        self.sn = self.graph.node[s[:, 0], s[:, 1]]
+        self.l1 = l1_cost_matrix(s, self.t)
+        d = self.fields[:, self.sn]
+        self.exact_t = np.where(d == self.unreached, np.inf, d.astype(np.float64))
+        return True
 
     def _room(self, lim: float) -> None:
         """Make the kept fields able to hold distances up to ``lim`` (smallest dtype)."""
@@ -430,8 +455,10 @@ class _Searches:
         return np.isfinite(self.exact_t[perm, n]) | (self.limit[perm] >= self.whole)
 
     def store(self, cache: FieldCache | None) -> None:
-        if cache is not None and self.fields is not None:
-            cache.graph, cache.fields, cache.unreached = self.graph, self.fields, self.unreached
+        if cache is None:
+            return
+        cache.searches = self if self.fields is not None else None
+        cache.graph, cache.fields, cache.unreached = self.graph, self.fields, self.unreached
 
 
 def bfs_assignment(
@@ -498,27 +525,42 @@ def bfs_assignment(
     n = len(s)
     labels = check_components(free, s, t)
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
-    bfs = _Searches(free, s, t, keep=cache is not None)
+    bfs = cache.searches if cache is not None else None
+    reused = bfs is not None and bfs.restart(free, s, t)
+    if bfs is None or not reused:
+        bfs = _Searches(free, s, t, keep=cache is not None)
     every = np.arange(n)
+    minsum_wanted = cache is not None and cache.lower_bounds
     if objective != "sum":
-        b_low = bottleneck_assignment(np.where(apart, np.inf, bfs.l1))
-        reach = 1.25 * b_low + 4.0
+        if reused:  # start from the radius already searched
+            b_low, reach = None, float(bfs.limit.min())
+        else:
+            b_low = bottleneck_assignment(np.where(apart, np.inf, bfs.l1))
+            reach = 1.25 * b_low + 4.0
+        misses = 0
         while True:
-            bfs.search(every, np.full(n, reach))
+            short = np.flatnonzero(bfs.limit < min(np.floor(reach), bfs.whole))
+            bfs.search(short, np.full(len(short), reach))
             cost = bfs.costs(apart)
             b = bottleneck_assignment(cost, lower=b_low)
             if b <= reach or reach >= bfs.whole:
                 break
-            b_low, reach = b, max(2.0 * reach, 1.25 * b + 4.0)
+            # after the first miss b (> reach) says how far at least; after more, double
+            grown = 2.0 * reach if misses else 0.0
+            b_low, reach, misses = b, max(grown, 1.25 * b + 4.0), misses + 1
         perm = _within_bottleneck(cost, b, objective, t, s)
         if cache is not None:
-            cache.minsum, cache.bottleneck = _plain_assignment(cost), b
+            cache.minsum = _plain_assignment(cost) if minsum_wanted else None
+            cache.bottleneck = b
         bfs.store(cache)
         return perm, cost
-    perm0 = assign_targets(np.where(apart, np.inf, bfs.l1), t)
     radius = np.empty(n, dtype=np.float64)
-    radius[perm0] = 1.25 * bfs.l1[every, perm0] + 4.0
-    todo = every
+    if reused:  # start from the radii already searched
+        radius[:], todo = bfs.limit, every[:0]
+    else:
+        perm0 = assign_targets(np.where(apart, np.inf, bfs.l1), t)
+        radius[perm0] = 1.25 * bfs.l1[every, perm0] + 4.0
+        todo = every
     while True:
         bfs.search(todo, radius[todo])
         cost = bfs.costs(apart)

@@ -221,10 +221,16 @@ def _schedule(
     following: bool,
     balance: bool,
     objective: str = "sum",
+    cache: FieldCache | None = None,
 ):
-    """One pass of the pipeline from cells ``s`` to the target set ``t``."""
+    """One pass of the pipeline from cells ``s`` to the target set ``t``.
+
+    ``cache``: the :class:`FieldCache` of an earlier pass to the same targets on the
+    same free cells (a repair or re-plan), whose searches are reused.
+    """
     t0 = time.perf_counter()
-    cache = FieldCache()
+    if cache is None or free is None:
+        cache = FieldCache()
     if free is None:
         cost = l1_cost_matrix(s, t)
         perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
@@ -311,11 +317,12 @@ def _finish(
     balance: bool,
     objective: str,
     max_repairs: int,
+    cache: FieldCache | None = None,
 ) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
     Returns the trajectory, status, waits, repairs and completion rounds; adds the
-    times spent to ``t_acc``.
+    times spent to ``t_acc``. ``cache`` as for :func:`_schedule`.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
     repairs = rounds = 0
@@ -325,7 +332,7 @@ def _finish(
         repairs += 1
         _, _, _, _, _, res2, _, tm, _ = _schedule(
             traj[-1], t, free_all, policy="safe", engine=engine,
-            following=following, balance=balance, objective=objective,
+            following=following, balance=balance, objective=objective, cache=cache,
         )  # fmt: skip
         for k in range(4):
             t_acc[k] += tm[k]
@@ -467,9 +474,10 @@ def plan_transition(
         b = bottleneck_assignment(cost)
     lb_make = int(round(b))
     t_acc = list(times)
+    cache.lower_bounds = False  # repairs and re-plans reuse the searches, not the bounds
     traj, status, waits, repairs, rounds = _finish(
         result, t, ~O, t_acc, policy=policy, engine=used, following=following,
-        balance=balance, objective=objective, max_repairs=max_repairs,
+        balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
     )  # fmt: skip
     replans = 0
     for i in range(1, improve + 1 if status == "done" else 1):
@@ -480,12 +488,12 @@ def plan_transition(
             break
         _, _, _, _, _, res_i, _, tm, _ = _schedule(
             traj[tau], t, free, policy=policy, engine=used, following=following,
-            balance=balance, objective=objective,
+            balance=balance, objective=objective, cache=cache,
         )  # fmt: skip
         t_acc = [x + y for x, y in zip(t_acc, tm)]
         tail, st_i, _, rep_i, rounds_i = _finish(
             res_i, t, ~O, t_acc, policy=policy, engine=used, following=following,
-            balance=balance, objective=objective, max_repairs=max_repairs,
+            balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
         )  # fmt: skip
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):
