@@ -25,7 +25,7 @@ from gridform.assignment import (
     constrained_assignment,
     l1_cost_matrix,
 )
-from gridform.exceptions import InfeasibleTransitionError
+from gridform.exceptions import InfeasibleTransitionError, InvalidInputError
 from gridform.paths import allocate_paths
 
 
@@ -280,3 +280,33 @@ def test_a_cache_passed_again_reuses_the_searches_for_new_starts(inst, objective
     perm3, cost3 = bfs_assignment(free, s2, s, objective=objective, cache=cache)
     full3 = bfs_cost_matrix(free, s2, s)
     assert np.array_equal(cost3[n, perm3], full3[n, perm3])
+
+
+@given(maps(), st.sampled_from(["sum", "bottleneck", "balanced"]))
+def test_threads_give_the_same_assignment(inst, objective):
+    """``workers=2``: the chunks of searches (one target each here) run on two threads;
+    the assignment, the costs and the kept fields are those of one thread."""
+    import gridform.assignment as A
+
+    blocked, s, t = inst
+    free = ~blocked
+    one, two = FieldCache(), FieldCache()
+    saved = A.CHUNK_BYTES
+    A.CHUNK_BYTES = 1  # one target per chunk
+    try:
+        perm1, cost1 = bfs_assignment(free, s, t, objective=objective, cache=one)
+        perm2, cost2 = bfs_assignment(free, s, t, objective=objective, cache=two, workers=2)
+    finally:
+        A.CHUNK_BYTES = saved
+    assert np.array_equal(perm1, perm2)
+    assert np.array_equal(cost1, cost2)
+    assert one.fields is not None and two.fields is not None
+    assert np.array_equal(one.fields, two.fields)
+    assert np.array_equal(one.minsum, two.minsum)
+
+
+@pytest.mark.parametrize("workers", [0, -2, 1.5, True, "2"])
+def test_bad_workers_are_refused(workers):
+    free = np.ones((3, 3), dtype=bool)
+    with pytest.raises(InvalidInputError, match="workers must be a positive integer or -1"):
+        bfs_assignment(free, np.array([[0, 0]]), np.array([[2, 2]]), workers=workers)

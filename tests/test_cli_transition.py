@@ -60,6 +60,10 @@ def test_deadlock_exit_code(capsys):
             ["transition", "--agents", "5", "--from", "v", "--to", "box", "--improve", "-2"],
             "--improve must be an integer >= 0, got -2",
         ),
+        (
+            ["transition", "--agents", "5", "--from", "v", "--to", "box", "--workers", "-3"],
+            "--workers must be a positive integer or -1, got -3",
+        ),
     ],
 )
 def test_bad_input_is_one_line_exit_2(args, match, capsys):

@@ -267,6 +267,7 @@ def test_cli_deadlock_exit_3(capsys: pytest.CaptureFixture[str]) -> None:
         (["solve", "--tswap-instance", str(TSWAP), "-N", "3"], "-N/--agents is for --scen"),
         (_movingai_args("--map-dir", "x"), "--map-dir is for --tswap-instance"),
         (_movingai_args("--improve", "-1"), "--improve must be an integer >= 0, got -1"),
+        (_movingai_args("--workers", "0"), "--workers must be a positive integer or -1, got 0"),
         (["solve", "--tswap-instance", str(EMPTY_MAP)], "expected 'key=value'"),
         (["solve", "--map", str(EMPTY_SCEN), "--scen", str(EMPTY_SCEN)], "expected a header"),
     ],

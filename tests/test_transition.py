@@ -351,6 +351,18 @@ def test_replans_reuse_the_first_plans_searches(monkeypatch):
     assert validate(plan) == []
 
 
+@pytest.mark.parametrize("objective", ["sum", "balanced"])
+def test_threads_do_not_change_the_plan(objective):
+    s, t, O = _crowded_instance()
+    one = plan_transition(s, t, O, following=True, objective=objective, improve=2)
+    two = plan_transition(s, t, O, following=True, objective=objective, improve=2, workers=2)
+    assert np.array_equal(one.trajectory, two.trajectory)
+    assert one.metrics.lb_sum_of_costs == two.metrics.lb_sum_of_costs
+    assert validate(two) == []
+    with pytest.raises(InvalidInputError, match="workers must be a positive integer or -1"):
+        plan_transition(s, t, O, workers=0)
+
+
 @given(instances(dense=True), st.booleans())
 def test_property_improve_never_worse_and_valid(inst, following):
     s, t, O = inst

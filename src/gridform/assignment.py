@@ -22,6 +22,9 @@ Unreachable pairs have cost ``inf`` in every cost matrix.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,6 +47,7 @@ __all__ = [
     "bottleneck_assignment",
     "bounded_distance_field",
     "check_components",
+    "check_workers",
     "constrained_assignment",
     "free_graph",
     "grid_graph",
@@ -326,6 +330,35 @@ WINDOW_FRACTION = 1.0 / 50.0
 CHUNK_BYTES = 1 << 27
 
 
+def check_workers(workers: Any) -> int:
+    """The number of threads for ``workers`` (scipy's convention: ``-1`` = every CPU).
+
+    Examples
+    --------
+    >>> check_workers(2)
+    2
+    >>> check_workers(0)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: workers must be a positive integer or -1, got 0
+    """
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
+        raise InvalidInputError(f"workers must be a positive integer or -1, got {workers!r}")
+    if workers == -1:
+        return max(1, os.cpu_count() or 1)
+    if workers < 1:
+        raise InvalidInputError(f"workers must be a positive integer or -1, got {workers!r}")
+    return int(workers)
+
+
+def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> list[Any]:
+    """``[fn(job) for job in jobs]``, on ``workers`` threads when there is more than one."""
+    if workers <= 1 or len(jobs) <= 1:
+        return [fn(job) for job in jobs]
+    with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        return list(pool.map(fn, jobs))
+
+
 class _Searches:
     """BFS fields from the targets on the free-cell graph, each up to its own radius.
 
@@ -404,28 +437,44 @@ class _Searches:
             self.fields[old == self.unreached] = unreached
         self.unreached = unreached
 
-    def search(self, which: NDArray[np.int64], radius: NDArray[np.float64]) -> None:
-        """Search targets ``which`` up to ``radius`` (each; ``>= whole`` means all)."""
+    def search(
+        self, which: NDArray[np.int64], radius: NDArray[np.float64], workers: int = 1
+    ) -> None:
+        """Search targets ``which`` up to ``radius`` (each; ``>= whole`` means all).
+
+        The chunks on the shared graph run on ``workers`` threads (the searches
+        release the GIL; each chunk writes its own rows).
+        """
         order = np.argsort(radius, kind="stable")
         which, radius = which[order], radius[order]
+        shared: list[tuple[NDArray[np.int64], float]] = []
         for lo in range(0, len(which), self.chunk):
             idx = which[lo : lo + self.chunk]
             lim = float(radius[lo : lo + self.chunk].max())
             lim = np.inf if lim >= self.whole else lim
             if self.windows and (2.0 * lim + 1.0) ** 2 < WINDOW_FRACTION * self.whole:
                 self._search_windows(idx, lim)
-                continue
+            else:
+                shared.append((idx, lim))
+        if not shared:
+            return
+        if self.keep:
+            self._room(max(lim for _, lim in shared))
+
+        def run(job: tuple[NDArray[np.int64], float]) -> None:
+            idx, lim = job
             d = np.atleast_2d(
                 dijkstra(self.graph.csr, unweighted=True, indices=self.tn[idx], limit=lim)
             )
             self.exact_t[idx] = d[:, self.sn]
-            self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
-            self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
-            if self.keep:
-                self._room(lim)
             if self.fields is not None:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
                 self.fields[idx] = d
+
+        _run_all(run, shared, workers)
+        for idx, lim in shared:
+            self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
+            self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
 
     def _search_windows(self, idx: NDArray[np.int64], lim: float) -> None:
         self.keep, self.fields = False, None  # windows leave no whole fields to keep
@@ -469,6 +518,7 @@ def bfs_assignment(
     graph: sparse.csr_matrix | None = None,
     objective: str = "sum",
     cache: FieldCache | None = None,
+    workers: int = 1,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """The optimal assignment on BFS distances, searching only as far as needed.
 
@@ -497,7 +547,9 @@ def bfs_assignment(
 
     ``graph`` is accepted for backward compatibility and not used. The targets'
     fields are kept in ``cache`` (a :class:`FieldCache`) for path allocation when
-    they fit in :data:`FIELD_CACHE_BYTES`.
+    they fit in :data:`FIELD_CACHE_BYTES`. ``workers`` threads run the searches
+    (and the two assignments of the bottleneck objectives) side by side; the
+    result does not depend on it (``-1``: every CPU).
 
     Returns
     -------
@@ -519,6 +571,7 @@ def bfs_assignment(
     ([1, 0], [1.0, 1.0])
     """
     _check_objective(objective)
+    workers = check_workers(workers)
     free = np.asarray(free, dtype=bool)
     s = np.asarray(start, dtype=np.int64)
     t = np.asarray(target, dtype=np.int64)
@@ -540,7 +593,7 @@ def bfs_assignment(
         misses = 0
         while True:
             short = np.flatnonzero(bfs.limit < min(np.floor(reach), bfs.whole))
-            bfs.search(short, np.full(len(short), reach))
+            bfs.search(short, np.full(len(short), reach), workers)
             cost = bfs.costs(apart)
             b = bottleneck_assignment(cost, lower=b_low)
             if b <= reach or reach >= bfs.whole:
@@ -548,9 +601,12 @@ def bfs_assignment(
             # after the first miss b (> reach) says how far at least; after more, double
             grown = 2.0 * reach if misses else 0.0
             b_low, reach, misses = b, max(grown, 1.25 * b + 4.0), misses + 1
-        perm = _within_bottleneck(cost, b, objective, t, s)
+        jobs = [lambda: _within_bottleneck(cost, b, objective, t, s)]
+        if minsum_wanted:  # the min-sum bound, beside it
+            jobs.append(lambda: _plain_assignment(cost))
+        perm, *minsum = _run_all(lambda job: job(), jobs, workers)
         if cache is not None:
-            cache.minsum = _plain_assignment(cost) if minsum_wanted else None
+            cache.minsum = minsum[0] if minsum else None
             cache.bottleneck = b
         bfs.store(cache)
         return perm, cost
@@ -562,7 +618,7 @@ def bfs_assignment(
         radius[perm0] = 1.25 * bfs.l1[every, perm0] + 4.0
         todo = every
     while True:
-        bfs.search(todo, radius[todo])
+        bfs.search(todo, radius[todo], workers)
         cost = bfs.costs(apart)
         perm = assign_targets(cost, t, start=s)
         bad = ~bfs.exact_pairs(perm)

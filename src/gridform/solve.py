@@ -72,6 +72,7 @@ def solve_unlabeled(
     policy: Literal["paper", "safe"] = "safe",
     engine: Literal["auto", "matrix", "fast"] = "auto",
     improve: int = 3,
+    workers: int = 1,
 ) -> TransitionPlan:
     """Solve an unlabeled MAPF instance on a map with gridform's transition planner.
 
@@ -95,6 +96,9 @@ def solve_unlabeled(
     improve : int
         Re-plans from intermediate states to try for a shorter makespan (see
         :func:`~gridform.transition.plan_transition`; 0 = off).
+    workers : int
+        Threads for the searches and assignments (``-1``: every CPU); the plan
+        does not depend on it.
 
     Returns
     -------
@@ -132,6 +136,7 @@ def solve_unlabeled(
         policy=policy,
         engine=engine,
         improve=improve,
+        workers=workers,
     )
 
 

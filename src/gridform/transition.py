@@ -56,6 +56,7 @@ from .assignment import (
     bfs_assignment,
     bfs_distance_field,
     bottleneck_assignment,
+    check_workers,
     constrained_assignment,
     grid_graph,
     l1_cost_matrix,
@@ -222,6 +223,7 @@ def _schedule(
     balance: bool,
     objective: str = "sum",
     cache: FieldCache | None = None,
+    workers: int = 1,
 ):
     """One pass of the pipeline from cells ``s`` to the target set ``t``.
 
@@ -235,7 +237,7 @@ def _schedule(
         cost = l1_cost_matrix(s, t)
         perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
     else:
-        perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache)
+        perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache, workers=workers)
     targets = t[perm]
     t1 = time.perf_counter()
     paths = allocate_paths(s, targets, free, cache=cache, target_index=perm)
@@ -318,11 +320,12 @@ def _finish(
     objective: str,
     max_repairs: int,
     cache: FieldCache | None = None,
+    workers: int = 1,
 ) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
     Returns the trajectory, status, waits, repairs and completion rounds; adds the
-    times spent to ``t_acc``. ``cache`` as for :func:`_schedule`.
+    times spent to ``t_acc``. ``cache`` and ``workers`` as for :func:`_schedule`.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
     repairs = rounds = 0
@@ -333,6 +336,7 @@ def _finish(
         _, _, _, _, _, res2, _, tm, _ = _schedule(
             traj[-1], t, free_all, policy="safe", engine=engine,
             following=following, balance=balance, objective=objective, cache=cache,
+            workers=workers,
         )  # fmt: skip
         for k in range(4):
             t_acc[k] += tm[k]
@@ -369,6 +373,7 @@ def plan_transition(
     objective: Literal["auto", "sum", "bottleneck", "balanced"] = "auto",
     max_repairs: int = 3,
     improve: int = 0,
+    workers: int = 1,
 ) -> TransitionPlan:
     """Plan a collision-free transition from formation ``start`` to ``target``.
 
@@ -413,6 +418,9 @@ def plan_transition(
         from where the agents are, so agents that fell behind get nearer targets;
         it pays off on crowded maps. No (further) re-plan is tried once the makespan
         is within one step or 5 % of the lower bound. Default 0.
+    workers : int
+        Threads for the BFS searches and assignments on maps (``-1``: every CPU).
+        The plan does not depend on it. Default 1.
 
     Returns
     -------
@@ -454,6 +462,7 @@ def plan_transition(
         raise InvalidInputError(f"max_repairs must be >= 0, got {max_repairs}")
     if isinstance(improve, bool) or not isinstance(improve, (int, np.integer)) or improve < 0:
         raise InvalidInputError(f"improve must be an integer >= 0, got {improve!r}")
+    workers = check_workers(workers)
     if policy == "paper":
         improve = 0
     shape, s, t, O = _check_inputs(start, target, obstacles, shape)
@@ -464,7 +473,7 @@ def plan_transition(
 
     cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(
         s, t, free, policy=policy, engine=engine, following=following,
-        balance=balance, objective=objective,
+        balance=balance, objective=objective, workers=workers,
     )  # fmt: skip
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
     minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
@@ -478,6 +487,7 @@ def plan_transition(
     traj, status, waits, repairs, rounds = _finish(
         result, t, ~O, t_acc, policy=policy, engine=used, following=following,
         balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
+        workers=workers,
     )  # fmt: skip
     replans = 0
     for i in range(1, improve + 1 if status == "done" else 1):
@@ -488,12 +498,13 @@ def plan_transition(
             break
         _, _, _, _, _, res_i, _, tm, _ = _schedule(
             traj[tau], t, free, policy=policy, engine=used, following=following,
-            balance=balance, objective=objective, cache=cache,
+            balance=balance, objective=objective, cache=cache, workers=workers,
         )  # fmt: skip
         t_acc = [x + y for x, y in zip(t_acc, tm)]
         tail, st_i, _, rep_i, rounds_i = _finish(
             res_i, t, ~O, t_acc, policy=policy, engine=used, following=following,
             balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
+            workers=workers,
         )  # fmt: skip
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):

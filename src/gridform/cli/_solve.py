@@ -96,6 +96,14 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         metavar="K",
         help="re-plans from intermediate states to try for a shorter makespan (default 3; 0 = off)",
     )
+    plan.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="W",
+        help="threads for the searches and assignments (default 1; -1 = every CPU; "
+        "the plan does not depend on it)",
+    )
     out = p.add_argument_group("output")
     out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@1 JSON")
     out.add_argument(
@@ -176,6 +184,8 @@ def run(args: argparse.Namespace) -> int:
     blocked, starts, goals, map_path, what = _instance(args)
     if args.improve < 0:
         raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
+    if args.workers != -1 and args.workers < 1:
+        raise InvalidInputError(f"--workers must be a positive integer or -1, got {args.workers}")
     _refuse_existing(args.out, args.force, "--out")
     _refuse_existing(args.mapf_vis, args.force, "--mapf-vis")
     if args.out is not None and args.mapf_vis is not None:
@@ -186,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     plan = solve_unlabeled(
         blocked, starts, goals, following=args.following, policy=args.policy,
-        engine=args.engine, improve=args.improve,
+        engine=args.engine, improve=args.improve, workers=args.workers,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     violations = validate(plan)

@@ -37,6 +37,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="re-plans from intermediate states to try for a shorter makespan (default 0)",
     )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="W",
+        help="threads for the searches and assignments (default 1; -1 = every CPU; "
+        "the plan does not depend on it)",
+    )
     p.add_argument("--out", help="write the plan JSON (gridform/plan@1) here")
     p.add_argument("--png", help="write a picture of the plan here")
     p.add_argument("--mapf-vis", dest="mapf_vis", help="write a mapf-visualizer solution here")
@@ -76,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         obstacles, shape = None, None
     if args.improve < 0:
         raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
+    if args.workers != -1 and args.workers < 1:
+        raise InvalidInputError(f"--workers must be a positive integer or -1, got {args.workers}")
     plan = plan_transition(
         start,
         target,
@@ -85,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         engine=args.engine,
         following=following,
         improve=args.improve,
+        workers=args.workers,
     )
     m = plan.metrics
     if not args.quiet:
