@@ -57,6 +57,9 @@ def test_bottleneck_equals_brute_force(n, seed, holes):
     assert bottleneck_assignment(cost) == want
     # a lower bound at or below the answer changes nothing
     assert bottleneck_assignment(cost, lower=want - 1) == want
+    # the same search on floats (not integers) and on 16-bit integers (>= 255)
+    assert bottleneck_assignment(cost + 0.5) == want + 0.5
+    assert bottleneck_assignment(cost + 300.0) == want + 300.0
 
 
 @given(st.integers(20, 120), st.integers(0, 2**32 - 1))
@@ -64,7 +67,9 @@ def test_bottleneck_equals_threshold_search_on_larger_matrices(n, seed):
     rng = np.random.default_rng(seed)
     pts = rng.integers(0, 40, size=(2 * n, 2))
     cost = l1_cost_matrix(pts[:n], pts[n:])
-    assert bottleneck_assignment(cost) == _threshold_bottleneck(cost)
+    want = _threshold_bottleneck(cost)
+    assert bottleneck_assignment(cost) == want
+    assert bottleneck_assignment(cost + 0.25) == want + 0.25  # the float path
 
 
 def test_bottleneck_of_non_integer_costs():

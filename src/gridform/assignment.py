@@ -836,12 +836,16 @@ def bottleneck_assignment(
     finite = np.isfinite(cost)
     if not finite.any():
         raise InfeasibleTransitionError("no target can be reached by any agent")
-    th = max(float(cost.min(axis=1).max()), float(cost.min(axis=0).max()))
+    th: float = max(float(cost.min(axis=1).max()), float(cost.min(axis=0).max()))
     if lower is not None:
         th = max(th, float(lower))
     if not np.isfinite(th):
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
-    adj = cost <= th
+    small = _small_integers(cost, finite, th)
+    work: NDArray[Any] = cost
+    if small is not None:  # the same answer, from 2-8x fewer bytes per threshold test
+        work, th = small, int(np.ceil(th))
+    adj = work <= th
     col_of_row = np.full(n, -1, dtype=np.int64)
     row_of_col = np.full(n, -1, dtype=np.int64)
     for r in range(n):
@@ -854,11 +858,28 @@ def bottleneck_assignment(
             if reached is None:
                 break
             rows, seen = reached
-            th = float(cost[np.ix_(rows, ~seen)].min()) if not seen.all() else np.inf
-            if not np.isfinite(th):
+            # the cheapest pair from a reached row to an unseen column (whole rows are
+            # copied: far faster than a 2-D fancy index)
+            th = work[rows].min(axis=0)[~seen].min() if not seen.all() else np.inf
+            if th == np.inf or (small is not None and th == np.iinfo(small.dtype).max):
                 raise InfeasibleTransitionError("the targets cannot all be matched to agents")
-            adj = cost <= th
-    return th
+            adj = work <= th
+    return float(th)
+
+
+def _small_integers(
+    cost: NDArray[np.float64], finite: NDArray[np.bool_], th: float
+) -> NDArray[np.unsignedinteger] | None:
+    """``cost`` as the smallest unsigned integers, ``inf`` as their largest value, when
+    the finite costs are integers in ``[0, 65535)`` and ``th`` is below the largest
+    (grid distances); None otherwise."""
+    if float(cost.min()) < 0 or not np.array_equal(np.floor(cost), cost):
+        return None
+    top = float(np.max(cost, where=finite, initial=0.0))
+    if top >= 65535 or th > top:
+        return None
+    kind: type[np.unsignedinteger] = np.uint8 if top < 255 else np.uint16
+    return np.where(finite, cost, np.iinfo(kind).max).astype(kind)
 
 
 def _augment(
