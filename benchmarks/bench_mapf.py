@@ -105,6 +105,7 @@ def _worker(payload: dict[str, Any]) -> None:
 
     blocked, starts, goals = _load(payload["spec"])
     following = bool(payload["following"])
+    workers = int(payload.get("workers", 1))
     if payload["task"] == "opt":
         from gridform.baselines import optimal_makespan
 
@@ -116,13 +117,16 @@ def _worker(payload: dict[str, Any]) -> None:
     if payload["spec"]["family"] == "tswap":
         from gridform.solve import solve_unlabeled
 
-        plan = solve_unlabeled(blocked, starts, goals, following=following, improve=IMPROVE)
+        plan = solve_unlabeled(
+            blocked, starts, goals, following=following, improve=IMPROVE, workers=workers
+        )
     else:
         from gridform.transition import plan_transition
 
         plan = plan_transition(
-            starts, goals, shape=blocked.shape, following=following, improve=IMPROVE
-        )
+            starts, goals, shape=blocked.shape, following=following, improve=IMPROVE,
+            workers=workers,
+        )  # fmt: skip
     wall = time.perf_counter() - t0
     # the exact min-sum bound, outside the timed part: on large maps the plan's own
     # bound comes from bounded searches and may be lower than this
@@ -219,9 +223,8 @@ def run_group(
 ) -> dict[str, Any]:
     runs = []
     for spec in specs:
-        r = run_worker(
-            __file__, {"task": "plan", "spec": spec, "following": following}, args.time_limit
-        )
+        job = {"task": "plan", "spec": spec, "following": following, "workers": args.threads}
+        r = run_worker(__file__, job, args.time_limit)
         if "error" not in r and following:
             if r["free_cells"] * max(r["lb_makespan"], 1) <= args.opt_size:
                 o = run_worker(
@@ -335,6 +338,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--no-generated", action="store_true", help="TSWAP instances only")
     p.add_argument("--no-tswap", action="store_true", help="generated instances only")
+    p.add_argument(
+        "--threads", type=int, default=1, metavar="W", help="the planner's workers (default 1)"
+    )
     add_run_arguments(p)
     args = p.parse_args(argv)
     if args.worker:
@@ -375,7 +381,8 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"Policy `safe`, engine `auto`, `improve={IMPROVE}` (up to {IMPROVE} re-plans from "
         "intermediate states, kept when the makespan gets shorter; their time is "
-        "included); each run in its own process with a "
+        f"included), `workers={args.threads}` (threads for the "
+        "searches and assignments); each run in its own process with a "
         f"{args.time_limit:g} s limit (the time includes no process start-up). *solved*: "
         "finished in time, `status == done` and the trajectory valid "
         "(`validate_trajectory`: moves, collisions, obstacles, the final cells are the goal "
