@@ -14,6 +14,8 @@ Pipeline position: *assignment* → paths → balancing → scheduling.
   matrix: one :func:`scipy.sparse.csgraph.dijkstra` search per target on the
   free-cell graph, stopped at a radius (``limit``), with lower bounds beyond it and
   a certificate that the chosen pairs are exact; the radii grow until it holds.
+  A :class:`FieldCache` carries the searches to the paths and to re-plans;
+  ``workers`` threads share the searches (:func:`check_workers`).
 * :func:`bottleneck_assignment` — the min–max assignment value, the makespan lower
   bound, by the threshold algorithm with augmenting paths (vectorised BFS).
 
@@ -539,17 +541,21 @@ def bfs_assignment(
       radius ``L`` for all targets: if the bottleneck value ``b`` of the bounded
       costs is at most ``L``, every pair of cost <= ``b`` is exact, so ``b`` is the
       true bottleneck and the assignment on the pairs <= ``b`` is exact as
-      well; otherwise ``L`` grows to ``max(2 L, 1.25 b + 4)`` and the searches
-      repeat. ``L`` starts at ``1.25 b1 + 4``, with ``b1`` the bottleneck value of
-      the L1 distances (a lower bound of the true one). The min-sum
+      well; otherwise the searches repeat with ``L = 1.25 b + 4`` (the bounded
+      ``b`` is a lower bound of the true one), and with ``L`` at least doubled
+      after a second miss. ``L`` starts at ``1.25 b1 + 4``, with ``b1`` the
+      bottleneck value of the L1 distances (a lower bound too). The min-sum
       assignment kept in ``cache.minsum`` (for the sum-of-costs lower bound) is then
       the one of the bounded costs: its total is a lower bound of the true one.
 
     ``graph`` is accepted for backward compatibility and not used. The targets'
     fields are kept in ``cache`` (a :class:`FieldCache`) for path allocation when
-    they fit in :data:`FIELD_CACHE_BYTES`. ``workers`` threads run the searches
-    (and the two assignments of the bottleneck objectives) side by side; the
-    result does not depend on it (``-1``: every CPU).
+    they fit in :data:`FIELD_CACHE_BYTES`; the same cache passed again with the
+    same ``free`` and ``target`` (a re-plan from new starts) reuses them: the
+    costs are read off the fields and only radii that fall short are searched.
+    ``workers`` threads run the searches (and the two assignments of the
+    bottleneck objectives) side by side; the result does not depend on it
+    (``-1``: every CPU).
 
     Returns
     -------
