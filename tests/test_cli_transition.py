@@ -43,6 +43,13 @@ def test_improve_option(tmp_path, capsys):
     assert validate(plan) == [] and "replans" in plan["metrics"]
 
 
+def test_spread_option(tmp_path):
+    out = tmp_path / "p.json"
+    args = ["transition", str(EXAMPLES / "v_to_line.json"), "--spread", "--workers", "2"]
+    assert main([*args, "--out", str(out), "--quiet"]) == 0
+    assert validate(json.loads(out.read_text())) == []
+
+
 def test_deadlock_exit_code(capsys):
     code = main(["transition", str(EXAMPLES / "counterexample.json"), "--policy", "paper"])
     assert code == 3

@@ -204,6 +204,20 @@ def test_cli_writes_plan_and_mapf_vis(tmp_path: Path, capsys: pytest.CaptureFixt
     assert (vis.parent / EMPTY_MAP.name).read_bytes() == EMPTY_MAP.read_bytes()
 
 
+def test_cli_spread_and_workers_options(tmp_path: Path) -> None:
+    """--no-spread gives the fixed tie-breaking, --workers 2 the same plan."""
+    plans = {}
+    for name, extra in [("default", ()), ("fixed", ("--no-spread",)), ("two", ("--workers", "2"))]:
+        out = tmp_path / f"{name}.json"
+        assert main(_movingai_args("--following", "--out", str(out), *extra)) == 0
+        plans[name] = load_plan(out)
+        assert validate(plans[name]) == []
+    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
+    fixed = solve_unlabeled(blocked, starts, goals, following=True, spread=False)
+    assert np.array_equal(np.asarray(plans["fixed"]["trajectory"]), fixed.trajectory)
+    assert plans["two"]["trajectory"] == plans["default"]["trajectory"]
+
+
 def test_cli_refuses_to_overwrite_without_force(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -56,24 +56,39 @@ def l1_path(a: Cells, b: Cells) -> Cells:
     return np.array(rows + cols, dtype=np.int64).reshape(-1, 2)
 
 
-def _descend(dist: np.ndarray, a: Cells) -> Cells:
+def _descend(dist: np.ndarray, a: Cells, load: np.ndarray | None = None, turn: int = 0) -> Cells:
+    """Greedy descent on ``dist`` from ``a``: the first neighbour one step closer (up,
+    down, left, right), or with ``load`` (same shape) the least loaded of them (ties:
+    that order rotated by ``turn``)."""
     rows, cols = dist.shape
     cur = (int(a[0]), int(a[1]))
     out = [cur]
     d = dist[cur]
+    order = np.roll(NEIGHBOURS, -(turn % 4), axis=0) if load is not None else NEIGHBOURS
     while d > 0:
-        for dr, dc in NEIGHBOURS:
+        best = None
+        for dr, dc in order:
             r, c = cur[0] + dr, cur[1] + dc
             if 0 <= r < rows and 0 <= c < cols and dist[r, c] == d - 1:
-                cur = (int(r), int(c))
-                break
+                if load is None:
+                    best = (int(r), int(c))
+                    break
+                if best is None or load[r, c] < load[best]:
+                    best = (int(r), int(c))
+        assert best is not None
+        cur = best
         out.append(cur)
         d -= 1
     return np.array(out, dtype=np.int64)
 
 
-def _descend_fields(cache: FieldCache, starts: Cells, tidx: NDArray[np.int64]) -> list[Cells]:
-    """Greedy descent (up, down, left, right) on cached fields, vectorised over agents."""
+def _descend_fields(
+    cache: FieldCache, starts: Cells, tidx: NDArray[np.int64], spread: bool = False
+) -> list[Cells]:
+    """Greedy descent on cached fields, vectorised over agents: the first neighbour one
+    step closer (up, down, left, right), or with ``spread`` the one the fewest path
+    steps have used so far (all agents step together; among equally used ones, agent
+    k tries the four directions in that order rotated by ``k mod 4``)."""
     fg = cache.graph
     fields = cache.fields
     assert fg is not None and fields is not None
@@ -85,13 +100,24 @@ def _descend_fields(cache: FieldCache, starts: Cells, tidx: NDArray[np.int64]) -
     steps = [cur.copy()]
     length = d.copy()
     big = np.iinfo(np.int64).max
+    load = np.bincount(cur, minlength=len(fg.cells)).astype(np.float64) if spread else None
+    # ties between equally used cells: agent k's order of the directions is rotated by
+    # k mod 4, so agents side by side do not all make the same choice at the same step
+    turn = ((np.arange(4)[None, :] - (np.arange(len(cur)) % 4)[:, None]) % 4) / 8.0
     while (d > 0).any():
         act = np.flatnonzero(d > 0)
         nb = fg.nbr[cur[act]]  # (k, 4)
         nd = np.where(nb >= 0, fields[tidx[act, None], np.maximum(nb, 0)].astype(np.int64), big)
-        pick = np.argmax(nd == (d[act] - 1)[:, None], axis=1)
+        closer = nd == (d[act] - 1)[:, None]
+        if load is None:
+            pick = np.argmax(closer, axis=1)
+        else:
+            used = load[np.maximum(nb, 0)] + turn[act]
+            pick = np.argmin(np.where(closer, used, np.inf), axis=1)
         cur[act] = nb[np.arange(len(act)), pick]
         d[act] -= 1
+        if load is not None:
+            np.add.at(load, cur[act], 1.0)
         steps.append(cur.copy())
     walk = np.stack(steps, axis=1)  # (N, max_len + 1) node indices
     return [fg.cells[walk[k, : length[k] + 1]] for k in range(len(starts))]
@@ -120,6 +146,7 @@ def allocate_paths(
     *,
     cache: FieldCache | None = None,
     target_index: NDArray[np.int64] | None = None,
+    spread: bool = False,
 ) -> list[Cells]:
     """Shortest path of each agent from ``start[n]`` to its assigned ``targets[n]``.
 
@@ -127,6 +154,13 @@ def allocate_paths(
     ``cache`` from :func:`gridform.assignment.bfs_assignment` and ``target_index``
     (the index of each agent's target in the cached fields), the paths are read
     from the kept fields (same tie-breaking), all agents at once.
+
+    ``spread=True`` (BFS paths only) spreads the traffic over the shortest paths:
+    where several neighbours are one step closer, a path takes the one that the
+    fewest steps of the paths so far have used (ties: up, down, left, right). On
+    kept fields all agents descend together, step by step; otherwise one agent
+    after the other, in index order. The paths stay shortest; crowded maps with
+    parallel corridors get shorter schedules (``docs/benchmarks.md``).
 
     Examples
     --------
@@ -145,10 +179,14 @@ def allocate_paths(
     for n in np.flatnonzero(still).tolist():
         out[n] = s[n : n + 1].copy()
     if cache is not None and cache.fields is not None and target_index is not None:
-        for n, p in zip(moving, _descend_fields(cache, s[moving], target_index[moving])):
+        paths = _descend_fields(cache, s[moving], target_index[moving], spread)
+        for n, p in zip(moving, paths):
             out[n] = p
         return out
-    for n in moving:
+    load = np.zeros(free.shape) if spread else None
+    if load is not None:
+        np.add.at(load, (s[moving, 0], s[moving, 1]), 1.0)
+    for k, n in enumerate(moving):
         # grow the window until the start is inside the reach (the first try is
         # exact whenever the path is at most 25% longer than the L1 distance)
         radius = 1.25 * float(np.abs(s[n] - t[n]).sum()) + 4.0
@@ -160,7 +198,12 @@ def allocate_paths(
             if radius > free.size:
                 raise ValueError(f"target {tuple(t[n])} unreachable from {tuple(s[n])}")
             radius *= 2.0
-        out[n] = _descend(field, np.array([rr, cc])) + np.array([r0, c0])
+        window = None
+        if load is not None:
+            window = load[r0 : r0 + field.shape[0], c0 : c0 + field.shape[1]]
+        out[n] = _descend(field, np.array([rr, cc]), window, k) + np.array([r0, c0])
+        if load is not None:
+            np.add.at(load, (out[n][1:, 0], out[n][1:, 1]), 1.0)
     return out
 
 

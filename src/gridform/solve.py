@@ -73,6 +73,7 @@ def solve_unlabeled(
     engine: Literal["auto", "matrix", "fast"] = "auto",
     improve: int = 3,
     workers: int = 1,
+    spread: bool | None = None,
 ) -> TransitionPlan:
     """Solve an unlabeled MAPF instance on a map with gridform's transition planner.
 
@@ -99,6 +100,12 @@ def solve_unlabeled(
     workers : int
         Threads for the searches and assignments (``-1``: every CPU); the plan
         does not depend on it.
+    spread : bool, optional
+        Spread the traffic over the shortest paths (see
+        :func:`~gridform.transition.plan_transition`). Default: on for ``safe``
+        (on crowded maps with parallel corridors it shortens the makespan, see
+        ``docs/benchmarks.md``), off for ``paper`` (the fixed tie-breaking the
+        paper's method is measured with).
 
     Returns
     -------
@@ -137,6 +144,7 @@ def solve_unlabeled(
         engine=engine,
         improve=improve,
         workers=workers,
+        spread=policy == "safe" if spread is None else spread,
     )
 
 

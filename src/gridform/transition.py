@@ -224,6 +224,7 @@ def _schedule(
     objective: str = "sum",
     cache: FieldCache | None = None,
     workers: int = 1,
+    spread: bool = False,
 ):
     """One pass of the pipeline from cells ``s`` to the target set ``t``.
 
@@ -240,7 +241,7 @@ def _schedule(
         perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache, workers=workers)
     targets = t[perm]
     t1 = time.perf_counter()
-    paths = allocate_paths(s, targets, free, cache=cache, target_index=perm)
+    paths = allocate_paths(s, targets, free, cache=cache, target_index=perm, spread=spread)
     swaps = 0
     if balance:
         paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
@@ -321,11 +322,13 @@ def _finish(
     max_repairs: int,
     cache: FieldCache | None = None,
     workers: int = 1,
+    spread: bool = False,
 ) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
     Returns the trajectory, status, waits, repairs and completion rounds; adds the
-    times spent to ``t_acc``. ``cache`` and ``workers`` as for :func:`_schedule`.
+    times spent to ``t_acc``. ``cache``, ``workers`` and ``spread`` as for
+    :func:`_schedule`.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
     repairs = rounds = 0
@@ -336,7 +339,7 @@ def _finish(
         _, _, _, _, _, res2, _, tm, _ = _schedule(
             traj[-1], t, free_all, policy="safe", engine=engine,
             following=following, balance=balance, objective=objective, cache=cache,
-            workers=workers,
+            workers=workers, spread=spread,
         )  # fmt: skip
         for k in range(4):
             t_acc[k] += tm[k]
@@ -374,6 +377,7 @@ def plan_transition(
     max_repairs: int = 3,
     improve: int = 0,
     workers: int = 1,
+    spread: bool = False,
 ) -> TransitionPlan:
     """Plan a collision-free transition from formation ``start`` to ``target``.
 
@@ -421,6 +425,13 @@ def plan_transition(
     workers : int
         Threads for the BFS searches and assignments on maps (``-1``: every CPU).
         The plan does not depend on it. Default 1.
+    spread : bool
+        BFS paths only: where several neighbours are one step closer to the
+        target, take the one the fewest paths have used so far, so the traffic
+        spreads over parallel corridors (see
+        :func:`~gridform.paths.allocate_paths`). The paths stay shortest. Default
+        False (the fixed order up, down, left, right);
+        :func:`~gridform.solve.solve_unlabeled` turns it on.
 
     Returns
     -------
@@ -450,6 +461,8 @@ def plan_transition(
         raise InvalidInputError(f"distance must be 'auto', 'l1' or 'bfs', got {distance!r}")
     if not isinstance(following, (bool, np.bool_)):
         raise InvalidInputError(f"following must be True or False, got {following!r}")
+    if not isinstance(spread, (bool, np.bool_)):
+        raise InvalidInputError(f"spread must be True or False, got {spread!r}")
     if isinstance(max_repairs, bool) or not isinstance(max_repairs, (int, np.integer)):
         raise InvalidInputError(f"max_repairs must be an integer, got {max_repairs!r}")
     if objective not in ("auto", "sum", "bottleneck", "balanced"):
@@ -473,7 +486,7 @@ def plan_transition(
 
     cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(
         s, t, free, policy=policy, engine=engine, following=following,
-        balance=balance, objective=objective, workers=workers,
+        balance=balance, objective=objective, workers=workers, spread=spread,
     )  # fmt: skip
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
     minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
@@ -487,7 +500,7 @@ def plan_transition(
     traj, status, waits, repairs, rounds = _finish(
         result, t, ~O, t_acc, policy=policy, engine=used, following=following,
         balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
-        workers=workers,
+        workers=workers, spread=spread,
     )  # fmt: skip
     replans = 0
     for i in range(1, improve + 1 if status == "done" else 1):
@@ -499,12 +512,13 @@ def plan_transition(
         _, _, _, _, _, res_i, _, tm, _ = _schedule(
             traj[tau], t, free, policy=policy, engine=used, following=following,
             balance=balance, objective=objective, cache=cache, workers=workers,
+            spread=spread,
         )  # fmt: skip
         t_acc = [x + y for x, y in zip(t_acc, tm)]
         tail, st_i, _, rep_i, rounds_i = _finish(
             res_i, t, ~O, t_acc, policy=policy, engine=used, following=following,
             balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
-            workers=workers,
+            workers=workers, spread=spread,
         )  # fmt: skip
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):

@@ -97,6 +97,14 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         help="re-plans from intermediate states to try for a shorter makespan (default 3; 0 = off)",
     )
     plan.add_argument(
+        "--no-spread",
+        dest="spread",
+        action="store_false",
+        default=None,
+        help="fixed tie-breaking among shortest paths (default for --policy safe: spread "
+        "the traffic over them)",
+    )
+    plan.add_argument(
         "--workers",
         type=int,
         default=1,
@@ -196,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     plan = solve_unlabeled(
         blocked, starts, goals, following=args.following, policy=args.policy,
-        engine=args.engine, improve=args.improve, workers=args.workers,
+        engine=args.engine, improve=args.improve, workers=args.workers, spread=args.spread,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     violations = validate(plan)

@@ -38,6 +38,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="re-plans from intermediate states to try for a shorter makespan (default 0)",
     )
     p.add_argument(
+        "--spread",
+        action="store_true",
+        help="spread the traffic over the shortest paths (BFS paths, with obstacles)",
+    )
+    p.add_argument(
         "--workers",
         type=int,
         default=1,
@@ -96,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         following=following,
         improve=args.improve,
         workers=args.workers,
+        spread=args.spread,
     )
     m = plan.metrics
     if not args.quiet:
