@@ -7,6 +7,10 @@ Tie-breaking (deterministic, documented): an L1 path moves along the rows first
 read from the BFS distance field of its target by a greedy descent that, at each
 cell, takes the first neighbour one step closer in the order **up, down, left,
 right**. On an open grid both give the same path (a differential test pins this).
+With ``spread=True`` (:func:`allocate_paths`) a BFS path takes instead the closer
+neighbour the fewest path steps have used so far (ties: the agent's own rotation of
+that order), which spreads the traffic over parallel passages; the paths stay
+shortest.
 
 Path balancing (:func:`balance_paths`): the paper says "if agent n crosses any
 cell assigned to agent m and has a longer total path, their goal points are
