@@ -7,11 +7,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gridform.assignment import FieldCache, bfs_assignment, bfs_cost_matrix
+from gridform.exceptions import InfeasibleTransitionError
 from gridform.paths import allocate_paths
 from gridform.solve import solve_unlabeled
 from gridform.transition import plan_transition
 from gridform.validator import validate
 from test_assignment import maps
+from test_transition import instances
 
 
 def _check_shortest(paths, s, targets, free):
@@ -75,3 +77,16 @@ def test_solve_unlabeled_spreads_for_safe_only():
     fixed = solve_unlabeled(blocked, s, t, policy="paper", spread=False)
     assert np.array_equal(paper.trajectory, fixed.trajectory)
     assert validate(safe) == [] and validate(paper) == []
+
+
+@given(instances(dense=True), st.booleans(), st.sampled_from(["safe", "paper"]))
+def test_property_spread_plans_are_valid(inst, following, policy):
+    """Every plan with spread paths passes the validator; ``safe`` always completes."""
+    s, t, O = inst
+    try:
+        plan = plan_transition(s, t, O, following=following, policy=policy, spread=True)
+    except InfeasibleTransitionError:
+        return
+    assert validate(plan) == []
+    assert plan.status == "done" or policy == "paper"
+    assert plan.metrics.makespan >= plan.metrics.lb_makespan
