@@ -104,16 +104,18 @@ def _descend_fields(
     steps = [cur.copy()]
     length = d.copy()
     big = np.iinfo(np.int64).max
-    load = np.bincount(cur, minlength=len(fg.cells)).astype(np.float64) if spread else None
-    # ties between equally used cells: agent k's order of the directions is rotated by
-    # k mod 4, so agents side by side do not all make the same choice at the same step
-    turn = ((np.arange(4)[None, :] - (np.arange(len(cur)) % 4)[:, None]) % 4) / 8.0
+    load = turn = None
+    if spread:
+        load = np.bincount(cur, minlength=len(fg.cells)).astype(np.float64)
+        # ties between equally used cells: agent k's order of the directions is rotated
+        # by k mod 4, so agents side by side do not all make the same choice at once
+        turn = ((np.arange(4)[None, :] - (np.arange(len(cur)) % 4)[:, None]) % 4) / 8.0
     while (d > 0).any():
         act = np.flatnonzero(d > 0)
         nb = fg.nbr[cur[act]]  # (k, 4)
         nd = np.where(nb >= 0, fields[tidx[act, None], np.maximum(nb, 0)].astype(np.int64), big)
         closer = nd == (d[act] - 1)[:, None]
-        if load is None:
+        if load is None or turn is None:
             pick = np.argmax(closer, axis=1)
         else:
             used = load[np.maximum(nb, 0)] + turn[act]
@@ -161,9 +163,10 @@ def allocate_paths(
 
     ``spread=True`` (BFS paths only) spreads the traffic over the shortest paths:
     where several neighbours are one step closer, a path takes the one that the
-    fewest steps of the paths so far have used (ties: up, down, left, right). On
-    kept fields all agents descend together, step by step; otherwise one agent
-    after the other, in index order. The paths stay shortest; crowded maps with
+    fewest steps of the paths so far have used (ties: up, down, left, right, that
+    order rotated by the agent's rank among the moving agents mod 4). On kept
+    fields all agents descend together, step by step; otherwise one agent after
+    the other, in index order. The paths stay shortest; crowded maps with
     parallel corridors get shorter schedules (``docs/benchmarks.md``).
 
     Examples
