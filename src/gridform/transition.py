@@ -43,7 +43,7 @@ complete schedule, so the result is never worse than without it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -212,25 +212,33 @@ def _arrival_metrics(traj: Trajectory) -> tuple[int, int, int]:
     return soc, waiting, moves
 
 
+@dataclass(frozen=True)
+class _Settings:
+    """What every pass of the pipeline of one :func:`plan_transition` call shares."""
+
+    policy: str
+    engine: str
+    following: bool
+    balance: bool
+    objective: str
+    max_repairs: int
+    workers: int
+    spread: bool
+
+
 def _schedule(
     s: Cells,
     t: Cells,
     free: BoolGrid | None,
-    *,
-    policy: str,
-    engine: str,
-    following: bool,
-    balance: bool,
-    objective: str = "sum",
+    opts: _Settings,
     cache: FieldCache | None = None,
-    workers: int = 1,
-    spread: bool = False,
 ):
     """One pass of the pipeline from cells ``s`` to the target set ``t``.
 
     ``cache``: the :class:`FieldCache` of an earlier pass to the same targets on the
     same free cells (a repair or re-plan), whose searches are reused.
     """
+    policy, objective = opts.policy, opts.objective
     t0 = time.perf_counter()
     if cache is None or free is None:
         cache = FieldCache()
@@ -238,21 +246,23 @@ def _schedule(
         cost = l1_cost_matrix(s, t)
         perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
     else:
-        perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache, workers=workers)
+        perm, cost = bfs_assignment(
+            free, s, t, objective=objective, cache=cache, workers=opts.workers
+        )
     targets = t[perm]
     t1 = time.perf_counter()
-    paths = allocate_paths(s, targets, free, cache=cache, target_index=perm, spread=spread)
+    paths = allocate_paths(s, targets, free, cache=cache, target_index=perm, spread=opts.spread)
     swaps = 0
-    if balance:
+    if opts.balance:
         paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
     t2 = time.perf_counter()
     model = build_model(paths, policy="lbfs-arrival" if policy == "safe" else "lbfs")
     t3 = time.perf_counter()
-    use = engine
+    use = opts.engine
     if use == "auto":
         use = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
     run = run_fast_engine if use == "fast" else run_matrix_engine
-    result = run(model, following=following)
+    result = run(model, following=opts.following)
     t4 = time.perf_counter()
     times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
     return cost, perm, paths, swaps, model, result, use, times, cache
@@ -313,34 +323,21 @@ def _finish(
     t: Cells,
     free_all: BoolGrid,
     t_acc: list[float],
-    *,
-    policy: str,
-    engine: str,
-    following: bool,
-    balance: bool,
-    objective: str,
-    max_repairs: int,
+    opts: _Settings,
     cache: FieldCache | None = None,
-    workers: int = 1,
-    spread: bool = False,
 ) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
     Returns the trajectory, status, waits, repairs and completion rounds; adds the
-    times spent to ``t_acc``. ``cache``, ``workers`` and ``spread`` as for
-    :func:`_schedule`.
+    times spent to ``t_acc``. ``cache`` as for :func:`_schedule`.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
     repairs = rounds = 0
-    if status != "deadlock" or policy != "safe":
+    if status != "deadlock" or opts.policy != "safe":
         return traj, status, waits, repairs, rounds
-    while status == "deadlock" and repairs < max_repairs:
+    while status == "deadlock" and repairs < opts.max_repairs:
         repairs += 1
-        _, _, _, _, _, res2, _, tm, _ = _schedule(
-            traj[-1], t, free_all, policy="safe", engine=engine,
-            following=following, balance=balance, objective=objective, cache=cache,
-            workers=workers, spread=spread,
-        )  # fmt: skip
+        _, _, _, _, _, res2, _, tm, _ = _schedule(traj[-1], t, free_all, opts, cache)
         for k in range(4):
             t_acc[k] += tm[k]
         traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
@@ -484,10 +481,11 @@ def plan_transition(
     use_bfs = distance == "bfs" or (distance == "auto" and bool(O.any()))
     free = ~O if use_bfs else None
 
-    cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(
-        s, t, free, policy=policy, engine=engine, following=following,
-        balance=balance, objective=objective, workers=workers, spread=spread,
-    )  # fmt: skip
+    opts = _Settings(
+        policy, engine, bool(following), balance, objective, max_repairs, workers, bool(spread)
+    )
+    cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(s, t, free, opts)
+    opts = replace(opts, engine=used)  # the later passes use the engine the first chose
     # lower bounds from the cost matrix (exact distances or lower bounds of them)
     minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
     lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
@@ -497,11 +495,7 @@ def plan_transition(
     lb_make = int(round(b))
     t_acc = list(times)
     cache.lower_bounds = False  # repairs and re-plans reuse the searches, not the bounds
-    traj, status, waits, repairs, rounds = _finish(
-        result, t, ~O, t_acc, policy=policy, engine=used, following=following,
-        balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
-        workers=workers, spread=spread,
-    )  # fmt: skip
+    traj, status, waits, repairs, rounds = _finish(result, t, ~O, t_acc, opts, cache)
     replans = 0
     for i in range(1, improve + 1 if status == "done" else 1):
         if len(traj) - 1 <= max(lb_make + 1, 1.05 * lb_make):  # close enough to the bound
@@ -509,17 +503,9 @@ def plan_transition(
         tau = max(1, round(i * lb_make / (improve + 1)))
         if tau >= len(traj) - 1:
             break
-        _, _, _, _, _, res_i, _, tm, _ = _schedule(
-            traj[tau], t, free, policy=policy, engine=used, following=following,
-            balance=balance, objective=objective, cache=cache, workers=workers,
-            spread=spread,
-        )  # fmt: skip
+        _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
         t_acc = [x + y for x, y in zip(t_acc, tm)]
-        tail, st_i, _, rep_i, rounds_i = _finish(
-            res_i, t, ~O, t_acc, policy=policy, engine=used, following=following,
-            balance=balance, objective=objective, max_repairs=max_repairs, cache=cache,
-            workers=workers, spread=spread,
-        )  # fmt: skip
+        tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache)
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):
             traj, replans = cand, replans + 1

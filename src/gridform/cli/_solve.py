@@ -28,6 +28,7 @@ from ..exceptions import InvalidInputError
 from ..io import save_plan, write_mapf_vis
 from ..solve import find_tswap_map, from_movingai, from_tswap_instance, solve_unlabeled
 from ..validator import validate
+from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register", "run"]
 
@@ -89,13 +90,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         default="auto",
         help="scheduling engine (identical trajectories; default auto)",
     )
-    plan.add_argument(
-        "--improve",
-        type=int,
-        default=3,
-        metavar="K",
-        help="re-plans from intermediate states to try for a shorter makespan (default 3; 0 = off)",
-    )
+    add_planner_options(plan, improve=3)
     plan.add_argument(
         "--no-spread",
         dest="spread",
@@ -103,14 +98,6 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         default=None,
         help="fixed tie-breaking among shortest paths (default for --policy safe: spread "
         "the traffic over them)",
-    )
-    plan.add_argument(
-        "--workers",
-        type=int,
-        default=1,
-        metavar="W",
-        help="threads for the searches and assignments (default 1; -1 = every CPU; "
-        "the plan does not depend on it)",
     )
     out = p.add_argument_group("output")
     out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@1 JSON")
@@ -190,10 +177,7 @@ def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> P
 def run(args: argparse.Namespace) -> int:
     """Run ``gridform solve``; return the exit code."""
     blocked, starts, goals, map_path, what = _instance(args)
-    if args.improve < 0:
-        raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
-    if args.workers != -1 and args.workers < 1:
-        raise InvalidInputError(f"--workers must be a positive integer or -1, got {args.workers}")
+    check_planner_options(args)
     _refuse_existing(args.out, args.force, "--out")
     _refuse_existing(args.mapf_vis, args.force, "--mapf-vis")
     if args.out is not None and args.mapf_vis is not None:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..exceptions import InvalidInputError
 from ..grid import SHAPES, shape_formation
+from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register"]
 
@@ -30,25 +31,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", choices=("safe", "paper"), default="safe")
     p.add_argument("--engine", choices=("auto", "matrix", "fast"), default="auto")
     p.add_argument("--following", action="store_true", help="standard MAPF semantics")
-    p.add_argument(
-        "--improve",
-        type=int,
-        default=0,
-        metavar="K",
-        help="re-plans from intermediate states to try for a shorter makespan (default 0)",
-    )
+    add_planner_options(p, improve=0)
     p.add_argument(
         "--spread",
         action="store_true",
         help="spread the traffic over the shortest paths (BFS paths, with obstacles)",
-    )
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=1,
-        metavar="W",
-        help="threads for the searches and assignments (default 1; -1 = every CPU; "
-        "the plan does not depend on it)",
     )
     p.add_argument("--out", help="write the plan JSON (gridform/plan@1) here")
     p.add_argument("--png", help="write a picture of the plan here")
@@ -87,10 +74,7 @@ def run(args: argparse.Namespace) -> int:
         start = shape_formation(args.from_shape, args.agents)
         target = shape_formation(args.to_shape, args.agents)
         obstacles, shape = None, None
-    if args.improve < 0:
-        raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
-    if args.workers != -1 and args.workers < 1:
-        raise InvalidInputError(f"--workers must be a positive integer or -1, got {args.workers}")
+    check_planner_options(args)
     plan = plan_transition(
         start,
         target,
