@@ -475,8 +475,12 @@ class _Searches:
 
         _run_all(run, shared, workers)
         for idx, lim in shared:
-            self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
-            self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
+            self._searched(idx, lim)
+
+    def _searched(self, idx: NDArray[np.int64], lim: float) -> None:
+        """Record that targets ``idx`` were searched up to ``lim``, and its cost."""
+        self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
+        self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
 
     def _search_windows(self, idx: NDArray[np.int64], lim: float) -> None:
         self.keep, self.fields = False, None  # windows leave no whole fields to keep
@@ -489,8 +493,7 @@ class _Searches:
             row = np.full(len(s), np.inf)
             row[inside] = field[rr[inside], cc[inside]]
             self.exact_t[m] = row
-        self.limit[idx] = np.floor(lim)
-        self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
+        self._searched(idx, lim)
 
     def costs(self, apart: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Exact distances where known, lower bounds elsewhere, ``inf`` across components."""
