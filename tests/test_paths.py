@@ -55,7 +55,7 @@ def test_spread_sends_agents_through_both_gaps():
     blocked, s, t = _two_gaps()
     gap_rows = []
     for spread in (False, True):
-        plan = plan_transition(s, t, blocked, spread=spread)
+        plan = plan_transition(s, t, blocked, spread=spread, method="pipeline")
         assert validate(plan) == []
         gap_rows.append({int(r) for p in plan.paths for r, c in p if c == blocked.shape[1] // 2})
         assert plan.metrics.makespan >= plan.metrics.lb_makespan
@@ -64,8 +64,8 @@ def test_spread_sends_agents_through_both_gaps():
     assert spread_rows == {1, 7}
     # and under the paper's rule the schedule is shorter (26 -> 22 steps when written):
     # one queue at each gap instead of one long queue
-    m_fixed = plan_transition(s, t, blocked).metrics.makespan
-    m_spread = plan_transition(s, t, blocked, spread=True).metrics.makespan
+    m_fixed = plan_transition(s, t, blocked, method="pipeline").metrics.makespan
+    m_spread = plan_transition(s, t, blocked, spread=True, method="pipeline").metrics.makespan
     assert m_spread < m_fixed
 
 

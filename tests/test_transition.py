@@ -49,11 +49,16 @@ def test_counterexample_deadlocks_under_paper_policy():
 
 
 def test_counterexample_completes_under_safe_policy():
-    plan = plan_transition(CE_START, CE_TARGET, shape=CE_SHAPE)
+    plan = plan_transition(CE_START, CE_TARGET, shape=CE_SHAPE, method="pipeline")
     assert plan.status == "done"
     assert validate(plan) == []
     assert plan.metrics.makespan == 4
     assert plan.metrics.lb_makespan == 3  # (1,1)->(0,3) and (2,1)->(0,0), 3 moves each
+    assert not plan.metrics.optimal
+    # the exact model finds the 3-step plan the pipeline misses, and proves it
+    best = plan_transition(CE_START, CE_TARGET, shape=CE_SHAPE)
+    assert best.metrics.method == "auto" and validate(best) == []
+    assert (best.metrics.makespan, best.metrics.optimal) == (3, True)
 
 
 def test_paper_balancing_taken_literally_never_settles():
@@ -324,8 +329,9 @@ def _crowded_instance(seed: int = 101, side: int = 12, n: int = 40):
 
 def test_improve_replans_to_a_shorter_makespan():
     s, t, O = _crowded_instance()
-    base = plan_transition(s, t, O, following=True, objective="bottleneck")
-    better = plan_transition(s, t, O, following=True, objective="bottleneck", improve=2)
+    kw = {"following": True, "objective": "bottleneck", "method": "pipeline"}
+    base = plan_transition(s, t, O, **kw)
+    better = plan_transition(s, t, O, improve=2, **kw)
     assert better.metrics.replans >= 1
     assert better.metrics.makespan < base.metrics.makespan
     assert better.metrics.makespan >= better.metrics.lb_makespan

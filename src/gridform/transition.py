@@ -69,6 +69,7 @@ from .paths import _descend, allocate_paths, balance_paths
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
 
 Policy = Literal["paper", "safe"]
+Method = Literal["auto", "pipeline", "optimal"]
 Engine = Literal["auto", "matrix", "fast"]
 
 #: the fast engine is the default for models with more rules than this
@@ -103,10 +104,19 @@ class TransitionMetrics:
     t_paths: float = 0.0
     t_model: float = 0.0
     t_engine: float = 0.0
+    method: str = "pipeline"
+    optimal: bool = False
+    soc_optimal: bool = False
+    t_exact: float = 0.0
 
     @property
     def t_total(self) -> float:
-        return self.t_assign + self.t_paths + self.t_model + self.t_engine
+        return self.t_assign + self.t_paths + self.t_model + self.t_engine + self.t_exact
+
+    @property
+    def gap(self) -> float:
+        """``makespan / lb_makespan`` (1.0 when both are 0): how far from the bound."""
+        return self.makespan / self.lb_makespan if self.lb_makespan else 1.0
 
 
 @dataclass(frozen=True)
@@ -312,12 +322,6 @@ def _complete_by_shifts(
         rounds += 1
 
 
-def _walked(cells: NDArray[np.int64]) -> Cells:
-    keep = np.ones(len(cells), dtype=bool)
-    keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
-    return cells[keep].copy()
-
-
 def _finish(
     result: Any,
     t: Cells,
@@ -375,6 +379,8 @@ def plan_transition(
     improve: int = 0,
     workers: int = 1,
     spread: bool = False,
+    method: Method | None = None,
+    time_limit: float | None = None,
 ) -> TransitionPlan:
     """Plan a collision-free transition from formation ``start`` to ``target``.
 
@@ -429,6 +435,24 @@ def plan_transition(
         :func:`~gridform.paths.allocate_paths`). The paths stay shortest. Default
         False (the fixed order up, down, left, right);
         :func:`~gridform.solve.solve_unlabeled` turns it on.
+    method : {'auto', 'pipeline', 'optimal'}, optional
+        ``pipeline``: the steps above (assignment, paths, balancing, the DES
+        schedule); the only method of ``policy="paper"`` (its default).
+        ``optimal``: the pipeline's plan, then the exact time-expanded model
+        (:mod:`gridform.optimal`) for every shorter makespan down to the lower
+        bound, and the least sum of costs at the optimum: the makespan is proven
+        optimal (``metrics.optimal``) unless ``time_limit`` runs out first.
+        ``auto`` (the default of ``safe``): the same where the model is small
+        enough to be proven quickly, else a search of the exact model in the
+        neighbourhood of the pipeline's plan, within a deterministic budget of
+        solver work (the same plan on every machine; see
+        :mod:`gridform.optimal.improve`). Neither is ever worse than the
+        pipeline's plan; both give plans whose ``model`` is the DES model of
+        their paths, dispatched in the plan's order.
+    time_limit : float, optional
+        Seconds for the exact model of ``optimal`` or ``auto`` (default: none).
+        The pipeline itself is not limited. A limit that is reached makes the
+        result depend on the machine's speed; it is always valid.
 
     Returns
     -------
@@ -452,6 +476,7 @@ def plan_transition(
     """
     if policy not in ("paper", "safe"):
         raise InvalidInputError(f"policy must be 'paper' or 'safe', got {policy!r}")
+    use_method = _check_method(method, policy, time_limit)
     if engine not in ("auto", "matrix", "fast"):
         raise InvalidInputError(f"engine must be 'auto', 'matrix' or 'fast', got {engine!r}")
     if distance not in ("auto", "l1", "bfs"):
@@ -513,6 +538,16 @@ def plan_transition(
     deadlock = None
     if status == "deadlock":
         deadlock = Deadlock(step=len(traj) - 1, waits=waits)
+    executed = bool(repairs or rounds or replans)
+    if executed:
+        # the paper's structure for the plan as it was really walked: its model,
+        # dispatched in its own order, run by the engine (never a longer schedule)
+        from .optimal import model_of_trajectory
+
+        tc = time.perf_counter()
+        model = model_of_trajectory(traj)
+        traj = _engine_run(model, opts).trajectory
+        t_acc[2] += time.perf_counter() - tc
     soc, waiting, moves = _arrival_metrics(traj)
     metrics = TransitionMetrics(
         makespan=len(traj) - 1,
@@ -525,18 +560,19 @@ def plan_transition(
         repairs=repairs,
         completion_rounds=rounds,
         replans=replans,
+        optimal=len(traj) - 1 <= lb_make and status == "done",
         t_assign=t_acc[0],
         t_paths=t_acc[1],
         t_model=t_acc[2],
         t_engine=t_acc[3],
     )
     targets_final = np.array([p[-1] for p in paths], dtype=np.int64)  # after balancing
-    if repairs or rounds or replans:
-        # the schedule was repaired or re-planned: report where agents really went and the paths
-        # they really walked (the first model stays, for reference)
+    if executed:
+        # the schedule was repaired or re-planned: report where agents really went and the
+        # paths they really walked (the model's paths)
         targets_final = traj[-1].copy()
-        paths = [_walked(traj[:, n]) for n in range(len(s))]
-    return TransitionPlan(
+        paths = list(model.paths)
+    plan = TransitionPlan(
         shape=shape,
         obstacles=O,
         start=s,
@@ -552,3 +588,30 @@ def plan_transition(
         following=bool(following),
         engine=used,
     )
+    if use_method == "pipeline":
+        return plan
+    from .optimal.improve import improve_plan
+
+    return improve_plan(plan, method=use_method, time_limit=time_limit)
+
+
+def _check_method(method: Any, policy: str, time_limit: Any) -> str:
+    """The method to use (``None``: by policy); refuse bad values."""
+    if method is None:
+        method = "pipeline" if policy == "paper" else "auto"
+    if method not in ("auto", "pipeline", "optimal"):
+        raise InvalidInputError(f"method must be 'auto', 'pipeline' or 'optimal', got {method!r}")
+    if policy == "paper" and method != "pipeline":
+        raise InvalidInputError(
+            f"policy='paper' is the paper's pipeline; method must be 'pipeline', got {method!r}"
+        )
+    if time_limit is not None:
+        ok = isinstance(time_limit, (int, float, np.integer, np.floating))
+        if isinstance(time_limit, bool) or not ok or not (time_limit > 0):
+            raise InvalidInputError(f"time_limit must be a number > 0, got {time_limit!r}")
+    return str(method)
+
+
+def _engine_run(model: DESModel, opts: _Settings) -> Any:
+    run = run_fast_engine if opts.engine == "fast" else run_matrix_engine
+    return run(model, following=opts.following)

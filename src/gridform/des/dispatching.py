@@ -8,10 +8,13 @@ rule's column of ``D_x``, lines 4–6), ties by rule index. The token starts at 
 first rule of the order (line 7). ``policy="lbfs-arrival"`` (used by the ``safe``
 transition policy) breaks ties of equal remaining distance by how soon each agent
 reaches the cell along its path, so an agent already in front is not made to
-wait for one behind it; when a rule fires, the token passes to the next
-rule of the order, and from the last back to the first (line 9: ``S_{d,j}`` is
-``F_{d,j}^T`` with its last row moved to the top — a p-invariant, one token per
-resource, so two agents never enter a shared cell at the same step).
+wait for one behind it. ``policy="plan"`` takes the order from a plan made by
+another method (``rule_time``: the step at which each rule fires in that plan),
+so the model dispatches exactly the plan's order of agents through every shared
+cell (:mod:`gridform.optimal` builds its plans' models so). When a rule fires,
+the token passes to the next rule of the order, and from the last back to the
+first (line 9: ``S_{d,j}`` is ``F_{d,j}^T`` with its last row moved to the top —
+a p-invariant, one token per resource, so two agents never enter a shared cell at the same step).
 
 One dispatch variable per (shared resource, rule) pair; variables are grouped by
 resource (ascending) and, inside a group, in LBFS order. ``Fd`` is
@@ -69,7 +72,11 @@ def lbfs_distances(path_lengths: NDArray[np.int64]) -> NDArray[np.int64]:
 
 
 def control_matrices(
-    Fr: sparse.spmatrix, path_lengths: NDArray[np.int64], *, policy: str = "lbfs"
+    Fr: sparse.spmatrix,
+    path_lengths: NDArray[np.int64],
+    *,
+    policy: str = "lbfs",
+    rule_time: NDArray[np.int64] | None = None,
 ) -> tuple[
     sparse.csr_matrix,
     sparse.csr_matrix,
@@ -99,8 +106,10 @@ def control_matrices(
     >>> ud0.astype(int).tolist()
     [1, 0]
     """
-    if policy not in ("lbfs", "lbfs-arrival"):
+    if policy not in ("lbfs", "lbfs-arrival", "plan"):
         raise ValueError(f"unknown dispatching policy {policy!r}")
+    if (policy == "plan") != (rule_time is not None):
+        raise ValueError("rule_time is given with policy='plan', and only then")
     Fr = sparse.csc_matrix(Fr)
     n_rules, n_res = Fr.shape
     counts = np.diff(Fr.indptr)
@@ -110,7 +119,9 @@ def control_matrices(
     res = res_of_nz[shared].astype(np.int64)
     rule = rule_of_nz[shared]
     d = lbfs_distances(np.asarray(path_lengths, dtype=np.int64))[rule] if len(rule) else rule
-    if policy == "lbfs-arrival":
+    if policy == "plan":
+        order = np.lexsort((rule, np.asarray(rule_time, dtype=np.int64)[rule], res))
+    elif policy == "lbfs-arrival":
         # ties broken by how soon the agent reaches the cell along its path
         lengths = np.asarray(path_lengths, dtype=np.int64)
         offsets = np.concatenate([[0], np.cumsum(lengths - 1)[:-1]])

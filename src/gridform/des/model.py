@@ -171,16 +171,25 @@ class DESModel:
         return out
 
 
-def build_model(paths: list[Cells] | tuple[Cells, ...], *, policy: str = "lbfs") -> DESModel:
+def build_model(
+    paths: list[Cells] | tuple[Cells, ...],
+    *,
+    policy: str = "lbfs",
+    rule_time: NDArray[np.int64] | None = None,
+) -> DESModel:
     """Build the matrix model ``Fv, Sv, Fr, Sr`` and, by Algorithm 1, ``Fd, Sd, u_d(0)``.
 
     Parameters
     ----------
     paths : list of (L_n, 2) int arrays
         One path per agent, first cell = current cell, last = target.
-    policy : {'lbfs', 'lbfs-arrival'}
-        The dispatching policy: the paper's p-invariant LBFS, or LBFS with ties
-        broken by arrival order (see :mod:`gridform.des.dispatching`).
+    policy : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching policy: the paper's p-invariant LBFS, LBFS with ties
+        broken by arrival order, or the order of a given plan (see
+        :mod:`gridform.des.dispatching`).
+    rule_time : (n_rules,) int array, optional
+        ``policy="plan"`` only: the step at which each rule ``x^n_k`` fires in the
+        plan (agent 0's rules first); the agents pass each shared cell in this order.
 
     Examples
     --------
@@ -220,7 +229,7 @@ def build_model(paths: list[Cells] | tuple[Cells, ...], *, policy: str = "lbfs")
     Fr = _bool_csr(rules, rule_resource, (n_rules, n_res))
     Sv = _bool_csr(entered_job, rules, (n_jobs, n_rules))
     Sr = _bool_csr(rule_release, rules, (n_res, n_rules))
-    Fd, Sd, ud0, d_res, d_rule = control_matrices(Fr, lengths, policy=policy)
+    Fd, Sd, ud0, d_res, d_rule = control_matrices(Fr, lengths, policy=policy, rule_time=rule_time)
     return DESModel(
         paths=paths,
         Fv=Fv,

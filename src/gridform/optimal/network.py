@@ -1,0 +1,170 @@
+"""The time-expanded network of an unlabeled transition with makespan ``T``.
+
+One layer per step ``t = 0 .. T``; between layers ``t`` and ``t + 1`` an *arc*
+``u -> v`` for every free cell ``u`` and ``v`` = ``u`` (a wait) or a 4-neighbour of
+``u`` (a move). A plan of makespan ``T`` is a choice of arcs, one per agent and
+layer, such that (the linear model every solver of :mod:`gridform.optimal` is
+given)::
+
+    in(v, t) = out(v, t)                          0 < t < T   (conservation)
+    out(v, 0) = [v is a start]     in(v, T) = [v is a target]
+    in(v, t) <= 1                                             (one agent a cell)
+    out(v, t) + moves_in(v, t) <= 1               paper's rule (following=False)
+
+``out(v, t)`` is the sum of the arcs leaving ``v`` at layer ``t`` (the occupancy of
+``v`` at step ``t``), ``in(v, t)`` of those entering it from layer ``t - 1`` and
+``moves_in(v, t)`` of the moves (not the wait) entering ``v`` at layer ``t``. The
+last row is the paper's rule: a cell is entered only if it was free at the step
+before, which also forbids swaps and rotations. Under ``following=True`` swaps
+and rotations are *not* excluded by the model: agents are interchangeable, so a
+cycle of moves in one layer leaves the occupied cells as they were and is
+replaced by waits when the plan is read off (:func:`gridform.optimal.extract`).
+
+Pruning: a cell can hold an agent at step ``t`` only if a start is within ``t``
+steps of it (``ds(v) <= t``) and a target within ``T - t`` steps
+(``dg(v) <= T - t``); only arcs between such nodes are created. ``keep`` (a mask of
+cells) restricts the network further, to a neighbourhood of a known plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import dijkstra
+
+from .._typing import BoolGrid, Cells
+from ..assignment import FreeGraph, free_graph
+
+__all__ = ["TimeNetwork", "cell_distances", "time_network"]
+
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True, eq=False)
+class TimeNetwork:
+    """The arcs of a time-expanded network (one array entry per arc).
+
+    Attributes
+    ----------
+    T : int
+        The makespan (layers ``0 .. T``).
+    graph : FreeGraph
+        The free cells (nodes ``0 .. V-1``) and their neighbours.
+    layer, src, dst : (A,) int arrays
+        Arc ``a`` goes from cell ``src[a]`` at step ``layer[a]`` to cell ``dst[a]``
+        at step ``layer[a] + 1``; ``src == dst`` is a wait.
+    starts, targets : (N,) int arrays
+        The start and target nodes.
+    """
+
+    T: int
+    graph: FreeGraph
+    layer: IntArray
+    src: IntArray
+    dst: IntArray
+    starts: IntArray
+    targets: IntArray
+
+    @property
+    def n_arcs(self) -> int:
+        return int(len(self.layer))
+
+    @property
+    def n_cells(self) -> int:
+        return int(len(self.graph.cells))
+
+    def node_key(self, cell: IntArray, t: IntArray) -> IntArray:
+        """An integer key of node ``(cell, t)``, unique in the network."""
+        return np.asarray(t, dtype=np.int64) * self.n_cells + np.asarray(cell, dtype=np.int64)
+
+
+def cell_distances(graph: FreeGraph, sources: IntArray) -> NDArray[np.float64]:
+    """BFS distance from the nearest of ``sources`` to every node (``inf``: unreachable).
+
+    Examples
+    --------
+    >>> g = free_graph(np.ones((1, 4), dtype=bool))
+    >>> cell_distances(g, np.array([0, 3])).tolist()
+    [0.0, 1.0, 1.0, 0.0]
+    """
+    d = dijkstra(graph.csr, unweighted=True, indices=np.asarray(sources), min_only=True)
+    return np.asarray(d, dtype=np.float64)
+
+
+def time_network(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    T: int,
+    *,
+    graph: FreeGraph | None = None,
+    distances: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    keep: BoolGrid | None = None,
+) -> TimeNetwork:
+    """Build the pruned time-expanded network of makespan ``T``.
+
+    Parameters
+    ----------
+    free : (R, C) bool
+        Passable cells.
+    start, target : (N, 2) int
+        Start cells and the target set.
+    T : int
+        Makespan, ``>= 0``.
+    graph : FreeGraph, optional
+        ``free_graph(free)``, if already built.
+    distances : (ds, dg), optional
+        :func:`cell_distances` from the starts and from the targets, if known.
+    keep : (R, C) bool, optional
+        Only cells of this mask are used (a neighbourhood of a known plan).
+
+    Returns
+    -------
+    TimeNetwork
+
+    Examples
+    --------
+    Two cells in a row, one agent moving right in one step: the arcs are the move
+    and nothing else (the wait on the start cannot reach the target in time).
+
+    >>> net = time_network(np.ones((1, 2), bool), np.array([[0, 0]]), np.array([[0, 1]]), 1)
+    >>> net.layer.tolist(), net.src.tolist(), net.dst.tolist()
+    ([0], [0], [1])
+    """
+    g = free_graph(free) if graph is None else graph
+    s = g.node[start[:, 0], start[:, 1]]
+    tg = g.node[target[:, 0], target[:, 1]]
+    ds, dg = distances if distances is not None else (cell_distances(g, s), cell_distances(g, tg))
+    ok = np.ones(len(g.cells), dtype=bool)
+    if keep is not None:
+        ok = np.asarray(keep, dtype=bool)[g.cells[:, 0], g.cells[:, 1]].copy()
+        ok[s] = True
+        ok[tg] = True
+    # arcs u -> v for v in (u, up, down, left, right)
+    cand = np.concatenate([np.arange(len(g.cells))[:, None], g.nbr], axis=1)  # (V, 5)
+    u = np.repeat(np.arange(len(g.cells)), 5)
+    v = cand.ravel()
+    has = v >= 0
+    u, v = u[has], v[has]
+    has = ok[u] & ok[v]
+    u, v = u[has], v[has]
+    layers, srcs, dsts = [], [], []
+    for t in range(T):
+        # u usable at t, v usable at t + 1
+        m = (ds[u] <= t) & (dg[u] <= T - t) & (ds[v] <= t + 1) & (dg[v] <= T - t - 1)
+        k = int(m.sum())
+        layers.append(np.full(k, t, dtype=np.int64))
+        srcs.append(u[m])
+        dsts.append(v[m])
+    cat = (lambda xs: np.concatenate(xs).astype(np.int64)) if T else (lambda xs: np.zeros(0, int))
+    return TimeNetwork(
+        T=int(T),
+        graph=g,
+        layer=cat(layers),
+        src=cat(srcs),
+        dst=cat(dsts),
+        starts=s.astype(np.int64),
+        targets=tg.astype(np.int64),
+    )

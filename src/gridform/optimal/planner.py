@@ -1,0 +1,279 @@
+"""Makespan-optimal transitions, proven, and their DES models.
+
+``solve_exact(free, start, target, following=..., lower=L, upper=U)`` asks the
+model of :mod:`gridform.optimal.network` for ``T = L, L+1, ...`` until a plan
+exists (the first ``T`` that has one is the optimum: every smaller one was proven
+to have none) or the time runs out; then, at that ``T``, the sum of costs is
+lowered until no smaller one exists (or the time runs out: ``soc_optimal``
+says which).
+
+The plan read off the arcs (:func:`extract`) is turned into the paper's
+structure: the cells each agent walks become the *paths* of a DES model
+(:func:`gridform.des.build_model`) whose dispatching order is the plan's order of
+agents through every shared cell (``policy="plan"``), and the matrix engine runs
+that model. The engine fires every move as soon as its agent has completed the
+previous job, its cell is idle and the cell's token is there, so every move
+happens no later than in the solver's plan (by induction over the moves in the
+plan's order: each precondition is an earlier move of the plan) — the engine's
+trajectory is valid, complete, has the same makespan and no larger sum of costs.
+That trajectory is the one returned: the plan *is* the engine's run of its model.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._typing import BoolGrid, Cells, Trajectory
+from ..assignment import free_graph
+from ..des import DESModel, build_model, run_fast_engine, run_matrix_engine
+from .constraints import build_constraints
+from .network import TimeNetwork, cell_distances, time_network
+from .solvers import Limits, solve_model
+
+__all__ = ["ExactResult", "extract", "model_of_trajectory", "solve_exact"]
+
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True, eq=False)
+class ExactResult:
+    """What :func:`solve_exact` found.
+
+    Attributes
+    ----------
+    trajectory : (T+1, N, 2) int array or None
+        The plan (None when no plan below ``upper`` was found in time).
+    makespan : int or None
+    lower_bound : int
+        Proven: no plan has a smaller makespan.
+    optimal : bool
+        ``makespan == lower_bound``.
+    soc : int or None
+    soc_optimal : bool
+        No plan of this makespan has a smaller sum of costs (proven).
+    n_arcs : int
+        Size of the largest model solved.
+    seconds : float
+    conflicts : int
+        SAT conflicts of the makespan search.
+    """
+
+    trajectory: Trajectory | None
+    makespan: int | None
+    lower_bound: int
+    optimal: bool
+    soc: int | None
+    soc_optimal: bool
+    n_arcs: int
+    seconds: float
+    conflicts: int = 0
+
+
+def extract(net: TimeNetwork, arcs: IntArray, *, following: bool) -> Trajectory:
+    """The trajectory of the agents (in start order) along the chosen ``arcs``.
+
+    Under ``following=True`` a cycle of moves in one layer (a swap or a rotation)
+    leaves the occupied cells as they were; it is replaced by waits (agents are
+    interchangeable, so the others' futures are exchanged).
+    """
+    T, cells = net.T, net.graph.cells
+    nxt = np.full((max(T, 1), net.n_cells), -1, dtype=np.int64)
+    nxt[net.layer[arcs], net.src[arcs]] = net.dst[arcs]
+    pos = net.starts.copy()
+    out = [pos.copy()]
+    for t in range(T):
+        step = nxt[t, pos]
+        if following:
+            step = _without_cycles(pos, step)
+        pos = step
+        out.append(pos.copy())
+    nodes = np.array(out, dtype=np.int64)
+    return cells[nodes]
+
+
+def _without_cycles(pos: IntArray, step: IntArray) -> IntArray:
+    """Replace the cycles of moves ``pos[i] -> step[i]`` of one layer by waits.
+
+    Every cell is entered by at most one agent, so a cycle is only reached from
+    its own members, and following a chain of moves finds it.
+    """
+    where = {int(u): i for i, u in enumerate(pos)}
+    step = step.copy()
+    done = step == pos
+    for i in range(len(pos)):
+        if done[i]:
+            continue
+        chain, seen = [i], {i}
+        j = where.get(int(step[i]))
+        while j is not None and not done[j] and j not in seen:
+            chain.append(j)
+            seen.add(j)
+            j = where.get(int(step[j]))
+        if j is not None and j in seen:
+            cyc = chain[chain.index(j) :]
+            step[cyc] = pos[cyc]
+        done[chain] = True
+    return step
+
+
+def _walked(cells: IntArray) -> tuple[Cells, IntArray]:
+    """The cells an agent walks (waits dropped) and the step each move ends on."""
+    keep = np.ones(len(cells), dtype=bool)
+    keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
+    return cells[keep].copy(), np.flatnonzero(keep)[1:].astype(np.int64)
+
+
+def model_of_trajectory(trajectory: Trajectory) -> DESModel:
+    """The DES model of a trajectory: its walked paths, dispatched in its order.
+
+    Examples
+    --------
+    Agent 1 passes (0, 1) before agent 0 enters it: the token of (0, 1) starts
+    at agent 1's rule.
+
+    >>> traj = np.array([[[0, 0], [1, 1]], [[0, 0], [0, 1]], [[0, 0], [0, 2]],
+    ...                  [[0, 1], [0, 2]]])
+    >>> m = model_of_trajectory(traj)
+    >>> int(m.rule_agent[m.dispatch_rule[m.ud0]][0])
+    1
+    """
+    traj = np.asarray(trajectory, dtype=np.int64)
+    walked = [_walked(traj[:, n]) for n in range(traj.shape[1])]
+    paths = [w[0] for w in walked]
+    rule_time = np.concatenate([w[1] for w in walked]) if walked else np.zeros(0, np.int64)
+    return build_model(paths, policy="plan", rule_time=rule_time)
+
+
+def run_model(model: DESModel, *, following: bool, engine: str = "auto"):
+    """Run the model with the engine the pipeline would choose (see ``transition``)."""
+    from ..transition import FAST_ENGINE_ABOVE
+
+    use = engine
+    if use == "auto":
+        use = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
+    run = run_fast_engine if use == "fast" else run_matrix_engine
+    return run(model, following=following), use
+
+
+def solve_exact(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    *,
+    following: bool,
+    lower: int,
+    upper: int | None = None,
+    time_limit: float | None = None,
+    conflicts: int | None = None,
+    nodes: int | None = None,
+    backend: str = "sat",
+    soc_backend: str | None = "highs",
+    keep: BoolGrid | None = None,
+) -> ExactResult:
+    """Search the least makespan in ``[lower, upper)`` and, at it, the least sum of costs.
+
+    Parameters
+    ----------
+    free : (R, C) bool
+    start, target : (N, 2) int
+    following : bool
+    lower : int
+        A proven lower bound of the makespan (the bottleneck distance).
+    upper : int, optional
+        A makespan known to be feasible: only smaller ones are looked for.
+    time_limit : float, optional
+        Seconds for the whole search.
+    conflicts : int, optional
+        SAT conflicts for the whole makespan search (deterministic: the same
+        answer on every machine).
+    nodes : int, optional
+        Branch-and-bound nodes of the sum-of-costs stage (HiGHS).
+    backend : {'sat', 'cpsat', 'highs'}
+        Decides each makespan (measured fastest: ``sat``).
+    soc_backend : {'highs', 'sat', 'cpsat'} or None
+        Minimises the sum of costs at the optimal makespan (measured fastest:
+        ``highs``); None skips that stage.
+    keep : (R, C) bool, optional
+        Use only these cells (a neighbourhood search; the result is then optimal
+        only within them, and ``lower_bound`` is not raised).
+
+    Examples
+    --------
+    Two agents in a corridor each move one cell to the right. The bottleneck bound
+    is 1; under the paper's rule the second agent cannot enter the cell the first
+    leaves in the same step, so the optimum is 2 (with following, 1):
+
+    >>> free = np.ones((1, 3), bool)
+    >>> start, target = np.array([[0, 0], [0, 1]]), np.array([[0, 1], [0, 2]])
+    >>> r = solve_exact(free, start, target, following=False, lower=1)
+    >>> r.makespan, r.optimal, r.soc, r.soc_optimal
+    (2, True, 3, True)
+    >>> r.trajectory[:, 0].tolist()  # the rear agent waits one step
+    [[0, 0], [0, 0], [0, 1]]
+    >>> solve_exact(free, start, target, following=True, lower=1).makespan
+    1
+    """
+    t0 = time.perf_counter()
+
+    used = 0  # SAT conflicts so far
+
+    def left() -> float | None:
+        return None if time_limit is None else time_limit - (time.perf_counter() - t0)
+
+    def limits(stage_nodes: int | None = None) -> Limits:
+        rest = None if conflicts is None else conflicts - used
+        return Limits(left(), rest, stage_nodes)
+
+    g = free_graph(free)
+    s = g.node[start[:, 0], start[:, 1]]
+    tg = g.node[target[:, 0], target[:, 1]]
+    if np.array_equal(np.sort(s), np.sort(tg)):
+        return ExactResult(start[None].copy(), 0, 0, True, 0, True, 0, 0.0)
+    dist = (cell_distances(g, s), cell_distances(g, tg))
+    proven = max(lower, 1)
+    largest = 0
+    T = proven
+    stop = upper if upper is not None else 1 << 30
+    while T < stop:
+        lim = limits()
+        if any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts)):
+            break
+        net = time_network(free, start, target, T, graph=g, distances=dist, keep=keep)
+        largest = max(largest, net.n_arcs)
+        c = build_constraints(net, following=following)
+        ans = solve_model(c, backend=backend, limits=lim)
+        used += ans.conflicts
+        if ans.status == "unknown":
+            break
+        if ans.status == "sat":
+            soc, soc_opt = ans.soc, False
+            lim = limits(nodes)
+            if soc_backend is not None and (lim.seconds is None or lim.seconds > 0):
+                better = solve_model(c, backend=soc_backend, limits=lim, soc=True)
+                if (
+                    better.status == "sat"
+                    and better.soc is not None
+                    and better.soc <= (ans.soc or 0)
+                ):
+                    ans, soc, soc_opt = better, better.soc, better.soc_optimal
+            exact = keep is None
+            return ExactResult(
+                extract(net, ans.arcs, following=following),
+                T,
+                T if exact else lower,
+                exact,
+                soc,
+                soc_opt and exact,
+                largest,
+                time.perf_counter() - t0,
+                used,
+            )
+        if keep is None:
+            proven = T + 1
+        T += 1
+    seconds = time.perf_counter() - t0
+    return ExactResult(None, None, proven, False, None, False, largest, seconds, used)
