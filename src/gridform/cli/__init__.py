@@ -32,6 +32,7 @@ _COMMANDS = (
     "_verify",
     "_simulate",
     "_solve",
+    "_view",
 )
 
 

@@ -1,0 +1,409 @@
+"""An interactive viewer of plans, runs, instances and executions: one HTML page.
+
+Design
+------
+:func:`scene` reads any gridform file (or a plan / run object) into one small,
+JSON-ready *scene* dict -- the grid, the blocked cells, the agents' cells at every
+frame and what belongs to the kind of file (assigned targets and the DES waiting
+relation of a plan; the centre, desired cells and moving obstacles of a run; the
+piecewise-linear samples of an execution). :func:`viewer_html` puts the scene
+into the page template ``_viewer_template.html`` (vanilla JavaScript and a
+``<canvas>``: nothing is fetched from the network and no server is needed), and
+:func:`write_viewer` writes it atomically. The page's test contract (``#frame=K``
+and the ``gridform-state`` element) is described in ``docs/formats.md``
+("Viewer").
+
+The scene is compact so that 10,000 agents x 300 frames stay a few megabytes:
+the cells of frame 0 as one flat integer list, then one character per agent and
+frame for its move (``'0'..'8'`` = ``3 * (drow + 1) + (dcol + 1)``; every move of a
+plan or a run is within the 8-neighbourhood) -- or, when some agent jumps
+further, every frame's cells as flat integers. Cells are ``(row, col)`` as
+everywhere in gridform.
+
+A frame of each kind:
+
+* plan (``gridform/plan@1``): step ``k`` of the trajectory;
+* run (``gridform/run@1``): frame ``k`` of ``frames`` (world cells);
+* instance (``gridform/instance@1``): one frame, the start;
+* execution (``gridform/execution@1``): time ``t = k`` in the file's time units;
+  the page plays in continuous time, positions interpolated linearly between
+  the samples.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import FileFormatError, InvalidInputError
+from .transition import AGENT_PALETTE, _load_json
+
+__all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
+
+PLAN_FORMAT = "gridform/plan@1"
+RUN_FORMAT = "gridform/run@1"
+INSTANCE_FORMAT = "gridform/instance@1"
+EXECUTION_FORMAT = "gridform/execution@1"
+FORMATS = (PLAN_FORMAT, RUN_FORMAT, INSTANCE_FORMAT, EXECUTION_FORMAT)
+
+#: colours shared with the static pictures (see gridform.viz.run)
+COLORS = {
+    "wall": "#4d5866",
+    "moving": "#000000",
+    "moving_next": "#a0a0a0",
+    "desired": "#c8ebc8",
+    "goal": "#ffc800",
+    "grid": "#dcdcdc",
+}
+
+
+# --------------------------------------------------------------------------- encoding
+
+
+def _cells(value: Any, what: str) -> np.ndarray:
+    arr = np.asarray(value if value is not None else [], dtype=float)
+    if arr.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if arr.ndim != 2 or arr.shape[1] != 2 or not np.all(np.isfinite(arr)):
+        raise FileFormatError(f"{what} must be a list of [row, col] cells, got {value!r}")
+    return np.rint(arr).astype(np.int64)
+
+
+def _flat(cells: np.ndarray) -> list[int]:
+    return [int(x) for x in np.asarray(cells, dtype=np.int64).reshape(-1)]
+
+
+def _encode_frames(pos: np.ndarray) -> dict[str, Any]:
+    """``pos`` ``(K, N, 2)``: frame 0 flat, then one move character per agent and frame."""
+    k_n, n = pos.shape[0], pos.shape[1]
+    out: dict[str, Any] = {"frames": int(k_n), "n": int(n), "pos0": _flat(pos[0])}
+    d = np.diff(pos, axis=0)
+    if d.size == 0 or np.abs(d).max() <= 1:
+        codes = (3 * (d[..., 0] + 1) + (d[..., 1] + 1)).astype(np.uint8) + ord("0")
+        out["moves"] = codes.tobytes().decode("ascii")
+    else:
+        out["cells"] = _flat(pos)
+    return out
+
+
+def _grid_size(d: Mapping[str, Any], key: str, source: str) -> tuple[int, int]:
+    g = d.get(key)
+    try:
+        rows, cols = int(g["rows"]), int(g["cols"])  # type: ignore[index]
+    except (TypeError, KeyError, ValueError):
+        raise FileFormatError(
+            f"{source}: field '{key}' must be {{'rows': R, 'cols': C}}, got {g!r}"
+        ) from None
+    if rows < 1 or cols < 1:
+        raise FileFormatError(f"{source}: field '{key}' must be positive, got {g!r}")
+    return rows, cols
+
+
+def _base(kind: str, title: str, rows: int, cols: int, blocked: np.ndarray) -> dict[str, Any]:
+    return {
+        "kind": kind,
+        "title": title,
+        "rows": rows,
+        "cols": cols,
+        "blocked": _flat(blocked),
+        "palette": ["#{:02x}{:02x}{:02x}".format(*c) for c in AGENT_PALETTE],
+        "colors": COLORS,
+    }
+
+
+# --------------------------------------------------------------------------- kinds
+
+
+def _plan_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
+    rows, cols = _grid_size(d, "grid", source)
+    traj = np.asarray(d.get("trajectory") or [], dtype=np.int64)
+    start = _cells(d.get("start"), f"{source}: field 'start'")
+    if traj.ndim != 3 or traj.shape[1:] != (len(start), 2):
+        traj = start[None]
+    s = _base("plan", str(d.get("name") or "plan"), rows, cols, _cells(d.get("obstacles"), source))
+    s.update(_encode_frames(traj))
+    s["targets"] = _flat(_cells(d.get("targets", d.get("target")), f"{source}: field 'targets'"))
+    s["status"] = str(d.get("status", ""))
+    walked = [_dedup(traj[:, i]) for i in range(traj.shape[1])]
+    paths = d.get("paths") or []
+    s["paths"] = {
+        str(i): _flat(p)
+        for i, p in enumerate(_cells(q, f"{source}: path") for q in paths)
+        if i < len(walked) and not np.array_equal(p, walked[i])
+    }
+    s["waits"], s["deadlock_step"] = _waits(d.get("deadlock"), source)
+    metrics = d.get("metrics") if isinstance(d.get("metrics"), Mapping) else {}
+    s["info"] = f"{len(start)} agents, makespan {len(traj) - 1}, {s['status'] or 'plan'}"
+    if s["deadlock_step"] is not None:
+        s["info"] += f" at step {s['deadlock_step']}"
+    if metrics and "sum_of_costs" in metrics:
+        s["info"] += f", sum of costs {metrics['sum_of_costs']}"
+    return s
+
+
+def _dedup(cells: np.ndarray) -> np.ndarray:
+    keep = np.r_[True, (np.diff(cells, axis=0) != 0).any(axis=1)]
+    return cells[keep]
+
+
+def _waits(deadlock: Any, source: str) -> tuple[list[list[int]], int | None]:
+    """The DES waiting relation ``[agent, blocker, token?, next_row, next_col]``."""
+    if not isinstance(deadlock, Mapping):
+        return [], None
+    out = []
+    for w in deadlock.get("waits") or ():
+        try:
+            nr, nc = (int(v) for v in w["next_cell"])
+            out.append([int(w["agent"]), int(w["blocker"]), int(w["reason"] == "token"), nr, nc])
+        except (TypeError, KeyError, ValueError):
+            raise FileFormatError(
+                f"{source}: field 'deadlock': a wait must have agent, blocker, reason and "
+                f"next_cell, got {w!r}"
+            ) from None
+    step = deadlock.get("step")
+    return out, None if step is None else int(step)
+
+
+def _instance_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
+    rows, cols = _grid_size(d, "grid", source)
+    start = _cells(d.get("start"), f"{source}: field 'start'")
+    s = _base("instance", str(d.get("name") or "instance"), rows, cols, _cells(d.get("obstacles"), source))
+    s.update(_encode_frames(start[None]))
+    s["target_set"] = _flat(_cells(d.get("target"), f"{source}: field 'target'"))
+    s["info"] = f"{len(start)} agents, instance (start and target formation)"
+    return s
+
+
+def _run_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
+    rows, cols = _grid_size(d, "world", source)
+    frames = d.get("frames")
+    if not isinstance(frames, Sequence) or not frames:
+        raise FileFormatError(f"{source}: field 'frames' must be a non-empty list")
+    pos = np.stack([_cells(f.get("agents"), f"{source}: frame {k} agents") for k, f in enumerate(frames)])
+    steps = np.array([int(f.get("step", k)) for k, f in enumerate(frames)], dtype=np.int64)
+    center = np.array([f.get("center") or [0, 0] for f in frames], dtype=np.int64).reshape(-1, 2)
+    s = _base("run", str(d.get("name") or "run"), rows, cols, _cells(d["world"].get("blocked"), source))
+    s.update(_encode_frames(pos))
+    s["t"] = [int(f.get("t", k)) for k, f in enumerate(frames)]
+    s["step"] = _flat(steps)
+    s["center"] = _flat(center)
+    s["desired"] = _flat(_cells(d.get("desired"), f"{source}: field 'desired'"))
+    s["goal"] = _flat(_cells([d["goal"]], source)) if d.get("goal") is not None else []
+    s["route"] = _flat(_cells(d.get("route"), f"{source}: field 'route'"))
+    # moving obstacles once per obstacle step (they hold still within a step)
+    first = np.flatnonzero(np.r_[True, steps[1:] != steps[:-1]])
+    s["obstacle_frames"] = [int(k) for k in first]
+    s["moving"] = [_flat(_cells(frames[k].get("moving_obstacles"), source)) for k in first]
+    s["status"] = str(d.get("status", ""))
+    n_steps = int(steps[-1] - steps[0])
+    s["info"] = f"{pos.shape[1]} agents, {n_steps} obstacle steps, {len(frames)} frames, {s['status']}"
+    return s
+
+
+def _execution_scene(d: Mapping[str, Any], source: str, folder: Path | None) -> dict[str, Any]:
+    robots = d.get("robots")
+    if not isinstance(robots, Sequence) or not robots:
+        raise FileFormatError(f"{source}: field 'robots' must be a non-empty list")
+    samples = []
+    for i, rb in enumerate(robots):
+        arr = np.asarray(rb.get("samples") if isinstance(rb, Mapping) else None, dtype=float)
+        if arr.ndim != 2 or arr.shape[1] != 3 or len(arr) == 0 or not np.all(np.isfinite(arr)):
+            raise FileFormatError(
+                f"{source}: robot {i}: 'samples' must be a non-empty list of [t, row, col]"
+            )
+        if np.any(np.diff(arr[:, 0]) < 0):
+            raise FileFormatError(f"{source}: robot {i}: sample times must not decrease")
+        samples.append(arr)
+    rows, cols, blocked, targets = _execution_world(d, samples, source, folder)
+    s = _base("execution", str(d.get("name") or "execution"), rows, cols, blocked)
+    first = np.stack([a[0, 1:] for a in samples])
+    s.update(_encode_frames(np.rint(first).astype(np.int64)[None]))
+    t_end = max(float(a[-1, 0]) for a in samples)
+    s["frames"] = int(np.ceil(t_end)) + 1  # frame k is time k
+    s["t_end"] = t_end
+    s["samples"] = [[round(float(x), 6) for x in a.reshape(-1)] for a in samples]
+    s["targets"] = _flat(targets)
+    s["status"] = str(d.get("status", ""))
+    s["info"] = f"{len(samples)} robots, continuous time 0..{t_end:g}, {s['status'] or 'execution'}"
+    return s
+
+
+def _execution_world(
+    d: Mapping[str, Any], samples: list[np.ndarray], source: str, folder: Path | None
+) -> tuple[int, int, np.ndarray, np.ndarray]:
+    """Grid, blocked cells and targets of an execution: its own, its source's, or the samples'."""
+    src = d.get("source")
+    if isinstance(src, str) and folder is not None and (folder / src).is_file():
+        src = _load_json(folder / src, "execution source")
+    targets = np.rint(np.stack([a[-1, 1:] for a in samples])).astype(np.int64)
+    for holder in (d, src if isinstance(src, Mapping) else {}):
+        for key in ("grid", "world"):
+            if isinstance(holder.get(key), Mapping):
+                rows, cols = _grid_size(holder, key, source)
+                block = holder.get("obstacles") if key == "grid" else holder[key].get("blocked")
+                return rows, cols, _cells(block, source), targets
+    hi = np.max([a[:, 1:].max(axis=0) for a in samples], axis=0)
+    return int(np.ceil(hi[0])) + 1, int(np.ceil(hi[1])) + 1, np.zeros((0, 2), np.int64), targets
+
+
+# --------------------------------------------------------------------------- public
+
+
+def scene(source: Any) -> dict[str, Any]:
+    """The viewer's JSON-ready description of a plan, run, instance or execution.
+
+    Parameters
+    ----------
+    source : str, Path, dict or object
+        A gridform JSON file, its dict (the ``format`` key picks the kind), a
+        plan object (``to_dict()`` giving a ``gridform/plan@1`` dict) or a run
+        object (``to_dict()`` giving ``gridform/run@1``).
+
+    Returns
+    -------
+    dict
+        ``kind``, ``rows``, ``cols``, ``blocked``, ``frames``, ``n``, ``pos0`` and
+        ``moves`` (or ``cells``), plus the fields of the kind (see the module
+        docstring).
+
+    Raises
+    ------
+    FileFormatError
+        An unknown ``format`` or a malformed file (the message names the field).
+    InvalidInputError
+        ``source`` is none of the accepted kinds.
+
+    Examples
+    --------
+    >>> s = scene({"format": "gridform/plan@1", "grid": {"rows": 2, "cols": 3},
+    ...            "start": [[0, 0]], "targets": [[0, 2]],
+    ...            "trajectory": [[[0, 0]], [[0, 1]], [[0, 2]]]})
+    >>> s["kind"], s["frames"], s["pos0"], s["moves"]
+    ('plan', 3, [0, 0], '55')
+    """
+    folder = None
+    name = "scene"
+    if isinstance(source, (str, Path)):
+        folder, name = Path(source).parent, str(source)
+        source = _load_json(source, "gridform")
+    if not isinstance(source, Mapping) and callable(getattr(source, "to_dict", None)):
+        source = source.to_dict()
+    if not isinstance(source, Mapping):
+        raise InvalidInputError(
+            f"source must be a gridform file, dict, plan or run, got {type(source).__name__}"
+        )
+    fmt = source.get("format")
+    if fmt == PLAN_FORMAT:
+        return _plan_scene(source, name)
+    if fmt == RUN_FORMAT:
+        return _run_scene(source, name)
+    if fmt == INSTANCE_FORMAT:
+        return _instance_scene(source, name)
+    if fmt == EXECUTION_FORMAT:
+        return _execution_scene(source, name, folder)
+    raise FileFormatError(f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}")
+
+
+def _template() -> str:
+    return (resources.files(__package__) / "_viewer_template.html").read_text(encoding="utf-8")
+
+
+def viewer_html(source: Any) -> str:
+    """The self-contained HTML page of ``source`` (see :func:`scene`).
+
+    Examples
+    --------
+    >>> page = viewer_html({"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 2},
+    ...                     "start": [[0, 0]], "target": [[1, 1]]})
+    >>> page.startswith("<!DOCTYPE html>"), "gridform-state" in page, "http" in page
+    (True, True, False)
+    """
+    data = source if isinstance(source, Mapping) and "kind" in source else scene(source)
+    text = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    title = html.escape(f"gridform — {data['title']}")
+    return _template().replace("__GRIDFORM_TITLE__", title).replace("__GRIDFORM_DATA__", text)
+
+
+def _write_atomic(text: str, path: Path, overwrite: bool) -> None:
+    if path.exists() and not overwrite:
+        raise InvalidInputError(
+            f"out {str(path)!r} already exists; pass overwrite=True (--force) to replace it"
+        )
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@dataclass(frozen=True)
+class ViewerPage:
+    """A written viewer page; in Jupyter it shows itself inline (an ``iframe``)."""
+
+    path: Path
+    html: str
+
+    def _repr_html_(self) -> str:
+        return (
+            f'<iframe srcdoc="{html.escape(self.html, quote=True)}" '
+            'style="width:100%;height:640px;border:1px solid #ccc"></iframe>'
+        )
+
+
+def write_viewer(source: Any, path: str | Path, *, overwrite: bool = False) -> ViewerPage:
+    """Write the viewer page of ``source`` to ``path`` (atomically); return the page.
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` exists and ``overwrite`` is false.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "v.html"
+    >>> inst = {"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 2},
+    ...         "start": [[0, 0]], "target": [[1, 1]]}
+    >>> write_viewer(inst, out).path.exists()
+    True
+    >>> write_viewer(inst, out)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: out '...v.html' already exists; pass overwrite=True (--force) to replace it
+    """
+    page = viewer_html(source)
+    out = Path(path)
+    if not out.parent.is_dir():
+        raise InvalidInputError(f"out {str(out)!r}: folder {str(out.parent)!r} does not exist")
+    _write_atomic(page, out, overwrite)
+    return ViewerPage(out, page)
+
+
+def view(source: Any, path: str | Path | None = None, *, overwrite: bool = False) -> ViewerPage:
+    """Write the viewer page of ``source``; ``path=None`` writes into a new temp folder.
+
+    What ``plan.view()`` and ``run.view()`` call. The returned :class:`ViewerPage`
+    shows the page inline in Jupyter.
+
+    Examples
+    --------
+    >>> page = view({"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 2},
+    ...              "start": [[0, 0]], "target": [[1, 1]]})
+    >>> page.path.name, page._repr_html_().startswith("<iframe srcdoc=")
+    ('gridform-view.html', True)
+    """
+    if path is None:
+        path = Path(tempfile.mkdtemp(prefix="gridform-")) / "gridform-view.html"
+    return write_viewer(source, path, overwrite=overwrite)
