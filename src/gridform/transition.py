@@ -169,6 +169,12 @@ class TransitionPlan:
 
         return plot_transition(self, ax=ax, **kwargs)
 
+    def view(self, path: Any = None, *, overwrite: bool = False) -> Any:
+        """Write the interactive HTML viewer of the plan (:func:`gridform.viz.viewer.view`)."""
+        from .viz.viewer import view
+
+        return view(self, path, overwrite=overwrite)
+
 
 def _resolve_shape(start: Any, target: Any, obstacles: Any, shape: Any) -> tuple[int, int]:
     if shape is not None:

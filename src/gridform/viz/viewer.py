@@ -228,7 +228,7 @@ def _execution_scene(d: Mapping[str, Any], source: str, folder: Path | None) -> 
     first = np.stack([a[0, 1:] for a in samples])
     s.update(_encode_frames(np.rint(first).astype(np.int64)[None]))
     t_end = max(float(a[-1, 0]) for a in samples)
-    s["frames"] = int(np.ceil(t_end)) + 1  # frame k is time k
+    s["frames"] = int(np.floor(t_end)) + 1  # frame k is time k; the timeline ends at t_end
     s["t_end"] = t_end
     s["samples"] = [[round(float(x), 6) for x in a.reshape(-1)] for a in samples]
     s["targets"] = _flat(targets)

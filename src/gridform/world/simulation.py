@@ -186,6 +186,12 @@ class Run:
             "metrics": self.metrics,
         }
 
+    def view(self, path: str | Path | None = None, *, overwrite: bool = False) -> Any:
+        """Write the interactive HTML viewer of the run (:func:`gridform.viz.viewer.view`)."""
+        from ..viz.viewer import view
+
+        return view(self, path, overwrite=overwrite)
+
 
 def save_run(run: Run, path: str | Path) -> Path:
     """Write ``run.to_dict()`` as JSON to ``path`` (overwrites); return the path.
