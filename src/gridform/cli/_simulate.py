@@ -13,6 +13,9 @@ into the output directory:
 ``transition.png``          the step with the longest transition, on its grid
 ``run.gif``                 the animation (``run.mp4`` too when imageio-ffmpeg
                             is installed)
+``paper_figure.png``        ``demo --paper-figure`` only: snapshots on the
+                            formation grid in the layout of the paper's Figs.
+                            1-2 (:func:`gridform.viz.step.plot_paper_figure`)
 ==========================  =================================================
 
 ``simulate`` refuses to overwrite any of these files unless ``--force`` (its
@@ -82,6 +85,12 @@ def register(subparsers: Any) -> None:
     d.add_argument("name", choices=BUILTIN_SCENARIOS, metavar="NAME",
                    help=f"one of {', '.join(BUILTIN_SCENARIOS)}")  # fmt: skip
     d.add_argument("--out", metavar="DIR", default="out", help="output directory (out/)")
+    d.add_argument(
+        "--paper-figure",
+        action="store_true",
+        help="also write paper_figure.png: snapshots on the formation grid in the layout of "
+        "the paper's Figs. 1-2 (O(l) black, O(l+1) grey)",
+    )
     _common(d)
     d.set_defaults(func=_run_demo)
 
@@ -128,10 +137,18 @@ def _run_demo(args: argparse.Namespace) -> int:
     return _execute(builtin_scenario(args.name), Path(args.out), args)
 
 
+def _paper_figure(run: Run, out: Path) -> Path:
+    from ..viz.step import save_paper_figure
+
+    return save_paper_figure(run.to_dict(), out / "paper_figure.png")
+
+
 def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     run = _simulate_with_progress(scenario, quiet=args.quiet)
     written = write_outputs(run, out, animation=not args.no_animation)
+    if getattr(args, "paper_figure", False):
+        written.append(_paper_figure(run, out))
     m = run.metrics
     print(
         f"{scenario.name}: {run.status} after {m['steps']} obstacle steps "

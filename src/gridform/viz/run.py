@@ -29,10 +29,12 @@ view. Two kinds of picture are made from it:
   to pillow as palette ("P") images, so a GIF of a few hundred frames takes a
   second or two and no colour is quantised.
 
-Colours: static and moving obstacles black, the moving obstacles' positions at
-the next obstacle step grey, the desired cells (centre + ``desired``) light
-green, the goal gold, agents in the 20 tab10/tab20 colours (cycled), and the
-heading -- the direction of the centre's next move -- a red line.
+Colours (:mod:`gridform.viz._style`, the same in the PNGs, the GIF and the
+HTML viewer): walls slate, moving obstacles O(l) black and their cells at the
+next obstacle step O(l+1) grey, the desired cells (centre + ``desired``) light
+green with a green outline, the goal a gold star, agents in the 20 tab10/tab20
+colours (cycled), and the heading -- the direction of the centre's next move --
+a short red arrow (a short red line in the rasters).
 """
 
 from __future__ import annotations
@@ -46,10 +48,12 @@ import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from . import _style
 from .transition import (
     AGENT_PALETTE,
     _agent_colors,
     _cells_image,
+    _content_window,
     _discs,
     _figsize,
     _load_json,
@@ -71,19 +75,23 @@ __all__ = [
 RUN_FORMAT = "gridform/run@1"
 _SMALL_WORLD = 64  # worlds up to this many cells a side are shown whole
 
-# palette indices of the rasters
-_FREE, _LINE, _BLOCKED, _MOVING, _NEXT, _DESIRED, _GOAL, _HEADING, _BANNER = range(9)
+# palette indices of the rasters (colours from gridform.viz._style, as in the PNGs)
+(_FREE, _LINE, _BLOCKED, _MOVING, _NEXT, _DESIRED, _GOAL, _HEADING, _BANNER, _TEXT,
+ _DESIRED_EDGE, _STAR_EDGE) = range(12)  # fmt: skip
 _AGENT0 = 16
 _BASE_COLORS = (
     (255, 255, 255),  # free
-    (205, 205, 205),  # grid line
-    (0, 0, 0),  # static obstacle
-    (0, 0, 0),  # moving obstacle
-    (150, 150, 150),  # moving obstacle at the next obstacle step
-    (200, 235, 200),  # desired cell
-    (255, 200, 0),  # goal
-    (220, 0, 0),  # heading
-    (240, 240, 240),  # banner of the animation
+    _style.rgb(_style.GRID),  # grid line
+    _style.rgb(_style.WALL),  # static obstacle
+    _style.rgb(_style.MOVING),  # moving obstacle O(l)
+    _style.rgb(_style.MOVING_NEXT),  # moving obstacle at the next obstacle step, O(l+1)
+    _style.rgb(_style.DESIRED),  # desired cell
+    _style.rgb(_style.GOAL),  # goal (a star)
+    _style.rgb(_style.HEADING),  # heading
+    (255, 255, 255),  # margins of the animation
+    (0, 0, 0),  # text and axes of the animation
+    _style.rgb(_style.DESIRED_EDGE),  # outline of a desired cell
+    (0, 0, 0),  # outline of the goal star
 )
 
 
@@ -118,6 +126,9 @@ class _RunView:
     status: str
     per_step: tuple[Mapping[str, Any], ...]
     span: int  # Chebyshev radius of the group around its centre, over the run
+    route: np.ndarray  # (L, 2) the centre's planned route (may be empty)
+    grid: tuple[int, int] | None  # the formation grid (R, C), when the run says
+    n_steps: int  # obstacle steps taken (metrics.steps, else the last l minus the first)
 
 
 def _cells(value: Any, name: str) -> np.ndarray:
@@ -198,6 +209,9 @@ def _run_view(run: Any) -> _RunView:
     metrics = run.get("metrics") or {}
     per_step = metrics.get("per_step") if isinstance(metrics, Mapping) else None
     mps = run.get("moves_per_step")
+    n_steps = metrics.get("steps") if isinstance(metrics, Mapping) else None
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)):
+        n_steps = int(step[-1] - step[0])  # l counts from its first value: l=0..23 is 23 steps
     return _RunView(
         rows=rows,
         cols=cols,
@@ -215,7 +229,20 @@ def _run_view(run: Any) -> _RunView:
         status=str(run.get("status", "")),
         per_step=tuple(p for p in (per_step or ()) if isinstance(p, Mapping)),
         span=span,
+        route=_cells(run.get("route"), "route"),
+        grid=_grid_shape(run.get("grid")),
+        n_steps=int(n_steps),
     )
+
+
+def _grid_shape(value: Any) -> tuple[int, int] | None:
+    if isinstance(value, Mapping):
+        value = (value.get("rows"), value.get("cols"))
+    try:
+        rows, cols = (int(x) for x in value)
+    except (TypeError, ValueError):
+        return None
+    return (rows, cols) if rows > 0 and cols > 0 else None
 
 
 def _inside(cells: np.ndarray, rows: int, cols: int) -> np.ndarray:
@@ -311,16 +338,20 @@ def _snapshot_frames(v: _RunView, snapshots: int) -> list[int]:
 # --------------------------------------------------------------------------- vector figures
 
 
-def plot_run_summary(run: Any, ax: Axes | None = None, *, snapshots: int = 6) -> Axes:
+def plot_run_summary(
+    run: Any, ax: Axes | None = None, *, snapshots: int = 6, legend: bool = True
+) -> Axes:
     """Draw a run: the world, the centre's route and snapshots of the group.
 
-    Static obstacles are black; the centre's route a grey line from a circle
-    (start) to the goal (a gold star). At each snapshot -- evenly spaced
-    obstacle steps plus the steps where the formation error peaks, each shown
-    at its last frame -- the agents are discs of their colours, the moving
-    obstacles of that time black and their positions at the next obstacle
-    step grey, and the heading (the direction of the centre's next move) a
-    red line from the centre. Earlier snapshots are drawn fainter.
+    Walls are slate; the centre's route a grey line from a circle (start) to
+    the goal (a gold star). The snapshots are evenly spaced obstacle steps plus
+    the steps where the formation error peaks, each at its last frame, keeping
+    only snapshots whose groups do not overlap. At each, the agents are discs
+    of their colours, the moving obstacles near the group black (O(l)) and
+    their next cells grey (O(l+1)) -- each snapshot's own, not merged over the
+    run -- the heading a short red arrow at the group centre and the step a
+    label ``l=..`` inside the axes. Earlier snapshots are fainter. The view is
+    zoomed to the route and the agents, with a legend on the right.
 
     Parameters
     ----------
@@ -332,6 +363,8 @@ def plot_run_summary(run: Any, ax: Axes | None = None, *, snapshots: int = 6) ->
     snapshots : int
         How many evenly spaced snapshots (the peaks of the formation error
         come on top); 0 draws only the map and the route.
+    legend : bool
+        Add the legend (right of the axes).
 
     Returns
     -------
@@ -363,37 +396,22 @@ def plot_run_summary(run: Any, ax: Axes | None = None, *, snapshots: int = 6) ->
         raise InvalidInputError(f"snapshots must be >= 0, got {snapshots}")
     v = _run_view(run)
     rows, cols = v.rows, v.cols
-    ax = _new_axes(ax, rows, cols)
-    picks = _snapshot_frames(v, int(snapshots))
-    moving_now = np.zeros((rows, cols), dtype=bool)
-    moving_next = np.zeros((rows, cols), dtype=bool)
-    for k in picks:
-        moving_now |= _mask(v.moving[k], rows, cols)
-        moving_next |= _mask(v.next_moving[k], rows, cols)
-    _cells_image(
-        ax,
-        [(moving_next & ~moving_now, "0.6"), (moving_now, "black"), (v.blocked, "black")],
-        rows,
-        cols,
-    )
-    _setup_grid_axes(ax, rows, cols, show_grid=max(rows, cols) <= 100)
-    ax.plot(v.center[:, 1], v.center[:, 0], color="0.45", linewidth=1.2, zorder=1.8)
-    ax.plot(
-        [v.center[0, 1]], [v.center[0, 0]], "o", color="0.45", markerfacecolor="none", zorder=1.8
-    )
+    used = [v.center, v.agents.reshape(-1, 2), v.route]
     if v.goal is not None:
-        ax.plot(
-            [v.goal[1]],
-            [v.goal[0]],
-            "*",
-            color="gold",
-            markeredgecolor="black",
-            markersize=14,
-            zorder=5,
-        )
+        used.append(v.goal.reshape(1, 2))
+    window = _content_window(used, rows, cols, min_margin=3)
+    ax = _new_axes(ax, window[2] - window[0], window[3] - window[1])
+    picks = _separated(v, _snapshot_frames(v, int(snapshots)))
+    _cells_image(ax, [(v.blocked, _style.WALL)], rows, cols)
+    _setup_grid_axes(ax, rows, cols, show_grid=max(rows, cols) <= 100, window=window)
+    ax.plot(v.center[:, 1], v.center[:, 0], color=_style.ROUTE, linewidth=1.2, zorder=1.8)
+    ax.plot([v.center[0, 1]], [v.center[0, 0]], "o", color=_style.ROUTE,
+            markerfacecolor="none", zorder=1.8)  # fmt: skip
+    if v.goal is not None:
+        _goal_star(ax, v.goal)
     n = v.agents.shape[1]
     colors = _agent_colors(n)
-    head_len = v.span + 1.5
+    _snapshot_obstacles(ax, v, picks)
     for i, k in enumerate(picks):
         alpha = 1.0 if len(picks) == 1 else 0.35 + 0.65 * i / (len(picks) - 1)
         if n:
@@ -402,22 +420,120 @@ def plot_run_summary(run: Any, ax: Axes | None = None, *, snapshots: int = 6) ->
         c = v.center[k].astype(float)
         d = (v.next_center[k] - v.center[k]).astype(float)
         if d.any():
-            tip = c + d / np.linalg.norm(d) * head_len
-            ax.plot([c[1], tip[1]], [c[0], tip[0]], color="red", linewidth=2.0, zorder=4)
-        ax.annotate(
-            f"l={int(v.step[k])}",
-            (c[1], c[0]),
-            xytext=(c[1] + v.span + 1, c[0] - v.span - 1),
-            fontsize=7,
-            color="0.2",
-            zorder=5,
-        )
-    n_steps = len(np.unique(v.step))
-    parts = [f"{n} agents", f"{n_steps} obstacle steps"]
+            tip = c + d / np.linalg.norm(d) * 1.6
+            ax.annotate("", xy=(tip[1], tip[0]), xytext=(c[1], c[0]), zorder=4.5,
+                        arrowprops={"arrowstyle": "-|>", "color": _style.HEADING, "lw": 2.0,
+                                    "shrinkA": 0, "shrinkB": 0})  # fmt: skip
+        _step_label(ax, v, k, window)
+    parts = [f"{n} agents", f"{v.n_steps} obstacle steps"]
     if v.status:
         parts.append(v.status)
     ax.set_title(", ".join(parts))
+    if legend:
+        ax.legend(handles=_summary_handles(v), loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  fontsize=8, framealpha=1.0)  # fmt: skip
     return ax
+
+
+def _separated(v: _RunView, picks: list[int]) -> list[int]:
+    """The snapshots whose agents share no cell with another kept snapshot's agents.
+
+    Their centres are also more than the group's radius ``span`` apart.
+
+    The first and last snapshots are kept, then the others in the order given
+    (the formation-error peaks come first in ``_snapshot_frames``'s choice).
+    """
+    if len(picks) <= 2:
+        return picks
+    taken: set[tuple[int, int]] = set()
+    kept: list[int] = []
+    for k in [picks[0], picks[-1], *picks[1:-1]]:
+        cells = {(int(r), int(c)) for r, c in v.agents[k]}
+        apart = all(np.abs(v.center[k] - v.center[j]).max() > v.span for j in kept)
+        if apart and not cells & taken:
+            kept.append(k)
+            taken |= cells
+    return sorted(kept)
+
+
+def _goal_star(ax: Axes, goal: np.ndarray) -> None:
+    ax.plot([goal[1]], [goal[0]], "*", color=_style.GOAL, markeredgecolor="black",
+            markersize=15, zorder=5, linestyle="none")  # fmt: skip
+
+
+def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
+    """Each snapshot's moving obstacles near its group, numbered with the step ``l``.
+
+    O(l) black with ``l`` written in white, the predicted O(l+1) grey where no
+    snapshot's O(l) is drawn; "near" is within ``span + 3`` cells of the centre.
+    Not faded (a faded black would read as the grey of O(l+1)).
+    """
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    reach = v.span + 3
+    now: dict[tuple[int, int], int] = {}
+    nxt: set[tuple[int, int]] = set()
+    for k in picks:
+        for cells, dest in ((v.moving[k], "now"), (v.next_moving[k], "next")):
+            if not len(cells):
+                continue
+            for r, c in cells[np.abs(cells - v.center[k]).max(axis=1) <= reach].tolist():
+                if dest == "now":
+                    now.setdefault((r, c), int(v.step[k]))
+                else:
+                    nxt.add((r, c))
+    grey = [Rectangle((c - 0.4, r - 0.4), 0.8, 0.8) for r, c in nxt - set(now)]
+    black = [Rectangle((c - 0.5, r - 0.5), 1.0, 1.0) for r, c in now]
+    for boxes, color, z in ((grey, _style.MOVING_NEXT, 1.6), (black, _style.MOVING, 1.7)):
+        if boxes:
+            ax.add_collection(PatchCollection(boxes, facecolors=color, edgecolors="none",
+                                              zorder=z))  # fmt: skip
+    for (r, c), step in now.items():
+        ax.text(c, r, str(step), color="white", fontsize=6.5, ha="center", va="center",
+                zorder=1.75, clip_on=True)  # fmt: skip
+
+
+def _step_label(ax: Axes, v: _RunView, k: int, window: tuple[int, int, int, int]) -> None:
+    """``l=..`` beside the group -- right, else left, else above it -- inside the axes."""
+    r0, c0, r1, c1 = window
+    a = v.agents[k] if v.agents.shape[1] else v.center[k].reshape(1, 2)
+    top, left, right = int(a[:, 0].min()), int(a[:, 1].min()), int(a[:, 1].max())
+    room = 2.6  # cells a label takes
+    y = min(max(float(top), r0 + 0.3), r1 - 1.3)
+    if right + 0.7 + room <= c1 - 0.5:
+        x, ha = right + 0.7, "left"
+    elif left - 0.7 - room >= c0 - 0.5:
+        x, ha = left - 0.7, "right"
+    else:  # above the group, moved inside the axes
+        x, ha = float(min(max(v.center[k][1] + 0.8, c0 + 0.2), c1 - 0.5 - room)), "left"
+        y = min(max(top - 1.0, r0 + 0.3), r1 - 1.3)
+    ax.text(x, y, f"l={int(v.step[k])}", fontsize=9, color="0.15", zorder=6, clip_on=True,
+            ha=ha, va="center",
+            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "0.6",
+                  "alpha": 0.9})  # fmt: skip
+
+
+def _summary_handles(v: _RunView) -> list[Any]:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    h: list[Any] = []
+    if v.blocked.any():
+        h.append(Patch(facecolor=_style.WALL, label="wall"))
+    if any(len(m) for m in v.moving):
+        h += [Patch(facecolor=_style.MOVING, label="moving obstacle O(l)\n(number: its step l)"),
+              Patch(facecolor=_style.MOVING_NEXT, label="predicted O(l+1)")]  # fmt: skip
+    h += [
+        Line2D([], [], color=_style.ROUTE, marker="o", markerfacecolor="none", markevery=[0],
+               label="route of the centre"),
+        Line2D([], [], marker="*", color=_style.GOAL, markeredgecolor="black",
+               linestyle="none", markersize=12, label="goal"),
+        Line2D([], [], color=_style.HEADING, marker=">", markevery=[1], label="heading"),
+        Line2D([], [], marker="o", color="0.3", linestyle="none", markersize=8,
+               label="agents at step l\n(earlier: fainter)"),
+    ]  # fmt: skip
+    return h
 
 
 def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
@@ -463,10 +579,14 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
         import matplotlib.pyplot as plt
 
         ax = plt.figure(figsize=(7.0, 2.8)).add_subplot()
+    from matplotlib.ticker import MaxNLocator
+
     (l1,) = ax.step(steps, off, where="mid", color="tab:blue", label="agents off desired cells")
     ax.set_xlabel("obstacle step l")
-    ax.set_ylabel("agents off desired cells", color="tab:blue")
+    ax.set_ylabel("agents off\ndesired cells", color="tab:blue")
     ax.set_ylim(0, max(1.0, 1.1 * float(np.nanmax(off, initial=0.0))))
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     for p in v.per_step:
         if p.get("budget_violation"):
             s = float(p.get("step", 0))
@@ -475,7 +595,14 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     (l2,) = right.plot(steps, dev, color="tab:red", label="total deviation")
     right.set_ylabel("total deviation", color="tab:red")
     right.set_ylim(0, max(1.0, 1.1 * float(np.nanmax(dev, initial=0.0))))
-    ax.legend(handles=[l1, l2], loc="upper right", fontsize=8)
+    handles = [l1, l2]
+    if any(p.get("budget_violation") for p in v.per_step):
+        from matplotlib.patches import Patch
+
+        handles.append(Patch(color="tab:orange", alpha=0.2, label="move-budget violation"))
+    # above the axes, so that it never covers the curves
+    ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=3,
+              fontsize=8, frameon=False, borderaxespad=0.0)  # fmt: skip
     ax.right_ax = right  # type: ignore[attr-defined]
     return ax
 
@@ -523,7 +650,12 @@ def save_run_summary(run: Any, path: str | Path, *, snapshots: int = 6, dpi: int
         with_error = True
     except InvalidInputError:
         with_error = False
-    w, h = _figsize(v.rows, v.cols, base=7.0)
+    used = [v.center, v.agents.reshape(-1, 2), v.route]
+    if v.goal is not None:
+        used.append(v.goal.reshape(1, 2))
+    r0, c0, r1, c1 = _content_window(used, v.rows, v.cols, min_margin=3)
+    w, h = _figsize(r1 - r0, c1 - c0, base=7.0)
+    w += 2.8  # the legend, right of the map
     if with_error:
         fig = Figure(figsize=(w, h + 2.4), dpi=dpi, layout="constrained")
         gs = fig.add_gridspec(2, 1, height_ratios=(h, 2.2))
@@ -578,6 +710,17 @@ def _disc(scale: int) -> np.ndarray:
     return (yy - mid) ** 2 + (xx - mid) ** 2 <= (0.42 * scale) ** 2
 
 
+def _star(scale: int) -> np.ndarray:
+    """A five-pointed star filling a ``scale x scale`` cell (boolean mask)."""
+    yy, xx = np.mgrid[0:scale, 0:scale] + 0.5
+    mid = scale / 2
+    ang = np.arctan2(yy - mid, xx - mid) + np.pi / 2
+    rad = np.hypot(yy - mid, xx - mid)
+    # radius of the star's outline at each angle: 0.5 at the points, 0.2 between them
+    f = np.abs(((ang / (2 * np.pi / 5)) % 1.0) - 0.5) * 2  # 1 at a point, 0 between
+    return rad <= scale * (0.2 + 0.3 * f**1.5)
+
+
 def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.ndarray:
     """Palette-index raster ``(h*scale, w*scale)`` of frame ``k``."""
     h, w = size
@@ -589,24 +732,16 @@ def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.n
         return _inside(cells - origin, h, w)
 
     bg = np.full((h, w), _FREE, dtype=np.uint8)
+    desired = np.zeros((h, w), dtype=bool)
     if v.desired is not None and len(v.desired):
         c = local(_inside(v.desired + v.center[k], rows, cols))
         bg[c[:, 0], c[:, 1]] = _DESIRED
-    if v.goal is not None:
-        c = local(v.goal.reshape(1, 2))
-        bg[c[:, 0], c[:, 1]] = _GOAL
+        desired[c[:, 0], c[:, 1]] = True
     c = local(v.next_moving[k])
     bg[c[:, 0], c[:, 1]] = _NEXT
     c = local(v.moving[k])
     bg[c[:, 0], c[:, 1]] = _MOVING
     bg[v.blocked[r0 : r0 + h, c0 : c0 + w]] = _BLOCKED
-    fg = np.zeros((h, w), dtype=np.uint8)
-    n = v.agents.shape[1]
-    if n:
-        a = v.agents[k] - origin
-        ok = (a[:, 0] >= 0) & (a[:, 0] < h) & (a[:, 1] >= 0) & (a[:, 1] < w)
-        idx = np.flatnonzero(ok)
-        fg[a[ok, 0], a[ok, 1]] = _AGENT0 + idx % len(AGENT_PALETTE)
     out = np.repeat(np.repeat(bg, scale, axis=0), scale, axis=1)
     if scale >= 4:
         border = np.zeros((scale, scale), dtype=bool)
@@ -614,23 +749,52 @@ def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.n
         border[:, 0] = True
         lines = np.tile(border, (h, w)) & ((out == _FREE) | (out == _DESIRED))
         out[lines] = _LINE
-    d = (v.next_center[k] - v.center[k]).astype(float)
-    if d.any():
-        start = (v.center[k] - origin + 0.5) * scale
-        tip = start + d / np.linalg.norm(d) * (v.span + 1.5) * scale
-        m = int(np.ceil(np.abs(tip - start).max())) + 1
-        pts = np.rint(np.linspace(start, tip, m)).astype(np.int64)
-        thick = max(1, scale // 4)
-        for dr in range(thick):
-            for dc in range(thick):
-                p = pts + np.array([dr - thick // 2, dc - thick // 2])
-                p = _inside(p, h * scale, w * scale)
-                out[p[:, 0], p[:, 1]] = _HEADING
-    fg_up = np.repeat(np.repeat(fg, scale, axis=0), scale, axis=1)
-    disc = np.tile(_disc(scale), (h, w))
-    on = (fg_up > 0) & disc
-    out[on] = fg_up[on]
+        # desired cells outlined in green (inside the cell, so both borders show)
+        ring = np.zeros((scale, scale), dtype=bool)
+        ring[[0, -1], :] = ring[:, [0, -1]] = True
+        des_up = np.repeat(np.repeat(desired, scale, axis=0), scale, axis=1)
+        out[des_up & np.tile(ring, (h, w)) & (out != _BLOCKED)] = _DESIRED_EDGE
+    if v.goal is not None:
+        c = local(v.goal.reshape(1, 2))
+        if len(c):
+            gr, gc = c[0] * scale
+            star = _star(max(scale, 1))
+            pad = np.pad(star, 1)
+            inner = star & pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
+            cell = out[gr : gr + scale, gc : gc + scale]
+            cell[star] = _STAR_EDGE if scale >= 8 else _GOAL
+            cell[inner if scale >= 8 else star] = _GOAL
+    _heading(out, v, k, origin, scale, (h, w))
+    n = v.agents.shape[1]
+    if n:
+        fg = np.zeros((h, w), dtype=np.uint8)
+        a = v.agents[k] - origin
+        ok = (a[:, 0] >= 0) & (a[:, 0] < h) & (a[:, 1] >= 0) & (a[:, 1] < w)
+        idx = np.flatnonzero(ok)
+        fg[a[ok, 0], a[ok, 1]] = _AGENT0 + idx % len(AGENT_PALETTE)
+        fg_up = np.repeat(np.repeat(fg, scale, axis=0), scale, axis=1)
+        on = (fg_up > 0) & np.tile(_disc(scale), (h, w))
+        out[on] = fg_up[on]
     return out
+
+
+def _heading(
+    out: np.ndarray, v: _RunView, k: int, origin: np.ndarray, scale: int, size: tuple[int, int]
+) -> None:
+    """The heading: a short red line, 1.6 cells from the centre towards its next move."""
+    d = (v.next_center[k] - v.center[k]).astype(float)
+    if not d.any():
+        return
+    h, w = size
+    start = (v.center[k] - origin + 0.5) * scale
+    tip = start + d / np.linalg.norm(d) * 1.6 * scale
+    m = int(np.ceil(np.abs(tip - start).max())) + 1
+    pts = np.rint(np.linspace(start, tip, m)).astype(np.int64)
+    thick = max(1, scale // 4)
+    for dr in range(thick):
+        for dc in range(thick):
+            p = _inside(pts + np.array([dr - thick // 2, dc - thick // 2]), h * scale, w * scale)
+            out[p[:, 0], p[:, 1]] = _HEADING
 
 
 def _check_frame(v: _RunView, k: Any) -> int:
@@ -651,10 +815,10 @@ def _check_scale(scale: Any) -> int:
 def render_frame(run: Any, k: int, *, window: Any = None, scale: int = 8) -> np.ndarray:
     """An RGB raster of frame ``k`` of a run, ``scale`` pixels per cell.
 
-    Static and moving obstacles black, the moving obstacles' next-step
-    positions grey, the desired cells light green, the goal gold, agents as
-    discs of their colours, the heading a red line, grid lines between free
-    cells (when ``scale >= 4``).
+    Walls slate, moving obstacles black and their next-step cells grey, the
+    desired cells light green outlined in green, the goal a gold star, agents
+    as discs of their colours, the heading a short red line, grid lines
+    between free cells (when ``scale >= 4``).
 
     Parameters
     ----------
@@ -683,8 +847,8 @@ def render_frame(run: Any, k: int, *, window: Any = None, scale: int = 8) -> np.
     >>> img = render_frame(run, 0, scale=5)
     >>> img.shape, img.dtype.name
     ((20, 30, 3), 'uint8')
-    >>> img[2, 2].tolist()  # inside the blocked cell (0, 0)
-    [0, 0, 0]
+    >>> img[2, 2].tolist()  # inside the blocked cell (0, 0): a wall
+    [77, 88, 102]
     """
     v = _run_view(run)
     k = _check_frame(v, k)
@@ -697,13 +861,14 @@ def animate_run(
 ) -> Path:
     """Write an animation of a run, one picture per frame, as a GIF (or an MP4).
 
-    Each picture is :func:`render_frame` (the window follows the group) under a
-    banner with the time ``t`` and the obstacle step ``l`` (when the picture is
-    at least 80 pixels wide). GIFs are written with pillow from palette images
-    (fast, exact colours, looping forever); pillow merges identical consecutive
-    pictures into one frame of the summed duration.
-    a path ending in ``.mp4`` needs imageio with imageio-ffmpeg (the ``video``
-    extra).
+    Each picture is :func:`render_frame` (the window follows the group) in a
+    frame with axes -- the world's row and column numbers -- and a caption below
+    them with the time ``t`` and the obstacle step ``l``, outside the grid (when
+    the picture is at least 80 pixels wide); the colours are those of the PNG
+    pictures. GIFs are written with pillow from palette images (fast, exact
+    colours, looping forever); pillow merges identical consecutive pictures into
+    one frame of the summed duration. A path ending in ``.mp4`` needs imageio
+    with imageio-ffmpeg (the ``video`` extra).
 
     Parameters
     ----------
@@ -763,26 +928,11 @@ def animate_run(
     v = _run_view(run)
     size = _window_size(v, window)
     scale = max(1, min(int(dpi) // 10, 1024 // max(size)))
-    banner = 12 if size[1] * scale >= 80 else 0
-    pictures = []
-    for k in range(len(v.t)):
-        idx = _index_frame(v, k, size, scale)
-        if banner:
-            idx = np.vstack([np.full((banner, idx.shape[1]), _BANNER, dtype=np.uint8), idx])
-        pictures.append(idx)
+    framed = size[1] * scale >= 80
+    images = [_gif_picture(v, k, size, scale, framed) for k in range(len(v.t))]
     if suffix == ".mp4":
-        _write_mp4(pictures, path, fps, imageio)
+        _write_mp4([np.asarray(im) for im in images], path, fps, imageio)
         return path
-    from PIL import Image, ImageDraw
-
-    palette = _PALETTE.reshape(-1).tolist()
-    images = []
-    for k, idx in enumerate(pictures):
-        im = Image.frombytes("P", (idx.shape[1], idx.shape[0]), np.ascontiguousarray(idx).tobytes())
-        im.putpalette(palette)
-        if banner:
-            ImageDraw.Draw(im).text((3, 0), f"t={int(v.t[k])}  l={int(v.step[k])}", fill=_BLOCKED)
-        images.append(im)
     images[0].save(
         path,
         format="GIF",
@@ -794,6 +944,55 @@ def animate_run(
         disposal=1,
     )
     return path
+
+
+_MARGIN = (4, 30, 30, 6)  # top, left, bottom, right margins (pixels) of a framed picture
+
+
+def _gif_picture(v: _RunView, k: int, size: tuple[int, int], scale: int, framed: bool) -> Any:
+    """Frame ``k`` as a palette image: the raster, and when ``framed`` axes and a caption.
+
+    The axes carry the world's row and column numbers (ticks at least 28 pixels
+    apart); the caption ``t=.. l=..`` sits below them, outside the grid.
+    """
+    from PIL import Image, ImageDraw
+
+    idx = _index_frame(v, k, size, scale)
+    if framed:
+        top, left, bottom, right = _MARGIN
+        hh, ww = idx.shape
+        canvas = np.full((top + hh + bottom, left + ww + right), _BANNER, dtype=np.uint8)
+        canvas[top : top + hh, left : left + ww] = idx
+        idx = canvas
+    im = Image.frombytes("P", (idx.shape[1], idx.shape[0]), np.ascontiguousarray(idx).tobytes())
+    im.putpalette(_PALETTE.reshape(-1).tolist())
+    if framed:
+        _draw_axes(ImageDraw.Draw(im), v, k, size, scale)
+    return im
+
+
+def _draw_axes(draw: Any, v: _RunView, k: int, size: tuple[int, int], scale: int) -> None:
+    top, left, _, _ = _MARGIN
+    h, w = size
+    r0, c0 = _window_at(v, size, k)
+    x1, y1 = left + w * scale, top + h * scale
+    draw.rectangle((left - 1, top - 1, x1, y1), outline=_TEXT)
+    tick = next(t for t in (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 10**9) if t * scale >= 28)
+    for r in range(r0 + (-r0) % tick, r0 + h, tick):
+        y = top + (r - r0 + 0.5) * scale
+        draw.line((left - 4, y, left - 2, y), fill=_TEXT)
+        label = str(r)
+        tw = draw.textlength(label)
+        draw.text((left - 5 - tw, y - 5), label, fill=_TEXT)
+    for c in range(c0 + (-c0) % tick, c0 + w, tick):
+        x = left + (c - c0 + 0.5) * scale
+        draw.line((x, y1 + 1, x, y1 + 3), fill=_TEXT)
+        label = str(c)
+        draw.text((x - draw.textlength(label) / 2, y1 + 4), label, fill=_TEXT)
+    caption = f"t={int(v.t[k])}  l={int(v.step[k])}   rows {r0}-{r0 + h - 1}, cols {c0}-{c0 + w - 1}"
+    if draw.textlength(caption) > x1:
+        caption = f"t={int(v.t[k])}  l={int(v.step[k])}"
+    draw.text((left, y1 + 16), caption, fill=_TEXT)
 
 
 def _write_mp4(pictures: list[np.ndarray], path: Path, fps: float, imageio: Any) -> None:

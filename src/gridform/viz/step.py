@@ -25,7 +25,7 @@ from .transition import _agent_colors, _cells_image, _discs, _new_axes, _setup_g
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-__all__ = ["plot_step"]
+__all__ = ["plot_paper_figure", "plot_step", "save_paper_figure"]
 
 
 def _positions(value: Any, name: str) -> np.ndarray:
@@ -161,3 +161,156 @@ def plot_step(
         ax.plot([centre[1], tip[1]], [centre[0], tip[0]], color="red", linewidth=2.5, zorder=5)
     ax.set_title(f"{n} agents, {int(o_now.sum())} obstacle cells")
     return ax
+
+
+# --------------------------------------------------------------------------- Figs. 1-2
+
+
+def _grid_steps(v: Any) -> list[dict[str, Any]]:
+    """Each obstacle step of a run in the formation grid's frame (for :func:`plot_step`).
+
+    For step ``l`` at centre ``c`` (next centre ``c'``): the agents' grid cells
+    over the step's frames, O(l) = walls and moving obstacles at ``l`` with the
+    grid at ``c``, O(l+1) = those at ``l+1`` with the grid at ``c'`` (cells off
+    the world count as blocked), and the heading ``c' - c``.
+    """
+    from .run import _last_frames
+
+    rows, cols = v.grid if v.grid is not None else (2 * v.span + 1, 2 * v.span + 1)
+    g = np.array([(rows - 1) // 2, (cols - 1) // 2])
+    pad = max(rows, cols) + 1
+    steps, ends = _last_frames(v)
+    firsts = np.r_[0, ends[:-1] + 1]
+
+    def obstacles(k: int, centre: np.ndarray) -> np.ndarray:
+        world = np.pad(v.blocked, pad, constant_values=True)
+        m = v.moving[k]
+        if len(m):
+            m = m + pad
+            ok = (m[:, 0] >= 0) & (m[:, 0] < world.shape[0]) & (m[:, 1] >= 0)
+            ok &= m[:, 1] < world.shape[1]
+            world[m[ok, 0], m[ok, 1]] = True
+        r0, c0 = centre - g + pad
+        return world[r0 : r0 + rows, c0 : c0 + cols]
+
+    out = []
+    for j, (k0, k1) in enumerate(zip(firsts, ends)):
+        c = v.center[k0]
+        nxt = firsts[j + 1] if j + 1 < len(firsts) else k1
+        c_next = v.center[nxt]
+        out.append({
+            "step": int(steps[j]),
+            "trajectory": v.agents[k0 : k1 + 1] - c + g,
+            "O_now": obstacles(k0, c),
+            "O_next": obstacles(nxt, c_next) if nxt != k1 else obstacles(k0, c),
+            "heading": None if (c_next == c).all() else (c_next - c),
+            "desired": None if v.desired is None else v.desired + g,
+        })  # fmt: skip
+    return out
+
+
+def _paper_steps(cells: list[dict[str, Any]], panels: int) -> list[int]:
+    """Indices of the steps to show: the encounter (steps with agent moves), spread out.
+
+    One step before the first step in which agents move (to evade or to restore
+    the formation) and one after the last, the rest evenly in between; all
+    steps when no agent ever moves.
+    """
+    busy = [i for i, s in enumerate(cells) if len(s["trajectory"]) > 1]
+    lo, hi = (max(0, busy[0] - 1), min(len(cells) - 1, busy[-1] + 1)) if busy else (0, len(cells) - 1)
+    return sorted({int(x) for x in np.rint(np.linspace(lo, hi, min(panels, hi - lo + 1)))})
+
+
+def plot_paper_figure(run: Any, *, panels: int = 6, fig: Any = None) -> Any:
+    """The layout of the paper's Figs. 1-2: snapshots of a run on its formation grid.
+
+    Each panel is :func:`plot_step` of one obstacle step ``l`` in the grid's
+    frame: the current obstacles O(l) black, the predicted O(l+1) grey, the
+    desired formation outlined, the agents before (hollow) and after (filled)
+    the step with their moves as arrows, the group heading a solid red line.
+    The steps shown cover the encounter with the obstacles (from one step
+    before the first step in which agents move to one step after the last),
+    evenly spaced.
+
+    Parameters
+    ----------
+    run : dict, run object or path
+        A ``gridform/run@1`` run (see :func:`gridform.viz.plot_run_summary`).
+    panels : int
+        How many snapshots (at most; fewer when the run is shorter).
+    fig : matplotlib.figure.Figure, optional
+        Where to draw; a new figure (outside pyplot) when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from gridform.world import builtin_scenario, run_scenario
+    >>> fig = plot_paper_figure(run_scenario(builtin_scenario("corridor")), panels=4)
+    >>> [ax.get_title() for ax in fig.axes][:2]
+    ['l = 4', 'l = 6']
+    """
+    from matplotlib.figure import Figure
+
+    from .run import _run_view
+
+    if isinstance(panels, bool) or not isinstance(panels, (int, np.integer)) or panels < 1:
+        raise InvalidInputError(f"panels must be a positive integer, got {panels!r}")
+    v = _run_view(run)
+    cells = _grid_steps(v)
+    picks = _paper_steps(cells, int(panels))
+    ncols = min(3, len(picks))
+    nrows = int(np.ceil(len(picks) / ncols))
+    if fig is None:
+        fig = Figure(figsize=(3.3 * ncols, 3.4 * nrows + 0.6), layout="constrained")
+    for i, j in enumerate(picks):
+        s = cells[j]
+        ax = fig.add_subplot(nrows, ncols, i + 1)
+        plot_step(s["trajectory"][0], s["trajectory"], s["O_now"], s["O_next"], ax=ax,
+                  desired=s["desired"], heading=s["heading"])  # fmt: skip
+        ax.set_title(f"l = {s['step']}")
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+    fig.legend(handles=_step_handles(), loc="outside lower center", ncol=3, fontsize=8)
+    return fig
+
+
+def _step_handles() -> list[Any]:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    return [
+        Patch(facecolor="black", label="obstacles O(l)"),
+        Patch(facecolor="0.6", label="predicted O(l+1)"),
+        Patch(facecolor="none", edgecolor="tab:green", linestyle="--", label="desired formation"),
+        Line2D([], [], marker="o", color="0.3", markerfacecolor="none", linestyle="none",
+               label="agent before the step"),
+        Line2D([], [], marker="o", color="0.3", linestyle="none", label="after (moves: arrows)"),
+        Line2D([], [], color="red", linewidth=2.5, label="group heading"),
+    ]  # fmt: skip
+
+
+def save_paper_figure(run: Any, path: Any, *, panels: int = 6, dpi: int = 100) -> Any:
+    """Write :func:`plot_paper_figure` of ``run`` to the PNG ``path``; return the path.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from gridform.world import builtin_scenario, run_scenario
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "fig.png"
+    >>> save_paper_figure(run_scenario(builtin_scenario("diagonal")), out).exists()
+    True
+    """
+    from pathlib import Path
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
+        raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
+    fig = plot_paper_figure(run, panels=panels)
+    FigureCanvasAgg(fig)
+    path = Path(path)
+    fig.savefig(path, format="png", dpi=dpi)
+    return path

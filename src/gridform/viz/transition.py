@@ -33,6 +33,7 @@ import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from . import _style
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -90,6 +91,32 @@ class _PlanView:
     trajectory: np.ndarray | None  # (T+1, N, 2)
     status: str
     makespan: int | None
+    waits: tuple[tuple[int, int, int, int, int], ...] = ()  # agent, blocker, token?, next cell
+    deadlock_step: int | None = None
+
+
+def _wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
+    """A plan's DES waiting relation as rows ``[agent, blocker, token?, next_row, next_col]``.
+
+    ``deadlock`` is a :class:`~gridform.transition.Deadlock`, its dict (as in a plan
+    file) or ``None``; also the step of the deadlock.
+    """
+    if deadlock is None:
+        return [], None
+    get = deadlock.get if isinstance(deadlock, Mapping) else lambda k: getattr(deadlock, k, None)
+    rows = []
+    for w in get("waits") or ():
+        wg = w.get if isinstance(w, Mapping) else lambda k, w=w: getattr(w, k, None)
+        try:
+            nr, nc = (int(x) for x in wg("next_cell"))
+            token = int(wg("reason") == "token")
+            rows.append([int(wg("agent")), int(wg("blocker")), token, nr, nc])
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"a wait must have agent, blocker, reason and next_cell, got {w!r}"
+            ) from None
+    step = get("step")
+    return rows, None if step is None else int(step)
 
 
 def _cells_array(value: Any, name: str) -> np.ndarray:
@@ -132,6 +159,7 @@ def _plan_view(plan: Any) -> _PlanView:
     metrics = getattr(plan, "metrics", None)
     makespan = getattr(metrics, "makespan", None)
     traj = getattr(plan, "trajectory", None)
+    waits, dl_step = _wait_rows(getattr(plan, "deadlock", None))
     return _PlanView(
         shape=(rows, cols),
         obstacles=as_obstacles(plan.obstacles, (rows, cols), name="plan obstacles"),
@@ -146,6 +174,8 @@ def _plan_view(plan: Any) -> _PlanView:
         trajectory=None if traj is None else np.asarray(traj, dtype=np.int64),
         status=str(getattr(plan, "status", "")),
         makespan=None if makespan is None else int(makespan),
+        waits=tuple(tuple(w) for w in waits),  # type: ignore[misc]
+        deadlock_step=dl_step,
     )
 
 
@@ -165,6 +195,7 @@ def _plan_view_from_dict(d: Mapping[str, Any]) -> _PlanView:
     metrics = d.get("metrics") or {}
     makespan = metrics.get("makespan") if isinstance(metrics, Mapping) else None
     traj = d.get("trajectory")
+    waits, dl_step = _wait_rows(d.get("deadlock"))
     return _PlanView(
         shape=(rows, cols),
         obstacles=as_obstacles(d.get("obstacles"), (rows, cols), name="plan obstacles"),
@@ -175,6 +206,8 @@ def _plan_view_from_dict(d: Mapping[str, Any]) -> _PlanView:
         trajectory=None if traj is None else np.asarray(traj, dtype=np.int64),
         status=str(d.get("status", "")),
         makespan=None if makespan is None else int(makespan),
+        waits=tuple(tuple(w) for w in waits),  # type: ignore[misc]
+        deadlock_step=dl_step,
     )
 
 
@@ -302,6 +335,149 @@ def _polylines(
     return coll
 
 
+def _content_window(
+    cells: Sequence[np.ndarray], rows: int, cols: int, *, margin: float = 0.1, min_margin: int = 2
+) -> tuple[int, int, int, int]:
+    """``(r0, c0, r1, c1)`` (ends exclusive): the cells' bounding box plus a margin.
+
+    The margin is ``max(min_margin, margin * extent)`` cells; the whole grid is
+    returned when the box would cover more than 80 % of it both ways.
+    """
+    pts = [np.asarray(c).reshape(-1, 2) for c in cells if np.size(c)]
+    if not pts:
+        return (0, 0, rows, cols)
+    allc = np.concatenate(pts)
+    lo, hi = allc.min(axis=0), allc.max(axis=0)
+    m = int(max(min_margin, round(margin * max(hi - lo))))
+    r0, c0 = max(0, int(lo[0]) - m), max(0, int(lo[1]) - m)
+    r1, c1 = min(rows, int(hi[0]) + m + 1), min(cols, int(hi[1]) + m + 1)
+    if (r1 - r0) > 0.8 * rows and (c1 - c0) > 0.8 * cols:
+        return (0, 0, rows, cols)
+    return (r0, c0, r1, c1)
+
+
+def _agent_offsets(n: int, radius: float = 0.17) -> np.ndarray:
+    """``(n, 2)`` small (drow, dcol) offsets, one per agent (golden-angle spiral).
+
+    Paths drawn through the same cells are shifted apart by these, so each route
+    stays readable where routes share cells.
+    """
+    theta = np.arange(n) * 2.399963  # the golden angle
+    r = radius * np.sqrt((np.arange(n) % 7 + 1) / 7)
+    return np.stack([r * np.sin(theta), r * np.cos(theta)], axis=1)
+
+
+def _path_arrows(
+    ax: Axes, lines: Sequence[np.ndarray], colors: Any, *, linestyle: str = "-", zorder: float = 2
+) -> Any:
+    """Each agent's route, offset a little, with an arrow head on its last move."""
+    offs = _agent_offsets(len(lines))
+    shifted = [np.asarray(p, dtype=float) + offs[i] for i, p in enumerate(lines)]
+    coll = _polylines(
+        ax, shifted, colors, zorder=zorder, linewidths=1.8, alpha=0.9, linestyles=linestyle
+    )
+    ends = [(i, p) for i, p in enumerate(shifted) if len(p) >= 2 and (p[-1] != p[-2]).any()]
+    if ends:
+        src = np.array([p[-2] for _, p in ends])
+        d = np.array([p[-1] - p[-2] for _, p in ends])
+        ax.quiver(
+            src[:, 1] + 0.35 * d[:, 1],
+            src[:, 0] + 0.35 * d[:, 0],
+            0.65 * d[:, 1],
+            0.65 * d[:, 0],
+            color=np.asarray(colors)[[i for i, _ in ends]],
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            width=0.004,
+            headwidth=5,
+            headlength=5,
+            zorder=zorder + 0.1,
+        )
+    return coll
+
+
+def _walked(cells: np.ndarray) -> np.ndarray:
+    keep = np.r_[True, (np.diff(cells, axis=0) != 0).any(axis=1)] if len(cells) else []
+    return cells[keep]
+
+
+def _cycle(waits: Sequence[tuple[int, ...]]) -> set[int]:
+    """The agents on a cycle of the waiting relation (agent -> blocker)."""
+    nxt = {w[0]: w[1] for w in waits}
+    on: set[int] = set()
+    for a0 in nxt:
+        seen, a = [], a0
+        while a in nxt and a not in seen:
+            seen.append(a)
+            a = nxt[a]
+        if a == a0:
+            on.update(seen)
+    return on
+
+
+def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
+    """The DES waiting relation at the deadlock: who waits for whom, the cycle ringed."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    on = _cycle(v.waits)
+    for a, b, token, nr, nc in v.waits:
+        color = _style.WAIT if a in on else _style.WAIT_OTHER
+        p, q = where[a].astype(float), where[b].astype(float)
+        d = q - p
+        side = np.array([d[1], -d[0]]) / max(np.hypot(*d), 1e-9) * 0.12  # two arrows apart
+        ax.annotate(
+            "",
+            xy=(q[1] - 0.28 * np.sign(d[1]) + side[1], q[0] - 0.28 * np.sign(d[0]) + side[0]),
+            xytext=(p[1] + side[1], p[0] + side[0]),
+            arrowprops={
+                "arrowstyle": "-|>",
+                "color": color,
+                "lw": 1.8,
+                "linestyle": "--" if token else "-",
+                "shrinkA": 0,
+                "shrinkB": 0,
+            },
+            zorder=6,
+        )
+    boxes = [Rectangle((w[4] - 0.42, w[3] - 0.42), 0.84, 0.84) for w in v.waits]
+    ax.add_collection(
+        PatchCollection(
+            boxes, facecolors="none", edgecolors=_style.WAIT, linewidths=1.2,
+            linestyles=":", zorder=5,
+        )  # fmt: skip
+    )
+    if on:
+        _discs(ax, where[sorted(on)], _style.WAIT, size=0.95, hollow=True, zorder=5.5)
+    return on
+
+
+def _legend_handles(v: _PlanView, deadlocked: bool) -> list[Any]:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    h: list[Any] = [
+        Line2D([], [], marker="o", color="0.3", markerfacecolor="none", linestyle="none",
+               markersize=8, label="start"),
+        Line2D([], [], marker="x", color="0.3", linestyle="none", markersize=7,
+               label="assigned target" if v.targets is not None else "target formation"),
+        Line2D([], [], color="0.3", marker=">", markevery=[1], label="route (one colour per agent)"),
+    ]  # fmt: skip
+    if v.obstacles.any():
+        h.append(Patch(facecolor=_style.WALL, label="obstacle"))
+    if deadlocked:
+        h += [
+            Line2D([], [], marker="o", color="0.3", linestyle="none", markersize=8,
+                   label="where it waits"),
+            Line2D([], [], color=_style.WAIT, marker=">", markevery=[1],
+                   label="waits for (dashed: a token)"),
+            Line2D([], [], marker="o", color=_style.WAIT, markerfacecolor="none",
+                   linestyle="none", markersize=10, label="on the deadlock cycle"),
+        ]  # fmt: skip
+    return h
+
+
 # --------------------------------------------------------------------------- public
 
 
@@ -312,29 +488,42 @@ def plot_transition(
     show_paths: bool = True,
     show_grid: bool = True,
     annotate: bool = False,
+    legend: bool = True,
+    zoom: bool = True,
 ) -> Axes:
-    """Draw a formation transition: grid, obstacles, start, targets and trajectories.
+    """Draw a formation transition: grid, obstacles, start, targets and routes.
 
-    Obstacles (O) are black squares, start cells hollow discs and assigned
-    target cells crosses, both in the agent's colour; each agent's trajectory
-    (``plan.trajectory[:, i]``, or its allocated path when the plan has no
-    trajectory) is a polyline of that colour. The title gives the number of
-    agents, the makespan and the status.
+    Obstacles (O) are slate squares, start cells hollow discs and assigned
+    target cells crosses, both in the agent's colour; each agent's route (its
+    trajectory without the waits, or its allocated path when the plan has no
+    trajectory) is a line of that colour ending in an arrow head, shifted by a
+    small per-agent offset so that routes through the same cells stay apart.
+    The view is zoomed to the cells the agents use (plus a margin). A
+    deadlocked plan shows where each agent waits (filled discs), its planned
+    path dashed, and the DES waiting relation: an arrow from each waiting agent
+    to the agent it waits for (dashed when it waits for a token), its next cell
+    outlined, the agents on a cycle ringed in red. The title gives the number
+    of agents and the makespan and status, or the deadlock step.
 
     Parameters
     ----------
     plan : TransitionPlan, dict or path
         A plan object (duck-typed: ``shape``, ``obstacles``, ``start``,
         ``target``, ``targets``, ``paths``, ``trajectory``, ``status``,
-        ``metrics.makespan``), a ``gridform/plan@1`` dict, or a plan JSON file.
+        ``metrics.makespan``, ``deadlock``), a ``gridform/plan@1`` dict, or a
+        plan JSON file.
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure is made when omitted.
     show_paths : bool
-        Draw the trajectories.
+        Draw the routes.
     show_grid : bool
         Draw the cell borders.
     annotate : bool
         Write each agent's index next to its start cell.
+    legend : bool
+        Add a legend (right of the axes).
+    zoom : bool
+        Show only the agents' bounding box plus a margin (else the whole grid).
 
     Returns
     -------
@@ -360,48 +549,65 @@ def plot_transition(
     """
     v = _plan_view(plan)
     rows, cols = v.shape
-    ax = _new_axes(ax, rows, cols)
     n = len(v.start)
+    has_traj = v.trajectory is not None and v.trajectory.ndim == 3 and v.trajectory.shape[1] == n
+    traj = v.trajectory if has_traj else None
+    deadlocked = v.status == "deadlock"
+    used = [v.start, v.target, *v.paths]
+    if traj is not None:
+        used.append(traj.reshape(-1, 2))
+    window = _content_window(used, rows, cols) if zoom else (0, 0, rows, cols)
+    ax = _new_axes(ax, window[2] - window[0], window[3] - window[1])
     colors = _agent_colors(n)
-    _cells_image(ax, [(v.obstacles, "black")], rows, cols)
-    _setup_grid_axes(ax, rows, cols, show_grid=show_grid)
+    _cells_image(ax, [(v.obstacles, _style.WALL)], rows, cols)
+    _setup_grid_axes(ax, rows, cols, show_grid=show_grid, window=window)
     if show_paths:
-        if v.trajectory is not None and v.trajectory.ndim == 3 and v.trajectory.shape[1] == n:
-            lines = [v.trajectory[:, i] for i in range(n)]
-        else:
-            lines = list(v.paths)
-        if lines:
-            _polylines(ax, lines, colors[: len(lines)], linewidths=2.0, alpha=0.85)
+        walked = [_walked(traj[:, i]) for i in range(n)] if traj is not None else list(v.paths)
+        if walked:
+            _path_arrows(ax, walked, colors[: len(walked)])
+        if deadlocked and v.paths:  # what the agents still had to do
+            rest = [p if len(p) > 1 else p for p in v.paths]
+            _polylines(ax, [np.asarray(p, float) + o for p, o in zip(rest, _agent_offsets(n))],
+                       colors[: len(rest)], linewidths=1.2, linestyles="--", alpha=0.7)  # fmt: skip
     if v.targets is not None and len(v.targets) == n:
         _crosses(ax, v.targets, colors)
     elif len(v.target):
         _crosses(ax, v.target, "0.3")
     if n:
         _discs(ax, v.start, colors, hollow=True)
+    on: set[int] = set()
+    if deadlocked and traj is not None:
+        _discs(ax, traj[-1], colors, size=0.6, zorder=4)
+        if v.waits:
+            on = _draw_waits(ax, v, traj[-1])
     if annotate:
-        fs = max(5.0, min(10.0, 200.0 / max(rows, cols)))
+        fs = max(5.0, min(10.0, 200.0 / max(window[2] - window[0], window[3] - window[1])))
         for i, (r, c) in enumerate(v.start):
-            ax.annotate(
-                str(i),
-                (c, r),
-                xytext=(c + 0.3, r - 0.3),
-                fontsize=fs,
-                color=colors[i],
-                zorder=4,
-            )
+            ax.annotate(str(i), (c, r), xytext=(c + 0.3, r - 0.3), fontsize=fs,
+                        color=colors[i], zorder=4, clip_on=True)  # fmt: skip
     parts = [f"{n} agents"]
-    if v.makespan is not None:
-        parts.append(f"makespan {v.makespan}")
-    if v.status:
-        parts.append(v.status)
+    if deadlocked:
+        step = v.deadlock_step if v.deadlock_step is not None else (v.makespan or 0)
+        parts.append(f"deadlock at step {step}")
+        if v.waits:
+            parts.append(f"{len(v.waits)} waiting, {len(on)} on a cycle")
+    else:
+        if v.makespan is not None:
+            parts.append(f"makespan {v.makespan}")
+        if v.status:
+            parts.append(v.status)
     ax.set_title(", ".join(parts))
+    if legend and n:
+        ax.legend(handles=_legend_handles(v, deadlocked), loc="upper left",
+                  bbox_to_anchor=(1.02, 1.0), fontsize=8, framealpha=1.0)  # fmt: skip
     return ax
 
 
 def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
     """Write :func:`plot_transition` of ``plan`` to the PNG file ``path``.
 
-    The figure is made outside pyplot, so nothing is left open.
+    The figure is made outside pyplot, so nothing is left open; its size follows
+    the zoomed window, with room for the legend on the right.
 
     Parameters
     ----------
@@ -431,7 +637,12 @@ def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
     if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
         raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
     v = _plan_view(plan)
-    fig = Figure(figsize=_figsize(*v.shape), dpi=dpi)
+    used = [v.start, v.target, *v.paths]
+    if v.trajectory is not None:
+        used.append(v.trajectory.reshape(-1, 2))
+    r0, c0, r1, c1 = _content_window(used, *v.shape)
+    w, h = _figsize(r1 - r0, c1 - c0)
+    fig = Figure(figsize=(w + 2.4, h), dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     plot_transition(v, ax=ax)

@@ -45,7 +45,8 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
-from .transition import AGENT_PALETTE, _load_json
+from . import _style
+from .transition import AGENT_PALETTE, _load_json, _wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
@@ -55,14 +56,14 @@ INSTANCE_FORMAT = "gridform/instance@1"
 EXECUTION_FORMAT = "gridform/execution@1"
 FORMATS = (PLAN_FORMAT, RUN_FORMAT, INSTANCE_FORMAT, EXECUTION_FORMAT)
 
-#: colours shared with the static pictures (see gridform.viz.run)
+#: colours shared with the static pictures (gridform.viz._style)
 COLORS = {
-    "wall": "#4d5866",
-    "moving": "#000000",
-    "moving_next": "#a0a0a0",
-    "desired": "#c8ebc8",
-    "goal": "#ffc800",
-    "grid": "#dcdcdc",
+    "wall": _style.WALL,
+    "moving": _style.MOVING,
+    "moving_next": _style.MOVING_NEXT,
+    "desired": _style.DESIRED,
+    "goal": _style.GOAL,
+    "grid": _style.GRID,
 }
 
 
@@ -157,20 +158,10 @@ def _dedup(cells: np.ndarray) -> np.ndarray:
 
 def _waits(deadlock: Any, source: str) -> tuple[list[list[int]], int | None]:
     """The DES waiting relation ``[agent, blocker, token?, next_row, next_col]``."""
-    if not isinstance(deadlock, Mapping):
-        return [], None
-    out = []
-    for w in deadlock.get("waits") or ():
-        try:
-            nr, nc = (int(v) for v in w["next_cell"])
-            out.append([int(w["agent"]), int(w["blocker"]), int(w["reason"] == "token"), nr, nc])
-        except (TypeError, KeyError, ValueError):
-            raise FileFormatError(
-                f"{source}: field 'deadlock': a wait must have agent, blocker, reason and "
-                f"next_cell, got {w!r}"
-            ) from None
-    step = deadlock.get("step")
-    return out, None if step is None else int(step)
+    try:
+        return _wait_rows(deadlock)
+    except InvalidInputError as exc:
+        raise FileFormatError(f"{source}: field 'deadlock': {exc}") from None
 
 
 def _instance_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
