@@ -25,6 +25,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 from matplotlib.quiver import Quiver
+from matplotlib.text import Annotation
 from PIL import Image
 
 from gridform.exceptions import FileFormatError, InvalidInputError
@@ -38,7 +39,8 @@ from gridform.viz import (
     save_run_summary,
     save_transition_png,
 )
-from gridform.viz.run import _BASE_COLORS, _run_view, _snapshot_frames
+from gridform.viz._style import WALL, rgb
+from gridform.viz.run import _BASE_COLORS, _MARGIN, _run_view, _snapshot_frames
 from gridform.viz.transition import AGENT_PALETTE
 
 
@@ -122,7 +124,10 @@ def test_plot_transition_object_draws_everything():
     # trajectories as (x=col, y=row) polylines
     lines = _trajectory_lines(ax)
     assert len(lines) == 3
-    np.testing.assert_array_equal(lines[1], _traj()[:, 1, ::-1])
+    # each route through its cells, shifted by a small offset of its own
+    np.testing.assert_allclose(lines[1], _traj()[:, 1, ::-1], atol=0.2)
+    offsets = [ln[0] - _traj()[0, i, ::-1] for i, ln in enumerate(lines)]
+    assert len({tuple(np.round(o, 6)) for o in offsets}) == 3
     # start discs (hollow) at x=col, y=row
     discs = [c for c in ax.collections if isinstance(c, EllipseCollection)]
     assert len(discs) == 1
@@ -131,11 +136,13 @@ def test_plot_transition_object_draws_everything():
     bottom, top = ax.get_ylim()
     assert bottom > top
     assert ax.get_xlim() == (-0.5, 5.5)
-    # obstacles raster: black where O is set, transparent elsewhere
+    # obstacles raster: slate where O is set, transparent elsewhere
     img = ax.get_images()[0].get_array()
     assert img.shape == (5, 6, 4)
-    assert img[2, 3, 3] == 1.0 and img[2, 3, :3].sum() == 0
+    assert img[2, 3, 3] == 1.0
+    np.testing.assert_allclose(img[2, 3, :3] * 255, rgb(WALL), atol=0.5)
     assert img[0, 0, 3] == 0.0
+    assert ax.get_legend() is not None
 
 
 def test_plot_transition_dict_and_file(tmp_path):
@@ -350,7 +357,7 @@ def test_run_view_bad_input():
 def test_run_object_with_to_dict_and_file(tmp_path):
     run = _run()
     obj = SimpleNamespace(to_dict=lambda: run)
-    assert plot_run_summary(obj, ax=_axes()).get_title() == "3 agents, 6 obstacle steps, done"
+    assert plot_run_summary(obj, ax=_axes()).get_title() == "3 agents, 5 obstacle steps, done"
     p = tmp_path / "run.json"
     p.write_text(json.dumps(run))
     assert render_frame(p, 0).shape == (8 * 8, 20 * 8, 3)
@@ -369,15 +376,24 @@ def test_snapshots_include_the_error_peak():
 def test_plot_run_summary():
     ax = plot_run_summary(_run(), ax=_axes(), snapshots=2)
     assert isinstance(ax, Axes)
-    assert ax.get_title() == "3 agents, 6 obstacle steps, done"
-    reds = [ln for ln in ax.lines if ln.get_color() == "red"]
-    assert reds  # heading lines
+    assert ax.get_title() == "3 agents, 5 obstacle steps, done"
+    heads = [t for t in ax.texts if isinstance(t, Annotation) and t.arrow_patch is not None]
+    assert heads  # heading arrows: short, at the group centre
+    for t in heads:
+        (x0, y0), (x1, y1) = t.xyann, t.xy
+        assert np.hypot(x1 - x0, y1 - y0) == pytest.approx(1.6)
     route = ax.lines[0]
     np.testing.assert_array_equal(route.get_xdata(), np.arange(2, 14))
     discs = [c for c in ax.collections if isinstance(c, EllipseCollection)]
-    assert len(discs) == len({int(t.get_text()[2:]) for t in ax.texts})
+    labels = [t for t in ax.texts if t.get_text().startswith("l=")]
+    assert len(discs) == len({int(t.get_text()[2:]) for t in labels})
+    (x_lo, x_hi), (y_hi, y_lo) = ax.get_xlim(), ax.get_ylim()
+    for t in labels:  # inside the axes
+        x, y = t.get_position()
+        assert x_lo < x < x_hi and y_lo < y < y_hi
     img = ax.get_images()[0].get_array()
     assert img[0, 5, 3] == 1.0  # blocked row 0
+    assert ax.get_legend() is not None
     bare = plot_run_summary(_run(), ax=_axes(), snapshots=0)
     assert not [c for c in bare.collections if isinstance(c, EllipseCollection)]
 
@@ -498,12 +514,17 @@ def test_animate_run_gif(tmp_path):
     with Image.open(out) as im:
         assert im.format == "GIF"
         assert im.n_frames == 12
-        assert im.size == (20 * 8, 8 * 8 + 12)  # 8 px a cell, a 12 px banner
+        top, left, bottom, right = _MARGIN  # axes and the caption around the grid
+        assert im.size == (left + 20 * 8 + right, top + 8 * 8 + bottom)  # 8 px a cell
         assert im.info["duration"] == 100
         assert im.info["loop"] == 0
         im.seek(5)
         frame5 = np.asarray(im.convert("RGB"))
-    np.testing.assert_array_equal(frame5[12:], render_frame(run, 5))
+    grid = frame5[top : top + 8 * 8, left : left + 20 * 8]
+    np.testing.assert_array_equal(grid, render_frame(run, 5))
+    caption = frame5[top + 8 * 8 + 14 :, left:]
+    assert (caption == 0).all(axis=2).sum() > 20  # black text below the grid
+    assert (frame5[:, : left - 6] == 0).all(axis=2).sum() > 20  # row numbers on the left
 
 
 def test_animate_run_window_and_dpi(tmp_path):

@@ -388,7 +388,7 @@ def plot_run_summary(
     ...        "status": "done"}
     >>> ax = plot_run_summary(run, ax=Figure().add_subplot(), snapshots=2)
     >>> ax.get_title()
-    '2 agents, 5 obstacle steps, done'
+    '2 agents, 4 obstacle steps, done'
     """
     if isinstance(snapshots, bool) or not isinstance(snapshots, (int, np.integer)):
         raise InvalidInputError(f"snapshots must be an integer, got {snapshots!r}")

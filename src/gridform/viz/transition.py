@@ -587,8 +587,8 @@ def plot_transition(
                         color=colors[i], zorder=4, clip_on=True)  # fmt: skip
     parts = [f"{n} agents"]
     if deadlocked:
-        step = v.deadlock_step if v.deadlock_step is not None else (v.makespan or 0)
-        parts.append(f"deadlock at step {step}")
+        step = v.deadlock_step if v.deadlock_step is not None else v.makespan
+        parts.append("deadlock" if step is None else f"deadlock at step {step}")
         if v.waits:
             parts.append(f"{len(v.waits)} waiting, {len(on)} on a cycle")
     else:
