@@ -19,8 +19,16 @@ import numpy as np
 
 from gridform.viz.viewer import write_viewer
 
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]  # fmt: skip
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def main() -> None:
@@ -30,13 +38,20 @@ def main() -> None:
     steps = rng.integers(-1, 2, size=(k_n - 1, n, 2)) * (rng.random((k_n - 1, n, 1)) < 0.5)
     grid = np.stack(np.divmod(np.arange(n), side // 3), axis=1) * 3 + side // 2
     traj = grid[None] + np.concatenate([np.zeros((1, n, 2), int), np.cumsum(steps, axis=0)])
-    plan = {"format": "gridform/plan@1", "grid": {"rows": 3 * side, "cols": 3 * side},
-            "start": traj[0].tolist(), "targets": traj[-1].tolist(), "trajectory": traj.tolist()}  # fmt: skip
+    plan = {
+        "format": "gridform/plan@1",
+        "grid": {"rows": 3 * side, "cols": 3 * side},
+        "start": traj[0].tolist(),
+        "targets": traj[-1].tolist(),
+        "trajectory": traj.tolist(),
+    }
     out = Path(tempfile.mkdtemp()) / "bench.html"
     t0 = time.perf_counter()
     page = write_viewer(plan, out)
     t_write = time.perf_counter() - t0
-    print(f"{n} agents x {k_n} frames: page {len(page.html) / 1e6:.2f} MB, written in {t_write:.2f} s")
+    print(
+        f"{n} agents x {k_n} frames: page {len(page.html) / 1e6:.2f} MB, written in {t_write:.2f} s"
+    )
     if not Path("/usr/bin/chromium").exists():
         print("no /usr/bin/chromium: browser timings skipped")
         return
@@ -56,7 +71,10 @@ def main() -> None:
         t_step = (time.perf_counter() - t0) / 10
         assert st["agents"] == traj[10].tolist()
         b.close()
-    print(f"headless chromium: loaded and drew frame 0 in {t_load:.2f} s; one step {1e3 * t_step:.0f} ms")
+    print(
+        f"headless chromium: loaded and drew frame 0 in {t_load:.2f} s; "
+        f"one step {1e3 * t_step:.0f} ms"
+    )
 
 
 if __name__ == "__main__":

@@ -148,8 +148,15 @@ def test_scene_run_roundtrip(run_file):
 
 def test_scene_jumps_fall_back_to_cells():
     traj = [[[0, 0]], [[0, 3]]]
-    s = scene({"format": "gridform/plan@1", "grid": {"rows": 1, "cols": 4},
-               "start": [[0, 0]], "targets": [[0, 3]], "trajectory": traj})  # fmt: skip
+    s = scene(
+        {
+            "format": "gridform/plan@1",
+            "grid": {"rows": 1, "cols": 4},
+            "start": [[0, 0]],
+            "targets": [[0, 3]],
+            "trajectory": traj,
+        }
+    )
     assert "moves" not in s and s["cells"] == [0, 0, 0, 3]
     np.testing.assert_array_equal(_decode(s), traj)
 
@@ -159,8 +166,13 @@ def test_scene_is_compact_for_10000_agents_x_300_frames():
     n, k_n = 10_000, 300
     steps = rng.integers(-1, 2, size=(k_n - 1, n, 2)) * (rng.random((k_n - 1, n, 1)) < 0.5)
     traj = 500 + np.concatenate([np.zeros((1, n, 2), int), np.cumsum(steps, axis=0)])
-    d = {"format": "gridform/plan@1", "grid": {"rows": 1000, "cols": 1000},
-         "start": traj[0].tolist(), "targets": traj[-1].tolist(), "trajectory": traj.tolist()}  # fmt: skip
+    d = {
+        "format": "gridform/plan@1",
+        "grid": {"rows": 1000, "cols": 1000},
+        "start": traj[0].tolist(),
+        "targets": traj[-1].tolist(),
+        "trajectory": traj.tolist(),
+    }
     page = viewer_html(d)
     assert len(page) < 3.5e6  # one byte per agent and frame, plus frame 0 and the targets
     np.testing.assert_array_equal(_decode(scene(d)), traj)
@@ -180,7 +192,10 @@ def test_scene_execution_world_from_file_or_samples(execution_file):
 @pytest.mark.parametrize(
     ("change", "match"),
     [
-        (lambda d: d.update(format="gridform/nope@1"), r"field 'format' must be one of .*'gridform/nope@1'"),
+        (
+            lambda d: d.update(format="gridform/nope@1"),
+            r"field 'format' must be one of .*'gridform/nope@1'",
+        ),
         (lambda d: d.update(robots=[]), r"field 'robots' must be a non-empty list"),
         (lambda d: d["robots"][1].update(samples=[[0, 1]]), r"robot 1: 'samples' must be"),
         (lambda d: d["robots"][0]["samples"].reverse(), r"robot 0: sample times must not decrease"),
@@ -195,7 +210,9 @@ def test_scene_bad_input(change, match):
 
 
 def test_scene_bad_source():
-    with pytest.raises(InvalidInputError, match="source must be a gridform file, dict, plan or run, got int"):
+    with pytest.raises(
+        InvalidInputError, match="source must be a gridform file, dict, plan or run, got int"
+    ):
         scene(3)
 
 
@@ -296,7 +313,9 @@ def _pixels(page):
     from PIL import Image
 
     img = np.asarray(Image.open(BytesIO(page.locator("#canvas").screenshot())).convert("RGB"))
-    scale, ox, oy = (float(page.get_attribute("#canvas", f"data-{k}")) for k in ("scale", "ox", "oy"))
+    scale, ox, oy = (
+        float(page.get_attribute("#canvas", f"data-{k}")) for k in ("scale", "ox", "oy")
+    )
 
     def centre(r, c):
         return int(round(oy + (r + 0.5) * scale)), int(round(ox + (c + 0.5) * scale))
@@ -331,7 +350,8 @@ def test_browser_plan_frames_play_and_pixels(page, plan_file):
     page.select_option("#speed", "8")
     page.click("#play")
     page.wait_for_function(
-        f"JSON.parse(document.getElementById('gridform-state').textContent).frame >= {min(3, last)}",
+        "JSON.parse(document.getElementById('gridform-state').textContent).frame"
+        f" >= {min(3, last)}",
         timeout=5000,
     )
     page.click("#play")  # pause (or, at the end already, play again from 0)
@@ -413,7 +433,7 @@ def test_browser_deadlock_waiting_relation(page, deadlock_file):
     st = _open(page, html, d["deadlock"]["step"])
     assert st["agents"] == d["trajectory"][-1]
     assert "deadlock" in page.text_content("#label")
-    img, centre, scale = _pixels(page)
+    img, _, _ = _pixels(page)
     red = (img[..., 0] > 180) & (img[..., 1] < 15) & (img[..., 2] < 15)  # #d00000
     assert red.sum() > 50  # arrows and rings of the cycle
     page.uncheck("#show-waits")

@@ -28,13 +28,13 @@ from gridform.io import load_instance
 from gridform.transition import plan_transition
 from gridform.validator import validate, validate_run
 from gridform.viz import (
+    _style,
     animate_run,
     plot_formation_error,
     plot_paper_figure,
     plot_run_summary,
     plot_transition,
 )
-from gridform.viz import _style
 from gridform.viz.run import _MARGIN, _run_view, _separated, _snapshot_frames
 from gridform.viz.transition import AGENT_PALETTE
 from gridform.world import builtin_scenario, load_scenario, run_scenario
@@ -139,13 +139,17 @@ def test_summary_pixels(two_gates):
         assert _close(_px(ax, img, r, c), AGENT_PALETTE[i]), i
     # a wall cell, a moving obstacle of a snapshot, the goal: three distinct colours
     wr, wc = next(
-        (r, c) for r, c in np.argwhere(v.blocked)
+        (r, c)
+        for r, c in np.argwhere(v.blocked)
         if all((r, c) != tuple(a) for k in picks for a in v.agents[k])
-    )  # fmt: skip
+    )
     wall = _px(ax, img, wr + 0.35, wc + 0.35)
     assert _close(wall, _style.WALL)
-    near = [k for k in picks if len(v.moving[k])
-            and np.abs(v.moving[k] - v.center[k]).max(axis=1).min() <= v.span + 3]  # fmt: skip
+    near = [
+        k
+        for k in picks
+        if len(v.moving[k]) and np.abs(v.moving[k] - v.center[k]).max(axis=1).min() <= v.span + 3
+    ]
     assert near, "the cart passes the group in this scenario"
     r, c = v.moving[near[0]][np.abs(v.moving[near[0]] - v.center[near[0]]).max(axis=1).argmin()]
     moving = _px(ax, img, r + 0.4, c + 0.4)  # off the step number in the cell's middle
@@ -173,10 +177,13 @@ def test_summary_does_not_merge_moving_obstacles(two_gates):
 
 
 def test_formation_error_axes():
-    d = {"world": {"rows": 4, "cols": 4, "blocked": []},
-         "frames": [{"step": 0, "center": [1, 1], "agents": [[1, 1]]}],
-         "metrics": {"per_step": [{"step": s, "off_desired": s % 3, "deviation": 2.5 * s}
-                                  for s in range(9)]}}  # fmt: skip
+    d = {
+        "world": {"rows": 4, "cols": 4, "blocked": []},
+        "frames": [{"step": 0, "center": [1, 1], "agents": [[1, 1]]}],
+        "metrics": {
+            "per_step": [{"step": s, "off_desired": s % 3, "deviation": 2.5 * s} for s in range(9)]
+        },
+    }
     fig = Figure(figsize=(7, 3), dpi=100, layout="constrained")
     ax = plot_formation_error(d, ax=fig.add_subplot())
     img = _render(fig)
@@ -213,8 +220,10 @@ def test_gif_colours_match_the_pngs(tmp_path, two_gates):
     gr, gc = two_gates["goal"]
     assert _close(at(gr, gc), _style.GOAL, tol=0)  # the star's centre
     wall, moving, pred = at(*np.argwhere(v.blocked)[0]), at(*v.moving[k][0]), at(r, c)
-    assert min(np.abs(wall - moving).max(), np.abs(wall - pred).max(),
-               np.abs(moving - pred).max()) > 60  # fmt: skip
+    assert (
+        min(np.abs(wall - moving).max(), np.abs(wall - pred).max(), np.abs(moving - pred).max())
+        > 60
+    )
 
 
 # --------------------------------------------------------------------------- Figs. 1-2
@@ -238,8 +247,10 @@ def test_paper_figure(name):
 
 
 def test_demo_paper_figure_cli(tmp_path, capsys):
-    assert main(["demo", "diagonal", "--out", str(tmp_path), "--paper-figure", "-q",
-                 "--no-animation"]) == 0  # fmt: skip
+    assert (
+        main(["demo", "diagonal", "--out", str(tmp_path), "--paper-figure", "-q", "--no-animation"])
+        == 0
+    )
     assert "paper_figure.png" in capsys.readouterr().out
     with Image.open(tmp_path / "paper_figure.png") as im:
         assert im.size[0] > 600

@@ -76,8 +76,20 @@ RUN_FORMAT = "gridform/run@1"
 _SMALL_WORLD = 64  # worlds up to this many cells a side are shown whole
 
 # palette indices of the rasters (colours from gridform.viz._style, as in the PNGs)
-(_FREE, _LINE, _BLOCKED, _MOVING, _NEXT, _DESIRED, _GOAL, _HEADING, _BANNER, _TEXT,
- _DESIRED_EDGE, _STAR_EDGE) = range(12)  # fmt: skip
+(
+    _FREE,
+    _LINE,
+    _BLOCKED,
+    _MOVING,
+    _NEXT,
+    _DESIRED,
+    _GOAL,
+    _HEADING,
+    _BANNER,
+    _TEXT,
+    _DESIRED_EDGE,
+    _STAR_EDGE,
+) = range(12)
 _AGENT0 = 16
 _BASE_COLORS = (
     (255, 255, 255),  # free
@@ -405,8 +417,14 @@ def plot_run_summary(
     _cells_image(ax, [(v.blocked, _style.WALL)], rows, cols)
     _setup_grid_axes(ax, rows, cols, show_grid=max(rows, cols) <= 100, window=window)
     ax.plot(v.center[:, 1], v.center[:, 0], color=_style.ROUTE, linewidth=1.2, zorder=1.8)
-    ax.plot([v.center[0, 1]], [v.center[0, 0]], "o", color=_style.ROUTE,
-            markerfacecolor="none", zorder=1.8)  # fmt: skip
+    ax.plot(
+        [v.center[0, 1]],
+        [v.center[0, 0]],
+        "o",
+        color=_style.ROUTE,
+        markerfacecolor="none",
+        zorder=1.8,
+    )
     if v.goal is not None:
         _goal_star(ax, v.goal)
     n = v.agents.shape[1]
@@ -421,17 +439,32 @@ def plot_run_summary(
         d = (v.next_center[k] - v.center[k]).astype(float)
         if d.any():
             tip = c + d / np.linalg.norm(d) * 1.6
-            ax.annotate("", xy=(tip[1], tip[0]), xytext=(c[1], c[0]), zorder=4.5,
-                        arrowprops={"arrowstyle": "-|>", "color": _style.HEADING, "lw": 2.0,
-                                    "shrinkA": 0, "shrinkB": 0})  # fmt: skip
+            ax.annotate(
+                "",
+                xy=(tip[1], tip[0]),
+                xytext=(c[1], c[0]),
+                zorder=4.5,
+                arrowprops={
+                    "arrowstyle": "-|>",
+                    "color": _style.HEADING,
+                    "lw": 2.0,
+                    "shrinkA": 0,
+                    "shrinkB": 0,
+                },
+            )
         _step_label(ax, v, k, window)
     parts = [f"{n} agents", f"{v.n_steps} obstacle steps"]
     if v.status:
         parts.append(v.status)
     ax.set_title(", ".join(parts))
     if legend:
-        ax.legend(handles=_summary_handles(v), loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                  fontsize=8, framealpha=1.0)  # fmt: skip
+        ax.legend(
+            handles=_summary_handles(v),
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=8,
+            framealpha=1.0,
+        )
     return ax
 
 
@@ -457,8 +490,16 @@ def _separated(v: _RunView, picks: list[int]) -> list[int]:
 
 
 def _goal_star(ax: Axes, goal: np.ndarray) -> None:
-    ax.plot([goal[1]], [goal[0]], "*", color=_style.GOAL, markeredgecolor="black",
-            markersize=15, zorder=5, linestyle="none")  # fmt: skip
+    ax.plot(
+        [goal[1]],
+        [goal[0]],
+        "*",
+        color=_style.GOAL,
+        markeredgecolor="black",
+        markersize=15,
+        zorder=5,
+        linestyle="none",
+    )
 
 
 def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
@@ -487,11 +528,19 @@ def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
     black = [Rectangle((c - 0.5, r - 0.5), 1.0, 1.0) for r, c in now]
     for boxes, color, z in ((grey, _style.MOVING_NEXT, 1.6), (black, _style.MOVING, 1.7)):
         if boxes:
-            ax.add_collection(PatchCollection(boxes, facecolors=color, edgecolors="none",
-                                              zorder=z))  # fmt: skip
+            ax.add_collection(PatchCollection(boxes, facecolors=color, edgecolors="none", zorder=z))
     for (r, c), step in now.items():
-        ax.text(c, r, str(step), color="white", fontsize=6.5, ha="center", va="center",
-                zorder=1.75, clip_on=True)  # fmt: skip
+        ax.text(
+            c,
+            r,
+            str(step),
+            color="white",
+            fontsize=6.5,
+            ha="center",
+            va="center",
+            zorder=1.75,
+            clip_on=True,
+        )
 
 
 def _step_label(ax: Axes, v: _RunView, k: int, window: tuple[int, int, int, int]) -> None:
@@ -508,10 +557,18 @@ def _step_label(ax: Axes, v: _RunView, k: int, window: tuple[int, int, int, int]
     else:  # above the group, moved inside the axes
         x, ha = float(min(max(v.center[k][1] + 0.8, c0 + 0.2), c1 - 0.5 - room)), "left"
         y = min(max(top - 1.0, r0 + 0.3), r1 - 1.3)
-    ax.text(x, y, f"l={int(v.step[k])}", fontsize=9, color="0.15", zorder=6, clip_on=True,
-            ha=ha, va="center",
-            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "0.6",
-                  "alpha": 0.9})  # fmt: skip
+    ax.text(
+        x,
+        y,
+        f"l={int(v.step[k])}",
+        fontsize=9,
+        color="0.15",
+        zorder=6,
+        clip_on=True,
+        ha=ha,
+        va="center",
+        bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "0.6", "alpha": 0.9},
+    )
 
 
 def _summary_handles(v: _RunView) -> list[Any]:
@@ -522,17 +579,41 @@ def _summary_handles(v: _RunView) -> list[Any]:
     if v.blocked.any():
         h.append(Patch(facecolor=_style.WALL, label="wall"))
     if any(len(m) for m in v.moving):
-        h += [Patch(facecolor=_style.MOVING, label="moving obstacle O(l)\n(number: its step l)"),
-              Patch(facecolor=_style.MOVING_NEXT, label="predicted O(l+1)")]  # fmt: skip
+        h += [
+            Patch(facecolor=_style.MOVING, label="moving obstacle O(l)\n(number: its step l)"),
+            Patch(facecolor=_style.MOVING_NEXT, label="predicted O(l+1)"),
+        ]
     h += [
-        Line2D([], [], color=_style.ROUTE, marker="o", markerfacecolor="none", markevery=[0],
-               label="route of the centre"),
-        Line2D([], [], marker="*", color=_style.GOAL, markeredgecolor="black",
-               linestyle="none", markersize=12, label="goal"),
+        Line2D(
+            [],
+            [],
+            color=_style.ROUTE,
+            marker="o",
+            markerfacecolor="none",
+            markevery=[0],
+            label="route of the centre",
+        ),
+        Line2D(
+            [],
+            [],
+            marker="*",
+            color=_style.GOAL,
+            markeredgecolor="black",
+            linestyle="none",
+            markersize=12,
+            label="goal",
+        ),
         Line2D([], [], color=_style.HEADING, marker=">", markevery=[1], label="heading"),
-        Line2D([], [], marker="o", color="0.3", linestyle="none", markersize=8,
-               label="agents at step l\n(earlier: fainter)"),
-    ]  # fmt: skip
+        Line2D(
+            [],
+            [],
+            marker="o",
+            color="0.3",
+            linestyle="none",
+            markersize=8,
+            label="agents at step l\n(earlier: fainter)",
+        ),
+    ]
     return h
 
 
@@ -595,14 +676,21 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     (l2,) = right.plot(steps, dev, color="tab:red", label="total deviation")
     right.set_ylabel("total deviation", color="tab:red")
     right.set_ylim(0, max(1.0, 1.1 * float(np.nanmax(dev, initial=0.0))))
-    handles = [l1, l2]
+    handles: list[Any] = [l1, l2]
     if any(p.get("budget_violation") for p in v.per_step):
         from matplotlib.patches import Patch
 
         handles.append(Patch(color="tab:orange", alpha=0.2, label="move-budget violation"))
     # above the axes, so that it never covers the curves
-    ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=3,
-              fontsize=8, frameon=False, borderaxespad=0.0)  # fmt: skip
+    ax.legend(
+        handles=handles,
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.01),
+        ncol=3,
+        fontsize=8,
+        frameon=False,
+        borderaxespad=0.0,
+    )
     ax.right_ax = right  # type: ignore[attr-defined]
     return ax
 
@@ -989,7 +1077,9 @@ def _draw_axes(draw: Any, v: _RunView, k: int, size: tuple[int, int], scale: int
         draw.line((x, y1 + 1, x, y1 + 3), fill=_TEXT)
         label = str(c)
         draw.text((x - draw.textlength(label) / 2, y1 + 4), label, fill=_TEXT)
-    caption = f"t={int(v.t[k])}  l={int(v.step[k])}   rows {r0}-{r0 + h - 1}, cols {c0}-{c0 + w - 1}"
+    caption = (
+        f"t={int(v.t[k])}  l={int(v.step[k])}   rows {r0}-{r0 + h - 1}, cols {c0}-{c0 + w - 1}"
+    )
     if draw.textlength(caption) > x1:
         caption = f"t={int(v.t[k])}  l={int(v.step[k])}"
     draw.text((left, y1 + 16), caption, fill=_TEXT)

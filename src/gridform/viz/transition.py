@@ -106,7 +106,7 @@ def _wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
     get = deadlock.get if isinstance(deadlock, Mapping) else lambda k: getattr(deadlock, k, None)
     rows = []
     for w in get("waits") or ():
-        wg = w.get if isinstance(w, Mapping) else lambda k, w=w: getattr(w, k, None)
+        wg: Any = w.get if isinstance(w, Mapping) else lambda k, w=w: getattr(w, k, None)
         try:
             nr, nc = (int(x) for x in wg("next_cell"))
             token = int(wg("reason") == "token")
@@ -422,7 +422,7 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
     from matplotlib.patches import Rectangle
 
     on = _cycle(v.waits)
-    for a, b, token, nr, nc in v.waits:
+    for a, b, token, _, _ in v.waits:
         color = _style.WAIT if a in on else _style.WAIT_OTHER
         p, q = where[a].astype(float), where[b].astype(float)
         d = q - p
@@ -444,9 +444,13 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
     boxes = [Rectangle((w[4] - 0.42, w[3] - 0.42), 0.84, 0.84) for w in v.waits]
     ax.add_collection(
         PatchCollection(
-            boxes, facecolors="none", edgecolors=_style.WAIT, linewidths=1.2,
-            linestyles=":", zorder=5,
-        )  # fmt: skip
+            boxes,
+            facecolors="none",
+            edgecolors=_style.WAIT,
+            linewidths=1.2,
+            linestyles=":",
+            zorder=5,
+        )
     )
     if on:
         _discs(ax, where[sorted(on)], _style.WAIT, size=0.95, hollow=True, zorder=5.5)
@@ -458,23 +462,61 @@ def _legend_handles(v: _PlanView, deadlocked: bool) -> list[Any]:
     from matplotlib.patches import Patch
 
     h: list[Any] = [
-        Line2D([], [], marker="o", color="0.3", markerfacecolor="none", linestyle="none",
-               markersize=8, label="start"),
-        Line2D([], [], marker="x", color="0.3", linestyle="none", markersize=7,
-               label="assigned target" if v.targets is not None else "target formation"),
-        Line2D([], [], color="0.3", marker=">", markevery=[1], label="route (one colour per agent)"),
-    ]  # fmt: skip
+        Line2D(
+            [],
+            [],
+            marker="o",
+            color="0.3",
+            markerfacecolor="none",
+            linestyle="none",
+            markersize=8,
+            label="start",
+        ),
+        Line2D(
+            [],
+            [],
+            marker="x",
+            color="0.3",
+            linestyle="none",
+            markersize=7,
+            label="assigned target" if v.targets is not None else "target formation",
+        ),
+        Line2D(
+            [], [], color="0.3", marker=">", markevery=[1], label="route (one colour per agent)"
+        ),
+    ]
     if v.obstacles.any():
         h.append(Patch(facecolor=_style.WALL, label="obstacle"))
     if deadlocked:
         h += [
-            Line2D([], [], marker="o", color="0.3", linestyle="none", markersize=8,
-                   label="where it waits"),
-            Line2D([], [], color=_style.WAIT, marker=">", markevery=[1],
-                   label="waits for (dashed: a token)"),
-            Line2D([], [], marker="o", color=_style.WAIT, markerfacecolor="none",
-                   linestyle="none", markersize=10, label="on the deadlock cycle"),
-        ]  # fmt: skip
+            Line2D(
+                [],
+                [],
+                marker="o",
+                color="0.3",
+                linestyle="none",
+                markersize=8,
+                label="where it waits",
+            ),
+            Line2D(
+                [],
+                [],
+                color=_style.WAIT,
+                marker=">",
+                markevery=[1],
+                label="waits for (dashed: a token)",
+            ),
+            Line2D(
+                [],
+                [],
+                marker="o",
+                color=_style.WAIT,
+                markerfacecolor="none",
+                linestyle="none",
+                markersize=10,
+                label="on the deadlock cycle",
+            ),
+        ]
     return h
 
 
@@ -566,9 +608,15 @@ def plot_transition(
         if walked:
             _path_arrows(ax, walked, colors[: len(walked)])
         if deadlocked and v.paths:  # what the agents still had to do
-            rest = [p if len(p) > 1 else p for p in v.paths]
-            _polylines(ax, [np.asarray(p, float) + o for p, o in zip(rest, _agent_offsets(n))],
-                       colors[: len(rest)], linewidths=1.2, linestyles="--", alpha=0.7)  # fmt: skip
+            rest = list(v.paths)
+            _polylines(
+                ax,
+                [np.asarray(p, float) + o for p, o in zip(rest, _agent_offsets(n))],
+                colors[: len(rest)],
+                linewidths=1.2,
+                linestyles="--",
+                alpha=0.7,
+            )
     if v.targets is not None and len(v.targets) == n:
         _crosses(ax, v.targets, colors)
     elif len(v.target):
@@ -583,8 +631,15 @@ def plot_transition(
     if annotate:
         fs = max(5.0, min(10.0, 200.0 / max(window[2] - window[0], window[3] - window[1])))
         for i, (r, c) in enumerate(v.start):
-            ax.annotate(str(i), (c, r), xytext=(c + 0.3, r - 0.3), fontsize=fs,
-                        color=colors[i], zorder=4, clip_on=True)  # fmt: skip
+            ax.annotate(
+                str(i),
+                (c, r),
+                xytext=(c + 0.3, r - 0.3),
+                fontsize=fs,
+                color=colors[i],
+                zorder=4,
+                clip_on=True,
+            )
     parts = [f"{n} agents"]
     if deadlocked:
         step = v.deadlock_step if v.deadlock_step is not None else v.makespan
@@ -598,8 +653,13 @@ def plot_transition(
             parts.append(v.status)
     ax.set_title(", ".join(parts))
     if legend and n:
-        ax.legend(handles=_legend_handles(v, deadlocked), loc="upper left",
-                  bbox_to_anchor=(1.02, 1.0), fontsize=8, framealpha=1.0)  # fmt: skip
+        ax.legend(
+            handles=_legend_handles(v, deadlocked),
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=8,
+            framealpha=1.0,
+        )
     return ax
 
 

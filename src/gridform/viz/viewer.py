@@ -167,7 +167,9 @@ def _waits(deadlock: Any, source: str) -> tuple[list[list[int]], int | None]:
 def _instance_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
     rows, cols = _grid_size(d, "grid", source)
     start = _cells(d.get("start"), f"{source}: field 'start'")
-    s = _base("instance", str(d.get("name") or "instance"), rows, cols, _cells(d.get("obstacles"), source))
+    s = _base(
+        "instance", str(d.get("name") or "instance"), rows, cols, _cells(d.get("obstacles"), source)
+    )
     s.update(_encode_frames(start[None]))
     s["target_set"] = _flat(_cells(d.get("target"), f"{source}: field 'target'"))
     s["info"] = f"{len(start)} agents, instance (start and target formation)"
@@ -179,10 +181,14 @@ def _run_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
     frames = d.get("frames")
     if not isinstance(frames, Sequence) or not frames:
         raise FileFormatError(f"{source}: field 'frames' must be a non-empty list")
-    pos = np.stack([_cells(f.get("agents"), f"{source}: frame {k} agents") for k, f in enumerate(frames)])
+    pos = np.stack(
+        [_cells(f.get("agents"), f"{source}: frame {k} agents") for k, f in enumerate(frames)]
+    )
     steps = np.array([int(f.get("step", k)) for k, f in enumerate(frames)], dtype=np.int64)
     center = np.array([f.get("center") or [0, 0] for f in frames], dtype=np.int64).reshape(-1, 2)
-    s = _base("run", str(d.get("name") or "run"), rows, cols, _cells(d["world"].get("blocked"), source))
+    s = _base(
+        "run", str(d.get("name") or "run"), rows, cols, _cells(d["world"].get("blocked"), source)
+    )
     s.update(_encode_frames(pos))
     s["t"] = [int(f.get("t", k)) for k, f in enumerate(frames)]
     s["step"] = _flat(steps)
@@ -193,10 +199,14 @@ def _run_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
     # moving obstacles once per obstacle step (they hold still within a step)
     first = np.flatnonzero(np.r_[True, steps[1:] != steps[:-1]])
     s["obstacle_frames"] = [int(k) for k in first]
-    s["moving"] = [_flat(_cells(frames[k].get("moving_obstacles"), source)) for k in first]
+    s["moving"] = [
+        _flat(_cells(frames[k].get("moving_obstacles"), source)) for k in s["obstacle_frames"]
+    ]
     s["status"] = str(d.get("status", ""))
     n_steps = int(steps[-1] - steps[0])
-    s["info"] = f"{pos.shape[1]} agents, {n_steps} obstacle steps, {len(frames)} frames, {s['status']}"
+    s["info"] = (
+        f"{pos.shape[1]} agents, {n_steps} obstacle steps, {len(frames)} frames, {s['status']}"
+    )
     return s
 
 
@@ -301,7 +311,9 @@ def scene(source: Any) -> dict[str, Any]:
         return _instance_scene(source, name)
     if fmt == EXECUTION_FORMAT:
         return _execution_scene(source, name, folder)
-    raise FileFormatError(f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}")
+    raise FileFormatError(
+        f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}"
+    )
 
 
 def _template() -> str:
@@ -372,7 +384,7 @@ def write_viewer(source: Any, path: str | Path, *, overwrite: bool = False) -> V
     >>> write_viewer(inst, out)
     Traceback (most recent call last):
     ...
-    gridform.exceptions.InvalidInputError: out '...v.html' already exists; pass overwrite=True (--force) to replace it
+    gridform.exceptions.InvalidInputError: out '...v.html' already exists; pass ...
     """
     page = viewer_html(source)
     out = Path(path)
