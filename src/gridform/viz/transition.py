@@ -454,6 +454,21 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
     )
     if on:
         _discs(ax, where[sorted(on)], _style.WAIT, size=0.95, hollow=True, zorder=5.5)
+    # the waiting agents' numbers (colours repeat after 20 agents)
+    for a in sorted({w[0] for w in v.waits} | {w[1] for w in v.waits}):
+        r, c = where[a]
+        ax.text(
+            c - 0.45,
+            r - 0.45,
+            str(a),
+            fontsize=8,
+            fontweight="bold",
+            ha="left",
+            va="top",
+            color=_style.WAIT,
+            zorder=6,
+            clip_on=True,
+        )
     return on
 
 
