@@ -260,6 +260,14 @@ def test_plot_step_layers():
     assert heading.get_xydata()[1][1] < 2  # heading up = towards row 0
 
 
+def test_plot_step_legend():
+    before, traj, o_now, o_next = _step_inputs()
+    ax = plot_step(before, traj, o_now, o_next, ax=_axes(), legend=True)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "obstacles O(l)" in labels and "predicted O(l+1)" in labels
+    assert plot_step(before, traj, o_now, o_next, ax=_axes()).get_legend() is None
+
+
 def test_plot_step_without_moves():
     before, _, o_now, o_next = _step_inputs()
     ax = plot_step(before, None, o_now, o_next, ax=_axes())

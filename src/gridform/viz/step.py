@@ -46,6 +46,7 @@ def plot_step(
     *,
     desired: Any = None,
     heading: Any = None,
+    legend: bool = False,
 ) -> Axes:
     """Draw one obstacle step: O(l) black, O(l+1) grey, agents and their moves.
 
@@ -65,6 +66,9 @@ def plot_step(
         The desired formation, drawn as outlined cells.
     heading : (drow, dcol), optional
         The group heading, drawn as a red line from the grid centre.
+    legend : bool
+        Add a legend right of the axes (:func:`plot_paper_figure` puts one
+        legend under all its panels instead).
 
     Returns
     -------
@@ -160,6 +164,14 @@ def plot_step(
         tip = centre + head / np.linalg.norm(head) * length
         ax.plot([centre[1], tip[1]], [centre[0], tip[0]], color="red", linewidth=2.5, zorder=5)
     ax.set_title(f"{n} agents, {int(o_now.sum())} obstacle cells")
+    if legend:
+        ax.legend(
+            handles=_step_handles(),
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=8,
+            framealpha=1.0,
+        )
     return ax
 
 
