@@ -459,7 +459,7 @@ def plot_run_summary(
     ax.set_title(", ".join(parts))
     if legend:
         ax.legend(
-            handles=_summary_handles(v),
+            handles=_summary_handles(v, _cells_fit_text(ax, 2)),
             loc="upper left",
             bbox_to_anchor=(1.02, 1.0),
             fontsize=8,
@@ -469,23 +469,20 @@ def plot_run_summary(
 
 
 def _separated(v: _RunView, picks: list[int]) -> list[int]:
-    """The snapshots whose agents share no cell with another kept snapshot's agents.
-
-    Their centres are also more than the group's radius ``span`` apart.
+    """The snapshots whose groups do not overlap: their bounding boxes are disjoint.
 
     The first and last snapshots are kept, then the others in the order given
     (the formation-error peaks come first in ``_snapshot_frames``'s choice).
     """
-    if len(picks) <= 2:
+    if len(picks) <= 2 or v.agents.shape[1] == 0:
         return picks
-    taken: set[tuple[int, int]] = set()
+    boxes: list[tuple[np.ndarray, np.ndarray]] = []
     kept: list[int] = []
     for k in [picks[0], picks[-1], *picks[1:-1]]:
-        cells = {(int(r), int(c)) for r, c in v.agents[k]}
-        apart = all(np.abs(v.center[k] - v.center[j]).max() > v.span for j in kept)
-        if apart and not cells & taken:
+        lo, hi = v.agents[k].min(axis=0), v.agents[k].max(axis=0)
+        if all((lo > h).any() or (hi < q).any() for q, h in boxes):
             kept.append(k)
-            taken |= cells
+            boxes.append((lo, hi))
     return sorted(kept)
 
 
@@ -529,6 +526,8 @@ def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
     for boxes, color, z in ((grey, _style.MOVING_NEXT, 1.6), (black, _style.MOVING, 1.7)):
         if boxes:
             ax.add_collection(PatchCollection(boxes, facecolors=color, edgecolors="none", zorder=z))
+    if not _cells_fit_text(ax, 2):
+        return
     for (r, c), step in now.items():
         ax.text(
             c,
@@ -541,6 +540,15 @@ def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
             zorder=1.75,
             clip_on=True,
         )
+
+
+def _cells_fit_text(ax: Axes, chars: int, fontsize: float = 6.5) -> bool:
+    """Whether a cell of ``ax`` is wide enough for ``chars`` characters of ``fontsize``."""
+    if ax.figure is None:
+        return False
+    x0, x1 = ax.get_xlim()
+    width_pt = ax.get_window_extent().width * 72 / ax.figure.dpi
+    return width_pt / max(abs(x1 - x0), 1e-9) >= 0.7 * fontsize * chars + 2
 
 
 def _step_label(ax: Axes, v: _RunView, k: int, window: tuple[int, int, int, int]) -> None:
@@ -571,7 +579,7 @@ def _step_label(ax: Axes, v: _RunView, k: int, window: tuple[int, int, int, int]
     )
 
 
-def _summary_handles(v: _RunView) -> list[Any]:
+def _summary_handles(v: _RunView, numbered: bool) -> list[Any]:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -580,7 +588,10 @@ def _summary_handles(v: _RunView) -> list[Any]:
         h.append(Patch(facecolor=_style.WALL, label="wall"))
     if any(len(m) for m in v.moving):
         h += [
-            Patch(facecolor=_style.MOVING, label="moving obstacle O(l)\n(number: its step l)"),
+            Patch(
+                facecolor=_style.MOVING,
+                label="moving obstacle O(l)" + ("\n(number: its step l)" if numbered else ""),
+            ),
             Patch(facecolor=_style.MOVING_NEXT, label="predicted O(l+1)"),
         ]
     h += [
