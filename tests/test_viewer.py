@@ -209,6 +209,35 @@ def test_scene_bad_input(change, match):
         scene(d)
 
 
+@pytest.mark.parametrize(
+    "doc",
+    [
+        {
+            "format": "gridform/plan@1",
+            "grid": {"rows": 2, "cols": 2},
+            "start": [[0, 0]],
+            "trajectory": [[[0, 0]], [[0, 1], [1, 1]]],
+        },
+        {
+            "format": "gridform/run@1",
+            "world": {"rows": 2, "cols": 2},
+            "frames": [{"agents": [[0, 0]]}, {"agents": [[0, 1], [1, 1]]}],
+        },
+        {"format": "gridform/run@1", "world": {"rows": 2, "cols": 2}, "frames": [3]},
+        {"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 2}, "start": [[0]]},
+    ],
+)
+def test_scene_malformed_files_name_the_file(tmp_path, doc, capsys):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(FileFormatError, match=r"bad\.json"):
+        scene(path)
+    assert main(["view", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.json" in err and "Traceback" not in err
+    assert not (tmp_path / "bad.html").exists()
+
+
 def test_scene_bad_source():
     with pytest.raises(
         InvalidInputError, match="source must be a gridform file, dict, plan or run, got int"

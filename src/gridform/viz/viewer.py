@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from . import _style
 from .transition import AGENT_PALETTE, _load_json, _wait_rows
 
@@ -303,17 +303,25 @@ def scene(source: Any) -> dict[str, Any]:
             f"source must be a gridform file, dict, plan or run, got {type(source).__name__}"
         )
     fmt = source.get("format")
-    if fmt == PLAN_FORMAT:
-        return _plan_scene(source, name)
-    if fmt == RUN_FORMAT:
-        return _run_scene(source, name)
-    if fmt == INSTANCE_FORMAT:
-        return _instance_scene(source, name)
-    if fmt == EXECUTION_FORMAT:
+    if fmt not in FORMATS:
+        raise FileFormatError(
+            f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}"
+        )
+    try:
+        if fmt == PLAN_FORMAT:
+            return _plan_scene(source, name)
+        if fmt == RUN_FORMAT:
+            return _run_scene(source, name)
+        if fmt == INSTANCE_FORMAT:
+            return _instance_scene(source, name)
         return _execution_scene(source, name, folder)
-    raise FileFormatError(
-        f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}"
-    )
+    except GridformError:
+        raise
+    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+        # ragged lists, missing keys, a number where an object belongs, ...
+        raise FileFormatError(
+            f"{name}: malformed {fmt} data ({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _template() -> str:
