@@ -256,3 +256,23 @@ def test_demo_paper_figure_cli(tmp_path, capsys):
         assert im.size[0] > 600
     run = json.loads((tmp_path / "run.json").read_text())
     assert validate_run(run) == []
+
+
+def test_run_transition_picture_tells_moving_obstacles_from_walls():
+    from gridform.cli._simulate import busiest_transition
+
+    run = run_scenario(load_scenario(EXAMPLES / "two_gates.toml"))
+    plan = busiest_transition(run)
+    assert validate(plan) == []
+    fig = Figure(figsize=(8, 6), dpi=100, layout="constrained")
+    ax = plot_transition(plan, ax=fig.add_subplot())
+    img = _render(fig)
+    moving = {tuple(c) for c in plan["moving_obstacles"]}
+    walls = {tuple(c) for c in plan["obstacles"]} - moving
+    assert moving and walls
+    (x0, x1), (y1, y0) = ax.get_xlim(), ax.get_ylim()
+    for cells, color in ((moving, _style.MOVING), (walls, _style.WALL)):
+        seen = [(r, c) for r, c in cells if x0 < c < x1 and y0 < r < y1]
+        assert seen
+        for r, c in seen:
+            assert _close(_px(ax, img, r + 0.3, c + 0.3), color), (r, c, color)

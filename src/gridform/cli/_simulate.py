@@ -208,9 +208,12 @@ def busiest_transition(run: Run) -> dict[str, Any]:
         padded[moving[:, 0] + max(R, C) + 1, moving[:, 1] + max(R, C) + 1] = True
     r0, c0 = center - g + max(R, C) + 1
     obstacles = padded[r0 : r0 + R, c0 : c0 + C]
+    in_grid = moving - center + g if len(moving) else np.zeros((0, 2), dtype=np.int64)
+    in_grid = in_grid[(in_grid >= 0).all(axis=1) & (in_grid < (R, C)).all(axis=1)]
     return {
         "grid": {"rows": R, "cols": C},
         "obstacles": np.argwhere(obstacles).tolist(),
+        "moving_obstacles": in_grid.tolist(),  # drawn apart from the walls
         "start": traj[0].tolist(),
         "target": traj[-1].tolist(),
         "targets": traj[-1].tolist(),

@@ -93,6 +93,7 @@ class _PlanView:
     makespan: int | None
     waits: tuple[tuple[int, int, int, int, int], ...] = ()  # agent, blocker, token?, next cell
     deadlock_step: int | None = None
+    moving: np.ndarray | None = None  # (K, 2) cells of moving obstacles among the obstacles
 
 
 def _wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
@@ -208,6 +209,9 @@ def _plan_view_from_dict(d: Mapping[str, Any]) -> _PlanView:
         makespan=None if makespan is None else int(makespan),
         waits=tuple(tuple(w) for w in waits),  # type: ignore[misc]
         deadlock_step=dl_step,
+        moving=None
+        if d.get("moving_obstacles") is None
+        else _cells_array(d["moving_obstacles"], "moving_obstacles"),
     )
 
 
@@ -502,6 +506,8 @@ def _legend_handles(v: _PlanView, deadlocked: bool) -> list[Any]:
     ]
     if v.obstacles.any():
         h.append(Patch(facecolor=_style.WALL, label="obstacle"))
+    if v.moving is not None and len(v.moving):
+        h.append(Patch(facecolor=_style.MOVING, label="moving obstacle"))
     if deadlocked:
         h += [
             Line2D(
@@ -568,7 +574,9 @@ def plot_transition(
         A plan object (duck-typed: ``shape``, ``obstacles``, ``start``,
         ``target``, ``targets``, ``paths``, ``trajectory``, ``status``,
         ``metrics.makespan``, ``deadlock``), a ``gridform/plan@1`` dict, or a
-        plan JSON file.
+        plan JSON file. A dict may also list ``moving_obstacles`` (cells among
+        its obstacles that are moving obstacles, drawn black, the other
+        obstacles slate), as the transition picture of a run does.
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure is made when omitted.
     show_paths : bool
@@ -616,7 +624,13 @@ def plot_transition(
     window = _content_window(used, rows, cols) if zoom else (0, 0, rows, cols)
     ax = _new_axes(ax, window[2] - window[0], window[3] - window[1])
     colors = _agent_colors(n)
-    _cells_image(ax, [(v.obstacles, _style.WALL)], rows, cols)
+    layers: list[tuple[np.ndarray, Any]] = [(v.obstacles, _style.WALL)]
+    if v.moving is not None and len(v.moving):
+        moving = np.zeros((rows, cols), dtype=bool)
+        inside = v.moving[(v.moving >= 0).all(axis=1) & (v.moving < (rows, cols)).all(axis=1)]
+        moving[inside[:, 0], inside[:, 1]] = True
+        layers.append((moving, _style.MOVING))
+    _cells_image(ax, layers, rows, cols)
     _setup_grid_axes(ax, rows, cols, show_grid=show_grid, window=window)
     if show_paths:
         walked = [_walked(traj[:, i]) for i in range(n)] if traj is not None else list(v.paths)
