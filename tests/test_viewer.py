@@ -251,6 +251,17 @@ def test_page_is_self_contained(plan_file):
         assert remote not in page
     data = page.split('id="gridform-data">', 1)[1].split("</script>", 1)[0]
     assert json.loads(data)["kind"] == "plan"
+    # a name that would end the script element early stays data
+    nasty = {
+        "format": "gridform/instance@1",
+        "name": "</script><!--<b>",
+        "grid": {"rows": 1, "cols": 2},
+        "start": [[0, 0]],
+        "target": [[0, 1]],
+    }
+    page = viewer_html(nasty)
+    data = page.split('id="gridform-data">', 1)[1].split("</script>", 1)[0]
+    assert json.loads(data)["title"] == nasty["name"]
 
 
 def test_plan_and_run_view_methods(tmp_path):

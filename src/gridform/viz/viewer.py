@@ -339,7 +339,8 @@ def viewer_html(source: Any) -> str:
     (True, True, False)
     """
     data = source if isinstance(source, Mapping) and "kind" in source else scene(source)
-    text = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    # no "<" in the script element at all: neither "</script>" nor "<!--" can end it early
+    text = json.dumps(data, separators=(",", ":")).replace("<", "\\u003c")
     title = html.escape(f"gridform — {data['title']}")
     return _template().replace("__GRIDFORM_TITLE__", title).replace("__GRIDFORM_DATA__", text)
 
