@@ -103,7 +103,7 @@ from .exceptions import (
 )
 from .grid import as_cells, as_obstacles
 from .obstacles import EPSILON, _check_epsilon
-from .transition import TransitionPlan, plan_transition
+from .transition import TransitionPlan, _check_method, plan_transition
 
 __all__ = ["BudgetWarning", "FormationController", "StepMetrics"]
 
@@ -177,6 +177,14 @@ class FormationController:
         assumption). Steps needing more raise a :class:`BudgetWarning`.
     policy : {'safe', 'paper'}
         Scheduling policy of :func:`gridform.transition.plan_transition`.
+    method : {'auto', 'pipeline', 'optimal'}, optional
+        Planning method of :func:`gridform.transition.plan_transition` (default:
+        ``auto`` for ``safe``, ``pipeline`` for ``paper``): with ``auto`` each
+        re-formation takes the fewest steps the exact model proves within its
+        budget.
+    time_limit : float, optional
+        Seconds per step for the exact model (default: only its deterministic
+        budget of solver work).
     epsilon : float, default 1.5
         Obstacle matching threshold ε, eq. (7).
 
@@ -208,6 +216,8 @@ class FormationController:
         moves_per_step: int | None = None,
         policy: Literal["safe", "paper"] = "safe",
         epsilon: float = EPSILON,
+        method: Literal["auto", "pipeline", "optimal"] | None = None,
+        time_limit: float | None = None,
     ) -> None:
         arr = np.asarray(desired)
         if arr.ndim != 2 or arr.dtype == object or arr.size == 0:
@@ -228,6 +238,8 @@ class FormationController:
             raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
         self.moves_per_step = int(moves_per_step)
         self.policy = policy
+        self.method = _check_method(method, policy, time_limit)
+        self.time_limit = time_limit
         self.epsilon = _check_epsilon(epsilon)
         self._desired_matrix = np.zeros(self.shape, dtype=bool)
         self._desired_matrix[self.desired[:, 0], self.desired[:, 1]] = True
@@ -318,6 +330,8 @@ class FormationController:
             shape=self.shape,
             policy=self.policy,
             distance="bfs",
+            method=self.method,  # type: ignore[arg-type]
+            time_limit=self.time_limit,
         )
         if plan.status != "done":
             detail = plan.deadlock.describe() if plan.deadlock is not None else plan.status

@@ -74,6 +74,8 @@ def solve_unlabeled(
     improve: int = 3,
     workers: int = 1,
     spread: bool | None = None,
+    method: Literal["auto", "pipeline", "optimal"] | None = None,
+    time_limit: float | None = None,
 ) -> TransitionPlan:
     """Solve an unlabeled MAPF instance on a map with gridform's transition planner.
 
@@ -106,6 +108,11 @@ def solve_unlabeled(
         (on crowded maps with parallel corridors it shortens the makespan, see
         ``docs/benchmarks.md``), off for ``paper`` (the fixed tie-breaking the
         paper's method is measured with).
+    method : {'auto', 'pipeline', 'optimal'}, optional
+        Planning method (default ``auto`` for ``safe``, ``pipeline`` for
+        ``paper``; see :func:`~gridform.transition.plan_transition`).
+    time_limit : float, optional
+        Seconds for the exact model of ``auto``/``optimal``.
 
     Returns
     -------
@@ -145,6 +152,8 @@ def solve_unlabeled(
         improve=improve,
         workers=workers,
         spread=policy == "safe" if spread is None else spread,
+        method=method,
+        time_limit=time_limit,
     )
 
 

@@ -609,12 +609,12 @@ def _check_method(method: Any, policy: str, time_limit: Any) -> str:
         raise InvalidInputError(f"method must be 'auto', 'pipeline' or 'optimal', got {method!r}")
     if policy == "paper" and method != "pipeline":
         raise InvalidInputError(
-            f"policy='paper' is the paper's pipeline; method must be 'pipeline', got {method!r}"
+            f"policy 'paper' is the paper's pipeline; method must be 'pipeline', got {method!r}"
         )
     if time_limit is not None:
         ok = isinstance(time_limit, (int, float, np.integer, np.floating))
         if isinstance(time_limit, bool) or not ok or not (time_limit > 0):
-            raise InvalidInputError(f"time_limit must be a number > 0, got {time_limit!r}")
+            raise InvalidInputError(f"time limit must be a number > 0, got {time_limit!r}")
     return str(method)
 
 

@@ -1,8 +1,10 @@
 """Options that ``gridform solve`` and ``gridform transition`` share.
 
-Both plan with :func:`gridform.transition.plan_transition`; ``--improve`` (re-plans)
-and ``--workers`` (threads) mean the same in both and are checked the same way,
-before anything is planned. Only the default of ``--improve`` differs.
+Both plan with :func:`gridform.transition.plan_transition`; ``--improve`` (re-plans),
+``--workers`` (threads), ``--method`` and ``--time-limit`` (the exact model) mean the
+same in both and are checked the same way, before anything is planned. Only the
+default of ``--improve`` differs. ``gridform simulate``/``demo`` take ``--method``
+and ``--time-limit`` too (:func:`add_method_options`).
 """
 
 from __future__ import annotations
@@ -33,9 +35,42 @@ def add_planner_options(group: Any, *, improve: int) -> None:
         "the plan does not depend on it)",
     )
 
+    add_method_options(group)
+
+
+def add_method_options(group: Any) -> None:
+    """Add ``--method`` and ``--time-limit S``."""
+    group.add_argument(
+        "--method",
+        choices=("auto", "pipeline", "optimal"),
+        default=None,
+        help="auto (default of --policy safe): the exact model where it proves the optimum "
+        "quickly, else a search near the pipeline's plan; pipeline: assignment, paths, "
+        "balancing and the DES schedule only (the paper's method, the only one of "
+        "--policy paper); optimal: proven makespan-optimal (may take long without "
+        "--time-limit)",
+    )
+    group.add_argument(
+        "--time-limit",
+        dest="time_limit",
+        type=float,
+        default=None,
+        metavar="S",
+        help="seconds for the exact model of --method auto/optimal (per obstacle step "
+        "in simulate/demo); the best plan found by then is used",
+    )
+
+
+def check_method_options(args: argparse.Namespace, policy: str = "safe") -> None:
+    """Refuse ``--method`` other than pipeline with ``--policy paper``, a bad time limit."""
+    from ..transition import _check_method
+
+    _check_method(args.method, policy, args.time_limit)
+
 
 def check_planner_options(args: argparse.Namespace) -> None:
     """Refuse a negative ``--improve`` and a ``--workers`` other than -1 or >= 1."""
+    check_method_options(args, getattr(args, "policy", "safe"))
     if args.improve < 0:
         raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
     if args.workers != -1 and args.workers < 1:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,7 @@ from ..world import (
     run_scenario,
     save_run,
 )
+from ._options import add_method_options, check_method_options
 
 __all__ = ["register"]
 
@@ -96,6 +98,7 @@ def register(subparsers: Any) -> None:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
+    add_method_options(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, less output")
     p.add_argument("--no-animation", action="store_true", help="skip run.gif / run.mp4")
 
@@ -144,6 +147,13 @@ def _paper_figure(run: Run, out: Path) -> Path:
 
 
 def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
+    check_method_options(args, scenario.policy)
+    if args.method is not None or args.time_limit is not None:
+        scenario = replace(
+            scenario,
+            method=args.method if args.method is not None else scenario.method,
+            time_limit=args.time_limit if args.time_limit is not None else scenario.time_limit,
+        )
     out.mkdir(parents=True, exist_ok=True)
     run = _simulate_with_progress(scenario, quiet=args.quiet)
     written = write_outputs(run, out, animation=not args.no_animation)

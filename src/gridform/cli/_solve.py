@@ -189,6 +189,7 @@ def run(args: argparse.Namespace) -> int:
     plan = solve_unlabeled(
         blocked, starts, goals, following=args.following, policy=args.policy,
         engine=args.engine, improve=args.improve, workers=args.workers, spread=args.spread,
+        method=args.method, time_limit=args.time_limit,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     violations = validate(plan)

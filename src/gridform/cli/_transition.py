@@ -86,6 +86,8 @@ def run(args: argparse.Namespace) -> int:
         improve=args.improve,
         workers=args.workers,
         spread=args.spread,
+        method=args.method,
+        time_limit=args.time_limit,
     )
     m = plan.metrics
     if not args.quiet:

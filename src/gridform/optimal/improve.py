@@ -118,49 +118,48 @@ def improve_plan(
     if plan.status != "done":
         return plan
     free = ~plan.obstacles
-    at_bound = m.makespan <= m.lb_makespan
     whole = method == "optimal"
     budget: dict = {}
     if not whole:
         from .network import time_network
 
-        net = time_network(free, plan.start, plan.target, max(m.makespan - 1 + at_bound, 1))
+        net = time_network(free, plan.start, plan.target, m.makespan)
         whole = net.n_arcs <= max_arcs
         budget = {"conflicts": AUTO_CONFLICTS, "nodes": AUTO_NODES}
         if net.n_arcs > AUTO_SOC_ARCS:
             budget["soc_backend"] = None
-    if at_bound and not whole:
+    if m.makespan <= m.lb_makespan and not whole:
         return replace(plan, metrics=replace(m, method=method, optimal=True))
     if whole:
-        # below the pipeline's makespan; at the bound, its sum of costs
+        # every makespan up to the pipeline's, and the least sum of costs at the first
         res = solve_exact(
             free,
             plan.start,
             plan.target,
             following=plan.following,
             lower=m.lb_makespan,
-            upper=m.makespan + at_bound,
+            upper=m.makespan + 1,
             time_limit=time_limit,
             backend=backend,
             **budget,
         )
-        if at_bound and res.trajectory is not None and (res.soc or 0) >= m.sum_of_costs:
-            soc_opt = bool(res.soc_optimal and res.soc is not None and m.sum_of_costs <= res.soc)
-            metrics = replace(m, method=method, optimal=True, soc_optimal=soc_opt)
-            return replace(plan, metrics=replace(metrics, t_exact=m.t_exact + res.seconds))
         seconds = time.perf_counter() - t0
-        if res.trajectory is None:
-            optimal = res.lower_bound >= m.makespan
-            return replace(
-                plan,
-                metrics=replace(
-                    m,
-                    method=method,
-                    lb_makespan=max(m.lb_makespan, min(res.lower_bound, m.makespan)),
-                    optimal=optimal,
-                    t_exact=m.t_exact + seconds,
-                ),
+        no_better = res.trajectory is None or (
+            res.makespan == m.makespan and (res.soc is None or res.soc >= m.sum_of_costs)
+        )
+        if no_better:
+            lb = max(m.lb_makespan, min(res.lower_bound, m.makespan))
+            soc_opt = res.soc_optimal and res.soc is not None and m.sum_of_costs <= res.soc
+            metrics = replace(
+                m,
+                method=method,
+                lb_makespan=lb,
+                optimal=m.makespan <= lb,
+                soc_optimal=bool(soc_opt),
+                t_exact=m.t_exact + seconds,
             )
+            return replace(plan, metrics=metrics)
+        assert res.trajectory is not None
         return _exact_to_plan(plan, res.trajectory, res, method, seconds)
     return _local_search(plan, free, time_limit, backend, t0)
 

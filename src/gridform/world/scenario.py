@@ -13,6 +13,8 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
     goal = [3, 7]
     moves_per_step = 6                # optional, default N + 1
     policy = "safe"                   # optional: "safe" | "paper"
+    method = "auto"                   # optional: "auto" | "pipeline" | "optimal"
+    time_limit = 0.5                  # optional: seconds per obstacle step (exact model)
     seed = 0                          # optional, draws [random_obstacles]
     max_steps = 200                   # optional
 
@@ -70,7 +72,8 @@ __all__ = ["Scenario", "load_scenario", "run_scenario", "scenario_from_dict"]
 
 _TOP = {
     "name", "description", "agents", "start", "goal", "moves_per_step", "policy",
-    "seed", "max_steps", "world", "formation", "moving_obstacles", "random_obstacles",
+    "method", "time_limit", "seed", "max_steps", "world", "formation", "moving_obstacles",
+    "random_obstacles",
 }  # fmt: skip
 _WORLD = {"map", "ascii", "water_blocked", "threshold"}
 _FORMATION = {"shape", "offsets", "cells", "grid"}
@@ -96,6 +99,10 @@ class Scenario:
     moves_per_step : int or None
         ``None``: the default ``N + 1``.
     policy : {'safe', 'paper'}
+    method : {'auto', 'pipeline', 'optimal'} or None
+        None: by policy (see :func:`gridform.transition.plan_transition`).
+    time_limit : float or None
+        Seconds per obstacle step for the exact model.
     seed : int or None
     max_steps : int or None
     source : str or None
@@ -111,6 +118,8 @@ class Scenario:
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     moves_per_step: int | None = None
     policy: str = "safe"
+    method: str | None = None
+    time_limit: float | None = None
     seed: int | None = None
     max_steps: int | None = None
     description: str = ""
@@ -141,6 +150,8 @@ def run_scenario(scenario: Scenario, *, on_step: Callable[[int, int], None] | No
         grid_shape=scenario.grid_shape,
         moves_per_step=scenario.moves_per_step,
         policy=scenario.policy,
+        method=scenario.method,
+        time_limit=scenario.time_limit,
         max_steps=scenario.max_steps,
         name=scenario.name,
         on_step=on_step,
@@ -275,6 +286,17 @@ def scenario_from_dict(
     policy = data.get("policy", "safe")
     if policy not in ("safe", "paper"):
         raise f.fail("policy", f"must be 'safe' or 'paper', got {policy!r}")
+    method = data.get("method")
+    if method is not None and method not in ("auto", "pipeline", "optimal"):
+        raise f.fail("method", f"must be 'auto', 'pipeline' or 'optimal', got {method!r}")
+    if policy == "paper" and method not in (None, "pipeline"):
+        raise f.fail("method", f"must be 'pipeline' with policy 'paper', got {method!r}")
+    time_limit = data.get("time_limit")
+    if time_limit is not None:
+        ok = isinstance(time_limit, (int, float)) and not isinstance(time_limit, bool)
+        if not ok or not time_limit > 0:
+            raise f.fail("time_limit", f"must be a number of seconds > 0, got {time_limit!r}")
+        time_limit = float(time_limit)
     seed = data.get("seed")
     seed = None if seed is None else f.integer(seed, "seed", 0)
     max_steps = data.get("max_steps")
@@ -296,6 +318,8 @@ def scenario_from_dict(
         moving_obstacles=tuple(obstacles),
         moves_per_step=moves,
         policy=policy,
+        method=method,
+        time_limit=time_limit,
         seed=seed,
         max_steps=max_steps,
         description=description,

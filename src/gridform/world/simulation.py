@@ -141,6 +141,8 @@ class Run:
     moving_obstacles : tuple of MovingObstacle
     name : str
     policy : str
+    method : str
+        The controller's planning method (see :func:`simulate`).
     """
 
     world: BoolGrid
@@ -156,6 +158,7 @@ class Run:
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     name: str = "run"
     policy: str = "safe"
+    method: str = "pipeline"
 
     @property
     def trajectory(self) -> Trajectory:
@@ -175,6 +178,7 @@ class Run:
             "grid": list(self.grid_shape),
             "moves_per_step": self.moves_per_step,
             "policy": self.policy,
+            "method": self.method,
             "following": False,
             "desired": self.desired.tolist(),
             "start": list(self.start),
@@ -213,7 +217,12 @@ def save_run(run: Run, path: str | Path) -> Path:
 
 
 def _controller_planner(
-    desired: Cells, grid_shape: tuple[int, int], policy: str, epsilon: float
+    desired: Cells,
+    grid_shape: tuple[int, int],
+    policy: str,
+    epsilon: float,
+    method: str,
+    time_limit: float | None,
 ) -> Planner:
     """Plans one step with a :class:`~gridform.controller.FormationController`."""
     from ..controller import BudgetWarning, FormationController
@@ -223,6 +232,8 @@ def _controller_planner(
         moves_per_step=None,
         policy=policy,  # type: ignore[arg-type]
         epsilon=epsilon,
+        method=method,  # type: ignore[arg-type]
+        time_limit=time_limit,
     )
 
     def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
@@ -379,6 +390,8 @@ def simulate(
     moves_per_step: int | None = None,
     policy: str = "safe",
     epsilon: float = 1.5,
+    method: str | None = None,
+    time_limit: float | None = None,
     route: Any = None,
     clearance: float | None = None,
     max_steps: int | None = None,
@@ -408,6 +421,11 @@ def simulate(
         The controller's scheduling policy.
     epsilon : float
         Obstacle matching threshold ε of eq. (7).
+    method : {'auto', 'pipeline', 'optimal'}, optional
+        The controller's planning method (default ``auto`` for ``safe``,
+        ``pipeline`` for ``paper``; see :func:`gridform.transition.plan_transition`).
+    time_limit : float, optional
+        Seconds per obstacle step for the exact model of ``auto``/``optimal``.
     route : array_like, optional
         A centre route to follow instead of :func:`plan_route` (each cell an
         8-neighbour of the one before).
@@ -476,6 +494,9 @@ def simulate(
         )
     if policy not in ("safe", "paper"):
         raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
+    from ..transition import _check_method
+
+    method = _check_method(method, policy, time_limit)
     for k, ob in enumerate(moving_obstacles):
         if not isinstance(ob, MovingObstacle):
             raise InvalidInputError(f"moving_obstacles[{k}] is not a MovingObstacle: {ob!r}")
@@ -489,7 +510,7 @@ def simulate(
         path = _check_route(route, s, g, blocked)
     limit = _positive(max_steps, "max_steps")
     limit = 4 * len(path) + 50 + settle_steps if limit is None else limit
-    plan = planner or _controller_planner(F, gshape, policy, epsilon)
+    plan = planner or _controller_planner(F, gshape, policy, epsilon, method, time_limit)
 
     view = _WorldView(blocked, moving_obstacles, gshape)
     center = s
@@ -614,6 +635,7 @@ def simulate(
         moving_obstacles=tuple(moving_obstacles),
         name=str(name),
         policy=policy,
+        method=method,
     )
 
 

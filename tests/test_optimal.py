@@ -1,0 +1,330 @@
+"""The exact planner (gridform.optimal) and method= of plan_transition.
+
+Oracles: a brute-force search over the occupied cells written here from the
+semantics alone (tiny grids, every placement), the baselines' max flow / HiGHS
+optimum (random small instances), and the independent validator.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gridform import plan_transition, shape_formation
+from gridform.baselines import optimal_makespan
+from gridform.des import run_fast_engine, run_matrix_engine
+from gridform.exceptions import InvalidInputError
+from gridform.optimal import model_of_trajectory, solve_exact
+from gridform.optimal.constraints import build_constraints
+from gridform.optimal.network import time_network
+from gridform.optimal.planner import extract
+from gridform.optimal.solvers import Limits, solve_model
+from gridform.solve import solve_unlabeled
+from gridform.validator import validate, validate_trajectory
+
+# ------------------------------------------------------------------ brute force
+
+
+def _successors(state: frozenset, free: np.ndarray, following: bool):
+    """Every set of occupied cells one step after ``state`` (agents interchangeable)."""
+    R, C = free.shape
+    cells = sorted(state)
+    options = []
+    for r, c in cells:
+        opts = [(r, c)]
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            rr, cc = r + dr, c + dc
+            if 0 <= rr < R and 0 <= cc < C and free[rr, cc]:
+                opts.append((rr, cc))
+        options.append(opts)
+    for choice in itertools.product(*options):
+        if len(set(choice)) < len(choice):
+            continue  # two agents in one cell
+        ok = True
+        for u, v in zip(cells, choice):
+            if u == v:
+                continue
+            if not following and v in state:
+                ok = False  # the paper's rule: enter only cells free at the step before
+                break
+            if following and v in state and choice[cells.index(v)] == u:
+                ok = False  # a swap
+                break
+        if ok:
+            yield frozenset(choice)
+
+
+def _state_graph(free, k, following):
+    """The joint states (sets of k occupied cells) and the successors of each."""
+    cells = [tuple(c) for c in np.argwhere(free)]
+    states = [frozenset(p) for p in itertools.combinations(cells, k)]
+    index = {x: i for i, x in enumerate(states)}
+    succ = [sorted({index[y] for y in _successors(x, free, following)}) for x in states]
+    return states, index, succ
+
+
+def _bfs(succ, source):
+    dist = {source: 0}
+    queue = deque([source])
+    while queue:
+        x = queue.popleft()
+        for y in succ[x]:
+            if y not in dist:
+                dist[y] = dist[x] + 1
+                queue.append(y)
+    return dist
+
+
+@pytest.mark.parametrize("following", [False, True])
+@pytest.mark.parametrize(
+    ("shape", "k", "blocked", "stride"),
+    [((3, 3), 2, (), 1), ((3, 3), 3, ((1, 1),), 3), ((3, 4), 3, (), 23)],
+)
+def test_exact_makespan_equals_brute_force(shape, k, blocked, stride, following):
+    """Every placement of the starts (targets strided): optimum = BFS over joint states."""
+    free = np.ones(shape, dtype=bool)
+    for b in blocked:
+        free[b] = False
+    states, _, succ = _state_graph(free, k, following)
+    checked = 0
+    for i in range(len(states)):
+        dist = _bfs(succ, i)
+        s = np.array(sorted(states[i]), dtype=np.int64)
+        for j in range(i % stride, len(states), stride):
+            t = np.array(sorted(states[j]), dtype=np.int64)
+            res = solve_exact(free, s, t, following=following, lower=0)
+            assert res.makespan == dist[j], (s.tolist(), t.tolist())  # free cells connected
+            assert res.optimal and res.lower_bound == dist[j]
+            assert validate_trajectory(
+                res.trajectory, shape=shape, obstacles=~free, start=s, target=t,
+                following=following,
+            ) == []  # fmt: skip
+            checked += 1
+    assert checked >= len(states)
+
+
+# ------------------------------------------------------------ against baselines
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 7),
+    following=st.booleans(),
+    density=st.sampled_from([0.0, 0.1, 0.2]),
+)
+def test_optimal_method_matches_the_baseline_optimum(seed, n, following, density):
+    rng = np.random.default_rng(seed)
+    R, C = 6, 7
+    blocked = rng.random((R, C)) < density
+    free_cells = np.argwhere(~blocked)
+    if len(free_cells) < 2 * n:
+        return
+    pick = rng.choice(len(free_cells), size=2 * n, replace=False)
+    s, t = free_cells[pick[:n]], free_cells[pick[n:]]
+    try:
+        plan = plan_transition(s, t, blocked, following=following, method="optimal")
+    except Exception as exc:  # unreachable targets: both must agree
+        from gridform.exceptions import InfeasibleTransitionError
+
+        assert isinstance(exc, InfeasibleTransitionError)
+        return
+    base = optimal_makespan(~blocked, s, t, following=following)
+    assert validate(plan) == []
+    assert plan.metrics.optimal and plan.metrics.method == "optimal"
+    assert plan.metrics.makespan == base.makespan == plan.metrics.lb_makespan
+
+
+# --------------------------------------------------- auto, DES model, validator
+
+
+def _random_transition(rng, R, C, n, density):
+    blocked = rng.random((R, C)) < density
+    free_cells = np.argwhere(~blocked)
+    pick = rng.choice(len(free_cells), size=2 * n, replace=False)
+    return free_cells[pick[:n]], free_cells[pick[n:]], blocked
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(1, 14),
+    following=st.booleans(),
+    method=st.sampled_from(["auto", "optimal", "pipeline"]),
+)
+def test_every_plan_is_its_des_model_run_by_the_engine(seed, n, following, method):
+    """paths = walked cells, and the matrix engine on plan.model reproduces the trajectory."""
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 9, 9, n, 0.12)
+    try:
+        plan = plan_transition(s, t, blocked, following=following, method=method)
+    except Exception:
+        return  # unreachable targets
+    assert validate(plan) == []
+    assert plan.status == "done"
+    for run in (run_matrix_engine, run_fast_engine):
+        r = run(plan.model, following=following)
+        assert r.status == "done"
+        assert np.array_equal(r.trajectory, plan.trajectory)
+    for n_, p in enumerate(plan.paths):
+        walked = plan.trajectory[:, n_]
+        keep = np.ones(len(walked), bool)
+        keep[1:] = np.any(walked[1:] != walked[:-1], axis=1)
+        assert np.array_equal(p, walked[keep])
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 30),
+    following=st.booleans(),
+    density=st.sampled_from([0.0, 0.1]),
+)
+def test_auto_is_never_worse_than_the_pipeline(seed, n, following, density):
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 13, 13, n, density)
+    try:
+        pipe = plan_transition(s, t, blocked, following=following, method="pipeline")
+    except Exception:
+        return
+    auto = plan_transition(s, t, blocked, following=following)
+    assert auto.metrics.method == "auto" and validate(auto) == []
+    assert auto.metrics.makespan <= pipe.metrics.makespan
+    if auto.metrics.makespan == pipe.metrics.makespan:
+        assert auto.metrics.sum_of_costs <= pipe.metrics.sum_of_costs
+    assert auto.metrics.lb_makespan <= auto.metrics.makespan
+    assert auto.metrics.optimal == (auto.metrics.makespan == auto.metrics.lb_makespan)
+
+
+def test_auto_is_deterministic():
+    s, t = shape_formation("column", 12), shape_formation("line", 12)
+    a, b = plan_transition(s, t), plan_transition(s, t)
+    assert np.array_equal(a.trajectory, b.trajectory)
+
+
+@pytest.mark.parametrize("following", [False, True])
+@pytest.mark.parametrize(("a", "b"), [("column", "line"), ("wedge", "line"), ("v", "box")])
+def test_shape_changes_reach_the_proven_optimum(a, b, following):
+    """The issue's cases: column->line N = 15 took 28 steps under the pipeline, 8 suffice."""
+    s, t = shape_formation(a, 15), shape_formation(b, 15)
+    pipe = plan_transition(s, t, following=following, method="pipeline")
+    for method in ("auto", "optimal"):
+        plan = plan_transition(s, t, following=following, method=method)
+        assert validate(plan) == [] and plan.metrics.optimal
+        assert plan.metrics.makespan <= pipe.metrics.makespan
+        base = optimal_makespan(np.ones(plan.shape, bool), s, t, following=following)
+        assert plan.metrics.makespan == base.makespan
+    if (a, b) == ("column", "line") and not following:
+        assert (pipe.metrics.makespan, plan.metrics.makespan) == (28, 8)
+
+
+def test_sum_of_costs_stage_is_proven_on_a_small_case():
+    # the corridor case of solve_exact's docstring: 2 agents, optimum 2 steps, SoC 3
+    free = np.ones((1, 3), bool)
+    plan = plan_transition([[0, 0], [0, 1]], [[0, 1], [0, 2]], shape=(1, 3), method="optimal")
+    assert (plan.metrics.makespan, plan.metrics.sum_of_costs) == (2, 3)
+    assert plan.metrics.soc_optimal and plan.metrics.optimal
+    r = solve_exact(free, plan.start, plan.target, following=False, lower=1, soc_backend="sat")
+    assert (r.soc, r.soc_optimal) == (3, True)
+
+
+@pytest.mark.parametrize("backend", ["sat", "highs"])
+def test_backends_agree_on_feasibility_and_soc(backend):
+    s, t = shape_formation("wedge", 8), shape_formation("line", 8)
+    free = np.ones((17, 17), bool)
+    for T, want in ((2, "unsat"), (3, "sat")):
+        net = time_network(free, s, t, T)
+        c = build_constraints(net, following=False)
+        ans = solve_model(c, backend=backend, soc=True)
+        assert ans.status == want
+        if want == "sat":
+            traj = extract(net, ans.arcs, following=False)
+            assert validate_trajectory(traj, shape=(17, 17), start=s, target=t) == []
+            assert ans.soc == 17 and ans.soc_optimal
+
+
+def test_cpsat_backend_when_installed():
+    pytest.importorskip("ortools", reason="OR-Tools (the cpsat extra) is not installed")
+    s, t = shape_formation("wedge", 8), shape_formation("line", 8)
+    c = build_constraints(time_network(np.ones((17, 17), bool), s, t, 3), following=False)
+    ans = solve_model(c, backend="cpsat", soc=True)
+    assert (ans.status, ans.soc, ans.soc_optimal) == ("sat", 17, True)
+
+
+def test_following_cycles_become_waits():
+    # a 2x2 rotation in one layer leaves the occupied cells as they were
+    from gridform.optimal.planner import _without_cycles
+
+    pos = np.array([0, 1, 3, 2])  # nodes of a 2x2 block, around
+    step = np.array([1, 3, 2, 0])
+    assert _without_cycles(pos, step).tolist() == pos.tolist()
+    # a chain into a free cell is kept
+    assert _without_cycles(np.array([0, 1]), np.array([1, 2])).tolist() == [1, 2]
+
+
+def test_time_limit_is_respected():
+    """A generous bound: 40 agents on a crowded map, optimal with a 0.5 s limit."""
+    rng = np.random.default_rng(3)
+    s, t, blocked = _random_transition(rng, 16, 16, 60, 0.2)
+    t0 = time.perf_counter()
+    plan = plan_transition(s, t, blocked, method="optimal", time_limit=0.5)
+    wall = time.perf_counter() - t0
+    assert validate(plan) == []
+    assert wall < 0.5 + 5.0  # the pipeline plus the limit, with room for a busy machine
+    assert plan.metrics.lb_makespan <= plan.metrics.makespan
+
+
+def test_solve_unlabeled_takes_method():
+    blocked = np.zeros((5, 8), bool)
+    blocked[2, 1:7] = True
+    s = [[0, 0], [0, 1], [0, 2], [0, 3]]
+    t = [[4, 4], [4, 5], [4, 6], [4, 7]]
+    pipe = solve_unlabeled(blocked, s, t, method="pipeline")
+    best = solve_unlabeled(blocked, s, t, method="optimal")
+    assert validate(best) == [] and best.metrics.optimal
+    assert best.metrics.makespan <= pipe.metrics.makespan
+    base = optimal_makespan(~blocked, s, t, following=False)
+    assert best.metrics.makespan == base.makespan
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"method": "best"}, "method must be 'auto', 'pipeline' or 'optimal', got 'best'"),
+        ({"method": "optimal", "policy": "paper"}, "method must be 'pipeline', got 'optimal'"),
+        ({"time_limit": -1}, "time limit must be a number > 0, got -1"),
+        ({"time_limit": "1"}, "time limit must be a number > 0, got '1'"),
+        ({"time_limit": float("nan")}, "time limit must be a number > 0, got nan"),
+    ],
+)
+def test_bad_method_arguments(kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        plan_transition(shape_formation("v", 3), shape_formation("line", 3), **kwargs)
+
+
+def test_paper_policy_stays_the_papers_pipeline():
+    # the counterexample of tests/test_transition.py
+    plan = plan_transition([[1, 1], [2, 1]], [[0, 3], [0, 0]], shape=(3, 4), policy="paper")
+    assert plan.metrics.method == "pipeline" and plan.status == "deadlock"
+
+
+def test_model_of_trajectory_orders_shared_cells_as_the_plan():
+    traj = np.array([[[0, 0], [1, 1]], [[0, 0], [0, 1]], [[0, 0], [0, 2]], [[0, 1], [0, 2]]])
+    m = model_of_trajectory(traj)
+    assert int(m.rule_agent[m.dispatch_rule[m.ud0]][0]) == 1  # agent 1 passes (0, 1) first
+    r = run_matrix_engine(m)
+    assert np.array_equal(r.trajectory, traj)
+
+
+def test_deterministic_budget_gives_unknown_not_a_wrong_answer():
+    s, t = shape_formation("column", 20), shape_formation("line", 20)
+    c = build_constraints(time_network(np.ones((41, 41), bool), s, t, 10), following=False)
+    ans = solve_model(c, limits=Limits(conflicts=1))
+    assert ans.status in ("unknown", "unsat")  # T = 10 is below the optimum 11
+    assert solve_model(c).status == "unsat"
