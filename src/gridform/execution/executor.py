@@ -1,0 +1,326 @@
+"""The event-driven executor: a plan's moves in continuous time, under delays.
+
+Design. The supervisor is the plan's precedence (:mod:`.precedence`) run as a
+discrete-event system: a move fires when its resources are released, not when a
+clock ticks. Two kinds of event, kept in one heap ordered by time:
+
+* ``want`` — robot ``i`` is ready for its next move ``m`` (its previous move has
+  arrived, or its start time has come; then its stall, if any, is over). If the
+  previous user of ``dst[m]`` has arrived in its next cell, the move starts now;
+  otherwise the robot waits on its cell.
+* ``arrive`` — move ``m`` ends: the robot is at ``dst[m]``. That releases the
+  cell ``src[m]``: the move waiting for it (at most one, the next user of that
+  cell) starts now, and the robot's own next move becomes ``want`` after its
+  stall.
+
+``release="plan"`` adds the plan's clock as an earliest start: move ``m`` never
+starts before ``step[m] - 1`` (one time unit per step), so robots never run ahead
+of the plan; the default ``"asap"`` lets them. Waiting time is the time a robot
+was ready (stall over) but its next cell was not released.
+
+Guarantees (the tests check them with the independent validator): at every
+instant the cells held by two robots are disjoint (a moving robot holds two), so
+no two robots are ever closer than one cell centre to centre; the precedence is
+acyclic, so every move fires and every robot reaches its target.
+
+Examples
+--------
+>>> from gridform import plan_transition
+>>> plan = plan_transition([[0, 0], [0, 1]], [[0, 1], [0, 2]], shape=(1, 3), following=True)
+>>> ex = execute(plan)
+>>> ex.metrics.plan_makespan, ex.metrics.makespan     # the follower waits for arrival
+(1, 2.0)
+>>> ex.samples(0).tolist()
+[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 1.0]]
+"""
+
+from __future__ import annotations
+
+import heapq
+import time as _time
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._typing import RngLike
+from ..exceptions import DeadlockError, InvalidInputError
+from .delays import NO_DELAY, DelayModel, Delays, sample_delays
+from .precedence import Precedence, plan_precedence
+from .separation import min_separation
+
+__all__ = ["Execution", "ExecutionMetrics", "execute", "execute_precedence"]
+
+_ARRIVE, _WANT = 0, 1
+
+
+@dataclass(frozen=True)
+class ExecutionMetrics:
+    """What an execution measured (times in time units, one unit = one nominal move).
+
+    Attributes
+    ----------
+    makespan : float
+        When the last robot arrives.
+    plan_makespan : int
+        The plan's number of steps ``T`` (its makespan undelayed, on the clock).
+    inflation : float
+        ``makespan / plan_makespan`` (1 for an empty plan).
+    total_waiting, max_waiting : float
+        Sum and maximum over robots of the time spent ready but blocked.
+    total_stall : float
+        Sum of the stalls drawn by the delay model.
+    min_separation : float or None
+        The smallest centre-to-centre distance between two robots over the whole
+        execution (exact; ``None`` when no two robots ever come within 2 cells).
+    events : int
+        Events the executor processed.
+    t_execute, t_separation : float
+        Seconds spent executing and measuring the separation.
+    """
+
+    makespan: float
+    plan_makespan: int
+    inflation: float
+    total_waiting: float
+    max_waiting: float
+    total_stall: float
+    min_separation: float | None
+    events: int
+    t_execute: float
+    t_separation: float
+
+
+@dataclass(frozen=True, eq=False)
+class Execution:
+    """One continuous-time execution of a plan.
+
+    Attributes
+    ----------
+    precedence : Precedence
+    delay : DelayModel
+    seed : int or None
+    release : {'asap', 'plan'}
+    delays : Delays
+        The realised speeds, late starts, stalls and durations.
+    start, arrive : (M,) float arrays
+        When each move started and arrived.
+    waiting : (N,) float array
+        Each robot's waiting time.
+    metrics : ExecutionMetrics
+    status : str
+        ``"done"``.
+    """
+
+    precedence: Precedence
+    delay: DelayModel
+    seed: int | None
+    release: str
+    delays: Delays
+    start: NDArray[np.float64]
+    arrive: NDArray[np.float64]
+    waiting: NDArray[np.float64]
+    metrics: ExecutionMetrics
+    status: str = "done"
+
+    @property
+    def n_robots(self) -> int:
+        return self.precedence.n_agents
+
+    def samples(self, robot: int) -> NDArray[np.float64]:
+        """Robot ``robot``'s motion as ``(K, 3)`` samples ``[t, row, col]``.
+
+        Samples at cell centres, ``t`` strictly increasing from 0 to the makespan,
+        straight-line motion between two samples (equal cells: a wait).
+        """
+        return _robot_samples(self, robot)
+
+    def to_dict(self, source: str | None = None) -> dict[str, Any]:
+        """The ``gridform/execution@1`` dict (see ``docs/formats.md``)."""
+        from .fileio import execution_to_dict
+
+        return execution_to_dict(self, source=source)
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Time-space picture of the robots' paths (:func:`.plot.plot_execution`)."""
+        from .plot import plot_execution
+
+        return plot_execution(self, ax=ax, **kwargs)
+
+
+def _robot_samples(ex: Execution, i: int) -> NDArray[np.float64]:
+    p = ex.precedence
+    lo, hi = int(p.move_offset[i]), int(p.move_offset[i + 1])
+    t = np.empty(2 * (hi - lo) + 2)
+    cells = np.empty((len(t), 2))
+    t[0], cells[0] = 0.0, p.start[i]
+    t[1:-1:2], cells[1:-1:2] = ex.start[lo:hi], p.src[lo:hi]
+    t[2:-1:2], cells[2:-1:2] = ex.arrive[lo:hi], p.dst[lo:hi]
+    t[-1] = ex.metrics.makespan
+    cells[-1] = p.dst[hi - 1] if hi > lo else p.start[i]
+    keep = np.ones(len(t), dtype=bool)
+    keep[1:] = t[1:] > t[:-1]  # a move that starts when the last one arrived: no wait sample
+    return np.column_stack([t[keep], cells[keep]])
+
+
+def _run_events(
+    prec: Precedence, d: Delays, release: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
+    """The event loop (a hot loop, kept in one function): want, start and arrive times."""
+    m = prec.n_moves
+    after, agent, step = prec.after.tolist(), prec.agent.tolist(), prec.step.tolist()
+    stall, dur = d.stall.tolist(), d.duration.tolist()
+    waiter = [-1] * m
+    for k, a in enumerate(after):
+        if a >= 0:
+            waiter[a] = k
+    last = [False] * m
+    for k in (prec.move_offset[1:] - 1)[prec.move_offset[1:] > prec.move_offset[:-1]].tolist():
+        last[k] = True
+    by_plan = release == "plan"
+    want, start, arrive = [0.0] * m, [-1.0] * m, [-1.0] * m
+    done, pending = [False] * m, [False] * m
+    heap: list[tuple[float, int, int]] = []
+    for i in range(prec.n_agents):
+        k = int(prec.move_offset[i])
+        if k < prec.move_offset[i + 1]:
+            ready = max(float(d.late[i]), step[k] - 1.0) if by_plan else float(d.late[i])
+            heap.append((ready + stall[k], _WANT, k))
+    heapq.heapify(heap)
+    events = 0
+    while heap:
+        t, kind, k = heapq.heappop(heap)
+        events += 1
+        if kind == _WANT:
+            want[k] = t
+            a = after[k]
+            if a < 0 or done[a]:
+                start[k] = t
+                heapq.heappush(heap, (t + dur[k], _ARRIVE, k))
+            else:
+                pending[k] = True
+            continue
+        done[k], arrive[k] = True, t
+        w = waiter[k]
+        if w >= 0 and pending[w]:
+            pending[w], start[w] = False, t
+            heapq.heappush(heap, (t + dur[w], _ARRIVE, w))
+        if not last[k]:
+            nxt = k + 1
+            ready = max(t, step[nxt] - 1.0) if by_plan else t
+            heapq.heappush(heap, (ready + stall[nxt], _WANT, nxt))
+    if not all(done):
+        stuck = [k for k in range(m) if not done[k]][:5]
+        raise DeadlockError(
+            f"execution stopped with moves {stuck} not done (agents "
+            f"{sorted({agent[k] for k in stuck})})"
+        )
+    return np.array(want), np.array(start), np.array(arrive), events
+
+
+def execute_precedence(
+    prec: Precedence,
+    delay: DelayModel = NO_DELAY,
+    *,
+    rng: RngLike = None,
+    release: Literal["asap", "plan"] = "asap",
+    separation: bool = True,
+) -> Execution:
+    """Execute the moves of a :class:`Precedence` under a delay model.
+
+    See :func:`execute`; this is the same on a precedence already built.
+    """
+    if not isinstance(delay, DelayModel):
+        raise InvalidInputError(f"delay must be a DelayModel, got {type(delay).__name__}")
+    if release not in ("asap", "plan"):
+        raise InvalidInputError(f"release must be 'asap' or 'plan', got {release!r}")
+    seed = rng if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
+    d = sample_delays(
+        delay, n_agents=prec.n_agents, n_moves=prec.n_moves, move_agent=prec.agent, rng=rng
+    )
+    t0 = _time.perf_counter()
+    want, start, arrive, events = _run_events(prec, d, release)
+    t_exec = _time.perf_counter() - t0
+    waiting = np.bincount(prec.agent, weights=start - want, minlength=prec.n_agents)
+    makespan = float(arrive.max()) if len(arrive) else 0.0
+    metrics = ExecutionMetrics(
+        makespan=makespan,
+        plan_makespan=prec.makespan,
+        inflation=makespan / prec.makespan if prec.makespan else 1.0,
+        total_waiting=float(waiting.sum()),
+        max_waiting=float(waiting.max()) if len(waiting) else 0.0,
+        total_stall=float(d.stall.sum()),
+        min_separation=None,
+        events=events,
+        t_execute=t_exec,
+        t_separation=0.0,
+    )
+    ex = Execution(
+        prec,
+        delay,
+        None if seed is None else int(seed),
+        release,
+        d,
+        start,
+        arrive,
+        waiting,
+        metrics,
+    )
+    if not separation:
+        return ex
+    t1 = _time.perf_counter()
+    sep = min_separation([ex.samples(i) for i in range(prec.n_agents)])
+    metrics = ExecutionMetrics(
+        **{**metrics.__dict__, "min_separation": sep, "t_separation": _time.perf_counter() - t1}
+    )
+    return Execution(prec, delay, ex.seed, release, d, start, arrive, waiting, metrics)
+
+
+def execute(
+    plan: Any,
+    delay: DelayModel = NO_DELAY,
+    *,
+    rng: RngLike = None,
+    release: Literal["asap", "plan"] = "asap",
+    separation: bool = True,
+) -> Execution:
+    """Execute a plan in continuous time under a delay model, event by event.
+
+    Parameters
+    ----------
+    plan : TransitionPlan, dict
+        A plan (``TransitionPlan`` or ``gridform/plan@1`` dict) or a
+        ``gridform/run@1`` dict (see :func:`~.precedence.plan_precedence`).
+    delay : DelayModel
+        The random delays (default: none; every move lasts one time unit).
+    rng : int, Generator or None
+        Seed of the delays (the same seed gives the same execution).
+    release : {'asap', 'plan'}
+        ``asap``: a move starts as soon as its precedence allows; ``plan``: and
+        never before its planned time ``step - 1``.
+    separation : bool
+        Measure the exact minimum separation (``metrics.min_separation``).
+
+    Returns
+    -------
+    Execution
+
+    Raises
+    ------
+    InvalidInputError
+        The plan cannot be executed (see :func:`~.precedence.precedence_from_trajectory`)
+        or an argument is malformed.
+
+    Examples
+    --------
+    >>> from gridform import plan_transition
+    >>> from gridform.execution import delay_model
+    >>> plan = plan_transition([[0, 0], [0, 1], [0, 2]], [[2, 0], [2, 1], [2, 2]], shape=(3, 3))
+    >>> ex = execute(plan, delay_model(0.5), rng=7)
+    >>> ex.metrics.makespan >= plan.metrics.makespan, ex.metrics.min_separation >= 1
+    (True, True)
+    """
+    return execute_precedence(
+        plan_precedence(plan), delay, rng=rng, release=release, separation=separation
+    )

@@ -1,0 +1,106 @@
+"""The execution file ``gridform/execution@1`` (see ``docs/formats.md``).
+
+Examples
+--------
+>>> from gridform import plan_transition
+>>> from gridform.execution import execute
+>>> ex = execute(plan_transition([[0, 0]], [[0, 2]], shape=(1, 3)))
+>>> d = execution_to_dict(ex, source="plan.json")
+>>> d["format"], d["robots"][0]["samples"]
+('gridform/execution@1', [[0.0, 0, 0], [1.0, 0, 1], [2.0, 0, 2]])
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import FileFormatError, InvalidInputError
+
+__all__ = ["EXECUTION_FORMAT", "execution_to_dict", "load_execution", "save_execution"]
+
+EXECUTION_FORMAT = "gridform/execution@1"
+
+
+def _sample_rows(s: np.ndarray) -> list[list[float | int]]:
+    return [[float(t), int(r), int(c)] for t, r, c in s.tolist()]
+
+
+def execution_to_dict(ex: Any, *, source: str | None = None) -> dict[str, Any]:
+    """The ``gridform/execution@1`` dict of an :class:`~.executor.Execution`."""
+    p = ex.precedence
+    d: dict[str, Any] = {"format": EXECUTION_FORMAT, "source": source}
+    if p.shape is not None:
+        d["grid"] = {"rows": int(p.shape[0]), "cols": int(p.shape[1])}
+        blocked = p.obstacles if p.obstacles is not None else np.zeros(p.shape, dtype=bool)
+        d["obstacles"] = np.argwhere(blocked).tolist()
+    d.update(
+        following=bool(p.following),
+        release=ex.release,
+        delay=ex.delay.to_dict(),
+        seed=ex.seed,
+        status=ex.status,
+        metrics=asdict(ex.metrics),
+        target=p.targets.tolist(),
+        robots=[{"id": i, "samples": _sample_rows(ex.samples(i))} for i in range(p.n_agents)],
+    )
+    return d
+
+
+def _dumps(d: Mapping[str, Any]) -> str:
+    """JSON with one robot per line (samples inline)."""
+    head = {k: v for k, v in d.items() if k != "robots"}
+    lines = json.dumps(head, indent=1)[:-2]
+    robots = ",\n  ".join(json.dumps(r, separators=(",", ":")) for r in d.get("robots", []))
+    return f'{lines},\n "robots": [\n  {robots}\n ]\n}}\n'
+
+
+def save_execution(d: Mapping[str, Any], path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write an execution dict to ``path`` atomically (temp file, then ``os.replace``).
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` exists and ``overwrite`` is false.
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise InvalidInputError(
+            f"{path} already exists; pass overwrite=True (--force on the command line) "
+            "to replace it"
+        )
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(_dumps(d))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_execution(path: str | Path) -> dict[str, Any]:
+    """Read an execution file; check its format string and its ``robots`` list.
+
+    Raises
+    ------
+    FileFormatError
+        Not JSON, another format, or no ``robots`` list.
+    """
+    from ..io import load_json
+
+    d = load_json(path)
+    if not isinstance(d, dict) or d.get("format") != EXECUTION_FORMAT:
+        got = d.get("format") if isinstance(d, dict) else type(d).__name__
+        raise FileFormatError(f"{path}: field 'format' must be {EXECUTION_FORMAT!r}, got {got!r}")
+    if not isinstance(d.get("robots"), list):
+        raise FileFormatError(f"{path}: field 'robots' must be a list")
+    return d

@@ -1,0 +1,378 @@
+"""The precedence structure of a plan's moves (the plan's DES model read as a supervisor).
+
+Design. A grid plan is a trajectory ``(T+1, N, 2)``; its *moves* are the steps
+where an agent changes cell. Two kinds of precedence make the plan executable in
+continuous time, whatever each move really lasts (the action dependency graph of
+Hönig et al., RA-L 2019):
+
+* **agent order** — each agent's moves in the order of the plan;
+* **cell order** — for every cell, the order in which agents use it. An agent may
+  *start* moving into a cell only after the agent before it in that cell has
+  *arrived* in its next cell.
+
+A moving robot holds both the cell it leaves and the cell it enters; a waiting
+robot holds its cell. The cell order makes the held cells of any two robots
+disjoint at every instant, and two robots on lattice segments with four distinct
+end cells are never closer than one cell (centre to centre) — so the rule gives
+separation >= 1 in continuous time, also for ``following=True`` plans, where the
+grid plan itself lets an agent enter a cell at the step its occupant leaves (at a
+right angle that is 0.707 cells if executed as two simultaneous moves).
+
+Each move has at most two predecessors, the agent's previous move and
+``after[m]``, the exit move of the previous user of its destination cell; and
+each move is ``after`` of at most one move (the next user of the cell it
+leaves). Edges go from a plan step to the same or a later step, so a cycle can
+only join moves of one step: a swap or a rotation, which no continuous motion on
+the lattice can carry out; :func:`precedence_from_trajectory` refuses those.
+
+The order is read off the trajectory, so it works for every plan (transition,
+solve, a world run's frames). Where the plan carries its DES model, the cell order
+is the order of the resource's dispatching token (Algorithm 1); a test pins it.
+
+Examples
+--------
+Agent 1 follows agent 0 along a row: its move into (0, 1) waits for agent 0's
+arrival in (0, 2).
+
+>>> traj = [[[0, 1], [0, 0]], [[0, 2], [0, 1]]]
+>>> p = precedence_from_trajectory(traj, following=True)
+>>> p.n_moves, p.after.tolist()
+(2, [-1, 0])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._typing import BoolGrid, Cells, Trajectory
+from ..exceptions import InvalidInputError
+
+__all__ = ["Precedence", "cell_orders", "plan_precedence", "precedence_from_trajectory"]
+
+PLAN_FORMAT = "gridform/plan@1"
+RUN_FORMAT = "gridform/run@1"
+
+
+@dataclass(frozen=True, eq=False)
+class Precedence:
+    """The moves of a plan and what each must wait for.
+
+    Moves are numbered agent by agent (agent 0's moves first), each agent's in
+    plan order; ``move_offset[i]:move_offset[i+1]`` are agent ``i``'s moves.
+
+    Attributes
+    ----------
+    start : (N, 2) int array
+        Each agent's first cell.
+    agent, step : (M,) int arrays
+        The agent of each move and the plan step it arrives at (1..T).
+    src, dst : (M, 2) int arrays
+        The cell a move leaves and the 4-neighbour it enters.
+    after : (M,) int array
+        The move that must have *arrived* before move ``m`` may start: the exit
+        move of the previous user of ``dst[m]``; ``-1`` when ``dst[m]`` has no
+        earlier user.
+    move_offset : (N+1,) int array
+    makespan : int
+        ``T``, the plan's number of steps.
+    following : bool
+        The semantics the plan was made for (recorded; the rule is the same).
+    shape : (int, int) or None
+        The grid, when known.
+    obstacles : (R, C) bool array or None
+        Blocked cells, when known.
+    """
+
+    start: Cells
+    agent: NDArray[np.int64]
+    step: NDArray[np.int64]
+    src: Cells
+    dst: Cells
+    after: NDArray[np.int64]
+    move_offset: NDArray[np.int64]
+    makespan: int
+    following: bool = False
+    shape: tuple[int, int] | None = None
+    obstacles: BoolGrid | None = None
+
+    @property
+    def n_agents(self) -> int:
+        return int(len(self.start))
+
+    @property
+    def n_moves(self) -> int:
+        return int(len(self.agent))
+
+    @property
+    def targets(self) -> Cells:
+        """Each agent's last cell, ``(N, 2)``."""
+        out = self.start.copy()
+        last = self.move_offset[1:] - 1
+        has = self.move_offset[1:] > self.move_offset[:-1]
+        out[has] = self.dst[last[has]]
+        return out
+
+
+def _as_trajectory(trajectory: Any) -> Trajectory:
+    try:
+        traj = np.asarray(trajectory)
+    except (TypeError, ValueError):
+        raise InvalidInputError("trajectory must be a rectangular (T+1, N, 2) array") from None
+    if traj.ndim != 3 or traj.shape[2] != 2 or traj.shape[0] == 0:
+        raise InvalidInputError(f"trajectory must have shape (T+1, N, 2), got {traj.shape}")
+    if not np.issubdtype(traj.dtype, np.integer):
+        if not np.issubdtype(traj.dtype, np.floating) or not np.all(traj == np.round(traj)):
+            raise InvalidInputError(f"trajectory must hold integer cells, got dtype {traj.dtype}")
+    return traj.astype(np.int64)
+
+
+def _moves(traj: Trajectory) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Agent and arrival step of every move, agent-major, steps ascending."""
+    moved = (traj[1:] != traj[:-1]).any(axis=2)  # (T, N)
+    agent, k = np.nonzero(moved.T)
+    jumps = np.abs(traj[k + 1, agent] - traj[k, agent]).sum(axis=1) > 1
+    if jumps.any():
+        j = int(np.flatnonzero(jumps)[0])
+        i, s = int(agent[j]), int(k[j]) + 1
+        raise InvalidInputError(
+            f"trajectory: agent {i} jumps from {traj[s - 1, i].tolist()} to "
+            f"{traj[s, i].tolist()} at step {s} (only 4-neighbour moves can be executed)"
+        )
+    return agent.astype(np.int64), (k + 1).astype(np.int64)
+
+
+def _cell_after(
+    traj: Trajectory, agent: NDArray[np.int64], step: NDArray[np.int64], offset: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """``after`` of every move: the previous user's exit move of the move's destination."""
+    n, m = traj.shape[1], len(agent)
+    # visits: agent i's start cell (entered by no move), then one per move
+    v_agent = np.concatenate([np.arange(n), agent])
+    v_entry = np.concatenate([np.full(n, -1), np.arange(m)])
+    v_begin = np.concatenate([np.zeros(n, dtype=np.int64), step])
+    v_cell = np.concatenate([traj[0], traj[step, agent]])
+    # the visit's exit is the agent's next move (if any)
+    v_exit = np.concatenate([np.where(offset[1:] > offset[:-1], offset[:-1], -1), np.arange(m) + 1])
+    last_of_agent = np.zeros(m, dtype=bool)
+    last_of_agent[offset[1:][offset[1:] > offset[:-1]] - 1] = True
+    v_exit[n:][last_of_agent] = -1
+    lo = v_cell.min(axis=0)
+    width = int(v_cell[:, 1].max() - lo[1] + 1)
+    code = (v_cell[:, 0] - lo[0]) * width + (v_cell[:, 1] - lo[1])
+    order = np.lexsort((v_begin, code))
+    same = code[order][1:] == code[order][:-1]
+    prev, nxt = order[:-1][same], order[1:][same]
+    clash = (v_begin[prev] == v_begin[nxt]) | (v_exit[prev] < 0)
+    if clash.any():
+        a, b = int(prev[np.flatnonzero(clash)[0]]), int(nxt[np.flatnonzero(clash)[0]])
+        raise InvalidInputError(
+            f"trajectory: agents {int(v_agent[a])} and {int(v_agent[b])} both on "
+            f"{v_cell[b].tolist()} at step {int(v_begin[b])} (a vertex conflict)"
+        )
+    after = np.full(m, -1, dtype=np.int64)
+    after[v_entry[nxt]] = v_exit[prev]
+    return after
+
+
+def _check_acyclic(after: NDArray[np.int64], step: NDArray[np.int64], agent: NDArray[np.int64]):
+    """Refuse swaps and rotations: cycles of same-step ``after`` edges."""
+    same = np.flatnonzero((after >= 0) & (step[np.maximum(after, 0)] == step))
+    if same.size == 0:
+        return
+    nxt = dict(zip(same.tolist(), after[same].tolist()))
+    state: dict[int, int] = {}  # 1 on the current walk, 2 done
+    for s in nxt:
+        walk, m = [], s
+        while m in nxt and m not in state:
+            state[m] = 1
+            walk.append(m)
+            m = nxt[m]
+        if state.get(m) == 1:
+            cyc = walk[walk.index(m) :]
+            raise InvalidInputError(
+                f"trajectory: agents {sorted(int(agent[c]) for c in cyc)} swap or rotate "
+                f"cells at step {int(step[m])}; a swap or rotation cannot be executed in "
+                "continuous time"
+            )
+        for w in walk:
+            state[w] = 2
+
+
+def precedence_from_trajectory(
+    trajectory: Any,
+    *,
+    following: bool = False,
+    shape: tuple[int, int] | None = None,
+    obstacles: BoolGrid | None = None,
+) -> Precedence:
+    """The precedence structure of the moves of a trajectory.
+
+    Parameters
+    ----------
+    trajectory : array_like, shape (T+1, N, 2)
+        ``trajectory[k, i]`` is agent ``i``'s cell at step ``k``; each step a stay
+        or a 4-neighbour move, no two agents on one cell.
+    following : bool
+        The semantics the plan was made for (recorded in the result).
+    shape, obstacles : optional
+        The grid and its blocked cells, recorded for the execution file.
+
+    Returns
+    -------
+    Precedence
+
+    Raises
+    ------
+    InvalidInputError
+        Not a ``(T+1, N, 2)`` integer array, a move that is no 4-neighbour step, two
+        agents on one cell, or a swap / rotation (a cycle of the precedence).
+
+    Examples
+    --------
+    >>> p = precedence_from_trajectory([[[0, 0], [1, 0]], [[0, 1], [0, 0]]], following=True)
+    >>> p.src.tolist(), p.dst.tolist(), p.after.tolist()
+    ([[0, 0], [1, 0]], [[0, 1], [0, 0]], [-1, 0])
+    >>> precedence_from_trajectory([[[0, 0], [0, 1]], [[0, 1], [0, 0]]])
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: trajectory: agents [0, 1] swap or rotate cells at \
+step 1; a swap or rotation cannot be executed in continuous time
+    """
+    traj = _as_trajectory(trajectory)
+    n = traj.shape[1]
+    agent, step = _moves(traj)
+    offset = np.searchsorted(agent, np.arange(n + 1)).astype(np.int64)
+    after = _cell_after(traj, agent, step, offset)
+    _check_acyclic(after, step, agent)
+    return Precedence(
+        start=traj[0].copy(),
+        agent=agent,
+        step=step,
+        src=traj[step - 1, agent],
+        dst=traj[step, agent],
+        after=after,
+        move_offset=offset,
+        makespan=int(traj.shape[0] - 1),
+        following=bool(following),
+        shape=None if shape is None else (int(shape[0]), int(shape[1])),
+        obstacles=None if obstacles is None else np.asarray(obstacles, dtype=bool),
+    )
+
+
+def _run_trajectory(run: Mapping[str, Any]) -> tuple[Trajectory, BoolGrid]:
+    """A run's frames as a 4-neighbour trajectory in world cells.
+
+    A diagonal group shift is split into its row and its column part (row first,
+    or column first when the row part crosses a blocked cell), so every step is a
+    stay or a 4-neighbour move. Moving obstacles are not robots of the plan and are
+    not part of its precedence.
+    """
+    world = run.get("world") or {}
+    try:
+        shape = (int(world["rows"]), int(world["cols"]))
+        blocked = np.zeros(shape, dtype=bool)
+        cells = np.asarray(world.get("blocked") or [], dtype=np.int64).reshape(-1, 2)
+        blocked[cells[:, 0], cells[:, 1]] = True
+        frames = [np.asarray(f["agents"], dtype=np.int64).reshape(-1, 2) for f in run["frames"]]
+    except (KeyError, TypeError, ValueError, IndexError):
+        raise InvalidInputError("run: malformed 'world' or 'frames'") from None
+    if not frames:
+        raise InvalidInputError("run: 'frames' is empty")
+    out = [frames[0]]
+    for cur in frames[1:]:
+        prev = out[-1]
+        d = cur - prev
+        if len(prev) and (d[:, 0] != 0).any() and (d[:, 1] != 0).any():
+            first = prev + d * np.array([1, 0])
+            inside = (first >= 0).all() and (first < shape).all()
+            if not inside or blocked[first[:, 0], first[:, 1]].any():
+                first = prev + d * np.array([0, 1])
+            out.append(first)
+        out.append(cur)
+    return np.stack(out), blocked
+
+
+def plan_precedence(plan: Any) -> Precedence:
+    """The precedence of a plan, a plan dict (``gridform/plan@1``) or a run dict.
+
+    Parameters
+    ----------
+    plan : TransitionPlan, dict
+        A :class:`~gridform.transition.TransitionPlan` (or anything with a
+        ``trajectory``), a ``gridform/plan@1`` dict, or a ``gridform/run@1`` dict
+        (its frames, diagonal group shifts split in two; see :func:`_run_trajectory`).
+
+    Returns
+    -------
+    Precedence
+
+    Examples
+    --------
+    >>> from gridform import plan_transition
+    >>> plan = plan_transition([[0, 0], [0, 1]], [[1, 0], [1, 1]], shape=(2, 2))
+    >>> plan_precedence(plan).n_moves
+    2
+    """
+    if isinstance(plan, Mapping):
+        fmt = plan.get("format")
+        if fmt == RUN_FORMAT:
+            traj, blocked = _run_trajectory(plan)
+            return precedence_from_trajectory(
+                traj,
+                following=bool(plan.get("following", False)),
+                shape=blocked.shape,
+                obstacles=blocked,
+            )
+        if fmt not in (PLAN_FORMAT, None) or "trajectory" not in plan:
+            raise InvalidInputError(
+                f"plan: format must be {PLAN_FORMAT!r} or {RUN_FORMAT!r}, got {fmt!r}"
+            )
+        grid = plan.get("grid") or {}
+        shape = (int(grid["rows"]), int(grid["cols"])) if "rows" in grid else None
+        blocked = None
+        if shape is not None:
+            blocked = np.zeros(shape, dtype=bool)
+            cells = np.asarray(plan.get("obstacles") or [], dtype=np.int64).reshape(-1, 2)
+            blocked[cells[:, 0], cells[:, 1]] = True
+        return precedence_from_trajectory(
+            plan["trajectory"],
+            following=bool(plan.get("following", False)),
+            shape=shape,
+            obstacles=blocked,
+        )
+    if not hasattr(plan, "trajectory"):
+        raise InvalidInputError(f"plan must be a plan or a run, got {type(plan).__name__}")
+    shape = getattr(plan, "shape", None)
+    return precedence_from_trajectory(
+        plan.trajectory,
+        following=bool(getattr(plan, "following", False)),
+        shape=None if shape is None else tuple(shape),
+        obstacles=getattr(plan, "obstacles", None),
+    )
+
+
+def cell_orders(prec: Precedence) -> dict[tuple[int, int], list[int]]:
+    """For every cell, the agents that use it, in the order they use it.
+
+    The first agent of a cell is its occupant at step 0 when it has one.
+
+    Examples
+    --------
+    >>> p = precedence_from_trajectory([[[0, 1], [0, 0]], [[0, 2], [0, 1]]])
+    >>> cell_orders(p)[(0, 1)]
+    [0, 1]
+    """
+    out: dict[tuple[int, int], list[int]] = {}
+    events = [(0, (int(r), int(c)), i) for i, (r, c) in enumerate(prec.start.tolist())]
+    events += [
+        (int(s), (int(r), int(c)), int(a))
+        for s, (r, c), a in zip(prec.step, prec.dst.tolist(), prec.agent)
+    ]
+    for _, cell, a in sorted(events):
+        out.setdefault(cell, []).append(a)
+    return out
