@@ -242,7 +242,7 @@ def execute_precedence(
     t0 = _time.perf_counter()
     want, start, arrive, events = _run_events(prec, d, release)
     t_exec = _time.perf_counter() - t0
-    waiting = np.bincount(prec.agent, weights=start - want, minlength=prec.n_agents)
+    waiting = np.bincount(prec.agent, weights=start - want, minlength=prec.n_agents).astype(float)
     makespan = float(arrive.max()) if len(arrive) else 0.0
     metrics = ExecutionMetrics(
         makespan=makespan,

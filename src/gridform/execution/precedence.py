@@ -321,12 +321,12 @@ def plan_precedence(plan: Any) -> Precedence:
     if isinstance(plan, Mapping):
         fmt = plan.get("format")
         if fmt == RUN_FORMAT:
-            traj, blocked = _run_trajectory(plan)
+            traj, world = _run_trajectory(plan)
             return precedence_from_trajectory(
                 traj,
                 following=bool(plan.get("following", False)),
-                shape=blocked.shape,
-                obstacles=blocked,
+                shape=(int(world.shape[0]), int(world.shape[1])),
+                obstacles=world,
             )
         if fmt not in (PLAN_FORMAT, None) or "trajectory" not in plan:
             raise InvalidInputError(
@@ -334,7 +334,7 @@ def plan_precedence(plan: Any) -> Precedence:
             )
         grid = plan.get("grid") or {}
         shape = (int(grid["rows"]), int(grid["cols"])) if "rows" in grid else None
-        blocked = None
+        blocked: BoolGrid | None = None
         if shape is not None:
             blocked = np.zeros(shape, dtype=bool)
             cells = np.asarray(plan.get("obstacles") or [], dtype=np.int64).reshape(-1, 2)
