@@ -32,7 +32,12 @@ step ``k-1`` to step ``k``. Kinds of violation:
 ``shift``      a run's group shift that is not one uniform 8-neighbour offset
 ``blocked``    a run's agent on a blocked cell of the world
 ``moving_obstacle``  a run's agent on a cell a moving obstacle holds
-``time``       a run's frame times that do not increase by exactly 1
+``time``       a run's frame times that do not increase by exactly 1; an
+               execution's sample times that do not start at 0 and increase
+``separation`` two robots of an execution closer than one cell (centre to
+               centre) at some instant of continuous time
+``metrics``    an execution's reported makespan or minimum separation differs
+               from the one its samples give
 ============== ===========================================================
 
 Examples
@@ -46,17 +51,19 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-__all__ = ["Violation", "validate", "validate_run", "validate_trajectory"]
+__all__ = ["Violation", "validate", "validate_execution", "validate_run", "validate_trajectory"]
 
 RUN_FORMAT = "gridform/run@1"
 PLAN_FORMAT = "gridform/plan@1"
 INSTANCE_FORMAT = "gridform/instance@1"
+EXECUTION_FORMAT = "gridform/execution@1"
 
 Cell = tuple[int, int]
 
@@ -767,3 +774,240 @@ def _run_move(
                 f"t {t}: the centre moves {a} -> {b} (offset {_cell(shift)}) but {which}",
             )
         )
+
+
+# ----------------------------------------------------------------------- executions
+#
+# The continuous-time check of ``gridform/execution@1`` files. Written apart from
+# the executor on purpose (gridform.execution has its own vectorised measure; this
+# is a sweep over segment starts with a cell index), so a bug in one cannot hide in
+# the other; a test compares the two.
+
+_SEP_TOL = 1e-9  # distances are computed in floating point
+_REACH = 2  # robots closer than 2 cells hold cells at most 2 apart (max norm)
+
+
+def _robot_samples(robots: Any, shape: tuple[int, int] | None) -> list[np.ndarray]:
+    if isinstance(robots, (str, bytes)) or not isinstance(robots, Sequence) or not robots:
+        raise _Bad("execution has no 'robots' list (or it is empty)")
+    out = []
+    for i, r in enumerate(robots):
+        if not isinstance(r, Mapping) or "samples" not in r:
+            raise _Bad(f"robots[{i}] is not an object with 'samples'")
+        if r.get("id", i) != i:
+            raise _Bad(f"robots[{i}] has id {r.get('id')!r}, expected {i} (the agent order)")
+        try:
+            s = np.asarray(r["samples"], dtype=np.float64)
+        except (TypeError, ValueError):
+            raise _Bad(f"robots[{i}].samples is not a list of [t, row, col]") from None
+        if s.ndim != 2 or s.shape[1] != 3 or len(s) == 0:
+            raise _Bad(f"robots[{i}].samples must be a non-empty list of [t, row, col]")
+        if not np.isfinite(s).all() or (s[:, 1:] != np.round(s[:, 1:])).any():
+            raise _Bad(f"robots[{i}].samples need finite times and integer cells")
+        out.append(s)
+    return out
+
+
+def _sample_rules(
+    samples: list[np.ndarray], shape: tuple[int, int] | None, blocked: np.ndarray | None
+) -> list[Violation]:
+    out: list[Violation] = []
+    for i, s in enumerate(samples):
+        t, cells = s[:, 0], s[:, 1:].astype(np.int64)
+        if t[0] != 0:
+            out.append(Violation("time", None, (i,), (), f"robot {i}: first sample at t={t[0]}"))
+        for k in np.flatnonzero(np.diff(t) <= 0):
+            out.append(
+                Violation(
+                    "time", int(k + 1), (i,), (), f"robot {i}: t goes from {t[k]} to {t[k + 1]}"
+                )
+            )
+        for k in np.flatnonzero(np.abs(np.diff(cells, axis=0)).sum(axis=1) > 1):
+            a, b = _cell(cells[k]), _cell(cells[k + 1])
+            out.append(
+                Violation(
+                    "jump",
+                    int(k + 1),
+                    (i,),
+                    (a, b),
+                    f"robot {i}: sample {k + 1} jumps from {a} to {b} "
+                    "(only a wait or a 4-neighbour move)",
+                )
+            )
+        if shape is None:
+            continue
+        rows, cols = shape
+        off = (cells[:, 0] < 0) | (cells[:, 0] >= rows) | (cells[:, 1] < 0) | (cells[:, 1] >= cols)
+        for k in np.flatnonzero(off)[:1]:
+            c = _cell(cells[k])
+            out.append(Violation("off_grid", int(k), (i,), (c,), f"robot {i}: {c} is off the grid"))
+        inside = cells[~off]
+        if blocked is not None and blocked[inside[:, 0], inside[:, 1]].any():
+            c = _cell(inside[blocked[inside[:, 0], inside[:, 1]]][0])
+            out.append(Violation("obstacle", None, (i,), (c,), f"robot {i} on the obstacle {c}"))
+    return out
+
+
+def _segment_distance(s: tuple, u: tuple) -> tuple[float, float]:
+    """Least distance of two linear motions over their common window, and when."""
+    lo, hi = max(s[0], u[0]), min(s[1], u[1])
+
+    def at(g: tuple, t: float) -> tuple[float, float, float, float]:
+        t0, t1, _, r0, c0, r1, c1 = g
+        if t1 <= t0:
+            return r0, c0, 0.0, 0.0
+        vr, vc = (r1 - r0) / (t1 - t0), (c1 - c0) / (t1 - t0)
+        return r0 + vr * (t - t0), c0 + vc * (t - t0), vr, vc
+
+    pr, pc, vr, vc = at(s, lo)
+    qr, qc, wr, wc = at(u, lo)
+    dr, dc, er, ec = pr - qr, pc - qc, vr - wr, vc - wc
+    ee = er * er + ec * ec
+    tau = 0.0 if ee == 0 else min(max(-(dr * er + dc * ec) / ee, 0.0), hi - lo)
+    return float(np.hypot(dr + er * tau, dc + ec * tau)), lo + tau
+
+
+def _separations(samples: list[np.ndarray]) -> dict[tuple[int, int], tuple[float, float]]:
+    """Per pair of robots within 2 cells: least distance and when (a sweep over starts)."""
+    end = max(float(s[-1, 0]) for s in samples)
+    segs = []
+    for i, s in enumerate(samples):
+        rows = s.tolist()
+        if rows[-1][0] < end or len(rows) == 1:
+            rows.append([end, rows[-1][1], rows[-1][2]])
+        for (t0, r0, c0), (t1, r1, c1) in itertools.pairwise(rows):
+            segs.append((t0, t1, i, r0, c0, r1, c1))
+    segs.sort()
+    active: dict[tuple[int, int], list[tuple]] = {}
+    best: dict[tuple[int, int], tuple[float, float]] = {}
+    offsets = [(dr, dc) for dr in range(-_REACH, _REACH + 1) for dc in range(-_REACH, _REACH + 1)]
+    for g in segs:
+        cells = {(int(g[3]), int(g[4])), (int(g[5]), int(g[6]))}
+        for r, c in cells:
+            for dr, dc in offsets:
+                held = active.get((r + dr, c + dc))
+                if not held:
+                    continue
+                held[:] = [h for h in held if h[1] >= g[0]]
+                for h in held:
+                    if h[2] == g[2]:
+                        continue
+                    d, when = _segment_distance(g, h)
+                    key = (min(g[2], h[2]), max(g[2], h[2]))
+                    if key not in best or d < best[key][0]:
+                        best[key] = (d, when)
+        for cell in cells:
+            active.setdefault(cell, []).append(g)
+    return best
+
+
+def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
+    """Every violation in a ``gridform/execution@1`` execution (continuous time).
+
+    Each robot's samples ``[t, row, col]`` start at ``t = 0``, increase in ``t``
+    (``"time"``), join equal cells (a wait) or 4-neighbours (``"jump"``), stay on
+    the grid and off obstacles when the file gives them. Between samples a robot
+    moves on the straight line; after its last sample it stays. No two robots may
+    ever be closer than one cell centre to centre (``"separation"``): the least
+    distance of every pair of linear pieces that overlap in time is found in
+    closed form. A ``"done"`` execution ends on the ``target`` set when given
+    (``"target"``), and ``metrics.makespan`` / ``metrics.min_separation``, when
+    given, must be what the samples give (``"metrics"``).
+
+    Parameters
+    ----------
+    execution : dict
+        As loaded from the JSON file (see ``docs/formats.md``).
+
+    Returns
+    -------
+    list of Violation
+
+    Examples
+    --------
+    Two robots cross at a right angle: one enters (0, 1) as the other leaves it.
+
+    >>> ex = {"format": "gridform/execution@1", "robots": [
+    ...     {"id": 0, "samples": [[0, 0, 1], [1, 0, 2]]},
+    ...     {"id": 1, "samples": [[0, 1, 1], [1, 0, 1]]}]}
+    >>> [str(v) for v in validate_execution(ex)]
+    ['separation: robots 0 and 1 are 0.7071 cells apart at t=0.5']
+    >>> ex["robots"][1]["samples"] = [[0, 1, 1], [1, 1, 1], [2, 0, 1]]
+    >>> validate_execution(ex)
+    []
+    """
+    if not isinstance(execution, Mapping):
+        return [_shape_violation(f"execution must be a JSON object, got {type(execution)}")]
+    fmt = execution.get("format")
+    if fmt != EXECUTION_FORMAT:
+        return [_shape_violation(f"execution format must be {EXECUTION_FORMAT!r}, got {fmt!r}")]
+    try:
+        grid = execution.get("grid")
+        shape = None if grid is None else _grid_shape((grid.get("rows"), grid.get("cols")))
+        blocked = None
+        if shape is not None:
+            blocked = _obstacle_grid(execution.get("obstacles"), shape, cells_only=True)
+        samples = _robot_samples(execution.get("robots"), shape)
+        target = execution.get("target")
+        target_arr = None if target is None else _int_array(target, "target", 2)
+    except _Bad as exc:
+        return [_shape_violation(str(exc))]
+    out = _sample_rules(samples, shape, blocked)
+    if out:
+        return out
+    best = _separations(samples)
+    for (i, j), (d, when) in sorted(best.items()):
+        if d < 1 - _SEP_TOL:
+            out.append(
+                Violation(
+                    "separation",
+                    None,
+                    (i, j),
+                    (),
+                    f"robots {i} and {j} are {d:.4f} cells apart at t={when:.4g}",
+                )
+            )
+    final = np.array([s[-1, 1:] for s in samples], dtype=np.int64)
+    if target_arr is not None and execution.get("status", "done") == "done":
+        if len(target_arr) != len(samples):
+            out.append(
+                _shape_violation(f"target has {len(target_arr)} cells, {len(samples)} robots")
+            )
+        else:
+            out.extend(_target(final, target_arr, -1))
+    out.extend(_execution_metrics(execution.get("metrics"), samples, best))
+    return out
+
+
+def _execution_metrics(
+    metrics: Any, samples: list[np.ndarray], best: dict[tuple[int, int], tuple[float, float]]
+) -> list[Violation]:
+    if not isinstance(metrics, Mapping):
+        return []
+    out = []
+    makespan = max(float(s[-1, 0]) for s in samples)
+    claimed = metrics.get("makespan")
+    if claimed is not None and abs(float(claimed) - makespan) > 1e-9:
+        out.append(
+            Violation(
+                "metrics", None, (), (), f"makespan is {claimed}, the samples end at {makespan}"
+            )
+        )
+    least = min((d for d, _ in best.values()), default=None)
+    least = None if least is None or least >= _REACH else least
+    sep = metrics.get("min_separation", "absent")
+    if sep != "absent" and (
+        (sep is None) != (least is None)
+        or (sep is not None and least is not None and abs(float(sep) - least) > 1e-6)
+    ):
+        out.append(
+            Violation(
+                "metrics",
+                None,
+                (),
+                (),
+                f"min_separation is {sep}, the samples give {least} (None: no two robots "
+                "within 2 cells)",
+            )
+        )
+    return out

@@ -32,6 +32,8 @@ _COMMANDS = (
     "_verify",
     "_simulate",
     "_solve",
+    "_execute",
+    "_export",
 )
 
 

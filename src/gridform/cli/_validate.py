@@ -18,7 +18,7 @@ from typing import Any
 
 from ..exceptions import FileFormatError
 from ..io import INSTANCE_FORMAT, PLAN_FORMAT, RUN_FORMAT, load_instance, load_json, load_plan
-from ..validator import validate, validate_run
+from ..validator import EXECUTION_FORMAT, validate, validate_execution, validate_run
 
 __all__ = ["register"]
 
@@ -73,6 +73,10 @@ def run(args: argparse.Namespace) -> int:
         plan = load_plan(path)
         violations = validate(plan)
         what = f"{len(plan['trajectory']) - 1} steps, {len(plan['start'])} agents"
+    elif fmt == EXECUTION_FORMAT:
+        violations = validate_execution(doc)
+        robots = doc.get("robots")
+        what = f"{len(robots) if isinstance(robots, list) else 0} robots, continuous time"
     elif fmt == RUN_FORMAT:
         violations = validate_run(doc)
         frames = doc.get("frames")
@@ -80,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         raise FileFormatError(
             f"{path}: field 'format' must be one of {PLAN_FORMAT!r}, {RUN_FORMAT!r}, "
-            f"{INSTANCE_FORMAT!r}, got {fmt!r}"
+            f"{INSTANCE_FORMAT!r}, {EXECUTION_FORMAT!r}, got {fmt!r}"
         )
     if not args.quiet:
         shown = violations if args.max_violations is None else violations[: args.max_violations]

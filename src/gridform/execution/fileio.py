@@ -56,8 +56,11 @@ def execution_to_dict(ex: Any, *, source: str | None = None) -> dict[str, Any]:
 
 def _dumps(d: Mapping[str, Any]) -> str:
     """JSON with one robot per line (samples inline)."""
-    head = {k: v for k, v in d.items() if k != "robots"}
+    head = {k: v for k, v in d.items() if k not in ("robots", "target", "obstacles")}
     lines = json.dumps(head, indent=1)[:-2]
+    for key in ("obstacles", "target"):
+        if key in d:
+            lines += f',\n "{key}": {json.dumps(d[key], separators=(",", ":"))}'
     robots = ",\n  ".join(json.dumps(r, separators=(",", ":")) for r in d.get("robots", []))
     return f'{lines},\n "robots": [\n  {robots}\n ]\n}}\n'
 

@@ -1,0 +1,172 @@
+"""``gridform execute PLAN_OR_RUN.json``: run a plan in continuous time under delays.
+
+Reads a ``gridform/plan@1`` plan or a ``gridform/run@1`` run, executes its moves
+with :func:`gridform.execution.execute` (the event-driven supervisor) under the
+delay model given by the options, prints the metrics and, with ``--out``, writes
+the ``gridform/execution@1`` file (checked by ``gridform validate``). Exit 0 done,
+2 bad input (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import FileFormatError, InvalidInputError
+
+__all__ = ["register"]
+
+
+def _number(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    return v
+
+
+def add_delay_options(p: argparse.ArgumentParser) -> None:
+    """The delay-model options shared by ``execute`` and ``ros-demo``."""
+    g = p.add_argument_group("delay model (see gridform.execution.DelayModel)")
+    g.add_argument(
+        "--delay",
+        type=_number,
+        default=0.0,
+        metavar="P",
+        help="probability that a robot stalls before a move (default 0)",
+    )
+    g.add_argument(
+        "--stall-mean",
+        type=_number,
+        default=1.0,
+        metavar="L",
+        help="mean stall length in move times (default 1)",
+    )
+    g.add_argument(
+        "--stall-distribution",
+        choices=("exponential", "uniform", "fixed"),
+        default="exponential",
+        help="stall lengths (default exponential)",
+    )
+    g.add_argument(
+        "--jitter",
+        type=_number,
+        default=0.0,
+        metavar="J",
+        help="each move lasts 1..1+J times its nominal time (default 0)",
+    )
+    g.add_argument(
+        "--speed-min",
+        type=_number,
+        default=1.0,
+        metavar="V",
+        help="slowest robot speed, cells per time unit (default 1)",
+    )
+    g.add_argument(
+        "--speed-max",
+        type=_number,
+        default=None,
+        metavar="V",
+        help="fastest robot speed (default: --speed-min)",
+    )
+    g.add_argument(
+        "--late-start",
+        type=_number,
+        default=0.0,
+        metavar="D",
+        help="robots start at a time uniform on [0, D] (default 0)",
+    )
+    g.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+
+
+def delay_from_args(args: argparse.Namespace) -> Any:
+    from ..execution import DelayModel
+
+    return DelayModel(
+        p_stall=args.delay,
+        stall_mean=args.stall_mean,
+        stall_distribution=args.stall_distribution,
+        jitter=args.jitter,
+        speed_min=args.speed_min,
+        speed_max=args.speed_min if args.speed_max is None else args.speed_max,
+        late_start=args.late_start,
+    )
+
+
+def load_plan_or_run(path: str) -> dict[str, Any]:
+    """A plan or run file as a dict (structure checked), or a FileFormatError."""
+    from ..io import PLAN_FORMAT, RUN_FORMAT, load_json, load_plan, load_run
+
+    p = Path(path)
+    if not p.is_file():
+        raise FileFormatError(f"{p}: no such file")
+    doc = load_json(p)
+    fmt = doc.get("format") if isinstance(doc, dict) else None
+    if fmt == PLAN_FORMAT:
+        return load_plan(p)
+    if fmt == RUN_FORMAT:
+        return load_run(p)
+    raise FileFormatError(
+        f"{p}: field 'format' must be {PLAN_FORMAT!r} or {RUN_FORMAT!r}, got {fmt!r}"
+    )
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser(
+        "execute",
+        help="execute a plan or run in continuous time under random delays",
+        description=(
+            "Execute the moves of a plan (gridform/plan@1) or run (gridform/run@1) with the "
+            "event-driven supervisor: a robot enters a cell only after the previous user of "
+            "that cell arrived in its next cell. Prints makespan, waiting and minimum "
+            "separation; --out writes gridform/execution@1. Exit 0 done, 2 bad input."
+        ),
+    )
+    p.add_argument("plan", metavar="PLAN_OR_RUN.json", help="plan or run JSON file")
+    add_delay_options(p)
+    p.add_argument(
+        "--release",
+        choices=("asap", "plan"),
+        default="asap",
+        help="asap: start a move as soon as allowed; plan: never before its "
+        "planned step (default asap)",
+    )
+    p.add_argument("--out", help="write the execution (gridform/execution@1) here")
+    p.add_argument("--png", help="write a time-space picture of the execution here")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..execution import execute, save_execution
+
+    for path, opt in ((args.out, "--out"), (args.png, "--png")):
+        if path and Path(path).exists() and not args.force:
+            raise InvalidInputError(f"{opt} {path} exists; pass --force to overwrite it")
+    doc = load_plan_or_run(args.plan)
+    ex = execute(doc, delay_from_args(args), rng=args.seed, release=args.release)
+    m = ex.metrics
+    if not args.quiet:
+        sep = "n/a" if m.min_separation is None else f"{m.min_separation:.3f}"
+        print(
+            f"robots {ex.n_robots}  moves {ex.precedence.n_moves}  status {ex.status}  "
+            f"makespan {m.makespan:.2f} (plan {m.plan_makespan}, x{m.inflation:.2f})  "
+            f"waiting {m.total_waiting:.1f} (max {m.max_waiting:.1f})  "
+            f"min separation {sep} cells  events {m.events}  time {m.t_execute:.3f} s"
+        )
+    if args.out:
+        save_execution(ex.to_dict(source=Path(args.plan).name), args.out, overwrite=args.force)
+    if args.png:
+        import matplotlib.pyplot as plt
+
+        artists = ex.plot()
+        fig = artists[0].figure if artists else plt.gcf()
+        fig.savefig(args.png, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+    for path in (args.out, args.png):
+        if path and not args.quiet:
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
