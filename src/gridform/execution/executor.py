@@ -99,7 +99,8 @@ class Execution:
     Attributes
     ----------
     precedence : Precedence
-    delay : DelayModel
+    delay : DelayModel or None
+        The model the delays were drawn from (``None``: a realisation was given).
     seed : int or None
     release : {'asap', 'plan'}
     delays : Delays
@@ -114,7 +115,7 @@ class Execution:
     """
 
     precedence: Precedence
-    delay: DelayModel
+    delay: DelayModel | None
     seed: int | None
     release: str
     delays: Delays
@@ -219,9 +220,26 @@ def _run_events(
     return np.array(want), np.array(start), np.array(arrive), events
 
 
+def _check_delays(d: Delays, prec: Precedence) -> Delays:
+    """A given realisation, checked against the plan's robots and moves."""
+    want = {"speed": prec.n_agents, "late": prec.n_agents}
+    want.update(stall=prec.n_moves, duration=prec.n_moves)
+    arrays = {}
+    for name, n in want.items():
+        a = np.asarray(getattr(d, name), dtype=np.float64)
+        if a.shape != (n,) or not np.isfinite(a).all() or (a < 0).any():
+            raise InvalidInputError(
+                f"delays.{name} must be {n} finite values >= 0, got shape {a.shape}"
+            )
+        arrays[name] = a
+    if (arrays["duration"] <= 0).any():
+        raise InvalidInputError("delays.duration must be positive")
+    return Delays(**arrays)
+
+
 def execute_precedence(
     prec: Precedence,
-    delay: DelayModel = NO_DELAY,
+    delay: DelayModel | Delays = NO_DELAY,
     *,
     rng: RngLike = None,
     release: Literal["asap", "plan"] = "asap",
@@ -231,14 +249,20 @@ def execute_precedence(
 
     See :func:`execute`; this is the same on a precedence already built.
     """
-    if not isinstance(delay, DelayModel):
-        raise InvalidInputError(f"delay must be a DelayModel, got {type(delay).__name__}")
     if release not in ("asap", "plan"):
         raise InvalidInputError(f"release must be 'asap' or 'plan', got {release!r}")
     seed = rng if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
-    d = sample_delays(
-        delay, n_agents=prec.n_agents, n_moves=prec.n_moves, move_agent=prec.agent, rng=rng
-    )
+    if isinstance(delay, Delays):
+        d, model = _check_delays(delay, prec), None
+    elif isinstance(delay, DelayModel):
+        model = delay
+        d = sample_delays(
+            delay, n_agents=prec.n_agents, n_moves=prec.n_moves, move_agent=prec.agent, rng=rng
+        )
+    else:
+        raise InvalidInputError(
+            f"delay must be a DelayModel or a Delays realisation, got {type(delay).__name__}"
+        )
     t0 = _time.perf_counter()
     want, start, arrive, events = _run_events(prec, d, release)
     t_exec = _time.perf_counter() - t0
@@ -258,7 +282,7 @@ def execute_precedence(
     )
     ex = Execution(
         prec,
-        delay,
+        model,
         None if seed is None else int(seed),
         release,
         d,
@@ -274,12 +298,12 @@ def execute_precedence(
     metrics = ExecutionMetrics(
         **{**metrics.__dict__, "min_separation": sep, "t_separation": _time.perf_counter() - t1}
     )
-    return Execution(prec, delay, ex.seed, release, d, start, arrive, waiting, metrics)
+    return Execution(prec, model, ex.seed, release, d, start, arrive, waiting, metrics)
 
 
 def execute(
     plan: Any,
-    delay: DelayModel = NO_DELAY,
+    delay: DelayModel | Delays = NO_DELAY,
     *,
     rng: RngLike = None,
     release: Literal["asap", "plan"] = "asap",
@@ -292,8 +316,10 @@ def execute(
     plan : TransitionPlan, dict
         A plan (``TransitionPlan`` or ``gridform/plan@1`` dict) or a
         ``gridform/run@1`` dict (see :func:`~.precedence.plan_precedence`).
-    delay : DelayModel
-        The random delays (default: none; every move lasts one time unit).
+    delay : DelayModel or Delays
+        The random delays (default: none; every move lasts one time unit), or one
+        realisation of them (speeds, late starts, per-move stalls and durations;
+        then ``Execution.delay`` is ``None`` and ``rng`` is unused).
     rng : int, Generator or None
         Seed of the delays (the same seed gives the same execution).
     release : {'asap', 'plan'}

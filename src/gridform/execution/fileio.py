@@ -44,7 +44,7 @@ def execution_to_dict(ex: Any, *, source: str | None = None) -> dict[str, Any]:
     d.update(
         following=bool(p.following),
         release=ex.release,
-        delay=ex.delay.to_dict(),
+        delay=None if ex.delay is None else ex.delay.to_dict(),
         seed=ex.seed,
         status=ex.status,
         metrics=asdict(ex.metrics),

@@ -68,7 +68,7 @@ def plot_execution(
     ax.set_zlabel("t (move times)")
     ax.invert_yaxis()
     ax.set_title(
-        f"execution: makespan {ex.metrics.makespan:.1f} (plan {ex.metrics.plan_makespan}), "
-        f"p_stall {ex.delay.p_stall}"
+        f"execution: makespan {ex.metrics.makespan:.1f} (plan {ex.metrics.plan_makespan})"
+        + ("" if ex.delay is None else f", p_stall {ex.delay.p_stall}")
     )
     return artists
