@@ -1,0 +1,118 @@
+"""Metric trajectories (world frame, speed/accel limits), CSV/JSON/MCAP export."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gridform import plan_transition
+from gridform.cli import main
+from gridform.exceptions import InvalidInputError
+from gridform.execution import DelayModel, execute
+from gridform.execution.metric import WorldFrame, metric_trajectories, move_time
+from gridform.grid import shape_formation
+
+
+def _execution(n=6, seed=0):
+    grid = (2 * n + 1, 2 * n + 1)
+    plan = plan_transition(
+        shape_formation("line", n, grid), shape_formation("box", n, grid), following=True
+    )
+    return execute(plan, DelayModel(p_stall=0.3, jitter=0.5), rng=seed)
+
+
+def test_world_frame_rep103_on_a_rotated_grid():
+    f = WorldFrame(cell_size=2.0, origin=(10.0, -1.0), heading=math.pi / 2)
+    # column axis points along world +y, row axis ("down") along world +x
+    assert np.allclose(f.to_world([[0, 1]]), [[10.0, 1.0]])
+    assert np.allclose(f.to_world([[1, 0]]), [[12.0, -1.0]])
+    assert np.allclose(f.yaw_of([[0, 1], [1, 0]]), [math.pi / 2, 0.0])  # +col is world +y
+    yaw = WorldFrame().yaw_of([[-1, 0], [0, -1]])  # up the map: +y; left: -x
+    assert np.allclose(np.column_stack([np.cos(yaw), np.sin(yaw)]), [[0, 1], [-1, 0]])
+    with pytest.raises(InvalidInputError, match="cell_size must be a positive number, got 0"):
+        WorldFrame(cell_size=0)
+
+
+def test_move_time_trapezoid_and_triangle():
+    assert move_time(4.0, max_speed=1.0, max_accel=1.0) == pytest.approx(5.0)  # 1 + 3 + 1
+    assert move_time(0.5, max_speed=1.0, max_accel=2.0) == pytest.approx(1.0)  # 2 sqrt(1/4)
+
+
+@pytest.mark.parametrize(("vmax", "amax", "size"), [(0.5, 0.5, 1.0), (1.2, 0.3, 0.4)])
+def test_metric_trajectories_respect_the_limits(vmax, amax, size):
+    ex = _execution()
+    frame = WorldFrame(cell_size=size, origin=(1.0, 2.0), heading=0.3)
+    m = metric_trajectories(
+        [ex.samples(i) for i in range(ex.n_robots)], frame, max_speed=vmax, max_accel=amax, dt=0.01
+    )
+    for i, r in enumerate(m.robots):
+        t, xy = r[:, 0], r[:, 1:3]
+        assert (np.diff(t) > 0).all()
+        v = np.linalg.norm(np.diff(xy, axis=0), axis=1) / np.diff(t)
+        assert v.max() <= vmax * (1 + 1e-6)
+        # events happen at the scaled times, at the cells' world positions
+        s = ex.samples(i)
+        at = np.searchsorted(t, s[:, 0] * m.time_scale)
+        assert np.allclose(t[at], s[:, 0] * m.time_scale)
+        assert np.allclose(xy[at], frame.to_world(s[:, 1:]))
+    # acceleration: speed over 1 ms windows changes by at most amax per second
+    r = metric_trajectories(
+        [ex.samples(0)], frame, max_speed=vmax, max_accel=amax, dt=0.001
+    ).robots[0]
+    v = np.linalg.norm(np.diff(r[:, 1:3], axis=0), axis=1) / np.diff(r[:, 0])
+    mid = 0.5 * (r[1:, 0] + r[:-1, 0])
+    acc = np.abs(np.diff(v)) / np.diff(mid)
+    assert np.percentile(acc, 99) <= amax * 1.05
+
+
+def test_metric_trajectories_check_arguments():
+    with pytest.raises(InvalidInputError, match="max_speed must be a positive number, got -1"):
+        metric_trajectories([np.array([[0.0, 0, 0]])], max_speed=-1)
+
+
+def test_export_csv_json(tmp_path, capsys):
+    ex = _execution()
+    path = tmp_path / "exec.json"
+    path.write_text(json.dumps(ex.to_dict()))
+    out_csv, out_json = tmp_path / "t.csv", tmp_path / "t.json"
+    args = ["export", str(path), "--csv", str(out_csv), "--json", str(out_json)]
+    assert main([*args, "--cell-size", "0.5", "--heading", "90"]) == 0
+    with out_csv.open() as fh:
+        rows = list(csv.DictReader(fh))
+    d = json.loads(out_json.read_text())
+    assert d["format"] == "gridform/trajectories@1" and d["frame"]["cell_size"] == 0.5
+    assert len(rows) == sum(len(r["samples"]) for r in d["robots"])
+    assert {int(r["robot"]) for r in rows} == set(range(ex.n_robots))
+    assert main(args) == 2
+    assert "exists; pass --force" in capsys.readouterr().err
+    assert main(["export", str(path)]) == 2
+
+
+def test_export_mcap_reads_back(tmp_path):
+    pytest.importorskip("mcap_ros2", reason="the mcap extra (gridform[mcap]) is not installed")
+    from gridform.execution.mcap import read_mcap
+
+    ex = _execution(5, seed=3)
+    path = tmp_path / "exec.json"
+    path.write_text(json.dumps(ex.to_dict()))
+    out = tmp_path / "run.mcap"
+    assert main(["export", str(path), "--mcap", str(out), "--json", str(tmp_path / "t.json")]) == 0
+    want = json.loads((tmp_path / "t.json").read_text())
+    msgs = read_mcap(out)
+    for i, robot in enumerate(want["robots"]):
+        poses = [(ns, m) for topic, ns, m in msgs if topic == f"/robot_{i}/pose"]
+        assert len(poses) == len(robot["samples"])
+        for (ns, m), (t, x, y, yaw) in zip(poses, robot["samples"]):
+            assert m.header.frame_id == "map"
+            assert ns == pytest.approx(t * 1e9, abs=2e3)
+            assert (m.pose.position.x, m.pose.position.y) == pytest.approx((x, y), abs=1e-5)
+            q = m.pose.orientation
+            assert math.atan2(2 * q.w * q.z, 1 - 2 * q.z * q.z) == pytest.approx(yaw, abs=1e-5)
+        (plan,) = [m for topic, _, m in msgs if topic == f"/robot_{i}/plan"]
+        first, last = plan.poses[0].pose.position, plan.poses[-1].pose.position
+        assert (first.x, first.y) == pytest.approx(tuple(robot["samples"][0][1:3]), abs=1e-5)
+        assert (last.x, last.y) == pytest.approx(tuple(robot["samples"][-1][1:3]), abs=1e-5)
