@@ -70,7 +70,7 @@ def _samples(path: str) -> list[np.ndarray]:
         raise FileFormatError(f"{path}: no such file")
     doc = load_json(path)
     if isinstance(doc, dict) and doc.get("format") == EXECUTION_FORMAT:
-        robots = doc.get("robots")
+        robots: Any = doc.get("robots")
         try:
             return [np.asarray(r["samples"], dtype=np.float64).reshape(-1, 3) for r in robots]
         except (TypeError, KeyError, ValueError):
