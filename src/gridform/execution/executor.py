@@ -50,7 +50,13 @@ from .delays import NO_DELAY, DelayModel, Delays, sample_delays
 from .precedence import Precedence, plan_precedence
 from .separation import min_separation
 
-__all__ = ["Execution", "ExecutionMetrics", "execute", "execute_precedence"]
+__all__ = [
+    "Execution",
+    "ExecutionMetrics",
+    "assemble_execution",
+    "execute",
+    "execute_precedence",
+]
 
 _ARRIVE, _WANT = 0, 1
 
@@ -251,7 +257,7 @@ def execute_precedence(
     """
     if release not in ("asap", "plan"):
         raise InvalidInputError(f"release must be 'asap' or 'plan', got {release!r}")
-    seed = rng if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
+    seed = rng
     if isinstance(delay, Delays):
         d, model = _check_delays(delay, prec), None
     elif isinstance(delay, DelayModel):
@@ -266,7 +272,30 @@ def execute_precedence(
     t0 = _time.perf_counter()
     want, start, arrive, events = _run_events(prec, d, release)
     t_exec = _time.perf_counter() - t0
-    waiting = np.bincount(prec.agent, weights=start - want, minlength=prec.n_agents).astype(float)
+    return assemble_execution(
+        prec, model, seed, release, d, start, arrive, start - want, events, t_exec, separation
+    )
+
+
+def assemble_execution(
+    prec: Precedence,
+    model: DelayModel | None,
+    seed: Any,
+    release: str,
+    d: Delays,
+    start: NDArray[np.float64],
+    arrive: NDArray[np.float64],
+    move_waiting: NDArray[np.float64],
+    events: int,
+    t_exec: float,
+    separation: bool = True,
+) -> Execution:
+    """An :class:`Execution` from the start and arrival times of every move, with metrics.
+
+    Used by :func:`execute_precedence` and by the ROS 2 demo (times observed from
+    the robots' poses). ``move_waiting`` is the time each move was held.
+    """
+    waiting = np.bincount(prec.agent, weights=move_waiting, minlength=prec.n_agents).astype(float)
     makespan = float(arrive.max()) if len(arrive) else 0.0
     metrics = ExecutionMetrics(
         makespan=makespan,
@@ -280,17 +309,8 @@ def execute_precedence(
         t_execute=t_exec,
         t_separation=0.0,
     )
-    ex = Execution(
-        prec,
-        model,
-        None if seed is None else int(seed),
-        release,
-        d,
-        start,
-        arrive,
-        waiting,
-        metrics,
-    )
+    seed = int(seed) if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) else None
+    ex = Execution(prec, model, seed, release, d, start, arrive, waiting, metrics)
     if not separation:
         return ex
     t1 = _time.perf_counter()
@@ -298,7 +318,7 @@ def execute_precedence(
     metrics = ExecutionMetrics(
         **{**metrics.__dict__, "min_separation": sep, "t_separation": _time.perf_counter() - t1}
     )
-    return Execution(prec, model, ex.seed, release, d, start, arrive, waiting, metrics)
+    return Execution(prec, model, seed, release, d, start, arrive, waiting, metrics)
 
 
 def execute(
