@@ -34,6 +34,7 @@ _COMMANDS = (
     "_solve",
     "_execute",
     "_export",
+    "_ros_demo",
 )
 
 

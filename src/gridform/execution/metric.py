@@ -91,6 +91,21 @@ class WorldFrame:
         c, s = math.cos(self.heading), math.sin(self.heading)
         return np.stack([self.origin[0] + c * u - s * v, self.origin[1] + s * u + c * v], -1)
 
+    def to_grid(self, xy: NDArray[Any]) -> NDArray[np.float64]:
+        """Grid ``(row, col)`` (fractional) of world points ``(..., 2)`` (inverse of ``to_world``).
+
+        Examples
+        --------
+        >>> f = WorldFrame(cell_size=0.5, origin=(1.0, 2.0), heading=0.7)
+        >>> f.to_grid(f.to_world(np.array([3, 4]))).round(9).tolist()
+        [3.0, 4.0]
+        """
+        xy = np.asarray(xy, dtype=np.float64)
+        dx, dy = xy[..., 0] - self.origin[0], xy[..., 1] - self.origin[1]
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        u, v = c * dx + s * dy, -s * dx + c * dy
+        return np.stack([-v / self.cell_size, u / self.cell_size], -1)
+
     def yaw_of(self, drc: NDArray[Any]) -> NDArray[np.float64]:
         """World yaw of grid directions ``(drow, dcol)``."""
         drc = np.asarray(drc, dtype=np.float64)
