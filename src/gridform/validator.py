@@ -51,7 +51,6 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -875,7 +874,8 @@ def _separations(samples: list[np.ndarray]) -> dict[tuple[int, int], tuple[float
         rows = s.tolist()
         if rows[-1][0] < end or len(rows) == 1:
             rows.append([end, rows[-1][1], rows[-1][2]])
-        for (t0, r0, c0), (t1, r1, c1) in itertools.pairwise(rows):
+        for k in range(len(rows) - 1):
+            (t0, r0, c0), (t1, r1, c1) = rows[k], rows[k + 1]
             segs.append((t0, t1, i, r0, c0, r1, c1))
     segs.sort()
     active: dict[tuple[int, int], list[tuple]] = {}
