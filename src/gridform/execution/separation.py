@@ -8,7 +8,9 @@ registered under its cells (the *holds*); a vectorised join finds, per hold and
 per offset in the 5 x 5 neighbourhood, the holds of that cell whose time windows
 overlap (``searchsorted`` on keys ``cell * (L + 1) + time rank``, with a running
 maximum of the end ranks so the join is exact even when holds of a cell
-overlap). For every pair of overlapping segments the distance is minimised in
+overlap). Robots holding only cells 2 or more apart are at least 1 apart, so the
+join runs within 1 cell first and within 2 only when nothing there comes to 1 or
+less. For every pair of overlapping segments the distance is minimised in
 closed form: the relative position is ``d0 + v tau`` on the common window, least
 at ``tau = clamp(-d0.v / |v|^2)``.
 
@@ -53,9 +55,13 @@ def _segments(samples: Sequence[NDArray[np.float64]]) -> tuple[NDArray, ...]:
 
 
 def _candidate_pairs(
-    robot: NDArray, t0: NDArray, t1: NDArray, a: NDArray, b: NDArray
+    robot: NDArray, t0: NDArray, t1: NDArray, a: NDArray, b: NDArray, reach: int
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Pairs of segments of different robots, within 2 cells and overlapping in time."""
+    """Pairs of segments of different robots, within ``reach`` cells and overlapping in time.
+
+    Offsets of one half-plane only: a pair of holds ``y - x = o`` is found from
+    ``x`` when ``o`` is in it, from ``y`` otherwise (``o = 0`` from both).
+    """
     times, inv = np.unique(np.concatenate([t0, t1]), return_inverse=True)
     n_seg = len(t0)
     r0, r1 = inv[:n_seg].astype(np.int64), inv[n_seg:].astype(np.int64)
@@ -75,8 +81,8 @@ def _candidate_pairs(
     key1, seg_sorted = key1[order], seg[order]
     prefmax = np.maximum.accumulate(code(cell)[order] * span + r1[seg_sorted])
     out_q, out_h = [], []
-    for dr in range(-_REACH, _REACH + 1):
-        for dc in range(-_REACH, _REACH + 1):
+    for dr in range(0, reach + 1):
+        for dc in range(-reach if dr else 0, reach + 1):
             c2 = code(cell + np.array([dr, dc]))
             hi = np.searchsorted(key1, c2 * span + r1[seg], side="right")
             lo_i = np.searchsorted(prefmax, c2 * span + r0[seg], side="left")
@@ -86,9 +92,11 @@ def _candidate_pairs(
             q = np.repeat(seg, cnt)
             pos = np.repeat(lo_i - np.cumsum(cnt) + cnt, cnt) + np.arange(int(cnt.sum()))
             h = seg_sorted[pos]
-            ok = (robot[q] < robot[h]) & (r1[h] >= r0[q])
-            out_q.append(q[ok])
-            out_h.append(h[ok])
+            ok = (robot[q] != robot[h]) & (r1[h] >= r0[q])
+            q, h = q[ok], h[ok]
+            swap = robot[q] > robot[h]
+            out_q.append(np.where(swap, h, q))
+            out_h.append(np.where(swap, q, h))
     if not out_q:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     pair = np.unique(np.concatenate(out_q) * n_seg + np.concatenate(out_h))
@@ -146,9 +154,13 @@ def min_separation(samples: Sequence[NDArray[np.float64]]) -> float | None:
             s = np.vstack([s, [end, s[-1, 1], s[-1, 2]]])
         full.append(s)
     robot, t0, t1, a, b = _segments(full)
-    i, j = _candidate_pairs(robot, t0, t1, a, b)
-    if len(i) == 0:
-        return None
-    best = float(_closest(i, j, t0, t1, a, b).min())
-    best = round(best, 12)  # interpolation leaves ~1e-15 noise on exact distances
-    return best if best < _REACH else None
+    # Robots whose held cells are >= 2 apart (max norm) are >= 1 apart: when some pair
+    # within 1 cell comes to 1 or less, that is the minimum; else search within 2.
+    for reach in (1, _REACH):
+        i, j = _candidate_pairs(robot, t0, t1, a, b, reach)
+        if len(i) == 0:
+            continue
+        best = round(float(_closest(i, j, t0, t1, a, b).min()), 12)  # ~1e-15 noise
+        if best <= 1.0 or reach == _REACH:
+            return best if best < _REACH else None
+    return None

@@ -1,0 +1,174 @@
+"""Execution benchmark (issue 15): grid plans executed in continuous time under delays.
+
+Design. Plans of two families, each executed by :func:`gridform.execution.execute`
+(the event-driven supervisor) under stall probability p = 0, 0.1, 0.3, 0.5
+(exponential stalls of mean 1 move time, no jitter, nominal speeds), several seeds:
+
+* **transition** -- :func:`gridform.plan_transition`, line -> box on the (2N+1)
+  grid (N = 10, 100, 400), both semantics; and a 10 x 100 block of 1000 robots
+  shifted by 100 columns (every robot makes 100 moves: 100,000 moves);
+* **solve** -- :func:`gridform.solve.solve_unlabeled` on TSWAP instances from
+  ``shared/benchmarks/tswap-instances`` (30 to 1000 agents), ``following=True``
+  (the TSWAP semantics) and ``False``.
+
+Reported per (plan, p), means over the seeds: the makespan in move times and its
+inflation over the plan's T; total waiting (time robots sat ready but blocked);
+the minimum separation over all seeds (exact, centre to centre, in cells; >= 1
+always); the executor's CPU time (the event loop only), per event; the time to
+measure the separation (a separate, vectorised computation). Every execution of the
+small plans (<= 200 robots) is also checked by ``gridform.validator.validate_execution``.
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_execution.py [--seeds K] [--quick]
+        [--write docs/benchmarks.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import SHARED, add_run_arguments, md_table, replace_section, start_run
+
+from gridform import plan_transition
+from gridform.execution import delay_model, execute, plan_precedence
+from gridform.grid import shape_formation
+from gridform.solve import from_tswap_instance, solve_unlabeled
+from gridform.validator import validate_execution
+
+PROBS = (0.0, 0.1, 0.3, 0.5)
+SIZES = (10, 100, 400)
+TSWAP = (
+    "random-32-32-20_30agents_1",
+    "random-64-64-20_110agents_1",
+    "random-64-64-20_500agents_1",
+    "den520d_1000agents_1",
+)
+
+
+def _plans(quick: bool) -> list[tuple[str, str, Any]]:
+    out = []
+    for n in SIZES[:2] if quick else SIZES:
+        grid = (2 * n + 1, 2 * n + 1)
+        for following in (False, True):
+            plan = plan_transition(
+                shape_formation("line", n, grid),
+                shape_formation("box", n, grid),
+                following=following,
+            )
+            out.append(("transition", f"line->box N={n}", plan))
+    if not quick:
+        start = np.array([(r, c) for r in range(10) for c in range(100)])
+        for following in (False, True):
+            plan = plan_transition(
+                start, start + np.array([0, 100]), shape=(10, 200), following=following
+            )
+            out.append(("transition", "block shift 1000x100", plan))
+    for name in TSWAP[:2] if quick else TSWAP:
+        path = SHARED / "tswap-instances" / f"{name}.txt"
+        if not path.exists():
+            print(f"skipping {name}: {path} not found", file=sys.stderr)
+            continue
+        blocked, starts, goals = from_tswap_instance(path)[:3]
+        for following in (True, False):
+            plan = solve_unlabeled(blocked, starts, goals, following=following)
+            out.append(("solve", name.rsplit("_", 1)[0].replace("agents", " agents"), plan))
+    return out
+
+
+def _row(family: str, name: str, plan: Any, p: float, seeds: int) -> list[Any]:
+    prec = plan_precedence(plan)
+    runs = []
+    for seed in range(seeds):
+        ex = execute(plan, delay_model(p), rng=seed)
+        if prec.n_agents <= 200:
+            bad = validate_execution(ex.to_dict())
+            if bad:
+                raise SystemExit(f"{name} p={p} seed={seed}: {bad[0]}")
+        runs.append(ex.metrics)
+    mean = statistics.fmean
+    seps = [m.min_separation for m in runs if m.min_separation is not None]
+    return [
+        family,
+        name,
+        prec.n_agents,
+        "following" if plan.following else "strict",
+        prec.n_moves,
+        prec.makespan,
+        p,
+        f"{mean(m.makespan for m in runs):.1f}",
+        f"{mean(m.inflation for m in runs):.2f}",
+        f"{mean(m.total_waiting for m in runs):.0f}",
+        f"{min(seps):.3f}" if seps else "n/a",
+        f"{1e3 * mean(m.t_execute for m in runs):.1f}",
+        f"{1e6 * mean(m.t_execute / max(m.events, 1) for m in runs):.2f}",
+        f"{1e3 * mean(m.t_separation for m in runs):.0f}",
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--seeds", type=int, default=3, help="seeds per (plan, p) (default 3)")
+    p.add_argument("--quick", action="store_true", help="small plans only")
+    add_run_arguments(p)
+    args = p.parse_args(argv)
+    run = start_run(args.warm_up)
+    t0 = time.perf_counter()
+    rows = []
+    for family, name, plan in _plans(args.quick):
+        for prob in PROBS:
+            rows.append(_row(family, name, plan, prob, args.seeds))
+            print(" | ".join(map(str, rows[-1])), file=sys.stderr, flush=True)
+    headers = [
+        "family",
+        "plan",
+        "robots",
+        "semantics",
+        "moves",
+        "plan T",
+        "p",
+        "makespan",
+        "inflation",
+        "total waiting",
+        "min sep.",
+        "exec ms",
+        "us/event",
+        "sep. ms",
+    ]
+    text = "\n".join(
+        [
+            "## Execution in continuous time (`benchmarks/bench_execution.py`)",
+            "",
+            *run.lines(time.perf_counter() - t0),
+            "",
+            f"Each plan executed by `gridform.execution.execute` with {args.seeds} seeds per "
+            "stall probability p (exponential stalls of mean 1 move time before a move; "
+            "moves last 1). *makespan* and *total waiting* in move times, means over the "
+            "seeds; *inflation* = makespan / plan T; *min sep.*: the least centre-to-centre "
+            "distance of any two robots over continuous time, over all seeds (exact); "
+            "*exec ms*: CPU time of the event loop (2 events per move), *us/event* per "
+            "event; *sep. ms*: measuring the separation. Strict (`following=False`) plans "
+            "at p = 0 run at the plan's timing or faster (moves start as soon as the "
+            "precedence allows); `following=True` plans take longer even at p = 0, since a "
+            "robot enters a cell only after its previous user *arrived* in its next cell.",
+            "",
+            md_table(headers, rows),
+        ]
+    )
+    print(text)
+    if args.write:
+        replace_section(args.write, "bench_execution", text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
