@@ -160,12 +160,9 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         save_execution(ex.to_dict(source=Path(args.plan).name), args.out, overwrite=args.force)
     if args.png:
-        import matplotlib.pyplot as plt
+        from ..execution.plot import save_execution_png
 
-        artists = ex.plot()
-        fig = artists[0].figure if artists else plt.gcf()
-        fig.savefig(args.png, dpi=120, bbox_inches="tight")
-        plt.close(fig)
+        save_execution_png(ex, args.png)
     for path in (args.out, args.png):
         if path and not args.quiet:
             print(f"wrote {path}", file=sys.stderr)

@@ -27,7 +27,7 @@ from __future__ import annotations
 from .delays import NO_DELAY, DelayModel, Delays, delay_model, sample_delays
 from .executor import Execution, ExecutionMetrics, execute, execute_precedence
 from .fileio import EXECUTION_FORMAT, execution_to_dict, load_execution, save_execution
-from .plot import plot_execution
+from .plot import plot_execution, plot_progress
 from .precedence import Precedence, cell_orders, plan_precedence, precedence_from_trajectory
 from .separation import min_separation
 
@@ -48,6 +48,7 @@ __all__ = [
     "min_separation",
     "plan_precedence",
     "plot_execution",
+    "plot_progress",
     "precedence_from_trajectory",
     "sample_delays",
     "save_execution",

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_execution"]
+__all__ = ["plot_execution", "plot_progress", "save_execution_png"]
 
 
 def plot_execution(
@@ -72,3 +72,59 @@ def plot_execution(
         + ("" if ex.delay is None else f", p_stall {ex.delay.p_stall}")
     )
     return artists
+
+
+def plot_progress(ex: Any, ax: Any = None, *, cmap: str = "viridis") -> list[Any]:
+    """Each robot's progress along its path (moves done) over time; dotted: the plan's clock.
+
+    Flat parts are the robot standing on a cell (stalled or waiting for its next
+    cell); the dotted staircase is the same robot executed step by step on the clock.
+
+    Returns
+    -------
+    list of matplotlib artists.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from gridform import plan_transition
+    >>> from gridform.execution import execute
+    >>> ex = execute(plan_transition([[0, 0], [0, 1]], [[1, 0], [1, 1]], shape=(2, 2)))
+    >>> len(plot_progress(ex))
+    4
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4))
+    p = ex.precedence
+    colours = plt.get_cmap(cmap)(np.linspace(0, 1, max(ex.n_robots, 2)))
+    artists = []
+    for i in range(ex.n_robots):
+        lo, hi = int(p.move_offset[i]), int(p.move_offset[i + 1])
+        k = np.arange(hi - lo)
+        t = np.column_stack([ex.start[lo:hi], ex.arrive[lo:hi]]).ravel()
+        y = np.column_stack([k, k + 1]).ravel()
+        t = np.concatenate([[0.0], t, [ex.metrics.makespan]])
+        y = np.concatenate([[0], y, [hi - lo]])
+        (line,) = ax.plot(t, y, color=colours[i], lw=1.3)
+        steps = np.concatenate([[0], np.column_stack([p.step[lo:hi] - 1, p.step[lo:hi]]).ravel()])
+        (pl,) = ax.plot(steps, y[: len(steps)], ":", color=colours[i], lw=0.8)
+        artists += [line, pl]
+    ax.set_xlabel("t (move times)")
+    ax.set_ylabel("moves done")
+    ax.set_title("progress along each robot's path (dotted: the plan's clock)")
+    return artists
+
+
+def save_execution_png(ex: Any, path: Any, *, dpi: int = 110) -> None:
+    """Write the time-space paths and the progress plot side by side to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(13, 5.5))
+    plot_execution(ex, fig.add_subplot(1, 2, 1, projection="3d"))
+    plot_progress(ex, fig.add_subplot(1, 2, 2))
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
