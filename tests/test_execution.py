@@ -302,3 +302,16 @@ def test_cli_execute_and_validate(tmp_path, capsys):
     out.write_text(json.dumps(d))
     assert main(["validate", str(out)]) == 1
     assert "separation: robots 0 and 1" in capsys.readouterr().out
+
+
+def test_the_documented_example_is_valid():
+    from pathlib import Path
+
+    doc = (Path(__file__).parents[1] / "docs" / "formats.md").read_text()
+    section = doc.split("## Execution: `gridform/execution@1`", 1)[1]
+    example = json.loads(section.split("```json", 1)[1].split("```", 1)[0])
+    assert validate_execution(example) == []
+    samples = example["robots"][0]["samples"]
+    del samples[1]  # robot 0 now enters (1, 1) at once, as robot 1 leaves it upwards
+    samples[1][0] = 1.0
+    assert [v.kind for v in validate_execution(example)] == ["separation", "metrics"]
