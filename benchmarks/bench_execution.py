@@ -155,8 +155,9 @@ def main(argv: list[str] | None = None) -> int:
             "moves last 1). *makespan* and *total waiting* in move times, means over the "
             "seeds; *inflation* = makespan / plan T; *min sep.*: the least centre-to-centre "
             "distance of any two robots over continuous time, over all seeds (exact); "
-            "*exec ms*: wall-clock time of the event loop alone (one thread, 2 events per move), *us/event* per "
-            "event; *sep. ms*: measuring the separation. Strict (`following=False`) plans "
+            "*exec ms*: wall-clock time of the event loop alone (one thread, 2 events "
+            "per move), *us/event* per event; *sep. ms*: measuring the separation. "
+            "Strict (`following=False`) plans "
             "at p = 0 run at the plan's timing or faster (moves start as soon as the "
             "precedence allows); `following=True` plans take longer even at p = 0, since a "
             "robot enters a cell only after its previous user *arrived* in its next cell.",
