@@ -15,7 +15,9 @@ Reported per (plan, p), means over the seeds: the makespan in move times and its
 inflation over the plan's T; total waiting (time robots sat ready but blocked);
 the minimum separation over all seeds (exact, centre to centre, in cells; >= 1
 always); the executor's CPU time (the event loop only), per event; the time to
-measure the separation (a separate, vectorised computation). Every execution of the
+measure the separation (a separate, vectorised computation); and, for comparison,
+the minimum separation of the clock-driven baseline (:func:`gridform.execution.clock_samples`)
+under the same delays. Every execution of the
 small plans (<= 200 robots) is also checked by ``gridform.validator.validate_execution``.
 
 Usage::
@@ -40,7 +42,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import SHARED, add_run_arguments, md_table, replace_section, start_run
 
 from gridform import plan_transition
-from gridform.execution import delay_model, execute, plan_precedence
+from gridform.execution import (
+    clock_samples,
+    delay_model,
+    execute,
+    min_separation,
+    plan_precedence,
+)
 from gridform.grid import shape_formation
 from gridform.solve import from_tswap_instance, solve_unlabeled
 from gridform.validator import validate_execution
@@ -87,9 +95,10 @@ def _plans(quick: bool) -> list[tuple[str, str, Any]]:
 
 def _row(family: str, name: str, plan: Any, p: float, seeds: int) -> list[Any]:
     prec = plan_precedence(plan)
-    runs = []
+    runs, clock = [], []
     for seed in range(seeds):
         ex = execute(plan, delay_model(p), rng=seed)
+        clock.append(min_separation(clock_samples(prec, ex.delays)))
         if prec.n_agents <= 200:
             bad = validate_execution(ex.to_dict())
             if bad:
@@ -109,10 +118,16 @@ def _row(family: str, name: str, plan: Any, p: float, seeds: int) -> list[Any]:
         f"{mean(m.inflation for m in runs):.2f}",
         f"{mean(m.total_waiting for m in runs):.0f}",
         f"{min(seps):.3f}" if seps else "n/a",
+        _least(clock),
         f"{1e3 * mean(m.t_execute for m in runs):.1f}",
         f"{1e6 * mean(m.t_execute / max(m.events, 1) for m in runs):.2f}",
         f"{1e3 * mean(m.t_separation for m in runs):.0f}",
     ]
+
+
+def _least(values: list[float | None]) -> str:
+    known = [v for v in values if v is not None]
+    return f"{min(known):.3f}" if known else "n/a"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -140,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
         "inflation",
         "total waiting",
         "min sep.",
+        "clock min sep.",
         "exec ms",
         "us/event",
         "sep. ms",
@@ -155,6 +171,9 @@ def main(argv: list[str] | None = None) -> int:
             "moves last 1). *makespan* and *total waiting* in move times, means over the "
             "seeds; *inflation* = makespan / plan T; *min sep.*: the least centre-to-centre "
             "distance of any two robots over continuous time, over all seeds (exact); "
+            "*clock min sep.*: the same for the baseline without a supervisor, each robot "
+            "following the plan's clock (`clock_samples`: a move starts at its step plus "
+            "its stall, with the same delays), where below 1 means two robots collide; "
             "*exec ms*: wall-clock time of the event loop alone (one thread, 2 events "
             "per move), *us/event* per event; *sep. ms*: measuring the separation. "
             "Strict (`following=False`) plans "

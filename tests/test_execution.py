@@ -14,6 +14,7 @@ from gridform.execution import (
     DelayModel,
     Delays,
     cell_orders,
+    clock_samples,
     delay_model,
     execute,
     load_execution,
@@ -171,21 +172,6 @@ def test_following_plan_executes_with_arrival_precedence():
     assert ex.metrics.min_separation == 1.0
 
 
-def _clock_samples(prec, delays):
-    """Clock-driven execution: each move at its planned step (or when the robot is free)."""
-    out = []
-    for i in range(prec.n_agents):
-        rows, t = [[0.0, *prec.start[i].tolist()]], 0.0
-        for m in range(prec.move_offset[i], prec.move_offset[i + 1]):
-            begin = max(prec.step[m] - 1.0 + delays.stall[m], t)
-            if begin > rows[-1][0]:
-                rows.append([begin, *prec.src[m].tolist()])
-            t = begin + delays.duration[m]
-            rows.append([t, *prec.dst[m].tolist()])
-        out.append(np.array(rows))
-    return out
-
-
 def test_clock_execution_collides_and_the_executor_does_not():
     """A strict plan; robot 0 moves at half speed. On the clock, robot 1 drives into it."""
     traj = [[[0, 1], [0, 0]], [[0, 2], [0, 0]], [[0, 3], [0, 1]], [[0, 3], [0, 2]]]
@@ -202,7 +188,7 @@ def test_clock_execution_collides_and_the_executor_does_not():
         stall=np.zeros(prec.n_moves),
         duration=np.where(prec.agent == 0, 2.0, 1.0),
     )
-    clock = _clock_samples(prec, d)
+    clock = clock_samples(prec, d)
     clock_doc = {
         "format": "gridform/execution@1",
         "robots": [{"id": i, "samples": s.tolist()} for i, s in enumerate(clock)],

@@ -52,6 +52,18 @@ def _check(plan, model, seed):
     assert np.array_equal(final, plan.trajectory[-1])  # every robot on its target
     assert ex.metrics.min_separation is None or ex.metrics.min_separation >= 1 - 1e-9
     assert (ex.waiting >= 0).all()
+    _check_recurrence(ex)
+
+
+def _check_recurrence(ex):
+    """The event loop's times obey the supervisor's rule, move by move."""
+    p, d = ex.precedence, ex.delays
+    first = np.zeros(p.n_moves, dtype=bool)
+    first[p.move_offset[:-1][p.move_offset[:-1] < p.move_offset[1:]]] = True
+    ready = np.where(first, d.late[p.agent], np.r_[0.0, ex.arrive[:-1]])
+    released = np.where(p.after >= 0, ex.arrive[np.maximum(p.after, 0)], 0.0)
+    assert np.array_equal(ex.start, np.maximum(ready + d.stall, released))
+    assert np.allclose(ex.arrive, ex.start + d.duration)
 
 
 @settings(max_examples=150)

@@ -25,7 +25,7 @@ Examples
 from __future__ import annotations
 
 from .delays import NO_DELAY, DelayModel, Delays, delay_model, sample_delays
-from .executor import Execution, ExecutionMetrics, execute, execute_precedence
+from .executor import Execution, ExecutionMetrics, clock_samples, execute, execute_precedence
 from .fileio import EXECUTION_FORMAT, execution_to_dict, load_execution, save_execution
 from .plot import plot_execution, plot_progress
 from .precedence import Precedence, cell_orders, plan_precedence, precedence_from_trajectory
@@ -40,6 +40,7 @@ __all__ = [
     "ExecutionMetrics",
     "Precedence",
     "cell_orders",
+    "clock_samples",
     "delay_model",
     "execute",
     "execute_precedence",

@@ -54,6 +54,7 @@ __all__ = [
     "Execution",
     "ExecutionMetrics",
     "assemble_execution",
+    "clock_samples",
     "execute",
     "execute_precedence",
 ]
@@ -370,3 +371,38 @@ def execute(
     return execute_precedence(
         plan_precedence(plan), delay, rng=rng, release=release, separation=separation
     )
+
+
+def clock_samples(prec: Precedence, delays: Delays) -> list[NDArray[np.float64]]:
+    """The baseline without a supervisor: every robot follows the plan's clock.
+
+    Move ``m`` starts at its planned time ``step - 1`` plus its stall, or when the
+    robot's previous move arrives if that is later, whatever the other robots do;
+    it lasts ``delays.duration[m]``. With no delays that is the grid plan itself
+    executed in continuous time (two robots of a ``following=True`` plan come
+    0.707 cells close); with delays robots drive into each other.
+
+    Returns
+    -------
+    list of (K, 3) arrays
+        Each robot's ``[t, row, col]`` samples (as :meth:`Execution.samples`).
+
+    Examples
+    --------
+    >>> from gridform.execution import precedence_from_trajectory
+    >>> p = precedence_from_trajectory([[[0, 1], [0, 0]], [[0, 2], [0, 1]]], following=True)
+    >>> d = Delays(np.ones(2), np.zeros(2), np.zeros(2), np.ones(2))
+    >>> [s.tolist() for s in clock_samples(p, d)]
+    [[[0.0, 0.0, 1.0], [1.0, 0.0, 2.0]], [[0.0, 0.0, 0.0], [1.0, 0.0, 1.0]]]
+    """
+    out = []
+    for i in range(prec.n_agents):
+        rows, t = [[0.0, *prec.start[i].tolist()]], 0.0
+        for m in range(int(prec.move_offset[i]), int(prec.move_offset[i + 1])):
+            begin = max(float(prec.step[m]) - 1.0 + float(delays.stall[m]), t)
+            if begin > rows[-1][0]:
+                rows.append([begin, *prec.src[m].tolist()])
+            t = begin + float(delays.duration[m])
+            rows.append([t, *prec.dst[m].tolist()])
+        out.append(np.array(rows, dtype=np.float64))
+    return out
