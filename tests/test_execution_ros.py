@@ -70,3 +70,36 @@ def test_cli_ros_demo(tmp_path, capsys):
     assert main([*args, "--out", str(out)]) == 0
     assert "min separation 1.000 cells" in capsys.readouterr().out
     assert main(["validate", str(out)]) == 0
+
+
+def test_mcap_messages_are_ros2_messages(tmp_path):
+    """The MCAP bytes deserialize with rclpy into the real ROS 2 message types."""
+    pytest.importorskip("mcap_ros2", reason="the mcap extra (gridform[mcap]) is not installed")
+    from geometry_msgs.msg import PoseStamped
+    from mcap.reader import make_reader
+    from nav_msgs.msg import Path
+    from rclpy.serialization import deserialize_message
+
+    from gridform.execution import execute
+    from gridform.execution.mcap import write_mcap
+    from gridform.execution.metric import WorldFrame, metric_trajectories
+
+    ex = execute(_plan(4), delay_model(0.3), rng=1)
+    frame = WorldFrame(cell_size=0.5, origin=(2.0, -1.0), heading=0.5)
+    traj = metric_trajectories([ex.samples(i) for i in range(ex.n_robots)], frame)
+    out = tmp_path / "run.mcap"
+    write_mcap(traj, out)
+    types = {"geometry_msgs/msg/PoseStamped": PoseStamped, "nav_msgs/msg/Path": Path}
+    seen = {i: [] for i in range(ex.n_robots)}
+    with out.open("rb") as fh:
+        for schema, channel, message in make_reader(fh).iter_messages(log_time_order=True):
+            msg = deserialize_message(message.data, types[schema.name])
+            robot = int(channel.topic.split("/")[1].split("_")[1])
+            if schema.name == "nav_msgs/msg/Path":
+                assert channel.topic == f"/robot_{robot}/plan" and len(msg.poses) >= 1
+                continue
+            assert channel.topic == f"/robot_{robot}/pose" and msg.header.frame_id == "map"
+            p = msg.pose.position
+            seen[robot].append((p.x, p.y))
+    for i, r in enumerate(traj.robots):
+        assert np.allclose(seen[i], r[:, 1:3])

@@ -786,7 +786,7 @@ _SEP_TOL = 1e-9  # distances are computed in floating point
 _REACH = 2  # robots closer than 2 cells hold cells at most 2 apart (max norm)
 
 
-def _robot_samples(robots: Any, shape: tuple[int, int] | None) -> list[np.ndarray]:
+def _robot_samples(robots: Any) -> list[np.ndarray]:
     if isinstance(robots, (str, bytes)) or not isinstance(robots, Sequence) or not robots:
         raise _Bad("execution has no 'robots' list (or it is empty)")
     out = []
@@ -947,7 +947,7 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
         blocked = None
         if shape is not None:
             blocked = _obstacle_grid(execution.get("obstacles"), shape, cells_only=True)
-        samples = _robot_samples(execution.get("robots"), shape)
+        samples = _robot_samples(execution.get("robots"))
         target = execution.get("target")
         target_arr = None if target is None else _int_array(target, "target", 2)
     except _Bad as exc:
