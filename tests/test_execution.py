@@ -301,3 +301,17 @@ def test_the_documented_example_is_valid():
     del samples[1]  # robot 0 now enters (1, 1) at once, as robot 1 leaves it upwards
     samples[1][0] = 1.0
     assert [v.kind for v in validate_execution(example)] == ["separation", "metrics"]
+
+
+def test_min_separation_above_one_cell():
+    """Diagonal neighbours (sqrt 2) and a pair never within 2 cells (None)."""
+    diag = {"format": "gridform/plan@1", "trajectory": [[[0, 0], [1, 1]], [[0, 0], [2, 1]]]}
+    ex = execute(diag)
+    assert ex.metrics.min_separation == pytest.approx(np.sqrt(2))
+    assert validate_execution(ex.to_dict()) == []
+    far = execute({"format": "gridform/plan@1", "trajectory": [[[0, 0], [0, 3]], [[0, 0], [0, 4]]]})
+    assert far.metrics.min_separation is None
+    d = far.to_dict()
+    assert validate_execution(d) == []
+    d["metrics"]["min_separation"] = 2.5
+    assert [v.kind for v in validate_execution(d)] == ["metrics"]

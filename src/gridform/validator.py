@@ -866,8 +866,13 @@ def _segment_distance(s: tuple, u: tuple) -> tuple[float, float]:
     return float(np.hypot(dr + er * tau, dc + ec * tau)), lo + tau
 
 
-def _separations(samples: list[np.ndarray]) -> dict[tuple[int, int], tuple[float, float]]:
-    """Per pair of robots within 2 cells: least distance and when (a sweep over starts)."""
+def _separations(
+    samples: list[np.ndarray], reach: int
+) -> dict[tuple[int, int], tuple[float, float]]:
+    """Per pair of robots holding cells within ``reach`` (max norm): least distance, when.
+
+    A sweep over segment starts; the segments still running sit in a cell index.
+    """
     end = max(float(s[-1, 0]) for s in samples)
     segs = []
     for i, s in enumerate(samples):
@@ -880,7 +885,7 @@ def _separations(samples: list[np.ndarray]) -> dict[tuple[int, int], tuple[float
     segs.sort()
     active: dict[tuple[int, int], list[tuple]] = {}
     best: dict[tuple[int, int], tuple[float, float]] = {}
-    offsets = [(dr, dc) for dr in range(-_REACH, _REACH + 1) for dc in range(-_REACH, _REACH + 1)]
+    offsets = [(dr, dc) for dr in range(-reach, reach + 1) for dc in range(-reach, reach + 1)]
     for g in segs:
         cells = {(int(g[3]), int(g[4])), (int(g[5]), int(g[6]))}
         for r, c in cells:
@@ -955,7 +960,9 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     out = _sample_rules(samples, shape, blocked)
     if out:
         return out
-    best = _separations(samples)
+    # closer than 1 means holding cells at most 1 apart (each robot is within 0.5 of a
+    # cell it holds); robots holding only cells 2 or more apart are >= 1 apart
+    best = _separations(samples, 1)
     for (i, j), (d, when) in sorted(best.items()):
         if d < 1 - _SEP_TOL:
             out.append(
@@ -975,6 +982,8 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
             )
         else:
             out.extend(_target(final, target_arr, -1))
+    if min((d for d, _ in best.values()), default=2.0) > 1:
+        best = _separations(samples, _REACH)  # the least distance below 2, for the metric
     out.extend(_execution_metrics(execution.get("metrics"), samples, best))
     return out
 
