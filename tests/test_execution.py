@@ -63,6 +63,7 @@ def test_precedence_hand_computed():
         ),
         ([[0, 0]], r"shape \(T\+1, N, 2\), got \(1, 2\)"),
         ([[[0.5, 0]]], "integer cells"),
+        (np.zeros((2, 0, 2), dtype=int), "trajectory has no agents"),
     ],
 )
 def test_precedence_refuses(traj, match):

@@ -47,7 +47,7 @@ def execution_to_dict(ex: Any, *, source: str | None = None) -> dict[str, Any]:
         delay=None if ex.delay is None else ex.delay.to_dict(),
         seed=ex.seed,
         status=ex.status,
-        metrics=asdict(ex.metrics),
+        metrics={**asdict(ex.metrics), "waiting_per_robot": ex.waiting.tolist()},
         target=p.targets.tolist(),
         robots=[{"id": i, "samples": _sample_rows(ex.samples(i))} for i in range(p.n_agents)],
     )

@@ -245,6 +245,8 @@ step 1; a swap or rotation cannot be executed in continuous time
     """
     traj = _as_trajectory(trajectory)
     n = traj.shape[1]
+    if n == 0:
+        raise InvalidInputError("trajectory has no agents")
     agent, step = _moves(traj)
     offset = np.searchsorted(agent, np.arange(n + 1)).astype(np.int64)
     after = _cell_after(traj, agent, step, offset)
