@@ -116,3 +116,31 @@ def test_export_mcap_reads_back(tmp_path):
         first, last = plan.poses[0].pose.position, plan.poses[-1].pose.position
         assert (first.x, first.y) == pytest.approx(tuple(robot["samples"][0][1:3]), abs=1e-5)
         assert (last.x, last.y) == pytest.approx(tuple(robot["samples"][-1][1:3]), abs=1e-5)
+
+
+def test_export_a_plan_executes_it_first(tmp_path):
+    plan = tmp_path / "plan.json"
+    assert (
+        main(
+            [
+                "transition",
+                "--agents",
+                "4",
+                "--from",
+                "line",
+                "--to",
+                "column",
+                "--out",
+                str(plan),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    out = tmp_path / "t.json"
+    assert main(["export", str(plan), "--json", str(out), "--quiet"]) == 0
+    d = json.loads(out.read_text())
+    doc = json.loads(plan.read_text())
+    frame = WorldFrame()
+    for robot, last in zip(d["robots"], doc["trajectory"][-1]):
+        assert np.allclose(robot["samples"][-1][1:3], frame.to_world(np.array(last)))
