@@ -33,6 +33,9 @@ _COMMANDS = (
     "_simulate",
     "_solve",
     "_view",
+    "_execute",
+    "_export",
+    "_ros_demo",
 )
 
 
