@@ -181,8 +181,8 @@ def _line(key, rs) -> list:
     at_opt = sum(r["auto"]["optimal"] for r in rs)
     proven = sum(r["optimal"]["optimal"] for r in rs)
     soc = sum(r["optimal"]["soc_optimal"] for r in rs)
-    return key + [
-        len(rs), mm("pipeline"), mm("auto"), f"{at_opt}/{len(rs)}",
+    return [
+        *key, len(rs), mm("pipeline"), mm("auto"), f"{at_opt}/{len(rs)}",
         f"{max(r['auto']['time'] for r in rs):.2f}", mm("optimal"), f"{proven}/{len(rs)}",
         f"{max(r['optimal']['time'] for r in rs):.1f}", f"{soc}/{len(rs)}",
     ]  # fmt: skip
@@ -198,7 +198,7 @@ def proof_table(rows) -> str:
         ok = [r["optimal"]["optimal"] for r in rs]
         ts = [r["optimal"]["time"] for r in rs]
         cnt = [sum(o and t <= lim for o, t in zip(ok, ts)) for lim in (1, 10, 60)]
-        body.append([n, 2 * n + 1, grid] + [len(rs)] + [f"{c}/{len(rs)}" for c in cnt])
+        body.append([n, 2 * n + 1, grid, len(rs), *(f"{c}/{len(rs)}" for c in cnt)])
     return md_table(head, body)
 
 

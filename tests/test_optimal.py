@@ -328,3 +328,37 @@ def test_deterministic_budget_gives_unknown_not_a_wrong_answer():
     ans = solve_model(c, limits=Limits(conflicts=1))
     assert ans.status in ("unknown", "unsat")  # T = 10 is below the optimum 11
     assert solve_model(c).status == "unsat"
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 10), T=st.integers(1, 8))
+def test_flow_and_sat_decide_following_alike(seed, n, T):
+    """Differential: the max flow and the SAT model agree on every makespan test."""
+    from gridform.optimal.flow import flow_arcs
+
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 7, 7, n, 0.15)
+    net = time_network(~blocked, s, t, T)
+    arcs = flow_arcs(net)
+    ans = solve_model(build_constraints(net, following=True), backend="sat")
+    assert (arcs is not None) == (ans.status == "sat")
+    if arcs is not None:
+        traj = extract(net, arcs, following=True)
+        v = validate_trajectory(traj, shape=(7, 7), obstacles=blocked, start=s, target=t,
+                                following=True)  # fmt: skip
+        assert v == []
+
+
+def test_rule_relaxation_gives_a_valid_shorter_plan():
+    """Under the rule, the flow plan re-timed by the DES engine beats the pipeline here."""
+    free = np.ones((9, 14), bool)
+    free[3:6, 4:10] = False
+    s = np.argwhere(free)[:16]
+    t = np.argwhere(free)[-16:]
+    blocked = ~free
+    pipe = plan_transition(s, t, blocked, method="pipeline")
+    auto = plan_transition(s, t, blocked)
+    assert validate(auto) == [] and validate(pipe) == []
+    assert auto.metrics.makespan < pipe.metrics.makespan
+    flow = optimal_makespan(free, s, t, following=True).makespan
+    assert auto.metrics.lb_makespan >= flow  # the following optimum bounds the rule's

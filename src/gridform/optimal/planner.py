@@ -30,9 +30,10 @@ from numpy.typing import NDArray
 from .._typing import BoolGrid, Cells, Trajectory
 from ..assignment import free_graph
 from ..des import DESModel, build_model, run_fast_engine, run_matrix_engine
+from ..exceptions import InvalidInputError
 from .constraints import build_constraints
 from .network import TimeNetwork, cell_distances, time_network
-from .solvers import Limits, solve_model
+from .solvers import Limits, soc_of_arcs, solve_model
 
 __all__ = ["ExactResult", "extract", "model_of_trajectory", "solve_exact"]
 
@@ -170,11 +171,14 @@ def solve_exact(
     time_limit: float | None = None,
     conflicts: int | None = None,
     nodes: int | None = None,
-    backend: str = "sat",
+    backend: str | None = None,
     soc_backend: str | None = "highs",
-    keep: BoolGrid | None = None,
 ) -> ExactResult:
     """Search the least makespan in ``[lower, upper)`` and, at it, the least sum of costs.
+
+    The makespans are tried in the order ``lower``, ``lower + 1``, then by
+    bisection of what is left (a plan of makespan ``T`` exists for every ``T`` past
+    the optimum: agents can wait on their targets).
 
     Parameters
     ----------
@@ -192,14 +196,12 @@ def solve_exact(
         answer on every machine).
     nodes : int, optional
         Branch-and-bound nodes of the sum-of-costs stage (HiGHS).
-    backend : {'sat', 'cpsat', 'highs'}
-        Decides each makespan (measured fastest: ``sat``).
+    backend : {'flow', 'sat', 'cpsat', 'highs'}, optional
+        Decides each makespan. Default: ``flow`` (a max flow, polynomial) under
+        ``following=True``, ``sat`` under the paper's rule.
     soc_backend : {'highs', 'sat', 'cpsat'} or None
         Minimises the sum of costs at the optimal makespan (measured fastest:
         ``highs``); None skips that stage.
-    keep : (R, C) bool, optional
-        Use only these cells (a neighbourhood search; the result is then optimal
-        only within them, and ``lower_bound`` is not raised).
 
     Examples
     --------
@@ -217,16 +219,19 @@ def solve_exact(
     >>> solve_exact(free, start, target, following=True, lower=1).makespan
     1
     """
-    t0 = time.perf_counter()
+    from .flow import flow_arcs
 
+    t0 = time.perf_counter()
+    if backend is None:
+        backend = "flow" if following else "sat"
+    if backend == "flow" and not following:
+        raise InvalidInputError("backend 'flow' decides following=True only")
     used = 0  # SAT conflicts so far
 
-    def left() -> float | None:
-        return None if time_limit is None else time_limit - (time.perf_counter() - t0)
-
     def limits(stage_nodes: int | None = None) -> Limits:
+        left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
         rest = None if conflicts is None else conflicts - used
-        return Limits(left(), rest, stage_nodes)
+        return Limits(left, rest, stage_nodes)
 
     g = free_graph(free)
     s = g.node[start[:, 0], start[:, 1]]
@@ -234,46 +239,46 @@ def solve_exact(
     if np.array_equal(np.sort(s), np.sort(tg)):
         return ExactResult(start[None].copy(), 0, 0, True, 0, True, 0, 0.0)
     dist = (cell_distances(g, s), cell_distances(g, tg))
-    proven = max(lower, 1)
-    largest = 0
-    T = proven
-    stop = upper if upper is not None else 1 << 30
-    while T < stop:
+    lo, hi = max(lower, 1), (upper if upper is not None else 1 << 30)
+    largest, tries = 0, 0
+    best: tuple | None = None  # (T, net, constraints or None, arcs, soc)
+    while lo < hi:
         lim = limits()
         if any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts)):
             break
-        net = time_network(free, start, target, T, graph=g, distances=dist, keep=keep)
+        T = lo if tries < 2 or hi >= 1 << 30 else (lo + hi) // 2
+        tries += 1
+        net = time_network(free, start, target, T, graph=g, distances=dist)
         largest = max(largest, net.n_arcs)
-        c = build_constraints(net, following=following)
-        ans = solve_model(c, backend=backend, limits=lim)
-        used += ans.conflicts
-        if ans.status == "unknown":
+        c = None
+        if backend == "flow":
+            arcs = flow_arcs(net)
+            status = "unsat" if arcs is None else "sat"
+        else:
+            c = build_constraints(net, following=following)
+            ans = solve_model(c, backend=backend, limits=lim)
+            used += ans.conflicts
+            status, arcs = ans.status, ans.arcs
+        if status == "unknown":
             break
-        if ans.status == "sat":
-            soc, soc_opt = ans.soc, False
-            lim = limits(nodes)
-            if soc_backend is not None and (lim.seconds is None or lim.seconds > 0):
-                better = solve_model(c, backend=soc_backend, limits=lim, soc=True)
-                if (
-                    better.status == "sat"
-                    and better.soc is not None
-                    and better.soc <= (ans.soc or 0)
-                ):
-                    ans, soc, soc_opt = better, better.soc, better.soc_optimal
-            exact = keep is None
-            return ExactResult(
-                extract(net, ans.arcs, following=following),
-                T,
-                T if exact else lower,
-                exact,
-                soc,
-                soc_opt and exact,
-                largest,
-                time.perf_counter() - t0,
-                used,
-            )
-        if keep is None:
-            proven = T + 1
-        T += 1
+        if status == "unsat":
+            lo = T + 1
+            continue
+        best, hi = (T, net, c, arcs), T
+    if best is None:
+        seconds = time.perf_counter() - t0
+        return ExactResult(None, None, lo, False, None, False, largest, seconds, used)
+    T, net, c, arcs = best
+    chosen = np.zeros(net.n_arcs, dtype=bool)
+    chosen[arcs] = True
+    if c is None:
+        c = build_constraints(net, following=following)
+    soc, soc_opt = soc_of_arcs(c, chosen), False
+    lim = limits(nodes)
+    if soc_backend is not None and (lim.seconds is None or lim.seconds > 0):
+        better = solve_model(c, backend=soc_backend, limits=lim, soc=True)
+        if better.status == "sat" and better.soc is not None and better.soc <= soc:
+            arcs, soc, soc_opt = better.arcs, better.soc, better.soc_optimal
+    traj = extract(net, arcs, following=following)
     seconds = time.perf_counter() - t0
-    return ExactResult(None, None, proven, False, None, False, largest, seconds, used)
+    return ExactResult(traj, T, lo, lo >= T, soc, soc_opt, largest, seconds, used)

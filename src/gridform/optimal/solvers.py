@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from ..exceptions import InvalidInputError
 from .constraints import Constraints
 
-__all__ = ["BACKENDS", "Answer", "Limits", "solve_model"]
+__all__ = ["BACKENDS", "Answer", "Limits", "soc_of_arcs", "solve_model"]
 
 IntArray = NDArray[np.int64]
 
@@ -108,7 +108,7 @@ def _ragged(ptr: IntArray, idx: IntArray) -> list[list[int]]:
     return [seg.tolist() for seg in np.split(idx, ptr[1:-1])] if len(ptr) > 1 else []
 
 
-def _soc_of(c: Constraints, chosen: NDArray[np.bool_]) -> int:
+def soc_of_arcs(c: Constraints, chosen: NDArray[np.bool_]) -> int:
     """Sum of costs of a choice of arcs: pairs (g, t) not settled, see constraints."""
     n = len(c.settle_wait)
     settled = np.zeros(n, dtype=bool)
@@ -203,7 +203,7 @@ def _solve_sat(
             status = "unknown" if res is None else "unsat"
             return Answer(status, np.zeros(0, np.int64), conflicts=sat.conflicts())
         chosen = np.array(solver.get_model()[:A]) > 0
-        best, best_soc = np.flatnonzero(chosen).astype(np.int64), _soc_of(c, chosen)
+        best, best_soc = np.flatnonzero(chosen).astype(np.int64), soc_of_arcs(c, chosen)
         S = len(c.settle_wait)
         if not soc or S == 0:
             return Answer("sat", best, best_soc, soc_optimal=soc, conflicts=sat.conflicts())
@@ -225,7 +225,7 @@ def _solve_sat(
                     proven = res is False
                     break
                 chosen = np.array(solver.get_model()[:A]) > 0
-                best, best_soc = np.flatnonzero(chosen).astype(np.int64), _soc_of(c, chosen)
+                best, best_soc = np.flatnonzero(chosen).astype(np.int64), soc_of_arcs(c, chosen)
                 bound = best_soc - c.n_missing - 1
                 if bound < 0:
                     proven = True
@@ -275,7 +275,7 @@ def _solve_cpsat(c: Constraints, time_limit: float | None, soc: bool) -> Answer:
     return Answer(
         "sat",
         np.flatnonzero(chosen).astype(np.int64),
-        _soc_of(c, chosen),
+        soc_of_arcs(c, chosen),
         soc_optimal=bool(soc and st == cp_model.OPTIMAL),
     )
 
@@ -351,6 +351,6 @@ def _solve_highs(c: Constraints, limits: Limits, soc: bool) -> Answer:
     return Answer(
         "sat",
         np.flatnonzero(chosen).astype(np.int64),
-        _soc_of(c, chosen),
+        soc_of_arcs(c, chosen),
         soc_optimal=bool(soc and res.status == 0),
     )
