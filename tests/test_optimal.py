@@ -362,3 +362,55 @@ def test_rule_relaxation_gives_a_valid_shorter_plan():
     assert auto.metrics.makespan < pipe.metrics.makespan
     flow = optimal_makespan(free, s, t, following=True).makespan
     assert auto.metrics.lb_makespan >= flow  # the following optimum bounds the rule's
+
+
+def test_cli_method_and_time_limit(capsys, tmp_path):
+    from gridform.cli import main
+
+    base = ["transition", "--agents", "15", "--from", "column", "--to", "line"]
+    assert main([*base, "--method", "optimal", "--time-limit", "30"]) == 0
+    out = capsys.readouterr().out
+    assert "method optimal" in out and "makespan 8 (lower bound 8, optimal)" in out
+    assert main([*base, "--method", "pipeline"]) == 0
+    assert "makespan 28" in capsys.readouterr().out
+    assert main([*base, "--policy", "paper", "--method", "auto"]) == 2
+    assert "method must be 'pipeline', got 'auto'" in capsys.readouterr().err
+    assert main([*base, "--time-limit", "0"]) == 2
+    assert "time limit must be a number > 0, got 0.0" in capsys.readouterr().err
+
+
+def test_controller_and_scenarios_take_method():
+    from gridform import FormationController
+    from gridform.exceptions import FileFormatError
+    from gridform.world import scenario_from_dict
+
+    F = np.zeros((5, 5), bool)
+    F[2, 1:4] = True
+    assert FormationController(F).method == "auto"
+    assert FormationController(F, policy="paper").method == "pipeline"
+    with pytest.raises(InvalidInputError, match="method must be 'pipeline'"):
+        FormationController(F, policy="paper", method="optimal")
+    spec = {"agents": 1, "start": [1, 1], "goal": [1, 3], "formation": {"shape": "v"},
+            "world": {"ascii": "....\n....\n...."}}  # fmt: skip
+    sc = scenario_from_dict({**spec, "method": "optimal", "time_limit": 0.5})
+    assert (sc.method, sc.time_limit) == ("optimal", 0.5)
+    with pytest.raises(FileFormatError, match="method"):
+        scenario_from_dict({**spec, "method": "fastest"})
+    with pytest.raises(FileFormatError, match="time_limit"):
+        scenario_from_dict({**spec, "time_limit": -1})
+
+
+def test_corridor_and_diagonal_reform_in_fewer_steps_with_auto():
+    """The world runs of docs/benchmarks.md: per-step makespans never longer with auto."""
+    from gridform.world import builtin_scenario, run_scenario
+
+    for name in ("corridor", "diagonal"):
+        sc = builtin_scenario(name)
+        from dataclasses import replace
+
+        pipe = run_scenario(replace(sc, method="pipeline"))
+        auto = run_scenario(replace(sc, method="auto"))
+        assert auto.method == "auto" and pipe.method == "pipeline"
+        a = [p["makespan"] for p in auto.metrics["per_step"]]
+        b = [p["makespan"] for p in pipe.metrics["per_step"]]
+        assert sum(a) < sum(b)

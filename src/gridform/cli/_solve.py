@@ -206,7 +206,11 @@ def run(args: argparse.Namespace) -> int:
             f"agents {plan.n_agents}; following={plan.following}, policy={plan.policy}, "
             f"engine={plan.engine}"
         )
-        print(f"status {plan.status}; makespan {m.makespan} (lower bound {m.lb_makespan})")
+        proof = ", optimal" if m.optimal else ""
+        print(
+            f"status {plan.status}; method {m.method}; makespan {m.makespan} "
+            f"(lower bound {m.lb_makespan}{proof})"
+        )
         print(f"sum of costs {m.sum_of_costs} (lower bound {m.lb_sum_of_costs})")
         print(
             f"planning time {wall:.3f} s (assign {m.t_assign:.3f}, paths {m.t_paths:.3f}, "

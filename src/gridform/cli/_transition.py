@@ -93,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(
             f"agents {plan.n_agents}  grid {plan.shape[0]}x{plan.shape[1]}  "
-            f"status {plan.status}  makespan {m.makespan} (lower bound {m.lb_makespan})  "
+            f"status {plan.status}  method {m.method}  makespan {m.makespan} "
+            f"(lower bound {m.lb_makespan}{', optimal' if m.optimal else ''})  "
             f"sum of costs {m.sum_of_costs} (lower bound {m.lb_sum_of_costs})  "
             f"waiting {m.waiting_steps}  time {m.t_total:.3f} s"
         )
