@@ -13,7 +13,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.installed
-	$(PIP) install -q -e ".[test,mcap]"
+	$(PIP) install -q -e ".[test,mcap,cpsat]"
 	touch $@
 
 demo: $(VENV)/.installed

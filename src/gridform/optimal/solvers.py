@@ -1,26 +1,28 @@
 """Three solvers for the model of :mod:`gridform.optimal.constraints`.
 
 Each backend answers one question for a fixed makespan ``T`` — is there a plan,
-and which one has the least sum of costs — within a time limit:
+and which one has the least sum of costs — within :class:`Limits`:
 
-* ``"sat"`` (the default) — CNF for an incremental SAT solver (CaDiCaL 1.9.5
-  through python-sat): the flow rows as implications ``arc -> OR(arcs on the
+* ``"sat"`` — CNF for an incremental SAT solver (Glucose 4 through python-sat;
+  CaDiCaL 1.9.5 was as fast here but python-sat cannot interrupt it, so it could
+  not keep a time limit): the flow rows as implications ``arc -> OR(arcs on the
   other side)`` plus the at-most-one groups, pairwise; the sum of costs by an
   incremental totalizer over the settling variables, lowered until the solver
   proves that no smaller one exists;
-* ``"cpsat"`` — the same rows as linear constraints for OR-Tools CP-SAT, the sum
-  of costs as the objective;
+* ``"cpsat"`` — the same rows as linear constraints for OR-Tools CP-SAT (the
+  ``cpsat`` extra), the sum of costs as the objective;
 * ``"highs"`` — the same rows as a 0/1 integer program for HiGHS
   (:func:`scipy.optimize.milp`), the sum of costs as the objective.
 
-``docs/benchmarks.md`` ("Exact transitions") compares them; the SAT backend was
-the fastest to decide feasibility on every instance measured, which is what the
-makespan search does most, so it is the default.
+``benchmarks/bench_solvers.py`` compares them (``docs/benchmarks.md``,
+"Solvers"): SAT decides the makespans of the paper's rule fastest and HiGHS
+minimises the sum of costs fastest, so :func:`gridform.optimal.solve_exact` uses
+those two (and a max flow, :mod:`gridform.optimal.flow`, under following=True).
 
-A backend returns a :class:`Answer`: ``status`` is ``"sat"``, ``"unsat"`` or
-``"unknown"`` (time limit), ``arcs`` the chosen arcs (indices into the network),
-``soc`` the sum of costs of that choice and ``soc_optimal`` whether no smaller
-one exists at this ``T``.
+A backend returns an :class:`Answer`: ``status`` is ``"sat"``, ``"unsat"`` or
+``"unknown"`` (a limit was reached), ``arcs`` the chosen arcs (indices into the
+network), ``soc`` the sum of costs of that choice and ``soc_optimal`` whether no
+smaller one exists at this ``T``.
 """
 
 from __future__ import annotations
