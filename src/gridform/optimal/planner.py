@@ -176,9 +176,13 @@ def solve_exact(
 ) -> ExactResult:
     """Search the least makespan in ``[lower, upper)`` and, at it, the least sum of costs.
 
-    The makespans are tried in the order ``lower``, ``lower + 1``, then by
-    bisection of what is left (a plan of makespan ``T`` exists for every ``T`` past
-    the optimum: agents can wait on their targets).
+    The makespans are tried in the order ``lower`` (often the optimum), then
+    downwards from ``upper``: ``upper - 1``, and after each plan found a step twice
+    as long, after each proof that none exists one step again — so every plan found
+    is an improvement at once, and the search ends with the proof that the best
+    makespan minus one has no plan (a plan of makespan ``T`` exists for every ``T``
+    past the optimum: agents can wait on their targets). Without ``upper`` the
+    makespans are tried upwards from ``lower``.
 
     Parameters
     ----------
@@ -240,13 +244,13 @@ def solve_exact(
         return ExactResult(start[None].copy(), 0, 0, True, 0, True, 0, 0.0)
     dist = (cell_distances(g, s), cell_distances(g, tg))
     lo, hi = max(lower, 1), (upper if upper is not None else 1 << 30)
-    largest, tries = 0, 0
-    best: tuple | None = None  # (T, net, constraints or None, arcs, soc)
+    largest, tries, step = 0, 0, 1
+    best: tuple | None = None  # (T, net, constraints or None, arcs)
     while lo < hi:
         lim = limits()
         if any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts)):
             break
-        T = lo if tries < 2 or hi >= 1 << 30 else (lo + hi) // 2
+        T = lo if tries == 0 or hi >= 1 << 30 else max(lo, hi - step)
         tries += 1
         net = time_network(free, start, target, T, graph=g, distances=dist)
         largest = max(largest, net.n_arcs)
@@ -262,9 +266,9 @@ def solve_exact(
         if status == "unknown":
             break
         if status == "unsat":
-            lo = T + 1
+            lo, step = T + 1, 1
             continue
-        best, hi = (T, net, c, arcs), T
+        best, hi, step = (T, net, c, arcs), T, 2 * step
     if best is None:
         seconds = time.perf_counter() - t0
         return ExactResult(None, None, lo, False, None, False, largest, seconds, used)
