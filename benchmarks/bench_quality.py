@@ -235,8 +235,8 @@ def picture(rows, path: Path) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[5, 8, 12, 20, 30])
-    p.add_argument("--random-sizes", type=int, nargs="+", default=[5, 10, 20, 30, 50])
-    p.add_argument("--block-sizes", type=int, nargs="+", default=[64, 144, 256, 400])
+    p.add_argument("--random-sizes", type=int, nargs="*", default=[5, 10, 20, 30, 50])
+    p.add_argument("--block-sizes", type=int, nargs="*", default=[64, 144, 256, 400])
     p.add_argument("--limit", type=float, default=60.0, help="time limit of method='optimal'")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--png", default="docs/quality_ratios.png")
