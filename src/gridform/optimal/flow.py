@@ -47,7 +47,7 @@ def flow_arcs(net: TimeNetwork) -> IntArray | None:
     >>> sorted(zip(net.src[arcs].tolist(), net.dst[arcs].tolist()))
     [(0, 1), (1, 2)]
     """
-    T, V = net.T, net.n_cells
+    T = net.T
     out_key = net.node_key(net.src, net.layer)
     in_key = net.node_key(net.dst, net.layer + 1)
     s_key = net.node_key(net.starts, np.zeros(len(net.starts), np.int64))
@@ -64,7 +64,6 @@ def flow_arcs(net: TimeNetwork) -> IntArray | None:
     rows = np.concatenate([2 * k, 2 * ids(out_key) + 1, np.full(len(s_key), source),
                            2 * ids(t_key) + 1])  # fmt: skip
     cols = np.concatenate([2 * k + 1, 2 * ids(in_key), 2 * ids(s_key), np.full(len(t_key), sink)])
-    n_arc_edges = net.n_arcs
     graph = csr_array(
         (np.ones(len(rows), dtype=np.int32), (rows, cols)), shape=(2 * K + 2, 2 * K + 2)
     )
@@ -76,6 +75,4 @@ def flow_arcs(net: TimeNetwork) -> IntArray | None:
     a_rows = 2 * ids(out_key) + 1
     a_cols = 2 * ids(in_key)
     used = np.asarray(flow[a_rows, a_cols]).ravel() > 0
-    assert len(used) == n_arc_edges
-    del V
     return np.flatnonzero(used).astype(np.int64)

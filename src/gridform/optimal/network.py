@@ -22,8 +22,7 @@ replaced by waits when the plan is read off (:func:`gridform.optimal.extract`).
 
 Pruning: a cell can hold an agent at step ``t`` only if a start is within ``t``
 steps of it (``ds(v) <= t``) and a target within ``T - t`` steps
-(``dg(v) <= T - t``); only arcs between such nodes are created. ``keep`` (a mask of
-cells) restricts the network further, to a neighbourhood of a known plan.
+(``dg(v) <= T - t``); only arcs between such nodes are created.
 """
 
 from __future__ import annotations
@@ -101,7 +100,6 @@ def time_network(
     *,
     graph: FreeGraph | None = None,
     distances: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
-    keep: BoolGrid | None = None,
 ) -> TimeNetwork:
     """Build the pruned time-expanded network of makespan ``T``.
 
@@ -117,8 +115,6 @@ def time_network(
         ``free_graph(free)``, if already built.
     distances : (ds, dg), optional
         :func:`cell_distances` from the starts and from the targets, if known.
-    keep : (R, C) bool, optional
-        Only cells of this mask are used (a neighbourhood of a known plan).
 
     Returns
     -------
@@ -137,18 +133,11 @@ def time_network(
     s = g.node[start[:, 0], start[:, 1]]
     tg = g.node[target[:, 0], target[:, 1]]
     ds, dg = distances if distances is not None else (cell_distances(g, s), cell_distances(g, tg))
-    ok = np.ones(len(g.cells), dtype=bool)
-    if keep is not None:
-        ok = np.asarray(keep, dtype=bool)[g.cells[:, 0], g.cells[:, 1]].copy()
-        ok[s] = True
-        ok[tg] = True
     # arcs u -> v for v in (u, up, down, left, right)
     cand = np.concatenate([np.arange(len(g.cells))[:, None], g.nbr], axis=1)  # (V, 5)
     u = np.repeat(np.arange(len(g.cells)), 5)
     v = cand.ravel()
     has = v >= 0
-    u, v = u[has], v[has]
-    has = ok[u] & ok[v]
     u, v = u[has], v[has]
     layers, srcs, dsts = [], [], []
     for t in range(T):
