@@ -449,10 +449,9 @@ def plan_transition(
         bound, and the least sum of costs at the optimum: the makespan is proven
         optimal (``metrics.optimal``) unless ``time_limit`` runs out first.
         ``auto`` (the default of ``safe``): the same where the model is small
-        enough to be proven quickly, else a search of the exact model in the
-        neighbourhood of the pipeline's plan, within a deterministic budget of
-        solver work (the same plan on every machine; see
-        :mod:`gridform.optimal.improve`). Neither is ever worse than the
+        enough (a size estimate), within a deterministic budget of solver work,
+        so the same plan on every machine; a plan already at the lower bound is
+        returned at once (see :mod:`gridform.optimal.improve`). Neither is ever worse than the
         pipeline's plan; both give plans whose ``model`` is the DES model of
         their paths, dispatched in the plan's order.
     time_limit : float, optional
