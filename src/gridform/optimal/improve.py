@@ -138,11 +138,13 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         return plan
     free = ~plan.obstacles
     auto = method == "auto"
+    if auto and m.makespan <= m.lb_makespan:
+        # already at the bound: auto adds no time (the SoC stage is for the plans
+        # it replaces, and for "optimal")
+        return _mark(plan, method, m.lb_makespan, False, 0.0)
     est = estimate_arcs(free, plan.start, plan.target, m.makespan)
     cap = AUTO_FLOW_ARCS if plan.following else max(AUTO_MAX_ARCS, AUTO_FLOW_ARCS)
-    if auto and (est > cap or m.makespan <= m.lb_makespan):
-        # too large, or already at the bound: auto adds no time (the SoC stage is
-        # for plans it replaces, and for "optimal")
+    if auto and est > cap:
         return _mark(plan, method, m.lb_makespan, False, time.perf_counter() - t0)
     best, lb = plan, m.lb_makespan
     if not plan.following:
