@@ -50,7 +50,7 @@ __all__ = [
 AUTO_MAX_ARCS = 150_000
 
 #: ``method="auto"`` runs the max flow up to this many (estimated) arcs
-AUTO_FLOW_ARCS = 1_500_000
+AUTO_FLOW_ARCS = 600_000
 
 #: the SAT conflicts ``method="auto"`` may spend (a deterministic budget: the same
 #: plan on every machine); the 84 shape changes at N = 20 need at most 1,738

@@ -182,7 +182,9 @@ def solve_exact(
     is an improvement at once, and the search ends with the proof that the best
     makespan minus one has no plan (a plan of makespan ``T`` exists for every ``T``
     past the optimum: agents can wait on their targets). Without ``upper`` the
-    makespans are tried upwards from ``lower``.
+    makespans are tried upwards from ``lower``. The max flow, which decides a
+    makespan as fast either way, gallops up from ``lower`` (``+1, +3, +7, ...``)
+    and then bisects, so most of its networks are short.
 
     Parameters
     ----------
@@ -250,7 +252,12 @@ def solve_exact(
         lim = limits()
         if any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts)):
             break
-        T = lo if tries == 0 or hi >= 1 << 30 else max(lo, hi - step)
+        if tries == 0 or hi >= 1 << 30:
+            T = lo
+        elif backend == "flow":  # gallop up from the bound, then bisect
+            T = min(lo + step - 1, hi - 1) if best is None else (lo + hi) // 2
+        else:
+            T = max(lo, hi - step)
         tries += 1
         net = time_network(free, start, target, T, graph=g, distances=dist)
         largest = max(largest, net.n_arcs)
@@ -266,7 +273,7 @@ def solve_exact(
         if status == "unknown":
             break
         if status == "unsat":
-            lo, step = T + 1, 1
+            lo, step = T + 1, (2 * step if backend == "flow" else 1)
             continue
         best, hi, step = (T, net, c, arcs), T, 2 * step
     if best is None:
