@@ -28,7 +28,7 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +38,9 @@ from scipy.sparse.csgraph import dijkstra, shortest_path
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
+
+if TYPE_CHECKING:
+    from ._sparse_assignment import SparseCosts, SparseSearch, WindowFields
 
 __all__ = [
     "FieldCache",
@@ -308,11 +311,11 @@ class FieldCache:
     """
 
     graph: FreeGraph | None = None
-    fields: NDArray[np.integer] | None = None
+    fields: NDArray[np.integer] | WindowFields | None = None
     unreached: int = 0
     minsum: NDArray[np.int64] | None = None
     bottleneck: float | None = None
-    searches: _Searches | None = None
+    searches: _Searches | SparseSearch | None = None
     lower_bounds: bool = True
 
 
@@ -330,6 +333,10 @@ WINDOW_FRACTION = 1.0 / 50.0
 
 #: bytes of dense search output per chunk of targets on the shared graph
 CHUNK_BYTES = 1 << 27
+
+#: above this many agents, the bottleneck objectives run on pairs, not N x N matrices
+#: (:mod:`gridform._sparse_assignment`; memory O(N k), see docs/architecture.md)
+SPARSE_ABOVE = 1500
 
 
 def check_workers(workers: Any) -> int:
@@ -524,7 +531,7 @@ def bfs_assignment(
     objective: str = "sum",
     cache: FieldCache | None = None,
     workers: int = 1,
-) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+) -> tuple[NDArray[np.int64], NDArray[np.float64] | SparseCosts]:
     """The optimal assignment on BFS distances, searching only as far as needed.
 
     Every target's BFS (on the free-cell graph, :class:`FreeGraph`) stops at a
@@ -586,8 +593,16 @@ def bfs_assignment(
     t = np.asarray(target, dtype=np.int64)
     n = len(s)
     labels = check_components(free, s, t)
+    if objective != "sum" and n > SPARSE_ABOVE:
+        from ._sparse_assignment import sparse_bfs_assignment
+
+        return sparse_bfs_assignment(
+            free, s, t, labels, objective, cache, lambda fn, jobs: _run_all(fn, jobs, workers)
+        )
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
     bfs = cache.searches if cache is not None else None
+    if not isinstance(bfs, _Searches):
+        bfs = None
     reused = bfs is not None and bfs.restart(free, s, t)
     if bfs is None or not reused:
         bfs = _Searches(free, s, t, keep=cache is not None)
@@ -648,6 +663,13 @@ def bfs_assignment(
     return perm, cost
 
 
+def _is_sparse(cost: Any) -> bool:
+    """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
+    from ._sparse_assignment import SparseCosts
+
+    return isinstance(cost, SparseCosts)
+
+
 def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     """A min-sum assignment without tie-breaking (for lower bounds)."""
     rows, cols = linear_sum_assignment(cost)
@@ -657,7 +679,7 @@ def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def assign_targets(
-    cost: NDArray[np.float64], target: Cells | None = None, *, start: Cells | None = None
+    cost: NDArray[np.float64] | SparseCosts, target: Cells | None = None, *, start: Cells | None = None
 ) -> NDArray[np.int64]:
     """Kuhn–Munkres min-sum assignment: ``perm[n]`` is the target index of agent ``n``.
 
@@ -685,6 +707,8 @@ def assign_targets(
     >>> assign_targets(np.array([[1.0, 5.0], [2.0, 1.0]])).tolist()
     [0, 1]
     """
+    if _is_sparse(cost):  # the pairs of the sparse path: lower-bound costs elsewhere
+        return cost.minsum()
     cost = np.asarray(cost, dtype=np.float64)
     n = cost.shape[0]
     finite = np.isfinite(cost)
@@ -802,7 +826,7 @@ def _within_bottleneck(
 
 
 def bottleneck_assignment(
-    cost: NDArray[np.float64],
+    cost: NDArray[np.float64] | SparseCosts,
     *,
     lower: float | None = None,
 ) -> float:
@@ -840,6 +864,8 @@ def bottleneck_assignment(
     ...
     gridform.exceptions.InfeasibleTransitionError: the targets cannot all be matched to agents
     """
+    if _is_sparse(cost):
+        return cost.bottleneck()
     cost = np.asarray(cost, dtype=np.float64)
     n = cost.shape[0]
     finite = np.isfinite(cost)

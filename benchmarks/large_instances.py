@@ -1,0 +1,138 @@
+"""Seeded large unlabeled-MAPF instances (issue 14): random starts and goals on a map.
+
+Design. :func:`random_on_map` draws ``n`` distinct start cells and, independently,
+``n`` distinct goal cells uniformly on the largest 4-connected free component of
+a map (so every goal is reachable), from ``numpy.random.default_rng(seed)``; the
+same ``(map, n, seed)`` always gives the same instance. :func:`warehouse_map`
+builds the MovingAI warehouse layout (a wall, a margin, rows of ``shelf x depth``
+shelves separated by aisles): with the parameters of ``warehouse-10-20-10-2-1`` it
+gives that map cell for cell (checked by :func:`_check_warehouse`); the shared
+copy of the benchmark suite holds only that one warehouse map, whose 5699 free
+cells cannot take 10,000 agents, so the 10,000-agent group uses the same layout
+with 40 rows of 20 shelves and aisles of 2 (``WAREHOUSE_LARGE``, 164 x 290, 30,656
+free cells).
+
+Maps: ``Paris_1_256`` and ``den520d`` (the shared MovingAI maps) and
+``warehouse-large`` (generated). Writing files::
+
+    python benchmarks/large_instances.py --map Paris_1_256 -N 10000 --seed 0 --out DIR
+
+writes ``DIR/<map>_<N>agents_s<seed>.txt`` (a TSWAP instance, ``gridform solve
+--tswap-instance`` reads it) and the map beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import SHARED
+
+__all__ = [
+    "LARGE_MAPS",
+    "WAREHOUSE_LARGE",
+    "load_large_map",
+    "random_on_map",
+    "warehouse_map",
+    "write_instance",
+]
+
+MAPS_DIR = SHARED / "movingai" / "maps"
+#: the generated warehouse: rows of shelves, shelves per row, shelf length, aisle
+WAREHOUSE_LARGE = {"rows": 40, "per_row": 20, "length": 10, "aisle": 2, "margin": 25}
+LARGE_MAPS = ("Paris_1_256", "den520d", "warehouse-large")
+
+
+def warehouse_map(
+    rows: int, per_row: int, length: int, aisle: int, margin: int, depth: int = 2
+) -> np.ndarray:
+    """The blocked mask (True = blocked) of a MovingAI-style warehouse.
+
+    A wall around; inside, ``rows`` rows of ``per_row`` shelves of ``depth x length``
+    cells, ``aisle`` free rows above, between and below the rows of shelves, one
+    free column between neighbouring shelves, ``margin`` free columns left and right.
+    """
+    height = 2 + aisle + rows * (depth + aisle)
+    width = 2 + 2 * margin + per_row * length + (per_row - 1)
+    blocked = np.zeros((height, width), dtype=bool)
+    blocked[[0, -1], :] = True
+    blocked[:, [0, -1]] = True
+    for i in range(rows):
+        r0 = 1 + aisle + i * (depth + aisle)
+        for j in range(per_row):
+            c0 = 1 + margin + j * (length + 1)
+            blocked[r0 : r0 + depth, c0 : c0 + length] = True
+    return blocked
+
+
+def _check_warehouse() -> None:
+    """The generator reproduces the shared ``warehouse-10-20-10-2-1`` exactly."""
+    from gridform.io import read_map
+
+    got = warehouse_map(rows=20, per_row=10, length=10, aisle=1, margin=25)
+    want = read_map(MAPS_DIR / "warehouse-10-20-10-2-1.map")
+    if got.shape != want.shape or not np.array_equal(got, want):
+        raise SystemExit("warehouse_map does not reproduce warehouse-10-20-10-2-1.map")
+
+
+def load_large_map(name: str) -> np.ndarray:
+    """The blocked mask of one of :data:`LARGE_MAPS`."""
+    if name == "warehouse-large":
+        return warehouse_map(**WAREHOUSE_LARGE)
+    from gridform.io import read_map
+
+    return read_map(MAPS_DIR / f"{name}.map")
+
+
+def random_on_map(blocked: np.ndarray, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` distinct starts and ``n`` distinct goals, uniform on the largest free component."""
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(~blocked)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    cells = np.argwhere(labels == int(np.argmax(sizes))).astype(np.int64)
+    if n > len(cells):
+        raise SystemExit(f"-N {n}: the largest free component has only {len(cells)} cells")
+    rng = np.random.default_rng(seed)
+    starts = cells[rng.choice(len(cells), n, replace=False)]
+    goals = cells[rng.choice(len(cells), n, replace=False)]
+    return starts, goals
+
+
+def write_instance(name: str, n: int, seed: int, out: Path) -> Path:
+    """Write the instance (TSWAP format) and its map (MovingAI format) into ``out``."""
+    blocked = load_large_map(name)
+    starts, goals = random_on_map(blocked, n, seed)
+    out.mkdir(parents=True, exist_ok=True)
+    map_name = f"{name}.map"
+    rows = ["".join("@" if b else "." for b in row) for row in blocked]
+    head = f"type octile\nheight {blocked.shape[0]}\nwidth {blocked.shape[1]}\nmap\n"
+    (out / map_name).write_text(head + "\n".join(rows) + "\n")
+    lines = [f"map_file={map_name}", f"agents={n}", f"seed={seed}", "random_problem=1"]
+    # TSWAP lines are x,y = col,row
+    lines += [f"{s[1]},{s[0]},{g[1]},{g[0]}" for s, g in zip(starts, goals)]
+    path = out / f"{name}_{n}agents_s{seed}.txt"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--map", choices=LARGE_MAPS, required=True)
+    ap.add_argument("-N", "--agents", type=int, required=True)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args(argv)
+    _check_warehouse()
+    print(write_instance(args.map, args.agents, args.seed, args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

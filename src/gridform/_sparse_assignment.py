@@ -1,0 +1,603 @@
+"""Sparse certified assignment on BFS distances: memory ``O(N k)``, not ``O(N^2)``.
+
+The large-``N`` path of :func:`gridform.assignment.bfs_assignment` for the
+``bottleneck`` and ``balanced`` objectives (design and certificate in
+``docs/architecture.md``, "Distances and assignment on large maps"). The kernels
+work on *pairs* — ``(agent, target, cost)`` triples in a CSR matrix, rows = agents
+— instead of ``N x N`` matrices:
+
+* :func:`sparse_bottleneck` — the threshold algorithm with augmenting paths of
+  :func:`gridform.assignment.bottleneck_assignment`, on the pairs;
+* :func:`sparse_within` — the least total (or least sum of cubes) assignment
+  among the pairs of cost <= b, with the same tie-breaking as
+  :func:`gridform.assignment.assign_targets`, by
+  :func:`scipy.sparse.csgraph.min_weight_full_bipartite_matching` (LAPJVsp);
+* :class:`WindowFields` — each target's BFS field kept on the square window of
+  side ``2 L + 1`` around it (``L`` the radius searched), in the smallest unsigned
+  integer type; the searches run per *tile* of targets on the free cells of the
+  tile's window grown by ``L`` (every path of length <= ``L`` from a target in
+  the tile stays in it), so one search costs the window, not the whole map;
+* :class:`SparseCosts` — the cost "matrix" that :func:`bfs_assignment` returns on
+  this path: exact distances of the pairs searched, a lower bound for the others.
+
+This module is private: :mod:`gridform.assignment` is its public face.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import sparse
+
+from ._typing import BoolGrid, Cells
+from .exceptions import InfeasibleTransitionError
+
+__all__ = [
+    "SparseCosts",
+    "WindowFields",
+    "pairs_within",
+    "search_windows",
+    "sparse_bottleneck",
+    "SparseSearch",
+    "l1_bottleneck",
+    "sparse_bfs_assignment",
+    "sparse_costs",
+    "sparse_minsum_bound",
+    "sparse_within",
+]
+
+
+def _ranges(starts: NDArray[np.int64], lengths: NDArray[np.int64]) -> NDArray[np.int64]:
+    """``concatenate([arange(a, a + k) for a, k in zip(starts, lengths)])``, vectorised."""
+    total = int(lengths.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    shift = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+    return shift + np.arange(total, dtype=np.int64)
+
+
+def _row_sorted(
+    rows: NDArray[np.int64], cols: NDArray[np.int64], cost: NDArray[Any], n: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
+    """CSR arrays ``(indptr, cols, cost)`` with each row's pairs by increasing cost."""
+    key = rows.astype(np.int64) * (int(cost.max(initial=0)) + 1) + cost.astype(np.int64)
+    order = np.argsort(key, kind="stable")
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return indptr, cols[order].astype(np.int64), cost[order]
+
+
+def sparse_bottleneck(
+    rows: NDArray[np.int64],
+    cols: NDArray[np.int64],
+    cost: NDArray[Any],
+    n: int,
+    *,
+    lower: float | None = None,
+) -> float | None:
+    """The bottleneck value of the ``n x n`` assignment restricted to the given pairs.
+
+    The threshold algorithm of :func:`gridform.assignment.bottleneck_assignment`:
+    start at the largest row or column minimum (or ``lower``), match the rows one
+    by one along augmenting paths in the graph of pairs ``<= threshold`` (a BFS
+    over the frontier, vectorised over the frontier's pairs), and when a row has
+    none, raise the threshold to the cheapest pair leaving what the search
+    reached. Returns None when the pairs hold no perfect matching.
+
+    Examples
+    --------
+    >>> r, c = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
+    >>> sparse_bottleneck(r, c, np.array([1.0, 5.0, 2.0, 9.0]), 2)
+    5.0
+    >>> sparse_bottleneck(np.array([0, 1]), np.array([0, 0]), np.array([1.0, 1.0]), 2) is None
+    True
+    """
+    if n == 0:
+        return 0.0 if lower is None else float(lower)
+    deg = np.bincount(rows, minlength=n)
+    if (deg == 0).any() or (np.bincount(cols, minlength=n) == 0).any():
+        return None
+    indptr, col, val = _row_sorted(rows, cols, cost, n)
+    colmin = np.full(n, np.inf)
+    np.minimum.at(colmin, col, val.astype(np.float64))
+    th = max(float(val[indptr[:-1]].max()), float(colmin.max()))
+    if lower is not None:
+        th = max(th, float(lower))
+    row_of = np.repeat(np.arange(n, dtype=np.int64), deg)
+    cnt = np.bincount(row_of[val <= th], minlength=n)
+    col_of_row = np.full(n, -1, dtype=np.int64)
+    row_of_col = np.full(n, -1, dtype=np.int64)
+    for r in range(n):
+        a = int(indptr[r])
+        cand = col[a : a + int(cnt[r])]
+        direct = cand[row_of_col[cand] < 0]
+        if len(direct):  # a free target within the threshold: no search needed
+            col_of_row[r], row_of_col[direct[0]] = direct[0], r
+            continue
+        while True:
+            reached = _sparse_augment(indptr, col, cnt, col_of_row, row_of_col, r)
+            if reached is None:
+                break
+            rr, seen = reached
+            idx = _ranges(indptr[rr], deg[rr])
+            leave = (val[idx] > th) & ~seen[col[idx]]
+            if not leave.any():
+                return None
+            th = float(val[idx][leave].min())
+            cnt = np.bincount(row_of[val <= th], minlength=n)
+    return float(th)
+
+
+def _sparse_augment(
+    indptr: NDArray[np.int64],
+    col: NDArray[np.int64],
+    cnt: NDArray[np.int64],
+    col_of_row: NDArray[np.int64],
+    row_of_col: NDArray[np.int64],
+    r0: int,
+) -> tuple[NDArray[np.int64], NDArray[np.bool_]] | None:
+    """Augment from free row ``r0`` along a shortest augmenting path in the pairs
+    ``col[indptr[r] : indptr[r] + cnt[r]]`` of each row ``r``.
+
+    Returns None on success (the matching is updated in place), else the rows and
+    the columns (mask) the alternating search reached.
+    """
+    n = len(row_of_col)
+    seen = np.zeros(n, dtype=bool)
+    via = np.full(n, -1, dtype=np.int64)
+    owner = np.empty(n, dtype=np.int64)
+    frontier = np.array([r0], dtype=np.int64)
+    visited = [frontier]
+    while len(frontier):
+        k = cnt[frontier]
+        idx = _ranges(indptr[frontier], k)
+        c = col[idx]
+        src = np.repeat(frontier, k)
+        new = ~seen[c]
+        c, src = c[new], src[new]
+        if not len(c):
+            break
+        via[c] = src  # any row that reaches a column will do as its predecessor
+        pos = np.arange(len(c))
+        owner[c] = pos  # one entry per column (the last written), no sort
+        c = c[owner[c] == pos]
+        seen[c] = True
+        free = c[row_of_col[c] < 0]
+        if len(free):
+            j = int(free[0])
+            while j >= 0:  # flip the path back to r0
+                r = int(via[j])
+                j_prev = int(col_of_row[r])
+                col_of_row[r], row_of_col[j] = j, r
+                j = j_prev
+            return None
+        frontier = row_of_col[c]
+        visited.append(frontier)
+    return np.concatenate(visited), seen
+
+
+def _matching(
+    rows: NDArray[np.int64], cols: NDArray[np.int64], weight: NDArray[np.int64], n: int
+) -> NDArray[np.int64]:
+    """A min-weight perfect matching of the pairs (integer weights): ``perm[row] = col``.
+
+    OR-Tools' cost-scaling assignment when the ``large`` extra is installed
+    (``ortools``); scipy's LAPJVsp otherwise, which is exact too but can be far
+    slower on tight sparse graphs (over three minutes on 10,000 agents where
+    OR-Tools takes 0.6 s, measured on Paris_1_256).
+    """
+    perm = np.empty(n, dtype=np.int64)
+    try:
+        from ortools.graph.python import linear_sum_assignment as ort
+    except ImportError:
+        from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+
+        # weights shifted by +1: scipy drops explicit zeros
+        w = sparse.csr_array((weight.astype(np.float64) + 1.0, (rows, cols)), shape=(n, n))
+        r, c = min_weight_full_bipartite_matching(w)
+        perm[r] = c
+        return perm
+    solver = ort.SimpleLinearSumAssignment()
+    solver.add_arcs_with_cost(rows, cols, weight.astype(np.int64))
+    if solver.solve() != solver.OPTIMAL:  # the callers pass pairs with a perfect matching
+        raise InfeasibleTransitionError("the targets cannot all be matched to agents")
+    perm[:] = [solver.right_mate(k) for k in range(n)]
+    return perm
+
+
+def sparse_within(
+    rows: NDArray[np.int64],
+    cols: NDArray[np.int64],
+    cost: NDArray[Any],
+    n: int,
+    b: float,
+    objective: str,
+) -> NDArray[np.int64]:
+    """The assignment on the pairs of cost ``<= b``: least total (``"bottleneck"``) or
+    least sum of cubes (``"balanced"``); among those, the fewest agents that move.
+
+    (The dense path breaks the remaining ties by the squared displacement too, for
+    translated formations; integer weights for the sparse solver leave that out.)
+
+    Examples
+    --------
+    >>> r, c = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
+    >>> sparse_within(r, c, np.array([0, 4, 4, 7]), 2, 4.0, "bottleneck").tolist()
+    [1, 0]
+    """
+    keep = cost <= b
+    r, c = rows[keep], cols[keep]
+    d = cost[keep].astype(np.int64)
+    weight = d**3 if objective == "balanced" else d
+    # lexicographic: the objective first, then fewest agents that move
+    return _matching(r, c, weight * (n + 1) + (d > 0), n)
+
+
+def sparse_minsum_bound(
+    rows: NDArray[np.int64], cols: NDArray[np.int64], cost: NDArray[Any], n: int, far: int
+) -> NDArray[np.int64]:
+    """A min-sum assignment of the costs ``min(C, far)``, every pair not given costing ``far``.
+
+    Its total is a lower bound of the min-sum assignment of any costs that agree
+    with the given pairs and are ``>= far`` elsewhere. Solved as one sparse
+    matching on ``2n x 2n``: agent k may take a dummy column (cost ``far``), target
+    m a dummy row (cost 0), and a dummy row and column pair up (cost 0) behind
+    every given pair. Agents left to dummies get the leftover targets in order.
+
+    Examples
+    --------
+    >>> r, c = np.array([0, 1]), np.array([0, 0])
+    >>> sparse_minsum_bound(r, c, np.array([1, 2]), 2, 5).tolist()
+    [0, 1]
+    """
+    k = np.arange(n, dtype=np.int64)
+    rr = np.concatenate([rows, k, n + k, n + cols])
+    cc = np.concatenate([cols, n + k, k, n + rows])
+    ww = np.concatenate(
+        [np.minimum(cost.astype(np.int64), far), np.full(n, int(far)), np.zeros(n + len(rows), np.int64)]
+    )
+    perm2 = _matching(rr, cc, ww, 2 * n)
+    perm = perm2[:n].copy()
+    far_rows = np.flatnonzero(perm >= n)
+    taken = np.zeros(n, dtype=bool)
+    taken[perm[perm < n]] = True
+    perm[far_rows] = np.flatnonzero(~taken)
+    return perm
+
+
+# ---------------------------------------------------------------------- fields
+
+
+@dataclass(frozen=True, eq=False)
+class WindowFields:
+    """BFS fields of the targets, each on its own window, indexable as ``fields[m, node]``.
+
+    ``data[m]`` is target m's field on the window of ``shape`` cells whose top-left
+    cell is ``origin[m]`` (``unreached`` beyond the radius searched); ``cells`` maps
+    the free-cell nodes of :class:`gridform.assignment.FreeGraph` to cells.
+    ``fields[m, node]`` (arrays that broadcast) reads the distance of node from
+    target m, ``unreached`` outside the window: the interface path allocation
+    reads (:func:`gridform.paths.allocate_paths`).
+    """
+
+    data: NDArray[np.unsignedinteger]
+    origin: NDArray[np.int64]
+    cells: Cells
+    unreached: int
+
+    def __getitem__(self, key: tuple[Any, Any]) -> NDArray[np.unsignedinteger]:
+        m, node = np.broadcast_arrays(*(np.asarray(k, dtype=np.int64) for k in key))
+        h, w = self.data.shape[1:]
+        rr = self.cells[node, 0] - self.origin[m, 0]
+        cc = self.cells[node, 1] - self.origin[m, 1]
+        inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+        out = np.full(m.shape, self.unreached, dtype=self.data.dtype)
+        out[inside] = self.data[m[inside], rr[inside], cc[inside]]
+        return out
+
+    @property
+    def dtype(self) -> np.dtype[Any]:
+        return self.data.dtype
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.data.nbytes + self.origin.nbytes)
+
+
+def _smallest_unsigned(top: float) -> type[np.unsignedinteger]:
+    return np.uint8 if top < 255 else np.uint16 if top < 65535 else np.uint32
+
+
+def search_windows(
+    free: BoolGrid,
+    target: Cells,
+    radius: int,
+    cells: Cells,
+    *,
+    tile: int | None = None,
+    run: Callable[[Callable[[Any], Any], list[Any]], list[Any]] | None = None,
+) -> WindowFields:
+    """BFS fields of every target up to ``radius``, on windows (:class:`WindowFields`).
+
+    Targets are grouped by square tiles of side ``tile`` (default ``max(16,
+    radius)``); each tile's targets are searched by
+    :func:`scipy.sparse.csgraph.dijkstra` (``limit=radius``) on the free cells of
+    the tile grown by ``radius`` on every side, which holds every path of length
+    <= ``radius`` that starts in the tile, so the distances within the radius are
+    exact. ``run(fn, jobs)`` maps the tiles (threads, or a plain loop).
+
+    Examples
+    --------
+    >>> free = np.ones((4, 5), dtype=bool); free[1, 1:4] = False
+    >>> from gridform.assignment import free_graph
+    >>> g = free_graph(free)
+    >>> f = search_windows(free, np.array([[0, 0]]), 3, g.cells)
+    >>> f.data.shape, f[0, g.node[2, 1]].tolist(), int(f[0, g.node[3, 4]]) == f.unreached
+    ((1, 4, 5), 3, True)
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    from .assignment import free_graph
+
+    rows, cols = free.shape
+    L = int(radius)
+    h, w = min(2 * L + 1, rows), min(2 * L + 1, cols)
+    origin = np.stack(
+        [np.clip(target[:, 0] - L, 0, rows - h), np.clip(target[:, 1] - L, 0, cols - w)], axis=1
+    ).astype(np.int64)
+    kind = _smallest_unsigned(L)
+    unreached = int(np.iinfo(kind).max)
+    data = np.empty((len(target), h, w), dtype=kind)
+    side = max(16, L) if tile is None else int(tile)
+    key = (target[:, 0] // side) * (cols // side + 1) + target[:, 1] // side
+    order = np.argsort(key, kind="stable")
+    bounds = np.flatnonzero(np.diff(key[order])) + 1
+    groups = np.split(order, bounds)
+
+    def one(group: NDArray[np.int64]) -> None:
+        tr, tc = int(target[group[0], 0]) // side * side, int(target[group[0], 1]) // side * side
+        # the tile grown by L, and every target's own window (clipped at the map's edge)
+        r0 = min(max(0, tr - L), int(origin[group, 0].min()))
+        r1 = max(min(rows, tr + side + L), int(origin[group, 0].max()) + h)
+        c0 = min(max(0, tc - L), int(origin[group, 1].min()))
+        c1 = max(min(cols, tc + side + L), int(origin[group, 1].max()) + w)
+        g = free_graph(free[r0:r1, c0:c1])
+        src = g.node[target[group, 0] - r0, target[group, 1] - c0]
+        for lo in range(0, len(group), 64):
+            part = group[lo : lo + 64]
+            d = np.atleast_2d(
+                dijkstra(g.csr, unweighted=True, indices=src[lo : lo + 64], limit=float(L))
+            )
+            grid = np.full((len(part), r1 - r0, c1 - c0), unreached, dtype=kind)
+            np.minimum(d, unreached, out=d)
+            grid[:, g.cells[:, 0], g.cells[:, 1]] = d
+            rr = (origin[part, 0] - r0)[:, None] + np.arange(h)
+            cc = (origin[part, 1] - c0)[:, None] + np.arange(w)
+            k = np.arange(len(part))[:, None, None]
+            data[part] = grid[k, rr[:, :, None], cc[:, None, :]]
+
+    if run is None:
+        for grp in groups:
+            one(grp)
+    else:
+        run(one, groups)
+    return WindowFields(data=data, origin=origin, cells=cells, unreached=unreached)
+
+
+def pairs_within(
+    fields: WindowFields, target: Cells, start: Cells, node_of_start: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.unsignedinteger]]:
+    """The ``(agent, target, distance)`` triples the fields reach (distance < unreached).
+
+    Candidates are the starts within Chebyshev distance ``(side - 1) / 2`` of each
+    target (:class:`scipy.spatial.cKDTree`), which covers each window's part that
+    holds distances within the radius.
+    """
+    from scipy.spatial import cKDTree
+
+    h, w = fields.data.shape[1:]
+    reach = (max(h, w) - 1) / 2.0
+    pairs = cKDTree(target).sparse_distance_matrix(
+        cKDTree(start), reach, p=np.inf, output_type="ndarray"
+    )
+    m = pairs["i"].astype(np.int64)
+    k = pairs["j"].astype(np.int64)
+    d = fields[m, node_of_start[k]]
+    ok = d != fields.unreached
+    return k[ok], m[ok], d[ok]
+
+
+@dataclass(frozen=True, eq=False)
+class SparseCosts:
+    """The costs :func:`~gridform.assignment.bfs_assignment` returns for large ``N``.
+
+    ``pairs`` is an ``(N, N)`` CSR array (rows = agents, columns = targets) of the
+    exact BFS distances of the pairs within the radius searched (``limit``);
+    every other pair is at least ``limit + 1`` away. ``cost[rows, cols]`` reads
+    entries like a dense matrix: the exact distance where stored, ``limit + 1``
+    (a lower bound) elsewhere.
+    """
+
+    pairs: sparse.csr_array
+    limit: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.pairs.shape[0]), int(self.pairs.shape[1]))
+
+    def __getitem__(self, key: tuple[Any, Any]) -> NDArray[np.float64]:
+        r, c = np.broadcast_arrays(*(np.asarray(k, dtype=np.int64) for k in key))
+        p = self.pairs
+        n = self.shape[1]
+        keys = np.repeat(np.arange(self.shape[0], dtype=np.int64), np.diff(p.indptr)) * n
+        keys += p.indices
+        want = r.ravel() * n + c.ravel()
+        pos = np.minimum(np.searchsorted(keys, want), max(len(keys) - 1, 0))
+        hit = keys[pos] == want if len(keys) else np.zeros(len(want), dtype=bool)
+        out = np.full(len(want), self.limit + 1.0)
+        out[hit] = p.data[pos[hit]]
+        return out.reshape(r.shape)
+
+    def triples(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+        """``(rows, cols, costs)`` of the stored pairs."""
+        p = self.pairs
+        rows = np.repeat(np.arange(self.shape[0], dtype=np.int64), np.diff(p.indptr))
+        return rows, p.indices.astype(np.int64), np.asarray(p.data, dtype=np.float64)
+
+    def bottleneck(self) -> float:
+        """The bottleneck value, or ``limit + 1`` (a lower bound) if the pairs hold no
+        perfect matching."""
+        r, c, d = self.triples()
+        b = sparse_bottleneck(r, c, d, self.shape[0])
+        return self.limit + 1.0 if b is None else b
+
+    def minsum(self) -> NDArray[np.int64]:
+        """A min-sum assignment of the lower-bound costs (:func:`sparse_minsum_bound`)."""
+        r, c, d = self.triples()
+        return sparse_minsum_bound(r, c, d, self.shape[0], int(self.limit) + 1)
+
+
+def sparse_costs(
+    rows: NDArray[np.int64], cols: NDArray[np.int64], cost: NDArray[Any], n: int, limit: float
+) -> SparseCosts:
+    """Pack triples into :class:`SparseCosts` (sorted by row, then column)."""
+    order = np.lexsort((cols, rows))
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    pairs = sparse.csr_array(
+        (cost[order].astype(np.float64), cols[order].astype(np.int32), indptr), shape=(n, n)
+    )
+    return SparseCosts(pairs=pairs, limit=float(limit))
+
+
+def l1_bottleneck(start: Cells, target: Cells, labels: NDArray[np.int64]) -> float:
+    """The bottleneck value of the L1 distances between pairs of one component.
+
+    Pairs within L1 distance ``x`` come from :class:`scipy.spatial.cKDTree`; ``x``
+    starts at the largest nearest-neighbour distance (no assignment does better)
+    and grows by half until those pairs hold a perfect matching.
+
+    Examples
+    --------
+    >>> s, t = np.array([[0, 0], [0, 1]]), np.array([[0, 3], [0, 4]])
+    >>> l1_bottleneck(s, t, np.zeros((1, 5), dtype=np.int64))
+    3.0
+    """
+    from scipy.spatial import cKDTree
+
+    ks, kt = cKDTree(start), cKDTree(target)
+    near = max(float(kt.query(start, p=1)[0].max()), float(ks.query(target, p=1)[0].max()))
+    # no assignment beats the farthest nearest neighbour; twice that (plus 4) is
+    # enough on the maps measured, so the first try usually holds a perfect matching
+    x = 2.0 * near + 4.0
+    ls = labels[start[:, 0], start[:, 1]]
+    lt = labels[target[:, 0], target[:, 1]]
+    n = len(start)
+    while True:
+        pairs = ks.sparse_distance_matrix(kt, x, p=1, output_type="ndarray")
+        r, c = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
+        same = ls[r] == lt[c]
+        b = sparse_bottleneck(r[same], c[same], pairs["v"][same], n)
+        if b is not None:
+            return b
+        x = 1.5 * x + 2.0
+
+
+class SparseSearch:
+    """The targets' searches of the sparse path, kept for re-plans (``FieldCache.searches``).
+
+    ``fields`` (:class:`WindowFields`) holds every target's distances up to
+    ``limit``; :meth:`pairs` reads the ``(agent, target, distance)`` triples of
+    any start cells off them, with no search.
+    """
+
+    def __init__(self, free: BoolGrid, target: Cells) -> None:
+        from .assignment import free_graph
+
+        self.free, self.t = free, target
+        self.graph = free_graph(free)
+        self.whole = float(len(self.graph.cells))
+        self.limit = -1.0
+        self.fields: WindowFields | None = None
+
+    def restart(self, free: BoolGrid, target: Cells) -> bool:
+        """Can the kept fields serve these free cells and targets?"""
+        return (
+            self.fields is not None
+            and np.array_equal(target, self.t)
+            and np.array_equal(free, self.free)
+        )
+
+    def search(self, reach: float, run: Callable[[Callable[[Any], Any], list[Any]], Any]) -> None:
+        """Search every target up to ``reach`` (at most the number of free cells)."""
+        lim = int(min(np.floor(reach), self.whole))
+        self.fields = search_windows(self.free, self.t, lim, self.graph.cells, run=run)
+        self.limit = float(lim)
+
+    def pairs(self, start: Cells) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
+        assert self.fields is not None
+        node = self.graph.node[start[:, 0], start[:, 1]]
+        return pairs_within(self.fields, self.t, start, node)
+
+
+def sparse_bfs_assignment(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    labels: NDArray[np.int64],
+    objective: str,
+    cache: Any,
+    run: Callable[[Callable[[Any], Any], list[Any]], list[Any]],
+) -> tuple[NDArray[np.int64], SparseCosts]:
+    """The bottleneck/balanced assignment of :func:`~gridform.assignment.bfs_assignment`
+    on pairs: the same radii and certificate, ``O(N k)`` memory.
+
+    One radius ``L`` for all targets, from ``1.25 b1 + 4`` (``b1`` the L1
+    bottleneck, :func:`l1_bottleneck`). Every pair of distance <= ``L`` is found,
+    so if those pairs hold a perfect matching, their bottleneck ``b`` (<= ``L``)
+    is the true one and the assignment on the pairs <= ``b`` is exact; otherwise
+    the true bottleneck exceeds ``L`` and the searches repeat with
+    ``L' = 1.25 (L + 1) + 4``, at least doubling after a second miss.
+    ``cache`` (a :class:`~gridform.assignment.FieldCache`) receives the searches,
+    fields, bottleneck and (``cache.lower_bounds``) the min-sum bound assignment.
+    """
+    n = len(start)
+    bfs = getattr(cache, "searches", None) if cache is not None else None
+    reused = isinstance(bfs, SparseSearch) and bfs.restart(free, target)
+    if not reused or not isinstance(bfs, SparseSearch):
+        bfs = SparseSearch(free, target)
+        b_low: float | None = l1_bottleneck(start, target, labels)
+        reach = 1.25 * b_low + 4.0
+    else:
+        b_low, reach = None, bfs.limit
+    misses = 0
+    while True:
+        if bfs.limit < min(np.floor(reach), bfs.whole):
+            bfs.search(reach, run)
+        r, c, d = bfs.pairs(start)
+        b = sparse_bottleneck(r, c, d, n, lower=b_low)
+        if b is not None:
+            break
+        if bfs.limit >= bfs.whole:  # check_components rules this out
+            raise InfeasibleTransitionError("the targets cannot all be matched to agents")
+        low = bfs.limit + 1.0  # no perfect matching within the radius: b > limit
+        grown = 2.0 * reach if misses else 0.0
+        b_low, reach, misses = low, max(grown, 1.25 * low + 4.0), misses + 1
+    jobs: list[Callable[[], NDArray[np.int64]]] = [
+        lambda: sparse_within(r, c, d, n, b, objective)
+    ]
+    wanted = cache is not None and cache.lower_bounds
+    if wanted:
+        jobs.append(lambda: sparse_minsum_bound(r, c, d, n, int(bfs.limit) + 1))
+    perm, *minsum = run(lambda job: job(), jobs)
+    if cache is not None:
+        cache.minsum = minsum[0] if minsum else None
+        cache.bottleneck = b
+        cache.searches, cache.graph = bfs, bfs.graph
+        cache.fields = bfs.fields
+        cache.unreached = bfs.fields.unreached if bfs.fields is not None else 0
+    return perm, sparse_costs(r, c, d, n, bfs.limit)
