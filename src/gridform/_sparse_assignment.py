@@ -288,6 +288,7 @@ class WindowFields:
     origin: NDArray[np.int64]
     cells: Cells
     unreached: int
+    radius: int
 
     def __getitem__(self, key: tuple[Any, Any]) -> NDArray[np.unsignedinteger]:
         m, node = np.broadcast_arrays(*(np.asarray(k, dtype=np.int64) for k in key))
@@ -385,7 +386,7 @@ def search_windows(
             one(grp)
     else:
         run(one, groups)
-    return WindowFields(data=data, origin=origin, cells=cells, unreached=unreached)
+    return WindowFields(data=data, origin=origin, cells=cells, unreached=unreached, radius=L)
 
 
 def pairs_within(
@@ -393,14 +394,13 @@ def pairs_within(
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.unsignedinteger]]:
     """The ``(agent, target, distance)`` triples the fields reach (distance < unreached).
 
-    Candidates are the starts within Chebyshev distance ``(side - 1) / 2`` of each
-    target (:class:`scipy.spatial.cKDTree`), which covers each window's part that
-    holds distances within the radius.
+    Candidates are the starts within Chebyshev distance ``radius`` of each target
+    (:class:`scipy.spatial.cKDTree`): every cell within the radius is one, and
+    inside the target's window.
     """
     from scipy.spatial import cKDTree
 
-    h, w = fields.data.shape[1:]
-    reach = (max(h, w) - 1) / 2.0
+    reach = float(fields.radius)
     pairs = cKDTree(target).sparse_distance_matrix(
         cKDTree(start), reach, p=np.inf, output_type="ndarray"
     )

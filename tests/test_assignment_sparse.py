@@ -1,0 +1,162 @@
+"""The sparse assignment path (:mod:`gridform._sparse_assignment`) against the dense one.
+
+Differential tests: on random maps and instances the sparse path must give the
+same bottleneck value and an assignment of the same objective value (sum, or sum
+of cubes, over the pairs <= b) as the dense path, also when its first radius is
+far too small (the certificate must then force more searches), with either
+matching backend (OR-Tools, scipy's LAPJVsp); its plans must pass the validator.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linear_sum_assignment
+
+import gridform._sparse_assignment as sa
+import gridform.assignment as asg
+from gridform.assignment import FieldCache, bfs_assignment, bfs_cost_matrix, check_components
+from gridform.paths import allocate_paths
+from gridform.solve import solve_unlabeled
+from gridform.validator import validate
+
+
+def _instance(seed: int, n: int, holes: float, side: int = 12):
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((side, side + 3)) < holes
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(~blocked)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    cells = np.argwhere(labels == int(np.argmax(sizes)))
+    n = min(n, len(cells))
+    s = cells[rng.choice(len(cells), n, replace=False)].astype(np.int64)
+    t = cells[rng.choice(len(cells), n, replace=False)].astype(np.int64)
+    return ~blocked, s, t
+
+
+def _objective(cost: np.ndarray, perm: np.ndarray, objective: str) -> float:
+    d = cost[np.arange(len(perm)), perm]
+    return float((d**3).sum() if objective == "balanced" else d.sum())
+
+
+def _dense_bottleneck(cost: np.ndarray) -> float:
+    for v in np.unique(cost[np.isfinite(cost)]):
+        over = (cost > v).astype(float)
+        r, c = linear_sum_assignment(over)
+        if over[r, c].sum() == 0:
+            return float(v)
+    return np.inf
+
+
+def _hide_ortools(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ortools.graph.python", None)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.integers(1, 25),
+    st.sampled_from([0.0, 0.2, 0.35]),
+    st.sampled_from(["balanced", "bottleneck"]),
+    st.booleans(),
+)
+def test_sparse_equals_dense(seed, n, holes, objective, tiny_radius):
+    free, s, t = _instance(seed, n, holes)
+    full = bfs_cost_matrix(free, s, t)
+    labels = check_components(free, s, t)
+    cache = FieldCache()
+    if tiny_radius:  # the first radius far too small: the certificate must catch it
+        orig = sa.l1_bottleneck
+        sa.l1_bottleneck = lambda *a: 0.0  # type: ignore[assignment]
+    try:
+        perm, cost = sa.sparse_bfs_assignment(
+            free, s, t, labels, objective, cache, lambda fn, jobs: [fn(j) for j in jobs]
+        )
+    finally:
+        if tiny_radius:
+            sa.l1_bottleneck = orig  # type: ignore[assignment]
+    dense_perm, _ = bfs_assignment(free, s, t, objective=objective)
+    b = _dense_bottleneck(full)
+    assert cache.bottleneck == b
+    assert sorted(perm.tolist()) == list(range(len(s)))
+    assert full[np.arange(len(s)), perm].max() == b
+    assert _objective(full, perm, objective) == _objective(full, dense_perm, objective)
+    # the stored pairs are exact, the others at least limit + 1
+    r, c, d = cost.triples()
+    assert np.array_equal(d, full[r, c])
+    every = np.broadcast_arrays(np.arange(len(s))[:, None], np.arange(len(s))[None, :])
+    got = cost[every[0], every[1]]
+    assert (got <= full).all()
+    # the min-sum bound is a lower bound of the true min-sum
+    rr, cc = linear_sum_assignment(full)
+    assert cost[np.arange(len(s)), cache.minsum].sum() <= full[rr, cc].sum()
+    # paths read off the window fields are shortest
+    targets = t[perm]
+    paths = allocate_paths(s, targets, free, cache=cache, target_index=perm, spread=True)
+    for k, p in enumerate(paths):
+        assert len(p) - 1 == full[k, perm[k]]
+        assert free[p[:, 0], p[:, 1]].all()
+        assert (np.abs(np.diff(p, axis=0)).sum(axis=1) == 1).all()
+
+
+@given(st.integers(1, 7), st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.3, 0.6]))
+def test_sparse_bottleneck_equals_dense(n, seed, holes):
+    rng = np.random.default_rng(seed)
+    cost = rng.integers(0, 12, size=(n, n)).astype(float)
+    cost[rng.random((n, n)) < holes] = np.inf
+    r, c = np.nonzero(np.isfinite(cost))
+    got = sa.sparse_bottleneck(r, c, cost[r, c], n)
+    want = _dense_bottleneck(cost)
+    assert (got is None) == (not np.isfinite(want))
+    if got is not None:
+        assert got == want
+        assert sa.sparse_bottleneck(r, c, cost[r, c], n, lower=want - 1) == want
+
+
+@pytest.mark.parametrize("backend", ["ortools", "scipy"])
+@pytest.mark.parametrize("objective", ["balanced", "bottleneck"])
+def test_within_bottleneck_both_backends(backend, objective, monkeypatch):
+    if backend == "ortools":
+        pytest.importorskip("ortools", reason="the 'large' extra (ortools) is not installed")
+    else:
+        _hide_ortools(monkeypatch)
+    rng = np.random.default_rng(3)
+    n = 30
+    cost = rng.integers(0, 9, size=(n, n))
+    b = _dense_bottleneck(cost.astype(float))
+    r, c = np.nonzero(cost < 99)
+    perm = sa.sparse_within(r, c, cost[r, c], n, b, objective)
+    w = cost.astype(float) ** (3 if objective == "balanced" else 1)
+    w[cost > b] = np.inf
+    rr, cc = linear_sum_assignment(np.where(np.isfinite(w), w, 1e12))
+    assert cost[np.arange(n), perm].max() <= b
+    assert w[np.arange(n), perm].sum() == w[rr, cc].sum()
+
+
+def test_solve_on_the_sparse_path_validates(monkeypatch):
+    monkeypatch.setattr(asg, "SPARSE_ABOVE", 5)
+    free, s, t = _instance(11, 40, 0.25, side=20)
+    for following in (True, False):
+        plan = solve_unlabeled(~free, s, t, following=following)
+        assert plan.status == "done"
+        assert validate(plan) == []
+        assert plan.metrics.makespan >= plan.metrics.lb_makespan
+    # the sparse path's lower bound is the true bottleneck
+    full = bfs_cost_matrix(free, s, t)
+    assert plan.metrics.lb_makespan == _dense_bottleneck(full)
+
+
+def test_window_fields_read_outside_is_unreached():
+    free = np.ones((6, 6), dtype=bool)
+    g = asg.free_graph(free)
+    f = sa.search_windows(free, np.array([[0, 0], [5, 5]]), 2, g.cells)
+    assert f.data.shape == (2, 5, 5) and f.dtype == np.uint8
+    assert f[0, g.node[2, 0]].item() == 2
+    assert f[0, g.node[5, 5]].item() == f.unreached
+    assert f[1, g.node[4, 4]].item() == 2
