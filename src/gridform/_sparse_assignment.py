@@ -27,24 +27,26 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
+
+if TYPE_CHECKING:
+    from scipy import sparse
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
 
 __all__ = [
     "SparseCosts",
+    "SparseSearch",
     "WindowFields",
+    "l1_bottleneck",
     "pairs_within",
     "search_windows",
-    "sparse_bottleneck",
-    "SparseSearch",
-    "l1_bottleneck",
     "sparse_bfs_assignment",
+    "sparse_bottleneck",
     "sparse_costs",
     "sparse_minsum_bound",
     "sparse_within",
@@ -190,6 +192,8 @@ def _matching(
     slower on tight sparse graphs (over three minutes on 10,000 agents where
     OR-Tools takes 0.6 s, measured on Paris_1_256).
     """
+    from scipy import sparse
+
     perm = np.empty(n, dtype=np.int64)
     try:
         from ortools.graph.python import linear_sum_assignment as ort
@@ -258,7 +262,11 @@ def sparse_minsum_bound(
     rr = np.concatenate([rows, k, n + k, n + cols])
     cc = np.concatenate([cols, n + k, k, n + rows])
     ww = np.concatenate(
-        [np.minimum(cost.astype(np.int64), far), np.full(n, int(far)), np.zeros(n + len(rows), np.int64)]
+        [
+            np.minimum(cost.astype(np.int64), far),
+            np.full(n, int(far)),
+            np.zeros(n + len(rows), np.int64),
+        ]
     )
     perm2 = _matching(rr, cc, ww, 2 * n)
     perm = perm2[:n].copy()
@@ -465,6 +473,8 @@ def sparse_costs(
     rows: NDArray[np.int64], cols: NDArray[np.int64], cost: NDArray[Any], n: int, limit: float
 ) -> SparseCosts:
     """Pack triples into :class:`SparseCosts` (sorted by row, then column)."""
+    from scipy import sparse
+
     order = np.lexsort((cols, rows))
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
@@ -587,9 +597,7 @@ def sparse_bfs_assignment(
         low = bfs.limit + 1.0  # no perfect matching within the radius: b > limit
         grown = 2.0 * reach if misses else 0.0
         b_low, reach, misses = low, max(grown, 1.25 * low + 4.0), misses + 1
-    jobs: list[Callable[[], NDArray[np.int64]]] = [
-        lambda: sparse_within(r, c, d, n, b, objective)
-    ]
+    jobs: list[Callable[[], NDArray[np.int64]]] = [lambda: sparse_within(r, c, d, n, b, objective)]
     wanted = cache is not None and cache.lower_bounds
     if wanted:
         jobs.append(lambda: sparse_minsum_bound(r, c, d, n, int(bfs.limit) + 1))

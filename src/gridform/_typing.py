@@ -18,4 +18,5 @@ Coord: TypeAlias = tuple[int, int]
 Cells: TypeAlias = NDArray[np.int64]
 BoolGrid: TypeAlias = NDArray[np.bool_]
 Trajectory: TypeAlias = NDArray[np.int64]
-RngLike: TypeAlias = int | np.random.Generator | None
+# a string, so that importing gridform does not import numpy.random (~10 ms)
+RngLike: TypeAlias = "int | np.random.Generator | None"

@@ -26,20 +26,18 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage, sparse
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse.csgraph import dijkstra, shortest_path
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
 
 if TYPE_CHECKING:
+    from scipy import sparse
+
     from ._sparse_assignment import SparseCosts, SparseSearch, WindowFields
 
 __all__ = [
@@ -90,6 +88,8 @@ def grid_graph(free: BoolGrid) -> sparse.csr_matrix:
     >>> g.nnz  # edges (0,0)-(0,1) and (0,1)-(1,1), both directions
     4
     """
+    from scipy import sparse
+
     free = np.asarray(free, dtype=bool)
     rows, cols = free.shape
     idx = np.arange(rows * cols).reshape(rows, cols)
@@ -113,6 +113,8 @@ def bfs_distance_field(
     >>> bfs_distance_field(free, (1, 0)).tolist()
     [[1.0, 2.0, 3.0], [0.0, inf, 4.0]]
     """
+    from scipy.sparse.csgraph import shortest_path
+
     free = np.asarray(free, dtype=bool)
     g = grid_graph(free) if graph is None else graph
     r, c = int(source[0]), int(source[1])
@@ -145,6 +147,8 @@ def bounded_distance_field(
     >>> origin, field.tolist()
     ((1, 1), [[inf, 1.0, inf], [1.0, 0.0, 1.0], [inf, 1.0, inf]])
     """
+    from scipy.sparse.csgraph import dijkstra
+
     rows, cols = free.shape
     r, c = int(source[0]), int(source[1])
     k = int(min(radius, rows + cols))
@@ -166,6 +170,8 @@ def _fields_chunks(
     chunk: int,
     limit: float | None = None,
 ) -> Any:
+    from scipy.sparse.csgraph import dijkstra, shortest_path
+
     cols = free.shape[1]
     flat = sources[:, 0] * cols + sources[:, 1]
     for lo in range(0, len(flat), chunk):
@@ -228,6 +234,8 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
     ...
     gridform.exceptions.InfeasibleTransitionError: target cell (0, 2) cannot be reached by any agent
     """
+    from scipy import ndimage
+
     labels, _ = ndimage.label(free)
     ls = labels[start[:, 0], start[:, 1]]
     lt = labels[target[:, 0], target[:, 1]]
@@ -274,6 +282,8 @@ def free_graph(free: BoolGrid) -> FreeGraph:
     >>> g.cells.tolist(), g.nbr.tolist()
     ([[0, 0], [0, 1], [1, 1]], [[-1, -1, -1, 1], [-1, 2, 0, -1], [1, -1, -1, -1]])
     """
+    from scipy import sparse
+
     free = np.asarray(free, dtype=bool)
     rows, cols = free.shape
     cells = np.argwhere(free).astype(np.int64)
@@ -364,6 +374,8 @@ def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> lis
     """``[fn(job) for job in jobs]``, on ``workers`` threads when there is more than one."""
     if workers <= 1 or len(jobs) <= 1:
         return [fn(job) for job in jobs]
+    from concurrent.futures import ThreadPoolExecutor
+
     with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
         return list(pool.map(fn, jobs))
 
@@ -454,6 +466,8 @@ class _Searches:
         The chunks on the shared graph run on ``workers`` threads (the searches
         release the GIL; each chunk writes its own rows).
         """
+        from scipy.sparse.csgraph import dijkstra
+
         order = np.argsort(radius, kind="stable")
         which, radius = which[order], radius[order]
         shared: list[tuple[NDArray[np.int64], float]] = []
@@ -672,6 +686,8 @@ def _is_sparse(cost: Any) -> bool:
 
 def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     """A min-sum assignment without tie-breaking (for lower bounds)."""
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(cost)
     perm = np.empty(len(rows), dtype=np.int64)
     perm[rows] = cols
@@ -679,7 +695,10 @@ def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def assign_targets(
-    cost: NDArray[np.float64] | SparseCosts, target: Cells | None = None, *, start: Cells | None = None
+    cost: NDArray[np.float64] | SparseCosts,
+    target: Cells | None = None,
+    *,
+    start: Cells | None = None,
 ) -> NDArray[np.int64]:
     """Kuhn–Munkres min-sum assignment: ``perm[n]`` is the target index of agent ``n``.
 
@@ -707,6 +726,8 @@ def assign_targets(
     >>> assign_targets(np.array([[1.0, 5.0], [2.0, 1.0]])).tolist()
     [0, 1]
     """
+    from scipy.optimize import linear_sum_assignment
+
     if _is_sparse(cost):  # the pairs of the sparse path: lower-bound costs elsewhere
         return cost.minsum()
     cost = np.asarray(cost, dtype=np.float64)

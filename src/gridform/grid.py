@@ -28,13 +28,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidFormationError, InvalidObstaclesError
+
+if TYPE_CHECKING:
+    from pathlib import Path
 
 __all__ = [
     "SHAPES",
@@ -384,6 +386,8 @@ def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Ce
     FileFormatError
         The file cannot be read as a numpy array.
     """
+    from pathlib import Path
+
     p = Path(path)
     try:
         arr = np.load(p, allow_pickle=False)

@@ -25,9 +25,13 @@ checks the two agree.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
+
+if TYPE_CHECKING:
+    from scipy import sparse
 
 __all__ = ["control_matrices", "lbfs_distances", "rule_distance_matrix"]
 
@@ -92,6 +96,7 @@ def control_matrices(
     Two rules need resource 0; the rule with the longer remaining path (rule 0)
     gets the token first:
 
+    >>> from scipy import sparse
     >>> Fr = sparse.csr_matrix(np.array([[1, 0], [0, 1], [1, 0]], dtype=bool))
     >>> Fd, Sd, ud0, res, rule = control_matrices(Fr, np.array([3, 2]))
     >>> Fd.toarray().astype(int).tolist(), Sd.toarray().astype(int).tolist()
@@ -99,6 +104,8 @@ def control_matrices(
     >>> ud0.astype(int).tolist()
     [1, 0]
     """
+    from scipy import sparse
+
     if policy not in ("lbfs", "lbfs-arrival"):
         raise ValueError(f"unknown dispatching policy {policy!r}")
     Fr = sparse.csc_matrix(Fr)

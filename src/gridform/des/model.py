@@ -29,10 +29,13 @@ rules x (jobs + resources) is ever stored densely.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
+
+if TYPE_CHECKING:
+    from scipy import sparse
 
 from .._typing import Cells
 
@@ -40,6 +43,8 @@ __all__ = ["DESModel", "build_model"]
 
 
 def _bool_csr(rows: NDArray[np.int64], cols: NDArray[np.int64], shape: tuple[int, int]):
+    from scipy import sparse
+
     data = np.ones(len(rows), dtype=bool)
     return sparse.csr_matrix((data, (rows, cols)), shape=shape)
 
@@ -116,11 +121,15 @@ class DESModel:
     @property
     def F(self) -> sparse.csr_matrix:
         """Activity completion matrix ``F = [Fv Fr]``."""
+        from scipy import sparse
+
         return sparse.hstack([self.Fv, self.Fr], format="csr")
 
     @property
     def S(self) -> sparse.csr_matrix:
         """Activity start matrix ``S = [Sv; Sr]``."""
+        from scipy import sparse
+
         return sparse.vstack([self.Sv, self.Sr], format="csr")
 
     @property
