@@ -89,8 +89,6 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from scipy import ndimage
-from scipy.optimize import linear_sum_assignment
 
 from ._typing import BoolGrid, Cells
 from .evasion import evasion_formation
@@ -157,6 +155,8 @@ class StepMetrics:
 
 
 def _deviation(pos: Cells, desired: Cells) -> tuple[int, int]:
+    from scipy.optimize import linear_sum_assignment
+
     on = {(int(r), int(c)) for r, c in desired}
     off = sum((int(r), int(c)) not in on for r, c in pos)
     cost = np.abs(pos[:, None, :] - desired[None, :, :]).sum(axis=2)
@@ -284,6 +284,8 @@ class FormationController:
         BudgetWarning
             The transition's makespan exceeds ``moves_per_step``.
         """
+        from scipy import ndimage
+
         O_l = as_obstacles(O_now, self.shape, name="O_now")
         O_l1 = as_obstacles(O_next, self.shape, name="O_next")
         pos = self._positions
@@ -378,6 +380,8 @@ class FormationController:
 
 def _balanced(obstacles: BoolGrid, pos: Cells, F_e: BoolGrid) -> bool:
     """Whether every free region of ``~obstacles`` holds as many targets as agents."""
+    from scipy import ndimage
+
     labels, count = ndimage.label(~obstacles)
     tc = np.argwhere(F_e)
     agents = np.bincount(labels[pos[:, 0], pos[:, 1]], minlength=count + 1)

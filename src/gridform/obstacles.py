@@ -69,7 +69,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from ._typing import BoolGrid
 from .exceptions import InvalidInputError, InvalidObstaclesError
@@ -147,6 +146,8 @@ def segment_obstacles(O: Any) -> list[BoolGrid]:
 
 
 def _segment(grid: BoolGrid) -> list[BoolGrid]:
+    from scipy import ndimage
+
     labels, count = ndimage.label(grid, structure=_EIGHT)
     # ndimage.label numbers components in row-major order of their first cell
     return [labels == p for p in range(1, int(count) + 1)]

@@ -71,7 +71,6 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
@@ -179,6 +178,8 @@ def generate_instance(
 def _generate(
     seed: int, i: int, agents: tuple[int, int], obstacles: tuple[float, float], following: bool
 ) -> Instance:
+    from scipy import ndimage
+
     rng = np.random.default_rng([seed, i])
     n = int(rng.integers(agents[0], agents[1] + 1))
     side = 2 * n + 1
@@ -227,6 +228,8 @@ def feasible(obstacles: BoolGrid, start: Cells, target: Cells) -> bool:
     >>> feasible(O, np.array([[0, 0]]), np.array([[0, 0]]))
     True
     """
+    from scipy import ndimage
+
     labels, _ = ndimage.label(~np.asarray(obstacles, dtype=bool))
     s = np.sort(labels[start[:, 0], start[:, 1]])
     t = np.sort(labels[target[:, 0], target[:, 1]])

@@ -33,7 +33,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 from .._typing import BoolGrid, Cells
 from ..exceptions import InvalidInputError, NoRouteError
@@ -56,6 +55,8 @@ def wall_distance(blocked: BoolGrid) -> np.ndarray:
     >>> wall_distance(np.zeros((5, 5), dtype=bool))[2, 2]
     np.float64(3.0)
     """
+    from scipy import ndimage
+
     padded = np.pad(~np.asarray(blocked, dtype=bool), 1, constant_values=False)
     return np.asarray(ndimage.distance_transform_edt(padded))[1:-1, 1:-1]
 

@@ -65,7 +65,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
@@ -325,6 +324,8 @@ class _WorldView:
 
 def _deviation(positions: Cells, desired: Cells) -> tuple[int, int]:
     """(agents not on a desired cell, min-sum L1 distance to the desired set)."""
+    from scipy.optimize import linear_sum_assignment
+
     pos = {tuple(p) for p in positions.tolist()}
     off = len(desired) - len(pos & {tuple(p) for p in desired.tolist()})
     cost = np.abs(positions[:, None, :] - desired[None, :, :]).sum(axis=2)
