@@ -25,7 +25,7 @@ def test_instance_with_all_outputs(tmp_path, capsys):
     args += ["--png", str(png), "--mapf-vis", str(vis)]
     assert main(args) == 0
     plan = json.loads(out.read_text())
-    assert plan["format"] == "gridform/plan@1" and plan["status"] == "done"
+    assert plan["format"] == "gridform/plan@2" and plan["status"] == "done"
     assert validate(plan) == []
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert vis.read_text().splitlines()[0].startswith("0:(")

@@ -191,8 +191,10 @@ def test_plan_round_trip_and_validates(tmp_path):
     assert d["deadlock"] is None and d["policy"] == "safe" and d["engine"] == "fast"
     assert d == plan_to_dict(plan)
     assert validate(d) == [] and validate(plan) == []
-    # a trajectory is written one step per line
-    assert "\n    [[0, 0], [0, 1]],\n" in p.read_text()
+    # the file is gridform/plan@2; its trajectory is written one step per line
+    text = p.read_text()
+    assert '"format": "gridform/plan@2"' in text
+    assert "\n    0,0,0,1,\n" in text
 
 
 def test_plan_with_deadlock_dataclass(tmp_path):

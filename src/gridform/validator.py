@@ -56,6 +56,9 @@ __all__ = ["Violation", "validate", "validate_run", "validate_trajectory"]
 
 RUN_FORMAT = "gridform/run@1"
 PLAN_FORMAT = "gridform/plan@1"
+#: the compact plan files (map as text rows, flat arrays); read here by the
+#: validator's own code, a copy on purpose (gridform.io's reader is planner-side)
+PLAN2_FORMAT = "gridform/plan@2"
 INSTANCE_FORMAT = "gridform/instance@1"
 
 Cell = tuple[int, int]
@@ -444,6 +447,44 @@ def _problem(obj: Any, what: str) -> dict[str, Any]:
     }
 
 
+def _expand_plan2(d: Mapping[str, Any]) -> dict[str, Any]:
+    """A ``gridform/plan@2`` object with its map, paths and trajectory as arrays.
+
+    The map rows (``.`` free, ``@`` blocked) become obstacle cells; the flat
+    ``cells`` lists become ``(L, 2)`` paths and a ``(T+1, N, 2)`` trajectory.
+    Malformed parts raise :class:`_Bad` (reported as a ``shape`` violation).
+    """
+    grid = d.get("grid")
+    if not isinstance(grid, Mapping) or "rows" not in grid or "cols" not in grid:
+        raise _Bad("plan has no 'grid' with 'rows' and 'cols'")
+    rows, cols = _grid_shape((grid["rows"], grid["cols"]))
+    text = d.get("map")
+    if not isinstance(text, list) or len(text) != rows:
+        raise _Bad(f"plan map must be a list of {rows} strings")
+    if any(not isinstance(r, str) or len(r) != cols or set(r) - {".", "@"} for r in text):
+        raise _Bad(f"plan map rows must be {cols} characters of '.' and '@'")
+    blocked = np.array([[ch == "@" for ch in r] for r in text], dtype=bool).reshape(rows, cols)
+    out = dict(d)
+    out["obstacles"] = np.argwhere(blocked)
+    traj, paths = d.get("trajectory"), d.get("paths")
+    if not isinstance(traj, Mapping) or not isinstance(paths, Mapping):
+        raise _Bad("plan@2 trajectory and paths must be objects with 'cells'")
+    try:
+        steps, agents = int(traj["steps"]), int(traj["agents"])
+        cells = np.asarray(traj["cells"], dtype=np.int64)
+        lengths = np.asarray(paths["lengths"], dtype=np.int64)
+        flat = np.asarray(paths["cells"], dtype=np.int64)
+    except (KeyError, TypeError, ValueError):
+        raise _Bad("plan@2 trajectory/paths need integer steps, agents, lengths, cells") from None
+    if cells.ndim != 1 or len(cells) != 2 * steps * agents or steps < 1:
+        raise _Bad(f"trajectory cells must be 2 x {steps} steps x {agents} agents integers")
+    if lengths.ndim != 1 or (lengths < 1).any() or flat.ndim != 1 or len(flat) != 2 * lengths.sum():
+        raise _Bad("paths lengths must be >= 1 and cells hold 2 integers per path cell")
+    out["trajectory"] = cells.reshape(steps, agents, 2)
+    out["paths"] = np.split(flat.reshape(-1, 2), np.cumsum(lengths)[:-1])
+    return out
+
+
 def validate(plan: Any, instance: Any = None) -> list[Violation]:
     """Every violation in a plan: a ``TransitionPlan`` or a ``gridform/plan@1`` dict.
 
@@ -459,7 +500,8 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
     plan : TransitionPlan-like or dict
         Anything with the attributes ``shape``, ``obstacles``, ``start``, ``target``,
         ``trajectory``, ``following``, ``status`` (and optionally ``targets``,
-        ``paths``), or a plan dict as loaded from a ``gridform/plan@1`` file.
+        ``paths``), or a plan dict: as loaded from a ``gridform/plan@1`` file, or
+        the raw JSON object of a ``gridform/plan@2`` file (map rows, flat arrays).
     instance : Instance-like or dict, optional
         If given, the plan is checked against this problem: its ``shape``,
         ``obstacles``, ``start``, ``target`` and ``following`` replace the plan's.
@@ -478,6 +520,8 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
     ['jump']
     """
     try:
+        if isinstance(plan, Mapping) and plan.get("format") == PLAN2_FORMAT:
+            plan = _expand_plan2(plan)
         prob = _problem(
             instance if instance is not None else plan,
             "instance" if instance is not None else "plan",

@@ -17,7 +17,15 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import FileFormatError
-from ..io import INSTANCE_FORMAT, PLAN_FORMAT, RUN_FORMAT, load_instance, load_json, load_plan
+from ..io import (
+    INSTANCE_FORMAT,
+    PLAN_FORMAT,
+    PLAN_FORMATS,
+    RUN_FORMAT,
+    load_instance,
+    load_json,
+    load_plan,
+)
 from ..validator import validate, validate_run
 
 __all__ = ["register"]
@@ -69,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
             f"{rows}x{cols} grid, {int(inst.obstacles.sum())} obstacle cells)"
         )
         return EXIT_OK
-    if fmt == PLAN_FORMAT:
+    if fmt in PLAN_FORMATS:  # gridform/plan@1 or @2
         plan = load_plan(path)
         violations = validate(plan)
         what = f"{len(plan['trajectory']) - 1} steps, {len(plan['start'])} agents"
@@ -79,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
         what = f"{len(frames) if isinstance(frames, list) else 0} frames"
     else:
         raise FileFormatError(
-            f"{path}: field 'format' must be one of {PLAN_FORMAT!r}, {RUN_FORMAT!r}, "
+            f"{path}: field 'format' must be one of {PLAN_FORMATS[1]!r}, {PLAN_FORMAT!r}, "
+            f"{RUN_FORMAT!r}, "
             f"{INSTANCE_FORMAT!r}, got {fmt!r}"
         )
     if not args.quiet:

@@ -6,7 +6,7 @@ else. See ``docs/formats.md`` for the formats field by field.
 
 =================================  =============================================
 :func:`load_instance` / save       ``gridform/instance@1`` JSON
-:func:`load_plan` / save           ``gridform/plan@1`` JSON (``plan_to_dict``)
+:func:`load_plan` / save           ``gridform/plan@2`` JSON (reads ``@1`` too)
 :func:`load_run`                   ``gridform/run@1`` JSON
 :func:`read_map` / ``write_map``   Moving AI ``.map``
 :func:`read_scen`                  Moving AI ``.scen``
@@ -25,7 +25,9 @@ from __future__ import annotations
 
 from .jsonfmt import (
     INSTANCE_FORMAT,
+    PLAN_FILE_FORMAT,
     PLAN_FORMAT,
+    PLAN_FORMATS,
     RUN_FORMAT,
     Instance,
     instance_from_dict,
@@ -34,6 +36,8 @@ from .jsonfmt import (
     load_json,
     load_plan,
     load_run,
+    plan_from_compact,
+    plan_to_compact,
     plan_to_dict,
     save_instance,
     save_plan,
@@ -44,7 +48,9 @@ from .tswap import TswapInstance, read_tswap_instance
 
 __all__ = [
     "INSTANCE_FORMAT",
+    "PLAN_FILE_FORMAT",
     "PLAN_FORMAT",
+    "PLAN_FORMATS",
     "RUN_FORMAT",
     "Instance",
     "TswapInstance",
@@ -55,6 +61,8 @@ __all__ = [
     "load_json",
     "load_plan",
     "load_run",
+    "plan_from_compact",
+    "plan_to_compact",
     "plan_to_dict",
     "read_map",
     "read_mapf_vis",

@@ -1,4 +1,4 @@
-"""gridform's own JSON files: instances (``gridform/instance@1``) and plans (``gridform/plan@1``).
+"""gridform's own JSON files: instances (``gridform/instance@1``) and plans (``gridform/plan@2``).
 
 Design. A file is a JSON object whose ``"format"`` key names what it is; cells are
 ``[row, col]`` lists, zero-based, origin top-left (see ``docs/formats.md``). Reading
@@ -8,7 +8,11 @@ checked completely (cells on the grid, no duplicates, no agent on an obstacle);
 a plan only structurally, because judging its moves is the job of
 :func:`gridform.validator.validate`. Writers never replace an existing file unless
 asked (``overwrite=True``) and lay lists of cells out one line per agent list, so a
-trajectory reads one step per line.
+trajectory reads one step per line. Plans are written as ``gridform/plan@2``, whose
+size follows what it describes (the map once, as rows of text; paths and
+trajectory as flat integer arrays); :func:`load_plan` reads ``gridform/plan@1``
+files too and returns the same structure for both (``plan_to_dict``'s, the
+``gridform/plan@1`` layout).
 
 Examples
 --------
@@ -36,7 +40,9 @@ from ..exceptions import FileFormatError, InvalidInputError
 
 __all__ = [
     "INSTANCE_FORMAT",
+    "PLAN_FILE_FORMAT",
     "PLAN_FORMAT",
+    "PLAN_FORMATS",
     "RUN_FORMAT",
     "Instance",
     "instance_from_dict",
@@ -45,13 +51,22 @@ __all__ = [
     "load_json",
     "load_plan",
     "load_run",
+    "plan_from_compact",
+    "plan_to_compact",
     "plan_to_dict",
     "save_instance",
     "save_plan",
 ]
 
 INSTANCE_FORMAT = "gridform/instance@1"
+#: the layout of plan dicts in memory (``plan_to_dict``, ``load_plan``) and of old plan files
 PLAN_FORMAT = "gridform/plan@1"
+#: the plan files :func:`save_plan` writes (see ``docs/formats.md``)
+PLAN_FILE_FORMAT = "gridform/plan@2"
+#: every plan file version :func:`load_plan` reads
+PLAN_FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT)
+#: the map alphabet of ``gridform/plan@2`` (Moving AI's): free, blocked
+MAP_FREE, MAP_BLOCKED = ".", "@"
 RUN_FORMAT = "gridform/run@1"
 
 
@@ -474,7 +489,10 @@ def _check_plan(d: Any, source: str) -> None:
 
 
 def save_plan(plan: Any, path: str | Path, *, overwrite: bool = False) -> None:
-    """Write a plan (a ``TransitionPlan`` or a plan dict) as a ``gridform/plan@1`` file.
+    """Write a plan (a ``TransitionPlan`` or a plan dict) as a ``gridform/plan@2`` file.
+
+    The file is written to a temporary file in the same folder and moved into
+    place (:func:`os.replace`), so a reader never sees half a plan.
 
     Raises
     ------
@@ -483,14 +501,15 @@ def save_plan(plan: Any, path: str | Path, *, overwrite: bool = False) -> None:
     FileFormatError
         ``plan`` is a dict that is not a well-formed plan.
     """
-    _write_json(plan_to_dict(plan), path, overwrite)
+    _write_text(_compact_text(plan_to_compact(plan)), path, overwrite)
 
 
 def load_plan(path: str | Path) -> dict[str, Any]:
-    """Read a ``gridform/plan@1`` file and check its structure; return the dict.
+    """Read a ``gridform/plan@2`` or ``gridform/plan@1`` file and check its structure.
 
-    The moves are *not* judged here: pass the dict to
-    :func:`gridform.validator.validate`.
+    Returns the plan in the ``gridform/plan@1`` layout (:func:`plan_to_dict`'s)
+    whatever the file's version, so callers read both alike. The moves are *not*
+    judged here: pass the dict to :func:`gridform.validator.validate`.
 
     Raises
     ------
@@ -506,12 +525,228 @@ def load_plan(path: str | Path) -> dict[str, Any]:
     ...            "start": [[0, 0]], "target": [[0, 1]], "targets": [[0, 1]],
     ...            "paths": [[[0, 0], [0, 1]]], "trajectory": [[[0, 0]], [[0, 1]]],
     ...            "status": "done", "following": False, "metrics": {}}, p)
-    >>> load_plan(p)["status"]
-    'done'
+    >>> load_json(p)["format"], load_json(p)["map"]
+    ('gridform/plan@2', ['..'])
+    >>> d = load_plan(p); d["format"], d["trajectory"]
+    ('gridform/plan@1', [[[0, 0]], [[0, 1]]])
     """
     d = load_json(path)
+    if isinstance(d, Mapping) and d.get("format") == PLAN_FILE_FORMAT:
+        return plan_from_compact(d, source=str(path))
     _check_plan(d, str(path))
     return dict(d)
+
+
+# ------------------------------------------------------------------ plan@2 layout
+
+
+def _flat(cells: Any) -> list[int]:
+    return np.asarray(cells, dtype=np.int64).ravel().tolist()
+
+
+def _map_rows(obstacles: Any, shape: tuple[int, int]) -> list[str]:
+    """The obstacle matrix as rows of text (``.`` free, ``@`` blocked)."""
+    blocked = np.zeros(shape, dtype=bool)
+    if obstacles is not None:
+        arr = np.asarray(obstacles)
+        if arr.shape == shape and (arr.dtype == np.bool_ or shape[1] != 2):
+            blocked = arr.astype(bool)
+        elif arr.size:
+            cells = arr.astype(np.int64).reshape(-1, 2)
+            blocked[cells[:, 0], cells[:, 1]] = True
+    chars = np.where(blocked, ord(MAP_BLOCKED), ord(MAP_FREE)).astype(np.uint8)
+    return [row.tobytes().decode("ascii") for row in chars]
+
+
+def plan_to_compact(plan: Any) -> dict[str, Any]:
+    """The ``gridform/plan@2`` dict of a ``TransitionPlan`` (duck-typed) or a plan dict.
+
+    The map is stored once, as ``R`` strings of ``C`` characters (``.`` free, ``@``
+    blocked); ``paths`` as ``{"lengths": [...], "cells": [r, c, ...]}`` and the
+    trajectory as ``{"steps": T+1, "agents": N, "cells": [r, c, ...]}``, step-major.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> plan = SimpleNamespace(shape=(1, 3), obstacles=np.array([[False, False, True]]),
+    ...     start=np.array([[0, 0]]), target=np.array([[0, 1]]), targets=np.array([[0, 1]]),
+    ...     paths=(np.array([[0, 0], [0, 1]]),), trajectory=np.array([[[0, 0]], [[0, 1]]]),
+    ...     status="done", following=False, metrics={"makespan": 1})
+    >>> d = plan_to_compact(plan)
+    >>> d["map"], d["paths"]
+    (['..@'], {'lengths': [2], 'cells': [0, 0, 0, 1]})
+    >>> d["trajectory"]
+    {'steps': 2, 'agents': 1, 'cells': [0, 0, 0, 1]}
+    """
+    if isinstance(plan, Mapping):
+        _check_plan(plan, "plan")
+        shape = (int(plan["grid"]["rows"]), int(plan["grid"]["cols"]))
+        get = plan.get
+    else:
+        shape = (int(plan.shape[0]), int(plan.shape[1]))
+
+        def get(key: str, default: Any = None) -> Any:
+            return getattr(plan, key, default)
+
+    traj = np.asarray(get("trajectory"), dtype=np.int64)
+    traj = traj.reshape(traj.shape[0], -1, 2)
+    paths = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in get("paths")]
+    d: dict[str, Any] = {"format": PLAN_FILE_FORMAT}
+    if get("name") is not None:
+        d["name"] = str(get("name"))
+    d["grid"] = {"rows": shape[0], "cols": shape[1]}
+    d["following"] = bool(get("following", False))
+    d["status"] = str(get("status"))
+    for key in ("policy", "engine"):
+        if get(key) is not None:
+            d[key] = str(get(key))
+    d["metrics"] = _jsonable(_as_dict(get("metrics")) or {})
+    deadlock = get("deadlock")
+    d["deadlock"] = None if deadlock is None else _jsonable(_as_dict(deadlock))
+    d["map"] = _map_rows(get("obstacles"), shape)
+    for key in ("start", "target", "targets"):
+        d[key] = np.asarray(get(key), dtype=np.int64).reshape(-1, 2).tolist()
+    d["paths"] = {
+        "lengths": [len(p) for p in paths],
+        "cells": _flat(np.concatenate(paths)) if paths else [],
+    }
+    d["trajectory"] = {
+        "steps": int(traj.shape[0]),
+        "agents": int(traj.shape[1]),
+        "cells": _flat(traj),
+    }
+    return d
+
+
+def _int_list(value: Any, key: str, source: str, length: int) -> np.ndarray:
+    if not isinstance(value, list) or not all(_is_int(v) for v in value):
+        raise _fail(source, key, "expected a flat list of integers")
+    if len(value) != length:
+        raise _fail(source, key, f"has {len(value)} integers, expected {length}")
+    return np.asarray(value, dtype=np.int64)
+
+
+def _map_grid(rows_text: Any, shape: tuple[int, int], source: str) -> np.ndarray:
+    rows, cols = shape
+    if not isinstance(rows_text, list) or len(rows_text) != rows:
+        raise _fail(source, "map", f"expected a list of {rows} strings (the grid rows)")
+    for i, row in enumerate(rows_text):
+        if not isinstance(row, str) or len(row) != cols:
+            raise _fail(source, "map", f"row {i} must be a string of {cols} characters")
+        bad = set(row) - {MAP_FREE, MAP_BLOCKED}
+        if bad:
+            raise _fail(
+                source, "map", f"row {i} has {sorted(bad)[0]!r}; only '.' and '@' are allowed"
+            )
+    chars = np.frombuffer("".join(rows_text).encode("ascii"), dtype=np.uint8)
+    return chars.reshape(shape) == ord(MAP_BLOCKED)
+
+
+def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
+    """Check a ``gridform/plan@2`` dict and return the plan in the ``gridform/plan@1`` layout.
+
+    Raises
+    ------
+    FileFormatError
+        A missing field or one of the wrong type or length (the message names it).
+
+    Examples
+    --------
+    >>> d = plan_from_compact({"format": "gridform/plan@2", "grid": {"rows": 1, "cols": 2},
+    ...     "map": [".@"], "start": [[0, 0]], "target": [[0, 0]], "targets": [[0, 0]],
+    ...     "paths": {"lengths": [1], "cells": [0, 0]},
+    ...     "trajectory": {"steps": 1, "agents": 1, "cells": [0, 0]},
+    ...     "status": "done", "following": True, "metrics": {}})
+    >>> d["obstacles"], d["paths"], d["trajectory"]
+    ([[0, 1]], [[[0, 0]]], [[[0, 0]]])
+    """
+    _check_format(d, PLAN_FILE_FORMAT, source)
+    shape = _grid(d, source)
+    blocked = _map_grid(_require(d, "map", source), shape, source)
+    start = _cells(_require(d, "start", source), "start", source)
+    n = len(start)
+    traj = _require(d, "trajectory", source)
+    if not isinstance(traj, Mapping):
+        raise _fail(source, "trajectory", "expected an object {steps, agents, cells}")
+    steps, agents = _require(traj, "steps", source), _require(traj, "agents", source)
+    if not (_is_int(steps) and steps >= 1) or agents != n:
+        raise _fail(
+            source, "trajectory", f"steps must be >= 1 and agents {n}, got {steps!r}, {agents!r}"
+        )
+    cells = _int_list(_require(traj, "cells", source), "trajectory.cells", source, 2 * steps * n)
+    paths = _require(d, "paths", source)
+    if not isinstance(paths, Mapping):
+        raise _fail(source, "paths", "expected an object {lengths, cells}")
+    lengths = _int_list(_require(paths, "lengths", source), "paths.lengths", source, n)
+    if (lengths < 1).any():
+        raise _fail(source, "paths.lengths", "every path has at least one cell")
+    flat = _int_list(
+        _require(paths, "cells", source), "paths.cells", source, 2 * int(lengths.sum())
+    )
+    pairs = flat.reshape(-1, 2)
+    cuts = np.cumsum(lengths)[:-1]
+    out: dict[str, Any] = {k: v for k, v in d.items() if k not in ("map", "paths", "trajectory")}
+    out["format"] = PLAN_FORMAT
+    out["obstacles"] = np.argwhere(blocked).tolist()
+    out["paths"] = [p.tolist() for p in np.split(pairs, cuts)]
+    out["trajectory"] = cells.reshape(int(steps), n, 2).tolist()
+    _check_plan(out, source)
+    return out
+
+
+def _compact_text(d: Mapping[str, Any]) -> str:
+    """One key per line; the map one row per line, the trajectory one step per line."""
+    lines = []
+    for key, value in d.items():
+        if key == "map":
+            body = "[\n" + ",\n".join(f"    {json.dumps(r)}" for r in value) + "\n  ]"
+        elif isinstance(value, dict) and key in ("paths", "trajectory"):
+            body = _rows_text(value, key)
+        else:
+            body = json.dumps(value)
+        lines.append(f"  {json.dumps(key)}: {body}")
+    return "{\n" + ",\n".join(lines) + "\n}\n"
+
+
+def _rows_text(value: Mapping[str, Any], key: str) -> str:
+    """``paths`` / ``trajectory`` with their flat ``cells`` one path / one step per line."""
+    cells = value["cells"]
+    if key == "trajectory":
+        width = 2 * int(value["agents"])
+        cuts = list(range(0, len(cells), max(width, 1)))
+        ends = [*cuts[1:], len(cells)]
+    else:
+        ends = np.cumsum(2 * np.asarray(value["lengths"], dtype=np.int64)).tolist()
+        cuts = [0, *ends[:-1]]
+    rows = [",".join(map(str, cells[a:b])) for a, b in zip(cuts, ends)]
+    head = ", ".join(f"{json.dumps(k)}: {json.dumps(v)}" for k, v in value.items() if k != "cells")
+    return "{" + head + ', "cells": [\n    ' + ",\n    ".join(rows) + "\n  ]}"
+
+
+def _write_text(text: str, path: str | Path, overwrite: bool) -> None:
+    """Write ``text`` atomically: a temporary file in the same folder, then os.replace."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise InvalidInputError(
+            f"{path} already exists; pass overwrite=True (--force on the command line) "
+            "to replace it"
+        )
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+        if not overwrite and path.exists():
+            raise InvalidInputError(
+                f"{path} already exists; pass overwrite=True (--force on the command line) "
+                "to replace it"
+            )
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def load_run(path: str | Path) -> dict[str, Any]:

@@ -120,6 +120,10 @@ def _plan_view(plan: Any) -> _PlanView:
         return plan
     if isinstance(plan, (str, Path)):
         plan = _load_json(plan, "plan")
+    if isinstance(plan, Mapping) and plan.get("format") == "gridform/plan@2":
+        from ..io import plan_from_compact  # the compact file layout -> plan@1 dict
+
+        plan = plan_from_compact(plan)
     if isinstance(plan, Mapping):
         return _plan_view_from_dict(plan)
     missing = [a for a in ("shape", "obstacles", "start") if not hasattr(plan, a)]
