@@ -580,8 +580,9 @@ def sparse_bfs_assignment(
     reused = isinstance(bfs, SparseSearch) and bfs.restart(free, target)
     if not reused or not isinstance(bfs, SparseSearch):
         bfs = SparseSearch(free, target)
-        b_low: float | None = l1_bottleneck(start, target, labels)
-        reach = 1.25 * b_low + 4.0
+        b1 = l1_bottleneck(start, target, labels)
+        b_low: float | None = b1
+        reach = 1.25 * b1 + 4.0
     else:
         b_low, reach = None, bfs.limit
     misses = 0

@@ -27,7 +27,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
@@ -545,7 +545,7 @@ def bfs_assignment(
     objective: str = "sum",
     cache: FieldCache | None = None,
     workers: int = 1,
-) -> tuple[NDArray[np.int64], NDArray[np.float64] | SparseCosts]:
+) -> tuple[NDArray[np.int64], Any]:
     """The optimal assignment on BFS distances, searching only as far as needed.
 
     Every target's BFS (on the free-cell graph, :class:`FreeGraph`) stops at a
@@ -585,9 +585,14 @@ def bfs_assignment(
     -------
     perm : (N,) int array
         Target index of each agent.
-    cost : (N, N) array
+    cost : (N, N) array or SparseCosts
         Exact BFS distances where known, lower bounds elsewhere, ``inf`` between
         different components. Good for lower bounds (see :func:`bottleneck_assignment`).
+        With more than :data:`SPARSE_ABOVE` agents and the ``bottleneck`` or
+        ``balanced`` objective, a :class:`~gridform._sparse_assignment.SparseCosts`
+        instead (the pairs within the radius searched, memory ``O(N k)``): it reads
+        like the matrix (``cost[rows, cols]``) and :func:`assign_targets` and
+        :func:`bottleneck_assignment` accept it.
 
     Examples
     --------
@@ -677,7 +682,7 @@ def bfs_assignment(
     return perm, cost
 
 
-def _is_sparse(cost: Any) -> bool:
+def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
     """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
     from ._sparse_assignment import SparseCosts
 

@@ -590,7 +590,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
 
     traj = np.asarray(get("trajectory"), dtype=np.int64)
     traj = traj.reshape(traj.shape[0], -1, 2)
-    paths = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in get("paths")]
+    paths = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in get("paths") or ()]
     d: dict[str, Any] = {"format": PLAN_FILE_FORMAT}
     if get("name") is not None:
         d["name"] = str(get("name"))
