@@ -11,6 +11,19 @@ Design. Two families of instances:
   agents, planned by :func:`gridform.transition.plan_transition` with L1 distances
   (equal to BFS distances on an open grid; the paper's setting).
 
+* large generated instances (issue 14): random starts and goals on the largest
+  free component of Paris_1_256, den520d and a generated warehouse
+  (``benchmarks/large_instances.py``, seeded), ``--large-n`` agents (default
+  1000, 2000, 5000 and 10,000), ``--large`` to run them; the min-sum bound there
+  is the planner's own (the exact one needs the N x N matrix).
+
+Each run also writes its plan (``save_plan``, ``gridform/plan@2``; *write s*) and,
+for the TSWAP and large instances, runs ``gridform solve --tswap-instance FILE
+--out PLAN`` as a new process: *end-to-end s* is that process's wall time, from
+its start to the plan written (import, reading, planning, validating, writing),
+with its own peak RSS. ``--plot PNG`` draws time and memory against N (log-log)
+for the large instances.
+
 Each instance is planned with ``following=False`` (the paper's rule) and ``True``
 (standard MAPF), policy ``safe``, each run in a fresh process (``--worker``) under a
 time limit (``--time-limit``, default 30 s, the TSWAP paper's limit). A run *succeeds*
@@ -28,7 +41,8 @@ is at most ``--opt-size`` (default 200,000), in its own process and time limit.
 Usage::
 
     python benchmarks/bench_mapf.py [--instances K] [--groups G1,G2] [--time-limit S]
-                                    [--no-generated] [--write docs/benchmarks.md]
+                                    [--no-generated] [--large] [--large-n 5000,10000]
+                                    [--plot docs/scaling.png] [--write docs/benchmarks.md]
 """
 
 from __future__ import annotations
@@ -90,6 +104,11 @@ def generated_instance(kind: str, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
 
 
 def _load(spec: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if spec["family"] == "large":
+        from large_instances import load_large_map, random_on_map
+
+        blocked = load_large_map(spec["map"])
+        return (blocked, *random_on_map(blocked, spec["n"], spec["seed"]))
     if spec["family"] == "tswap":
         from gridform.solve import from_tswap_instance
 
@@ -113,8 +132,13 @@ def _worker(payload: dict[str, Any]) -> None:
         opt = optimal_makespan(~blocked, starts, goals, following=following)
         worker_output({"opt": int(opt.makespan), "wall": time.perf_counter() - t0})
         return
+    # the planner imports scipy on first use: import it before the clock starts (the
+    # end-to-end column has the imports)
+    import scipy.optimize
+    import scipy.sparse.csgraph  # noqa: F401
+
     t0 = time.perf_counter()
-    if payload["spec"]["family"] == "tswap":
+    if payload["spec"]["family"] in ("tswap", "large"):
         from gridform.solve import solve_unlabeled
 
         plan = solve_unlabeled(
@@ -128,10 +152,11 @@ def _worker(payload: dict[str, Any]) -> None:
             workers=workers,
         )  # fmt: skip
     wall = time.perf_counter() - t0
+    write_s, plan_bytes = _time_write(plan)
     # the exact min-sum bound, outside the timed part: on large maps the plan's own
     # bound comes from bounded searches and may be lower than this
     lb_soc = int(plan.metrics.lb_sum_of_costs)
-    if payload["spec"]["family"] == "tswap":
+    if payload["spec"]["family"] == "tswap":  # (large: N x N is what we avoid)
         from scipy.optimize import linear_sum_assignment
 
         from gridform.assignment import bfs_cost_matrix
@@ -170,8 +195,59 @@ def _worker(payload: dict[str, Any]) -> None:
             "plan_violation_kinds": sorted({v.kind for v in plan_bad}),
             "free_cells": int((~blocked).sum()),
             "grid": list(blocked.shape),
+            "write_s": write_s,
+            "plan_bytes": plan_bytes,
+            **_end_to_end(payload["spec"], following, workers),
         }
     )
+
+
+def _time_write(plan: Any) -> tuple[float, int]:
+    """Seconds to write the plan file (``save_plan``), and its size in bytes."""
+    import tempfile
+
+    from gridform.io import save_plan
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "plan.json"
+        t0 = time.perf_counter()
+        save_plan(plan, path)
+        return time.perf_counter() - t0, path.stat().st_size
+
+
+def _end_to_end(spec: dict[str, Any], following: bool, workers: int) -> dict[str, Any]:
+    """``gridform solve --tswap-instance FILE --out PLAN`` in a new process: wall time
+    from its start to its exit (the plan written) and its peak RSS."""
+    import subprocess
+    import tempfile
+
+    if spec["family"] not in ("tswap", "large"):
+        return {}
+    with tempfile.TemporaryDirectory() as tmp:
+        if spec["family"] == "large":
+            from large_instances import write_instance
+
+            inst = write_instance(spec["map"], spec["n"], spec["seed"], Path(tmp))
+        else:
+            inst = Path(spec["path"])
+        # the ``gridform`` command's main, then this process's own peak RSS (VmHWM;
+        # getrusage of a child would count the parent's pages at fork)
+        code = (
+            "import sys; from gridform.cli import main; rc = main(sys.argv[1:]); "
+            "print([l for l in open('/proc/self/status') if l.startswith('VmHWM')][0], "
+            "file=sys.stderr); sys.exit(rc)"
+        )
+        cmd = [sys.executable, "-c", code, "solve", "--tswap-instance", str(inst)]
+        cmd += ["--out", str(Path(tmp) / "plan.json"), "--quiet", "--workers", str(workers)]
+        cmd += ["--following"] if following else []
+        t0 = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        e2e = time.perf_counter() - t0
+    if done.returncode != 0:
+        return {"e2e_error": (done.stderr or done.stdout).strip()[-200:]}
+    hwm = [ln for ln in done.stderr.splitlines() if ln.startswith("VmHWM")]
+    rss = int(hwm[-1].split()[1]) / 1024.0 if hwm else None
+    return {"e2e_s": e2e, "e2e_rss_mb": rss}
 
 
 # ------------------------------------------------------------------------------- driver
@@ -203,6 +279,20 @@ def generated_groups(filters: list[str]) -> list[tuple[str, int, list[dict[str, 
             if filters and not any(f in f"{kind}_{n}agents" for f in filters):
                 continue
             out.append((kind, n, [{"family": "generated", "kind": kind, "n": n}]))
+    return out
+
+
+def large_groups(
+    ns: list[int], filters: list[str], seed: int = 0
+) -> list[tuple[str, int, list[dict[str, Any]]]]:
+    from large_instances import LARGE_MAPS
+
+    out = []
+    for name in LARGE_MAPS:
+        for n in ns:
+            if filters and not any(f in f"{name}_{n}agents" for f in filters):
+                continue
+            out.append((name, n, [{"family": "large", "map": name, "n": n, "seed": seed}]))
     return out
 
 
@@ -263,6 +353,11 @@ def run_group(
         "replans": _median([r["replans"] for r in done]),
         "plan_valid": sum(r["plan_violations"] == 0 for r in done),
         "rss": max((r["peak_rss_mb"] for r in done), default=None),
+        "write": _median([r["write_s"] for r in done]),
+        "write_share": max((r["write_s"] / max(r["wall"], 1e-9) for r in done), default=None),
+        "e2e": _median([r["e2e_s"] for r in done if "e2e_s" in r]),
+        "e2e_rss": max((r["e2e_rss_mb"] or 0 for r in done if "e2e_rss_mb" in r), default=None),
+        "e2e_errors": [r["e2e_error"] for r in done if "e2e_error" in r],
     }
 
 
@@ -272,7 +367,8 @@ def _not_run(name: str, n: int, following: bool, runs: int, budget: bool) -> dic
         "skipped": "not run (budget)" if budget else "skipped", "timeouts": 0,
         "errors": [], "grid": None, "wall": None, "makespan": None, "mk_lb": None,
         "mk_opt": None, "opt": None, "soc": None, "soc_lb": None, "repairs": None,
-        "replans": None, "plan_valid": 0, "rss": None,
+        "replans": None, "plan_valid": 0, "rss": None, "write": None, "write_share": None,
+        "e2e": None, "e2e_rss": None, "e2e_errors": [],
     }  # fmt: skip
 
 
@@ -304,6 +400,9 @@ def _row(g: dict[str, Any]) -> list[Any]:
         _fmt(g["replans"], 0),
         f"{g['plan_valid']}/{g['runs']}" if not g.get("skipped") else "-",
         _fmt(g["rss"], 0),
+        _fmt(g["write"], 3) + ("" if g["write_share"] is None else f" ({g['write_share']:.0%})"),
+        ("error: " + g["e2e_errors"][0][:40]) if g["e2e_errors"] else _fmt(g["e2e"]),
+        _fmt(g["e2e_rss"], 0),
     ]
 
 
@@ -323,6 +422,9 @@ HEADERS = [
     "re-plans",
     "plan valid",
     "peak RSS MiB",
+    "write s (max share)",
+    "end-to-end s",
+    "e2e RSS MiB",
 ]
 
 
@@ -338,6 +440,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--no-generated", action="store_true", help="TSWAP instances only")
     p.add_argument("--no-tswap", action="store_true", help="generated instances only")
+    p.add_argument("--large", action="store_true", help="also the large random instances")
+    p.add_argument(
+        "--large-n", default="1000,2000,5000,10000", help="agents of the large instances"
+    )
+    p.add_argument("--plot", type=Path, default=None, help="PNG of time and memory against N")
     p.add_argument(
         "--threads", type=int, default=1, metavar="W", help="the planner's workers (default 1)"
     )
@@ -357,6 +464,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"no TSWAP instances at {TSWAP_DIR}", file=sys.stderr)
             return 2
         families.append(("TSWAP instances", tswap_groups(args.instances, filters)))
+    if args.large:
+        ns = [int(v) for v in args.large_n.split(",") if v]
+        title = "Large random instances (Paris_1_256, den520d, warehouse-large)"
+        families.append((title, large_groups(ns, filters)))
     sections = []
     for title, groups in families:
         results = []
@@ -373,6 +484,8 @@ def main(argv: list[str] | None = None) -> int:
                 results.append(g)
         results.sort(key=lambda g: (g["group"], g["n"], g["following"]))
         sections.append((title, md_table(HEADERS, [_row(g) for g in results])))
+        if title.startswith("Large") and args.plot is not None:
+            plot_scaling(results, args.plot)
     total = time.perf_counter() - t0
     text = [
         "## Unlabeled MAPF (`benchmarks/bench_mapf.py`)",
@@ -405,6 +518,39 @@ def main(argv: list[str] | None = None) -> int:
     md = "\n".join(text) + "\n"
     emit(md, args.write, SECTION)
     return 0
+
+
+def plot_scaling(results: list[dict[str, Any]], path: Path) -> None:
+    """Log-log PNG: planning and end-to-end time, and peak RSS, against N per map."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(10, 4))
+    for following in (True, False):
+        for name in sorted({g["group"] for g in results}):
+            rows = sorted(
+                (g for g in results if g["group"] == name and g["following"] == following
+                 and g["wall"] is not None),
+                key=lambda g: g["n"],
+            )  # fmt: skip
+            if not rows:
+                continue
+            n = [g["n"] for g in rows]
+            style = "-o" if following else "--x"
+            label = f"{name}, following={'yes' if following else 'no'}"
+            ax_t.plot(n, [g["wall"] for g in rows], style, label=label)
+            ax_m.plot(n, [g["rss"] for g in rows], style, label=label)
+    ax_t.set(xscale="log", yscale="log", xlabel="agents N", ylabel="planning time, s")
+    ax_m.set(xscale="log", yscale="log", xlabel="agents N", ylabel="peak RSS, MiB")
+    for ax in (ax_t, ax_m):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_t.legend(fontsize=7)
+    fig.suptitle("gridform solve_unlabeled on large random instances (benchmarks/bench_mapf.py)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -160,3 +160,12 @@ def test_window_fields_read_outside_is_unreached():
     assert f[0, g.node[2, 0]].item() == 2
     assert f[0, g.node[5, 5]].item() == f.unreached
     assert f[1, g.node[4, 4]].item() == 2
+
+
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.2, 0.4, 0.6]))
+def test_free_labels_equal_ndimage_label(seed, holes):
+    from scipy import ndimage
+
+    free = np.random.default_rng(seed).random((9, 11)) > holes
+    want, _ = ndimage.label(free)
+    assert np.array_equal(asg.free_labels(free), want)

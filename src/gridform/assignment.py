@@ -51,6 +51,7 @@ __all__ = [
     "bounded_distance_field",
     "check_components",
     "check_workers",
+    "free_labels",
     "constrained_assignment",
     "free_graph",
     "grid_graph",
@@ -213,6 +214,34 @@ def bfs_cost_matrix(
     return out
 
 
+def free_labels(free: BoolGrid) -> NDArray[np.int64]:
+    """Label the 4-connected components of the free cells ``1 .. k`` (0 on blocked cells).
+
+    Components are numbered in the order of their first cell (row-major), as
+    :func:`scipy.ndimage.label` numbers them; computed with
+    :func:`scipy.sparse.csgraph.connected_components` on :func:`grid_graph`, which
+    the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import).
+
+    Examples
+    --------
+    >>> free_labels(np.array([[True, False, True], [True, False, False]])).tolist()
+    [[1, 0, 2], [1, 0, 0]]
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    free = np.asarray(free, dtype=bool)
+    _, comp = connected_components(grid_graph(free), directed=False)
+    comp = comp.reshape(free.shape)
+    out = np.zeros(free.shape, dtype=np.int64)
+    if free.any():
+        # renumber the components of free cells 1..k in order of first appearance
+        _, first, inverse = np.unique(comp[free], return_index=True, return_inverse=True)
+        rank = np.empty(len(first), dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(1, len(first) + 1)
+        out[free] = rank[inverse.ravel()]
+    return out
+
+
 def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:
     """Label the 4-connected free components and check each has as many starts as targets.
 
@@ -234,9 +263,7 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
     ...
     gridform.exceptions.InfeasibleTransitionError: target cell (0, 2) cannot be reached by any agent
     """
-    from scipy import ndimage
-
-    labels, _ = ndimage.label(free)
+    labels = free_labels(free)
     ls = labels[start[:, 0], start[:, 1]]
     lt = labels[target[:, 0], target[:, 1]]
     n_lab = int(labels.max()) + 1

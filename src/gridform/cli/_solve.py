@@ -5,7 +5,7 @@ agents of a Moving AI scenario; the start/goal pairing is dropped) or from
 ``--tswap-instance FILE`` (its map looked up as :func:`gridform.solve.find_tswap_map`
 says). :func:`gridform.solve.solve_unlabeled` plans it, the plan is checked by
 :func:`gridform.validator.validate` (the independent checker), and a short summary is
-printed. Files named by ``--out`` (a ``gridform/plan@1`` JSON) and ``--mapf-vis`` (a
+printed. Files named by ``--out`` (a ``gridform/plan@2`` JSON) and ``--mapf-vis`` (a
 mapf-visualizer solution, with the map copied beside it when it is not already
 there) are never overwritten without ``--force``; that is checked *before* planning.
 
@@ -100,7 +100,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         "the traffic over them)",
     )
     out = p.add_argument_group("output")
-    out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@1 JSON")
+    out.add_argument("--out", metavar="PLAN", help="write the plan as gridform/plan@2 JSON")
     out.add_argument(
         "--mapf-vis",
         metavar="FILE",

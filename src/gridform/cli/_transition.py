@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="spread the traffic over the shortest paths (BFS paths, with obstacles)",
     )
-    p.add_argument("--out", help="write the plan JSON (gridform/plan@1) here")
+    p.add_argument("--out", help="write the plan JSON (gridform/plan@2) here")
     p.add_argument("--png", help="write a picture of the plan here")
     p.add_argument("--mapf-vis", dest="mapf_vis", help="write a mapf-visualizer solution here")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")

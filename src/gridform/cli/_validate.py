@@ -40,7 +40,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         "validate",
         help="check a plan, run or instance JSON file",
         description=(
-            "Check a gridform JSON file. Plans (gridform/plan@1) and runs "
+            "Check a gridform JSON file. Plans (gridform/plan@2 or @1) and runs "
             "(gridform/run@1) are checked move by move; instances "
             "(gridform/instance@1) for being well formed. Exit 0 valid, 1 violations "
             "found, 2 unreadable or malformed file."
