@@ -445,6 +445,7 @@ def main(argv: list[str] | None = None) -> int:
         "--large-n", default="1000,2000,5000,10000", help="agents of the large instances"
     )
     p.add_argument("--plot", type=Path, default=None, help="PNG of time and memory against N")
+    p.add_argument("--section", default=SECTION, help="the section of --write DOC to replace")
     p.add_argument(
         "--threads", type=int, default=1, metavar="W", help="the planner's workers (default 1)"
     )
@@ -516,7 +517,7 @@ def main(argv: list[str] | None = None) -> int:
     for title, table in sections:
         text += ["", f"### {title}", "", table]
     md = "\n".join(text) + "\n"
-    emit(md, args.write, SECTION)
+    emit(md, args.write, args.section)
     return 0
 
 

@@ -1,0 +1,83 @@
+"""Start-up and end-to-end times of the ``gridform`` command (issue 14).
+
+Design. Each command runs ``--repeat`` times as a new process (``subprocess``);
+the table gives the fastest and the median wall time, from process start to exit.
+Rows: ``python -c "pass"`` and ``python -c "import numpy"`` (the floor on this
+machine), ``python -c "import gridform"``, and ``gridform solve --tswap-instance
+FILE --out PLAN`` (read, plan, validate, write the plan) on small TSWAP instances.
+The import breakdown is ``python -X importtime -c "import gridform"``.
+
+Usage::
+
+    python benchmarks/bench_startup.py [--repeat 7] [--write docs/benchmarks.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import SHARED, add_run_arguments, emit, md_table, start_run
+
+SECTION = "bench_startup"
+INSTANCES = ("random-32-32-20_30agents_1", "den520d_100agents_1", "brc202d_100agents_1")
+
+
+def _times(cmd: list[str], repeat: int) -> tuple[float, float]:
+    walls = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        walls.append(time.perf_counter() - t0)
+        if done.returncode != 0:
+            raise SystemExit(f"{' '.join(cmd)} failed: {done.stderr.strip()[-300:]}")
+    return min(walls), statistics.median(walls)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--repeat", type=int, default=7)
+    add_run_arguments(p)
+    args = p.parse_args(argv)
+    run = start_run(args.warm_up)
+    t0 = time.perf_counter()
+    py = sys.executable
+    rows = []
+    for label, code in (("python (nothing)", "pass"), ("import numpy", "import numpy"),
+                        ("import gridform", "import gridform")):  # fmt: skip
+        best, med = _times([py, "-c", code], args.repeat)
+        rows.append([label, f"{best:.3f}", f"{med:.3f}"])
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in INSTANCES:
+            inst = SHARED / "tswap-instances" / f"{name}.txt"
+            out = Path(tmp) / "plan.json"
+            cmd = [py, "-m", "gridform", "solve", "--tswap-instance", str(inst)]
+            cmd += ["--out", str(out), "--force", "--quiet", "--following"]
+            best, med = _times(cmd, args.repeat)
+            rows.append([f"gridform solve {name} --following", f"{best:.3f}", f"{med:.3f}"])
+    total = time.perf_counter() - t0
+    text = [
+        "## Start-up and end-to-end (`benchmarks/bench_startup.py`)",
+        "",
+        *run.lines(total),
+        "",
+        f"Wall time of each command as a new process, fastest and median of {args.repeat}; "
+        "`gridform solve` reads the instance, plans, validates and writes the plan "
+        "(`gridform/plan@2`). The floor is Python with numpy; `gridform solve` also "
+        "imports `scipy.sparse.csgraph` (searches) and `scipy.optimize` (assignment).",
+        "",
+        md_table(["command", "fastest s", "median s"], rows),
+    ]
+    emit("\n".join(text) + "\n", args.write, SECTION)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
