@@ -9,7 +9,7 @@ shelves separated by aisles): with the parameters of ``warehouse-10-20-10-2-1`` 
 gives that map cell for cell (checked by :func:`_check_warehouse`); the shared
 copy of the benchmark suite holds only that one warehouse map, whose 5699 free
 cells cannot take 10,000 agents, so the 10,000-agent group uses the same layout
-with 40 rows of 20 shelves and aisles of 2 (``WAREHOUSE_LARGE``, 164 x 290, 30,656
+with 40 rows of 20 shelves and aisles of 2 (``WAREHOUSE_LARGE``, 164 x 271, 27,578
 free cells).
 
 Maps: ``Paris_1_256`` and ``den520d`` (the shared MovingAI maps) and

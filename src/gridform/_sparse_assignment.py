@@ -27,13 +27,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from scipy import sparse
+    pass
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
@@ -47,7 +48,6 @@ __all__ = [
     "search_windows",
     "sparse_bfs_assignment",
     "sparse_bottleneck",
-    "sparse_costs",
     "sparse_minsum_bound",
     "sparse_within",
 ]
@@ -423,65 +423,67 @@ def pairs_within(
 class SparseCosts:
     """The costs :func:`~gridform.assignment.bfs_assignment` returns for large ``N``.
 
-    ``pairs`` is an ``(N, N)`` CSR array (rows = agents, columns = targets) of the
-    exact BFS distances of the pairs within the radius searched (``limit``);
-    every other pair is at least ``limit + 1`` away. ``cost[rows, cols]`` reads
-    entries like a dense matrix: the exact distance where stored, ``limit + 1``
-    (a lower bound) elsewhere.
+    ``rows``, ``cols``, ``cost`` are the ``(agent, target, distance)`` triples of
+    the pairs within the radius searched (``limit``), exact BFS distances; every
+    other pair is at least ``limit + 1`` away. ``cost[rows, cols]`` reads entries
+    like a dense ``(n, n)`` matrix: the exact distance where stored, ``limit + 1``
+    (a lower bound) elsewhere; :attr:`pairs` is the CSR array (built on first use).
+
+    Examples
+    --------
+    >>> c = SparseCosts(np.array([0, 1]), np.array([1, 0]), np.array([3, 4]), 2, 5.0)
+    >>> c[np.array([0, 0, 1]), np.array([0, 1, 0])].tolist()
+    [6.0, 3.0, 4.0]
     """
 
-    pairs: sparse.csr_array
+    rows: NDArray[np.int64]
+    cols: NDArray[np.int64]
+    cost: NDArray[Any]
+    n: int
     limit: float
 
     @property
     def shape(self) -> tuple[int, int]:
-        return (int(self.pairs.shape[0]), int(self.pairs.shape[1]))
+        return (self.n, self.n)
+
+    @cached_property
+    def _keys(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        keys = self.rows.astype(np.int64) * self.n + self.cols
+        order = np.argsort(keys)
+        return keys[order], order
+
+    @cached_property
+    def pairs(self) -> Any:
+        """The stored pairs as an ``(n, n)`` :class:`scipy.sparse.csr_array`."""
+        from scipy import sparse
+
+        shape = (self.n, self.n)
+        return sparse.csr_array((self.cost.astype(np.float64), (self.rows, self.cols)), shape=shape)
 
     def __getitem__(self, key: tuple[Any, Any]) -> NDArray[np.float64]:
         r, c = np.broadcast_arrays(*(np.asarray(k, dtype=np.int64) for k in key))
-        p = self.pairs
-        n = self.shape[1]
-        keys = np.repeat(np.arange(self.shape[0], dtype=np.int64), np.diff(p.indptr)) * n
-        keys += p.indices
-        want = r.ravel() * n + c.ravel()
-        pos = np.minimum(np.searchsorted(keys, want), max(len(keys) - 1, 0))
-        hit = keys[pos] == want if len(keys) else np.zeros(len(want), dtype=bool)
+        keys, order = self._keys
+        want = r.ravel() * self.n + c.ravel()
         out = np.full(len(want), self.limit + 1.0)
-        out[hit] = p.data[pos[hit]]
+        if len(keys):
+            pos = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+            hit = keys[pos] == want
+            out[hit] = self.cost[order[pos[hit]]]
         return out.reshape(r.shape)
 
-    def triples(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    def triples(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
         """``(rows, cols, costs)`` of the stored pairs."""
-        p = self.pairs
-        rows = np.repeat(np.arange(self.shape[0], dtype=np.int64), np.diff(p.indptr))
-        return rows, p.indices.astype(np.int64), np.asarray(p.data, dtype=np.float64)
+        return self.rows, self.cols, self.cost
 
     def bottleneck(self) -> float:
         """The bottleneck value, or ``limit + 1`` (a lower bound) if the pairs hold no
         perfect matching."""
-        r, c, d = self.triples()
-        b = sparse_bottleneck(r, c, d, self.shape[0])
+        b = sparse_bottleneck(self.rows, self.cols, self.cost, self.n)
         return self.limit + 1.0 if b is None else b
 
     def minsum(self) -> NDArray[np.int64]:
         """A min-sum assignment of the lower-bound costs (:func:`sparse_minsum_bound`)."""
-        r, c, d = self.triples()
-        return sparse_minsum_bound(r, c, d, self.shape[0], int(self.limit) + 1)
-
-
-def sparse_costs(
-    rows: NDArray[np.int64], cols: NDArray[np.int64], cost: NDArray[Any], n: int, limit: float
-) -> SparseCosts:
-    """Pack triples into :class:`SparseCosts` (sorted by row, then column)."""
-    from scipy import sparse
-
-    order = np.lexsort((cols, rows))
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    pairs = sparse.csr_array(
-        (cost[order].astype(np.float64), cols[order].astype(np.int32), indptr), shape=(n, n)
-    )
-    return SparseCosts(pairs=pairs, limit=float(limit))
+        return sparse_minsum_bound(self.rows, self.cols, self.cost, self.n, int(self.limit) + 1)
 
 
 def l1_bottleneck(start: Cells, target: Cells, labels: NDArray[np.int64]) -> float:
@@ -609,4 +611,4 @@ def sparse_bfs_assignment(
         cache.searches, cache.graph = bfs, bfs.graph
         cache.fields = bfs.fields
         cache.unreached = bfs.fields.unreached if bfs.fields is not None else 0
-    return perm, sparse_costs(r, c, d, n, bfs.limit)
+    return perm, SparseCosts(r, c, d, n, bfs.limit)
