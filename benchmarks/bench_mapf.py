@@ -543,6 +543,11 @@ def plot_scaling(results: list[dict[str, Any]], path: Path) -> None:
             label = f"{name}, following={'yes' if following else 'no'}"
             ax_t.plot(n, [g["wall"] for g in rows], style, label=label)
             ax_m.plot(n, [g["rss"] for g in rows], style, label=label)
+    # before issue 14 (dense N x N matrices), Paris_1_256, following=True: the figures
+    # quoted in the issue, measured on the benchmark machine with the code of then
+    before_n, before_s, before_mib = [2000, 5000, 10000], [3.4, 21.0, 180.0], [512, 2150, 8700]
+    ax_t.plot(before_n, before_s, "k:s", label="Paris_1_256, before (dense; issue 14)")
+    ax_m.plot(before_n, before_mib, "k:s", label="Paris_1_256, before (dense; issue 14)")
     ax_t.set(xscale="log", yscale="log", xlabel="agents N", ylabel="planning time, s")
     ax_m.set(xscale="log", yscale="log", xlabel="agents N", ylabel="peak RSS, MiB")
     for ax in (ax_t, ax_m):

@@ -372,8 +372,11 @@ WINDOW_FRACTION = 1.0 / 50.0
 CHUNK_BYTES = 1 << 27
 
 #: above this many agents, the bottleneck objectives run on pairs, not N x N matrices
-#: (:mod:`gridform._sparse_assignment`; memory O(N k), see docs/architecture.md)
-SPARSE_ABOVE = 1500
+#: (:mod:`gridform._sparse_assignment`; memory O(N k), see docs/architecture.md). At
+#: 2000 agents the dense path was as fast or faster on brc202d (4.0 s against 4.7-5.8 s)
+#: with makespans up to 3 % shorter; at 3000 the sparse one was 2-4x faster, same makespans
+#: (measured, benchmarks/bench_mapf.py)
+SPARSE_ABOVE = 2500
 
 
 def check_workers(workers: Any) -> int:
