@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import InvalidInputError
-from ..verify import CampaignConfig, parse_range, run_campaign
 
 __all__ = ["register"]
 
@@ -87,6 +86,9 @@ def _nan_to_none(obj: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``gridform verify``; return the exit code."""
+    # imported here: building the parser for another command need not load the campaign code
+    from ..verify import CampaignConfig, parse_range, run_campaign
+
     agents = parse_range(args.agents, name="--agents", kind=int)
     obstacles = parse_range(args.obstacles, name="--obstacles", kind=float)
     if args.trials < 0:
