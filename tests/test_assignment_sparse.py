@@ -169,20 +169,3 @@ def test_free_labels_equal_ndimage_label(seed, holes):
     free = np.random.default_rng(seed).random((9, 11)) > holes
     want, _ = ndimage.label(free)
     assert np.array_equal(asg.free_labels(free), want)
-
-
-@given(st.integers(1, 12), st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.3, 0.6]))
-def test_small_assignment_equals_linear_sum_assignment(n, seed, holes):
-    rng = np.random.default_rng(seed)
-    work = rng.integers(0, 9, size=(n, n)).astype(float)
-    work[rng.random((n, n)) < holes] = np.inf
-    try:
-        r, c = linear_sum_assignment(work)
-        want = work[r, c].sum()
-    except ValueError:
-        with pytest.raises(ValueError):
-            asg._linear_sum_assignment(work)
-        return
-    rows, cols = asg._linear_sum_assignment(work)
-    assert sorted(rows.tolist()) == list(range(n)) and sorted(cols.tolist()) == list(range(n))
-    assert work[rows, cols].sum() == want

@@ -712,40 +712,6 @@ def bfs_assignment(
     return perm, cost
 
 
-#: up to this many agents, min-sum assignments use scipy.sparse.csgraph's LAPJVsp on the
-#: finite entries instead of scipy.optimize.linear_sum_assignment: exact as well, and
-#: csgraph is imported for the searches anyway, while importing scipy.optimize took
-#: 0.2-0.3 s (measured; most of a small `gridform solve`)
-CSGRAPH_ASSIGNMENT_UP_TO = 256
-
-
-def _linear_sum_assignment(
-    work: NDArray[np.float64],
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """``scipy.optimize.linear_sum_assignment(work)`` (``inf`` = forbidden pair).
-
-    Small square problems go to :func:`scipy.sparse.csgraph.min_weight_full_bipartite_matching`
-    on the finite entries (shifted so that no weight is zero: it drops explicit zeros);
-    a ``ValueError`` says that no assignment avoids the forbidden pairs, as
-    ``linear_sum_assignment``'s does.
-    """
-    n, m = work.shape
-    if n != m or n > CSGRAPH_ASSIGNMENT_UP_TO or n == 0:
-        from scipy.optimize import linear_sum_assignment
-
-        rows, cols = linear_sum_assignment(work)
-        return rows.astype(np.int64), cols.astype(np.int64)
-    from scipy import sparse
-    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
-
-    finite = np.isfinite(work)
-    r, c = np.nonzero(finite)
-    shift = 1.0 - min(0.0, float(work[finite].min(initial=0.0)))
-    graph = sparse.csr_array((work[r, c] + shift, (r, c)), shape=(n, n))
-    rows, cols = min_weight_full_bipartite_matching(graph)
-    return rows.astype(np.int64), cols.astype(np.int64)
-
-
 def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
     """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
     from ._sparse_assignment import SparseCosts
@@ -755,7 +721,9 @@ def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
 
 def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     """A min-sum assignment without tie-breaking (for lower bounds)."""
-    rows, cols = _linear_sum_assignment(cost)
+    from scipy.optimize import linear_sum_assignment
+
+    rows, cols = linear_sum_assignment(cost)
     perm = np.empty(len(rows), dtype=np.int64)
     perm[rows] = cols
     return perm
@@ -793,6 +761,8 @@ def assign_targets(
     >>> assign_targets(np.array([[1.0, 5.0], [2.0, 1.0]])).tolist()
     [0, 1]
     """
+    from scipy.optimize import linear_sum_assignment
+
     if _is_sparse(cost):  # the pairs of the sparse path: lower-bound costs elsewhere
         return cost.minsum()
     cost = np.asarray(cost, dtype=np.float64)
@@ -818,11 +788,12 @@ def assign_targets(
         moved *= n * float(sq.max()) + 1.0
         moved += sq
     work = np.where(finite, cost * (n * float(moved.max()) + 1.0) + moved, np.inf)
+    # (scipy.sparse.csgraph's LAPJVsp on the finite entries would spare importing
+    # scipy.optimize, 0.2-0.3 s, but it ran over a minute on the within-bottleneck
+    # matrix of a 100-agent brc202d instance: measured, not used)
     try:  # inf entries are forbidden pairs for linear_sum_assignment
-        rows, cols = _linear_sum_assignment(work)
+        rows, cols = linear_sum_assignment(work)
     except ValueError:  # no assignment avoids them: name a target that loses out
-        from scipy.optimize import linear_sum_assignment
-
         big = (float(np.where(finite, work, 0.0).max()) + 1.0) * (n + 1)
         rows, cols = linear_sum_assignment(np.where(finite, work, big))
         bad = ~finite[rows, cols]
