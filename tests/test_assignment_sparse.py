@@ -169,3 +169,22 @@ def test_free_labels_equal_ndimage_label(seed, holes):
     free = np.random.default_rng(seed).random((9, 11)) > holes
     want, _ = ndimage.label(free)
     assert np.array_equal(asg.free_labels(free), want)
+
+
+@pytest.mark.parametrize("backend", ["ortools", "scipy"])
+def test_minsum_bound_both_backends(backend, monkeypatch):
+    if backend == "ortools":
+        pytest.importorskip("ortools", reason="the 'large' extra (ortools) is not installed")
+    else:
+        _hide_ortools(monkeypatch)
+    rng = np.random.default_rng(5)
+    n, far = 25, 6
+    full = rng.integers(0, 12, size=(n, n))
+    r, c = np.nonzero(full < far)
+    perm = sa.sparse_minsum_bound(r, c, full[r, c], n, far)
+    lower = np.minimum(full, far).astype(float)
+    rr, cc = linear_sum_assignment(lower)
+    assert sorted(perm.tolist()) == list(range(n))
+    assert lower[np.arange(n), perm].sum() == lower[rr, cc].sum()
+    tr, tc = linear_sum_assignment(full.astype(float))
+    assert lower[rr, cc].sum() <= full[tr, tc].sum()

@@ -9,9 +9,9 @@ work on *pairs* — ``(agent, target, cost)`` triples in a CSR matrix, rows = ag
 * :func:`sparse_bottleneck` — the threshold algorithm with augmenting paths of
   :func:`gridform.assignment.bottleneck_assignment`, on the pairs;
 * :func:`sparse_within` — the least total (or least sum of cubes) assignment
-  among the pairs of cost <= b, with the same tie-breaking as
-  :func:`gridform.assignment.assign_targets`, by
-  :func:`scipy.sparse.csgraph.min_weight_full_bipartite_matching` (LAPJVsp);
+  among the pairs of cost <= b, then the fewest agents that move, by OR-Tools'
+  sparse assignment (the ``large`` extra) or, without it, a dense
+  :func:`scipy.optimize.linear_sum_assignment`;
 * :class:`WindowFields` — each target's BFS field kept on the square window of
   side ``2 L + 1`` around it (``L`` the radius searched), in the smallest unsigned
   integer type; the searches run per *tile* of targets on the free cells of the
@@ -188,21 +188,21 @@ def _matching(
     """A min-weight perfect matching of the pairs (integer weights): ``perm[row] = col``.
 
     OR-Tools' cost-scaling assignment when the ``large`` extra is installed
-    (``ortools``); scipy's LAPJVsp otherwise, which is exact too but can be far
-    slower on tight sparse graphs (over three minutes on 10,000 agents where
-    OR-Tools takes 0.6 s, measured on Paris_1_256).
+    (``ortools``; 0.6 s on 10,000 agents on Paris_1_256). Without it, scipy's
+    :func:`~scipy.optimize.linear_sum_assignment` on the dense matrix of the pairs
+    (``inf`` elsewhere): exact, but ``N x N`` memory and time again. (scipy's
+    sparse LAPJVsp, ``min_weight_full_bipartite_matching``, was tried: over three
+    minutes on that instance, and over a minute on a 100-agent brc202d one.)
     """
-    from scipy import sparse
-
     perm = np.empty(n, dtype=np.int64)
     try:
         from ortools.graph.python import linear_sum_assignment as ort
     except ImportError:
-        from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+        from scipy.optimize import linear_sum_assignment
 
-        # weights shifted by +1: scipy drops explicit zeros
-        w = sparse.csr_array((weight.astype(np.float64) + 1.0, (rows, cols)), shape=(n, n))
-        r, c = min_weight_full_bipartite_matching(w)
+        dense = np.full((n, n), np.inf)
+        dense[rows, cols] = weight
+        r, c = linear_sum_assignment(dense)
         perm[r] = c
         return perm
     solver = ort.SimpleLinearSumAssignment()
@@ -258,6 +258,17 @@ def sparse_minsum_bound(
     >>> sparse_minsum_bound(r, c, np.array([1, 2]), 2, 5).tolist()
     [0, 1]
     """
+    try:
+        import ortools.graph.python.linear_sum_assignment  # noqa: F401
+    except ImportError:  # the dense fallback: the n x n matrix min(C, far) directly
+        from scipy.optimize import linear_sum_assignment
+
+        dense = np.full((n, n), float(far))
+        dense[rows, cols] = np.minimum(cost.astype(np.float64), far)
+        r, c = linear_sum_assignment(dense)
+        out = np.empty(n, dtype=np.int64)
+        out[r] = c
+        return out
     k = np.arange(n, dtype=np.int64)
     rr = np.concatenate([rows, k, n + k, n + cols])
     cc = np.concatenate([cols, n + k, k, n + rows])
