@@ -124,6 +124,12 @@ def test_write_is_atomic_and_never_overwrites(tmp_path):
     save_plan(plan, p, overwrite=True)
     assert load_plan(p) == plan
     assert sorted(x.name for x in tmp_path.iterdir()) == ["p.json"]  # no temporary left
+    # the mode a new file gets (not mkstemp's private 0600)
+    import os
+
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (p.stat().st_mode & 0o777) == 0o666 & ~umask
 
 
 def test_validator_finds_kinematic_errors_in_plan2():

@@ -738,6 +738,10 @@ def _write_text(text: str, path: str | Path, overwrite: bool) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
+        # mkstemp makes the file private (0600): give it the mode a new file gets
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         if not overwrite and path.exists():
             raise InvalidInputError(
                 f"{path} already exists; pass overwrite=True (--force on the command line) "
