@@ -341,6 +341,11 @@ class FieldCache:
     assignment and ``bottleneck`` the bottleneck value of the final cost matrix
     (kept by :func:`constrained_assignment` for the lower bounds).
 
+    On the sparse path (more than :data:`SPARSE_ABOVE` agents) ``fields`` is a
+    :class:`~gridform._sparse_assignment.WindowFields` (each target's field on the
+    window of its radius, read the same way, ``fields[m, node]``) and ``searches``
+    a :class:`~gridform._sparse_assignment.SparseSearch`.
+
     A cache passed again to :func:`bfs_assignment` with the same free cells and
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
     instead of searching again. With ``lower_bounds=False`` the min-sum assignment
