@@ -26,18 +26,19 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage, sparse
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse.csgraph import dijkstra, shortest_path
 
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
+
+if TYPE_CHECKING:
+    from scipy import sparse
+
+    from ._sparse_assignment import SparseCosts, SparseSearch, WindowFields
 
 __all__ = [
     "FieldCache",
@@ -52,6 +53,7 @@ __all__ = [
     "check_workers",
     "constrained_assignment",
     "free_graph",
+    "free_labels",
     "grid_graph",
     "l1_cost_matrix",
 ]
@@ -87,6 +89,8 @@ def grid_graph(free: BoolGrid) -> sparse.csr_matrix:
     >>> g.nnz  # edges (0,0)-(0,1) and (0,1)-(1,1), both directions
     4
     """
+    from scipy import sparse
+
     free = np.asarray(free, dtype=bool)
     rows, cols = free.shape
     idx = np.arange(rows * cols).reshape(rows, cols)
@@ -110,6 +114,8 @@ def bfs_distance_field(
     >>> bfs_distance_field(free, (1, 0)).tolist()
     [[1.0, 2.0, 3.0], [0.0, inf, 4.0]]
     """
+    from scipy.sparse.csgraph import shortest_path
+
     free = np.asarray(free, dtype=bool)
     g = grid_graph(free) if graph is None else graph
     r, c = int(source[0]), int(source[1])
@@ -142,6 +148,8 @@ def bounded_distance_field(
     >>> origin, field.tolist()
     ((1, 1), [[inf, 1.0, inf], [1.0, 0.0, 1.0], [inf, 1.0, inf]])
     """
+    from scipy.sparse.csgraph import dijkstra
+
     rows, cols = free.shape
     r, c = int(source[0]), int(source[1])
     k = int(min(radius, rows + cols))
@@ -163,6 +171,8 @@ def _fields_chunks(
     chunk: int,
     limit: float | None = None,
 ) -> Any:
+    from scipy.sparse.csgraph import dijkstra, shortest_path
+
     cols = free.shape[1]
     flat = sources[:, 0] * cols + sources[:, 1]
     for lo in range(0, len(flat), chunk):
@@ -204,6 +214,34 @@ def bfs_cost_matrix(
     return out
 
 
+def free_labels(free: BoolGrid) -> NDArray[np.int64]:
+    """Label the 4-connected components of the free cells ``1 .. k`` (0 on blocked cells).
+
+    Components are numbered in the order of their first cell (row-major), as
+    :func:`scipy.ndimage.label` numbers them; computed with
+    :func:`scipy.sparse.csgraph.connected_components` on :func:`grid_graph`, which
+    the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import).
+
+    Examples
+    --------
+    >>> free_labels(np.array([[True, False, True], [True, False, False]])).tolist()
+    [[1, 0, 2], [1, 0, 0]]
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    free = np.asarray(free, dtype=bool)
+    _, comp = connected_components(grid_graph(free), directed=False)
+    comp = comp.reshape(free.shape)
+    out = np.zeros(free.shape, dtype=np.int64)
+    if free.any():
+        # renumber the components of free cells 1..k in order of first appearance
+        _, first, inverse = np.unique(comp[free], return_index=True, return_inverse=True)
+        rank = np.empty(len(first), dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(1, len(first) + 1)
+        out[free] = rank[inverse.ravel()]
+    return out
+
+
 def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:
     """Label the 4-connected free components and check each has as many starts as targets.
 
@@ -225,7 +263,7 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
     ...
     gridform.exceptions.InfeasibleTransitionError: target cell (0, 2) cannot be reached by any agent
     """
-    labels, _ = ndimage.label(free)
+    labels = free_labels(free)
     ls = labels[start[:, 0], start[:, 1]]
     lt = labels[target[:, 0], target[:, 1]]
     n_lab = int(labels.max()) + 1
@@ -271,6 +309,8 @@ def free_graph(free: BoolGrid) -> FreeGraph:
     >>> g.cells.tolist(), g.nbr.tolist()
     ([[0, 0], [0, 1], [1, 1]], [[-1, -1, -1, 1], [-1, 2, 0, -1], [1, -1, -1, -1]])
     """
+    from scipy import sparse
+
     free = np.asarray(free, dtype=bool)
     rows, cols = free.shape
     cells = np.argwhere(free).astype(np.int64)
@@ -301,6 +341,11 @@ class FieldCache:
     assignment and ``bottleneck`` the bottleneck value of the final cost matrix
     (kept by :func:`constrained_assignment` for the lower bounds).
 
+    On the sparse path (more than :data:`SPARSE_ABOVE` agents) ``fields`` is a
+    :class:`~gridform._sparse_assignment.WindowFields` (each target's field on the
+    window of its radius, read the same way, ``fields[m, node]``) and ``searches``
+    a :class:`~gridform._sparse_assignment.SparseSearch`.
+
     A cache passed again to :func:`bfs_assignment` with the same free cells and
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
     instead of searching again. With ``lower_bounds=False`` the min-sum assignment
@@ -308,11 +353,11 @@ class FieldCache:
     """
 
     graph: FreeGraph | None = None
-    fields: NDArray[np.integer] | None = None
+    fields: NDArray[np.integer] | WindowFields | None = None
     unreached: int = 0
     minsum: NDArray[np.int64] | None = None
     bottleneck: float | None = None
-    searches: _Searches | None = None
+    searches: _Searches | SparseSearch | None = None
     lower_bounds: bool = True
 
 
@@ -330,6 +375,13 @@ WINDOW_FRACTION = 1.0 / 50.0
 
 #: bytes of dense search output per chunk of targets on the shared graph
 CHUNK_BYTES = 1 << 27
+
+#: above this many agents, the bottleneck objectives run on pairs, not N x N matrices
+#: (:mod:`gridform._sparse_assignment`; memory O(N k), see docs/architecture.md). At
+#: 2000 agents the dense path was as fast or faster on brc202d (4.0 s against 4.7-5.8 s)
+#: with makespans up to 3 % shorter; at 3000 the sparse one was 2-4x faster, same makespans
+#: (measured, benchmarks/bench_mapf.py)
+SPARSE_ABOVE = 2500
 
 
 def check_workers(workers: Any) -> int:
@@ -357,6 +409,8 @@ def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> lis
     """``[fn(job) for job in jobs]``, on ``workers`` threads when there is more than one."""
     if workers <= 1 or len(jobs) <= 1:
         return [fn(job) for job in jobs]
+    from concurrent.futures import ThreadPoolExecutor
+
     with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
         return list(pool.map(fn, jobs))
 
@@ -447,6 +501,8 @@ class _Searches:
         The chunks on the shared graph run on ``workers`` threads (the searches
         release the GIL; each chunk writes its own rows).
         """
+        from scipy.sparse.csgraph import dijkstra
+
         order = np.argsort(radius, kind="stable")
         which, radius = which[order], radius[order]
         shared: list[tuple[NDArray[np.int64], float]] = []
@@ -524,7 +580,7 @@ def bfs_assignment(
     objective: str = "sum",
     cache: FieldCache | None = None,
     workers: int = 1,
-) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+) -> tuple[NDArray[np.int64], Any]:
     """The optimal assignment on BFS distances, searching only as far as needed.
 
     Every target's BFS (on the free-cell graph, :class:`FreeGraph`) stops at a
@@ -564,9 +620,14 @@ def bfs_assignment(
     -------
     perm : (N,) int array
         Target index of each agent.
-    cost : (N, N) array
+    cost : (N, N) array or SparseCosts
         Exact BFS distances where known, lower bounds elsewhere, ``inf`` between
         different components. Good for lower bounds (see :func:`bottleneck_assignment`).
+        With more than :data:`SPARSE_ABOVE` agents and the ``bottleneck`` or
+        ``balanced`` objective, a :class:`~gridform._sparse_assignment.SparseCosts`
+        instead (the pairs within the radius searched, memory ``O(N k)``): it reads
+        like the matrix (``cost[rows, cols]``) and :func:`assign_targets` and
+        :func:`bottleneck_assignment` accept it.
 
     Examples
     --------
@@ -586,8 +647,16 @@ def bfs_assignment(
     t = np.asarray(target, dtype=np.int64)
     n = len(s)
     labels = check_components(free, s, t)
+    if objective != "sum" and n > SPARSE_ABOVE:
+        from ._sparse_assignment import sparse_bfs_assignment
+
+        return sparse_bfs_assignment(
+            free, s, t, labels, objective, cache, lambda fn, jobs: _run_all(fn, jobs, workers)
+        )
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
     bfs = cache.searches if cache is not None else None
+    if not isinstance(bfs, _Searches):
+        bfs = None
     reused = bfs is not None and bfs.restart(free, s, t)
     if bfs is None or not reused:
         bfs = _Searches(free, s, t, keep=cache is not None)
@@ -648,8 +717,17 @@ def bfs_assignment(
     return perm, cost
 
 
+def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
+    """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
+    from ._sparse_assignment import SparseCosts
+
+    return isinstance(cost, SparseCosts)
+
+
 def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     """A min-sum assignment without tie-breaking (for lower bounds)."""
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(cost)
     perm = np.empty(len(rows), dtype=np.int64)
     perm[rows] = cols
@@ -657,7 +735,10 @@ def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def assign_targets(
-    cost: NDArray[np.float64], target: Cells | None = None, *, start: Cells | None = None
+    cost: NDArray[np.float64] | SparseCosts,
+    target: Cells | None = None,
+    *,
+    start: Cells | None = None,
 ) -> NDArray[np.int64]:
     """Kuhn–Munkres min-sum assignment: ``perm[n]`` is the target index of agent ``n``.
 
@@ -685,6 +766,10 @@ def assign_targets(
     >>> assign_targets(np.array([[1.0, 5.0], [2.0, 1.0]])).tolist()
     [0, 1]
     """
+    from scipy.optimize import linear_sum_assignment
+
+    if _is_sparse(cost):  # the pairs of the sparse path: lower-bound costs elsewhere
+        return cost.minsum()
     cost = np.asarray(cost, dtype=np.float64)
     n = cost.shape[0]
     finite = np.isfinite(cost)
@@ -708,6 +793,9 @@ def assign_targets(
         moved *= n * float(sq.max()) + 1.0
         moved += sq
     work = np.where(finite, cost * (n * float(moved.max()) + 1.0) + moved, np.inf)
+    # (scipy.sparse.csgraph's LAPJVsp on the finite entries would spare importing
+    # scipy.optimize, 0.2-0.3 s, but it ran over a minute on the within-bottleneck
+    # matrix of a 100-agent brc202d instance: measured, not used)
     try:  # inf entries are forbidden pairs for linear_sum_assignment
         rows, cols = linear_sum_assignment(work)
     except ValueError:  # no assignment avoids them: name a target that loses out
@@ -802,7 +890,7 @@ def _within_bottleneck(
 
 
 def bottleneck_assignment(
-    cost: NDArray[np.float64],
+    cost: NDArray[np.float64] | SparseCosts,
     *,
     lower: float | None = None,
 ) -> float:
@@ -840,6 +928,8 @@ def bottleneck_assignment(
     ...
     gridform.exceptions.InfeasibleTransitionError: the targets cannot all be matched to agents
     """
+    if _is_sparse(cost):
+        return cost.bottleneck()
     cost = np.asarray(cost, dtype=np.float64)
     n = cost.shape[0]
     finite = np.isfinite(cost)
