@@ -97,20 +97,19 @@ def delay_from_args(args: argparse.Namespace) -> Any:
 
 def load_plan_or_run(path: str) -> dict[str, Any]:
     """A plan or run file as a dict (structure checked), or a FileFormatError."""
-    from ..io import PLAN_FORMAT, RUN_FORMAT, load_json, load_plan, load_run
+    from ..io import PLAN_FORMATS, RUN_FORMAT, load_json, load_plan, load_run
 
     p = Path(path)
     if not p.is_file():
         raise FileFormatError(f"{p}: no such file")
     doc = load_json(p)
     fmt = doc.get("format") if isinstance(doc, dict) else None
-    if fmt == PLAN_FORMAT:
-        return load_plan(p)
+    if fmt in PLAN_FORMATS:
+        return load_plan(p)  # either version, in the plan@1 layout
     if fmt == RUN_FORMAT:
         return load_run(p)
-    raise FileFormatError(
-        f"{p}: field 'format' must be {PLAN_FORMAT!r} or {RUN_FORMAT!r}, got {fmt!r}"
-    )
+    wanted = ", ".join(repr(f) for f in (*PLAN_FORMATS, RUN_FORMAT))
+    raise FileFormatError(f"{p}: field 'format' must be one of {wanted}, got {fmt!r}")
 
 
 def register(sub: Any) -> None:

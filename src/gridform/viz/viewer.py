@@ -51,10 +51,11 @@ from .transition import AGENT_PALETTE, _load_json, _wait_rows
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
 PLAN_FORMAT = "gridform/plan@1"
+PLAN_FILE_FORMAT = "gridform/plan@2"
 RUN_FORMAT = "gridform/run@1"
 INSTANCE_FORMAT = "gridform/instance@1"
 EXECUTION_FORMAT = "gridform/execution@1"
-FORMATS = (PLAN_FORMAT, RUN_FORMAT, INSTANCE_FORMAT, EXECUTION_FORMAT)
+FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT, RUN_FORMAT, INSTANCE_FORMAT, EXECUTION_FORMAT)
 
 #: colours shared with the static pictures (gridform.viz._style)
 COLORS = {
@@ -245,6 +246,10 @@ def _execution_world(
     src = d.get("source")
     if isinstance(src, str) and folder is not None and (folder / src).is_file():
         src = _load_json(folder / src, "execution source")
+        if isinstance(src, Mapping) and src.get("format") == PLAN_FILE_FORMAT:
+            from ..io import plan_from_compact
+
+            src = plan_from_compact(src, source="execution source")
     targets = np.rint(np.stack([a[-1, 1:] for a in samples])).astype(np.int64)
     for holder in (d, src if isinstance(src, Mapping) else {}):
         for key in ("grid", "world"):
@@ -303,6 +308,10 @@ def scene(source: Any) -> dict[str, Any]:
             f"source must be a gridform file, dict, plan or run, got {type(source).__name__}"
         )
     fmt = source.get("format")
+    if fmt == PLAN_FILE_FORMAT:  # the compact plan file: read into the plan@1 layout
+        from ..io import plan_from_compact
+
+        source, fmt = plan_from_compact(source, source=name), PLAN_FORMAT
     if fmt not in FORMATS:
         raise FileFormatError(
             f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}"
