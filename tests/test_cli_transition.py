@@ -16,7 +16,8 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 def test_shorthand(capsys):
     assert main(["transition", "--agents", "5", "--from", "v", "--to", "line"]) == 0
     out = capsys.readouterr().out
-    assert "agents 5" in out and "status done" in out and "makespan 1 (lower bound 1, optimal)" in out
+    assert "agents 5" in out and "status done" in out
+    assert "makespan 1 (lower bound 1, optimal)" in out
 
 
 def test_instance_with_all_outputs(tmp_path, capsys):
