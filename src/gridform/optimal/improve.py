@@ -14,9 +14,9 @@ lower bound ``L`` (the bottleneck distance). Then:
 3. at the optimal makespan, the least sum of costs (HiGHS).
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
-cheap and deterministic: it skips the exact model where its estimated size
-(:func:`estimate_arcs`) is above :data:`AUTO_MAX_ARCS` (SAT) or
-:data:`AUTO_FLOW_ARCS` (flow), gives the SAT search :data:`AUTO_CONFLICTS`
+cheap and deterministic: it tries only the makespans whose networks have at
+most :data:`AUTO_MAX_ARCS` (SAT) or :data:`AUTO_FLOW_ARCS` (flow) arcs by a
+size estimate (:func:`largest_makespan`), gives the SAT search :data:`AUTO_CONFLICTS`
 conflicts, returns a plan already at the lower bound as it is, and minimises
 the sum of costs only for models up to :data:`AUTO_SOC_ARCS` arcs, with
 :data:`AUTO_NODES` branch-and-bound nodes.
@@ -31,6 +31,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError
@@ -44,10 +45,11 @@ __all__ = [
     "AUTO_SOC_ARCS",
     "estimate_arcs",
     "improve_plan",
+    "largest_makespan",
 ]
 
 #: ``method="auto"`` runs the SAT model up to this many (estimated) arcs
-AUTO_MAX_ARCS = 150_000
+AUTO_MAX_ARCS = 60_000
 
 #: ``method="auto"`` runs the max flow up to this many (estimated) arcs
 AUTO_FLOW_ARCS = 600_000
@@ -62,6 +64,17 @@ AUTO_SOC_ARCS = 2_500
 AUTO_NODES = 200
 
 
+def _spans(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.float64]:
+    """``ds(v) + dg(v)`` of every free cell, sorted (``inf`` where unreachable)."""
+    from ..assignment import free_graph
+    from .network import cell_distances
+
+    g = free_graph(free)
+    ds = cell_distances(g, g.node[start[:, 0], start[:, 1]])
+    dg = cell_distances(g, g.node[target[:, 0], target[:, 1]])
+    return np.sort(ds + dg)
+
+
 def estimate_arcs(free: BoolGrid, start: Cells, target: Cells, T: int) -> int:
     """The number of arcs of the pruned network of makespan ``T``, without building it.
 
@@ -73,14 +86,28 @@ def estimate_arcs(free: BoolGrid, start: Cells, target: Cells, T: int) -> int:
     >>> estimate_arcs(np.ones((1, 3), bool), np.array([[0, 0]]), np.array([[0, 2]]), 2)
     15
     """
-    from ..assignment import free_graph
-    from .network import cell_distances
+    c = _spans(free, start, target)
+    return int(5 * np.clip(T - c + 1, 0, None)[np.isfinite(c)].sum())
 
-    g = free_graph(free)
-    ds = cell_distances(g, g.node[start[:, 0], start[:, 1]])
-    dg = cell_distances(g, g.node[target[:, 0], target[:, 1]])
-    span = np.where(np.isfinite(ds + dg), T - ds - dg + 1, 0)
-    return int(5 * np.clip(span, 0, None).sum())
+
+def largest_makespan(free: BoolGrid, start: Cells, target: Cells, max_arcs: int) -> int:
+    """The largest ``T`` whose network has at most ``max_arcs`` (estimated) arcs.
+
+    Examples
+    --------
+    >>> largest_makespan(np.ones((1, 3), bool), np.array([[0, 0]]), np.array([[0, 2]]), 15)
+    2
+    """
+    c = _spans(free, start, target)
+    c = c[np.isfinite(c)]
+    lo, hi = 0, int(max_arcs) + int(c.max(initial=0)) + 1  # est(hi) > max_arcs
+    while lo < hi - 1:  # est is increasing in T
+        mid = (lo + hi) // 2
+        if 5 * np.clip(mid - c + 1, 0, None).sum() <= max_arcs:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def _as_plan(plan, traj: Trajectory, method: str, lb: int, soc_opt: bool, seconds: float):
@@ -142,19 +169,22 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         # already at the bound: auto adds no time (the SoC stage is for the plans
         # it replaces, and for "optimal")
         return _mark(plan, method, m.lb_makespan, False, 0.0)
-    est = estimate_arcs(free, plan.start, plan.target, m.makespan)
-    cap = AUTO_FLOW_ARCS if plan.following else max(AUTO_MAX_ARCS, AUTO_FLOW_ARCS)
-    if auto and est > cap:
+    # auto looks only at makespans whose networks are small enough (estimated)
+    big = 1 << 30
+    t_flow = largest_makespan(free, plan.start, plan.target, AUTO_FLOW_ARCS) if auto else big
+    t_sat = largest_makespan(free, plan.start, plan.target, AUTO_MAX_ARCS) if auto else big
+    if auto and t_flow < m.lb_makespan:
         return _mark(plan, method, m.lb_makespan, False, time.perf_counter() - t0)
     best, lb = plan, m.lb_makespan
     if not plan.following:
-        best, lb = _relaxation(plan, free, time_limit)
+        best, lb = _relaxation(plan, free, time_limit, t_flow)
     budget: dict = {}
+    t_top = t_flow if plan.following else t_sat
     if auto:
         budget = {"conflicts": AUTO_CONFLICTS, "nodes": AUTO_NODES}
-        if est > AUTO_SOC_ARCS:
+        if estimate_arcs(free, plan.start, plan.target, best.metrics.makespan) > AUTO_SOC_ARCS:
             budget["soc_backend"] = None
-        if not plan.following and est > AUTO_MAX_ARCS:
+        if t_top < lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
     left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
     res = solve_exact(
@@ -163,7 +193,8 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         plan.target,
         following=plan.following,
         lower=lb,
-        upper=best.metrics.makespan + 1,  # the SoC stage runs at the best makespan too
+        # below the best plan, and at it for the SoC stage (auto: small networks only)
+        upper=min(best.metrics.makespan, t_top) + 1,
         time_limit=left,
         **budget,
     )
@@ -183,8 +214,11 @@ def _choose(best, res: ExactResult, method: str, lb: int, seconds: float):
     return _as_plan(best, res.trajectory, method, lb, res.soc_optimal, seconds)
 
 
-def _relaxation(plan, free: BoolGrid, time_limit: float | None):
-    """The following=True optimum as a lower bound, its plan re-timed under the rule."""
+def _relaxation(plan, free: BoolGrid, time_limit: float | None, top: int):
+    """The following=True optimum as a lower bound, its plan re-timed under the rule.
+
+    Only makespans up to ``top`` are tried.
+    """
     m = plan.metrics
     res = solve_exact(
         free,
@@ -192,7 +226,7 @@ def _relaxation(plan, free: BoolGrid, time_limit: float | None):
         plan.target,
         following=True,
         lower=m.lb_makespan,
-        upper=m.makespan + 1,
+        upper=min(m.makespan, top) + 1,
         time_limit=time_limit,
         soc_backend=None,
     )
