@@ -51,8 +51,9 @@ __all__ = [
 #: ``method="auto"`` runs the SAT model up to this many (estimated) arcs
 AUTO_MAX_ARCS = 60_000
 
-#: ``method="auto"`` runs the max flow up to this many (estimated) arcs
-AUTO_FLOW_ARCS = 600_000
+#: ``method="auto"`` runs the max flow up to this many (estimated) arcs (about 0.5 s
+#: a network)
+AUTO_FLOW_ARCS = 300_000
 
 #: the SAT conflicts ``method="auto"`` may spend (a deterministic budget: the same
 #: plan on every machine); the 84 shape changes at N = 20 need at most 1,738
