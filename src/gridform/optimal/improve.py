@@ -234,7 +234,8 @@ def _relaxation(plan, free: BoolGrid, time_limit: float | None, top: int):
     lb = max(m.lb_makespan, res.lower_bound)
     if res.trajectory is None:
         return plan, lb
-    cand = _as_plan(plan, res.trajectory, plan.metrics.method, lb, False, res.seconds)
+    # its seconds are counted once, by the caller's total
+    cand = _as_plan(plan, res.trajectory, plan.metrics.method, lb, False, 0.0)
     if cand.metrics.makespan < m.makespan:
         return cand, lb
     return plan, lb
