@@ -34,11 +34,12 @@ from gridform.io import (
 from gridform.validator import validate
 
 DATA = Path(__file__).parent / "data"
-BENCH = Path("/work/shared/benchmarks")
+#: shared/ beside the repository: <repo>/../shared/benchmarks
+BENCH = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
 MAPS = BENCH / "movingai" / "maps"
 SCEN = BENCH / "movingai" / "scen"
 TSWAP = BENCH / "tswap-instances"
-needs_bench = pytest.mark.skipif(not BENCH.exists(), reason="benchmark data not available")
+needs_bench = pytest.mark.skipif(not BENCH.exists(), reason="shared/benchmarks is not beside the repository")
 
 
 def write(tmp_path: Path, name: str, content: Any) -> Path:

@@ -17,10 +17,11 @@ from gridform.world import (
     world_to_ascii,
 )
 
-BENCH = Path("/work/shared/benchmarks/movingai/maps")
+#: shared/ beside the repository: <repo>/../shared/benchmarks
+BENCH = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "movingai" / "maps"
 
 
-@pytest.mark.skipif(not BENCH.exists(), reason="shared benchmarks not mounted")
+@pytest.mark.skipif(not BENCH.exists(), reason="shared/benchmarks is not beside the repository")
 def test_movingai_benchmark_non_square_pins_row_col():
     w = load_world(BENCH / "den312d.map")
     assert w.shape == (81, 65)  # height 81 rows, width 65 columns
@@ -29,7 +30,7 @@ def test_movingai_benchmark_non_square_pins_row_col():
     assert w[0].all()
 
 
-@pytest.mark.skipif(not BENCH.exists(), reason="shared benchmarks not mounted")
+@pytest.mark.skipif(not BENCH.exists(), reason="shared/benchmarks is not beside the repository")
 def test_movingai_benchmark_empty_and_random():
     assert not load_world(BENCH / "empty-8-8.map").any()
     w = load_world(BENCH / "random-32-32-10.map")

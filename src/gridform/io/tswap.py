@@ -70,10 +70,15 @@ def read_tswap_instance(path: str | Path) -> TswapInstance:
 
     Examples
     --------
+    Two agents; the file's ``x, y`` pairs become ``(row, col)`` cells:
+
+    >>> import tempfile
     >>> from pathlib import Path
-    >>> p = Path("/work/shared/benchmarks/tswap-instances/random-32-32-20_30agents_1.txt")
-    >>> len(read_tswap_instance(p).starts) if p.exists() else 30
-    30
+    >>> p = Path(tempfile.mkdtemp()) / "two.txt"
+    >>> _ = p.write_text("map_file=empty-8-8.map\\nagents=2\\n1,2,3,4\\n0,0,7,7\\n")
+    >>> inst = read_tswap_instance(p)
+    >>> inst.map_file, inst.starts.tolist(), inst.goals.tolist()
+    ('empty-8-8.map', [[2, 1], [0, 0]], [[4, 3], [7, 7]])
     """
     path = Path(path)
     try:
