@@ -39,7 +39,9 @@ BENCH = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
 MAPS = BENCH / "movingai" / "maps"
 SCEN = BENCH / "movingai" / "scen"
 TSWAP = BENCH / "tswap-instances"
-needs_bench = pytest.mark.skipif(not BENCH.exists(), reason="shared/benchmarks is not beside the repository")
+needs_bench = pytest.mark.skipif(
+    not BENCH.exists(), reason="shared/benchmarks is not beside the repository"
+)
 
 
 def write(tmp_path: Path, name: str, content: Any) -> Path:
