@@ -274,11 +274,7 @@ def _schedule(
     t2 = time.perf_counter()
     model = build_model(paths, policy="lbfs-arrival" if policy == "safe" else "lbfs")
     t3 = time.perf_counter()
-    use = opts.engine
-    if use == "auto":
-        use = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
-    run = run_fast_engine if use == "fast" else run_matrix_engine
-    result = run(model, following=opts.following)
+    result, use = _run_engine(model, following=opts.following, engine=opts.engine)
     t4 = time.perf_counter()
     times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
     return cost, perm, paths, swaps, model, result, use, times, cache
@@ -551,7 +547,7 @@ def plan_transition(
 
         tc = time.perf_counter()
         model = model_of_trajectory(traj)
-        traj = _engine_run(model, opts).trajectory
+        traj = _run_engine(model, following=opts.following, engine=opts.engine)[0].trajectory
         t_acc[2] += time.perf_counter() - tc
     soc, waiting, moves = _arrival_metrics(traj)
     metrics = TransitionMetrics(
@@ -617,6 +613,9 @@ def _check_method(method: Any, policy: str, time_limit: Any) -> str:
     return str(method)
 
 
-def _engine_run(model: DESModel, opts: _Settings) -> Any:
-    run = run_fast_engine if opts.engine == "fast" else run_matrix_engine
-    return run(model, following=opts.following)
+def _run_engine(model: DESModel, *, following: bool, engine: str) -> tuple[Any, str]:
+    """Run ``model`` with ``engine`` (``auto``: by size); the result and the engine used."""
+    if engine == "auto":
+        engine = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
+    run = run_fast_engine if engine == "fast" else run_matrix_engine
+    return run(model, following=following), engine

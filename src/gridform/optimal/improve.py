@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError
-from .planner import ExactResult, model_of_trajectory, run_model, solve_exact
+from .planner import ExactResult, model_of_trajectory, solve_exact
 
 __all__ = [
     "AUTO_CONFLICTS",
@@ -66,14 +66,29 @@ AUTO_NODES = 200
 
 
 def _spans(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.float64]:
-    """``ds(v) + dg(v)`` of every free cell, sorted (``inf`` where unreachable)."""
+    """``ds(v) + dg(v)`` of every free cell a start and a target can reach."""
     from ..assignment import free_graph
     from .network import cell_distances
 
     g = free_graph(free)
     ds = cell_distances(g, g.node[start[:, 0], start[:, 1]])
     dg = cell_distances(g, g.node[target[:, 0], target[:, 1]])
-    return np.sort(ds + dg)
+    c = ds + dg
+    return c[np.isfinite(c)]
+
+
+def _arcs_at(c: NDArray[np.float64], T: int) -> int:
+    """Estimated arcs at makespan ``T`` from the finite spans ``c`` (see below)."""
+    return int(5 * np.clip(T - c + 1, 0, None).sum())
+
+
+def _largest_at(c: NDArray[np.float64], max_arcs: int) -> int:
+    """The largest ``T`` with ``_arcs_at(c, T) <= max_arcs`` (it grows with ``T``)."""
+    lo, hi = 0, int(max_arcs) + int(c.max(initial=0)) + 1  # the estimate at hi is too big
+    while lo < hi - 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if _arcs_at(c, mid) <= max_arcs else (lo, mid)
+    return lo
 
 
 def estimate_arcs(free: BoolGrid, start: Cells, target: Cells, T: int) -> int:
@@ -87,8 +102,7 @@ def estimate_arcs(free: BoolGrid, start: Cells, target: Cells, T: int) -> int:
     >>> estimate_arcs(np.ones((1, 3), bool), np.array([[0, 0]]), np.array([[0, 2]]), 2)
     15
     """
-    c = _spans(free, start, target)
-    return int(5 * np.clip(T - c + 1, 0, None)[np.isfinite(c)].sum())
+    return _arcs_at(_spans(free, start, target), T)
 
 
 def largest_makespan(free: BoolGrid, start: Cells, target: Cells, max_arcs: int) -> int:
@@ -99,24 +113,15 @@ def largest_makespan(free: BoolGrid, start: Cells, target: Cells, max_arcs: int)
     >>> largest_makespan(np.ones((1, 3), bool), np.array([[0, 0]]), np.array([[0, 2]]), 15)
     2
     """
-    c = _spans(free, start, target)
-    c = c[np.isfinite(c)]
-    lo, hi = 0, int(max_arcs) + int(c.max(initial=0)) + 1  # est(hi) > max_arcs
-    while lo < hi - 1:  # est is increasing in T
-        mid = (lo + hi) // 2
-        if 5 * np.clip(mid - c + 1, 0, None).sum() <= max_arcs:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return _largest_at(_spans(free, start, target), max_arcs)
 
 
 def _as_plan(plan, traj: Trajectory, method: str, lb: int, soc_opt: bool, seconds: float):
     """A :class:`TransitionPlan` from a trajectory: its model, run by the engine."""
-    from ..transition import _arrival_metrics
+    from ..transition import _arrival_metrics, _run_engine
 
     model = model_of_trajectory(traj)
-    run, used = run_model(model, following=plan.following, engine=plan.engine)
+    run, used = _run_engine(model, following=plan.following, engine=plan.engine)
     if run.status != "done":  # pragma: no cover - see gridform.optimal.flow
         raise GridformError("internal error: the engine stopped on an exact plan's model")
     new = run.trajectory
@@ -172,8 +177,9 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         return _mark(plan, method, m.lb_makespan, False, 0.0)
     # auto looks only at makespans whose networks are small enough (estimated)
     big = 1 << 30
-    t_flow = largest_makespan(free, plan.start, plan.target, AUTO_FLOW_ARCS) if auto else big
-    t_sat = largest_makespan(free, plan.start, plan.target, AUTO_MAX_ARCS) if auto else big
+    spans = _spans(free, plan.start, plan.target) if auto else np.zeros(0)
+    t_flow = _largest_at(spans, AUTO_FLOW_ARCS) if auto else big
+    t_sat = _largest_at(spans, AUTO_MAX_ARCS) if auto else big
     if auto and t_flow < m.lb_makespan:
         return _mark(plan, method, m.lb_makespan, False, time.perf_counter() - t0)
     best, lb = plan, m.lb_makespan
@@ -183,7 +189,7 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
     t_top = t_flow if plan.following else t_sat
     if auto:
         budget = {"conflicts": AUTO_CONFLICTS, "nodes": AUTO_NODES}
-        if estimate_arcs(free, plan.start, plan.target, best.metrics.makespan) > AUTO_SOC_ARCS:
+        if _arcs_at(spans, best.metrics.makespan) > AUTO_SOC_ARCS:
             budget["soc_backend"] = None
         if t_top < lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..assignment import free_graph
-from ..des import DESModel, build_model, run_fast_engine, run_matrix_engine
+from ..des import DESModel, build_model
 from ..exceptions import InvalidInputError
 from .constraints import build_constraints
 from .network import TimeNetwork, cell_distances, time_network
@@ -147,17 +147,6 @@ def model_of_trajectory(trajectory: Trajectory) -> DESModel:
     paths = [w[0] for w in walked]
     rule_time = np.concatenate([w[1] for w in walked]) if walked else np.zeros(0, np.int64)
     return build_model(paths, policy="plan", rule_time=rule_time)
-
-
-def run_model(model: DESModel, *, following: bool, engine: str = "auto"):
-    """Run the model with the engine the pipeline would choose (see ``transition``)."""
-    from ..transition import FAST_ENGINE_ABOVE
-
-    use = engine
-    if use == "auto":
-        use = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
-    run = run_fast_engine if use == "fast" else run_matrix_engine
-    return run(model, following=following), use
 
 
 def solve_exact(
