@@ -293,7 +293,6 @@ def _solve_highs(c: Constraints, limits: Limits, soc: bool) -> Answer:
     S = len(c.settle_wait) if soc else 0
     n_var = A + S
     rows, cols, vals, lo, hi = [], [], [], [], []
-    r = 0
     n_in, n_out = np.diff(c.node_in_ptr), np.diff(c.node_out_ptr)
     node_in = np.repeat(np.arange(len(n_in)), n_in)
     node_out = np.repeat(np.arange(len(n_out)), n_out)
@@ -301,7 +300,7 @@ def _solve_highs(c: Constraints, limits: Limits, soc: bool) -> Answer:
     cols += [c.node_in_idx, c.node_out_idx]
     kind = c.node_kind
     # inside: in - out = 0; start: out = 1 (in part empty); target: in = 1
-    vals += [np.where(kind[node_in] == 0, 1.0, 1.0), np.where(kind[node_out] == 0, -1.0, 1.0)]
+    vals += [np.ones(len(node_in)), np.where(kind[node_out] == 0, -1.0, 1.0)]
     rhs = np.where(kind == 0, 0.0, 1.0)
     lo.append(rhs)
     hi.append(rhs)
