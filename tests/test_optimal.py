@@ -17,9 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gridform import plan_transition, shape_formation
-from gridform.baselines import optimal_makespan
+from gridform.baselines import bottleneck_lower_bound, optimal_makespan
 from gridform.des import run_fast_engine, run_matrix_engine
-from gridform.exceptions import InvalidInputError
+from gridform.exceptions import InfeasibleTransitionError, InvalidInputError
 from gridform.optimal import model_of_trajectory, solve_exact
 from gridform.optimal.constraints import build_constraints
 from gridform.optimal.network import time_network
@@ -333,20 +333,30 @@ def test_deterministic_budget_gives_unknown_not_a_wrong_answer():
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000), n=st.integers(1, 10), T=st.integers(1, 8))
 def test_flow_and_sat_decide_following_alike(seed, n, T):
-    """Differential: the max flow and the SAT model agree on every makespan test."""
-    from gridform.optimal.flow import flow_arcs
+    """Differential: the max flows (scipy, OR-Tools) and SAT agree on every makespan."""
+    from gridform.optimal.flow import flow_arcs, flow_feasible
 
     rng = np.random.default_rng(seed)
     s, t, blocked = _random_transition(rng, 7, 7, n, 0.15)
     net = time_network(~blocked, s, t, T)
-    arcs = flow_arcs(net)
     ans = solve_model(build_constraints(net, following=True), backend="sat")
-    assert (arcs is not None) == (ans.status == "sat")
-    if arcs is not None:
-        traj = extract(net, arcs, following=True)
-        v = validate_trajectory(traj, shape=(7, 7), obstacles=blocked, start=s, target=t,
-                                following=True)  # fmt: skip
-        assert v == []
+    assert flow_feasible(net) == (ans.status == "sat")
+    for backend in ("scipy", "ortools") if _has_ortools() else ("scipy",):
+        arcs = flow_arcs(net, backend=backend)
+        assert (arcs is not None) == (ans.status == "sat")
+        if arcs is not None:
+            traj = extract(net, arcs, following=True)
+            v = validate_trajectory(traj, shape=(7, 7), obstacles=blocked, start=s, target=t,
+                                    following=True)  # fmt: skip
+            assert v == []
+
+
+def _has_ortools() -> bool:
+    try:
+        import ortools  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def test_rule_relaxation_gives_a_valid_shorter_plan():
@@ -414,3 +424,78 @@ def test_corridor_and_diagonal_reform_in_fewer_steps_with_auto():
         a = [p["makespan"] for p in auto.metrics["per_step"]]
         b = [p["makespan"] for p in pipe.metrics["per_step"]]
         assert sum(a) < sum(b)
+
+
+# ------------------------------------------- visit-count bound, phased networks
+
+
+@pytest.mark.parametrize("following", [False, True])
+@pytest.mark.parametrize(("shape", "k", "stride"), [((3, 3), 2, 1), ((3, 4), 3, 7)])
+def test_visit_bound_never_exceeds_the_brute_force_optimum(shape, k, stride, following):
+    """A lower bound on every placement; and above the bottleneck distance somewhere."""
+    from gridform.optimal.bounds import visit_bound
+
+    free = np.ones(shape, dtype=bool)
+    states, _, succ = _state_graph(free, k, following)
+    above = 0
+    for i in range(0, len(states), stride):
+        dist = _bfs(succ, i)
+        s = np.array(sorted(states[i]), dtype=np.int64)
+        for j in range(i % 3, len(states), 3):
+            t = np.array(sorted(states[j]), dtype=np.int64)
+            lb = visit_bound(free, s, t, following=following)
+            assert lb <= dist[j], (s.tolist(), t.tolist(), lb, dist[j])
+            above += lb > bottleneck_lower_bound(free, s, t)
+    assert above > 0 or following  # the rule's bound sees what the distances cannot
+
+
+def test_visit_bound_of_a_corridor_by_hand():
+    """1x5 corridor, agents on cols 0 and 1 to cols 3 and 4: both pass col 2.
+
+    Col 2 is usable from step ds = 1 to T - dg = T - 1: T - 1 steps. With following
+    two agents fit when T - 1 >= 2 (T = 3, the optimum); under the rule they need a
+    free step between them, 3 steps, T = 4 — the optimum too (by brute force).
+    """
+    from gridform.optimal.bounds import visit_bound
+
+    free = np.ones((1, 5), bool)
+    s, t = np.array([[0, 0], [0, 1]]), np.array([[0, 3], [0, 4]])
+    assert visit_bound(free, s, t, following=True) == 3
+    assert visit_bound(free, s, t, following=False) == 4
+    _, index, succ = _state_graph(free, 2, False)
+    dist = _bfs(succ, index[frozenset({(0, 0), (0, 1)})])
+    assert dist[index[frozenset({(0, 3), (0, 4)})]] == 4
+
+
+def test_visit_bound_proves_a_door_plan_optimal():
+    """Eight agents through a one-cell door: the rule passes one every second step."""
+    free = np.zeros((5, 11), bool)
+    free[:, :5] = free[:, 6:] = True
+    free[2, 5] = True  # the door
+    s = np.argwhere(free[:, :5])[:8]
+    t = np.argwhere(free)[-8:]
+    plan = plan_transition(s, t, ~free)
+    assert validate(plan) == []
+    exact = solve_exact(free, s, t, following=False, lower=1)
+    assert exact.optimal and plan.metrics.makespan == exact.makespan
+    assert plan.metrics.optimal and plan.metrics.lb_makespan == exact.makespan
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 12))
+def test_phased_flow_plans_keep_the_papers_rule(seed, n):
+    """Every phased flow plan is valid under the rule, and never below its optimum."""
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 6, 7, n, 0.15)
+    free = ~blocked
+    try:
+        lb = bottleneck_lower_bound(free, s, t)
+    except InfeasibleTransitionError:
+        return  # a region with more targets than starts: no plan in either model
+    phased = solve_exact(free, s, t, following=True, lower=lb, phased=True, soc_backend=None)
+    rule = solve_exact(free, s, t, following=False, lower=lb, soc_backend=None)
+    assert phased.trajectory is not None and rule.trajectory is not None
+    v = validate_trajectory(phased.trajectory, shape=free.shape, obstacles=blocked, start=s,
+                            target=t, following=False)  # fmt: skip
+    assert v == []
+    assert phased.makespan >= rule.makespan

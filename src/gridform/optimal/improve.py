@@ -1,16 +1,22 @@
 """``method="optimal"`` and ``method="auto"``: the exact model on top of the pipeline.
 
 Both start from the pipeline's plan (assignment, paths, balancing, DES schedule):
-it is valid and complete, gives the upper bound ``U`` (its makespan) and the
-lower bound ``L`` (the bottleneck distance). Then:
+it is valid and complete and gives the upper bound ``U`` (its makespan). The
+lower bound ``L`` is the visit-count bound (:mod:`gridform.optimal.bounds`: how
+many agents each cell can pass in time, a max flow on the grid), at least the
+bottleneck distance. Then:
 
 1. **following=True** — the makespans ``L .. U`` are decided by a max flow
    (:mod:`gridform.optimal.flow`, polynomial): the optimum, proven.
-2. **the paper's rule** — first the *relaxation*: the flow optimum ``T_f`` of
-   following=True is a lower bound of the rule's optimum, and its plan re-timed
-   by the DES engine under the rule is a valid plan (see
-   :mod:`gridform.optimal.flow`), often much shorter than the pipeline's; then
-   the SAT model decides the makespans from ``max(L, T_f)`` below the best plan.
+2. **the paper's rule** — first the *phased* max flow
+   (:func:`~gridform.optimal.network.time_network` with ``phased=True``): agents
+   leave a cell only at the steps of its chequerboard colour, so every flow is a
+   plan of the rule, found in polynomial time; its shortest plan, re-timed by the
+   DES engine, is often far shorter than the pipeline's (and it was never longer
+   than the re-timed following optimum on the shape changes, which it replaced).
+   Then the following optimum, decided by the max flow, may raise ``L`` (every
+   plan of the rule is one of following), and the SAT model decides the
+   makespans from ``L`` below the best plan.
 3. at the optimal makespan, the least sum of costs (HiGHS).
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
@@ -35,6 +41,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError
+from .bounds import visit_bound
 from .planner import ExactResult, model_of_trajectory, solve_exact
 
 __all__ = [
@@ -175,16 +182,27 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         # already at the bound: auto adds no time (the SoC stage is for the plans
         # it replaces, and for "optimal")
         return _mark(plan, method, m.lb_makespan, False, 0.0)
+    # the visit-count bounds (cheap: a max flow on the grid per makespan tried)
+    lb_f = visit_bound(free, plan.start, plan.target, following=True,
+                       lower=m.lb_makespan, upper=m.makespan)  # fmt: skip
+    lb = lb_f
+    if not plan.following:
+        lb = visit_bound(free, plan.start, plan.target, following=False,
+                         lower=lb_f, upper=m.makespan)  # fmt: skip
+    if auto and m.makespan <= lb:
+        return _mark(plan, method, lb, False, time.perf_counter() - t0)
     # auto looks only at makespans whose networks are small enough (estimated)
     big = 1 << 30
     spans = _spans(free, plan.start, plan.target) if auto else np.zeros(0)
     t_flow = _largest_at(spans, AUTO_FLOW_ARCS) if auto else big
     t_sat = _largest_at(spans, AUTO_MAX_ARCS) if auto else big
-    if auto and t_flow < m.lb_makespan:
-        return _mark(plan, method, m.lb_makespan, False, time.perf_counter() - t0)
-    best, lb = plan, m.lb_makespan
+    if auto and t_flow < lb_f:
+        return _mark(plan, method, lb, False, time.perf_counter() - t0)
+    best = plan
     if not plan.following:
-        best, lb = _relaxation(plan, free, time_limit, t_flow)
+        best = _phased(plan, free, lb, _left(time_limit, t0), t_flow)
+        if best.metrics.makespan > lb:  # the following optimum may raise the bound
+            lb = _following_bound(best, free, lb, _left(time_limit, t0), t_flow)
     budget: dict = {}
     t_top = t_flow if plan.following else t_sat
     if auto:
@@ -193,7 +211,7 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
             budget["soc_backend"] = None
         if t_top < lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
-    left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
+    left = _left(time_limit, t0)
     res = solve_exact(
         free,
         plan.start,
@@ -206,6 +224,11 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         **budget,
     )
     return _choose(best, res, method, max(lb, res.lower_bound), time.perf_counter() - t0)
+
+
+def _left(time_limit: float | None, t0: float) -> float | None:
+    """What is left of ``time_limit`` seconds since ``t0`` (None: no limit)."""
+    return None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
 
 
 def _choose(best, res: ExactResult, method: str, lb: int, seconds: float):
@@ -221,27 +244,58 @@ def _choose(best, res: ExactResult, method: str, lb: int, seconds: float):
     return _as_plan(best, res.trajectory, method, lb, res.soc_optimal, seconds)
 
 
-def _relaxation(plan, free: BoolGrid, time_limit: float | None, top: int):
-    """The following=True optimum as a lower bound, its plan re-timed under the rule.
+def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None, top: int) -> int:
+    """A lower bound of the rule from following=True: its optimum, if above ``lower``.
 
-    Only makespans up to ``top`` are tried.
+    Every plan of the rule is one of following=True, so the max flow's optimum
+    bounds the rule's. Only makespans from ``lower`` below ``best``'s and up to
+    ``top`` are decided; no plan is read off.
     """
-    m = plan.metrics
+    upper = min(best.metrics.makespan - 1, top) + 1
+    if upper <= lower:
+        return lower
     res = solve_exact(
         free,
-        plan.start,
-        plan.target,
+        best.start,
+        best.target,
         following=True,
-        lower=m.lb_makespan,
-        upper=min(m.makespan, top) + 1,
+        lower=lower,
+        upper=upper,
         time_limit=time_limit,
         soc_backend=None,
+        read_plan=False,
     )
-    lb = max(m.lb_makespan, res.lower_bound)
+    return max(lower, res.lower_bound)
+
+
+def _phased(best, free: BoolGrid, lb: int, time_limit: float | None, top: int):
+    """The shortest plan of the phased networks, re-timed under the rule, if shorter.
+
+    In a phased network (:func:`~gridform.optimal.network.time_network`) an agent
+    leaves a cell only at the steps of the cell's colour on the chequerboard, so
+    no cell is entered in the step it is left: every flow is a plan of the paper's
+    rule, found in polynomial time. Agents that move on keep their pace (the
+    colour alternates as they go); a wait lasts an even number of steps. Dense
+    groups, which the re-timed relaxation serialises one after the other, then
+    move as trains with one free cell between agents. Makespans from ``lb`` below
+    ``best``'s (and up to ``top``) are tried.
+    """
+    m = best.metrics
+    upper = min(m.makespan - 1, top) + 1
+    if upper <= lb:
+        return best
+    res = solve_exact(
+        free,
+        best.start,
+        best.target,
+        following=True,
+        lower=lb,
+        upper=upper,
+        time_limit=time_limit,
+        soc_backend=None,
+        phased=True,
+    )
     if res.trajectory is None:
-        return plan, lb
-    # its seconds are counted once, by the caller's total
-    cand = _as_plan(plan, res.trajectory, plan.metrics.method, lb, False, 0.0)
-    if cand.metrics.makespan < m.makespan:
-        return cand, lb
-    return plan, lb
+        return best
+    cand = _as_plan(best, res.trajectory, m.method, lb, False, 0.0)
+    return cand if cand.metrics.makespan < m.makespan else best

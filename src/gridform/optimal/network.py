@@ -20,6 +20,17 @@ and rotations are *not* excluded by the model: agents are interchangeable, so a
 cycle of moves in one layer leaves the occupied cells as they were and is
 replaced by waits when the plan is read off (:func:`gridform.optimal.extract`).
 
+*Phased* networks (``phased=True``) keep a move out of cell ``(r, c)`` between
+layers ``t`` and ``t + 1`` only if ``(r + c + t)`` is even (waits are all kept).
+Neighbouring cells have opposite colours on the chequerboard, so no cell is left
+and entered in the same step: every flow of a phased network is a plan of the
+paper's rule, swaps and rotations included, and the max flow finds one in
+polynomial time. An agent that keeps moving keeps its pace (its cell's colour
+and the step's parity change together); waits last an even number of steps. Any
+plan of the rule, each step split in two (the movers off even cells, then the
+others), is one of a phased network, so a phased plan exists whenever a plan of
+the rule does, within twice its makespan.
+
 Pruning: a cell can hold an agent at step ``t`` only if a start is within ``t``
 steps of it (``ds(v) <= t``) and a target within ``T - t`` steps
 (``dg(v) <= T - t``); only arcs between such nodes are created.
@@ -100,6 +111,7 @@ def time_network(
     *,
     graph: FreeGraph | None = None,
     distances: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    phased: bool = False,
 ) -> TimeNetwork:
     """Build the pruned time-expanded network of makespan ``T``.
 
@@ -115,6 +127,8 @@ def time_network(
         ``free_graph(free)``, if already built.
     distances : (ds, dg), optional
         :func:`cell_distances` from the starts and from the targets, if known.
+    phased : bool
+        Keep only the moves of the chequerboard phase (module docstring).
 
     Returns
     -------
@@ -139,10 +153,13 @@ def time_network(
     v = cand.ravel()
     has = v >= 0
     u, v = u[has], v[has]
+    parity = g.cells.sum(axis=1)[u] % 2
     layers, srcs, dsts = [], [], []
     for t in range(T):
         # u usable at t, v usable at t + 1
         m = (ds[u] <= t) & (dg[u] <= T - t) & (ds[v] <= t + 1) & (dg[v] <= T - t - 1)
+        if phased:  # moves leave a cell only at the steps of its colour
+            m &= (u == v) | (parity == t % 2)
         k = int(m.sum())
         layers.append(np.full(k, t, dtype=np.int64))
         srcs.append(u[m])

@@ -47,7 +47,8 @@ class ExactResult:
     Attributes
     ----------
     trajectory : (T+1, N, 2) int array or None
-        The plan (None when no plan below ``upper`` was found in time).
+        The plan (None when no plan below ``upper`` was found in time, or not
+        read off: ``read_plan=False``).
     makespan : int or None
     lower_bound : int
         Proven: no plan has a smaller makespan.
@@ -162,6 +163,8 @@ def solve_exact(
     nodes: int | None = None,
     backend: str | None = None,
     soc_backend: str | None = "highs",
+    phased: bool = False,
+    read_plan: bool = True,
 ) -> ExactResult:
     """Search the least makespan in ``[lower, upper)`` and, at it, the least sum of costs.
 
@@ -197,6 +200,14 @@ def solve_exact(
     soc_backend : {'highs', 'sat', 'cpsat'} or None
         Minimises the sum of costs at the optimal makespan (measured fastest:
         ``highs``); None skips that stage.
+    phased : bool
+        Search the *phased* networks (:func:`~gridform.optimal.network.time_network`)
+        with the max flow: every plan found keeps the paper's rule, but the
+        optimum and lower bound are those of the phased restriction, not of the
+        rule (``following`` must be True: the flow decides them).
+    read_plan : bool
+        False: only the makespans are decided (``trajectory`` is None, no sum of
+        costs stage) — for a lower bound.
 
     Examples
     --------
@@ -214,13 +225,15 @@ def solve_exact(
     >>> solve_exact(free, start, target, following=True, lower=1).makespan
     1
     """
-    from .flow import flow_arcs
+    from .flow import flow_arcs, flow_feasible
 
     t0 = time.perf_counter()
     if backend is None:
         backend = "flow" if following else "sat"
     if backend == "flow" and not following:
         raise InvalidInputError("backend 'flow' decides following=True only")
+    if phased and backend != "flow":
+        raise InvalidInputError("phased networks are decided by backend 'flow' only")
     used = 0  # SAT conflicts so far
 
     def limits(stage_nodes: int | None = None) -> Limits:
@@ -237,6 +250,7 @@ def solve_exact(
     lo, hi = max(lower, 1), (upper if upper is not None else 1 << 30)
     largest, tries, step = 0, 0, 1
     best: tuple | None = None  # (T, net, constraints or None, arcs)
+    per_layer = 0.0  # seconds a layer of the flow's network took (it cannot be interrupted)
     while lo < hi:
         lim = limits()
         if any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts)):
@@ -247,13 +261,17 @@ def solve_exact(
             T = min(lo + step - 1, hi - 1) if best is None else (lo + hi) // 2
         else:
             T = max(lo, hi - step)
+        if backend == "flow" and lim.seconds is not None and per_layer * T > lim.seconds:
+            break  # the next max flow would overrun the time limit (its cost grows ~T)
         tries += 1
-        net = time_network(free, start, target, T, graph=g, distances=dist)
+        t_try = time.perf_counter()
+        net = time_network(free, start, target, T, graph=g, distances=dist, phased=phased)
         largest = max(largest, net.n_arcs)
         c = None
-        if backend == "flow":
-            arcs = flow_arcs(net)
-            status = "unsat" if arcs is None else "sat"
+        if backend == "flow":  # decided here, the arcs are read off once at the end
+            arcs = np.zeros(0, np.int64)
+            status = "sat" if flow_feasible(net) else "unsat"
+            per_layer = max(per_layer, (time.perf_counter() - t_try) / T)
         else:
             c = build_constraints(net, following=following)
             ans = solve_model(c, backend=backend, limits=lim)
@@ -269,6 +287,13 @@ def solve_exact(
         seconds = time.perf_counter() - t0
         return ExactResult(None, None, lo, False, None, False, largest, seconds, used)
     T, net, c, arcs = best
+    if not read_plan:
+        seconds = time.perf_counter() - t0
+        return ExactResult(None, T, lo, lo >= T, None, False, largest, seconds, used)
+    if backend == "flow":
+        read = flow_arcs(net)
+        assert read is not None  # the same max flow value as the decision's
+        arcs = read
     chosen = np.zeros(net.n_arcs, dtype=bool)
     chosen[arcs] = True
     if c is None:

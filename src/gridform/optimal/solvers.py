@@ -285,7 +285,7 @@ def _solve_cpsat(c: Constraints, time_limit: float | None, soc: bool) -> Answer:
 # ---------------------------------------------------------------------------- HiGHS
 
 
-def _solve_highs(c: Constraints, limits: Limits, soc: bool) -> Answer:
+def _solve_highs(c: Constraints, limits: Limits, soc: bool, relax: bool = False) -> Answer:
     from scipy.optimize import Bounds, LinearConstraint, milp
     from scipy.sparse import csr_array
 
@@ -340,13 +340,13 @@ def _solve_highs(c: Constraints, limits: Limits, soc: bool) -> Answer:
     res = milp(
         obj,
         constraints=LinearConstraint(M, np.concatenate(lo), np.concatenate(hi)),
-        integrality=np.ones(n_var),
+        integrality=np.zeros(n_var) if relax else np.ones(n_var),
         bounds=Bounds(0, 1),
         options=opts,
     )
     if res.status == 2:
         return Answer("unsat", np.zeros(0, np.int64))
-    if res.x is None:
+    if res.x is None or relax:  # a fractional point is no plan
         return Answer("unknown", np.zeros(0, np.int64))
     chosen = res.x[:A] > 0.5
     return Answer(

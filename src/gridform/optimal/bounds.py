@@ -1,0 +1,121 @@
+"""A lower bound of the makespan from how often a cell can be visited (a static flow).
+
+In a plan of makespan ``T`` an agent can be on cell ``v`` only at the steps
+``ds(v) .. T - dg(v)`` (``ds``, ``dg``: the BFS distance from the nearest start and
+to the nearest target), ``L(v) = T - ds(v) - dg(v) + 1`` steps. Distinct agents
+visit ``v`` at disjoint steps, so at most ``L(v)`` of them with following; under
+the paper's rule a cell is entered only if it was free the step before, so two
+visits are at least one free step apart and at most ``floor((L(v) + 1) / 2)``
+agents visit ``v``. The walks of any plan therefore carry a flow of value N on the
+grid's static graph from the starts to the targets in which cell ``v`` carries at
+most that many agents. When :func:`scipy.sparse.csgraph.maximum_flow` finds less,
+makespan ``T`` is impossible.
+
+The bound sees the throughput of narrow passages — a door passes one agent a
+step with following and one every second step under the rule — which the
+bottleneck distance cannot see: on the formation-like blocks of
+``benchmarks/bench_quality.py`` it proves that the pipeline's plans on
+room-64-64-8 are optimal under the rule (229 and 375 steps, where the
+relaxations gave 166 and 181). It costs one max flow on the grid (not the time-
+expanded network) per tried makespan.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._typing import BoolGrid, Cells
+from ..assignment import FreeGraph, free_graph
+from .network import cell_distances
+
+__all__ = ["visit_bound"]
+
+
+def _feasible(g: FreeGraph, s, tg, span: NDArray[np.float64], T: int, following: bool) -> bool:
+    """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import maximum_flow
+
+    n, V = len(s), len(g.cells)
+    steps = T - span + 1
+    cap = steps if following else np.floor((steps + 1) / 2)
+    cap = np.clip(np.nan_to_num(cap, nan=0.0, neginf=0.0), 0, n).astype(np.int32)
+    u = np.repeat(np.arange(V), g.nbr.shape[1])
+    v = g.nbr.ravel()
+    has = v >= 0
+    source, sink = 2 * V, 2 * V + 1
+    # cell v is split into 2v (in) -> 2v + 1 (out) of capacity cap[v]
+    rows = np.concatenate([2 * np.arange(V), 2 * u[has] + 1, np.full(n, source), 2 * tg + 1])
+    cols = np.concatenate([2 * np.arange(V) + 1, 2 * v[has], 2 * s, np.full(n, sink)])
+    vals = np.concatenate([cap, np.full(int(has.sum()), n), np.ones(2 * n)]).astype(np.int32)
+    graph = csr_array((vals, (rows, cols)), shape=(2 * V + 2, 2 * V + 2))
+    graph.sum_duplicates()
+    return bool(maximum_flow(graph, source, sink, method="dinic").flow_value >= n)
+
+
+def visit_bound(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    *,
+    following: bool,
+    lower: int = 0,
+    upper: int | None = None,
+) -> int:
+    """The least makespan ``T >= lower`` that the visit-count flow does not refute.
+
+    Parameters
+    ----------
+    free : (R, C) bool
+        Passable cells.
+    start, target : (N, 2) int
+        Start cells and the target set (agents are interchangeable).
+    following : bool
+        The semantics: False is the paper's rule (a cell is entered only if it
+        was free the step before).
+    lower : int
+        A makespan known to be impossible plus one (e.g. the bottleneck
+        distance); the search starts there.
+    upper : int, optional
+        A makespan known to be possible (e.g. a plan's): the answer is at most
+        ``upper``. Without it, the search gallops upwards from ``lower``.
+
+    Returns
+    -------
+    int
+        A lower bound of every plan's makespan under those semantics.
+
+    Examples
+    --------
+    Two agents in a corridor each move one cell to the right. With following one
+    step can suffice; under the paper's rule the middle cell would have to hold
+    both agents within two steps, one step apart:
+
+    >>> free = np.ones((1, 3), bool)
+    >>> start, target = np.array([[0, 0], [0, 1]]), np.array([[0, 1], [0, 2]])
+    >>> visit_bound(free, start, target, following=True)
+    1
+    >>> visit_bound(free, start, target, following=False)
+    2
+    """
+    g = free_graph(free)
+    s = g.node[start[:, 0], start[:, 1]].astype(np.int64)
+    tg = g.node[target[:, 0], target[:, 1]].astype(np.int64)
+    if np.array_equal(np.sort(s), np.sort(tg)):
+        return max(lower, 0)
+    span = cell_distances(g, s) + cell_distances(g, tg)
+    lo = max(int(lower), 1)
+    if upper is None:  # gallop: lo, lo + 1, lo + 3, ... until one is not refuted
+        step, ceiling = 1, len(g.cells) * len(s) + 1  # no solvable instance needs more
+        while not _feasible(g, s, tg, span, lo + step - 1, following):
+            lo, step = lo + step, 2 * step
+            if lo > ceiling:
+                return lo
+        hi = lo + step - 1
+    else:
+        hi = max(int(upper), lo)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if _feasible(g, s, tg, span, mid, following) else (mid + 1, hi)
+    return lo
