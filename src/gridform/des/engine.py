@@ -33,6 +33,7 @@ rule).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -181,8 +182,27 @@ def _never(res: int) -> bool:
     return False
 
 
+def _dispatch_links(model: DESModel) -> tuple[list[int], list[int]]:
+    """The dispatching variable of every rule (-1: its cell is not shared), and the
+    variable that follows each variable in its cell's order (``Sd``)."""
+    rule_var = [-1] * model.n_rules
+    for v, r in enumerate(model.dispatch_rule.tolist()):
+        rule_var[r] = v
+    nxt_var = [0] * len(model.dispatch_rule)
+    # Sd[next, rule_of(v)] = 1  ->  next variable of v
+    sd_coo = model.Sd.tocoo()
+    for nv, r in zip(sd_coo.row.tolist(), sd_coo.col.tolist()):
+        nxt_var[rule_var[r]] = nv
+    return rule_var, nxt_var
+
+
 def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult:
     """The event-driven engine: the same trajectories as :func:`run_matrix_engine`.
+
+    Each step: the candidates (agents whose rule may have become enabled) that are
+    enabled fire; with ``following`` the cells they release enable waiting agents
+    in the same step (:func:`_cascade`); then the fired rules update occupancy and
+    dispatching (:func:`_fire_all`). No candidate fires: a deadlock.
 
     Examples
     --------
@@ -191,116 +211,117 @@ def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult
     >>> run_fast_engine(m).trajectory[:, 1].tolist()
     [[1, 1], [1, 1], [1, 1], [0, 1]]
     """
-    n_agents = model.n_agents
-    lengths = [len(p) for p in model.paths]
-    rule_offset = model.rule_offset.tolist()
-    rule_res = model.rule_resource.tolist()
-    rule_rel = model.rule_release.tolist()
-    n_rules = model.n_rules
-    # dispatch: variable of each rule (-1 if its cell is not shared), next variable
-    rule_var = [-1] * n_rules
-    d_rule = model.dispatch_rule.tolist()
-    for v, r in enumerate(d_rule):
-        rule_var[r] = v
-    nxt_var = [0] * len(d_rule)
-    # Sd[next, rule_of(v)] = 1  ->  next variable of v
-    sd_coo = model.Sd.tocoo()
-    var_of_rule = {r: v for v, r in enumerate(d_rule)}
-    for nv, r in zip(sd_coo.row.tolist(), sd_coo.col.tolist()):
-        nxt_var[var_of_rule[r]] = nv
-    holder: dict[int, int] = {}
-    for v in np.flatnonzero(model.ud0).tolist():
-        holder[int(model.dispatch_resource[v])] = v
-    occ = [-1] * model.n_resources
-    start_res = model.cell_resource(np.array([p[0] for p in model.paths])).tolist()
-    for n, r in enumerate(start_res):
-        occ[r] = n
-    idx = [0] * n_agents
-    waiters: dict[int, list[int]] = {}
-    fire_t: list[int] = []
-    fire_n: list[int] = []
-    cand = [n for n in range(n_agents) if lengths[n] > 1]
-    remaining = len(cand)
-    t = 0
-    status = "done"
-
-    def enabled(n: int, free_now) -> bool:
-        rule = rule_offset[n] + idx[n]
-        res = rule_res[rule]
-        v = rule_var[rule]
-        if v >= 0 and holder.get(res) != v:
-            return False
-        return occ[res] == -1 or free_now(res)
-
+    st = _FastState(model)
+    cand = [n for n in range(model.n_agents) if st.lengths[n] > 1]
+    remaining, t, status = len(cand), 0, "done"
     while remaining:
         t += 1
-        fired: list[int] = []
-        seen = set()
-        for n in sorted(set(cand)):
-            if idx[n] >= lengths[n] - 1 or n in seen:
-                continue
-            seen.add(n)
-            if enabled(n, _never):
-                fired.append(n)
+        seen = sorted({n for n in cand if st.idx[n] < st.lengths[n] - 1})
+        fired = [n for n in seen if st.enabled(n, _never)]
         # register the waits of candidates that did not fire (before this step's
         # releases, which then wake them for the next step)
-        first = set(fired)
-        for n in seen - first:
-            rule = rule_offset[n] + idx[n]
-            res = rule_res[rule]
-            if occ[res] != -1:
-                waiters.setdefault(res, []).append(n)
+        for n in set(seen) - set(fired):
+            res = st.rule_res[st.rule(n)]
+            if st.occ[res] != -1:
+                st.waiters.setdefault(res, []).append(n)
         if following and fired:
-            released = {rule_rel[rule_offset[n] + idx[n]] for n in fired}
-            frontier = list(released)
-            fired_set = set(fired)
-            while frontier:
-                res = frontier.pop()
-                for w in waiters.get(res, ()):
-                    if w in fired_set or idx[w] >= lengths[w] - 1:
-                        continue
-                    rule = rule_offset[w] + idx[w]
-                    if rule_res[rule] != res:
-                        continue
-                    if enabled(w, released.__contains__):
-                        fired.append(w)
-                        fired_set.add(w)
-                        r2 = rule_rel[rule]
-                        if r2 not in released:
-                            released.add(r2)
-                            frontier.append(r2)
+            _cascade(st, fired)
         if not fired:
-            status = "deadlock"
-            t -= 1
+            status, t = "deadlock", t - 1
             break
-        fired_set = set(fired)
-        new_cand: list[int] = []
-        for n in fired:
-            rule = rule_offset[n] + idx[n]
-            occ[rule_rel[rule]] = -1
-        for n in fired:
-            rule = rule_offset[n] + idx[n]
-            res = rule_res[rule]
-            old = rule_rel[rule]
-            occ[res] = n
-            v = rule_var[rule]
-            if v >= 0:
-                nv = nxt_var[v]
-                holder[res] = nv
-                new_cand.append(int(model.rule_agent[d_rule[nv]]))
-            idx[n] += 1
-            fire_t.append(t)
-            fire_n.append(n)
-            if idx[n] >= lengths[n] - 1:
-                remaining -= 1
-            else:
-                new_cand.append(n)
-            new_cand.extend(waiters.pop(old, ()))
-        cand = new_cand
-    T = t
-    inc = np.zeros((T + 1, n_agents), dtype=np.int64)
-    if fire_t:
-        np.add.at(inc, (np.array(fire_t), np.array(fire_n)), 1)
+        cand, done = _fire_all(st, fired, t)
+        remaining -= done
+    return _result(st, status, t)
+
+
+class _FastState:
+    """The mutable state of :func:`run_fast_engine` (plain lists: it is the hot loop)."""
+
+    def __init__(self, model: DESModel):
+        self.model = model
+        self.lengths = [len(p) for p in model.paths]
+        self.rule_offset = model.rule_offset.tolist()
+        self.rule_res = model.rule_resource.tolist()
+        self.rule_rel = model.rule_release.tolist()
+        self.d_rule = model.dispatch_rule.tolist()
+        self.rule_agent = model.rule_agent.tolist()
+        self.rule_var, self.nxt_var = _dispatch_links(model)
+        self.holder: dict[int, int] = {}  # resource -> the variable holding its token
+        for v in np.flatnonzero(model.ud0).tolist():
+            self.holder[int(model.dispatch_resource[v])] = v
+        self.occ = [-1] * model.n_resources  # resource -> agent on it, or -1
+        starts = model.cell_resource(np.array([p[0] for p in model.paths])).tolist()
+        for n, r in enumerate(starts):
+            self.occ[r] = n
+        self.idx = [0] * model.n_agents  # next rule of each agent, along its path
+        self.waiters: dict[int, list[int]] = {}
+        self.fire_t: list[int] = []
+        self.fire_n: list[int] = []
+
+    def rule(self, n: int) -> int:
+        return self.rule_offset[n] + self.idx[n]
+
+    def enabled(self, n: int, free_now: Callable[[int], bool]) -> bool:
+        rule = self.rule_offset[n] + self.idx[n]
+        res = self.rule_res[rule]
+        v = self.rule_var[rule]
+        if v >= 0 and self.holder.get(res) != v:
+            return False
+        return self.occ[res] == -1 or free_now(res)
+
+
+def _cascade(st: _FastState, fired: list[int]) -> None:
+    """Following: agents waiting on a cell released in this step fire too (in place)."""
+    released = {st.rule_rel[st.rule(n)] for n in fired}
+    frontier = list(released)
+    fired_set = set(fired)
+    while frontier:
+        res = frontier.pop()
+        for w in st.waiters.get(res, ()):
+            if w in fired_set or st.idx[w] >= st.lengths[w] - 1:
+                continue
+            rule = st.rule(w)
+            if st.rule_res[rule] != res or not st.enabled(w, released.__contains__):
+                continue
+            fired.append(w)
+            fired_set.add(w)
+            r2 = st.rule_rel[rule]
+            if r2 not in released:
+                released.add(r2)
+                frontier.append(r2)
+
+
+def _fire_all(st: _FastState, fired: list[int], t: int) -> tuple[list[int], int]:
+    """Fire the rules of ``fired`` at step ``t``: the next candidates, agents finished."""
+    for n in fired:
+        st.occ[st.rule_rel[st.rule(n)]] = -1
+    new_cand: list[int] = []
+    done = 0
+    for n in fired:
+        rule = st.rule(n)
+        res, old = st.rule_res[rule], st.rule_rel[rule]
+        st.occ[res] = n
+        v = st.rule_var[rule]
+        if v >= 0:  # pass the cell's token to the next variable in its order
+            nv = st.nxt_var[v]
+            st.holder[res] = nv
+            new_cand.append(st.rule_agent[st.d_rule[nv]])
+        st.idx[n] += 1
+        st.fire_t.append(t)
+        st.fire_n.append(n)
+        if st.idx[n] >= st.lengths[n] - 1:
+            done += 1
+        else:
+            new_cand.append(n)
+        new_cand.extend(st.waiters.pop(old, ()))
+    return new_cand, done
+
+
+def _result(st: _FastState, status: str, T: int) -> EngineResult:
+    model = st.model
+    inc = np.zeros((T + 1, model.n_agents), dtype=np.int64)
+    if st.fire_t:
+        np.add.at(inc, (np.array(st.fire_t), np.array(st.fire_n)), 1)
     idx_t = np.cumsum(inc, axis=0)
     waits: tuple = ()
     if status == "deadlock":
@@ -308,8 +329,8 @@ def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult
         occupant = {(int(r), int(c)): n for n, (r, c) in enumerate(pos)}
 
         def holder_rule(res: int) -> int:
-            v = holder.get(res)
-            return d_rule[v] if v is not None else -1
+            v = st.holder.get(res)
+            return st.d_rule[v] if v is not None else -1
 
         waits = _waits(model, idx_t[-1], occupant, holder_rule)
     return EngineResult(_trajectory(model, idx_t), status, T, waits, idx_t[-1])
