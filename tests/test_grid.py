@@ -43,7 +43,7 @@ def test_shapes_on_a_given_grid_and_errors():
         shape_formation("star", 3)
     with pytest.raises(InvalidFormationError, match="does not fit the 2x2 grid"):
         shape_formation("line", 5, shape=(2, 2))
-    with pytest.raises(InvalidFormationError, match="n_agents must be at least 1, got 0"):
+    with pytest.raises(InvalidFormationError, match="n_agents must be an integer >= 1, got 0"):
         default_grid_shape(0)
 
 

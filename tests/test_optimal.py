@@ -298,8 +298,8 @@ def test_solve_unlabeled_takes_method():
     [
         ({"method": "best"}, "method must be 'auto', 'pipeline' or 'optimal', got 'best'"),
         ({"method": "optimal", "policy": "paper"}, "method must be 'pipeline', got 'optimal'"),
-        ({"time_limit": -1}, "time limit must be a number > 0, got -1"),
-        ({"time_limit": "1"}, "time limit must be a number > 0, got '1'"),
+        ({"time_limit": -1}, "time_limit must be a number of seconds > 0, got -1"),
+        ({"time_limit": "1"}, "time_limit must be a number of seconds > 0, got '1'"),
         ({"time_limit": float("nan")}, "time limit must be a number > 0, got nan"),
     ],
 )

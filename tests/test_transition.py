@@ -256,7 +256,7 @@ def test_unmatchable_targets_name_a_cell():
         ({"engine": "gpu"}, "engine must be 'auto', 'matrix' or 'fast', got 'gpu'"),
         ({"distance": "l2"}, "distance must be 'auto', 'l1' or 'bfs', got 'l2'"),
         ({"following": "yes"}, "following must be True or False, got 'yes'"),
-        ({"max_repairs": -1}, "max_repairs must be >= 0, got -1"),
+        ({"max_repairs": -1}, "max_repairs must be an integer >= 0, got -1"),
         (
             {"objective": "max"},
             "objective must be 'auto', 'sum', 'bottleneck' or 'balanced', got 'max'",

@@ -7,12 +7,14 @@ class is also the builtin that fits it, so ``except ValueError`` keeps working::
     ├── InvalidInputError(ValueError)            bad argument value
     │   ├── InvalidFormationError                a formation that cannot be one
     │   ├── InvalidObstaclesError                an obstacle matrix that cannot be one
-    │   └── FileFormatError                      a file that is not what it claims
+    │   ├── FileFormatError                      a file that is not what it claims
+    │   └── ResourceLimitError                   a job too large for the memory limit
     ├── InfeasibleError(ValueError)              the input is valid but has no solution
     │   ├── InfeasibleTransitionError            a target no agent can reach
     │   ├── NoFreeCellError                      no cell left for an evading agent
     │   └── NoRouteError                         the group cannot reach its goal
-    └── DeadlockError(RuntimeError)              a schedule stopped before the target
+    ├── DeadlockError(RuntimeError)              a schedule stopped before the target
+    └── TimeLimitError(RuntimeError)             the time limit ran out before any result
 
 Examples
 --------
@@ -36,6 +38,8 @@ __all__ = [
     "InvalidObstaclesError",
     "NoFreeCellError",
     "NoRouteError",
+    "ResourceLimitError",
+    "TimeLimitError",
 ]
 
 
@@ -77,3 +81,20 @@ class NoRouteError(InfeasibleError):
 
 class DeadlockError(GridformError, RuntimeError):
     """A schedule stopped before reaching its target formation."""
+
+
+class ResourceLimitError(InvalidInputError):
+    """The job would need more memory than the limit allows (refused before allocating).
+
+    The message names the size, the limit, and how to raise it (``max_memory=``,
+    ``--max-memory``). A file whose values are malformed is a :class:`FileFormatError`
+    instead; this is for well-formed inputs that are too large.
+    """
+
+
+class TimeLimitError(GridformError, RuntimeError):
+    """The time limit ran out before a complete result existed.
+
+    When a complete result (a plan, finished trials) exists at the limit, it is
+    returned instead of raising.
+    """

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._checks import as_int, as_real_array, as_shape
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidFormationError, InvalidObstaclesError
 
@@ -61,22 +62,13 @@ def default_grid_shape(n_agents: int) -> tuple[int, int]:
     >>> default_grid_shape(5)
     (11, 11)
     """
-    if isinstance(n_agents, bool) or not isinstance(n_agents, (int, np.integer)):
-        raise InvalidFormationError(f"n_agents must be an integer, got {n_agents!r}")
-    if n_agents < 1:
-        raise InvalidFormationError(f"n_agents must be at least 1, got {n_agents}")
+    as_int(n_agents, "n_agents", minimum=1, error=InvalidFormationError)
     side = 2 * int(n_agents) + 1
     return (side, side)
 
 
 def _check_shape(shape: Any, name: str = "shape") -> tuple[int, int]:
-    try:
-        rows, cols = (int(v) for v in shape)
-    except (TypeError, ValueError):
-        raise InvalidFormationError(f"{name} must be a pair (rows, cols), got {shape!r}") from None
-    if rows < 1 or cols < 1:
-        raise InvalidFormationError(f"{name} must be positive, got ({rows}, {cols})")
-    return rows, cols
+    return as_shape(shape, name, error=InvalidFormationError)
 
 
 def as_cells(
@@ -110,9 +102,7 @@ def as_cells(
     ...
     gridform.exceptions.InvalidFormationError: formation cell (2, 0) of agent 0 is off the 2x2 grid
     """
-    arr = np.asarray(formation)
-    if arr.dtype == object:
-        raise InvalidFormationError(f"{name} must be a numeric array, got {formation!r}")
+    arr = as_real_array(formation, name, error=InvalidFormationError)
     if shape is not None:
         shape = _check_shape(shape)
     # a boolean array, or a 2-D array that is not (N, 2), is a formation matrix;
@@ -138,6 +128,8 @@ def as_cells(
         if not np.issubdtype(arr.dtype, np.integer):
             if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
                 raise InvalidFormationError(f"{name} cells must be integers")
+            if np.abs(arr).max() >= 2.0**62:  # beyond int64: no grid is that large
+                raise InvalidFormationError(f"{name} has a cell beyond 2**62: {np.abs(arr).max()}")
         cells = arr.astype(np.int64)
     if len(cells) == 0:
         raise InvalidFormationError(f"{name} has no agents")
@@ -302,6 +294,10 @@ def shape_formation(name: str, n_agents: int, shape: tuple[int, int] | None = No
     if not isinstance(name, str):
         raise InvalidFormationError(f"shape name must be a string, got {name!r}")
     grid = default_grid_shape(n_agents) if shape is None else _check_shape(shape)
+    from .limits import check_memory
+
+    # the offsets are built agent by agent: refuse absurd counts before the loop
+    check_memory(64 * int(n_agents), what=f"a {name!r} formation of {n_agents} agents")
     offs = np.array(_offsets(name.lower(), int(n_agents)), dtype=np.int64)
     lo, hi = offs.min(axis=0), offs.max(axis=0)
     centre = np.array([(grid[0] - 1) // 2, (grid[1] - 1) // 2])

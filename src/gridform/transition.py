@@ -49,21 +49,35 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import (
+    as_bool,
+    as_choice,
+    as_int,
+    as_real_array,
+    as_time_limit,
+    as_workers,
+)
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
+    SPARSE_ABOVE,
     FieldCache,
     assign_targets,
     bfs_assignment,
     bfs_distance_field,
     bottleneck_assignment,
-    check_workers,
     constrained_assignment,
     grid_graph,
     l1_cost_matrix,
 )
 from .des import DESModel, Wait, build_model, run_fast_engine, run_matrix_engine
-from .exceptions import InvalidFormationError, InvalidInputError, InvalidObstaclesError
+from .exceptions import (
+    InvalidFormationError,
+    InvalidInputError,
+    InvalidObstaclesError,
+    TimeLimitError,
+)
 from .grid import _check_shape, as_cells, as_obstacles, default_grid_shape
+from .limits import BYTES_PER_ARC, Deadline, check_memory, transition_memory
 from .paths import _descend, allocate_paths, balance_paths
 
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
@@ -74,6 +88,11 @@ Engine = Literal["auto", "matrix", "fast"]
 
 #: the fast engine is the default for models with more rules than this
 FAST_ENGINE_ABOVE = 400
+
+#: re-planning (``improve``) stops after this many re-plans in a row kept nothing
+REPLAN_PATIENCE = 4
+
+NO_DEADLINE = Deadline(None)
 
 
 @dataclass(frozen=True)
@@ -193,16 +212,30 @@ def _resolve_shape(start: Any, target: Any, obstacles: Any, shape: Any) -> tuple
         a = np.asarray(arr) if arr is not None else None
         if a is not None and a.ndim == 2 and (a.dtype == np.bool_ or a.shape[1] != 2):
             return (int(a.shape[0]), int(a.shape[1]))
-    n = len(np.asarray(start).reshape(-1, 2))
+    n = len(start.reshape(-1, 2)) if start.size % 2 == 0 else 0
     return default_grid_shape(max(n, 1))
 
 
-def _check_inputs(start: Any, target: Any, obstacles: Any, shape: Any):
+def _check_inputs(
+    start: Any, target: Any, obstacles: Any, shape: Any, distance: str, objective: str, mem: Any
+):
+    """The checked grid, cells and obstacles; refuses a job over the memory limit first."""
+    start = as_real_array(start, "start", error=InvalidFormationError)
+    target = as_real_array(target, "target", error=InvalidFormationError)
+    if obstacles is not None:
+        obstacles = as_real_array(obstacles, "obstacles", error=InvalidObstaclesError)
     shape = _resolve_shape(start, target, obstacles, shape)
     s = as_cells(start, shape, name="start")
     t = as_cells(target, shape, name="target")
     if len(s) != len(t):
         raise InvalidFormationError(f"target has {len(t)} agents, start has {len(s)}")
+    bfs = distance == "bfs" or (distance == "auto" and obstacles is not None and obstacles.any())
+    sparse = bfs and objective != "sum" and len(s) > SPARSE_ABOVE  # pairs, not matrices
+    both = np.concatenate([s, t])
+    span = int((both.max(axis=0) - both.min(axis=0)).sum()) + 2
+    need = transition_memory(shape, len(s), bfs=bfs, dense_pairs=not sparse, span=span)
+    what = f"a transition of {len(s)} agents on a {shape[0]}x{shape[1]} grid"
+    check_memory(need, mem, what=what)
     O = as_obstacles(obstacles, shape)
     for name, cells in (("start", s), ("target", t)):
         on = O[cells[:, 0], cells[:, 1]]
@@ -331,17 +364,20 @@ def _finish(
     t_acc: list[float],
     opts: _Settings,
     cache: FieldCache | None = None,
+    deadline: Deadline = NO_DEADLINE,
 ) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
     Returns the trajectory, status, waits, repairs and completion rounds; adds the
-    times spent to ``t_acc``. ``cache`` as for :func:`_schedule`.
+    times spent to ``t_acc``. ``cache`` as for :func:`_schedule`. Raises
+    :class:`TimeLimitError` when ``deadline`` passes before the schedule is complete.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
     repairs = rounds = 0
     if status != "deadlock" or opts.policy != "safe":
         return traj, status, waits, repairs, rounds
     while status == "deadlock" and repairs < opts.max_repairs:
+        _check_deadline(deadline, repairs)
         repairs += 1
         _, _, _, _, _, res2, _, tm, _ = _schedule(traj[-1], t, free_all, opts, cache)
         for k in range(4):
@@ -349,6 +385,7 @@ def _finish(
         traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
         status, waits = res2.status, res2.waits
     if status == "deadlock":
+        _check_deadline(deadline, repairs)
         tc = time.perf_counter()
         frames, rounds = _complete_by_shifts(traj[-1], t, free_all)
         if frames:
@@ -356,6 +393,14 @@ def _finish(
         t_acc[3] += time.perf_counter() - tc
         status, waits = "done", ()
     return traj, status, waits, repairs, rounds
+
+
+def _check_deadline(deadline: Deadline, repairs: int) -> None:
+    if deadline.expired():
+        raise TimeLimitError(
+            f"time limit reached before a complete plan (the schedule stopped, {repairs} "
+            "repair(s) so far); raise time_limit= (command line: --time-limit S)"
+        )
 
 
 def _better(a: Trajectory, b: Trajectory) -> bool:
@@ -383,6 +428,7 @@ def plan_transition(
     spread: bool = False,
     method: Method | None = None,
     time_limit: float | None = None,
+    max_memory: float | None = None,
 ) -> TransitionPlan:
     """Plan a collision-free transition from formation ``start`` to ``target``.
 
@@ -426,7 +472,9 @@ def plan_transition(
         makespan (then sum of costs) is smaller. A re-plan is the whole pipeline
         from where the agents are, so agents that fell behind get nearer targets;
         it pays off on crowded maps. No (further) re-plan is tried once the makespan
-        is within one step or 5 % of the lower bound. Default 0.
+        is within one step or 5 % of the lower bound, after ``REPLAN_PATIENCE``
+        re-plans in a row that kept nothing, or at ``time_limit``; a step already
+        re-planned from is not tried again. Default 0.
     workers : int
         Threads for the BFS searches and assignments on maps (``-1``: every CPU).
         The plan does not depend on it. Default 1.
@@ -451,9 +499,21 @@ def plan_transition(
         pipeline's plan; both give plans whose ``model`` is the DES model of
         their paths, dispatched in the plan's order.
     time_limit : float, optional
-        Seconds for the exact model of ``optimal`` or ``auto`` (default: none).
-        The pipeline itself is not limited. A limit that is reached makes the
-        result depend on the machine's speed; it is always valid.
+        Seconds for the whole call (default: none): the pipeline's repairs and
+        re-plans (``improve``) and the exact model of ``optimal`` or ``auto`` stop
+        when it is reached, and the best complete plan found so far is returned
+        (one step already running is not interrupted: an assignment, a max flow
+        or HiGHS call). If the limit passes before any complete plan exists (a
+        stopped schedule still being repaired), :class:`~gridform.exceptions.TimeLimitError`.
+        A limit that is reached makes the result depend on the machine's speed;
+        it is always valid.
+    max_memory : float, optional
+        Bytes the job may use (``math.inf``: no check). Default: the limit in
+        force (:func:`gridform.limits.default_max_memory`, half of the machine's
+        memory unless the command line set ``--max-memory``). The need is
+        estimated from the sizes before anything is allocated
+        (:func:`gridform.limits.transition_memory`, and for ``optimal`` the
+        time-expanded model at the pipeline's makespan).
 
     Returns
     -------
@@ -465,6 +525,10 @@ def plan_transition(
         Malformed or inconsistent input (the message names the argument).
     InfeasibleTransitionError
         A target cell cannot be reached.
+    ResourceLimitError
+        The job would need more than ``max_memory`` (checked before allocating).
+    TimeLimitError
+        ``time_limit`` passed before a complete plan existed.
 
     Examples
     --------
@@ -475,33 +539,22 @@ def plan_transition(
     >>> plan.status, plan.metrics.makespan >= plan.metrics.lb_makespan
     ('done', True)
     """
-    if policy not in ("paper", "safe"):
-        raise InvalidInputError(f"policy must be 'paper' or 'safe', got {policy!r}")
+    policy = as_choice(policy, "policy", ("paper", "safe"))  # type: ignore[assignment]
     use_method = _check_method(method, policy, time_limit)
-    if engine not in ("auto", "matrix", "fast"):
-        raise InvalidInputError(f"engine must be 'auto', 'matrix' or 'fast', got {engine!r}")
-    if distance not in ("auto", "l1", "bfs"):
-        raise InvalidInputError(f"distance must be 'auto', 'l1' or 'bfs', got {distance!r}")
-    if not isinstance(following, (bool, np.bool_)):
-        raise InvalidInputError(f"following must be True or False, got {following!r}")
-    if not isinstance(spread, (bool, np.bool_)):
-        raise InvalidInputError(f"spread must be True or False, got {spread!r}")
-    if isinstance(max_repairs, bool) or not isinstance(max_repairs, (int, np.integer)):
-        raise InvalidInputError(f"max_repairs must be an integer, got {max_repairs!r}")
-    if objective not in ("auto", "sum", "bottleneck", "balanced"):
-        raise InvalidInputError(
-            f"objective must be 'auto', 'sum', 'bottleneck' or 'balanced', got {objective!r}"
-        )
+    deadline = Deadline.after(time_limit)
+    as_choice(engine, "engine", ("auto", "matrix", "fast"))
+    as_choice(distance, "distance", ("auto", "l1", "bfs"))
+    following, spread = as_bool(following, "following"), as_bool(spread, "spread")
+    as_bool(balance, "balance")
+    max_repairs = as_int(max_repairs, "max_repairs", minimum=0)
+    improve = as_int(improve, "improve", minimum=0)
+    as_choice(objective, "objective", ("auto", "sum", "bottleneck", "balanced"))
     if objective == "auto":
         objective = "sum" if policy == "paper" else "balanced"
-    if max_repairs < 0:
-        raise InvalidInputError(f"max_repairs must be >= 0, got {max_repairs}")
-    if isinstance(improve, bool) or not isinstance(improve, (int, np.integer)) or improve < 0:
-        raise InvalidInputError(f"improve must be an integer >= 0, got {improve!r}")
-    workers = check_workers(workers)
+    workers = as_workers(workers)
     if policy == "paper":
         improve = 0
-    shape, s, t, O = _check_inputs(start, target, obstacles, shape)
+    shape, s, t, O = _check_inputs(start, target, obstacles, shape, distance, objective, max_memory)
     if distance == "l1" and O.any():
         raise InvalidInputError("distance='l1' cannot be used with obstacles; use 'bfs' or 'auto'")
     use_bfs = distance == "bfs" or (distance == "auto" and bool(O.any()))
@@ -521,21 +574,33 @@ def plan_transition(
     lb_make = int(round(b))
     t_acc = list(times)
     cache.lower_bounds = False  # repairs and re-plans reuse the searches, not the bounds
-    traj, status, waits, repairs, rounds = _finish(result, t, ~O, t_acc, opts, cache)
+    traj, status, waits, repairs, rounds = _finish(result, t, ~O, t_acc, opts, cache, deadline)
     replans = 0
+    tried: set[int] = set()  # steps re-planned from on the current trajectory
+    idle = 0  # re-plans in a row that kept nothing
     for i in range(1, improve + 1 if status == "done" else 1):
         if len(traj) - 1 <= max(lb_make + 1, 1.05 * lb_make):  # close enough to the bound
+            break
+        if deadline.expired() or idle >= REPLAN_PATIENCE:
             break
         tau = max(1, round(i * lb_make / (improve + 1)))
         if tau >= len(traj) - 1:
             break
+        if tau in tried:  # the same state again: the same re-plan (it is deterministic)
+            continue
+        tried.add(tau)
         _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
         t_acc = [x + y for x, y in zip(t_acc, tm)]
-        tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache)
+        try:
+            tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache, deadline)
+        except TimeLimitError:  # this re-plan did not finish; the plan so far stands
+            break
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):
-            traj, replans = cand, replans + 1
+            traj, replans, tried, idle = cand, replans + 1, set(), 0
             repairs, rounds = repairs + rep_i, rounds + rounds_i
+        else:
+            idle += 1
     deadlock = None
     if status == "deadlock":
         deadlock = Deadlock(step=len(traj) - 1, waits=waits)
@@ -589,27 +654,27 @@ def plan_transition(
         following=bool(following),
         engine=used,
     )
-    if use_method == "pipeline":
+    if use_method == "pipeline" or deadline.expired():
         return plan
-    from .optimal.improve import improve_plan
+    from .optimal.improve import estimate_arcs, improve_plan
 
-    return improve_plan(plan, method=use_method, time_limit=time_limit)
+    if use_method == "optimal" and plan.done:
+        arcs = estimate_arcs(~O, s, t, plan.metrics.makespan)
+        what = f"method='optimal' (a time-expanded model of about {arcs:,} arcs)"
+        check_memory(arcs * BYTES_PER_ARC, max_memory, what=what)
+    return improve_plan(plan, method=use_method, time_limit=deadline.left())
 
 
 def _check_method(method: Any, policy: str, time_limit: Any) -> str:
     """The method to use (``None``: by policy); refuse bad values."""
     if method is None:
         method = "pipeline" if policy == "paper" else "auto"
-    if method not in ("auto", "pipeline", "optimal"):
-        raise InvalidInputError(f"method must be 'auto', 'pipeline' or 'optimal', got {method!r}")
+    as_choice(method, "method", ("auto", "pipeline", "optimal"))
     if policy == "paper" and method != "pipeline":
         raise InvalidInputError(
             f"policy 'paper' is the paper's pipeline; method must be 'pipeline', got {method!r}"
         )
-    if time_limit is not None:
-        ok = isinstance(time_limit, (int, float, np.integer, np.floating))
-        if isinstance(time_limit, bool) or not ok or not (time_limit > 0):
-            raise InvalidInputError(f"time limit must be a number > 0, got {time_limit!r}")
+    as_time_limit(time_limit, "time_limit")
     return str(method)
 
 

@@ -1,0 +1,249 @@
+"""Memory and time limits: refuse a job that cannot fit, stop one that runs too long.
+
+Memory. Before a job allocates its arrays, :func:`transition_memory` estimates the
+bytes it needs from its sizes alone (grid cells, agents, ``N x N`` matrices, kept
+distance fields, trajectory), and :func:`check_memory` raises
+:class:`~gridform.exceptions.ResourceLimitError` (exit 2 on the command line) when
+that exceeds the limit, naming the size, the limit and how to raise it. The limit
+is ``max_memory=`` in the API and ``--max-memory`` on the command line; by default
+:data:`DEFAULT_FRACTION` of the machine's physical memory (``os.sysconf``; 8 GiB
+where the system does not say). ``math.inf`` (``--max-memory none``) turns the
+check off. The command line sets the limit for everything it calls with
+:func:`memory_limit`; a ``max_memory=`` argument wins over it.
+
+The estimates are per-element costs measured on this package's own pipeline
+(peak resident memory of ``plan_transition`` on open grids and random maps, up to
+1600 agents and 10^6 cells; ``benchmarks/bench_memory.py`` prints them beside the
+estimate), rounded up. They are meant to refuse jobs that would need several
+times the machine, not to predict the last megabyte.
+
+Time. :class:`Deadline` is a point on the monotonic clock (``time.perf_counter``)
+that the long loops check between their steps.
+
+Examples
+--------
+>>> parse_size("512M"), parse_size("2G"), parse_size("none")
+(536870912, 2147483648, inf)
+>>> check_memory(10**6, 10**9, what="a test")
+>>> check_memory(10**12, 10**9, what="a plan")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+gridform.exceptions.ResourceLimitError: a plan needs about 931.3 GiB, over the memory limit ...
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import re
+import time
+from collections.abc import Iterator
+from contextvars import ContextVar
+from dataclasses import dataclass
+from typing import Any
+
+from .exceptions import InvalidInputError, ResourceLimitError
+
+__all__ = [
+    "DEFAULT_FRACTION",
+    "Deadline",
+    "check_memory",
+    "default_max_memory",
+    "format_size",
+    "memory_limit",
+    "parse_size",
+    "physical_memory",
+    "resolve_max_memory",
+    "transition_memory",
+]
+
+#: the default limit is this fraction of the machine's physical memory
+DEFAULT_FRACTION = 0.5
+
+#: bytes per grid cell, open grid (L1 distances): O, its complement, masks
+BYTES_PER_CELL_L1 = 8
+#: ... with obstacles (BFS): the free-cell graph (CSR, node index), labels, fields' rows
+BYTES_PER_CELL_BFS = 96
+#: bytes per (agent, target) pair of the dense assignment (cost, weights, copies, scipy)
+BYTES_PER_PAIR = 80
+#: pairs per agent on the sparse path (measured: about 100 for 10,000 agents on
+#: Paris_1_256, ``docs/architecture.md``), rounded up
+SPARSE_PAIRS_PER_AGENT = 512
+#: bytes per (agent, step) of the trajectory, paths and the model
+BYTES_PER_AGENT_STEP = 64
+#: bytes per arc of the exact time-expanded model (network, linear model, solver;
+#: measured 420-500 on column -> line, N = 15..40, both rules)
+BYTES_PER_ARC = 600
+#: the kept BFS fields are capped (``assignment.FIELD_CACHE_BYTES``); searches run
+#: in chunks of this many targets, one float64 row of the free cells each
+SEARCH_CHUNK = 64
+
+_limit: ContextVar[float | None] = ContextVar("gridform_max_memory", default=None)
+
+
+def physical_memory() -> int:
+    """The machine's physical memory in bytes (``os.sysconf``; 8 GiB if unknown).
+
+    >>> physical_memory() > 0
+    True
+    """
+    try:
+        pages, size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return 8 << 30
+    return int(pages * size) if pages > 0 and size > 0 else 8 << 30
+
+
+def default_max_memory() -> float:
+    """The limit in force: the one set by :func:`memory_limit`, else the default fraction."""
+    set_limit = _limit.get()
+    return set_limit if set_limit is not None else DEFAULT_FRACTION * physical_memory()
+
+
+@contextlib.contextmanager
+def memory_limit(max_memory: float | None) -> Iterator[None]:
+    """Use ``max_memory`` bytes (``None``: the default) as the limit inside the block.
+
+    >>> with memory_limit(1e9):
+    ...     default_max_memory()
+    1000000000.0
+    """
+    token = _limit.set(None if max_memory is None else float(max_memory))
+    try:
+        yield
+    finally:
+        _limit.reset(token)
+
+
+def resolve_max_memory(max_memory: Any, name: str = "max_memory") -> float:
+    """``max_memory`` checked (bytes ``> 0``, or ``math.inf``), or the limit in force."""
+    if max_memory is None:
+        return default_max_memory()
+    if isinstance(max_memory, str):
+        return float(parse_size(max_memory, name))
+    ok = isinstance(max_memory, (int, float)) and not isinstance(max_memory, bool)
+    if not ok or math.isnan(max_memory) or not max_memory > 0:
+        raise InvalidInputError(f"{name} must be a number of bytes > 0 or inf, got {max_memory!r}")
+    return float(max_memory)
+
+
+_UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
+
+
+def parse_size(text: str, name: str = "--max-memory") -> float:
+    """A size such as ``"512M"``, ``"1.5G"``, ``"64GiB"``, ``"1000000"`` (bytes), ``"none"``.
+
+    Units are binary (K = 1024). ``none`` (or ``inf``) means no limit.
+    """
+    t = str(text).strip().upper()
+    if t in ("NONE", "INF", "UNLIMITED"):
+        return math.inf
+    m = re.fullmatch(r"(\d+(?:\.\d*)?|\.\d+)\s*([KMGT]?)(?:I?B)?", t)
+    if not m or float(m.group(1)) <= 0:
+        raise InvalidInputError(
+            f"{name} must be a size > 0 such as 512M, 8G or 1.5T, or none, got {text!r}"
+        )
+    return int(float(m.group(1)) * _UNITS[m.group(2)])
+
+
+def format_size(n: float) -> str:
+    """``n`` bytes for people.
+
+    >>> format_size(3 << 30), format_size(1536), format_size(float("inf"))
+    ('3.0 GiB', '1.5 KiB', 'no limit')
+    """
+    if not math.isfinite(n):
+        return "no limit"
+    for unit, size in (("PiB", 1 << 50), ("TiB", 1 << 40), ("GiB", 1 << 30), ("MiB", 1 << 20)):
+        if n >= size:
+            return f"{n / size:.1f} {unit}" if n < 1024 * size else f"{n / size:.3g} {unit}"
+    return f"{n / 1024:.1f} KiB" if n >= 1024 else f"{int(n)} B"
+
+
+def transition_memory(
+    shape: tuple[int, int],
+    n_agents: int,
+    *,
+    bfs: bool,
+    dense_pairs: bool = True,
+    span: int | None = None,
+) -> int:
+    """Estimated peak bytes of :func:`gridform.transition.plan_transition`.
+
+    Parameters
+    ----------
+    shape : (int, int)
+        The grid ``(R, C)`` (Python integers: no overflow however large).
+    n_agents : int
+        ``N``.
+    bfs : bool
+        BFS distances on the free cells (obstacles) instead of L1.
+    dense_pairs : bool
+        The assignment holds ``N x N`` matrices (every path but the sparse one of
+        more than ``SPARSE_ABOVE`` agents with BFS; that one holds ``O(N k)`` pairs,
+        counted here as :data:`SPARSE_PAIRS_PER_AGENT` per agent).
+    span : int, optional
+        Rows plus columns of the box around the start and target cells (the
+        longest L1 path; BFS paths counted twice as long); default ``R + C``.
+
+    Examples
+    --------
+    >>> format_size(transition_memory((41, 41), 20, bfs=False))
+    '146.9 KiB'
+    >>> format_size(transition_memory((40001, 40001), 20000, bfs=False))
+    '137.1 GiB'
+    """
+    rows, cols = int(shape[0]), int(shape[1])
+    n = int(n_agents)
+    cells = rows * cols
+    total = cells * (BYTES_PER_CELL_BFS if bfs else BYTES_PER_CELL_L1)
+    total += n * (n if dense_pairs else SPARSE_PAIRS_PER_AGENT) * BYTES_PER_PAIR
+    if bfs:
+        from .assignment import FIELD_CACHE_BYTES
+
+        # one chunk of searches (float64 rows), and the kept fields (uint16, capped)
+        total += min(n, SEARCH_CHUNK) * cells * 8 + min(n * cells * 2, FIELD_CACHE_BYTES)
+    steps = (rows + cols if span is None else int(span)) * (2 if bfs else 1)
+    total += n * steps * BYTES_PER_AGENT_STEP
+    return total
+
+
+def check_memory(need: float, max_memory: Any = None, *, what: str) -> None:
+    """Raise :class:`~gridform.exceptions.ResourceLimitError` if ``need`` bytes exceed the limit.
+
+    ``max_memory``: bytes, ``math.inf``, a size string, or ``None`` for the limit in
+    force (:func:`default_max_memory`). ``what`` names the job in the message.
+    """
+    limit = resolve_max_memory(max_memory)
+    if need > limit:
+        raise ResourceLimitError(
+            f"{what} needs about {format_size(need)}, over the memory limit of "
+            f"{format_size(limit)}; raise it with max_memory= (command line: "
+            "--max-memory SIZE, e.g. 64G or none)"
+        )
+
+
+@dataclass(frozen=True)
+class Deadline:
+    """The end of a time limit on the ``time.perf_counter`` clock (``None``: no limit).
+
+    >>> d = Deadline.after(None)
+    >>> d.expired(), d.left() is None
+    (False, True)
+    >>> Deadline.after(1e-9).expired()
+    True
+    """
+
+    end: float | None
+
+    @classmethod
+    def after(cls, seconds: float | None) -> Deadline:
+        return cls(None if seconds is None else time.perf_counter() + seconds)
+
+    def expired(self) -> bool:
+        return self.end is not None and time.perf_counter() >= self.end
+
+    def left(self) -> float | None:
+        """Seconds left (``>= 0``), or ``None`` without a limit."""
+        return None if self.end is None else max(0.0, self.end - time.perf_counter())
