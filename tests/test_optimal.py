@@ -300,7 +300,7 @@ def test_solve_unlabeled_takes_method():
         ({"method": "optimal", "policy": "paper"}, "method must be 'pipeline', got 'optimal'"),
         ({"time_limit": -1}, "time_limit must be a number of seconds > 0, got -1"),
         ({"time_limit": "1"}, "time_limit must be a number of seconds > 0, got '1'"),
-        ({"time_limit": float("nan")}, "time limit must be a number > 0, got nan"),
+        ({"time_limit": float("nan")}, "time_limit must be a number of seconds > 0, got nan"),
     ],
 )
 def test_bad_method_arguments(kwargs, match):

@@ -225,17 +225,21 @@ def _check_inputs(
     if obstacles is not None:
         obstacles = as_real_array(obstacles, "obstacles", error=InvalidObstaclesError)
     shape = _resolve_shape(start, target, obstacles, shape)
+    bfs = distance == "bfs" or (distance == "auto" and obstacles is not None and obstacles.any())
+    what = f"a transition of {{}} agents on a {shape[0]}x{shape[1]} grid"
+    n = len(start) if start.ndim == 2 and start.shape[1] == 2 and start.dtype != np.bool_ else 0
+    # before the cells are checked (a sort of N cells): the grid and N x N terms alone
+    need = transition_memory(shape, n, bfs=bfs, dense_pairs=not _sparse(bfs, objective, n), span=0)
+    check_memory(need, mem, what=what.format(n))
     s = as_cells(start, shape, name="start")
     t = as_cells(target, shape, name="target")
     if len(s) != len(t):
         raise InvalidFormationError(f"target has {len(t)} agents, start has {len(s)}")
-    bfs = distance == "bfs" or (distance == "auto" and obstacles is not None and obstacles.any())
-    sparse = bfs and objective != "sum" and len(s) > SPARSE_ABOVE  # pairs, not matrices
     both = np.concatenate([s, t])
     span = int((both.max(axis=0) - both.min(axis=0)).sum()) + 2
+    sparse = _sparse(bfs, objective, len(s))
     need = transition_memory(shape, len(s), bfs=bfs, dense_pairs=not sparse, span=span)
-    what = f"a transition of {len(s)} agents on a {shape[0]}x{shape[1]} grid"
-    check_memory(need, mem, what=what)
+    check_memory(need, mem, what=what.format(len(s)))
     O = as_obstacles(obstacles, shape)
     for name, cells in (("start", s), ("target", t)):
         on = O[cells[:, 0], cells[:, 1]]
@@ -245,6 +249,11 @@ def _check_inputs(
                 f"{name} cell ({cells[k, 0]}, {cells[k, 1]}) of agent {k} is on an obstacle"
             )
     return shape, s, t, O
+
+
+def _sparse(bfs: bool, objective: str, n: int) -> bool:
+    """Does the assignment run on pairs instead of ``N x N`` matrices (``assignment``)?"""
+    return bfs and objective != "sum" and n > SPARSE_ABOVE
 
 
 def _arrival_metrics(traj: Trajectory) -> tuple[int, int, int]:

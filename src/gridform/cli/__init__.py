@@ -5,8 +5,11 @@ in the private modules of this package, one module per subcommand (``_transition
 ``_validate``, ...). Each module defines ``register(subparsers)`` that adds its
 parser and sets ``func`` to a function ``(args) -> int``.
 
-Exit codes: 0 success; 1 a validation found violations (or a campaign failures);
-2 bad input (one readable line on stderr, no traceback); 3 a schedule deadlocked.
+Exit codes (:data:`EPILOG`, printed by ``gridform --help``): 0 success; 1 a
+validation found violations (or a campaign failures, or a group did not reach its
+goal); 2 bad input, including a job over the memory limit (one readable line on
+stderr, no traceback); 3 a schedule deadlocked; 4 the time limit ran out before
+any result; 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -16,14 +19,36 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from ..exceptions import GridformError
+from ..exceptions import GridformError, TimeLimitError
+from ..limits import memory_limit, parse_size
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_DEADLOCK", "EXIT_INVALID", "EXIT_OK", "main"]
+__all__ = [
+    "EPILOG",
+    "EXIT_BAD_INPUT",
+    "EXIT_DEADLOCK",
+    "EXIT_INTERRUPTED",
+    "EXIT_INVALID",
+    "EXIT_OK",
+    "EXIT_TIME_LIMIT",
+    "main",
+]
 
 EXIT_OK = 0
 EXIT_INVALID = 1
 EXIT_BAD_INPUT = 2
 EXIT_DEADLOCK = 3
+EXIT_TIME_LIMIT = 4
+EXIT_INTERRUPTED = 130
+
+EPILOG = """\
+exit codes:
+  0    success
+  1    violations found (validate, solve), failures (verify), goal not reached (simulate)
+  2    bad input, or a job over the memory limit (--max-memory): one line on stderr
+  3    a schedule deadlocked (--policy paper)
+  4    the time limit (--time-limit) ran out before any result
+  130  interrupted (Ctrl-C)
+"""
 
 #: subcommand modules, in the order their commands appear in ``--help``
 _COMMANDS = (
@@ -49,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gridform",
         description="Formation control on a discrete grid (transitions, evasion, navigation).",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from .. import __version__
 
@@ -79,11 +106,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_BAD_INPUT
     try:
-        return int(args.func(args))
+        max_memory = getattr(args, "max_memory", None)
+        limit = None if max_memory is None else parse_size(max_memory, "--max-memory")
+        with memory_limit(limit):
+            return int(args.func(args))
+    except TimeLimitError as exc:
+        return _fail(args, exc, EXIT_TIME_LIMIT)
     except GridformError as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"gridform {args.command}: error: {msg}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _fail(args, exc, EXIT_BAD_INPUT)
     except OSError as exc:
-        print(f"gridform {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _fail(args, exc, EXIT_BAD_INPUT)
+    except MemoryError:
+        msg = "out of memory; the job is larger than this machine (see --max-memory)"
+        return _fail(args, msg, EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        return _fail(args, "interrupted", EXIT_INTERRUPTED)
+
+
+def _fail(args: argparse.Namespace, exc: BaseException | str, code: int) -> int:
+    """Print one line ``gridform COMMAND: error: ...`` on stderr; return ``code``."""
+    text = str(exc)
+    msg = text.splitlines()[0] if text else type(exc).__name__
+    print(f"gridform {args.command}: error: {msg}", file=sys.stderr)
+    return code

@@ -4,7 +4,9 @@ Both plan with :func:`gridform.transition.plan_transition`; ``--improve`` (re-pl
 ``--workers`` (threads), ``--method`` and ``--time-limit`` (the exact model) mean the
 same in both and are checked the same way, before anything is planned. Only the
 default of ``--improve`` differs. ``gridform simulate``/``demo`` take ``--method``
-and ``--time-limit`` too (:func:`add_method_options`).
+and ``--time-limit`` too (:func:`add_method_options`), and every planning command
+``--max-memory`` (:func:`add_memory_option`; :func:`gridform.cli.main` sets the
+limit with :func:`gridform.limits.memory_limit` for the whole command).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..exceptions import InvalidInputError
+from .._checks import as_int, as_time_limit, as_workers
 
 
 def add_planner_options(group: Any, *, improve: int) -> None:
@@ -56,8 +58,23 @@ def add_method_options(group: Any) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="seconds for the exact model of --method auto/optimal (per obstacle step "
-        "in simulate/demo); the best plan found by then is used",
+        help="seconds for the whole plan: repairs, re-plans and the exact model of "
+        "--method auto/optimal stop there and the best complete plan found by then is "
+        "used; exit 4 if there is none yet (simulate/demo: the exact model, per obstacle "
+        "step)",
+    )
+    add_memory_option(group)
+
+
+def add_memory_option(group: Any) -> None:
+    """Add ``--max-memory SIZE`` (see :mod:`gridform.limits`)."""
+    group.add_argument(
+        "--max-memory",
+        dest="max_memory",
+        default=None,
+        metavar="SIZE",
+        help="refuse (exit 2) a job estimated to need more memory than this, before "
+        "allocating it: e.g. 512M, 8G, none (default: half of this machine's memory)",
     )
 
 
@@ -65,13 +82,12 @@ def check_method_options(args: argparse.Namespace, policy: str = "safe") -> None
     """Refuse ``--method`` other than pipeline with ``--policy paper``, a bad time limit."""
     from ..transition import _check_method
 
+    as_time_limit(args.time_limit, "--time-limit")
     _check_method(args.method, policy, args.time_limit)
 
 
 def check_planner_options(args: argparse.Namespace) -> None:
     """Refuse a negative ``--improve`` and a ``--workers`` other than -1 or >= 1."""
     check_method_options(args, getattr(args, "policy", "safe"))
-    if args.improve < 0:
-        raise InvalidInputError(f"--improve must be an integer >= 0, got {args.improve}")
-    if args.workers != -1 and args.workers < 1:
-        raise InvalidInputError(f"--workers must be a positive integer or -1, got {args.workers}")
+    as_int(args.improve, "--improve", minimum=0)
+    as_workers(args.workers, "--workers")

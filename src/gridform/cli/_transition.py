@@ -2,7 +2,8 @@
 
 Either an instance file (``gridform/instance@1``) or the shorthand
 ``--agents N --from SHAPE --to SHAPE`` on the (2N+1)-grid. Exit codes: 0 done,
-3 deadlock (only possible with ``--policy paper``), 2 bad input.
+3 deadlock (only possible with ``--policy paper``), 2 bad input (or a job over
+``--max-memory``), 4 ``--time-limit`` reached before a complete plan.
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
 from ..grid import SHAPES, shape_formation
+from ..limits import check_memory, transition_memory
 from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register"]
@@ -28,8 +31,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--agents", type=int, help="number of agents N (shorthand mode)")
     p.add_argument("--from", dest="from_shape", choices=SHAPES, help="start shape")
     p.add_argument("--to", dest="to_shape", choices=SHAPES, help="target shape")
-    p.add_argument("--policy", choices=("safe", "paper"), default="safe")
-    p.add_argument("--engine", choices=("auto", "matrix", "fast"), default="auto")
+    p.add_argument(
+        "--policy",
+        choices=("safe", "paper"),
+        default="safe",
+        help="safe (default): always completes (repairs, completion phase); paper: the "
+        "paper's method as written, may deadlock (exit 3)",
+    )
+    p.add_argument(
+        "--engine",
+        choices=("auto", "matrix", "fast"),
+        default="auto",
+        help="scheduling engine of the DES model (identical trajectories; default auto: "
+        "the matrix engine for small models, the fast one above 400 rules)",
+    )
     p.add_argument("--following", action="store_true", help="standard MAPF semantics")
     add_planner_options(p, improve=0)
     p.add_argument(
@@ -69,8 +84,10 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidInputError(
                 "give an instance file, or all of --agents N --from SHAPE --to SHAPE"
             )
-        if args.agents < 1:
-            raise InvalidInputError(f"--agents must be at least 1, got {args.agents}")
+        as_positive_int(args.agents, "--agents")
+        side = 2 * args.agents + 1  # the (2N+1)-grid; no obstacles, L1 distances
+        need = transition_memory((side, side), args.agents, bfs=False, span=0)
+        check_memory(need, what=f"a transition of {args.agents} agents on a {side}x{side} grid")
         start = shape_formation(args.from_shape, args.agents)
         target = shape_formation(args.to_shape, args.agents)
         obstacles, shape = None, None

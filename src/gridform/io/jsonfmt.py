@@ -180,6 +180,10 @@ def _grid(d: Mapping[str, Any], source: str) -> tuple[int, int]:
         raise _fail(
             source, "grid", f"rows and cols must be positive integers, got {rows!r}, {cols!r}"
         )
+    from ..limits import check_memory
+
+    # a valid but huge grid: refused before its matrix is allocated (two bytes a cell)
+    check_memory(2 * int(rows) * int(cols), what=f"{source}: a {rows}x{cols} grid")
     return int(rows), int(cols)
 
 
