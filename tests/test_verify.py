@@ -122,12 +122,12 @@ def test_parse_range_rejects(text: str, kind: type, match: str) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"trials": -1}, r"trials must be >= 0, got -1"),
-        ({"trials": 2.0}, r"trials must be an integer, got 2\.0"),
+        ({"trials": -1}, r"trials must be an integer >= 0, got -1"),
+        ({"trials": 2.0}, r"trials must be an integer >= 0, got 2\.0"),
         ({"policy": "fast"}, r"policy must be 'paper' or 'safe', got 'fast'"),
-        ({"workers": 0}, r"workers must be an integer >= 1 or None, got 0"),
+        ({"workers": 0}, r"workers must be an integer >= 1, -1 or None, got 0"),
         ({"chunk_size": 0}, r"chunk_size must be an integer >= 1 or None, got 0"),
-        ({"seed": -3}, r"seed must be >= 0, got -3"),
+        ({"seed": -3}, r"seed must be an integer >= 0, got -3"),
         ({"obstacles": (-0.1, 0.2)}, r"obstacles must satisfy 0 <= lo <= hi < 1"),
         ({"dask": 3}, r"dask must be 'local', an address or None, got 3"),
     ],
@@ -271,9 +271,9 @@ def test_cli_saves_failures_next_to_out_and_returns_1(
         (["--agents", "5..x"], "--agents must be a range LO..HI of integers"),
         (["--agents", "0..3"], "--agents must be >= 1, got '0..3'"),
         (["--obstacles", "0..1"], "--obstacles must lie in [0, 1), got '0..1'"),
-        (["--trials", "-2"], "--trials must be >= 0, got -2"),
-        (["--workers", "0"], "--workers must be >= 1, got 0"),
-        (["--seed", "-1"], "--seed must be >= 0, got -1"),
+        (["--trials", "-2"], "--trials must be an integer >= 0, got -2"),
+        (["--workers", "0"], "--workers must be a positive integer or -1, got 0"),
+        (["--seed", "-1"], "--seed must be an integer >= 0, got -1"),
     ],
 )
 def test_cli_bad_input_exits_2(

@@ -43,6 +43,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ._checks import as_real_array
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidObstaclesError
 from .io import read_map, read_scen, read_tswap_instance
@@ -52,7 +53,7 @@ __all__ = ["find_tswap_map", "from_movingai", "from_tswap_instance", "solve_unla
 
 
 def _as_blocked(blocked: Any) -> BoolGrid:
-    arr = np.asarray(blocked)
+    arr = as_real_array(blocked, "blocked", error=InvalidObstaclesError)
     if arr.ndim != 2 or arr.size == 0:
         raise InvalidObstaclesError(
             f"blocked must be a non-empty 2-D boolean matrix (True = blocked), "
@@ -76,6 +77,7 @@ def solve_unlabeled(
     spread: bool | None = None,
     method: Literal["auto", "pipeline", "optimal"] | None = None,
     time_limit: float | None = None,
+    max_memory: float | None = None,
 ) -> TransitionPlan:
     """Solve an unlabeled MAPF instance on a map with gridform's transition planner.
 
@@ -112,7 +114,14 @@ def solve_unlabeled(
         Planning method (default ``auto`` for ``safe``, ``pipeline`` for
         ``paper``; see :func:`~gridform.transition.plan_transition`).
     time_limit : float, optional
-        Seconds for the exact model of ``auto``/``optimal``.
+        Seconds for the whole call: re-plans and the exact model stop there and
+        the best complete plan so far is returned (see
+        :func:`~gridform.transition.plan_transition`; ``TimeLimitError`` if there
+        is none yet).
+    max_memory : float, optional
+        Bytes the job may use (default: the limit in force, see
+        :mod:`gridform.limits`); a larger job raises ``ResourceLimitError``
+        before anything is allocated.
 
     Returns
     -------
@@ -154,6 +163,7 @@ def solve_unlabeled(
         spread=policy == "safe" if spread is None else spread,
         method=method,
         time_limit=time_limit,
+        max_memory=max_memory,
     )
 
 

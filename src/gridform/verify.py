@@ -65,6 +65,7 @@ import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import TimeoutError as FuturesTimeout
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -72,9 +73,19 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import (
+    as_bool,
+    as_choice,
+    as_int,
+    as_optional_int,
+    as_time_limit,
+    as_workers,
+    is_integer,
+)
 from ._typing import BoolGrid, Cells
-from .exceptions import InfeasibleTransitionError, InvalidInputError
+from .exceptions import InfeasibleTransitionError, InvalidInputError, TimeLimitError
 from .io import Instance, save_instance
+from .limits import check_memory, default_max_memory, resolve_max_memory, transition_memory
 from .transition import plan_transition
 from .validator import validate
 
@@ -102,6 +113,9 @@ FAILURES = ("deadlock", "invalid", "infeasible", "error")
 
 Policy = Literal["paper", "safe"]
 
+#: seconds past a campaign's time limit that local processes get to return their trials
+DEADLINE_GRACE = 1.0
+
 
 # ------------------------------------------------------------------ instances
 
@@ -111,9 +125,8 @@ def _check_int_range(value: Any, name: str) -> tuple[int, int]:
         lo, hi = value
     except (TypeError, ValueError):
         raise InvalidInputError(f"{name} must be a pair (lo, hi), got {value!r}") from None
-    for v in (lo, hi):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise InvalidInputError(f"{name} must be a pair of integers, got {value!r}")
+    if not (is_integer(lo) and is_integer(hi)):
+        raise InvalidInputError(f"{name} must be a pair of integers, got {value!r}")
     if not 1 <= lo <= hi:
         raise InvalidInputError(f"{name} must satisfy 1 <= lo <= hi, got {value!r}")
     return int(lo), int(hi)
@@ -262,6 +275,8 @@ def run_trial(
     policy: Policy = "safe",
     index: int = 0,
     plan: Callable[..., Any] | None = None,
+    time_limit: float | None = None,
+    max_memory: float | None = None,
 ) -> TrialResult:
     """Plan one instance, validate the plan against it, and classify the outcome.
 
@@ -275,6 +290,9 @@ def run_trial(
         Stored in the result.
     plan : callable, optional
         The planner (default :func:`gridform.transition.plan_transition`); for tests.
+    time_limit, max_memory : float, optional
+        Passed to the planner when given. A :class:`~gridform.exceptions.TimeLimitError`
+        is not an outcome: it propagates (the trial did not finish).
 
     Examples
     --------
@@ -285,6 +303,7 @@ def run_trial(
     if plan is None:
         plan = plan_transition
     n = len(instance.start)
+    limits = {"time_limit": time_limit, "max_memory": max_memory}
     t0 = time.perf_counter()
     try:
         p = plan(
@@ -294,7 +313,10 @@ def run_trial(
             shape=instance.shape,
             policy=policy,
             following=instance.following,
+            **{k: v for k, v in limits.items() if v is not None},
         )
+    except TimeLimitError:
+        raise
     except InfeasibleTransitionError as exc:
         return TrialResult(index, n, "infeasible", plan_time=time.perf_counter() - t0,
                            message=str(exc))  # fmt: skip
@@ -331,12 +353,26 @@ def _run_chunk(
     obstacles: tuple[float, float],
     policy: str,
     following: bool,
+    end: float | None = None,
+    max_memory: float | None = None,
 ) -> list[TrialResult]:
-    """Worker task: run the trials ``indices`` (top level, so it pickles)."""
+    """Worker task: run the trials ``indices`` (top level, so it pickles).
+
+    ``end``: the campaign's deadline on the wall clock (``time.time()``, shared by
+    the processes of one machine); the trials not finished by then are left out.
+    """
     out = []
     for i in indices:
+        left = None if end is None else end - time.time()
+        if left is not None and left <= 0:
+            break
         inst = _generate(seed, int(i), agents, obstacles, following)
-        out.append(run_trial(inst, policy=policy, index=int(i)))  # type: ignore[arg-type]
+        try:
+            r = run_trial(inst, policy=policy, index=int(i),  # type: ignore[arg-type]
+                          time_limit=left, max_memory=max_memory)  # fmt: skip
+        except TimeLimitError:
+            break
+        out.append(r)
     return out
 
 
@@ -373,6 +409,18 @@ class CampaignConfig:
         Standard MAPF semantics instead of the paper's rule.
     progress : bool
         Show a tqdm progress bar on stderr.
+    time_limit : float or None
+        Seconds for the whole campaign: no trial starts after it, a trial still
+        running gets what is left as its ``time_limit``, and the report covers the
+        trials that finished (``report.finished``, ``report.stopped``). Local
+        processes still running :data:`DEADLINE_GRACE` seconds after the limit
+        are stopped; in this process (``workers=1``) and on Dask a trial running
+        at the limit ends at its next check (the pipeline's first pass, one
+        assignment or solver call, is not interrupted).
+    max_memory : float or None
+        Bytes one trial may use (``None``: the limit in force, see
+        :mod:`gridform.limits`); the largest instance of the range, times the
+        workers running at once, is checked before the campaign starts.
     """
 
     trials: int = 1000
@@ -386,26 +434,27 @@ class CampaignConfig:
     chunk_size: int | None = None
     following: bool = False
     progress: bool = False
+    time_limit: float | None = None
+    max_memory: float | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)):
-            raise InvalidInputError(f"trials must be an integer, got {self.trials!r}")
-        if self.trials < 0:
-            raise InvalidInputError(f"trials must be >= 0, got {self.trials}")
+        object.__setattr__(self, "trials", as_int(self.trials, "trials", minimum=0))
         object.__setattr__(self, "agents", _check_int_range(self.agents, "agents"))
         object.__setattr__(self, "obstacles", _check_density_range(self.obstacles, "obstacles"))
-        if self.policy not in ("paper", "safe"):
-            raise InvalidInputError(f"policy must be 'paper' or 'safe', got {self.policy!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise InvalidInputError(f"seed must be an integer, got {self.seed!r}")
-        if self.seed < 0:
-            raise InvalidInputError(f"seed must be >= 0, got {self.seed}")
-        for name in ("workers", "chunk_size"):
-            v = getattr(self, name)
-            if v is not None and (
-                isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1
-            ):
-                raise InvalidInputError(f"{name} must be an integer >= 1 or None, got {v!r}")
+        as_choice(self.policy, "policy", ("paper", "safe"))
+        object.__setattr__(self, "seed", as_int(self.seed, "seed", minimum=0))
+        if self.workers is not None:  # -1: every CPU, as for plan_transition
+            try:
+                object.__setattr__(self, "workers", as_workers(self.workers))
+            except InvalidInputError:
+                raise InvalidInputError(
+                    f"workers must be an integer >= 1, -1 or None, got {self.workers!r}"
+                ) from None
+        as_optional_int(self.chunk_size, "chunk_size", minimum=1)
+        as_bool(self.following, "following")
+        object.__setattr__(self, "time_limit", as_time_limit(self.time_limit))
+        if self.max_memory is not None:
+            object.__setattr__(self, "max_memory", resolve_max_memory(self.max_memory))
         if self.dask is not None and not isinstance(self.dask, str):
             raise InvalidInputError(f"dask must be 'local', an address or None, got {self.dask!r}")
 
@@ -450,7 +499,9 @@ class CampaignReport:
     when the value is 0 too); ``repaired`` / ``completed`` count the trials where
     the ``safe`` policy needed a repair / the completion phase, and
     ``repairs_total`` / ``completion_rounds_total`` sum them; ``failures`` lists
-    ``(index, outcome, file or None, message)`` of each failing trial.
+    ``(index, outcome, file or None, message)`` of each failing trial;
+    ``finished`` is the number of trials run, ``stopped`` says the campaign's
+    ``time_limit`` left the others out.
     """
 
     config: CampaignConfig
@@ -464,6 +515,8 @@ class CampaignReport:
     failures: tuple[tuple[int, str, str | None, str], ...]
     timings: TimeStats
     backend: str = "local"
+    finished: int = 0
+    stopped: bool = False
 
     @property
     def n_failures(self) -> int:
@@ -488,6 +541,8 @@ class CampaignReport:
             "completed": self.completed,
             "repairs_total": self.repairs_total,
             "completion_rounds_total": self.completion_rounds_total,
+            "finished": self.finished,
+            "stopped_at_time_limit": self.stopped,
             "failures": [
                 {"index": i, "outcome": o, "file": f, "message": m} for i, o, f, m in self.failures
             ],
@@ -507,6 +562,11 @@ class CampaignReport:
             f"({self.backend})",
             "  " + ", ".join(f"{k} {c[k]}" for k in OUTCOMES),
         ]
+        if self.stopped:
+            lines.append(
+                f"  stopped at the time limit ({cfg.time_limit:g} s): {self.finished} of "
+                f"{cfg.trials} trials finished"
+            )
         for name, r in (("makespan/lb", self.makespan_ratio), ("soc/lb", self.soc_ratio)):
             lines.append(
                 f"  {name:<12} mean {r.mean:.4f}  median {r.median:.4f}  "
@@ -574,20 +634,46 @@ def _chunks(trials: int, size: int) -> list[range]:
 
 
 def _iter_local(
-    cfg: CampaignConfig, chunks: list[range], workers: int
+    cfg: CampaignConfig, chunks: list[range], workers: int, end: float | None, mem: float
 ) -> Iterator[list[TrialResult]]:
-    args = (cfg.seed, cfg.agents, cfg.obstacles, cfg.policy, cfg.following)
+    args = (cfg.seed, cfg.agents, cfg.obstacles, cfg.policy, cfg.following, end, mem)
     if workers == 1:
         for ch in chunks:
             yield _run_chunk(args[0], ch, *args[1:])
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    import multiprocessing
+
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+    stopped = True
+    try:
         futs = [pool.submit(_run_chunk, args[0], ch, *args[1:]) for ch in chunks]
-        for fut in as_completed(futs):
-            yield fut.result()
+        # at the deadline (and a grace second for the chunks to return what finished)
+        # the chunks still running are dropped and their processes stopped
+        wait = None if end is None else max(0.0, end - time.time()) + DEADLINE_GRACE
+        try:
+            for fut in as_completed(futs, timeout=wait):
+                yield fut.result()
+        except FuturesTimeout:
+            return
+        stopped = False
+    finally:  # also on Ctrl-C: no worker left running, none printing a traceback
+        pool.shutdown(wait=not stopped, cancel_futures=True)
+        if stopped:
+            for proc in set(multiprocessing.active_children()) - before:
+                proc.terminate()
 
 
-def _iter_dask(cfg: CampaignConfig, chunks: list[range]) -> Iterator[list[TrialResult]]:
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it stops the workers)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _iter_dask(
+    cfg: CampaignConfig, chunks: list[range], end: float | None, mem: float
+) -> Iterator[list[TrialResult]]:
     try:
         from distributed import Client, LocalCluster
         from distributed import as_completed as dask_completed
@@ -605,7 +691,7 @@ def _iter_dask(cfg: CampaignConfig, chunks: list[range]) -> Iterator[list[TrialR
     else:
         client = Client(cfg.dask)
     try:
-        args = (cfg.agents, cfg.obstacles, cfg.policy, cfg.following)
+        args = (cfg.agents, cfg.obstacles, cfg.policy, cfg.following, end, mem)
         futs = [client.submit(_run_chunk, cfg.seed, list(ch), *args, pure=False) for ch in chunks]
         for fut in dask_completed(futs):
             yield fut.result()
@@ -641,6 +727,11 @@ def run_campaign(config: CampaignConfig) -> CampaignReport:
     ------
     InvalidInputError
         ``config.dask`` is set and the ``dask`` extra is not installed.
+    ResourceLimitError
+        The largest instance of the range, on the workers running at once, needs
+        more than ``config.max_memory`` (checked before any trial).
+    TimeLimitError
+        ``config.time_limit`` ran out before any trial finished.
 
     Examples
     --------
@@ -658,6 +749,8 @@ def run_campaign(config: CampaignConfig) -> CampaignReport:
         backend = f"local {workers} process{'es' if workers > 1 else ''}"
     size = cfg.chunk_size or max(1, min(200, math.ceil(cfg.trials / (8 * workers))))
     chunks = _chunks(cfg.trials, size)
+    mem = _check_campaign_memory(cfg, min(workers, len(chunks)))
+    end = None if cfg.time_limit is None else time.time() + cfg.time_limit
     results: list[TrialResult] = []
     bar = None
     if cfg.progress:
@@ -665,7 +758,10 @@ def run_campaign(config: CampaignConfig) -> CampaignReport:
 
         bar = tqdm(total=cfg.trials, unit="trial", desc=f"verify {cfg.policy}", leave=False)
     try:
-        it = _iter_dask(cfg, chunks) if cfg.dask is not None else _iter_local(cfg, chunks, workers)
+        if cfg.dask is not None:
+            it = _iter_dask(cfg, chunks, end, mem)
+        else:
+            it = _iter_local(cfg, chunks, workers, end, mem)
         for part in it:
             results.extend(part)
             if bar is not None:
@@ -676,7 +772,28 @@ def run_campaign(config: CampaignConfig) -> CampaignReport:
         if bar is not None:
             bar.close()
     results.sort(key=lambda r: r.index)
+    if cfg.trials and not results:
+        raise TimeLimitError(
+            f"time limit of {cfg.time_limit:g} s reached before any trial finished; "
+            "raise time_limit= (command line: --time-limit S)"
+        )
     return _report(cfg, results, time.perf_counter() - t0, backend)
+
+
+def _check_campaign_memory(cfg: CampaignConfig, at_once: int) -> float:
+    """Refuse a campaign whose largest instance, on ``at_once`` workers, is over the limit.
+
+    Returns the limit of one trial (bytes), passed to the workers.
+    """
+    mem = cfg.max_memory if cfg.max_memory is not None else default_max_memory()
+    n = cfg.agents[1]
+    side = 2 * n + 1
+    need = transition_memory((side, side), n, bfs=cfg.obstacles[1] > 0, span=2 * side)
+    what = f"a campaign with {n} agents on {side}x{side} grids"
+    if at_once > 1:
+        what += f" on {at_once} workers at once"
+    check_memory(need * max(at_once, 1), mem, what=what)
+    return mem
 
 
 def _report(
@@ -720,6 +837,8 @@ def _report(
         failures=tuple(failures),
         timings=timings,
         backend=backend,
+        finished=len(results),
+        stopped=len(results) < cfg.trials,
     )
 
 

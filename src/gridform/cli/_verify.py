@@ -9,7 +9,9 @@ stdout, the tqdm progress bar to stderr (only on a terminal and without
 each failing instance to ``--failures DIR`` (default ``verify-failures/`` next
 to ``--out``, else in the current directory) as a ``gridform/instance@1`` file
 that ``gridform transition FILE.json`` replays. Exit 0 when no trial failed,
-1 otherwise.
+1 otherwise; with ``--time-limit`` the report covers the trials finished by then
+(exit 4 when none did). ``--workers -1`` means every core, as for ``transition``
+and ``solve``.
 """
 
 from __future__ import annotations
@@ -21,7 +23,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .._checks import as_int, as_optional_int, as_time_limit, as_workers
 from ..exceptions import InvalidInputError
+from ._options import add_memory_option
 
 __all__ = ["register"]
 
@@ -53,7 +57,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="campaign seed")
     p.add_argument(
         "--workers", type=int, default=None, metavar="K",
-        help="local processes (default: all cores; 1 = in this process); Dask LocalCluster size",
+        help="local processes (default and -1: all cores; 1 = in this process); Dask "
+        "LocalCluster size",
     )  # fmt: skip
     p.add_argument(
         "--dask", default=None, metavar="ADDRESS|local",
@@ -69,6 +74,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         "--following", action="store_true", help="standard MAPF semantics (following allowed)"
     )
     p.add_argument("--chunk-size", type=int, default=None, metavar="C", help="trials per task")
+    p.add_argument(
+        "--time-limit", dest="time_limit", type=float, default=None, metavar="S",
+        help="seconds for the whole campaign: no trial starts after it and the report "
+        "covers the trials that finished (exit 4 if none did)",
+    )  # fmt: skip
+    add_memory_option(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
@@ -91,18 +102,15 @@ def run(args: argparse.Namespace) -> int:
 
     agents = parse_range(args.agents, name="--agents", kind=int)
     obstacles = parse_range(args.obstacles, name="--obstacles", kind=float)
-    if args.trials < 0:
-        raise InvalidInputError(f"--trials must be >= 0, got {args.trials}")
+    as_int(args.trials, "--trials", minimum=0)
     if agents[0] < 1:
         raise InvalidInputError(f"--agents must be >= 1, got {args.agents!r}")
     if obstacles[0] < 0 or obstacles[1] >= 1:
         raise InvalidInputError(f"--obstacles must lie in [0, 1), got {args.obstacles!r}")
-    for name in ("workers", "chunk_size"):
-        v = getattr(args, name)
-        if v is not None and v < 1:
-            raise InvalidInputError(f"--{name.replace('_', '-')} must be >= 1, got {v}")
-    if args.seed < 0:
-        raise InvalidInputError(f"--seed must be >= 0, got {args.seed}")
+    workers = None if args.workers is None else as_workers(args.workers, "--workers")
+    as_optional_int(args.chunk_size, "--chunk-size", minimum=1)
+    as_int(args.seed, "--seed", minimum=0)
+    as_time_limit(args.time_limit, "--time-limit")
     out = Path(args.out) if args.out else None
     if args.failures is not None:
         failures = Path(args.failures)
@@ -114,12 +122,13 @@ def run(args: argparse.Namespace) -> int:
         obstacles=obstacles,
         policy=args.policy,
         seed=args.seed,
-        workers=args.workers,
+        workers=workers,
         dask=args.dask,
         failures_dir=str(failures),
         chunk_size=args.chunk_size,
         following=args.following,
         progress=not args.quiet and sys.stderr.isatty(),
+        time_limit=args.time_limit,
     )
     report = run_campaign(config)
     print(report.summary())
