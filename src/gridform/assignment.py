@@ -24,7 +24,6 @@ Unreachable pairs have cost ``inf`` in every cost matrix.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeGuard
@@ -32,6 +31,7 @@ from typing import TYPE_CHECKING, Any, TypeGuard
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import as_cost_matrix, as_int_cells, as_workers
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
 
@@ -70,9 +70,8 @@ def l1_cost_matrix(start: Cells, target: Cells) -> NDArray[np.float64]:
     >>> l1_cost_matrix(np.array([[0, 0], [1, 1]]), np.array([[0, 2], [2, 0]])).tolist()
     [[2.0, 2.0], [2.0, 2.0]]
     """
-    s = np.asarray(start, dtype=np.int64)
-    t = np.asarray(target, dtype=np.int64)
-    s, t = s.astype(np.float64), t.astype(np.float64)
+    s = as_int_cells(start, "start").astype(np.float64)
+    t = as_int_cells(target, "target").astype(np.float64)
     out = np.abs(s[:, None, 0] - t[None, :, 0])
     out += np.abs(s[:, None, 1] - t[None, :, 1])
     return out
@@ -396,13 +395,7 @@ def check_workers(workers: Any) -> int:
     ...
     gridform.exceptions.InvalidInputError: workers must be a positive integer or -1, got 0
     """
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
-        raise InvalidInputError(f"workers must be a positive integer or -1, got {workers!r}")
-    if workers == -1:
-        return max(1, os.cpu_count() or 1)
-    if workers < 1:
-        raise InvalidInputError(f"workers must be a positive integer or -1, got {workers!r}")
-    return int(workers)
+    return as_workers(workers, "workers")
 
 
 def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> list[Any]:
@@ -770,8 +763,10 @@ def assign_targets(
 
     if _is_sparse(cost):  # the pairs of the sparse path: lower-bound costs elsewhere
         return cost.minsum()
-    cost = np.asarray(cost, dtype=np.float64)
+    cost = as_cost_matrix(cost, "cost")
     n = cost.shape[0]
+    _check_cells_of(target, "target", n)
+    _check_cells_of(start, "start", n)
     finite = np.isfinite(cost)
 
     def _name(m: int) -> str:
@@ -851,6 +846,7 @@ def constrained_assignment(
     [1.0, 2.0, 3.0]
     """
     _check_objective(objective)
+    cost = as_cost_matrix(cost, "cost")
     perm = assign_targets(cost, target, start=start)
     if cache is not None:
         cache.minsum, cache.bottleneck = perm, None
@@ -867,6 +863,12 @@ def constrained_assignment(
 
 
 OBJECTIVES = ("sum", "bottleneck", "balanced")
+
+
+def _check_cells_of(cells: Any, name: str, n: int) -> None:
+    """``cells``, if given, must be ``n`` integer cells (one per row of the costs)."""
+    if cells is not None and len(as_int_cells(cells, name)) != n:
+        raise InvalidInputError(f"{name} has {len(cells)} cells, the cost matrix has {n} rows")
 
 
 def _check_objective(objective: str) -> None:
@@ -930,7 +932,9 @@ def bottleneck_assignment(
     """
     if _is_sparse(cost):
         return cost.bottleneck()
-    cost = np.asarray(cost, dtype=np.float64)
+    cost = as_cost_matrix(cost, "cost")
+    if lower is not None and (isinstance(lower, bool) or not isinstance(lower, (int, float))):
+        raise InvalidInputError(f"lower must be a number or None, got {lower!r}")
     n = cost.shape[0]
     finite = np.isfinite(cost)
     if not finite.any():

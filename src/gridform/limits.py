@@ -55,6 +55,7 @@ __all__ = [
     "parse_size",
     "physical_memory",
     "resolve_max_memory",
+    "simulation_memory",
     "transition_memory",
 ]
 
@@ -207,6 +208,23 @@ def transition_memory(
     steps = (rows + cols if span is None else int(span)) * (2 if bfs else 1)
     total += n * steps * BYTES_PER_AGENT_STEP
     return total
+
+
+def simulation_memory(
+    world_shape: tuple[int, int], grid_shape: tuple[int, int], n_agents: int
+) -> int:
+    """Estimated peak bytes of a world run (:func:`gridform.world.simulate`).
+
+    The route is a BFS over the world's cells; each obstacle step plans a
+    transition on the formation grid with obstacles.
+
+    Examples
+    --------
+    >>> format_size(simulation_memory((20000, 20000), (11, 11), 5))
+    '35.8 GiB'
+    """
+    world = int(world_shape[0]) * int(world_shape[1]) * BYTES_PER_CELL_BFS
+    return world + transition_memory(grid_shape, n_agents, bfs=True)
 
 
 def check_memory(need: float, max_memory: Any = None, *, what: str) -> None:

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidInputError
+from ..limits import check_memory, simulation_memory
 from ..world import (
     BUILTIN_SCENARIOS,
     Run,
@@ -148,6 +149,10 @@ def _paper_figure(run: Run, out: Path) -> Path:
 
 def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
     check_method_options(args, scenario.policy)
+    (wr, wc), (gr, gc) = scenario.world.shape, scenario.grid_shape
+    need = simulation_memory((wr, wc), (gr, gc), scenario.n_agents)
+    what = f"scenario {scenario.name!r} ({wr}x{wc} world, {gr}x{gc} formation grid)"
+    check_memory(need, what=what)
     if args.method is not None or args.time_limit is not None:
         scenario = replace(
             scenario,
