@@ -272,7 +272,7 @@ def as_cost_matrix(value: Any, name: str = "cost", *, square: bool = True) -> ND
     for bad, what in ((np.isnan(arr), "NaN"), (arr < 0, "a negative value")):
         if bad.any():
             r, c = (int(v) for v in np.argwhere(bad)[0])
-            value_txt = "" if what == "NaN" else f" {arr[r, c]!r}"
+            value_txt = "" if what == "NaN" else f" {float(arr[r, c])!r}"
             raise InvalidInputError(f"{name} has {what}{value_txt} at ({r}, {c})")
     return arr
 

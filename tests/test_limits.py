@@ -1,0 +1,208 @@
+"""Memory and time limits (gridform.limits) in the API: refusals, deadlines, partial results."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+import gridform.transition as transition_module
+from gridform import limits
+from gridform.exceptions import InvalidInputError, ResourceLimitError, TimeLimitError
+from gridform.solve import solve_unlabeled
+from gridform.transition import REPLAN_PATIENCE, plan_transition
+from gridform.validator import validate
+from gridform.verify import CampaignConfig, run_campaign
+
+# the counterexample of test_transition: with objective="sum" and no balancing the
+# first schedule stops at step 0, so a complete plan needs repairs (or completion)
+CE_START, CE_TARGET, CE_SHAPE = [[1, 1], [2, 1]], [[0, 3], [0, 0]], (3, 4)
+
+
+@pytest.mark.parametrize(
+    ("text", "size"),
+    [("512M", 512 << 20), ("2g", 2 << 30), ("1.5GiB", 3 << 29), ("100", 100), ("4KB", 4096)],
+)
+def test_parse_size(text, size):
+    assert limits.parse_size(text) == size
+
+
+@pytest.mark.parametrize("bad", ["", "-1G", "0", "12X", "G", "1e9"])
+def test_parse_size_refuses(bad):
+    with pytest.raises(InvalidInputError, match="--max-memory must be a size > 0"):
+        limits.parse_size(bad)
+
+
+def test_none_and_inf_mean_no_limit():
+    assert limits.parse_size("none") == math.inf
+    limits.check_memory(10**30, math.inf, what="anything")
+
+
+def test_default_limit_is_half_the_machine_and_can_be_set():
+    assert limits.default_max_memory() == 0.5 * limits.physical_memory()
+    with limits.memory_limit(1234.0):
+        assert limits.default_max_memory() == 1234.0
+        with pytest.raises(ResourceLimitError, match="over the memory limit of 1.2 KiB"):
+            limits.check_memory(2000, what="x")
+    assert limits.default_max_memory() == 0.5 * limits.physical_memory()
+
+
+@pytest.mark.parametrize("bad", [0, -5, float("nan"), True, [1]])
+def test_resolve_max_memory_refuses(bad):
+    with pytest.raises(InvalidInputError, match="max_memory must be"):
+        limits.resolve_max_memory(bad)
+
+
+def test_estimate_grows_with_cells_agents_and_bfs():
+    small = limits.transition_memory((10, 10), 5, bfs=False)
+    assert limits.transition_memory((100, 100), 5, bfs=False) > small
+    assert limits.transition_memory((10, 10), 50, bfs=False) > small
+    assert limits.transition_memory((10, 10), 5, bfs=True) > small
+    # the N x N term: 4x the agents, over 10x the bytes on a fixed grid
+    a = limits.transition_memory((5000, 5000), 1000, bfs=False, span=0)
+    b = limits.transition_memory((5000, 5000), 4000, bfs=False, span=0)
+    assert b - a >= (4000**2 - 1000**2) * limits.BYTES_PER_PAIR
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"shape": (10**18, 10**18)}, r"on a 1000000000000000000x1000000000000000000 grid"),
+        ({"shape": (100_000, 100_000)}, r"3 agents on a 100000x100000 grid needs about"),
+    ],
+)
+def test_plan_transition_refuses_huge_grids_before_allocating(kwargs, match):
+    t0 = time.perf_counter()
+    with pytest.raises(ResourceLimitError, match=match):
+        plan_transition(
+            [[0, 0], [0, 1], [0, 2]], [[5, 0], [5, 1], [5, 2]], max_memory=8 << 30, **kwargs
+        )
+    assert time.perf_counter() - t0 < 5  # nothing was allocated
+
+
+def test_plan_transition_refuses_a_million_agents_before_checking_cells():
+    side = 2001
+    start = np.stack(np.divmod(np.arange(10**6), 1000), axis=1)
+    with pytest.raises(ResourceLimitError, match="1000000 agents .* raise it with max_memory="):
+        plan_transition(start, start + [1000, 0], shape=(side, side), max_memory="8G")
+
+
+def test_max_memory_inf_and_small_limits():
+    plan = plan_transition([[0, 0]], [[0, 3]], shape=(1, 4), max_memory=math.inf)
+    assert plan.done and validate(plan) == []
+    with pytest.raises(ResourceLimitError, match="over the memory limit of 100 B"):
+        plan_transition([[0, 0]], [[0, 3]], shape=(1, 4), max_memory=100)
+
+
+def test_optimal_method_checks_its_time_expanded_model():
+    from gridform.grid import shape_formation
+
+    s, t = shape_formation("column", 12), shape_formation("line", 12)
+    pipeline = plan_transition(s, t, method="pipeline")
+    need = limits.transition_memory(pipeline.shape, 12, bfs=False)
+    # room for the pipeline, not for the exact model
+    with pytest.raises(ResourceLimitError, match=r"method='optimal' \(a time-expanded model"):
+        plan_transition(s, t, method="optimal", max_memory=need + 1000)
+
+
+def test_solve_unlabeled_passes_max_memory():
+    with pytest.raises(ResourceLimitError, match="10 agents on a 1000x1000 grid"):
+        solve_unlabeled(
+            np.zeros((1000, 1000), bool),
+            [[0, i] for i in range(10)],
+            [[999, i] for i in range(10)],
+            max_memory="64M",
+        )
+
+
+# ------------------------------------------------------------------------ time
+
+
+def test_time_limit_before_any_complete_plan_raises():
+    with pytest.raises(TimeLimitError, match="time limit reached before a complete plan"):
+        plan_transition(
+            CE_START, CE_TARGET, shape=CE_SHAPE, objective="sum", balance=False, time_limit=1e-9
+        )
+    # without a limit the same call completes (repairs and the completion phase)
+    plan = plan_transition(CE_START, CE_TARGET, shape=CE_SHAPE, objective="sum", balance=False)
+    assert plan.done and plan.metrics.repairs > 0 and validate(plan) == []
+
+
+def test_time_limit_reached_returns_the_pipeline_plan(monkeypatch):
+    blocked = np.zeros((12, 12), bool)
+    blocked[3:9, 5] = True
+    rng = np.random.default_rng(3)
+    free = np.argwhere(~blocked)
+    idx = rng.choice(len(free), 40, replace=False)
+    start, goal = free[idx[:20]], free[idx[20:]]
+    calls = []
+    real = transition_module._schedule
+    monkeypatch.setattr(transition_module, "_schedule", lambda *a: calls.append(1) or real(*a))
+    plan = solve_unlabeled(blocked, start, goal, improve=50, time_limit=1e-9)
+    assert plan.done and validate(plan) == []
+    assert len(calls) == 1  # the first pass only: no re-plan started after the limit
+    assert plan.metrics.replans == 0 and plan.metrics.method == "pipeline"
+
+
+def test_replanning_stops_when_rounds_stop_improving(monkeypatch):
+    """improve=10**6 makes a bounded number of re-plans, each from a new state."""
+    blocked = np.zeros((16, 16), bool)
+    blocked[2:14, 7:9] = True
+    blocked[7:9, 7:9] = False
+    rng = np.random.default_rng(0)
+    free = np.argwhere(~blocked)
+    idx = rng.choice(len(free), 60, replace=False)
+    start, goal = free[idx[:30]], free[idx[30:]]
+    seen: list[bytes] = []
+    real = transition_module._schedule
+
+    def spy(s, *rest):
+        seen.append(np.asarray(s).tobytes())
+        return real(s, *rest)
+
+    monkeypatch.setattr(transition_module, "_schedule", spy)
+    plan = solve_unlabeled(blocked, start, goal, improve=10**6, method="pipeline")
+    assert plan.done and validate(plan) == []
+    replans = len(seen) - 1 - plan.metrics.repairs
+    assert replans <= (plan.metrics.replans + 1) * REPLAN_PATIENCE + plan.metrics.replans
+    # never the same state twice between two kept re-plans
+    assert len(seen) < 200
+
+
+def test_campaign_time_limit_reports_what_finished():
+    t0 = time.perf_counter()
+    cfg = CampaignConfig(trials=10**6, agents=(5, 10), seed=2, workers=1, time_limit=1.0)
+    report = run_campaign(cfg)
+    wall = time.perf_counter() - t0
+    assert report.stopped and 0 < report.finished < 10**6
+    assert sum(report.counts.values()) == report.finished
+    assert report.to_dict()["stopped_at_time_limit"] is True
+    assert "stopped at the time limit (1 s)" in report.summary()
+    assert wall < 10
+
+
+def test_campaign_time_limit_on_processes():
+    cfg = CampaignConfig(trials=10**5, agents=(5, 8), seed=2, workers=2, time_limit=1.5)
+    t0 = time.perf_counter()
+    report = run_campaign(cfg)
+    assert report.stopped and report.finished > 0
+    assert time.perf_counter() - t0 < 1.5 + 10
+
+
+def test_campaign_without_a_limit_is_not_stopped():
+    report = run_campaign(CampaignConfig(trials=3, agents=(3, 4), seed=1, workers=1))
+    assert not report.stopped and report.finished == 3
+
+
+def test_campaign_memory_is_checked_before_any_trial():
+    cfg = CampaignConfig(trials=1, agents=(100_000, 100_000), workers=1, max_memory="8G")
+    with pytest.raises(ResourceLimitError, match="a campaign with 100000 agents on 200001x200001"):
+        run_campaign(cfg)
+
+
+def test_campaign_accepts_workers_minus_one():
+    import os
+
+    assert CampaignConfig(workers=-1).workers == (os.cpu_count() or 1)
