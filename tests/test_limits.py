@@ -44,7 +44,7 @@ def test_default_limit_is_half_the_machine_and_can_be_set():
     assert limits.default_max_memory() == 0.5 * limits.physical_memory()
     with limits.memory_limit(1234.0):
         assert limits.default_max_memory() == 1234.0
-        with pytest.raises(ResourceLimitError, match="over the memory limit of 1.2 KiB"):
+        with pytest.raises(ResourceLimitError, match=r"over the memory limit of 1\.2 KiB"):
             limits.check_memory(2000, what="x")
     assert limits.default_max_memory() == 0.5 * limits.physical_memory()
 
@@ -85,8 +85,8 @@ def test_plan_transition_refuses_huge_grids_before_allocating(kwargs, match):
 def test_plan_transition_refuses_a_million_agents_before_checking_cells():
     side = 2001
     start = np.stack(np.divmod(np.arange(10**6), 1000), axis=1)
-    with pytest.raises(ResourceLimitError, match="1000000 agents .* raise it with max_memory="):
-        plan_transition(start, start + [1000, 0], shape=(side, side), max_memory="8G")
+    with pytest.raises(ResourceLimitError, match=r"1000000 agents .* raise it with max_memory="):
+        plan_transition(start, start + np.array([1000, 0]), shape=(side, side), max_memory="8G")
 
 
 def test_max_memory_inf_and_small_limits():

@@ -303,7 +303,7 @@ def run_trial(
     if plan is None:
         plan = plan_transition
     n = len(instance.start)
-    limits = {"time_limit": time_limit, "max_memory": max_memory}
+    limits: dict[str, Any] = {"time_limit": time_limit, "max_memory": max_memory}
     t0 = time.perf_counter()
     try:
         p = plan(
