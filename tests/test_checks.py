@@ -43,7 +43,7 @@ def test_as_int_keeps_every_python_integer(v):
     if v >= 1:
         assert C.as_positive_int(v, "n") == v
     else:
-        with pytest.raises(InvalidInputError, match="n must be an integer >= 1"):
+        with pytest.raises(InvalidInputError, match="n must be a positive integer"):
             C.as_positive_int(v, "n")
 
 

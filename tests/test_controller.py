@@ -97,9 +97,13 @@ def test_initial_state() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "exc", "msg"),
     [
-        ({"moves_per_step": 0}, InvalidInputError, r"moves_per_step must be at least 1, got 0"),
-        ({"moves_per_step": 2.5}, InvalidInputError, r"moves_per_step must be an integer"),
-        ({"moves_per_step": True}, InvalidInputError, r"moves_per_step must be an integer"),
+        (
+            {"moves_per_step": 0},
+            InvalidInputError,
+            r"moves_per_step must be a positive integer, got 0",
+        ),
+        ({"moves_per_step": 2.5}, InvalidInputError, r"moves_per_step must be a positive integer"),
+        ({"moves_per_step": True}, InvalidInputError, r"moves_per_step must be a positive integer"),
         ({"policy": "fast"}, InvalidInputError, r"policy must be 'safe' or 'paper', got 'fast'"),
         ({"epsilon": 0}, InvalidInputError, r"epsilon must be a positive number, got 0"),
     ],

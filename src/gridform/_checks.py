@@ -85,12 +85,14 @@ def as_positive_int(
 ) -> int:
     """``value`` as an ``int >= 1``.
 
-    >>> as_positive_int(0, "chunk_size")
+    >>> as_positive_int(0, "dpi")
     Traceback (most recent call last):
     ...
-    gridform.exceptions.InvalidInputError: chunk_size must be an integer >= 1, got 0
+    gridform.exceptions.InvalidInputError: dpi must be a positive integer, got 0
     """
-    return as_int(value, name, minimum=1, error=error)
+    if not is_integer(value) or value < 1:
+        raise error(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
 
 
 def as_optional_int(value: Any, name: str, *, minimum: int | None = None) -> int | None:

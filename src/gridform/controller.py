@@ -90,6 +90,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ._checks import as_choice, as_positive_int
 from ._typing import BoolGrid, Cells
 from .evasion import evasion_formation
 from .exceptions import (
@@ -230,12 +231,8 @@ class FormationController:
         n = len(self.desired)
         if moves_per_step is None:
             moves_per_step = n + 1
-        if isinstance(moves_per_step, bool) or not isinstance(moves_per_step, (int, np.integer)):
-            raise InvalidInputError(f"moves_per_step must be an integer, got {moves_per_step!r}")
-        if moves_per_step < 1:
-            raise InvalidInputError(f"moves_per_step must be at least 1, got {moves_per_step}")
-        if policy not in ("safe", "paper"):
-            raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
+        moves_per_step = as_positive_int(moves_per_step, "moves_per_step")
+        as_choice(policy, "policy", ("safe", "paper"))
         self.moves_per_step = int(moves_per_step)
         self.policy = policy
         self.method = _check_method(method, policy, time_limit)

@@ -76,6 +76,7 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import as_int
 from ._typing import BoolGrid, Coord
 from .exceptions import InvalidFormationError, InvalidInputError, NoFreeCellError
 from .obstacles import EPSILON, _check_epsilon, _segment, match_obstacles
@@ -173,8 +174,7 @@ def _check_cell(i: Any, j: Any, shape: Any) -> tuple[int, int]:
     except (TypeError, ValueError):
         raise InvalidInputError(f"shape must be a pair (rows, cols), got {shape!r}") from None
     for name, v in (("i", i), ("j", j)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise InvalidInputError(f"{name} must be an integer, got {v!r}")
+        as_int(v, name)
     if not (0 <= i < rows and 0 <= j < cols):
         raise InvalidInputError(f"cell ({i}, {j}) is off the {rows}x{cols} grid")
     return rows, cols

@@ -181,8 +181,7 @@ def generate_instance(
     True
     """
     for name, v in (("seed", seed), ("i", i)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-            raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
+        as_int(v, name, minimum=0)
     lo, hi = _check_int_range(agents, "agents")
     dlo, dhi = _check_density_range(obstacles, "obstacles")
     return _generate(int(seed), int(i), (lo, hi), (dlo, dhi), bool(following))

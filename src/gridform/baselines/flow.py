@@ -67,6 +67,7 @@ from scipy.sparse.csgraph import (
     shortest_path,
 )
 
+from .._checks import as_bool, as_int
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import (
     InfeasibleTransitionError,
@@ -479,14 +480,9 @@ def optimal_makespan(
     [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]
     """
     grid, s, g = _check_instance(free, starts, goals)
-    if not isinstance(following, (bool, np.bool_)):
-        raise InvalidInputError(f"following must be True or False, got {following!r}")
+    as_bool(following, "following")
     if max_makespan is not None:
-        if isinstance(max_makespan, bool) or not isinstance(max_makespan, (int, np.integer)):
-            raise InvalidInputError(f"max_makespan must be an integer, got {max_makespan!r}")
-        if max_makespan < 0:
-            raise InvalidInputError(f"max_makespan must be non-negative, got {max_makespan}")
-        max_makespan = int(max_makespan)
+        max_makespan = as_int(max_makespan, "max_makespan", minimum=0)
     graph = _build_graph(grid)
     s_idx = graph.index[s[:, 0], s[:, 1]]
     g_idx = graph.index[g[:, 0], g[:, 1]]

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
 from ..io import save_plan, write_mapf_vis
 from ..solve import find_tswap_map, from_movingai, from_tswap_instance, solve_unlabeled
@@ -144,8 +145,8 @@ def _instance(args: argparse.Namespace) -> tuple[Any, Any, Any, Path, str]:
         raise InvalidInputError(
             f"--map-dir is for --tswap-instance, got --map-dir {args.map_dir!r}"
         )
-    if args.agents is not None and args.agents < 1:
-        raise InvalidInputError(f"-N/--agents must be a positive integer, got {args.agents}")
+    if args.agents is not None:
+        as_positive_int(args.agents, "-N/--agents")
     blocked, starts, goals = from_movingai(args.map, args.scen, args.agents)
     return blocked, starts, goals, Path(args.map), f"{args.scen} ({len(starts)} agents)"
 

@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._checks import as_positive_int, is_integer
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
 from . import _style
@@ -402,7 +403,7 @@ def plot_run_summary(
     >>> ax.get_title()
     '2 agents, 4 obstacle steps, done'
     """
-    if isinstance(snapshots, bool) or not isinstance(snapshots, (int, np.integer)):
+    if not is_integer(snapshots):
         raise InvalidInputError(f"snapshots must be an integer, got {snapshots!r}")
     if snapshots < 0:
         raise InvalidInputError(f"snapshots must be >= 0, got {snapshots}")
@@ -741,8 +742,7 @@ def save_run_summary(run: Any, path: str | Path, *, snapshots: int = 6, dpi: int
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
-        raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
+    as_positive_int(dpi, "dpi")
     v = _run_view(run)
     try:
         _formation_errors(v)
@@ -897,7 +897,7 @@ def _heading(
 
 
 def _check_frame(v: _RunView, k: Any) -> int:
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+    if not is_integer(k):
         raise InvalidInputError(f"k must be a frame index, got {k!r}")
     n = len(v.t)
     if not -n <= k < n:
@@ -906,9 +906,7 @@ def _check_frame(v: _RunView, k: Any) -> int:
 
 
 def _check_scale(scale: Any) -> int:
-    if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
-        raise InvalidInputError(f"scale must be a positive integer, got {scale!r}")
-    return int(scale)
+    return as_positive_int(scale, "scale")
 
 
 def render_frame(run: Any, k: int, *, window: Any = None, scale: int = 8) -> np.ndarray:
@@ -1008,8 +1006,7 @@ def animate_run(
     """
     if isinstance(fps, bool) or not isinstance(fps, (int, float, np.number)) or not fps > 0:
         raise InvalidInputError(f"fps must be a positive number, got {fps!r}")
-    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
-        raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
+    as_positive_int(dpi, "dpi")
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".gif", ".mp4"):

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
 from ..grid import as_obstacles
 from .transition import _agent_colors, _cells_image, _discs, _new_axes, _setup_grid_axes
@@ -273,8 +274,7 @@ def plot_paper_figure(run: Any, *, panels: int = 6, fig: Any = None) -> Any:
 
     from .run import _run_view
 
-    if isinstance(panels, bool) or not isinstance(panels, (int, np.integer)) or panels < 1:
-        raise InvalidInputError(f"panels must be a positive integer, got {panels!r}")
+    as_positive_int(panels, "panels")
     v = _run_view(run)
     cells = _grid_steps(v)
     picks = _paper_steps(cells, int(panels))
@@ -338,8 +338,7 @@ def save_paper_figure(run: Any, path: Any, *, panels: int = 6, dpi: int = 100) -
 
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
-        raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
+    as_positive_int(dpi, "dpi")
     fig = plot_paper_figure(run, panels=panels)
     FigureCanvasAgg(fig)
     path = Path(path)

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._checks import as_positive_int
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
 from . import _style
@@ -727,8 +728,7 @@ def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or dpi < 1:
-        raise InvalidInputError(f"dpi must be a positive integer, got {dpi!r}")
+    as_positive_int(dpi, "dpi")
     v = _plan_view(plan)
     used = [v.start, v.target, *v.paths]
     if v.trajectory is not None:

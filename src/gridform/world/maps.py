@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import is_integer
 from .._typing import BoolGrid
 from ..exceptions import FileFormatError, InvalidInputError
 
@@ -160,7 +161,7 @@ def load_world(source: Any, *, water_blocked: bool = True, threshold: int = 128)
     >>> load_world("..#\\n#..").astype(int).tolist()
     [[0, 0, 1], [1, 0, 0]]
     """
-    if isinstance(threshold, bool) or not isinstance(threshold, (int, np.integer)):
+    if not is_integer(threshold):
         raise InvalidInputError(f"threshold must be an integer 0..256, got {threshold!r}")
     if not 0 <= threshold <= 256:
         raise InvalidInputError(f"threshold must be in 0..256, got {threshold}")

@@ -33,6 +33,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._checks import is_integer
 from .._typing import BoolGrid, Cells
 from ..exceptions import InvalidInputError
 
@@ -184,7 +185,7 @@ class MovingObstacle:
                 "components must be -1, 0 or 1 (at most one of the 8 neighbours per step)"
             )
         if steps is not None:
-            if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+            if not is_integer(steps) or steps < 0:
                 raise InvalidInputError(
                     f"steps of moving obstacle {name!r} must be a non-negative integer, "
                     f"got {steps!r}"
@@ -255,7 +256,7 @@ def _shape(shape: Any, name: str) -> Cells:
 
 
 def _start(start_step: Any, name: str) -> int:
-    if isinstance(start_step, bool) or not isinstance(start_step, (int, np.integer)):
+    if not is_integer(start_step):
         raise InvalidInputError(
             f"start_step of moving obstacle {name!r} must be an integer, got {start_step!r}"
         )
