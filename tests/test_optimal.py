@@ -376,7 +376,7 @@ def test_cli_method_and_time_limit(capsys, tmp_path):
     assert main([*base, "--policy", "paper", "--method", "auto"]) == 2
     assert "method must be 'pipeline', got 'auto'" in capsys.readouterr().err
     assert main([*base, "--time-limit", "0"]) == 2
-    assert "time limit must be a number > 0, got 0.0" in capsys.readouterr().err
+    assert "--time-limit must be a number of seconds > 0, got 0.0" in capsys.readouterr().err
 
 
 def test_controller_and_scenarios_take_method():
