@@ -184,8 +184,10 @@ class FormationController:
         re-formation takes the fewest steps the exact model proves within its
         budget.
     time_limit : float, optional
-        Seconds per step for the exact model (default: only its deterministic
-        budget of solver work).
+        Seconds per step for its transition plan (:func:`~gridform.transition.plan_transition`:
+        the exact model stops there; a repair that would start after it raises
+        :class:`~gridform.exceptions.TimeLimitError`). Default: only the exact
+        model's deterministic budget of solver work.
     epsilon : float, default 1.5
         Obstacle matching threshold ε, eq. (7).
 

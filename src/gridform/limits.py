@@ -186,7 +186,7 @@ def transition_memory(
         counted here as :data:`SPARSE_PAIRS_PER_AGENT` per agent).
     span : int, optional
         Rows plus columns of the box around the start and target cells (the
-        longest L1 path; BFS paths counted twice as long); default ``R + C``.
+        longest L1 path, a stand-in for the makespan); default ``R + C``.
 
     Examples
     --------
@@ -205,7 +205,7 @@ def transition_memory(
 
         # one chunk of searches (float64 rows), and the kept fields (uint16, capped)
         total += min(n, SEARCH_CHUNK) * cells * 8 + min(n * cells * 2, FIELD_CACHE_BYTES)
-    steps = (rows + cols if span is None else int(span)) * (2 if bfs else 1)
+    steps = rows + cols if span is None else int(span)  # the makespan, roughly
     total += n * steps * BYTES_PER_AGENT_STEP
     return total
 
