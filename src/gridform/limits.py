@@ -62,6 +62,9 @@ __all__ = [
 #: the default limit is this fraction of the machine's physical memory
 DEFAULT_FRACTION = 0.5
 
+#: what any plan needs first: scipy's modules, imported while planning (measured
+#: about 45 MiB on 200 agents), and numpy's working arrays
+BASE_BYTES = 64 << 20
 #: bytes per grid cell, open grid (L1 distances): O, its complement, masks
 BYTES_PER_CELL_L1 = 8
 #: ... with obstacles (BFS): the free-cell graph (CSR, node index), labels, fields' rows
@@ -191,14 +194,14 @@ def transition_memory(
     Examples
     --------
     >>> format_size(transition_memory((41, 41), 20, bfs=False))
-    '146.9 KiB'
+    '64.1 MiB'
     >>> format_size(transition_memory((40001, 40001), 20000, bfs=False))
-    '137.1 GiB'
+    '137.2 GiB'
     """
     rows, cols = int(shape[0]), int(shape[1])
     n = int(n_agents)
     cells = rows * cols
-    total = cells * (BYTES_PER_CELL_BFS if bfs else BYTES_PER_CELL_L1)
+    total = BASE_BYTES + cells * (BYTES_PER_CELL_BFS if bfs else BYTES_PER_CELL_L1)
     total += n * (n if dense_pairs else SPARSE_PAIRS_PER_AGENT) * BYTES_PER_PAIR
     if bfs:
         from .assignment import FIELD_CACHE_BYTES

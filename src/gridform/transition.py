@@ -77,7 +77,7 @@ from .exceptions import (
     TimeLimitError,
 )
 from .grid import _check_shape, as_cells, as_obstacles, default_grid_shape
-from .limits import BYTES_PER_ARC, Deadline, check_memory, transition_memory
+from .limits import BASE_BYTES, BYTES_PER_ARC, Deadline, check_memory, transition_memory
 from .paths import _descend, allocate_paths, balance_paths
 
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
@@ -670,7 +670,7 @@ def plan_transition(
     if use_method == "optimal" and plan.done:
         arcs = estimate_arcs(~O, s, t, plan.metrics.makespan)
         what = f"method='optimal' (a time-expanded model of about {arcs:,} arcs)"
-        check_memory(arcs * BYTES_PER_ARC, max_memory, what=what)
+        check_memory(BASE_BYTES + arcs * BYTES_PER_ARC, max_memory, what=what)
     return improve_plan(plan, method=use_method, time_limit=deadline.left())
 
 
