@@ -222,3 +222,51 @@ def test_plan_transition_refuses_bad_obstacles_early():
 def test_plan_transition_time_limit_is_checked(bad):
     with pytest.raises(InvalidInputError, match="time_limit must be a number of seconds > 0"):
         plan_transition([[0, 0]], [[0, 1]], shape=(1, 2), time_limit=bad)
+
+
+# ------------------------------------------- any value at the API boundary
+
+_scalars = st.one_of(
+    st.integers(-3, 6),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(allow_nan=True, allow_infinity=True, width=32),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=2),
+    st.complex_numbers(max_magnitude=5, allow_nan=False, allow_infinity=False),
+)
+_values = st.recursive(_scalars, lambda kids: st.lists(kids, max_size=4), max_leaves=12)
+_shapes = st.one_of(st.none(), st.tuples(_scalars, _scalars), _values)
+
+
+@given(_values, _values, st.one_of(st.none(), _values), _shapes)
+def test_plan_transition_gives_a_plan_or_a_gridform_error(start, target, obstacles, shape):
+    """Whatever the arguments, a valid plan or an exception of the package's tree."""
+    from gridform.exceptions import GridformError
+    from gridform.validator import validate
+
+    try:
+        plan = plan_transition(start, target, obstacles, shape=shape, max_memory=1 << 27)
+    except GridformError:
+        return
+    assert validate(plan) == []
+
+
+_coord = st.sampled_from([-1, 0, 1, 2, 3, 4, 5, 0, 1, 2, 3, 4])  # now and then off the grid
+_cell = st.tuples(_coord, _coord).map(list)
+_near_cells = st.lists(_cell, min_size=0, max_size=5, unique_by=tuple) | st.lists(_cell, max_size=3)
+_near_shapes = st.none() | st.tuples(st.integers(0, 7), st.integers(0, 7))
+
+
+@given(_near_cells, _near_cells, st.one_of(st.none(), _near_cells), _near_shapes)
+def test_plan_transition_on_near_valid_input(start, target, obstacles, shape):
+    """Cells a little off (negative, off the grid, duplicates, on obstacles, unequal
+    counts): a plan the validator accepts, or an exception of the package's tree."""
+    from gridform.exceptions import GridformError
+    from gridform.validator import validate
+
+    try:
+        plan = plan_transition(start, target, obstacles, shape=shape)
+    except GridformError:
+        return
+    assert validate(plan) == []
