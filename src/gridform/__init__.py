@@ -33,6 +33,8 @@ from .exceptions import (
     InvalidObstaclesError,
     NoFreeCellError,
     NoRouteError,
+    ResourceLimitError,
+    TimeLimitError,
 )
 from .grid import as_cells, as_obstacles, parse_ascii, shape_formation, to_matrix
 from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transition
@@ -54,7 +56,9 @@ __all__ = [
     "InvalidObstaclesError",
     "NoFreeCellError",
     "NoRouteError",
+    "ResourceLimitError",
     "StepMetrics",
+    "TimeLimitError",
     "TransitionMetrics",
     "TransitionPlan",
     "__version__",
