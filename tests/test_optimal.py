@@ -298,9 +298,9 @@ def test_solve_unlabeled_takes_method():
     [
         ({"method": "best"}, "method must be 'auto', 'pipeline' or 'optimal', got 'best'"),
         ({"method": "optimal", "policy": "paper"}, "method must be 'pipeline', got 'optimal'"),
-        ({"time_limit": -1}, "time limit must be a number > 0, got -1"),
-        ({"time_limit": "1"}, "time limit must be a number > 0, got '1'"),
-        ({"time_limit": float("nan")}, "time limit must be a number > 0, got nan"),
+        ({"time_limit": -1}, "time_limit must be a number of seconds > 0, got -1"),
+        ({"time_limit": "1"}, "time_limit must be a number of seconds > 0, got '1'"),
+        ({"time_limit": float("nan")}, "time_limit must be a number of seconds > 0, got nan"),
     ],
 )
 def test_bad_method_arguments(kwargs, match):
@@ -386,7 +386,7 @@ def test_cli_method_and_time_limit(capsys, tmp_path):
     assert main([*base, "--policy", "paper", "--method", "auto"]) == 2
     assert "method must be 'pipeline', got 'auto'" in capsys.readouterr().err
     assert main([*base, "--time-limit", "0"]) == 2
-    assert "time limit must be a number > 0, got 0.0" in capsys.readouterr().err
+    assert "--time-limit must be a number of seconds > 0, got 0.0" in capsys.readouterr().err
 
 
 def test_controller_and_scenarios_take_method():

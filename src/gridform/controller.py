@@ -90,6 +90,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ._checks import as_choice, as_positive_int
 from ._typing import BoolGrid, Cells
 from .evasion import evasion_formation
 from .exceptions import (
@@ -183,8 +184,10 @@ class FormationController:
         re-formation takes the fewest steps the exact model proves within its
         budget.
     time_limit : float, optional
-        Seconds per step for the exact model (default: only its deterministic
-        budget of solver work).
+        Seconds per step for its transition plan (:func:`~gridform.transition.plan_transition`:
+        the exact model stops there; a repair that would start after it raises
+        :class:`~gridform.exceptions.TimeLimitError`). Default: only the exact
+        model's deterministic budget of solver work.
     epsilon : float, default 1.5
         Obstacle matching threshold ε, eq. (7).
 
@@ -230,12 +233,8 @@ class FormationController:
         n = len(self.desired)
         if moves_per_step is None:
             moves_per_step = n + 1
-        if isinstance(moves_per_step, bool) or not isinstance(moves_per_step, (int, np.integer)):
-            raise InvalidInputError(f"moves_per_step must be an integer, got {moves_per_step!r}")
-        if moves_per_step < 1:
-            raise InvalidInputError(f"moves_per_step must be at least 1, got {moves_per_step}")
-        if policy not in ("safe", "paper"):
-            raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
+        moves_per_step = as_positive_int(moves_per_step, "moves_per_step")
+        as_choice(policy, "policy", ("safe", "paper"))
         self.moves_per_step = int(moves_per_step)
         self.policy = policy
         self.method = _check_method(method, policy, time_limit)
