@@ -9,7 +9,7 @@ start: [28, 5]
 goal: [3, 27]
 policy: safe
 world:
-  map: ../src/gridform/world/data/random-32-32-10.map
+  map: random-32-32-10.map   # a map bundled with gridform (found wherever it is installed)
 formation:
   shape: diamond
 moving_obstacles:

@@ -381,16 +381,47 @@ def format_ascii(
 def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Cells:
     """Load a formation from a ``.npy`` file (a binary matrix or ``(N, 2)`` cells).
 
+    A file that does not start with the ``.npy`` magic bytes is read as ASCII art
+    (:func:`parse_ascii`; its ``'o'`` cells are the formation, its shape the grid's
+    unless ``shape`` is given).
+
     Raises
     ------
     FileFormatError
-        The file cannot be read as a numpy array.
+        The file is neither a readable ``.npy`` array (no pickled objects are
+        loaded) nor an ASCII grid, is a directory, or its cells are not a formation
+        on ``shape``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "f.txt"
+    >>> _ = p.write_text("o.\\n.o\\n")
+    >>> load_formation(p).tolist()
+    [[0, 0], [1, 1]]
     """
     from pathlib import Path
 
+    from .io._decode import NPY_MAGIC, load_npy_bytes, read_input_bytes
+
     p = Path(path)
+    data = read_input_bytes(p)
+    if not data.startswith(NPY_MAGIC):
+        try:
+            text = data.decode("utf-8-sig")
+            ascii_shape, _, agents = parse_ascii(text)
+        except (UnicodeDecodeError, InvalidFormationError):
+            raise FileFormatError(
+                f"formation file {str(p)!r} is neither a .npy array nor an ASCII grid "
+                "('.' free, '#' obstacle, 'o' agent)"
+            ) from None
+        return _file_cells(agents, shape or ascii_shape, p)
+    arr = load_npy_bytes(data, f"formation file {str(p)!r}")
+    return _file_cells(arr, shape, p)
+
+
+def _file_cells(arr: Any, shape: tuple[int, int] | None, p: Path) -> Cells:
     try:
-        arr = np.load(p, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise FileFormatError(f"cannot read formation file {str(p)!r}: {exc}") from None
-    return as_cells(arr, shape, name=f"formation in {p.name}")
+        return as_cells(arr, shape, name=f"formation in {p.name}")
+    except InvalidFormationError as exc:
+        raise FileFormatError(str(exc)) from None

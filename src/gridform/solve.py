@@ -38,6 +38,7 @@ Examples
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Literal
 
@@ -45,7 +46,9 @@ import numpy as np
 
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidObstaclesError
-from .io import read_map, read_scen, read_tswap_instance
+from .io import read_map, read_tswap_instance
+from .io._decode import check_input_file
+from .io.movingai import _read_scen
 from .transition import TransitionPlan, plan_transition
 
 __all__ = ["find_tswap_map", "from_movingai", "from_tswap_instance", "solve_unlabeled"]
@@ -197,7 +200,8 @@ def from_movingai(
     Raises
     ------
     FileFormatError
-        A malformed file, or a start/goal off the map or on a blocked cell.
+        A malformed file, a scenario line whose ``map_width x map_height`` is not the
+        map's, or a start/goal off the map or on a blocked cell.
     InvalidInputError
         ``n`` is not a positive integer or the scenario has fewer agents.
 
@@ -212,12 +216,18 @@ def from_movingai(
     >>> blocked.shape, starts.tolist(), goals.tolist()
     ((2, 3), [[1, 0]], [[1, 2]])
     """
-    if not Path(map_path).is_file():
-        raise FileFormatError(f"map_path {str(map_path)!r}: no such file")
-    if not Path(scen_path).is_file():
-        raise FileFormatError(f"scen_path {str(scen_path)!r}: no such file")
+    check_input_file(map_path, "map_path")
+    check_input_file(scen_path, "scen_path")
     blocked = read_map(map_path)
-    starts, goals, _ = read_scen(scen_path, n)
+    scen = _read_scen(scen_path, n)
+    starts, goals = scen.starts, scen.goals
+    rows, cols = blocked.shape
+    for lineno, width, height in scen.sizes:
+        if (width, height) != (cols, rows):
+            raise FileFormatError(
+                f"{scen_path}: line {lineno}: map_width x map_height {width}x{height} differs "
+                f"from the map {map_path} (width {cols}, height {rows})"
+            )
     _check_on_map(blocked, starts, "start", str(scen_path))
     _check_on_map(blocked, goals, "goal", str(scen_path))
     return blocked, starts, goals
@@ -229,12 +239,14 @@ def find_tswap_map(
     """Where the map ``map_file`` named by a TSWAP instance is.
 
     Looked up next to the instance, then in ``map_dir``, then in
-    ``../movingai/maps/`` relative to the instance's folder.
+    ``../movingai/maps/`` relative to the instance's folder; only inside those
+    folders (a ``map_file`` with ``..`` parts that leave them is refused).
 
     Raises
     ------
     FileFormatError
-        None of those places has the file (the message lists them).
+        ``map_file`` leaves the folders, or none of them has the file (the message
+        lists the places tried).
 
     Examples
     --------
@@ -251,6 +263,12 @@ def find_tswap_map(
     if map_dir is not None:
         places.append(Path(map_dir))
     places.append(here / ".." / "movingai" / "maps")
+    # only files inside the folders: map_file=../../etc/passwd must not leave them
+    if os.path.isabs(name) or os.path.normpath(name).split(os.sep)[0] == os.pardir:
+        raise FileFormatError(
+            f"{instance_path}: map_file {map_file!r} points outside the map folders; "
+            f"only files inside {', '.join(str(f) for f in places)} are read"
+        )
     tried = []
     for folder in places:
         candidate = folder / name
@@ -299,8 +317,7 @@ def from_tswap_instance(
     >>> blocked.shape, starts.tolist(), goals.tolist()
     ((1, 3), [[0, 0]], [[0, 2]])
     """
-    if not Path(path).is_file():
-        raise FileFormatError(f"path {str(path)!r}: no such file")
+    check_input_file(path, "path")
     inst = read_tswap_instance(path)
     map_path = find_tswap_map(path, inst.map_file, map_dir)
     blocked = read_map(map_path)

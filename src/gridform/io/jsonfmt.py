@@ -37,6 +37,7 @@ import numpy as np
 
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
+from ._decode import is_int, load_json_file
 
 __all__ = [
     "INSTANCE_FORMAT",
@@ -128,25 +129,17 @@ class Instance:
 
 
 def load_json(path: str | Path) -> Any:
-    """Parse a JSON file; a syntax error becomes a :class:`FileFormatError`.
+    """Parse a JSON file; a malformed one becomes a :class:`FileFormatError`.
 
     Raises
     ------
     FileFormatError
-        The file is not valid JSON (the message gives the line and column).
+        The file is not valid UTF-8 JSON (the message gives the line and column),
+        is nested deeper than any gridform format, or ``path`` is a directory.
     OSError
         The file cannot be read (e.g. :class:`FileNotFoundError`).
     """
-    path = Path(path)
-    text = path.read_bytes()
-    try:
-        return json.loads(text.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise FileFormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(
-            f"{path}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
-        ) from None
+    return load_json_file(path)
 
 
 def _fail(source: str, key: str, message: str) -> FileFormatError:
@@ -167,16 +160,12 @@ def _check_format(d: Any, want: str, source: str) -> None:
         raise _fail(source, "format", f"expected {want!r}, got {fmt!r}")
 
 
-def _is_int(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-
-
 def _grid(d: Mapping[str, Any], source: str) -> tuple[int, int]:
     grid = _require(d, "grid", source)
     if not isinstance(grid, Mapping):
         raise _fail(source, "grid", f"expected an object {{'rows', 'cols'}}, got {grid!r}")
     rows, cols = _require(grid, "rows", source), _require(grid, "cols", source)
-    if not (_is_int(rows) and _is_int(cols)) or rows < 1 or cols < 1:
+    if not (is_int(rows) and is_int(cols)) or rows < 1 or cols < 1:
         raise _fail(
             source, "grid", f"rows and cols must be positive integers, got {rows!r}, {cols!r}"
         )
@@ -188,9 +177,11 @@ def _cells(value: Any, key: str, source: str, *, allow_empty: bool = False) -> n
     if not isinstance(value, list):
         raise _fail(source, key, f"expected a list of [row, col] cells, got {type(value).__name__}")
     for i, cell in enumerate(value):
-        if not (isinstance(cell, list) and len(cell) == 2 and all(_is_int(v) for v in cell)):
+        if not (isinstance(cell, list) and len(cell) == 2 and all(is_int(v) for v in cell)):
             raise _fail(
-                source, key, f"item {i} must be a [row, col] pair of integers, got {cell!r}"
+                source,
+                key,
+                f"item {i} must be a [row, col] pair of integers (at most 2^62), got {cell!r}",
             )
     if not value and not allow_empty:
         raise _fail(source, key, "has no cells")
@@ -619,7 +610,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
 
 
 def _int_list(value: Any, key: str, source: str, length: int) -> np.ndarray:
-    if not isinstance(value, list) or not all(_is_int(v) for v in value):
+    if not isinstance(value, list) or not all(is_int(v) for v in value):
         raise _fail(source, key, "expected a flat list of integers")
     if len(value) != length:
         raise _fail(source, key, f"has {len(value)} integers, expected {length}")
@@ -669,7 +660,7 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     if not isinstance(traj, Mapping):
         raise _fail(source, "trajectory", "expected an object {steps, agents, cells}")
     steps, agents = _require(traj, "steps", source), _require(traj, "agents", source)
-    if not (_is_int(steps) and steps >= 1) or agents != n:
+    if not (is_int(steps) and steps >= 1) or agents != n:
         raise _fail(
             source, "trajectory", f"steps must be >= 1 and agents {n}, got {steps!r}, {agents!r}"
         )

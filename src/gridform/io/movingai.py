@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,16 +31,14 @@ import numpy as np
 
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
+from ._decode import INT_LIMIT, read_input_text
 from .jsonfmt import _open_new
 
 __all__ = ["read_map", "read_scen", "write_map"]
 
 
 def _lines(path: Path) -> list[str]:
-    try:
-        return path.read_bytes().decode("utf-8").splitlines()
-    except UnicodeDecodeError as exc:
-        raise FileFormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    return read_input_text(path).splitlines()
 
 
 def read_map(
@@ -109,9 +108,10 @@ def read_map(
             break
         parts = text.split()
         if len(parts) != 2 or parts[0] not in ("type", "height", "width"):
+            # the line is not echoed: this may be any file, not a map (issue 12)
             raise FileFormatError(
                 f"{path}: line {lineno}: expected a header line 'type', 'height', 'width' "
-                f"or 'map', got {line!r}"
+                "or 'map' (not a Moving AI .map file?)"
             )
         header[parts[0]] = parts[1]
     if body is None:
@@ -124,7 +124,7 @@ def read_map(
             size.append(int(header[key]))
         except ValueError:
             raise FileFormatError(
-                f"{path}: header '{key}' must be a positive integer, got {header[key]!r}"
+                f"{path}: header '{key}' must be a positive integer, got {header[key][:20]!r}"
             ) from None
         if size[-1] < 1:
             raise FileFormatError(f"{path}: header '{key}' must be positive, got {size[-1]}")
@@ -241,6 +241,21 @@ def read_scen(path: str | Path, n: int | None = None) -> tuple[Cells, Cells, str
     >>> starts.tolist(), goals.tolist(), name
     ([[1, 4]], [[2, 0]], 'm.map')
     """
+    scen = _read_scen(path, n)
+    return scen.starts, scen.goals, scen.map_name
+
+
+@dataclass(frozen=True)
+class _Scen:
+    """A scenario as read: the cells, the map name and every line's map size."""
+
+    starts: Cells
+    goals: Cells
+    map_name: str
+    sizes: tuple[tuple[int, int, int], ...]  # (line number, map_width, map_height)
+
+
+def _read_scen(path: str | Path, n: int | None) -> _Scen:
     if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
         raise InvalidInputError(f"n must be a positive integer or None, got {n!r}")
     path = Path(path)
@@ -251,6 +266,7 @@ def read_scen(path: str | Path, n: int | None = None) -> tuple[Cells, Cells, str
     starts: list[tuple[int, int]] = []
     goals: list[tuple[int, int]] = []
     map_name = ""
+    sizes: list[tuple[int, int, int]] = []
     for lineno, line in enumerate(lines[first + 1 :], first + 2):
         if n is not None and len(starts) == n:
             break
@@ -270,6 +286,12 @@ def read_scen(path: str | Path, n: int | None = None) -> tuple[Cells, Cells, str
                 f"{path}: line {lineno}: map_width, map_height and the coordinates must be "
                 f"integers, got {fields[2:8]}"
             ) from None
+        if not (0 < width <= INT_LIMIT and 0 < height <= INT_LIMIT):
+            raise FileFormatError(
+                f"{path}: line {lineno}: map_width and map_height must be positive integers "
+                f"of at most 2^62, got {width} and {height}"
+            )
+        sizes.append((lineno, width, height))
         name = fields[1]
         if not map_name:
             map_name = name
@@ -287,8 +309,9 @@ def read_scen(path: str | Path, n: int | None = None) -> tuple[Cells, Cells, str
         goals.append((gy, gx))
     if n is not None and len(starts) < n:
         raise InvalidInputError(f"n={n} but {path} has only {len(starts)} agents")
-    return (
+    return _Scen(
         np.asarray(starts, dtype=np.int64).reshape(-1, 2),
         np.asarray(goals, dtype=np.int64).reshape(-1, 2),
         map_name,
+        tuple(sizes),
     )

@@ -27,6 +27,7 @@ import numpy as np
 
 from .._typing import Cells
 from ..exceptions import FileFormatError
+from ._decode import is_int, read_input_text
 
 __all__ = ["TswapInstance", "read_tswap_instance"]
 
@@ -55,6 +56,10 @@ class TswapInstance:
     path: str
 
 
+def _clip(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 def read_tswap_instance(path: str | Path) -> TswapInstance:
     """Read a TSWAP instance file.
 
@@ -81,10 +86,7 @@ def read_tswap_instance(path: str | Path) -> TswapInstance:
     ('empty-8-8.map', [[2, 1], [0, 0]], [[4, 3], [7, 7]])
     """
     path = Path(path)
-    try:
-        lines = path.read_bytes().decode("utf-8").splitlines()
-    except UnicodeDecodeError as exc:
-        raise FileFormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    lines = read_input_text(path).splitlines()
     header: dict[str, str] = {}
     rows: list[list[int]] = []
     for lineno, raw in enumerate(lines, 1):
@@ -100,10 +102,10 @@ def read_tswap_instance(path: str | Path) -> TswapInstance:
             values = [int(p) for p in parts]
         except ValueError:
             values = []
-        if len(values) != 4 or min(values) < 0:
+        if len(values) != 4 or min(values) < 0 or not all(is_int(v) for v in values):
             raise FileFormatError(
                 f"{path}: line {lineno}: expected 'key=value' or 'sx,sy,gx,gy' with "
-                f"non-negative integers, got {raw!r}"
+                f"non-negative integers (at most 2^62), got {_clip(raw)!r}"
             )
         rows.append(values)
     if "map_file" not in header:
@@ -113,9 +115,9 @@ def read_tswap_instance(path: str | Path) -> TswapInstance:
     if "agents" in header:
         try:
             declared = int(header["agents"])
-        except ValueError:
+        except ValueError:  # also an integer of more than 4300 digits
             raise FileFormatError(
-                f"{path}: header 'agents' must be an integer, got {header['agents']!r}"
+                f"{path}: header 'agents' must be an integer, got {_clip(header['agents'])!r}"
             ) from None
         if declared != len(rows):
             raise FileFormatError(

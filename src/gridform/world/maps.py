@@ -32,6 +32,7 @@ import numpy as np
 
 from .._typing import BoolGrid
 from ..exceptions import FileFormatError, InvalidInputError
+from ..io._decode import load_npy_bytes, read_input_bytes
 
 __all__ = ["load_world", "parse_world_ascii", "world_to_ascii"]
 
@@ -105,19 +106,33 @@ def _read_map(path: Path, water_blocked: bool) -> BoolGrid:
 
 
 def _read_image(path: Path, threshold: int) -> BoolGrid:
-    from PIL import Image, UnidentifiedImageError
+    import io
+    import warnings
+
+    from PIL import Image
 
     try:
-        with Image.open(path) as img:
-            if img.mode in ("RGBA", "LA") or "transparency" in img.info:
-                rgba = img.convert("RGBA")
-                white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
-                grey = Image.alpha_composite(white, rgba).convert("L")
-            else:
-                grey = img.convert("L")
-            arr = np.asarray(grey)
-    except UnidentifiedImageError:
-        raise FileFormatError(f"cannot read image {str(path)!r} as a world map") from None
+        with warnings.catch_warnings():
+            # a picture of more pixels than Pillow's bomb limit is refused, not decoded
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(io.BytesIO(read_input_bytes(path))) as img:
+                if img.mode in ("RGBA", "LA") or "transparency" in img.info:
+                    rgba = img.convert("RGBA")
+                    white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
+                    grey = Image.alpha_composite(white, rgba).convert("L")
+                else:
+                    grey = img.convert("L")
+                arr = np.asarray(grey)
+    except FileFormatError:
+        raise
+    except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombWarning) as exc:
+        # UnidentifiedImageError and truncated data are OSErrors; bombs are warnings here
+        reason = (str(exc).splitlines() or [""])[0][:100]
+        raise FileFormatError(
+            f"cannot read image {str(path)!r} as a world map ({type(exc).__name__}: {reason})"
+        ) from None
+    except Image.DecompressionBombError as exc:
+        raise FileFormatError(f"image {str(path)!r} is too large: {exc}") from None
     return np.ascontiguousarray(arr < threshold)
 
 
@@ -176,16 +191,13 @@ def load_world(source: Any, *, water_blocked: bool = True, threshold: int = 128)
         if suffix in _IMAGE_SUFFIXES:
             return _read_image(path, int(threshold))
         if suffix == ".npy":
-            try:
-                arr = np.load(path, allow_pickle=False)
-            except (OSError, ValueError) as exc:
-                raise FileFormatError(f"cannot read world {str(path)!r}: {exc}") from None
+            arr = load_npy_bytes(read_input_bytes(path), f"world {str(path)!r}")
             try:
                 return _as_world(arr, f"world in {path.name}")
             except InvalidInputError as exc:
                 raise FileFormatError(str(exc)) from None
         try:
-            text = path.read_text(encoding="utf-8")
+            text = read_input_bytes(path).decode("utf-8-sig")
         except UnicodeDecodeError:
             raise FileFormatError(f"world file {str(path)!r} is not a text file") from None
         return parse_world_ascii(text, name=f"world {path.name}")

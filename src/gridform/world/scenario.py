@@ -20,7 +20,8 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
 
     [world]                           # exactly one of map / ascii
     map = "maps/corridor.map"         # .map, image, .npy or ASCII file, relative
-                                      # to the scenario file
+                                      # to the scenario file, or the bare name of
+                                      # a bundled map ("random-32-32-10.map")
     ascii = '''
     ....
     .##.
@@ -64,6 +65,7 @@ import numpy as np
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, GridformError
 from ..grid import SHAPES, as_cells, default_grid_shape, shape_formation
+from ..io._decode import is_int, read_input_text
 from .maps import load_world, parse_world_ascii
 from .moving import MovingObstacle
 from .simulation import Run, simulate
@@ -169,7 +171,7 @@ def load_scenario(path: str | Path) -> Scenario:
         The file (or its map) cannot be read.
     """
     p = Path(path)
-    text = p.read_text(encoding="utf-8")
+    text = read_input_text(p)
     suffix = p.suffix.lower()
     if suffix in (".yaml", ".yml"):
         try:
@@ -182,6 +184,8 @@ def load_scenario(path: str | Path) -> Scenario:
             data = yaml.safe_load(text)
         except yaml.YAMLError as exc:
             raise FileFormatError(f"scenario {p.name} is not valid YAML: {exc}") from None
+        except RecursionError:
+            raise FileFormatError(f"scenario {p.name}: YAML nested too deep") from None
     else:
         import tomllib
 
@@ -189,9 +193,17 @@ def load_scenario(path: str | Path) -> Scenario:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise FileFormatError(f"scenario {p.name} is not valid TOML: {exc}") from None
+        except (RecursionError, ValueError) as exc:  # nesting, an int of 10^4 digits
+            raise FileFormatError(f"scenario {p.name} is not valid TOML: {exc}") from None
     if not isinstance(data, Mapping):
         raise FileFormatError(f"scenario {p.name} must be a table of keys")
     return scenario_from_dict(data, base_dir=p.parent, source=str(p))
+
+
+def _clip(value: Any, limit: int = 80) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a value may be a whole table)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 class _Fields:
@@ -216,8 +228,8 @@ class _Fields:
         return data
 
     def integer(self, value: Any, key: str, low: int | None = None) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(key, f"must be an integer, got {value!r}")
+        if not is_int(value):
+            raise self.fail(key, f"must be an integer (at most 2^62), got {_clip(value)}")
         if low is not None and value < low:
             raise self.fail(key, f"must be at least {low}, got {value}")
         return value
@@ -226,14 +238,18 @@ class _Fields:
         if (
             not isinstance(value, (list, tuple))
             or len(value) != 2
-            or any(isinstance(v, bool) or not isinstance(v, int) for v in value)
+            or not all(is_int(v) for v in value)
         ):
-            raise self.fail(key, f"must be a [row, col] pair of integers, got {value!r}")
+            raise self.fail(
+                key, f"must be a [row, col] pair of integers (at most 2^62), got {_clip(value)}"
+            )
         return int(value[0]), int(value[1])
 
     def cells(self, value: Any, key: str) -> list[tuple[int, int]]:
         if not isinstance(value, (list, tuple)) or not value:
-            raise self.fail(key, f"must be a non-empty list of [row, col] pairs, got {value!r}")
+            raise self.fail(
+                key, f"must be a non-empty list of [row, col] pairs, got {_clip(value)}"
+            )
         return [self.cell(v, f"{key}[{k}]") for k, v in enumerate(value)]
 
 
@@ -343,14 +359,36 @@ def _world(f: _Fields, spec: Any, base: Path) -> BoolGrid:
             return parse_world_ascii(spec["ascii"], name="world.ascii")
         if not isinstance(spec["map"], str):
             raise f.fail("world.map", f"must be a file path string, got {spec['map']!r}")
-        path = base / spec["map"]
-        if not path.exists():
-            raise f.fail("world.map", f"file {str(path)!r} does not exist")
+        path = _map_path(base, spec["map"])
+        if path is None:
+            raise f.fail(
+                "world.map",
+                f"file {str(base / spec['map'])!r} does not exist (nor is it a bundled map)",
+            )
         return load_world(path, water_blocked=water, threshold=threshold)
     except FileFormatError as exc:
         if str(exc).startswith("scenario "):
             raise
         raise FileFormatError(f"scenario {f.label}: world: {exc}") from None
+
+
+def _map_path(base: Path, name: str) -> Path | None:
+    """``name`` relative to the scenario's folder, else one of the bundled maps.
+
+    The bundled maps (``gridform/world/data``, e.g. ``random-32-32-10.map``) are
+    found by their bare file name, so a scenario can use them wherever gridform is
+    installed.
+    """
+    path = base / name
+    if path.exists():
+        return path
+    if Path(name).name == name:
+        from importlib import resources
+
+        bundled = resources.files("gridform.world").joinpath("data", name)
+        if bundled.is_file():
+            return Path(str(bundled))
+    return None
 
 
 def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[int, int]]:
