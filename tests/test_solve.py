@@ -117,9 +117,11 @@ def test_movingai_scen_cell_on_a_wall(tmp_path: Path) -> None:
 
 
 def test_movingai_scen_cell_off_the_map(tmp_path: Path) -> None:
+    # the scen says the map is 3 wide (so x=2 is on it), the map is 2 wide: refused
+    # before any cell is looked at (issue 12: such a scen was accepted)
     (tmp_path / "m.map").write_text("type octile\nheight 1\nwidth 2\nmap\n..\n")
     (tmp_path / "m.scen").write_text("version 1\n0\tm.map\t3\t1\t0\t0\t2\t0\t1\n")
-    with pytest.raises(FileFormatError, match=r"goal \(0, 2\) of agent 0 is off the 1x2 map"):
+    with pytest.raises(FileFormatError, match=r"line 2: map_width x map_height 3x1 differs"):
         from_movingai(tmp_path / "m.map", tmp_path / "m.scen")
 
 

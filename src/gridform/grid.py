@@ -412,11 +412,11 @@ def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Ce
             ascii_shape, _, agents = parse_ascii(text)
         except (UnicodeDecodeError, InvalidFormationError):
             raise FileFormatError(
-                f"formation file {str(p)!r} is neither a .npy array nor an ASCII grid "
-                "('.' free, '#' obstacle, 'o' agent)"
+                f"cannot read formation file {str(p)!r}: neither a .npy array nor an ASCII "
+                "grid ('.' free, '#' obstacle, 'o' agent)"
             ) from None
         return _file_cells(agents, shape or ascii_shape, p)
-    arr = load_npy_bytes(data, f"formation file {str(p)!r}")
+    arr = load_npy_bytes(data, f"cannot read formation file {str(p)!r}")
     return _file_cells(arr, shape, p)
 
 

@@ -16,7 +16,7 @@ Examples
 >>> load_json_file(p)
 Traceback (most recent call last):
 ...
-gridform.exceptions.FileFormatError: ...deep.json: JSON nested 200 deep; gridform files nest at most 64
+gridform.exceptions.FileFormatError: ...deep.json: JSON nested 200 deep; ... at most 64
 >>> is_int(10**30), is_int(3), is_int(True)
 (False, True, False)
 """

@@ -181,7 +181,7 @@ def _cells(value: Any, key: str, source: str, *, allow_empty: bool = False) -> n
             raise _fail(
                 source,
                 key,
-                f"item {i} must be a [row, col] pair of integers (at most 2^62), got {cell!r}",
+                f"item {i} must be a [row, col] pair of integers, got {cell!r}",
             )
     if not value and not allow_empty:
         raise _fail(source, key, "has no cells")

@@ -229,7 +229,7 @@ class _Fields:
 
     def integer(self, value: Any, key: str, low: int | None = None) -> int:
         if not is_int(value):
-            raise self.fail(key, f"must be an integer (at most 2^62), got {_clip(value)}")
+            raise self.fail(key, f"must be an integer, got {_clip(value)}")
         if low is not None and value < low:
             raise self.fail(key, f"must be at least {low}, got {value}")
         return value
@@ -240,9 +240,7 @@ class _Fields:
             or len(value) != 2
             or not all(is_int(v) for v in value)
         ):
-            raise self.fail(
-                key, f"must be a [row, col] pair of integers (at most 2^62), got {_clip(value)}"
-            )
+            raise self.fail(key, f"must be a [row, col] pair of integers, got {_clip(value)}")
         return int(value[0]), int(value[1])
 
     def cells(self, value: Any, key: str) -> list[tuple[int, int]]:
