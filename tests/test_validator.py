@@ -261,6 +261,7 @@ def test_deadlocked_plan_skips_target_but_checks_moves():
     d = plan_dict()
     d["status"] = "deadlock"
     d["trajectory"] = d["trajectory"][:2]
+    d["metrics"] = {}  # the full plan's counts are not this trajectory's
     assert validate(d) == []
     d["trajectory"].append([[1, 1], [1, 1]])
     out = validate(d)
@@ -271,7 +272,8 @@ def test_done_plan_that_stops_early_misses_its_target():
     d = plan_dict()
     d["trajectory"] = d["trajectory"][:2]
     out = validate(d)
-    assert set(kinds(out)) == {"target"}
+    # cut short, the walks also stop before the paths end and the makespan is not 3
+    assert set(kinds(out)) == {"target", "path", "metrics"}
     assert any("assigned target is (1, 2)" in v.message for v in out)
 
 

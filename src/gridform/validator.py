@@ -27,8 +27,9 @@ step ``k-1`` to step ``k``. Kinds of violation:
                (only checked when ``following=False``, the paper's rule)
 ``start``      ``trajectory[0]`` differs from the start, agent by agent
 ``target``     the final cells are not the target set (missing / extra)
-``path``       ``targets`` not a permutation of ``target``, or a path that is
-               not 4-connected or does not join start to assigned target
+``path``       ``targets`` not a permutation of ``target``, a path that is
+               not 4-connected or does not join start to assigned target, or
+               an agent whose trajectory (without waits) is not its path
 ``shift``      a run's group shift that is not one uniform 8-neighbour offset
 ``blocked``    a run's agent on a blocked cell of the world
 ``moving_obstacle``  a run's agent on a cell a moving obstacle holds
@@ -37,7 +38,10 @@ step ``k-1`` to step ``k``. Kinds of violation:
 ``separation`` two robots of an execution closer than one cell (centre to
                centre) at some instant of continuous time
 ``metrics``    an execution's reported makespan or minimum separation differs
-               from the one its samples give
+               from the one its samples give; a plan's makespan, sum of costs,
+               waiting steps or moves differ from its trajectory's, or its lower
+               bounds exceed them
+``status``     a run that claims ``"goal"`` whose centre ends off the goal
 ============== ===========================================================
 
 Examples
@@ -138,18 +142,26 @@ def _int_array(value: Any, name: str, ndim: int) -> np.ndarray:
     return arr.astype(np.int64)
 
 
+#: the largest grid (in cells) the checker allocates a matrix for (1 GB of bools)
+MAX_CHECK_CELLS = 10**9
+
+
 def _grid_shape(shape: Any) -> tuple[int, int]:
     try:
         rows, cols = (v for v in shape)
-        if isinstance(rows, bool) or isinstance(cols, bool):
-            raise TypeError
-        r, c = int(rows), int(cols)
-        if r != rows or c != cols:
-            raise ValueError
     except (TypeError, ValueError):
         raise _Bad(f"shape must be a pair (rows, cols), got {shape!r}") from None
+    if not all(
+        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+        for v in (rows, cols)
+    ):
+        # 1e18 or "3" is not a size, even when it equals an integer
+        raise _Bad(f"shape must be a pair of integers (rows, cols), got ({rows!r}, {cols!r})")
+    r, c = int(rows), int(cols)
     if r < 1 or c < 1:
         raise _Bad(f"shape must be positive, got ({r}, {c})")
+    if r * c > MAX_CHECK_CELLS:
+        raise _Bad(f"grid {r}x{c} has more than {MAX_CHECK_CELLS} cells; too large to check")
     return r, c
 
 
@@ -569,7 +581,120 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
         out.extend(_check_targets(targets, target, traj[-1] if done else None))
     if paths is not None:
         out.extend(_check_paths(paths, start, targets, prob["shape"], prob["obstacles"]))
+        out.extend(_check_walks(paths, traj, done))
+    out.extend(_check_plan_metrics(_get(plan, "metrics"), traj, done))
     return out
+
+
+def _no_repeats(cells: np.ndarray) -> np.ndarray:
+    """``cells`` (L, 2) with consecutive repeats (waits) dropped."""
+    if len(cells) == 0:
+        return cells
+    keep = np.ones(len(cells), dtype=bool)
+    keep[1:] = (cells[1:] != cells[:-1]).any(axis=1)
+    return cells[keep]
+
+
+def _check_walks(paths: list[np.ndarray], traj: np.ndarray, done: bool) -> list[Violation]:
+    """Each agent walks its path: the trajectory without waits is ``paths[i]`` (a prefix
+    of it when the plan deadlocked)."""
+    out: list[Violation] = []
+    for i, p in enumerate(paths):
+        walk, path = _no_repeats(traj[:, i]), _no_repeats(p)
+        same = len(walk) == len(path) if done else len(walk) <= len(path)
+        if same and (path[: len(walk)] == walk).all():
+            continue
+        n = min(len(walk), len(path))
+        differ = np.flatnonzero((walk[:n] != path[:n]).any(axis=1))
+        k = int(differ[0]) if len(differ) else n
+        what = "walks" if done else "walks before the deadlock"
+        out.append(
+            Violation(
+                "path",
+                None,
+                (i,),
+                (),
+                f"agent {i} {what} {len(walk)} cells, its path has {len(path)}; they differ "
+                f"from cell {k} on (the trajectory without waits must be the path)",
+            )
+        )
+    return out
+
+
+def _walk_metrics(traj: np.ndarray) -> dict[str, int]:
+    """makespan, sum of costs, waiting steps and moves of a trajectory.
+
+    Written here again on purpose (the planner has its own): the sum of costs is
+    the sum over agents of the step from which each stays on its final cell; the
+    waiting steps are the steps before that on which an agent does not move.
+    """
+    T = len(traj) - 1
+    if T == 0:
+        return {"makespan": 0, "sum_of_costs": 0, "waiting_steps": 0, "moves": 0}
+    changed = (traj[1:] != traj[:-1]).any(axis=2)  # (T, N)
+    arrival = np.zeros(traj.shape[1], dtype=np.int64)
+    for i in range(traj.shape[1]):
+        steps = np.flatnonzero(changed[:, i])
+        arrival[i] = steps[-1] + 1 if len(steps) else 0
+    moves = changed.sum(axis=0)
+    return {
+        "makespan": T,
+        "sum_of_costs": int(arrival.sum()),
+        "waiting_steps": int((arrival - moves).sum()),
+        "moves": int(moves.sum()),
+    }
+
+
+def _check_plan_metrics(metrics: Any, traj: np.ndarray, done: bool) -> list[Violation]:
+    """The counts a plan reports are those of its trajectory; its bounds are bounds."""
+    if metrics is None:
+        return []
+    if not isinstance(metrics, Mapping):
+        if not hasattr(metrics, "makespan"):
+            return [_shape_violation(f"metrics must be an object, got {metrics!r}")]
+        metrics = {k: getattr(metrics, k, None) for k in _PLAN_METRICS}
+    out: list[Violation] = []
+    real = _walk_metrics(traj)
+    for key, value in real.items():
+        claimed = metrics.get(key)
+        if claimed is None:
+            continue
+        if not _is_count(claimed) or int(claimed) != value:
+            out.append(
+                Violation(
+                    "metrics", None, (), (), f"{key} is {claimed!r}, the trajectory gives {value}"
+                )
+            )
+    if not done:
+        return out
+    for bound, key in (("lb_makespan", "makespan"), ("lb_sum_of_costs", "sum_of_costs")):
+        lb = metrics.get(bound)
+        if lb is not None and (not _is_count(lb) or int(lb) > real[key]):
+            out.append(
+                Violation("metrics", None, (), (), f"{bound} {lb!r} exceeds the {key} {real[key]}")
+            )
+    lb = metrics.get("lb_makespan")
+    if metrics.get("optimal") is True and _is_count(lb) and real["makespan"] > int(lb):
+        out.append(
+            Violation(
+                "metrics",
+                None,
+                (),
+                (),
+                f"optimal is true but the makespan {real['makespan']} exceeds lb_makespan {lb}",
+            )
+        )
+    return out
+
+
+_PLAN_METRICS = (
+    "makespan", "sum_of_costs", "waiting_steps", "moves", "lb_makespan", "lb_sum_of_costs",
+    "optimal",
+)  # fmt: skip
+
+
+def _is_count(v: Any) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and v >= 0
 
 
 def _check_targets(

@@ -29,6 +29,7 @@ import numpy as np
 
 from .._typing import Trajectory
 from ..exceptions import FileFormatError, InvalidInputError
+from ._decode import is_int, read_input_text
 from .jsonfmt import _open_new
 
 __all__ = ["format_mapf_vis", "read_mapf_vis", "write_mapf_vis"]
@@ -119,7 +120,7 @@ def read_mapf_vis(path_or_file: str | Path | IO[str]) -> Trajectory:
     """
     if isinstance(path_or_file, (str, Path)):
         name = str(path_or_file)
-        text = Path(path_or_file).read_text(encoding="utf-8")
+        text = read_input_text(path_or_file)
     else:
         name = getattr(path_or_file, "name", "<stream>")
         text = path_or_file.read()
@@ -135,6 +136,8 @@ def read_mapf_vis(path_or_file: str | Path | IO[str]) -> Trajectory:
                 f"{name}: line {lineno}: step {m.group(1)} where step {len(steps)} was expected"
             )
         cells = [(int(y), int(x)) for x, y in _PAIR.findall(m.group(2))]
+        if not all(is_int(v) for cell in cells for v in cell):
+            raise FileFormatError(f"{name}: line {lineno}: a coordinate beyond 2^62")
         if steps and len(cells) != len(steps[0]):
             raise FileFormatError(
                 f"{name}: line {lineno}: {len(cells)} agents, step 0 has {len(steps[0])}"

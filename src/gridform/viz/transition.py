@@ -23,7 +23,6 @@ The private helpers here (``_agent_colors``, ``_setup_grid_axes``,
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -130,13 +129,16 @@ def _cells_array(value: Any, name: str) -> np.ndarray:
 
 
 def _load_json(path: str | Path, what: str) -> dict[str, Any]:
+    from ..io._decode import load_json_file
+
     p = Path(path)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+        data = load_json_file(p)
+    except FileFormatError as exc:
+        reason = str(exc).removeprefix(f"{p}: ")
+        raise FileFormatError(f"{what} file {str(p)!r} is not JSON: {reason}") from None
     except OSError as exc:
         raise InvalidInputError(f"{what} file {str(p)!r} cannot be read: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"{what} file {str(p)!r} is not JSON: {exc}") from None
     if not isinstance(data, dict):
         raise FileFormatError(f"{what} file {str(p)!r} does not hold a JSON object")
     return data
