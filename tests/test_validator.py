@@ -396,6 +396,7 @@ def test_run_diagonal_group_shift_is_allowed():
     f["center"] = [2, 2]
     f["agents"] = [[2, 2], [2, 3]]
     run["frames"] = run["frames"][:2]
+    run["status"] = "max_steps"  # it no longer ends on its goal
     assert validate_run(run) == []
 
 
@@ -405,6 +406,7 @@ def test_run_agent_moves_follow_the_paper_rule():
     frames.append({**frames[1], "t": 2, "agents": [[1, 3], [1, 4]]})  # 0 follows 1
     frames.append({**frames[1], "t": 3, "agents": [[1, 4], [1, 3]]})  # then they swap
     run["frames"] = frames
+    run["status"] = "max_steps"  # it no longer ends on its goal
     out = validate_run(run)
     assert kinds(out) == ["following", "swap"]
     run["following"] = True
@@ -424,7 +426,7 @@ def mini_run(agents: list[list[list[int]]], times: list[int] | None = None) -> d
         "desired": [[0, 0]],
         "goal": [1, 1],
         "frames": frames,
-        "status": "done",
+        "status": "goal",
         "metrics": {},
     }
 

@@ -162,7 +162,11 @@ def test_run_trial_classifies_outcomes() -> None:
 
     def stuck(*args: object, **kwargs: object) -> object:
         good = plan_transition([[0, 0]], [[0, 2]], shape=(1, 3))
-        return replace(good, status="deadlock", deadlock=None, trajectory=good.trajectory[:2])
+        # one step of the plan, with the counts of that step (the validator checks them)
+        m = replace(good.metrics, makespan=1, sum_of_costs=1, moves=1, waiting_steps=0)
+        return replace(
+            good, status="deadlock", deadlock=None, trajectory=good.trajectory[:2], metrics=m
+        )
 
     assert run_trial(inst, plan=stuck).outcome == "deadlock"
 

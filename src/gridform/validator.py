@@ -800,6 +800,10 @@ def _pair(value: Any, name: str) -> np.ndarray:
     return _int_array([value], name, 2)[0]
 
 
+#: how a run may end (``docs/formats.md``)
+RUN_STATUSES = ("goal", "stuck", "max_steps")
+
+
 def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     """Every violation in a ``gridform/run@1`` run (a group navigating a world).
 
@@ -811,8 +815,10 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     frame no agent is off the world (``"off_grid"``), on a blocked world cell
     (``"blocked"``), on a moving obstacle of that frame (``"moving_obstacle"``) or
     on another agent (``"vertex"``). Frame times ``t`` must increase by exactly 1
-    and ``step`` must never decrease (``"time"``). ``step`` of a violation is the
-    frame's ``t``.
+    and ``step`` must never decrease (``"time"``). ``status`` must be one of
+    :data:`RUN_STATUSES` and ``following``, when given, a bool (else ``"shape"``);
+    a run that claims ``"goal"`` must end with its centre on ``goal``
+    (``"status"``). ``step`` of a violation is the frame's ``t``.
 
     Parameters
     ----------
@@ -833,7 +839,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     ...             "moving_obstacles": []},
     ...            {"t": 1, "step": 1, "center": [1, 2], "agents": [[1, 2]],
     ...             "moving_obstacles": [[2, 2]]}],
-    ...        "status": "done", "metrics": {}}
+    ...        "status": "goal", "metrics": {}}
     >>> validate_run(run)
     []
     >>> run["frames"][1]["agents"] = [[2, 2]]
@@ -877,7 +883,21 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     for f, p in enumerate(parsed):
         if len(p[3]) != n:
             return [_shape_violation(f"frames[{f}] has {len(p[3])} agents, frames[0] has {n}")]
-    following = bool(run.get("following", False))
+    following = run.get("following", False)
+    if not isinstance(following, (bool, np.bool_)):
+        # "false" (a string) is true for bool(): types are checked as strictly as in plans
+        return [_shape_violation(f"run following must be true or false, got {following!r}")]
+    status = run.get("status")
+    if status not in RUN_STATUSES:
+        return [
+            _shape_violation(
+                f"run status must be one of {', '.join(map(repr, RUN_STATUSES))}, got {status!r}"
+            )
+        ]
+    try:
+        goal = _pair(run.get("goal"), "goal") if status == "goal" else None
+    except _Bad as exc:
+        return [_shape_violation(str(exc))]
     positions = np.stack([p[3] for p in parsed])
     codes = _codes(positions)
     out: list[Violation] = []
@@ -907,6 +927,18 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
                             f"t {t}: agent {i} on the moving obstacle at {c}",
                         )
                     )
+    last_t, _, last_center = parsed[-1][0], parsed[-1][1], parsed[-1][2]
+    if goal is not None and (last_center != goal).any():
+        a, b = _cell(last_center), _cell(goal)
+        out.append(
+            Violation(
+                "status",
+                last_t,
+                (),
+                (a, b),
+                f"status is 'goal' but the centre ends on {a}, not {b}",
+            )
+        )
     return out
 
 
