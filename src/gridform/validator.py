@@ -694,7 +694,7 @@ _PLAN_METRICS = (
 
 
 def _is_count(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and v >= 0
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and bool(v >= 0)
 
 
 def _check_targets(
@@ -898,6 +898,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
         goal = _pair(run.get("goal"), "goal") if status == "goal" else None
     except _Bad as exc:
         return [_shape_violation(str(exc))]
+    following = bool(following)
     positions = np.stack([p[3] for p in parsed])
     codes = _codes(positions)
     out: list[Violation] = []

@@ -4,8 +4,10 @@ Design. The file's ``"format"`` key picks the check: a ``gridform/plan@1`` plan 
 through :func:`gridform.validator.validate`, a ``gridform/run@1`` run through
 :func:`gridform.validator.validate_run`, a ``gridform/instance@1`` instance through
 :func:`gridform.io.load_instance` (well-formed or an error). Each violation is
-printed on one line, then a summary. Exit 0 when valid, 1 when violations were
-found; a missing, unreadable or malformed file raises a
+printed on one line, then a summary. ``--instance FILE`` checks a plan against
+that instance (its obstacles, start, target, following), not against the copy
+the plan carries. Exit 0 when valid, 1 when violations were found; a missing,
+unreadable or malformed file (the validator's ``shape`` violations) raises a
 :class:`~gridform.exceptions.GridformError` that :func:`gridform.cli.main` turns
 into exit 2 and one line on stderr.
 """
@@ -13,10 +15,9 @@ into exit 2 and one line on stderr.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
-from ..exceptions import FileFormatError
+from ..exceptions import FileFormatError, InvalidInputError
 from ..io import (
     INSTANCE_FORMAT,
     PLAN_FORMAT,
@@ -26,6 +27,7 @@ from ..io import (
     load_json,
     load_plan,
 )
+from ..io._decode import check_input_file
 from ..validator import EXECUTION_FORMAT, validate, validate_execution, validate_run
 
 __all__ = ["register"]
@@ -42,8 +44,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description=(
             "Check a gridform JSON file. Plans (gridform/plan@2 or @1) and runs "
             "(gridform/run@1) are checked move by move; instances "
-            "(gridform/instance@1) for being well formed. Exit 0 valid, 1 violations "
-            "found, 2 unreadable or malformed file."
+            "(gridform/instance@1) for being well formed; --instance checks a plan "
+            "against an instance file. Exit 0 valid, 1 violations found, 2 unreadable or "
+            "malformed file."
         ),
     )
     p.add_argument("file", metavar="FILE", help="the JSON file to check")
@@ -54,6 +57,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         metavar="K",
         help="print at most K violations (the summary still counts them all)",
     )
+    p.add_argument(
+        "--instance",
+        metavar="INSTANCE",
+        default=None,
+        help="check a plan against this instance file (gridform/instance@1): its grid, "
+        "obstacles, start, target and following replace the plan's own",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="print only the summary line")
     p.set_defaults(func=run)
     return p
@@ -61,14 +71,21 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``gridform validate``; return the exit code."""
-    path = Path(args.file)
-    if not path.is_file():
-        raise FileFormatError(f"{path}: no such file")
+    if args.max_violations is not None and args.max_violations < 0:
+        raise InvalidInputError(
+            f"--max-violations must be an integer >= 0, got {args.max_violations}"
+        )
+    path = check_input_file(args.file)
+    instance = None
+    if args.instance is not None:
+        instance = load_instance(check_input_file(args.instance, "--instance"))
     try:
         doc = load_json(path)
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
     fmt = doc.get("format") if isinstance(doc, dict) else None
+    if instance is not None and fmt not in PLAN_FORMATS:
+        raise InvalidInputError(f"--instance checks plans only; {path} is {fmt!r}")
     if fmt == INSTANCE_FORMAT:
         inst = load_instance(path)
         rows, cols = inst.shape
@@ -79,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_OK
     if fmt in PLAN_FORMATS:  # gridform/plan@1 or @2
         plan = load_plan(path)
-        violations = validate(plan)
+        violations = validate(plan, instance)
         what = f"{len(plan['trajectory']) - 1} steps, {len(plan['start'])} agents"
     elif fmt == EXECUTION_FORMAT:
         violations = validate_execution(doc)
@@ -94,6 +111,9 @@ def run(args: argparse.Namespace) -> int:
             f"{path}: field 'format' must be one of {PLAN_FORMATS[1]!r}, {PLAN_FORMAT!r}, "
             f"{RUN_FORMAT!r}, {INSTANCE_FORMAT!r}, {EXECUTION_FORMAT!r}, got {fmt!r}"
         )
+    malformed = [v for v in violations if v.kind == "shape"]
+    if malformed:  # docs/formats.md: a structurally malformed file is exit 2, one line
+        raise FileFormatError(f"{path}: malformed {fmt}: {malformed[0].message}")
     if not args.quiet:
         shown = violations if args.max_violations is None else violations[: args.max_violations]
         for v in shown:

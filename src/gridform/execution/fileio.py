@@ -13,8 +13,6 @@ Examples
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
@@ -22,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import FileFormatError
 
 __all__ = ["EXECUTION_FORMAT", "execution_to_dict", "load_execution", "save_execution"]
 
@@ -73,20 +71,10 @@ def save_execution(d: Mapping[str, Any], path: str | Path, *, overwrite: bool = 
     InvalidInputError
         ``path`` exists and ``overwrite`` is false.
     """
+    from ..io.outputs import write_text_atomic
+
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        )
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(_dumps(d))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, _dumps(d), overwrite=overwrite)
     return path
 
 

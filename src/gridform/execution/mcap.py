@@ -26,8 +26,6 @@ Examples
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -103,43 +101,32 @@ def write_mcap(
         ``path`` exists and ``overwrite`` is false, or the ``mcap`` extra is missing.
     """
     writer_cls = _require()
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force) to replace it"
-        )
+    from ..io.outputs import atomic_output
+
     fid = traj.frame.frame_id
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     count = 0
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            w = writer_cls(fh)
-            pose_schema = w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED_MSGDEF)
-            path_schema = w.register_msgdef("nav_msgs/msg/Path", PATH_MSGDEF)
-            events = []
-            for i, r in enumerate(traj.robots):
-                keep = np.ones(len(r), dtype=bool)
-                keep[1:] = np.abs(np.diff(r[:, 1:3], axis=0)).sum(axis=1) > 1e-9
-                corners = r[keep]
-                plan = {
-                    "header": {"stamp": _stamp(start_ns), "frame_id": fid},
-                    "poses": [_pose(x, y, yaw, start_ns, fid) for _, x, y, yaw in corners.tolist()],
-                }
-                w.write_message(f"/robot_{i}/plan", path_schema, plan, log_time=start_ns)
-                count += 1
-                for t, x, y, yaw in r.tolist():
-                    events.append((start_ns + round(t * 1e9), i, x, y, yaw))
-            events.sort()
-            for ns, i, x, y, yaw in events:
-                w.write_message(
-                    f"/robot_{i}/pose", pose_schema, _pose(x, y, yaw, ns, fid), log_time=ns
-                )
-                count += 1
-            w.finish()
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_output(path, overwrite=overwrite) as tmp, tmp.open("xb") as fh:
+        w = writer_cls(fh)
+        pose_schema = w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED_MSGDEF)
+        path_schema = w.register_msgdef("nav_msgs/msg/Path", PATH_MSGDEF)
+        events = []
+        for i, r in enumerate(traj.robots):
+            keep = np.ones(len(r), dtype=bool)
+            keep[1:] = np.abs(np.diff(r[:, 1:3], axis=0)).sum(axis=1) > 1e-9
+            corners = r[keep]
+            plan = {
+                "header": {"stamp": _stamp(start_ns), "frame_id": fid},
+                "poses": [_pose(x, y, yaw, start_ns, fid) for _, x, y, yaw in corners.tolist()],
+            }
+            w.write_message(f"/robot_{i}/plan", path_schema, plan, log_time=start_ns)
+            count += 1
+            for t, x, y, yaw in r.tolist():
+                events.append((start_ns + round(t * 1e9), i, x, y, yaw))
+        events.sort()
+        for ns, i, x, y, yaw in events:
+            w.write_message(f"/robot_{i}/pose", pose_schema, _pose(x, y, yaw, ns, fid), log_time=ns)
+            count += 1
+        w.finish()
     return {"messages": count, "robots": len(traj.robots)}
 
 

@@ -33,8 +33,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -193,20 +191,12 @@ class MetricTrajectories:
 
 
 def _atomic(path: str | Path, write: Any, overwrite: bool) -> Path:
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force) to replace it"
-        )
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+    from ..io.outputs import atomic_output
+
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        with tmp.open("x", encoding="utf-8", newline="") as fh:
             write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return Path(path)
 
 
 def _robot(

@@ -126,5 +126,8 @@ def save_execution_png(ex: Any, path: Any, *, dpi: int = 110) -> None:
     plot_execution(ex, fig.add_subplot(1, 2, 1, projection="3d"))
     plot_progress(ex, fig.add_subplot(1, 2, 2))
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    from ..io.outputs import atomic_output
+
+    with atomic_output(path, overwrite=True) as tmp:
+        fig.savefig(tmp, dpi=dpi)
     plt.close(fig)

@@ -36,8 +36,9 @@ from typing import Any
 import numpy as np
 
 from .._typing import BoolGrid, Cells
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import FileFormatError
 from ._decode import is_int, load_json_file
+from .outputs import write_text_atomic
 
 __all__ = [
     "INSTANCE_FORMAT",
@@ -329,26 +330,8 @@ def load_instance(path: str | Path) -> Instance:
     return instance_from_dict(load_json(path), source=str(path))
 
 
-def _open_new(path: str | Path, overwrite: bool) -> Any:
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        )
-    try:
-        return path.open("w" if overwrite else "x", encoding="utf-8", newline="\n")
-    except FileExistsError:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        ) from None
-
-
 def _write_json(d: Mapping[str, Any], path: str | Path, overwrite: bool) -> None:
-    text = _dumps(_jsonable(d)) + "\n"
-    with _open_new(path, overwrite) as fh:
-        fh.write(text)
+    write_text_atomic(path, _dumps(_jsonable(d)) + "\n", overwrite=overwrite)
 
 
 def save_instance(instance: Any, path: str | Path, *, overwrite: bool = False) -> None:
@@ -716,32 +699,7 @@ def _rows_text(value: Mapping[str, Any], key: str) -> str:
 
 def _write_text(text: str, path: str | Path, overwrite: bool) -> None:
     """Write ``text`` atomically: a temporary file in the same folder, then os.replace."""
-    import os
-    import tempfile
-
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        )
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        # mkstemp makes the file private (0600): give it the mode a new file gets
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        if not overwrite and path.exists():
-            raise InvalidInputError(
-                f"{path} already exists; pass overwrite=True (--force on the command line) "
-                "to replace it"
-            )
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, text, overwrite=overwrite)
 
 
 def load_run(path: str | Path) -> dict[str, Any]:

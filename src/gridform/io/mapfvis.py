@@ -30,7 +30,7 @@ import numpy as np
 from .._typing import Trajectory
 from ..exceptions import FileFormatError, InvalidInputError
 from ._decode import is_int, read_input_text
-from .jsonfmt import _open_new
+from .outputs import write_text_atomic
 
 __all__ = ["format_mapf_vis", "read_mapf_vis", "write_mapf_vis"]
 
@@ -95,8 +95,7 @@ def write_mapf_vis(
     """
     text = format_mapf_vis(trajectory)
     if isinstance(path_or_file, (str, Path)):
-        with _open_new(path_or_file, overwrite) as fh:
-            fh.write(text)
+        write_text_atomic(path_or_file, text, overwrite=overwrite)
     else:
         path_or_file.write(text)
 

@@ -32,7 +32,7 @@ import numpy as np
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
 from ._decode import INT_LIMIT, read_input_text
-from .jsonfmt import _open_new
+from .outputs import write_text_atomic
 
 __all__ = ["read_map", "read_scen", "write_map"]
 
@@ -197,8 +197,7 @@ def write_map(blocked: Any, path: str | Path, *, overwrite: bool = False) -> Non
     height, width = grid.shape
     rows = ["".join("@" if b else "." for b in row) for row in grid]
     text = f"type octile\nheight {height}\nwidth {width}\nmap\n" + "\n".join(rows) + "\n"
-    with _open_new(path, overwrite) as fh:
-        fh.write(text)
+    write_text_atomic(path, text, overwrite=overwrite)
 
 
 def read_scen(path: str | Path, n: int | None = None) -> tuple[Cells, Cells, str]:

@@ -48,6 +48,7 @@ import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from ..io.outputs import atomic_output
 from . import _style
 from .transition import (
     AGENT_PALETTE,
@@ -765,7 +766,8 @@ def save_run_summary(run: Any, path: str | Path, *, snapshots: int = 6, dpi: int
         plot_run_summary(v, ax=fig.add_subplot(), snapshots=snapshots)
     FigureCanvasAgg(fig)
     path = Path(path)
-    fig.savefig(path, format="png", dpi=dpi)
+    with atomic_output(path, overwrite=True) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
     return path
 
 
@@ -1030,8 +1032,15 @@ def animate_run(
     framed = size[1] * scale >= 80
     images = [_gif_picture(v, k, size, scale, framed) for k in range(len(v.t))]
     if suffix == ".mp4":
-        _write_mp4([np.asarray(im) for im in images], path, fps, imageio)
+        with atomic_output(path, overwrite=True) as tmp:
+            _write_mp4([np.asarray(im) for im in images], tmp, fps, imageio)
         return path
+    with atomic_output(path, overwrite=True) as tmp:
+        _save_gif(images, tmp, fps)
+    return path
+
+
+def _save_gif(images: list[Any], path: Path, fps: float) -> None:
     images[0].save(
         path,
         format="GIF",
@@ -1042,7 +1051,6 @@ def animate_run(
         optimize=False,
         disposal=1,
     )
-    return path
 
 
 _MARGIN = (4, 30, 30, 6)  # top, left, bottom, right margins (pixels) of a framed picture

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..exceptions import InvalidInputError
 from ..grid import as_obstacles
+from ..io.outputs import atomic_output
 from .transition import _agent_colors, _cells_image, _discs, _new_axes, _setup_grid_axes
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -343,5 +344,6 @@ def save_paper_figure(run: Any, path: Any, *, panels: int = 6, dpi: int = 100) -
     fig = plot_paper_figure(run, panels=panels)
     FigureCanvasAgg(fig)
     path = Path(path)
-    fig.savefig(path, format="png", dpi=dpi)
+    with atomic_output(path, overwrite=True) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
     return path

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from ..io.outputs import atomic_output
 from . import _style
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -742,5 +743,6 @@ def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
     ax = fig.add_subplot()
     plot_transition(v, ax=ax)
     path = Path(path)
-    fig.savefig(path, format="png", dpi=dpi)
+    with atomic_output(path, overwrite=True) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
     return path

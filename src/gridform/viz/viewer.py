@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -355,18 +354,13 @@ def viewer_html(source: Any) -> str:
 
 
 def _write_atomic(text: str, path: Path, overwrite: bool) -> None:
+    from ..io.outputs import write_text_atomic
+
     if path.exists() and not overwrite:
         raise InvalidInputError(
             f"out {str(path)!r} already exists; pass overwrite=True (--force) to replace it"
         )
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, text, overwrite=overwrite, newline=None)
 
 
 @dataclass(frozen=True)

@@ -197,7 +197,7 @@ class Run:
 
 
 def save_run(run: Run, path: str | Path) -> Path:
-    """Write ``run.to_dict()`` as JSON to ``path`` (overwrites); return the path.
+    """Write ``run.to_dict()`` as JSON to ``path`` atomically (overwrites); return the path.
 
     Examples
     --------
@@ -207,9 +207,10 @@ def save_run(run: Run, path: str | Path) -> Path:
     >>> json.loads(p.read_text())["status"]
     'goal'
     """
-    p = Path(path)
-    p.write_text(json.dumps(run.to_dict(), separators=(",", ":")) + "\n", encoding="utf-8")
-    return p
+    from ..io.outputs import write_text_atomic
+
+    text = json.dumps(run.to_dict(), separators=(",", ":")) + "\n"
+    return write_text_atomic(path, text, overwrite=True)
 
 
 # ----------------------------------------------------------------------------- planner
