@@ -14,7 +14,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import FileFormatError
+from ..io._decode import check_input_file
+from ..io.outputs import check_outputs
 
 __all__ = ["register"]
 
@@ -99,9 +101,7 @@ def load_plan_or_run(path: str) -> dict[str, Any]:
     """A plan or run file as a dict (structure checked), or a FileFormatError."""
     from ..io import PLAN_FORMATS, RUN_FORMAT, load_json, load_plan, load_run
 
-    p = Path(path)
-    if not p.is_file():
-        raise FileFormatError(f"{p}: no such file")
+    p = check_input_file(path)
     doc = load_json(p)
     fmt = doc.get("format") if isinstance(doc, dict) else None
     if fmt in PLAN_FORMATS:
@@ -133,7 +133,7 @@ def register(sub: Any) -> None:
         "planned step (default asap)",
     )
     p.add_argument("--out", help="write the execution (gridform/execution@1) here")
-    p.add_argument("--png", help="write a time-space picture of the execution here")
+    p.add_argument("--png", help="write a time-space picture of the execution here (.png)")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run)
@@ -142,9 +142,11 @@ def register(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..execution import execute, save_execution
 
-    for path, opt in ((args.out, "--out"), (args.png, "--png")):
-        if path and Path(path).exists() and not args.force:
-            raise InvalidInputError(f"{opt} {path} exists; pass --force to overwrite it")
+    check_outputs(
+        [("--out", args.out, ()), ("--png", args.png, (".png",))],
+        inputs=[args.plan],
+        force=args.force,
+    )
     doc = load_plan_or_run(args.plan)
     ex = execute(doc, delay_from_args(args), rng=args.seed, release=args.release)
     m = ex.metrics

@@ -12,12 +12,13 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
+from ..io._decode import check_input_file
+from ..io.outputs import check_outputs
 
 __all__ = ["register"]
 
@@ -66,9 +67,7 @@ def _samples(path: str) -> list[np.ndarray]:
     from ..io import load_json
     from ._execute import load_plan_or_run
 
-    if not Path(path).is_file():
-        raise FileFormatError(f"{path}: no such file")
-    doc = load_json(path)
+    doc = load_json(check_input_file(path))
     if isinstance(doc, dict) and doc.get("format") == EXECUTION_FORMAT:
         robots: Any = doc.get("robots")
         try:
@@ -85,9 +84,10 @@ def run(args: argparse.Namespace) -> int:
     outs = [(args.mcap, "--mcap"), (args.csv, "--csv"), (args.json, "--json")]
     if not any(p for p, _ in outs):
         raise InvalidInputError("give at least one of --mcap, --csv, --json")
-    for path, opt in outs:
-        if path and Path(path).exists() and not args.force:
-            raise InvalidInputError(f"{opt} {path} exists; pass --force to overwrite it")
+    suffixes = {"--mcap": (".mcap",), "--csv": (".csv",), "--json": (".json",)}
+    check_outputs(
+        [(opt, path, suffixes[opt]) for path, opt in outs], inputs=[args.file], force=args.force
+    )
     frame = WorldFrame(args.cell_size, tuple(args.origin), math.radians(args.heading))
     traj = metric_trajectories(
         _samples(args.file), frame, max_speed=args.max_speed, max_accel=args.max_accel, dt=args.dt

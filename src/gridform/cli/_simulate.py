@@ -19,8 +19,12 @@ into the output directory:
 ==========================  =================================================
 
 ``simulate`` refuses to overwrite any of these files unless ``--force`` (its
-default directory is ``out/<scenario name>``). ``demo`` always overwrites its own
-outputs (``make demo`` writes into ``out/`` again and again). Exit codes: 0 the
+default directory is ``out/<scenario name>``); that is checked before the run
+starts. ``demo`` overwrites its own earlier outputs (a folder whose ``run.json``
+is a built-in scenario's: ``make demo`` writes into ``out/`` again and again) and
+anyone else's only with ``--force``. Each file is written atomically; files of
+an earlier run that this run does not write again (``run.gif`` with
+``--no-animation``) are removed, so no stale picture stays beside a new run. Exit codes: 0 the
 group reached the goal, 1 it did not (stuck / out of steps), 2 bad input.
 """
 
@@ -35,7 +39,9 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import InvalidInputError
+from ..exceptions import GridformError
+from ..io._decode import check_input_file
+from ..io.outputs import atomic_output, check_output_folder
 from ..world import (
     BUILTIN_SCENARIOS,
     Run,
@@ -88,6 +94,11 @@ def register(subparsers: Any) -> None:
                    help=f"one of {', '.join(BUILTIN_SCENARIOS)}")  # fmt: skip
     d.add_argument("--out", metavar="DIR", default="out", help="output directory (out/)")
     d.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite files in --out that an earlier demo did not write",
+    )
+    d.add_argument(
         "--paper-figure",
         action="store_true",
         help="also write paper_figure.png: snapshots on the formation grid in the layout of "
@@ -121,23 +132,50 @@ def _has_ffmpeg() -> bool:
     return True
 
 
+#: every file a run may leave in its folder (checked whatever the options, so that no
+#: stale picture of an earlier run stays beside a new one)
+_ALL_OUTPUTS = (
+    "run.json", "metrics.csv", "summary.png", "formation_error.png", "transition.png",
+    "run.gif", "run.mp4", "paper_figure.png",
+)  # fmt: skip
+
+
 def _run_simulate(args: argparse.Namespace) -> int:
-    path = Path(args.scenario)
-    if not path.is_file():
-        raise InvalidInputError(f"scenario file {str(path)!r} does not exist")
+    path = check_input_file(args.scenario, "scenario file")
     scenario = load_scenario(path)
     out = Path(args.out) if args.out else Path("out") / scenario.name
-    if not args.force:
-        existing = [n for n in _outputs(not args.no_animation) if (out / n).exists()]
-        if existing:
-            raise InvalidInputError(
-                f"output {str(out / existing[0])!r} exists; pass --force to overwrite"
-            )
+    check_output_folder(out, _ALL_OUTPUTS, force=args.force)
     return _execute(scenario, out, args)
 
 
+def _own_demo_folder(out: Path) -> bool:
+    """Whether ``out`` holds the outputs of an earlier demo (its run.json is a built-in's)."""
+    from ..io import RUN_FORMAT, load_json
+
+    try:
+        run = load_json(out / "run.json")
+    except (OSError, GridformError):
+        return False
+    return (
+        isinstance(run, dict)
+        and run.get("format") == RUN_FORMAT
+        and run.get("name") in BUILTIN_SCENARIOS
+    )
+
+
 def _run_demo(args: argparse.Namespace) -> int:
-    return _execute(builtin_scenario(args.name), Path(args.out), args)
+    out = Path(args.out)
+    # a demo replaces its own earlier outputs (make demo, again and again), never a user's
+    check_output_folder(out, _ALL_OUTPUTS, force=args.force or _own_demo_folder(out))
+    return _execute(builtin_scenario(args.name), out, args)
+
+
+def _remove_stale(out: Path, written: list[Path]) -> None:
+    """Remove the outputs of an earlier run that this run did not write again."""
+    keep = {p.name for p in written}
+    for name in _ALL_OUTPUTS:
+        if name not in keep:
+            (out / name).unlink(missing_ok=True)
 
 
 def _paper_figure(run: Run, out: Path) -> Path:
@@ -159,6 +197,7 @@ def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
     written = write_outputs(run, out, animation=not args.no_animation)
     if getattr(args, "paper_figure", False):
         written.append(_paper_figure(run, out))
+    _remove_stale(out, written)
     m = run.metrics
     print(
         f"{scenario.name}: {run.status} after {m['steps']} obstacle steps "
@@ -190,8 +229,11 @@ def _simulate_with_progress(scenario: Scenario, *, quiet: bool) -> Run:
 
 
 def write_metrics_csv(run: Run, path: Path) -> Path:
-    """One row per obstacle step of ``run.metrics["per_step"]``."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    """One row per obstacle step of ``run.metrics["per_step"]`` (written atomically)."""
+    with (
+        atomic_output(path, overwrite=True) as tmp,
+        tmp.open("x", newline="", encoding="utf-8") as fh,
+    ):
         w = csv.DictWriter(fh, fieldnames=list(_PER_STEP), extrasaction="ignore")
         w.writeheader()
         for row in run.metrics["per_step"]:
@@ -245,7 +287,8 @@ def write_outputs(run: Run, out: Path, *, animation: bool = True) -> list[Path]:
     fig = Figure(figsize=(7.0, 2.8))
     plot_formation_error(data, ax=fig.add_subplot())
     fig.tight_layout()
-    fig.savefig(out / "formation_error.png", dpi=100)
+    with atomic_output(out / "formation_error.png", overwrite=True) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
     written.append(out / "formation_error.png")
     written.append(save_transition_png(busiest_transition(run), out / "transition.png"))
     if animation:

@@ -26,6 +26,7 @@ from typing import Any
 
 from ..exceptions import InvalidInputError
 from ..io import save_plan, write_mapf_vis
+from ..io.outputs import atomic_output, check_outputs
 from ..solve import find_tswap_map, from_movingai, from_tswap_instance, solve_unlabeled
 from ..validator import validate
 from ._options import add_planner_options, check_planner_options
@@ -150,11 +151,6 @@ def _instance(args: argparse.Namespace) -> tuple[Any, Any, Any, Path, str]:
     return blocked, starts, goals, Path(args.map), f"{args.scen} ({len(starts)} agents)"
 
 
-def _refuse_existing(path: str | None, force: bool, flag: str) -> None:
-    if path is not None and Path(path).exists() and not force:
-        raise InvalidInputError(f"{flag} {path} already exists; pass --force to replace it")
-
-
 def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> Path:
     """Copy the map next to the mapf-visualizer file unless it is there already.
 
@@ -170,7 +166,8 @@ def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> P
                 "pass --force to replace it"
             )
     if copy:
-        shutil.copyfile(map_path, dest)
+        with atomic_output(dest, overwrite=True) as tmp:
+            shutil.copyfile(map_path, tmp)
     return dest
 
 
@@ -178,11 +175,11 @@ def run(args: argparse.Namespace) -> int:
     """Run ``gridform solve``; return the exit code."""
     blocked, starts, goals, map_path, what = _instance(args)
     check_planner_options(args)
-    _refuse_existing(args.out, args.force, "--out")
-    _refuse_existing(args.mapf_vis, args.force, "--mapf-vis")
-    if args.out is not None and args.mapf_vis is not None:
-        if Path(args.out).resolve() == Path(args.mapf_vis).resolve():
-            raise InvalidInputError(f"--out and --mapf-vis name the same file {args.out!r}")
+    check_outputs(
+        [("--out", args.out, ()), ("--mapf-vis", args.mapf_vis, ())],
+        inputs=[args.map, args.scen, args.tswap_instance, map_path],
+        force=args.force,
+    )
     if args.mapf_vis is not None:
         _map_beside(map_path, Path(args.mapf_vis), args.force, copy=False)
     t0 = time.perf_counter()

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..exceptions import InvalidInputError
 from ..grid import SHAPES, shape_formation
+from ..io._decode import check_input_file
+from ..io.outputs import check_outputs
 from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register"]
@@ -38,30 +39,32 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="spread the traffic over the shortest paths (BFS paths, with obstacles)",
     )
     p.add_argument("--out", help="write the plan JSON (gridform/plan@2) here")
-    p.add_argument("--png", help="write a picture of the plan here")
+    p.add_argument("--png", help="write a picture of the plan here (a .png file)")
     p.add_argument("--mapf-vis", dest="mapf_vis", help="write a mapf-visualizer solution here")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run)
 
 
-def _check_new(path: str | None, force: bool, option: str) -> None:
-    if path and Path(path).exists() and not force:
-        raise InvalidInputError(f"{option} {path} exists; pass --force to overwrite it")
-
-
 def run(args: argparse.Namespace) -> int:
     from ..transition import plan_transition
 
-    for path, opt in ((args.out, "--out"), (args.png, "--png"), (args.mapf_vis, "--mapf-vis")):
-        _check_new(path, args.force, opt)
+    check_outputs(
+        [
+            ("--out", args.out, ()),
+            ("--png", args.png, (".png",)),
+            ("--mapf-vis", args.mapf_vis, ()),
+        ],
+        inputs=[args.instance],
+        force=args.force,
+    )
     following = args.following
     if args.instance:
         if args.agents is not None or args.from_shape or args.to_shape:
             raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
         from ..io import load_instance
 
-        inst = load_instance(args.instance)
+        inst = load_instance(check_input_file(args.instance, "instance"))
         start, target, obstacles, shape = inst.start, inst.target, inst.obstacles, inst.shape
         following = following or inst.following
     else:

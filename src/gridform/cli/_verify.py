@@ -5,7 +5,8 @@ ranges are parsed by :func:`gridform.verify.parse_range` (``5..50``, ``0..0.3``;
 a bad one is an :class:`~gridform.exceptions.InvalidInputError` naming the
 option, which :func:`gridform.cli.main` turns into exit 2). The summary goes to
 stdout, the tqdm progress bar to stderr (only on a terminal and without
-``--quiet``), the report to ``--out`` as JSON (``NaN`` written as ``null``), and
+``--quiet``), the report to ``--out`` as JSON (``NaN`` written as ``null``; an existing file is
+kept unless ``--force``, and the folder is checked before the campaign), and
 each failing instance to ``--failures DIR`` (default ``verify-failures/`` next
 to ``--out``, else in the current directory) as a ``gridform/instance@1`` file
 that ``gridform transition FILE.json`` replays. Exit 0 when no trial failed,
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import InvalidInputError
+from ..io.outputs import check_output_folder, check_outputs, write_text_atomic
 
 __all__ = ["register"]
 
@@ -61,6 +63,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         "(needs gridform[dask])",
     )  # fmt: skip
     p.add_argument("--out", default=None, metavar="FILE", help="write the report as JSON")
+    p.add_argument("--force", action="store_true", help="replace an existing --out file")
     p.add_argument(
         "--failures", default=None, metavar="DIR",
         help="where failing instances go (default: verify-failures/ next to --out, or in cwd)",
@@ -108,6 +111,9 @@ def run(args: argparse.Namespace) -> int:
         failures = Path(args.failures)
     else:
         failures = (out.parent if out is not None else Path.cwd()) / "verify-failures"
+    # before the campaign: a missing folder must not cost the whole run
+    check_outputs([("--out", out, ())], force=args.force)
+    check_output_folder(failures, (), option="--failures")
     config = CampaignConfig(
         trials=args.trials,
         agents=agents,
@@ -125,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     print(report.summary())
     if out is not None:
         text = json.dumps(_nan_to_none(report.to_dict()), indent=2, allow_nan=False)
-        out.write_text(text + "\n", encoding="utf-8")
+        write_text_atomic(out, text + "\n", overwrite=args.force)
         print(f"report written to {out}")
     if report.failures:
         print(f"{report.n_failures} failing instance(s) saved under {failures}/")

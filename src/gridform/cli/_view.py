@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import FileFormatError
+from ..io._decode import check_input_file
+from ..io.outputs import check_outputs
 
 __all__ = ["register"]
 
@@ -42,12 +44,11 @@ def register(subparsers: Any) -> None:
 def _run_view(args: argparse.Namespace) -> int:
     from ..viz.viewer import write_viewer
 
-    path = Path(args.file)
-    if not path.is_file():
-        raise FileFormatError(f"{path}: no such file")
+    path = check_input_file(args.file)
     out = Path(args.out) if args.out else path.with_suffix(".html")
     if out.resolve() == path.resolve():
         raise FileFormatError(f"--out {str(out)!r} is the input file itself")
+    check_outputs([("--out", out, (".html", ".htm"))], inputs=[path], force=args.force)
     page = write_viewer(path, out, overwrite=args.force)
     print(f"wrote {page.path} ({len(page.html) / 1e3:.0f} kB)")
     if args.open:

@@ -27,7 +27,7 @@ gridform.exceptions.InvalidInputError: --png ...b.svg: the suffix '.svg' is not 
 >>> check_outputs([("--out", d / "a.txt", ())])
 Traceback (most recent call last):
 ...
-gridform.exceptions.InvalidInputError: --out ...a.txt exists; pass --force to replace it
+gridform.exceptions.InvalidInputError: --out ...a.txt already exists; pass --force to replace it
 """
 
 from __future__ import annotations
@@ -190,7 +190,7 @@ def check_outputs(
             if _same(p, path):
                 raise InvalidInputError(f"{label} is an input file; give another name")
         if path.exists() and not force:
-            raise InvalidInputError(f"{label} exists; pass --force to replace it")
+            raise InvalidInputError(f"{label} already exists; pass --force to replace it")
         seen.append((option, path))
     return [p for _, p in seen]
 
@@ -225,6 +225,6 @@ def check_output_folder(
         for name in names:
             if (out / name).exists():
                 raise InvalidInputError(
-                    f"{option}: {out / name} exists; pass --force to replace it"
+                    f"{option}: output {str(out / name)!r} exists; pass --force to overwrite it"
                 )
     return out
