@@ -121,6 +121,9 @@ def _shape_violation(message: str) -> Violation:
     return Violation("shape", None, (), (), message)
 
 
+_INT_LIMIT = 2**62  # cells beyond it cannot be told apart in int64 arithmetic
+
+
 def _int_array(value: Any, name: str, ndim: int) -> np.ndarray:
     """``value`` as an int64 array of ``ndim`` dims ending in 2, or raise :class:`_Bad`."""
     try:
@@ -136,9 +139,11 @@ def _int_array(value: Any, name: str, ndim: int) -> np.ndarray:
     if arr.ndim != ndim or arr.shape[-1] != 2:
         want = "(T+1, N, 2)" if ndim == 3 else "(N, 2)"
         raise _Bad(f"{name} must have shape {want}, got {arr.shape}")
-    if np.issubdtype(arr.dtype, np.floating):
-        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
-            raise _Bad(f"{name} cells must be integers")
+    if np.issubdtype(arr.dtype, np.floating) or arr.dtype == np.uint64:
+        with np.errstate(invalid="ignore"):
+            whole = np.isfinite(arr) & (arr == np.round(arr)) & (np.abs(arr) <= _INT_LIMIT)
+        if not np.all(whole):
+            raise _Bad(f"{name} cells must be integers of at most 2^62")
     return arr.astype(np.int64)
 
 

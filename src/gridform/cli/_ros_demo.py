@@ -15,7 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import DeadlockError, InvalidInputError
+from ..exceptions import DeadlockError
+from ..io.outputs import check_outputs
 from ._execute import add_delay_options, delay_from_args, load_plan_or_run
 
 __all__ = ["register"]
@@ -60,8 +61,7 @@ def run(args: argparse.Namespace) -> int:
     from ..execution.metric import WorldFrame
     from ..execution.ros import ros_demo
 
-    if args.out and Path(args.out).exists() and not args.force:
-        raise InvalidInputError(f"--out {args.out} exists; pass --force to overwrite it")
+    check_outputs([("--out", args.out, ())], inputs=[args.plan], force=args.force)
     doc = load_plan_or_run(args.plan)
     try:
         ex = ros_demo(

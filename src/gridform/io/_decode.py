@@ -223,7 +223,7 @@ def load_npy_bytes(data: bytes, source: str) -> np.ndarray:
             shape, fortran, dtype = npformat.read_array_header_1_0(fh)
         else:
             shape, fortran, dtype = npformat.read_array_header_2_0(fh)
-    except (ValueError, OSError, EOFError, SyntaxError) as exc:
+    except Exception as exc:  # numpy parses the header with ast: SyntaxError, TokenError, ...
         first = (str(exc).splitlines() or [""])[0][:120]
         raise FileFormatError(f"{source}: malformed .npy header: {first}") from None
     if dtype.hasobject or dtype.kind not in "biuf":
