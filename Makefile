@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 
-.PHONY: demo test test-dask test-ros lint bench clean
+.PHONY: demo test test-dask test-ros lint bench clean fuzz
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,8 +12,8 @@ $(VENV)/.installed: pyproject.toml
 	$(PIP) install -q -e .
 	touch $@
 
-$(VENV)/.installed-test: $(VENV)/.installed
-	$(PIP) install -q -e ".[test,mcap,cpsat,large]"
+$(VENV)/.installed-test: $(VENV)/.installed Makefile
+	$(PIP) install -q -e ".[test,mcap,cpsat,large,dask]"
 	touch $@
 
 demo: $(VENV)/.installed
@@ -27,10 +27,12 @@ lint: $(VENV)/.installed-test
 	$(VENV)/bin/ruff format --check src tests benchmarks examples
 	$(VENV)/bin/mypy
 
+# GRIDFORM_REQUIRE_DASK: the Dask campaign test fails (not skips) without the extra
 test: $(VENV)/.installed-test lint
-	MPLBACKEND=Agg $(PY) -m pytest -q
+	GRIDFORM_REQUIRE_DASK=1 MPLBACKEND=Agg $(PY) -m pytest -q
 
-# the optional Dask extra and its tests (skipped by `make test` when dask is absent)
+# the Dask extra's tests alone (make test installs the extra and runs them too, on a
+# loopback LocalCluster)
 test-dask: $(VENV)/.installed-test
 	$(PIP) install -q -e ".[dask]"
 	MPLBACKEND=Agg $(PY) -m pytest -q tests/test_verify.py
@@ -39,6 +41,12 @@ test-dask: $(VENV)/.installed-test
 test-ros: $(VENV)/.installed-test
 	$(PIP) install -q -e ".[ros]"
 	MPLBACKEND=Agg $(PY) -m pytest -q tests/test_execution_ros.py
+
+# a longer, random fuzz campaign of every file reader (tests/test_io_fuzz.py; a few
+# minutes); FUZZ_EXAMPLES=N sets the examples per test
+FUZZ_EXAMPLES ?= 2000
+fuzz: $(VENV)/.installed-test
+	GRIDFORM_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) MPLBACKEND=Agg $(PY) -m pytest -q -p no:cacheprovider tests/test_io_fuzz.py
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_transition.py

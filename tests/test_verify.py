@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -205,7 +206,11 @@ def test_campaign_progress_bar_goes_to_stderr(capsys: pytest.CaptureFixture[str]
 
 @pytest.mark.dask
 def test_campaign_same_report_on_dask_local_cluster() -> None:
-    pytest.importorskip("distributed")
+    # make test installs the dask extra and sets GRIDFORM_REQUIRE_DASK: there the
+    # distributed path must run, not skip
+    if os.environ.get("GRIDFORM_REQUIRE_DASK"):
+        import distributed  # noqa: F401
+    pytest.importorskip("distributed", reason="needs the dask extra (make test installs it)")
     small = replace(SMALL, trials=20)
     local = run_campaign(small)
     dask = run_campaign(replace(small, dask="local", workers=2))
