@@ -81,3 +81,56 @@ def test_bad_files_exit_2_with_one_line(tmp_path, capsys, content, match):
     assert captured.out == ""
     assert captured.err.startswith("gridform validate: error: ")
     assert match in captured.err and len(captured.err.splitlines()) == 1
+
+
+# ------------------------------------------------------------ issue 12
+
+
+def test_instance_option_checks_the_plan_against_its_instance(tmp_path, capsys):
+    # the plan's copy of the problem lost the wall at (1, 0) its trajectory walks through
+    plan = json.loads((DATA / "plan-ok.json").read_text())
+    inst = {"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 3},
+            "start": [[0, 0], [0, 1]], "target": [[1, 1], [1, 2]],
+            "obstacles": [[0, 2], [1, 0]]}  # fmt: skip
+    p, i = write(tmp_path, "p.json", plan), write(tmp_path, "i.json", inst)
+    assert main(["validate", p]) == 0
+    capsys.readouterr()
+    assert main(["validate", p, "--instance", i]) == 1
+    out = capsys.readouterr().out
+    assert "obstacle: step 1: agent 0 on an obstacle (1, 0)" in out
+    assert "path of agent 0 crosses the obstacle (1, 0)" in out
+
+
+def test_instance_option_with_another_problem_exits_2(tmp_path, capsys):
+    p = write(tmp_path, "p.json", json.loads((DATA / "plan-ok.json").read_text()))
+    assert main(["validate", p, "--instance", str(DATA / "instance-ok.json")]) == 2
+    err = capsys.readouterr().err
+    assert "malformed gridform/plan@1" in err and err.count("\n") == 1
+
+
+def test_instance_option_is_for_plans_only(capsys):
+    argv = ["validate", str(DATA / "run-ok.json"), "--instance", str(DATA / "instance-ok.json")]
+    assert main(argv) == 2
+    assert "--instance checks plans only" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"frames": "x"},
+        {"world": None},
+        {"world": {"rows": 0, "cols": 0, "blocked": []}},
+        {"following": "false"},
+        {"status": "arrived"},
+    ],
+)
+def test_broken_run_file_exits_2(tmp_path, capsys, change):
+    run = {**json.loads((DATA / "run-ok.json").read_text()), **change}
+    assert main(["validate", write(tmp_path, "r.json", run)]) == 2
+    err = capsys.readouterr().err
+    assert "malformed gridform/run@1" in err and err.count("\n") == 1
+
+
+def test_max_violations_must_not_be_negative(capsys):
+    assert main(["validate", "--max-violations", "-1", str(DATA / "plan-ok.json")]) == 2
+    assert "--max-violations must be an integer >= 0, got -1" in capsys.readouterr().err

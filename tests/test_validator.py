@@ -588,3 +588,77 @@ def test_plan_dict_obstacles_are_cells_even_on_a_two_column_grid():
     traj = plan["trajectory"]
     assert validate_trajectory(traj, shape=(3, 2), obstacles=np.array([[1, 0], [0, 0], [1, 0]]))
     assert kinds(validate_trajectory(traj, shape=(3, 2), obstacles=[[2, 0]])) == ["obstacle"]
+
+
+# ------------------------------------------------------------ issue 12: holes
+
+
+def test_run_following_must_be_a_bool_not_a_string():
+    run = run_dict()
+    frames = run["frames"][:2]
+    frames.append({**frames[1], "t": 2, "agents": [[1, 3], [1, 4]]})  # 0 follows 1
+    run["frames"], run["status"] = frames, "max_steps"
+    run["following"] = "false"  # bool("false") is True: it switched the check off
+    assert [
+        (v.kind, "following must be true or false" in v.message) for v in validate_run(run)
+    ] == [("shape", True)]
+    run["following"] = False
+    assert kinds(validate_run(run)) == ["following"]
+
+
+def test_run_that_claims_goal_is_checked_against_its_goal():
+    run = run_dict()
+    assert validate_run(run) == []
+    run["goal"] = [0, 0]
+    v = only(validate_run(run), "status")
+    assert "status is 'goal' but the centre ends on (1, 3), not (0, 0)" in v.message
+    run["status"] = "stuck"
+    assert validate_run(run) == []
+
+
+@pytest.mark.parametrize("status", ["done", "arrived", None, 1])
+def test_run_status_must_be_known(status):
+    run = {**run_dict(), "status": status}
+    assert kinds(validate_run(run)) == ["shape"]
+
+
+def test_plan_paths_are_compared_with_the_trajectory():
+    d = plan_dict()
+    # a path that starts and ends right and is 4-connected, but is not what agent 0 walked
+    d["paths"][0] = [[0, 0], [0, 0], [1, 0], [1, 1]]
+    assert validate(d) == []  # waits in a path are no detour
+    d["paths"][0] = [[0, 0], [1, 0], [1, 1], [1, 0], [1, 1]]
+    v = only(validate(d), "path")
+    assert v.agents == (0,) and "the trajectory without waits must be the path" in v.message
+
+
+def test_plan_metrics_are_recomputed():
+    d = plan_dict()
+    d["metrics"] = {"makespan": 3, "sum_of_costs": 5, "moves": 4, "waiting_steps": 1}
+    assert validate(d) == []
+    d["metrics"] = {"makespan": 2, "sum_of_costs": 4, "moves": 4, "waiting_steps": 1}
+    out = only_kinds(validate(d), "metrics")
+    assert [v.message for v in out] == [
+        "makespan is 2, the trajectory gives 3",
+        "sum_of_costs is 4, the trajectory gives 5",
+    ]
+    d["metrics"] = {"makespan": 3, "lb_makespan": 4, "optimal": True}
+    assert "lb_makespan 4 exceeds the makespan 3" in only(validate(d), "metrics").message
+    d["metrics"] = {"makespan": 3, "lb_makespan": 2, "optimal": True}
+    assert "optimal is true but the makespan 3" in only(validate(d), "metrics").message
+    d["metrics"] = {"makespan": "3"}
+    assert kinds(validate(d)) == ["metrics"]
+
+
+def test_grid_size_must_be_an_integer():
+    d = plan_dict()
+    d["grid"]["rows"] = 2.0
+    assert kinds(validate(d)) == ["shape"]
+    run = run_dict()
+    run["world"]["rows"] = 1e18
+    assert "shape must be a pair of integers" in only(validate_run(run), "shape").message
+
+
+def only_kinds(out, kind):
+    assert {v.kind for v in out} == {kind}, out
+    return out
