@@ -195,6 +195,27 @@ def _npy_seed(arr: Any) -> bytes:
     return buf.getvalue()
 
 
+def _execution_seed() -> bytes:
+    from gridform.execution import execute
+
+    ex = execute(json.loads(_seed("plan-ok.json")), rng=0)
+    return json.dumps(ex.to_dict(source="plan.json")).encode()
+
+
+def _validate_execution_file(path: Path) -> Any:
+    from gridform.execution import load_execution
+
+    doc = load_execution(path)
+    assert isinstance(validate_execution(doc), list)
+    return doc
+
+
+def _viewer_scene(path: Path) -> Any:
+    from gridform.viz.viewer import scene
+
+    return scene(path)
+
+
 def _validate_plan_file(path: Path) -> Any:
     plan = load_plan(path)
     assert isinstance(validate(plan), list)
@@ -213,6 +234,9 @@ READERS: dict[str, tuple[Callable[[Path], Any], str, bytes]] = {
     "plan@1": (_validate_plan_file, ".json", _seed("plan-ok.json")),
     "plan@2": (_validate_plan_file, ".json", _plan2_seed()),
     "run": (_validate_run_file, ".json", _seed("run-ok.json")),
+    "execution": (_validate_execution_file, ".json", _execution_seed()),
+    "viewer-plan": (_viewer_scene, ".json", _seed("plan-ok.json")),
+    "viewer-run": (_viewer_scene, ".json", _seed("run-ok.json")),
     "scenario-toml": (load_scenario, ".toml", (EXAMPLES / "two_gates.toml").read_bytes()),
     "scenario-yaml": (load_scenario, ".yaml", (EXAMPLES / "pillars_yaml.yaml").read_bytes()),
     "movingai-map": (read_map, ".map", _seed("tiny-3x5.map")),

@@ -1155,6 +1155,8 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
         return [_shape_violation(f"execution format must be {EXECUTION_FORMAT!r}, got {fmt!r}")]
     try:
         grid = execution.get("grid")
+        if grid is not None and not isinstance(grid, Mapping):
+            raise _Bad(f"execution grid must be an object {{rows, cols}}, got {grid!r}")
         shape = None if grid is None else _grid_shape((grid.get("rows"), grid.get("cols")))
         blocked = None
         if shape is not None:
@@ -1195,6 +1197,10 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     return out
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float, np.number)) and not isinstance(v, (bool, np.bool_))
+
+
 def _execution_metrics(
     metrics: Any, samples: list[np.ndarray], best: dict[tuple[int, int], tuple[float, float]]
 ) -> list[Violation]:
@@ -1203,6 +1209,11 @@ def _execution_metrics(
     out = []
     makespan = max(float(s[-1, 0]) for s in samples)
     claimed = metrics.get("makespan")
+    if claimed is not None and not _is_number(claimed):
+        return [_shape_violation(f"metrics.makespan must be a number, got {claimed!r}")]
+    sep = metrics.get("min_separation", "absent")
+    if sep not in (None, "absent") and not _is_number(sep):
+        return [_shape_violation(f"metrics.min_separation must be a number, got {sep!r}")]
     if claimed is not None and abs(float(claimed) - makespan) > 1e-9:
         out.append(
             Violation(
@@ -1211,7 +1222,6 @@ def _execution_metrics(
         )
     least = min((d for d, _ in best.values()), default=None)
     least = None if least is None or least >= _REACH else least
-    sep = metrics.get("min_separation", "absent")
     if sep != "absent" and (
         (sep is None) != (least is None)
         or (sep is not None and least is not None and abs(float(sep) - least) > 1e-6)

@@ -71,12 +71,30 @@ COLORS = {
 
 
 def _cells(value: Any, what: str) -> np.ndarray:
-    arr = np.asarray(value if value is not None else [], dtype=float)
+    try:
+        arr = np.asarray(value if value is not None else [], dtype=float)
+    except (TypeError, ValueError):
+        raise FileFormatError(f"{what} must be a list of [row, col] cells") from None
     if arr.size == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    if arr.ndim != 2 or arr.shape[1] != 2 or not np.all(np.isfinite(arr)):
+    if (
+        arr.ndim != 2
+        or arr.shape[1] != 2
+        or not np.all(np.isfinite(arr))
+        or np.abs(arr).max() > 2.0**62
+    ):
         raise FileFormatError(f"{what} must be a list of [row, col] cells, got {value!r}")
     return np.rint(arr).astype(np.int64)
+
+
+def _trajectory(value: Any, what: str) -> np.ndarray:
+    """A plan's trajectory ``(T+1, N, 2)``, or an empty array when it has none."""
+    if not value or not isinstance(value, list):
+        return np.zeros((0, 0, 2), dtype=np.int64)
+    steps = [_cells(step, f"{what}[{k}]") for k, step in enumerate(value)]
+    if len({len(s) for s in steps}) != 1:
+        raise FileFormatError(f"{what}: every step must hold the same number of cells")
+    return np.stack(steps)
 
 
 def _flat(cells: np.ndarray) -> list[int]:
@@ -126,7 +144,7 @@ def _base(kind: str, title: str, rows: int, cols: int, blocked: np.ndarray) -> d
 
 def _plan_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
     rows, cols = _grid_size(d, "grid", source)
-    traj = np.asarray(d.get("trajectory") or [], dtype=np.int64)
+    traj = _trajectory(d.get("trajectory"), f"{source}: field 'trajectory'")
     start = _cells(d.get("start"), f"{source}: field 'start'")
     if traj.ndim != 3 or traj.shape[1:] != (len(start), 2):
         traj = start[None]
