@@ -1008,8 +1008,12 @@ def _robot_samples(robots: Any) -> list[np.ndarray]:
             raise _Bad(f"robots[{i}].samples is not a list of [t, row, col]") from None
         if s.ndim != 2 or s.shape[1] != 3 or len(s) == 0:
             raise _Bad(f"robots[{i}].samples must be a non-empty list of [t, row, col]")
-        if not np.isfinite(s).all() or (s[:, 1:] != np.round(s[:, 1:])).any():
-            raise _Bad(f"robots[{i}].samples need finite times and integer cells")
+        if (
+            not np.isfinite(s).all()
+            or (s[:, 1:] != np.round(s[:, 1:])).any()
+            or np.abs(s[:, 1:]).max() > _INT_LIMIT
+        ):
+            raise _Bad(f"robots[{i}].samples need finite times and integer cells (at most 2^62)")
         out.append(s)
     return out
 

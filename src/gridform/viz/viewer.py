@@ -343,7 +343,7 @@ def scene(source: Any) -> dict[str, Any]:
         return _execution_scene(source, name, folder)
     except GridformError:
         raise
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+    except (ValueError, TypeError, KeyError, AttributeError, IndexError, OverflowError) as exc:
         # ragged lists, missing keys, a number where an object belongs, ...
         raise FileFormatError(
             f"{name}: malformed {fmt} data ({type(exc).__name__}: {exc})"
