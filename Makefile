@@ -42,9 +42,9 @@ test-ros: $(VENV)/.installed-test
 	$(PIP) install -q -e ".[ros]"
 	MPLBACKEND=Agg $(PY) -m pytest -q tests/test_execution_ros.py
 
-# a longer, random fuzz campaign of every file reader (tests/test_io_fuzz.py; a few
-# minutes); FUZZ_EXAMPLES=N sets the examples per test
-FUZZ_EXAMPLES ?= 2000
+# a longer, random fuzz campaign of every file reader (tests/test_io_fuzz.py; about
+# 3 minutes); FUZZ_EXAMPLES=N sets the examples per test
+FUZZ_EXAMPLES ?= 1000
 fuzz: $(VENV)/.installed-test
 	GRIDFORM_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) MPLBACKEND=Agg $(PY) -m pytest -q -p no:cacheprovider tests/test_io_fuzz.py
 

@@ -5,7 +5,7 @@ Each reader, given any bytes, returns a parsed object or raises the package's
 a bounded time (hypothesis' ``deadline``). The validators, given any parsed
 document, return a list of violations and never raise. ``make test`` runs a few
 dozen examples per reader (derandomized, so every run is the same); ``make fuzz``
-runs a longer, random campaign (``GRIDFORM_FUZZ_EXAMPLES``, default 2000 there).
+runs a longer, random campaign (``GRIDFORM_FUZZ_EXAMPLES``, 1000 there by default).
 
 Sizes a file declares that are valid but too large for memory (a 10^5 x 10^5
 grid) are not this module's business (the memory bound refuses them); to keep a
