@@ -12,6 +12,7 @@ else. See ``docs/formats.md`` for the formats field by field.
 :func:`read_scen`                  Moving AI ``.scen``
 :func:`read_tswap_instance`        TSWAP instance ``.txt``
 :func:`write_mapf_vis`             mapf-visualizer solution text
+:mod:`gridform.io.outputs`         atomic writes, up-front output checks
 =================================  =============================================
 
 Examples

@@ -123,24 +123,39 @@ def read_input_text(path: str | Path) -> str:
         ) from None
 
 
-def json_depth(text: str | bytes) -> int:
+def json_depth(text: str | bytes, *, chunk: int = 1 << 20) -> int:
     """The deepest nesting of ``[`` / ``{`` in JSON text, strings skipped (vectorised).
+
+    The text is scanned ``chunk`` bytes at a time (the quote parity and the depth
+    carried over), so a large plan file costs a few MB, not eight bytes per byte.
 
     Examples
     --------
     >>> json_depth('{"a": [[1, 2], "[[["]}')
     3
+    >>> json_depth("[" * 10 + "]" * 10, chunk=3)
+    10
     """
     raw = text.encode("utf-8", "surrogatepass") if isinstance(text, str) else text
     raw = raw.replace(b"\\\\", b"").replace(b'\\"', b"")
-    a = np.frombuffer(raw, dtype=np.uint8)
-    if a.size == 0:
-        return 0
-    outside = (np.cumsum(a == ord('"')) % 2) == 0
-    step = np.zeros(a.size, dtype=np.int64)
-    step[((a == ord("[")) | (a == ord("{"))) & outside] = 1
-    step[((a == ord("]")) | (a == ord("}"))) & outside] = -1
-    return int(max(np.cumsum(step).max(), 0))
+    kind = np.zeros(256, dtype=np.int8)  # 1 quote, 2 opening, 3 closing bracket
+    kind[ord('"')] = 1
+    kind[[ord("["), ord("{")]] = 2
+    kind[[ord("]"), ord("}")]] = 3
+    deepest, depth, quotes = 0, 0, 0
+    for start in range(0, len(raw), chunk):
+        a = np.frombuffer(raw, dtype=np.uint8, count=min(chunk, len(raw) - start), offset=start)
+        k = kind[a]
+        k = k[k != 0]  # only quotes and brackets matter
+        if k.size == 0:
+            continue
+        q = np.cumsum(k == 1, dtype=np.int64) + quotes
+        outside = (q % 2) == 0
+        step = np.where(outside, np.where(k == 2, 1, np.where(k == 3, -1, 0)), 0)
+        levels = np.cumsum(step) + depth
+        deepest = max(deepest, int(levels.max()))
+        depth, quotes = int(levels[-1]), int(q[-1])
+    return deepest
 
 
 def loads_json(text: str | bytes, source: str) -> Any:
