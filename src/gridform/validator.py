@@ -515,8 +515,11 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
     the final formation unless ``status == "deadlock"``), then, when present, that
     ``targets`` is a permutation of the ``target`` set, that a done plan ends each
     agent on its assigned target, and that each ``paths[i]`` starts on ``start[i]``,
-    ends on ``targets[i]`` and only stays or steps to 4-neighbours on free cells
-    (kind ``"path"``).
+    ends on ``targets[i]``, only stays or steps to 4-neighbours on free cells and is
+    what agent ``i`` walks (its trajectory without waits; a prefix of it for a
+    deadlocked plan) (kind ``"path"``); and that the ``metrics`` counts
+    (``makespan``, ``sum_of_costs``, ``waiting_steps``, ``moves``) are the
+    trajectory's and its lower bounds do not exceed them (kind ``"metrics"``).
 
     Parameters
     ----------
