@@ -261,6 +261,7 @@ def test_deadlocked_plan_skips_target_but_checks_moves():
     d = plan_dict()
     d["status"] = "deadlock"
     d["trajectory"] = d["trajectory"][:2]
+    d["metrics"] = {}  # the full plan's counts are not this trajectory's
     assert validate(d) == []
     d["trajectory"].append([[1, 1], [1, 1]])
     out = validate(d)
@@ -271,7 +272,8 @@ def test_done_plan_that_stops_early_misses_its_target():
     d = plan_dict()
     d["trajectory"] = d["trajectory"][:2]
     out = validate(d)
-    assert set(kinds(out)) == {"target"}
+    # cut short, the walks also stop before the paths end and the makespan is not 3
+    assert set(kinds(out)) == {"target", "path", "metrics"}
     assert any("assigned target is (1, 2)" in v.message for v in out)
 
 
@@ -394,6 +396,7 @@ def test_run_diagonal_group_shift_is_allowed():
     f["center"] = [2, 2]
     f["agents"] = [[2, 2], [2, 3]]
     run["frames"] = run["frames"][:2]
+    run["status"] = "max_steps"  # it no longer ends on its goal
     assert validate_run(run) == []
 
 
@@ -403,6 +406,7 @@ def test_run_agent_moves_follow_the_paper_rule():
     frames.append({**frames[1], "t": 2, "agents": [[1, 3], [1, 4]]})  # 0 follows 1
     frames.append({**frames[1], "t": 3, "agents": [[1, 4], [1, 3]]})  # then they swap
     run["frames"] = frames
+    run["status"] = "max_steps"  # it no longer ends on its goal
     out = validate_run(run)
     assert kinds(out) == ["following", "swap"]
     run["following"] = True
@@ -422,7 +426,7 @@ def mini_run(agents: list[list[list[int]]], times: list[int] | None = None) -> d
         "desired": [[0, 0]],
         "goal": [1, 1],
         "frames": frames,
-        "status": "done",
+        "status": "goal",
         "metrics": {},
     }
 
@@ -584,3 +588,77 @@ def test_plan_dict_obstacles_are_cells_even_on_a_two_column_grid():
     traj = plan["trajectory"]
     assert validate_trajectory(traj, shape=(3, 2), obstacles=np.array([[1, 0], [0, 0], [1, 0]]))
     assert kinds(validate_trajectory(traj, shape=(3, 2), obstacles=[[2, 0]])) == ["obstacle"]
+
+
+# ------------------------------------------------------------ issue 12: holes
+
+
+def test_run_following_must_be_a_bool_not_a_string():
+    run = run_dict()
+    frames = run["frames"][:2]
+    frames.append({**frames[1], "t": 2, "agents": [[1, 3], [1, 4]]})  # 0 follows 1
+    run["frames"], run["status"] = frames, "max_steps"
+    run["following"] = "false"  # bool("false") is True: it switched the check off
+    assert [
+        (v.kind, "following must be true or false" in v.message) for v in validate_run(run)
+    ] == [("shape", True)]
+    run["following"] = False
+    assert kinds(validate_run(run)) == ["following"]
+
+
+def test_run_that_claims_goal_is_checked_against_its_goal():
+    run = run_dict()
+    assert validate_run(run) == []
+    run["goal"] = [0, 0]
+    v = only(validate_run(run), "status")
+    assert "status is 'goal' but the centre ends on (1, 3), not (0, 0)" in v.message
+    run["status"] = "stuck"
+    assert validate_run(run) == []
+
+
+@pytest.mark.parametrize("status", ["done", "arrived", None, 1])
+def test_run_status_must_be_known(status):
+    run = {**run_dict(), "status": status}
+    assert kinds(validate_run(run)) == ["shape"]
+
+
+def test_plan_paths_are_compared_with_the_trajectory():
+    d = plan_dict()
+    # a path that starts and ends right and is 4-connected, but is not what agent 0 walked
+    d["paths"][0] = [[0, 0], [0, 0], [1, 0], [1, 1]]
+    assert validate(d) == []  # waits in a path are no detour
+    d["paths"][0] = [[0, 0], [1, 0], [1, 1], [1, 0], [1, 1]]
+    v = only(validate(d), "path")
+    assert v.agents == (0,) and "the trajectory without waits must be the path" in v.message
+
+
+def test_plan_metrics_are_recomputed():
+    d = plan_dict()
+    d["metrics"] = {"makespan": 3, "sum_of_costs": 5, "moves": 4, "waiting_steps": 1}
+    assert validate(d) == []
+    d["metrics"] = {"makespan": 2, "sum_of_costs": 4, "moves": 4, "waiting_steps": 1}
+    out = only_kinds(validate(d), "metrics")
+    assert [v.message for v in out] == [
+        "makespan is 2, the trajectory gives 3",
+        "sum_of_costs is 4, the trajectory gives 5",
+    ]
+    d["metrics"] = {"makespan": 3, "lb_makespan": 4, "optimal": True}
+    assert "lb_makespan 4 exceeds the makespan 3" in only(validate(d), "metrics").message
+    d["metrics"] = {"makespan": 3, "lb_makespan": 2, "optimal": True}
+    assert "optimal is true but the makespan 3" in only(validate(d), "metrics").message
+    d["metrics"] = {"makespan": "3"}
+    assert kinds(validate(d)) == ["metrics"]
+
+
+def test_grid_size_must_be_an_integer():
+    d = plan_dict()
+    d["grid"]["rows"] = 2.0
+    assert kinds(validate(d)) == ["shape"]
+    run = run_dict()
+    run["world"]["rows"] = 1e18
+    assert "shape must be a pair of integers" in only(validate_run(run), "shape").message
+
+
+def only_kinds(out, kind):
+    assert {v.kind for v in out} == {kind}, out
+    return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -162,7 +163,11 @@ def test_run_trial_classifies_outcomes() -> None:
 
     def stuck(*args: object, **kwargs: object) -> object:
         good = plan_transition([[0, 0]], [[0, 2]], shape=(1, 3))
-        return replace(good, status="deadlock", deadlock=None, trajectory=good.trajectory[:2])
+        # one step of the plan, with the counts of that step (the validator checks them)
+        m = replace(good.metrics, makespan=1, sum_of_costs=1, moves=1, waiting_steps=0)
+        return replace(
+            good, status="deadlock", deadlock=None, trajectory=good.trajectory[:2], metrics=m
+        )
 
     assert run_trial(inst, plan=stuck).outcome == "deadlock"
 
@@ -201,7 +206,11 @@ def test_campaign_progress_bar_goes_to_stderr(capsys: pytest.CaptureFixture[str]
 
 @pytest.mark.dask
 def test_campaign_same_report_on_dask_local_cluster() -> None:
-    pytest.importorskip("distributed")
+    # make test installs the dask extra and sets GRIDFORM_REQUIRE_DASK: there the
+    # distributed path must run, not skip
+    if os.environ.get("GRIDFORM_REQUIRE_DASK"):
+        import distributed  # noqa: F401
+    pytest.importorskip("distributed", reason="needs the dask extra (make test installs it)")
     small = replace(SMALL, trials=20)
     local = run_campaign(small)
     dask = run_campaign(replace(small, dask="local", workers=2))

@@ -27,8 +27,9 @@ step ``k-1`` to step ``k``. Kinds of violation:
                (only checked when ``following=False``, the paper's rule)
 ``start``      ``trajectory[0]`` differs from the start, agent by agent
 ``target``     the final cells are not the target set (missing / extra)
-``path``       ``targets`` not a permutation of ``target``, or a path that is
-               not 4-connected or does not join start to assigned target
+``path``       ``targets`` not a permutation of ``target``, a path that is
+               not 4-connected or does not join start to assigned target, or
+               an agent whose trajectory (without waits) is not its path
 ``shift``      a run's group shift that is not one uniform 8-neighbour offset
 ``blocked``    a run's agent on a blocked cell of the world
 ``moving_obstacle``  a run's agent on a cell a moving obstacle holds
@@ -37,7 +38,10 @@ step ``k-1`` to step ``k``. Kinds of violation:
 ``separation`` two robots of an execution closer than one cell (centre to
                centre) at some instant of continuous time
 ``metrics``    an execution's reported makespan or minimum separation differs
-               from the one its samples give
+               from the one its samples give; a plan's makespan, sum of costs,
+               waiting steps or moves differ from its trajectory's, or its lower
+               bounds exceed them
+``status``     a run that claims ``"goal"`` whose centre ends off the goal
 ============== ===========================================================
 
 Examples
@@ -117,6 +121,9 @@ def _shape_violation(message: str) -> Violation:
     return Violation("shape", None, (), (), message)
 
 
+_INT_LIMIT = 2**62  # cells beyond it cannot be told apart in int64 arithmetic
+
+
 def _int_array(value: Any, name: str, ndim: int) -> np.ndarray:
     """``value`` as an int64 array of ``ndim`` dims ending in 2, or raise :class:`_Bad`."""
     try:
@@ -132,24 +139,34 @@ def _int_array(value: Any, name: str, ndim: int) -> np.ndarray:
     if arr.ndim != ndim or arr.shape[-1] != 2:
         want = "(T+1, N, 2)" if ndim == 3 else "(N, 2)"
         raise _Bad(f"{name} must have shape {want}, got {arr.shape}")
-    if np.issubdtype(arr.dtype, np.floating):
-        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
-            raise _Bad(f"{name} cells must be integers")
+    if np.issubdtype(arr.dtype, np.floating) or arr.dtype == np.uint64:
+        with np.errstate(invalid="ignore"):
+            whole = np.isfinite(arr) & (arr == np.round(arr)) & (np.abs(arr) <= _INT_LIMIT)
+        if not np.all(whole):
+            raise _Bad(f"{name} cells must be integers of at most 2^62")
     return arr.astype(np.int64)
+
+
+#: the largest grid (in cells) the checker allocates a matrix for (1 GB of bools)
+MAX_CHECK_CELLS = 10**9
 
 
 def _grid_shape(shape: Any) -> tuple[int, int]:
     try:
         rows, cols = (v for v in shape)
-        if isinstance(rows, bool) or isinstance(cols, bool):
-            raise TypeError
-        r, c = int(rows), int(cols)
-        if r != rows or c != cols:
-            raise ValueError
     except (TypeError, ValueError):
         raise _Bad(f"shape must be a pair (rows, cols), got {shape!r}") from None
+    if not all(
+        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+        for v in (rows, cols)
+    ):
+        # 1e18 or "3" is not a size, even when it equals an integer
+        raise _Bad(f"shape must be a pair of integers (rows, cols), got ({rows!r}, {cols!r})")
+    r, c = int(rows), int(cols)
     if r < 1 or c < 1:
         raise _Bad(f"shape must be positive, got ({r}, {c})")
+    if r * c > MAX_CHECK_CELLS:
+        raise _Bad(f"grid {r}x{c} has more than {MAX_CHECK_CELLS} cells; too large to check")
     return r, c
 
 
@@ -498,8 +515,11 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
     the final formation unless ``status == "deadlock"``), then, when present, that
     ``targets`` is a permutation of the ``target`` set, that a done plan ends each
     agent on its assigned target, and that each ``paths[i]`` starts on ``start[i]``,
-    ends on ``targets[i]`` and only stays or steps to 4-neighbours on free cells
-    (kind ``"path"``).
+    ends on ``targets[i]``, only stays or steps to 4-neighbours on free cells and is
+    what agent ``i`` walks (its trajectory without waits; a prefix of it for a
+    deadlocked plan) (kind ``"path"``); and that the ``metrics`` counts
+    (``makespan``, ``sum_of_costs``, ``waiting_steps``, ``moves``) are the
+    trajectory's and its lower bounds do not exceed them (kind ``"metrics"``).
 
     Parameters
     ----------
@@ -569,7 +589,120 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
         out.extend(_check_targets(targets, target, traj[-1] if done else None))
     if paths is not None:
         out.extend(_check_paths(paths, start, targets, prob["shape"], prob["obstacles"]))
+        out.extend(_check_walks(paths, traj, done))
+    out.extend(_check_plan_metrics(_get(plan, "metrics"), traj, done))
     return out
+
+
+def _no_repeats(cells: np.ndarray) -> np.ndarray:
+    """``cells`` (L, 2) with consecutive repeats (waits) dropped."""
+    if len(cells) == 0:
+        return cells
+    keep = np.ones(len(cells), dtype=bool)
+    keep[1:] = (cells[1:] != cells[:-1]).any(axis=1)
+    return cells[keep]
+
+
+def _check_walks(paths: list[np.ndarray], traj: np.ndarray, done: bool) -> list[Violation]:
+    """Each agent walks its path: the trajectory without waits is ``paths[i]`` (a prefix
+    of it when the plan deadlocked)."""
+    out: list[Violation] = []
+    for i, p in enumerate(paths):
+        walk, path = _no_repeats(traj[:, i]), _no_repeats(p)
+        same = len(walk) == len(path) if done else len(walk) <= len(path)
+        if same and (path[: len(walk)] == walk).all():
+            continue
+        n = min(len(walk), len(path))
+        differ = np.flatnonzero((walk[:n] != path[:n]).any(axis=1))
+        k = int(differ[0]) if len(differ) else n
+        what = "walks" if done else "walks before the deadlock"
+        out.append(
+            Violation(
+                "path",
+                None,
+                (i,),
+                (),
+                f"agent {i} {what} {len(walk)} cells, its path has {len(path)}; they differ "
+                f"from cell {k} on (the trajectory without waits must be the path)",
+            )
+        )
+    return out
+
+
+def _walk_metrics(traj: np.ndarray) -> dict[str, int]:
+    """makespan, sum of costs, waiting steps and moves of a trajectory.
+
+    Written here again on purpose (the planner has its own): the sum of costs is
+    the sum over agents of the step from which each stays on its final cell; the
+    waiting steps are the steps before that on which an agent does not move.
+    """
+    T = len(traj) - 1
+    if T == 0:
+        return {"makespan": 0, "sum_of_costs": 0, "waiting_steps": 0, "moves": 0}
+    changed = (traj[1:] != traj[:-1]).any(axis=2)  # (T, N)
+    arrival = np.zeros(traj.shape[1], dtype=np.int64)
+    for i in range(traj.shape[1]):
+        steps = np.flatnonzero(changed[:, i])
+        arrival[i] = steps[-1] + 1 if len(steps) else 0
+    moves = changed.sum(axis=0)
+    return {
+        "makespan": T,
+        "sum_of_costs": int(arrival.sum()),
+        "waiting_steps": int((arrival - moves).sum()),
+        "moves": int(moves.sum()),
+    }
+
+
+def _check_plan_metrics(metrics: Any, traj: np.ndarray, done: bool) -> list[Violation]:
+    """The counts a plan reports are those of its trajectory; its bounds are bounds."""
+    if metrics is None:
+        return []
+    if not isinstance(metrics, Mapping):
+        if not hasattr(metrics, "makespan"):
+            return [_shape_violation(f"metrics must be an object, got {metrics!r}")]
+        metrics = {k: getattr(metrics, k, None) for k in _PLAN_METRICS}
+    out: list[Violation] = []
+    real = _walk_metrics(traj)
+    for key, value in real.items():
+        claimed = metrics.get(key)
+        if claimed is None:
+            continue
+        if not _is_count(claimed) or int(claimed) != value:
+            out.append(
+                Violation(
+                    "metrics", None, (), (), f"{key} is {claimed!r}, the trajectory gives {value}"
+                )
+            )
+    if not done:
+        return out
+    for bound, key in (("lb_makespan", "makespan"), ("lb_sum_of_costs", "sum_of_costs")):
+        lb = metrics.get(bound)
+        if lb is not None and (not _is_count(lb) or int(lb) > real[key]):
+            out.append(
+                Violation("metrics", None, (), (), f"{bound} {lb!r} exceeds the {key} {real[key]}")
+            )
+    lb = metrics.get("lb_makespan")
+    if metrics.get("optimal") is True and _is_count(lb) and real["makespan"] > int(lb):
+        out.append(
+            Violation(
+                "metrics",
+                None,
+                (),
+                (),
+                f"optimal is true but the makespan {real['makespan']} exceeds lb_makespan {lb}",
+            )
+        )
+    return out
+
+
+_PLAN_METRICS = (
+    "makespan", "sum_of_costs", "waiting_steps", "moves", "lb_makespan", "lb_sum_of_costs",
+    "optimal",
+)  # fmt: skip
+
+
+def _is_count(v: Any) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and bool(v >= 0)
 
 
 def _check_targets(
@@ -675,6 +808,10 @@ def _pair(value: Any, name: str) -> np.ndarray:
     return _int_array([value], name, 2)[0]
 
 
+#: how a run may end (``docs/formats.md``)
+RUN_STATUSES = ("goal", "stuck", "max_steps")
+
+
 def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     """Every violation in a ``gridform/run@1`` run (a group navigating a world).
 
@@ -686,8 +823,10 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     frame no agent is off the world (``"off_grid"``), on a blocked world cell
     (``"blocked"``), on a moving obstacle of that frame (``"moving_obstacle"``) or
     on another agent (``"vertex"``). Frame times ``t`` must increase by exactly 1
-    and ``step`` must never decrease (``"time"``). ``step`` of a violation is the
-    frame's ``t``.
+    and ``step`` must never decrease (``"time"``). ``status`` must be one of
+    :data:`RUN_STATUSES` and ``following``, when given, a bool (else ``"shape"``);
+    a run that claims ``"goal"`` must end with its centre on ``goal``
+    (``"status"``). ``step`` of a violation is the frame's ``t``.
 
     Parameters
     ----------
@@ -708,7 +847,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     ...             "moving_obstacles": []},
     ...            {"t": 1, "step": 1, "center": [1, 2], "agents": [[1, 2]],
     ...             "moving_obstacles": [[2, 2]]}],
-    ...        "status": "done", "metrics": {}}
+    ...        "status": "goal", "metrics": {}}
     >>> validate_run(run)
     []
     >>> run["frames"][1]["agents"] = [[2, 2]]
@@ -752,7 +891,22 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     for f, p in enumerate(parsed):
         if len(p[3]) != n:
             return [_shape_violation(f"frames[{f}] has {len(p[3])} agents, frames[0] has {n}")]
-    following = bool(run.get("following", False))
+    following = run.get("following", False)
+    if not isinstance(following, (bool, np.bool_)):
+        # "false" (a string) is true for bool(): types are checked as strictly as in plans
+        return [_shape_violation(f"run following must be true or false, got {following!r}")]
+    status = run.get("status")
+    if status not in RUN_STATUSES:
+        return [
+            _shape_violation(
+                f"run status must be one of {', '.join(map(repr, RUN_STATUSES))}, got {status!r}"
+            )
+        ]
+    try:
+        goal = _pair(run.get("goal"), "goal") if status == "goal" else None
+    except _Bad as exc:
+        return [_shape_violation(str(exc))]
+    following = bool(following)
     positions = np.stack([p[3] for p in parsed])
     codes = _codes(positions)
     out: list[Violation] = []
@@ -782,6 +936,18 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
                             f"t {t}: agent {i} on the moving obstacle at {c}",
                         )
                     )
+    last_t, _, last_center = parsed[-1][0], parsed[-1][1], parsed[-1][2]
+    if goal is not None and (last_center != goal).any():
+        a, b = _cell(last_center), _cell(goal)
+        out.append(
+            Violation(
+                "status",
+                last_t,
+                (),
+                (a, b),
+                f"status is 'goal' but the centre ends on {a}, not {b}",
+            )
+        )
     return out
 
 
@@ -845,8 +1011,12 @@ def _robot_samples(robots: Any) -> list[np.ndarray]:
             raise _Bad(f"robots[{i}].samples is not a list of [t, row, col]") from None
         if s.ndim != 2 or s.shape[1] != 3 or len(s) == 0:
             raise _Bad(f"robots[{i}].samples must be a non-empty list of [t, row, col]")
-        if not np.isfinite(s).all() or (s[:, 1:] != np.round(s[:, 1:])).any():
-            raise _Bad(f"robots[{i}].samples need finite times and integer cells")
+        if (
+            not np.isfinite(s).all()
+            or (s[:, 1:] != np.round(s[:, 1:])).any()
+            or np.abs(s[:, 1:]).max() > _INT_LIMIT
+        ):
+            raise _Bad(f"robots[{i}].samples need finite times and integer cells (at most 2^62)")
         out.append(s)
     return out
 
@@ -992,6 +1162,8 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
         return [_shape_violation(f"execution format must be {EXECUTION_FORMAT!r}, got {fmt!r}")]
     try:
         grid = execution.get("grid")
+        if grid is not None and not isinstance(grid, Mapping):
+            raise _Bad(f"execution grid must be an object {{rows, cols}}, got {grid!r}")
         shape = None if grid is None else _grid_shape((grid.get("rows"), grid.get("cols")))
         blocked = None
         if shape is not None:
@@ -1032,6 +1204,10 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     return out
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float, np.number)) and not isinstance(v, (bool, np.bool_))
+
+
 def _execution_metrics(
     metrics: Any, samples: list[np.ndarray], best: dict[tuple[int, int], tuple[float, float]]
 ) -> list[Violation]:
@@ -1040,6 +1216,11 @@ def _execution_metrics(
     out = []
     makespan = max(float(s[-1, 0]) for s in samples)
     claimed = metrics.get("makespan")
+    if claimed is not None and not _is_number(claimed):
+        return [_shape_violation(f"metrics.makespan must be a number, got {claimed!r}")]
+    sep = metrics.get("min_separation", "absent")
+    if sep not in (None, "absent") and not _is_number(sep):
+        return [_shape_violation(f"metrics.min_separation must be a number, got {sep!r}")]
     if claimed is not None and abs(float(claimed) - makespan) > 1e-9:
         out.append(
             Violation(
@@ -1048,7 +1229,6 @@ def _execution_metrics(
         )
     least = min((d for d, _ in best.values()), default=None)
     least = None if least is None or least >= _REACH else least
-    sep = metrics.get("min_separation", "absent")
     if sep != "absent" and (
         (sep is None) != (least is None)
         or (sep is not None and least is not None and abs(float(sep) - least) > 1e-6)

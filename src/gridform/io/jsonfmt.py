@@ -36,7 +36,9 @@ from typing import Any
 import numpy as np
 
 from .._typing import BoolGrid, Cells
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import FileFormatError
+from ._decode import is_int, load_json_file
+from .outputs import write_text_atomic
 
 __all__ = [
     "INSTANCE_FORMAT",
@@ -128,25 +130,17 @@ class Instance:
 
 
 def load_json(path: str | Path) -> Any:
-    """Parse a JSON file; a syntax error becomes a :class:`FileFormatError`.
+    """Parse a JSON file; a malformed one becomes a :class:`FileFormatError`.
 
     Raises
     ------
     FileFormatError
-        The file is not valid JSON (the message gives the line and column).
+        The file is not valid UTF-8 JSON (the message gives the line and column),
+        is nested deeper than any gridform format, or ``path`` is a directory.
     OSError
         The file cannot be read (e.g. :class:`FileNotFoundError`).
     """
-    path = Path(path)
-    text = path.read_bytes()
-    try:
-        return json.loads(text.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise FileFormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(
-            f"{path}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
-        ) from None
+    return load_json_file(path)
 
 
 def _fail(source: str, key: str, message: str) -> FileFormatError:
@@ -167,16 +161,12 @@ def _check_format(d: Any, want: str, source: str) -> None:
         raise _fail(source, "format", f"expected {want!r}, got {fmt!r}")
 
 
-def _is_int(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-
-
 def _grid(d: Mapping[str, Any], source: str) -> tuple[int, int]:
     grid = _require(d, "grid", source)
     if not isinstance(grid, Mapping):
         raise _fail(source, "grid", f"expected an object {{'rows', 'cols'}}, got {grid!r}")
     rows, cols = _require(grid, "rows", source), _require(grid, "cols", source)
-    if not (_is_int(rows) and _is_int(cols)) or rows < 1 or cols < 1:
+    if not (is_int(rows) and is_int(cols)) or rows < 1 or cols < 1:
         raise _fail(
             source, "grid", f"rows and cols must be positive integers, got {rows!r}, {cols!r}"
         )
@@ -192,9 +182,11 @@ def _cells(value: Any, key: str, source: str, *, allow_empty: bool = False) -> n
     if not isinstance(value, list):
         raise _fail(source, key, f"expected a list of [row, col] cells, got {type(value).__name__}")
     for i, cell in enumerate(value):
-        if not (isinstance(cell, list) and len(cell) == 2 and all(_is_int(v) for v in cell)):
+        if not (isinstance(cell, list) and len(cell) == 2 and all(is_int(v) for v in cell)):
             raise _fail(
-                source, key, f"item {i} must be a [row, col] pair of integers, got {cell!r}"
+                source,
+                key,
+                f"item {i} must be a [row, col] pair of integers, got {cell!r}",
             )
     if not value and not allow_empty:
         raise _fail(source, key, "has no cells")
@@ -342,26 +334,8 @@ def load_instance(path: str | Path) -> Instance:
     return instance_from_dict(load_json(path), source=str(path))
 
 
-def _open_new(path: str | Path, overwrite: bool) -> Any:
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        )
-    try:
-        return path.open("w" if overwrite else "x", encoding="utf-8", newline="\n")
-    except FileExistsError:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        ) from None
-
-
 def _write_json(d: Mapping[str, Any], path: str | Path, overwrite: bool) -> None:
-    text = _dumps(_jsonable(d)) + "\n"
-    with _open_new(path, overwrite) as fh:
-        fh.write(text)
+    write_text_atomic(path, _dumps(_jsonable(d)) + "\n", overwrite=overwrite)
 
 
 def save_instance(instance: Any, path: str | Path, *, overwrite: bool = False) -> None:
@@ -623,7 +597,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
 
 
 def _int_list(value: Any, key: str, source: str, length: int) -> np.ndarray:
-    if not isinstance(value, list) or not all(_is_int(v) for v in value):
+    if not isinstance(value, list) or not all(is_int(v) for v in value):
         raise _fail(source, key, "expected a flat list of integers")
     if len(value) != length:
         raise _fail(source, key, f"has {len(value)} integers, expected {length}")
@@ -673,7 +647,7 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     if not isinstance(traj, Mapping):
         raise _fail(source, "trajectory", "expected an object {steps, agents, cells}")
     steps, agents = _require(traj, "steps", source), _require(traj, "agents", source)
-    if not (_is_int(steps) and steps >= 1) or agents != n:
+    if not (is_int(steps) and steps >= 1) or agents != n:
         raise _fail(
             source, "trajectory", f"steps must be >= 1 and agents {n}, got {steps!r}, {agents!r}"
         )
@@ -729,32 +703,7 @@ def _rows_text(value: Mapping[str, Any], key: str) -> str:
 
 def _write_text(text: str, path: str | Path, overwrite: bool) -> None:
     """Write ``text`` atomically: a temporary file in the same folder, then os.replace."""
-    import os
-    import tempfile
-
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise InvalidInputError(
-            f"{path} already exists; pass overwrite=True (--force on the command line) "
-            "to replace it"
-        )
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        # mkstemp makes the file private (0600): give it the mode a new file gets
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        if not overwrite and path.exists():
-            raise InvalidInputError(
-                f"{path} already exists; pass overwrite=True (--force on the command line) "
-                "to replace it"
-            )
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, text, overwrite=overwrite)
 
 
 def load_run(path: str | Path) -> dict[str, Any]:

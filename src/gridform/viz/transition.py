@@ -23,7 +23,6 @@ The private helpers here (``_agent_colors``, ``_setup_grid_axes``,
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +33,7 @@ import numpy as np
 from .._checks import as_positive_int
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from ..io.outputs import atomic_output
 from . import _style
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -131,13 +131,16 @@ def _cells_array(value: Any, name: str) -> np.ndarray:
 
 
 def _load_json(path: str | Path, what: str) -> dict[str, Any]:
+    from ..io._decode import load_json_file
+
     p = Path(path)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+        data = load_json_file(p)
+    except FileFormatError as exc:
+        reason = str(exc).removeprefix(f"{p}: ")
+        raise FileFormatError(f"{what} file {str(p)!r} is not JSON: {reason}") from None
     except OSError as exc:
         raise InvalidInputError(f"{what} file {str(p)!r} cannot be read: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"{what} file {str(p)!r} is not JSON: {exc}") from None
     if not isinstance(data, dict):
         raise FileFormatError(f"{what} file {str(p)!r} does not hold a JSON object")
     return data
@@ -740,5 +743,6 @@ def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
     ax = fig.add_subplot()
     plot_transition(v, ax=ax)
     path = Path(path)
-    fig.savefig(path, format="png", dpi=dpi)
+    with atomic_output(path, overwrite=True) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
     return path
