@@ -163,8 +163,8 @@ def test_transition_png_is_complete_or_absent(tmp_path: Path, monkeypatch, capsy
         raise KeyboardInterrupt
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        main(["transition", *SHAPES, "--png", str(tmp_path / "t.png"), "--quiet"])
+    assert main(["transition", *SHAPES, "--png", str(tmp_path / "t.png"), "--quiet"]) == 130
+    assert "interrupted" in capsys.readouterr().err
     assert _names(tmp_path) == []
 
 
@@ -259,8 +259,7 @@ def test_simulate_interrupted_leaves_no_partial_gif(tmp_path: Path, monkeypatch)
     scen = tmp_path / "tiny.toml"
     scen.write_text(TINY)
     out = tmp_path / "out"
-    with pytest.raises(KeyboardInterrupt):
-        main(["simulate", str(scen), "--out", str(out), "-q"])
+    assert main(["simulate", str(scen), "--out", str(out), "-q"]) == 130  # one line, exit 130
     assert "run.gif" not in _names(out)
     assert not [n for n in _names(out) if n.startswith(".")]  # no temporary file left
 
