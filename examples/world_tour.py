@@ -1,4 +1,8 @@
-"""Run the built-in world scenarios and print a table of their metrics.
+"""
+A tour of the built-in worlds
+=============================
+
+Run the built-in world scenarios and print a table of their metrics::
 
     python examples/world_tour.py                 # all four
     python examples/world_tour.py corridor pillars
@@ -57,4 +61,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # exit only on failure: the documentation build runs this file as __main__ too,
+    # and a SystemExit(0) would end the build
+    status = main([] if "sphinx_gallery" in sys.modules else None)
+    if status:
+        sys.exit(status)
