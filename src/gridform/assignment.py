@@ -65,6 +65,13 @@ NEIGHBOURS = np.array([(-1, 0), (1, 0), (0, -1), (0, 1)], dtype=np.int64)
 def l1_cost_matrix(start: Cells, target: Cells) -> NDArray[np.float64]:
     """L1 distances ``C[n, m] = d(start[n], target[m])`` (eq. 1).
 
+    Parameters
+    ----------
+    start : (N, 2) int array
+        The agents' cells.
+    target : (M, 2) int array
+        The target cells.
+
     Examples
     --------
     >>> l1_cost_matrix(np.array([[0, 0], [1, 1]]), np.array([[0, 2], [2, 0]])).tolist()
@@ -82,6 +89,11 @@ def grid_graph(free: BoolGrid) -> sparse.csr_matrix:
     """The 4-connected graph of the free cells, as a CSR adjacency over flat indices.
 
     Node ``r * C + c`` is cell ``(r, c)``; blocked cells are isolated nodes.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
 
     Examples
     --------
@@ -108,6 +120,15 @@ def bfs_distance_field(
 ) -> NDArray[np.float64]:
     """BFS distance from ``source`` to every cell (``inf`` where unreachable or blocked).
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    source : (int, int)
+        The source cell.
+    graph : scipy.sparse.csr_matrix, optional
+        The free-cell graph (:func:`grid_graph`), if already built.
+
     Examples
     --------
     >>> free = np.array([[True, True, True], [True, False, True]])
@@ -133,6 +154,15 @@ def bounded_distance_field(
     Every path of length <= ``radius`` stays inside the L1 ball around the source, so
     searching the free cells of the square window ``source ± radius`` gives the
     exact distance of every cell within ``radius``; farther cells are ``inf``.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    source : (int, int)
+        The source cell.
+    radius : float
+        The largest distance searched.
 
     Returns
     -------
@@ -197,6 +227,21 @@ def bfs_cost_matrix(
 
     With ``limit``, the searches stop at that distance and longer pairs get ``inf``.
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (M, 2) int array
+        The target cells.
+    graph : scipy.sparse.csr_matrix, optional
+        The free-cell graph (:func:`grid_graph`), if already built.
+    chunk : int
+        Number of sources searched per call of the shortest-path routine.
+    limit : float, optional
+        Stop the searches at this distance; longer pairs get ``inf``.
+
     Examples
     --------
     >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
@@ -221,6 +266,11 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     :func:`scipy.ndimage.label` numbers them; computed with
     :func:`scipy.sparse.csgraph.connected_components` on :func:`grid_graph`, which
     the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import).
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
 
     Examples
     --------
@@ -248,6 +298,15 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
     Returns the label image (0 on blocked cells). This is exactly the condition for a
     transition to be feasible: a perfect matching of finite cost exists iff every
     component holds as many agents as target cells.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
 
     Raises
     ------
@@ -292,6 +351,17 @@ class FreeGraph:
     ``node[r, c]`` is the node of cell ``(r, c)`` (-1 if blocked), ``cells[k]`` the
     cell of node k, ``csr`` the adjacency, ``nbr[k]`` the up, down, left, right
     neighbours of node k (-1 where there is none).
+
+    Attributes
+    ----------
+    node : (R, C) int ndarray
+        Node of each cell, -1 on blocked cells.
+    cells : (K, 2) int ndarray
+        Cell of each node.
+    csr : scipy.sparse.csr_matrix
+        The adjacency of the nodes.
+    nbr : (K, 4) int ndarray
+        The up, down, left, right neighbour of each node (-1 where there is none).
     """
 
     node: NDArray[np.int64]
@@ -302,6 +372,11 @@ class FreeGraph:
 
 def free_graph(free: BoolGrid) -> FreeGraph:
     """Build the :class:`FreeGraph` of a free-cell mask.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
 
     Examples
     --------
@@ -350,6 +425,25 @@ class FieldCache:
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
     instead of searching again. With ``lower_bounds=False`` the min-sum assignment
     (one more assignment, for the sum-of-costs bound only) is not computed.
+
+    Attributes
+    ----------
+    graph : FreeGraph or None
+        The free-cell graph the fields refer to.
+    fields : ndarray of int or WindowFields or None
+        Per target, the BFS distance of every free node (``unreached`` where
+        unreachable), or windows of them on large maps.
+    unreached : int
+        The value that marks an unreachable node in ``fields``.
+    minsum : ndarray of int or None
+        The min-sum assignment of the final cost matrix.
+    bottleneck : float or None
+        The bottleneck value of the final cost matrix.
+    searches : object or None
+        The incremental searches behind ``fields`` (private types), reused by the
+        later steps.
+    lower_bounds : bool
+        Whether the lower bounds (``minsum``, ``bottleneck``) are to be kept.
     """
 
     graph: FreeGraph | None = None
@@ -386,6 +480,11 @@ SPARSE_ABOVE = 2500
 
 def check_workers(workers: Any) -> int:
     """The number of threads for ``workers`` (scipy's convention: ``-1`` = every CPU).
+
+    Parameters
+    ----------
+    workers : int
+        Positive number of threads, or ``-1`` for every CPU.
 
     Examples
     --------
@@ -616,6 +715,23 @@ def bfs_assignment(
     bottleneck objectives) side by side; the result does not depend on it
     (``-1``: every CPU).
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free (passable) cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
+    graph : scipy.sparse.csr_matrix, optional
+        Unused, kept for backward compatibility.
+    objective : {'sum', 'bottleneck', 'balanced'}
+        The assignment objective (see :func:`constrained_assignment`).
+    cache : FieldCache, optional
+        Filled with the distance fields and the lower bounds, for path allocation.
+    workers : int
+        Threads for the searches (``-1``: every CPU).
+
     Returns
     -------
     perm : (N,) int array
@@ -755,6 +871,9 @@ def assign_targets(
         Distances, ``inf`` for unreachable pairs.
     target : (N, 2) array, optional
         Target cells, used to name a cell in the error message.
+    start : (N, 2) int array, optional
+        The agents' cells; breaks the remaining ties by the least sum of squared
+        Euclidean displacements.
 
     Raises
     ------
@@ -829,6 +948,19 @@ def constrained_assignment(
     it spreads the lengths, so fewer agents have a path of length b (on crowded maps
     each such agent is a place where one step of waiting lengthens the makespan),
     at the price of a somewhat larger total.
+
+    Parameters
+    ----------
+    cost : (N, N) float ndarray
+        The cost matrix (``inf``: pair not allowed).
+    target : (N, 2) int array, optional
+        The target cells (for the tie-breaking of :func:`assign_targets`).
+    objective : {'sum', 'bottleneck', 'balanced'}
+        What to minimise (see above).
+    start : (N, 2) int array, optional
+        The agents' cells (for the tie-breaking of :func:`assign_targets`).
+    cache : FieldCache, optional
+        Receives the min-sum assignment and the bottleneck value.
 
     Examples
     --------
@@ -911,6 +1043,13 @@ def bottleneck_assignment(
     one per agent and one per rise of the threshold. (scipy's
     ``maximum_bipartite_matching`` was tried for the tests of perfection and took
     over a minute on some 2000 x 2000 threshold graphs, exactly at the answer.)
+
+    Parameters
+    ----------
+    cost : (N, N) float ndarray or sparse costs
+        The cost matrix (``inf``: pair not allowed).
+    lower : float, optional
+        A value known not to exceed the answer, to start the search from.
 
     Raises
     ------

@@ -372,6 +372,12 @@ class FormationController:
     def run(self, obstacles: Sequence[Any]) -> list[TransitionPlan]:
         """Run :meth:`step` over a sequence O(0), ..., O(L): ``L`` steps.
 
+        Parameters
+        ----------
+        obstacles : sequence of obstacle matrices
+            ``O(0), ..., O(L)``: each a boolean ``(R, C)`` matrix (or ``(K, 2)`` cells) of
+            the controller's grid; step ``l`` is planned with ``O(l)`` and ``O(l+1)``.
+
         Examples
         --------
         >>> import numpy as np

@@ -105,6 +105,11 @@ def perpendicular_directions(di: int, dj: int) -> tuple[Coord, ...]:
     Returns ``((-Δj, Δi), (Δj, -Δi))`` for a moving obstacle, and the four axis
     directions ``(up, left, down, right)`` for a static one ``(0, 0)``.
 
+    Parameters
+    ----------
+    di, dj : int
+        The obstacle's motion ``(Δi, Δj)``, each -1, 0 or 1 (eq. 8).
+
     Raises
     ------
     InvalidInputError

@@ -164,6 +164,15 @@ def as_obstacles(obstacles: Any, shape: tuple[int, int], *, name: str = "obstacl
     ``None`` means no obstacles. A binary matrix must have the grid's shape; an
     ``(K, 2)`` array (or list) of cells is also accepted.
 
+    Parameters
+    ----------
+    obstacles : array_like or None
+        A binary ``(R, C)`` matrix, an ``(K, 2)`` array or list of cells, or None.
+    shape : (int, int)
+        The grid shape ``(R, C)``.
+    name : str
+        The argument's name in error messages.
+
     Examples
     --------
     >>> as_obstacles([[0, 1]], (2, 3)).astype(int).tolist()
@@ -200,6 +209,13 @@ def as_obstacles(obstacles: Any, shape: tuple[int, int], *, name: str = "obstacl
 
 def to_matrix(cells: Any, shape: tuple[int, int]) -> BoolGrid:
     """The binary formation matrix F of shape ``shape`` with agents on ``cells``.
+
+    Parameters
+    ----------
+    cells : array_like
+        ``(N, 2)`` cells ``(row, col)``.
+    shape : (int, int)
+        The grid shape ``(R, C)``.
 
     Examples
     --------
@@ -318,6 +334,11 @@ def parse_ascii(text: str) -> tuple[tuple[int, int], BoolGrid, Cells]:
 
     Blank lines at either end are ignored; every other line is one grid row and all
     rows must have the same length.
+
+    Parameters
+    ----------
+    text : str
+        The picture, one line per grid row.
 
     Returns
     -------

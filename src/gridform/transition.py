@@ -80,14 +80,38 @@ FAST_ENGINE_ABOVE = 400
 class TransitionMetrics:
     """How good a transition schedule is, and how far from the lower bounds.
 
-    ``makespan`` is the last step T; ``sum_of_costs`` the sum over agents of the
-    step at which each reaches its final cell for good; ``waiting_steps`` the sum of
-    steps agents spend waiting before arriving; ``moves`` the number of cell
-    changes; ``lb_sum_of_costs`` the min-sum assignment cost (a lower bound of
-    ``sum_of_costs``); ``lb_makespan`` the bottleneck assignment distance (a lower
-    bound of ``makespan``); ``repairs`` and ``completion_rounds`` say how much the
-    ``safe`` policy had to do; ``replans`` how many of the ``improve`` re-plans were
-    kept; ``t_*`` are wall-clock seconds (all tries included).
+    Attributes
+    ----------
+    makespan : int
+        The last step T of the trajectory.
+    sum_of_costs : int
+        Sum over agents of the step at which each reaches its final cell for good.
+    waiting_steps : int
+        Steps the agents spend waiting before they arrive, summed over agents.
+    moves : int
+        Number of cell changes.
+    lb_sum_of_costs : int
+        The min-sum assignment cost, a lower bound of ``sum_of_costs``.
+    lb_makespan : int
+        The bottleneck assignment distance (raised by the exact model's relaxation
+        where it ran), a lower bound of ``makespan``.
+    balancing_swaps : int
+        Goal exchanges made by path balancing (the paper's step).
+    repairs, completion_rounds : int
+        How much the ``safe`` policy had to do: repairs after a deadlock, rounds
+        of the completion phase.
+    replans : int
+        How many of the ``improve`` re-plans were kept.
+    t_assign, t_paths, t_model, t_engine, t_exact : float
+        Wall-clock seconds (all tries included) in the assignment, the path
+        allocation, building the DES model, the engine, and the exact model
+        (``method="auto"``/``"optimal"``).
+    method : str
+        The method that made the plan: ``"pipeline"``, ``"auto"`` or ``"optimal"``.
+    optimal : bool
+        ``makespan == lb_makespan``: the makespan is proven optimal.
+    soc_optimal : bool
+        The sum of costs is proven least among the plans of this makespan.
     """
 
     makespan: int
@@ -121,7 +145,15 @@ class TransitionMetrics:
 
 @dataclass(frozen=True)
 class Deadlock:
-    """Where a schedule stopped: the step and each waiting agent's reason."""
+    """Where a schedule stopped: the step and each waiting agent's reason.
+
+    Attributes
+    ----------
+    step : int
+        The step at which no rule could fire any more.
+    waits : tuple of gridform.des.Wait
+        One record per waiting agent: its cell, its next cell and what blocks it.
+    """
 
     step: int
     waits: tuple[Wait, ...]
@@ -135,6 +167,41 @@ class Deadlock:
 @dataclass(frozen=True, eq=False)
 class TransitionPlan:
     """A planned formation transition (see ``docs/architecture.md`` for every field).
+
+    Attributes
+    ----------
+    shape : (int, int)
+        The grid ``(R, C)``.
+    obstacles : (R, C) bool ndarray
+        The obstacle matrix O.
+    start : (N, 2) int ndarray
+        Start cells, in agent order.
+    target : (N, 2) int ndarray
+        The target formation as given (a set: its order has no meaning).
+    targets : (N, 2) int ndarray
+        Where each agent ends (its assigned target), in start order.
+    paths : tuple of (L_n, 2) int ndarrays
+        The cells each agent walks, from its start to its target.
+    model : DESModel or None
+        The matrix model of those paths; the matrix engine run on it reproduces
+        ``trajectory``.
+    trajectory : (T+1, N, 2) int ndarray
+        Every agent's cell at every step; ``trajectory[0] == start``.
+    status : {'done', 'deadlock'}
+        Whether every agent reached its target.
+    deadlock : Deadlock or None
+        At a deadlock: the step and what each waiting agent waits for.
+    metrics : TransitionMetrics
+        Makespan, sum of costs, lower bounds, effort and timings.
+    policy : {'safe', 'paper'}
+        The policy the plan was made with.
+    following : bool
+        ``True``: standard MAPF semantics (an agent may follow into a cell vacated in
+        the same step).
+    engine : {'matrix', 'fast'}
+        The engine that ran the DES model.
+    extra : dict
+        Further details of the planner (for diagnostics; not part of the file formats).
 
     Examples
     --------
@@ -174,13 +241,29 @@ class TransitionPlan:
         return plan_to_dict(self)
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
-        """Draw the plan (:func:`gridform.viz.plot_transition`)."""
+        """Draw the plan (:func:`gridform.viz.plot_transition`).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw in; a new figure when None.
+        **kwargs
+            Passed on to :func:`gridform.viz.plot_transition`.
+        """
         from .viz import plot_transition
 
         return plot_transition(self, ax=ax, **kwargs)
 
     def view(self, path: Any = None, *, overwrite: bool = False) -> Any:
-        """Write the interactive HTML viewer of the plan (:func:`gridform.viz.viewer.view`)."""
+        """Write the interactive HTML viewer of the plan (:func:`gridform.viz.viewer.view`).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Where to write the page; None writes into a new temporary folder.
+        overwrite : bool
+            Replace an existing file at ``path``.
+        """
         from .viz.viewer import view
 
         return view(self, path, overwrite=overwrite)

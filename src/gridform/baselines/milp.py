@@ -63,6 +63,17 @@ def milp_arcs(
     ``edges`` is an ``(E, 2)`` array of undirected vertex pairs; ``ds``/``dg`` the
     distances of every vertex from the nearest start / to the nearest goal.
 
+    Parameters
+    ----------
+    edges : (E, 2) int ndarray
+        Undirected vertex pairs of the graph.
+    ds : ndarray of int
+        Distance of every vertex from the nearest start.
+    dg : ndarray of int
+        Distance of every vertex to the nearest goal.
+    T : int
+        The makespan.
+
     Examples
     --------
     >>> import numpy as np
@@ -103,6 +114,23 @@ def strict_paths_milp(
     it); the goals are the vertices with ``dg == 0``. Returns ``None`` when no plan of
     makespan ``T`` exists. Raises :class:`RuntimeError` if HiGHS stops without an
     answer (time limit).
+
+    Parameters
+    ----------
+    n_vertices : int
+        Number of vertices of the graph.
+    edges : (E, 2) int ndarray
+        Undirected vertex pairs.
+    ds : ndarray of int
+        Distance of every vertex from the nearest start.
+    dg : ndarray of int
+        Distance of every vertex to the nearest goal (0 on the goals).
+    start_idx : ndarray of int
+        The start vertex of each agent.
+    T : int
+        The makespan.
+    time_limit : float, optional
+        Seconds HiGHS may take.
 
     Examples
     --------

@@ -68,6 +68,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code.
 
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments without the program name; None reads ``sys.argv[1:]``.
+
     Examples
     --------
     >>> main(["transition", "--agents", "3", "--from", "line", "--to", "column", "--quiet"])

@@ -36,17 +36,37 @@ __all__ = ["not_", "or_", "or_and"]
 
 
 def or_and(a: sparse.spmatrix | NDArray[np.bool_], b: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """The and/or product ``A Δ b`` of a boolean matrix and a boolean vector."""
+    """The and/or product ``A Δ b`` of a boolean matrix and a boolean vector.
+
+    Parameters
+    ----------
+    a : scipy.sparse matrix or ndarray of bool
+        A boolean matrix ``A`` (rows x columns).
+    b : ndarray of bool
+        A boolean vector of length ``columns``.
+    """
     if a.shape[1] == 0:
         return np.zeros(a.shape[0], dtype=bool)
     return np.asarray(a @ np.asarray(b, dtype=np.int32)).ravel() > 0
 
 
 def or_(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """The and/or sum ``a ∇ b`` (element-wise OR)."""
+    """The and/or sum ``a ∇ b`` (element-wise OR).
+
+    Parameters
+    ----------
+    a, b : ndarray of bool
+        Boolean arrays of one shape.
+    """
     return np.logical_or(a, b)
 
 
 def not_(a: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """Element-wise negation, the overline of eq. (3)."""
+    """Element-wise negation, the overline of eq. (3).
+
+    Parameters
+    ----------
+    a : ndarray of bool
+        A boolean vector or matrix.
+    """
     return np.logical_not(a)

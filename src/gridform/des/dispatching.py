@@ -45,6 +45,11 @@ def rule_distance_matrix(path_lengths: list[int] | NDArray[np.int64]) -> NDArray
     ``Dx[i, j] = i - j`` if rules ``x_i`` and ``x_j`` are on the same path and
     ``i >= j``, else ``-1``.
 
+    Parameters
+    ----------
+    path_lengths : list or ndarray of int
+        ``|P_n|`` of every agent's path.
+
     Examples
     --------
     >>> rule_distance_matrix([3, 2]).tolist()
@@ -62,6 +67,11 @@ def lbfs_distances(path_lengths: NDArray[np.int64]) -> NDArray[np.int64]:
     """``d^x_u`` of every rule: the number of rules after it on its own path.
 
     Equal to the column maxima of ``D_x`` (lines 4–6 of Algorithm 1).
+
+    Parameters
+    ----------
+    path_lengths : ndarray of int
+        ``|P_n|`` of every agent's path.
 
     Examples
     --------
@@ -89,6 +99,17 @@ def control_matrices(
     NDArray[np.int64],
 ]:
     """Algorithm 1: ``Fd``, ``Sd`` and ``u_d(0)`` from ``Fr`` and the path lengths.
+
+    Parameters
+    ----------
+    Fr : scipy.sparse matrix
+        The resource-requirements matrix Fr (rules x resources).
+    path_lengths : ndarray of int
+        ``|P_n|`` of every agent's path.
+    policy : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching policy (see :func:`gridform.des.build_model`).
+    rule_time : ndarray of int, optional
+        With ``policy="plan"``: the step at which each rule fires in the plan.
 
     Returns
     -------

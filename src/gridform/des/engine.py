@@ -51,6 +51,19 @@ class Wait:
 
     ``reason`` is ``"occupied"`` (its next cell holds agent ``blocker``) or
     ``"token"`` (the token of its next cell is held by a rule of agent ``blocker``).
+
+    Attributes
+    ----------
+    agent : int
+        The waiting agent.
+    cell : (int, int)
+        Its cell.
+    next_cell : (int, int)
+        The cell it waits to enter.
+    reason : {'occupied', 'token'}
+        What stops it (see above).
+    blocker : int
+        The agent it waits for.
     """
 
     agent: int
@@ -69,7 +82,21 @@ class Wait:
 
 @dataclass(frozen=True)
 class EngineResult:
-    """What an engine run returns: the trajectory, status and, at a deadlock, the waits."""
+    """What an engine run returns: the trajectory, status and, at a deadlock, the waits.
+
+    Attributes
+    ----------
+    trajectory : (T+1, N, 2) int ndarray
+        Every agent's cell at every step.
+    status : {'done', 'deadlock'}
+        Whether every agent reached the end of its path.
+    steps : int
+        Number of steps run.
+    waits : tuple of Wait
+        At a deadlock, one record per waiting agent; else empty.
+    path_index : ndarray of int
+        Each agent's index in its path at the last step.
+    """
 
     trajectory: Trajectory
     status: str
@@ -114,6 +141,15 @@ def run_matrix_engine(
 
     ``dense=True`` runs the same updates on dense numpy matrices (for teaching and
     as a differential check of the sparse path; only for small models).
+
+    Parameters
+    ----------
+    model : DESModel
+        The model to run.
+    following : bool
+        ``True``: an agent may enter a cell vacated in the same step.
+    dense : bool
+        Run on dense matrices instead of sparse ones.
 
     Examples
     --------
@@ -183,6 +219,13 @@ def _never(res: int) -> bool:
 
 def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult:
     """The event-driven engine: the same trajectories as :func:`run_matrix_engine`.
+
+    Parameters
+    ----------
+    model : DESModel
+        The model to run.
+    following : bool
+        ``True``: an agent may enter a cell vacated in the same step.
 
     Examples
     --------

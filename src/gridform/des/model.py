@@ -72,6 +72,16 @@ class DESModel:
         Resource index of each dispatch variable.
     dispatch_rule : array
         Rule index of each dispatch variable (``Fd[dispatch_rule[c], c] = 1``).
+    rule_job : ndarray of int
+        Job index ``v^n_{k-1}`` each rule needs done (the non-zero of its row of Fv).
+    rule_resource : ndarray of int
+        Resource index each rule needs idle (its row of Fr).
+    rule_release : ndarray of int
+        Resource index each rule releases (its column of Sr).
+    rule_agent : ndarray of int
+        The agent of each rule.
+    policy : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching policy the model was built with (see :func:`build_model`).
 
     Examples
     --------
@@ -161,7 +171,13 @@ class DESModel:
         return np.concatenate([vc, rc])
 
     def cell_resource(self, cells: Cells) -> NDArray[np.int64]:
-        """Resource index of each cell in ``cells`` (cells must be path cells)."""
+        """Resource index of each cell in ``cells`` (cells must be path cells).
+
+        Parameters
+        ----------
+        cells : (K, 2) int array
+            Cells ``(row, col)`` that lie on the model's paths.
+        """
         key = self._cache.get("key")
         if key is None:
             key = self.resource_cells[:, 0] * (1 << 31) + self.resource_cells[:, 1]
@@ -170,7 +186,13 @@ class DESModel:
         return np.searchsorted(key, c[:, 0] * (1 << 31) + c[:, 1]).astype(np.int64)
 
     def positions(self, m: NDArray[np.int64]) -> Cells:
-        """Read the agents' cells from the state vector ``m`` (the paper: from ``v^c``)."""
+        """Read the agents' cells from the state vector ``m`` (the paper: from ``v^c``).
+
+        Parameters
+        ----------
+        m : ndarray of int
+            A state vector ``m = [v^c; r^c]`` of the model (jobs first).
+        """
         vc = np.asarray(m[: self.n_jobs]) > 0
         out = np.empty((self.n_agents, 2), dtype=np.int64)
         for n, p in enumerate(self.paths):
