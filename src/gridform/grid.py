@@ -56,6 +56,11 @@ SHAPES = ("v", "line", "column", "wedge", "diamond", "box", "circle")
 def default_grid_shape(n_agents: int) -> tuple[int, int]:
     """The paper's ``(2N+1) x (2N+1)`` grid shape for ``N`` agents.
 
+    Parameters
+    ----------
+    n_agents : int
+        The number of agents N.
+
     Examples
     --------
     >>> default_grid_shape(5)
@@ -385,6 +390,15 @@ def format_ascii(
 ) -> str:
     """Draw a grid as ASCII art, the inverse of :func:`parse_ascii`.
 
+    Parameters
+    ----------
+    shape : (int, int)
+        The grid shape ``(R, C)``.
+    obstacles : array_like, optional
+        Obstacle matrix or cells (see :func:`as_obstacles`).
+    agents : array_like
+        ``(N, 2)`` agent cells.
+
     Examples
     --------
     >>> print(format_ascii((2, 3), [[0, 2]], [[0, 0], [1, 1]]))
@@ -401,6 +415,13 @@ def format_ascii(
 
 def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Cells:
     """Load a formation from a ``.npy`` file (a binary matrix or ``(N, 2)`` cells).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npy`` file.
+    shape : (int, int), optional
+        The grid shape, to check the cells against.
 
     Raises
     ------

@@ -223,6 +223,11 @@ class Matching:
     def predecessor(self, q: int) -> int | None:
         """The current obstacle matched to next obstacle ``q``, or ``None`` if new.
 
+        Parameters
+        ----------
+        q : int
+            Index of an obstacle of the next step ``O(l+1)``.
+
         Examples
         --------
         >>> import numpy as np
@@ -243,6 +248,13 @@ def new_obstacle_gradient(center: Any, shape: tuple[int, int]) -> tuple[int, int
     ``Δi = sgn(i_centre - i_c)`` and ``Δj = sgn(j_centre - j_c)`` with the grid
     centre ``((R-1)/2, (C-1)/2)``; a zero sign becomes ``+1`` so that the motion
     is always diagonal, as the paper assumes.
+
+    Parameters
+    ----------
+    center : (float, float)
+        The obstacle's centre of mass (eq. 6).
+    shape : (int, int)
+        The grid shape ``(R, C)``.
 
     Examples
     --------

@@ -47,6 +47,11 @@ __all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path", "remove_loo
 def l1_path(a: Cells, b: Cells) -> Cells:
     """The shortest L1 path from ``a`` to ``b``: rows first, then columns.
 
+    Parameters
+    ----------
+    a, b : (2,) int array
+        The first and the last cell.
+
     Examples
     --------
     >>> l1_path(np.array([0, 0]), np.array([1, 2])).tolist()
@@ -135,6 +140,13 @@ def bfs_path(free: BoolGrid, a: Cells, b: Cells) -> Cells:
     Raises ``ValueError`` if ``b`` is not reachable (callers check reachability
     first).
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    a, b : (2,) int array
+        The first and the last cell.
+
     Examples
     --------
     >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
@@ -168,6 +180,21 @@ def allocate_paths(
     fields all agents descend together, step by step; otherwise one agent after
     the other, in index order. The paths stay shortest; crowded maps with
     parallel corridors get shorter schedules (``docs/benchmarks.md``).
+
+    Parameters
+    ----------
+    start : (N, 2) int array
+        The agents' cells.
+    targets : (N, 2) int array
+        Each agent's assigned target.
+    free : (R, C) bool ndarray, optional
+        True on free cells; None: an open grid (L1 paths).
+    cache : FieldCache, optional
+        Distance fields kept by :func:`gridform.assignment.bfs_assignment`.
+    target_index : ndarray of int, optional
+        Index of each agent's target in the cached fields.
+    spread : bool
+        Spread the traffic over the shortest paths (see above).
 
     Examples
     --------
@@ -223,6 +250,11 @@ def remove_loops(path: Cells) -> Cells:
 
     Tail exchanges keep paths shortest when the assignment is min-sum; under other
     objectives a joined path may come back to a cell, which this removes (Lemma 1).
+
+    Parameters
+    ----------
+    path : (L, 2) int array
+        A path of adjacent cells.
 
     Examples
     --------

@@ -231,6 +231,15 @@ def find_tswap_map(
     Looked up next to the instance, then in ``map_dir``, then in
     ``../movingai/maps/`` relative to the instance's folder.
 
+    Parameters
+    ----------
+    instance_path : str or Path
+        The instance file.
+    map_file : str
+        The ``map_file`` value of the instance.
+    map_dir : str or Path, optional
+        A folder to look in as well.
+
     Raises
     ------
     FileFormatError

@@ -109,6 +109,13 @@ NO_DELAY = DelayModel()
 def delay_model(p: float = 0.0, **kwargs: Any) -> DelayModel:
     """A :class:`DelayModel` with stall probability ``p`` (the CLI's ``--delay P``).
 
+    Parameters
+    ----------
+    p : float
+        Probability that a move stalls (``p_stall``).
+    **kwargs
+        The other fields of :class:`DelayModel`.
+
     Examples
     --------
     >>> delay_model(0.3, jitter=0.2)

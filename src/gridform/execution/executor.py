@@ -141,17 +141,36 @@ class Execution:
 
         Samples at cell centres, ``t`` strictly increasing from 0 to the makespan,
         straight-line motion between two samples (equal cells: a wait).
+
+        Parameters
+        ----------
+        robot : int
+            The robot (agent) index.
         """
         return _robot_samples(self, robot)
 
     def to_dict(self, source: str | None = None) -> dict[str, Any]:
-        """The ``gridform/execution@1`` dict (see ``docs/formats.md``)."""
+        """The ``gridform/execution@1`` dict (see ``docs/formats.md``).
+
+        Parameters
+        ----------
+        source : str, optional
+            The plan or run file the execution came from, recorded in the dict.
+        """
         from .fileio import execution_to_dict
 
         return execution_to_dict(self, source=source)
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
-        """Time-space picture of the robots' paths (:func:`.plot.plot_execution`)."""
+        """Time-space picture of the robots' paths (:func:`.plot.plot_execution`).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw in; a new figure when None.
+        **kwargs
+            Passed on to :func:`gridform.execution.plot_execution`.
+        """
         from .plot import plot_execution
 
         return plot_execution(self, ax=ax, **kwargs)
@@ -255,6 +274,19 @@ def execute_precedence(
     """Execute the moves of a :class:`Precedence` under a delay model.
 
     See :func:`execute`; this is the same on a precedence already built.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The moves of a plan and their precedence (:func:`plan_precedence`).
+    delay : DelayModel or Delays
+        The random delays, or one realisation of them (see :func:`execute`).
+    rng : int, Generator or None
+        Seed of the delays.
+    release : {'asap', 'plan'}
+        When a move may start (see :func:`execute`).
+    separation : bool
+        Measure the exact minimum separation.
     """
     if release not in ("asap", "plan"):
         raise InvalidInputError(f"release must be 'asap' or 'plan', got {release!r}")
@@ -295,6 +327,29 @@ def assemble_execution(
 
     Used by :func:`execute_precedence` and by the ROS 2 demo (times observed from
     the robots' poses). ``move_waiting`` is the time each move was held.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The moves and their precedence.
+    model : DelayModel or None
+        The delay model the delays were drawn from (None: a given realisation).
+    seed : int or None
+        The seed of the delays (kept when it is an int).
+    release : {'asap', 'plan'}
+        The release rule the moves were started by.
+    d : Delays
+        The realisation of the delays.
+    start, arrive : ndarray of float
+        Start and arrival time of every move.
+    move_waiting : ndarray of float
+        Time each move was held.
+    events : int
+        Number of events the executor handled.
+    t_exec : float
+        Seconds the execution took.
+    separation : bool
+        Measure the exact minimum separation.
     """
     waiting = np.bincount(prec.agent, weights=move_waiting, minlength=prec.n_agents).astype(float)
     makespan = float(arrive.max()) if len(arrive) else 0.0
@@ -381,6 +436,13 @@ def clock_samples(prec: Precedence, delays: Delays) -> list[NDArray[np.float64]]
     it lasts ``delays.duration[m]``. With no delays that is the grid plan itself
     executed in continuous time (two robots of a ``following=True`` plan come
     0.707 cells close); with delays robots drive into each other.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The moves of a plan and their precedence.
+    delays : Delays
+        One realisation of the delays (stalls, durations).
 
     Returns
     -------

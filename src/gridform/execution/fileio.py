@@ -34,7 +34,15 @@ def _sample_rows(s: np.ndarray) -> list[list[float | int]]:
 
 
 def execution_to_dict(ex: Any, *, source: str | None = None) -> dict[str, Any]:
-    """The ``gridform/execution@1`` dict of an :class:`~.executor.Execution`."""
+    """The ``gridform/execution@1`` dict of an :class:`~.executor.Execution`.
+
+    Parameters
+    ----------
+    ex : Execution
+        The execution.
+    source : str, optional
+        The plan or run file the execution came from, recorded in the dict.
+    """
     p = ex.precedence
     d: dict[str, Any] = {"format": EXECUTION_FORMAT, "source": source}
     if p.shape is not None:
@@ -68,6 +76,15 @@ def _dumps(d: Mapping[str, Any]) -> str:
 def save_execution(d: Mapping[str, Any], path: str | Path, *, overwrite: bool = False) -> Path:
     """Write an execution dict to ``path`` atomically (temp file, then ``os.replace``).
 
+    Parameters
+    ----------
+    d : mapping
+        The ``gridform/execution@1`` dict (:func:`execution_to_dict`).
+    path : str or Path
+        The file to write.
+    overwrite : bool
+        Replace an existing file at ``path``.
+
     Raises
     ------
     InvalidInputError
@@ -92,6 +109,11 @@ def save_execution(d: Mapping[str, Any], path: str | Path, *, overwrite: bool = 
 
 def load_execution(path: str | Path) -> dict[str, Any]:
     """Read an execution file; check its format string and its ``robots`` list.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``gridform/execution@1`` JSON file.
 
     Raises
     ------

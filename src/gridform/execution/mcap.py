@@ -97,6 +97,17 @@ def write_mcap(
 ) -> dict[str, int]:
     """Write the trajectories as an MCAP file (atomically); return message counts.
 
+    Parameters
+    ----------
+    traj : MetricTrajectories
+        The metric trajectories to write.
+    path : str or Path
+        The MCAP file to write.
+    start_ns : int
+        Log time of ``t = 0``, in nanoseconds.
+    overwrite : bool
+        Replace an existing file at ``path``.
+
     Raises
     ------
     InvalidInputError
@@ -144,7 +155,13 @@ def write_mcap(
 
 
 def read_mcap(path: str | Path) -> list[tuple[str, int, Any]]:
-    """All messages of an MCAP file as ``(topic, log_time_ns, decoded message)``."""
+    """All messages of an MCAP file as ``(topic, log_time_ns, decoded message)``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The MCAP file.
+    """
     _require()
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory

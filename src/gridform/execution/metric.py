@@ -85,7 +85,13 @@ class WorldFrame:
             raise InvalidInputError(f"heading must be finite, got {self.heading}")
 
     def to_world(self, rc: NDArray[Any]) -> NDArray[np.float64]:
-        """World ``(x, y)`` of ``(row, col)`` points (cells or fractions), shape ``(..., 2)``."""
+        """World ``(x, y)`` of ``(row, col)`` points (cells or fractions), shape ``(..., 2)``.
+
+        Parameters
+        ----------
+        rc : ndarray, shape (..., 2)
+            Grid points ``(row, col)``.
+        """
         rc = np.asarray(rc, dtype=np.float64)
         u, v = rc[..., 1] * self.cell_size, -rc[..., 0] * self.cell_size
         c, s = math.cos(self.heading), math.sin(self.heading)
@@ -93,6 +99,11 @@ class WorldFrame:
 
     def to_grid(self, xy: NDArray[Any]) -> NDArray[np.float64]:
         """Grid ``(row, col)`` (fractional) of world points ``(..., 2)`` (inverse of ``to_world``).
+
+        Parameters
+        ----------
+        xy : ndarray, shape (..., 2)
+            World points ``(x, y)`` in metres.
 
         Examples
         --------
@@ -107,13 +118,29 @@ class WorldFrame:
         return np.stack([-v / self.cell_size, u / self.cell_size], -1)
 
     def yaw_of(self, drc: NDArray[Any]) -> NDArray[np.float64]:
-        """World yaw of grid directions ``(drow, dcol)``."""
+        """World yaw of grid directions ``(drow, dcol)``.
+
+        Parameters
+        ----------
+        drc : ndarray, shape (..., 2)
+            Grid directions ``(drow, dcol)``.
+        """
         drc = np.asarray(drc, dtype=np.float64)
         return np.arctan2(-drc[..., 0], drc[..., 1]) + self.heading
 
 
 def move_time(length: float, *, max_speed: float, max_accel: float) -> float:
-    """Least time of a rest-to-rest move of ``length`` metres (trapezoidal profile)."""
+    """Least time of a rest-to-rest move of ``length`` metres (trapezoidal profile).
+
+    Parameters
+    ----------
+    length : float
+        Length of the move in metres.
+    max_speed : float
+        Speed limit, m/s.
+    max_accel : float
+        Acceleration limit, m/s².
+    """
     if length * max_accel >= max_speed**2:
         return length / max_speed + max_speed / max_accel
     return 2.0 * math.sqrt(length / max_accel)
@@ -175,7 +202,15 @@ class MetricTrajectories:
         }
 
     def write_csv(self, path: str | Path, *, overwrite: bool = False) -> Path:
-        """Write ``robot,t,x,y,yaw`` rows (one per sample) atomically."""
+        """Write ``robot,t,x,y,yaw`` rows (one per sample) atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file to write.
+        overwrite : bool
+            Replace an existing file at ``path``.
+        """
 
         def rows(fh: Any) -> None:
             w = csv.writer(fh, lineterminator="\n")
@@ -186,7 +221,15 @@ class MetricTrajectories:
         return _atomic(path, rows, overwrite)
 
     def write_json(self, path: str | Path, *, overwrite: bool = False) -> Path:
-        """Write :meth:`to_dict` as JSON atomically."""
+        """Write :meth:`to_dict` as JSON atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The JSON file to write.
+        overwrite : bool
+            Replace an existing file at ``path``.
+        """
         import json
 
         return _atomic(path, lambda fh: json.dump(self.to_dict(), fh), overwrite)

@@ -80,6 +80,15 @@ def plot_progress(ex: Any, ax: Any = None, *, cmap: str = "viridis") -> list[Any
     Flat parts are the robot standing on a cell (stalled or waiting for its next
     cell); the dotted staircase is the same robot executed step by step on the clock.
 
+    Parameters
+    ----------
+    ex : Execution
+        The execution to draw.
+    ax : matplotlib Axes, optional
+        Axes to draw in; a new figure when None.
+    cmap : str
+        Matplotlib colour map of the robots.
+
     Returns
     -------
     list of matplotlib artists.
@@ -119,7 +128,17 @@ def plot_progress(ex: Any, ax: Any = None, *, cmap: str = "viridis") -> list[Any
 
 
 def save_execution_png(ex: Any, path: Any, *, dpi: int = 110) -> None:
-    """Write the time-space paths and the progress plot side by side to ``path``."""
+    """Write the time-space paths and the progress plot side by side to ``path``.
+
+    Parameters
+    ----------
+    ex : Execution
+        The execution to draw.
+    path : str or Path
+        The PNG file to write.
+    dpi : int
+        Resolution of the picture.
+    """
     import matplotlib.pyplot as plt
 
     fig = plt.figure(figsize=(13, 5.5))

@@ -363,6 +363,11 @@ def cell_orders(prec: Precedence) -> dict[tuple[int, int], list[int]]:
 
     The first agent of a cell is its occupant at step 0 when it has one.
 
+    Parameters
+    ----------
+    prec : Precedence
+        The moves of a plan and their precedence.
+
     Examples
     --------
     >>> p = precedence_from_trajectory([[[0, 1], [0, 0]], [[0, 2], [0, 1]]])

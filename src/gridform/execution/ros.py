@@ -302,6 +302,8 @@ def ros_demo(
         Where the grid lies in the ``map`` frame (default 1 m cells at the origin).
     obstacles : (R, C) bool array, optional
         Published on ``/map``; default the plan's obstacles (if known).
+    rng : int, Generator or None
+        Seed of the delays.
 
     Returns
     -------

@@ -130,6 +130,11 @@ class Instance:
 def load_json(path: str | Path) -> Any:
     """Parse a JSON file; a syntax error becomes a :class:`FileFormatError`.
 
+    Parameters
+    ----------
+    path : str or Path
+        The JSON file.
+
     Raises
     ------
     FileFormatError
@@ -282,6 +287,11 @@ def _instance_part(d: Mapping[str, Any], source: str) -> Instance:
 def instance_to_dict(instance: Any) -> dict[str, Any]:
     """The ``gridform/instance@1`` dict of an :class:`Instance` (or anything like one).
 
+    Parameters
+    ----------
+    instance : Instance
+        The instance (or an object with the same attributes).
+
     Examples
     --------
     >>> d = instance_to_dict(Instance((2, 2), [[0, 0]], [[1, 1]], following=True))
@@ -318,6 +328,11 @@ def _problem_fields(obj: Any, shape: tuple[int, int]) -> dict[str, Any]:
 
 def load_instance(path: str | Path) -> Instance:
     """Read a ``gridform/instance@1`` JSON file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The JSON file.
 
     Raises
     ------
@@ -363,6 +378,15 @@ def _write_json(d: Mapping[str, Any], path: str | Path, overwrite: bool) -> None
 def save_instance(instance: Any, path: str | Path, *, overwrite: bool = False) -> None:
     """Write an instance as a ``gridform/instance@1`` JSON file.
 
+    Parameters
+    ----------
+    instance : Instance
+        The instance (or an object with the same attributes).
+    path : str or Path
+        The file to write.
+    overwrite : bool
+        Replace an existing file at ``path``.
+
     Raises
     ------
     InvalidInputError
@@ -379,6 +403,11 @@ def plan_to_dict(plan: Any) -> dict[str, Any]:
 
     ``metrics`` and ``deadlock`` may be dataclasses (turned into dicts with
     :func:`dataclasses.asdict`), dicts or ``None``; numpy values become JSON numbers.
+
+    Parameters
+    ----------
+    plan : TransitionPlan or dict
+        The plan.
 
     Raises
     ------
@@ -494,6 +523,15 @@ def save_plan(plan: Any, path: str | Path, *, overwrite: bool = False) -> None:
     The file is written to a temporary file in the same folder and moved into
     place (:func:`os.replace`), so a reader never sees half a plan.
 
+    Parameters
+    ----------
+    plan : TransitionPlan or dict
+        The plan.
+    path : str or Path
+        The file to write.
+    overwrite : bool
+        Replace an existing file at ``path``.
+
     Raises
     ------
     InvalidInputError
@@ -510,6 +548,11 @@ def load_plan(path: str | Path) -> dict[str, Any]:
     Returns the plan in the ``gridform/plan@1`` layout (:func:`plan_to_dict`'s)
     whatever the file's version, so callers read both alike. The moves are *not*
     judged here: pass the dict to :func:`gridform.validator.validate`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The plan file.
 
     Raises
     ------
@@ -564,6 +607,11 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
     The map is stored once, as ``R`` strings of ``C`` characters (``.`` free, ``@``
     blocked); ``paths`` as ``{"lengths": [...], "cells": [r, c, ...]}`` and the
     trajectory as ``{"steps": T+1, "agents": N, "cells": [r, c, ...]}``, step-major.
+
+    Parameters
+    ----------
+    plan : TransitionPlan or dict
+        The plan.
 
     Examples
     --------
@@ -644,6 +692,13 @@ def _map_grid(rows_text: Any, shape: tuple[int, int], source: str) -> np.ndarray
 
 def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     """Check a ``gridform/plan@2`` dict and return the plan in the ``gridform/plan@1`` layout.
+
+    Parameters
+    ----------
+    d : dict
+        A parsed ``gridform/plan@2`` file.
+    source : str
+        What ``d`` is, for the error messages (e.g. the file name).
 
     Raises
     ------
@@ -757,6 +812,11 @@ def load_run(path: str | Path) -> dict[str, Any]:
     """Read a ``gridform/run@1`` file; only the ``format`` key is checked here.
 
     Pass the dict to :func:`gridform.validator.validate_run` to check the run.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
 
     Raises
     ------

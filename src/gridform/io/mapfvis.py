@@ -79,6 +79,15 @@ def write_mapf_vis(
 ) -> None:
     """Write a trajectory for mapf-visualizer, to a path or an open text file.
 
+    Parameters
+    ----------
+    trajectory : array_like
+        ``(T+1, N, 2)`` cells ``(row, col)``.
+    path_or_file : str, Path or text file
+        Where to write.
+    overwrite : bool
+        Replace an existing file at a path.
+
     Raises
     ------
     InvalidInputError
@@ -105,6 +114,11 @@ def read_mapf_vis(path_or_file: str | Path | IO[str]) -> Trajectory:
 
     ``key=value`` lines (the headers solvers such as LaCAM print) and blank lines
     are skipped.
+
+    Parameters
+    ----------
+    path_or_file : str, Path or text file
+        The solution file, or an open text file.
 
     Raises
     ------

@@ -58,6 +58,11 @@ class TswapInstance:
 def read_tswap_instance(path: str | Path) -> TswapInstance:
     """Read a TSWAP instance file.
 
+    Parameters
+    ----------
+    path : str or Path
+        The instance file.
+
     Raises
     ------
     FileFormatError

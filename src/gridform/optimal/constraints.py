@@ -91,6 +91,13 @@ def _groups(keys: IntArray, members: IntArray, universe: IntArray) -> tuple[IntA
 def build_constraints(net: TimeNetwork, *, following: bool) -> Constraints:
     """The rows of the model of ``net`` under the chosen semantics.
 
+    Parameters
+    ----------
+    net : TimeNetwork
+        The time-expanded network.
+    following : bool
+        ``True``: standard MAPF semantics; ``False``: the paper's rule.
+
     Examples
     --------
     >>> from gridform.optimal.network import time_network

@@ -97,6 +97,17 @@ def estimate_arcs(free: BoolGrid, start: Cells, target: Cells, T: int) -> int:
     A cell ``v`` is usable at the steps ``ds(v) .. T - dg(v)``; each usable node has
     at most five arcs. Costs two BFS.
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
+    T : int
+        The makespan.
+
     Examples
     --------
     >>> estimate_arcs(np.ones((1, 3), bool), np.array([[0, 0]]), np.array([[0, 2]]), 2)
@@ -107,6 +118,17 @@ def estimate_arcs(free: BoolGrid, start: Cells, target: Cells, T: int) -> int:
 
 def largest_makespan(free: BoolGrid, start: Cells, target: Cells, max_arcs: int) -> int:
     """The largest ``T`` whose network has at most ``max_arcs`` (estimated) arcs.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
+    max_arcs : int
+        The largest number of arcs allowed.
 
     Examples
     --------
@@ -164,7 +186,18 @@ def _mark(plan, method: str, lb: int, soc_opt: bool, seconds: float):
 
 
 def improve_plan(plan, *, method: str, time_limit: float | None):
-    """Improve a complete pipeline ``plan`` with the exact model (see the module doc)."""
+    """Improve a complete pipeline ``plan`` with the exact model (see the module doc).
+
+    Parameters
+    ----------
+    plan : TransitionPlan
+        A complete (``status == "done"``) pipeline plan.
+    method : {'auto', 'optimal'}
+        ``auto``: deterministic budgets; ``optimal``: search until proven or
+        ``time_limit``.
+    time_limit : float or None
+        Seconds for the exact model in all.
+    """
     t0 = time.perf_counter()
     m = plan.metrics
     if plan.status != "done":

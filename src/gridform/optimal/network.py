@@ -75,12 +75,27 @@ class TimeNetwork:
         return int(len(self.graph.cells))
 
     def node_key(self, cell: IntArray, t: IntArray) -> IntArray:
-        """An integer key of node ``(cell, t)``, unique in the network."""
+        """An integer key of node ``(cell, t)``, unique in the network.
+
+        Parameters
+        ----------
+        cell : ndarray of int
+            Node indices of the free-cell graph.
+        t : ndarray of int
+            Time steps.
+        """
         return np.asarray(t, dtype=np.int64) * self.n_cells + np.asarray(cell, dtype=np.int64)
 
 
 def cell_distances(graph: FreeGraph, sources: IntArray) -> NDArray[np.float64]:
     """BFS distance from the nearest of ``sources`` to every node (``inf``: unreachable).
+
+    Parameters
+    ----------
+    graph : FreeGraph
+        The free-cell graph.
+    sources : ndarray of int
+        Source nodes.
 
     Examples
     --------

@@ -80,6 +80,15 @@ def extract(net: TimeNetwork, arcs: IntArray, *, following: bool) -> Trajectory:
     Under ``following=True`` a cycle of moves in one layer (a swap or a rotation)
     leaves the occupied cells as they were; it is replaced by waits (agents are
     interchangeable, so the others' futures are exchanged).
+
+    Parameters
+    ----------
+    net : TimeNetwork
+        The time-expanded network.
+    arcs : ndarray of int
+        Indices of the chosen arcs.
+    following : bool
+        The semantics the arcs were chosen under.
     """
     T, cells = net.T, net.graph.cells
     nxt = np.full((max(T, 1), net.n_cells), -1, dtype=np.int64)
@@ -130,6 +139,11 @@ def _walked(cells: IntArray) -> tuple[Cells, IntArray]:
 
 def model_of_trajectory(trajectory: Trajectory) -> DESModel:
     """The DES model of a trajectory: its walked paths, dispatched in its order.
+
+    Parameters
+    ----------
+    trajectory : (T+1, N, 2) int ndarray
+        A valid trajectory.
 
     Examples
     --------

@@ -55,6 +55,15 @@ class Limits:
     ``conflicts`` bounds the SAT solver's conflicts and ``nodes`` the branch-and-bound
     nodes of HiGHS; unlike seconds, both give the same answer on every machine.
     None: no limit of that kind.
+
+    Attributes
+    ----------
+    seconds : float or None
+        Wall-clock seconds.
+    conflicts : int or None
+        SAT conflicts.
+    nodes : int or None
+        HiGHS branch-and-bound nodes.
     """
 
     seconds: float | None = None
@@ -64,7 +73,23 @@ class Limits:
 
 @dataclass(frozen=True)
 class Answer:
-    """What a backend found for one makespan (see the module docstring)."""
+    """What a backend found for one makespan (see the module docstring).
+
+    Attributes
+    ----------
+    status : str
+        ``"sat"``, ``"unsat"`` or ``"unknown"`` (a limit was reached).
+    arcs : ndarray of int
+        The chosen arcs of a plan (empty when none).
+    soc : int or None
+        Its sum of costs, when minimised.
+    soc_optimal : bool
+        The sum of costs is proven least.
+    seconds : float
+        Wall-clock time of the call.
+    conflicts : int
+        SAT conflicts used.
+    """
 
     status: str
     arcs: IntArray
@@ -90,6 +115,19 @@ def solve_model(
     ``soc_upper``: a known sum of costs; only plans with a smaller one are looked
     for in the minimisation (the answer's ``arcs`` are then empty if none is found
     and ``soc`` is ``soc_upper``).
+
+    Parameters
+    ----------
+    c : Constraints
+        The model of one makespan.
+    backend : str
+        One of :data:`BACKENDS`.
+    limits : Limits
+        How much the backend may do.
+    soc : bool
+        Also minimise the sum of costs.
+    soc_upper : int, optional
+        A known sum of costs (see above).
     """
     t0 = time.perf_counter()
     if c.infeasible:
@@ -111,7 +149,15 @@ def _ragged(ptr: IntArray, idx: IntArray) -> list[list[int]]:
 
 
 def soc_of_arcs(c: Constraints, chosen: NDArray[np.bool_]) -> int:
-    """Sum of costs of a choice of arcs: pairs (g, t) not settled, see constraints."""
+    """Sum of costs of a choice of arcs: pairs (g, t) not settled, see constraints.
+
+    Parameters
+    ----------
+    c : Constraints
+        The model.
+    chosen : ndarray of bool
+        Which arcs are chosen.
+    """
     n = len(c.settle_wait)
     settled = np.zeros(n, dtype=bool)
     # settle chains point forward; evaluate from the end (next index > own index
