@@ -17,12 +17,13 @@ DOCS = Path(__file__).resolve().parent
 REPO = DOCS.parent
 sys.path.insert(0, str(DOCS / "_ext"))
 
-import gridform  # noqa: E402
 from api_names import dataclass_names  # noqa: E402
+
+import gridform  # noqa: E402
 
 project = "gridform"
 author = "gridform developers"
-copyright = "2026, gridform developers"  # noqa: A001
+copyright = "2026, gridform developers"
 release = version = gridform.__version__
 
 extensions = [

@@ -16,7 +16,9 @@ from sphinx.util import logging
 
 __all__ = ["remote_assets", "setup"]
 
-_HTML = re.compile(r"<(?:script|link|img|iframe)\b[^>]*?\b(?:src|href)=[\"']((?:https?:)?//[^\"']+)")
+_HTML = re.compile(
+    r"<(?:script|link|img|iframe)\b[^>]*?\b(?:src|href)=[\"']((?:https?:)?//[^\"']+)"
+)
 _CSS = re.compile(r"(?:url\(\s*[\"']?|@import\s+[\"'])((?:https?:)?//[^\"')]+)")
 _LOG = logging.getLogger(__name__)
 

@@ -25,7 +25,9 @@ SYMBOLS = {
     "F_e": "F_e",
 }  # fmt: skip
 _PATTERN = re.compile(
-    r"(?<![\w.])(" + "|".join(re.escape(s) for s in sorted(SYMBOLS, key=len, reverse=True)) + r")(?![\w(])"
+    r"(?<![\w.])("
+    + "|".join(re.escape(s) for s in sorted(SYMBOLS, key=len, reverse=True))
+    + r")(?![\w(])"
 )
 _SKIP = (nodes.literal_block, nodes.reference, addnodes.pending_xref, addnodes.desc_signature,
          nodes.title, nodes.raw, nodes.doctest_block, nodes.term)  # fmt: skip

@@ -220,6 +220,15 @@ def feasible(obstacles: BoolGrid, start: Cells, target: Cells) -> bool:
 
     Independent of the planner (``scipy.ndimage.label`` with the 4-neighbour cross).
 
+    Parameters
+    ----------
+    obstacles : (R, C) bool ndarray
+        The obstacle matrix O.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
+
     Examples
     --------
     >>> O = np.array([[0, 1, 0]], dtype=bool)      # . # .
@@ -241,7 +250,27 @@ def feasible(obstacles: BoolGrid, start: Cells, target: Cells) -> bool:
 
 @dataclass(frozen=True)
 class TrialResult:
-    """What one trial gave: outcome, quality and effort, and the plan time (seconds)."""
+    """What one trial gave: outcome, quality and effort, and the plan time (seconds).
+
+    Attributes
+    ----------
+    index : int
+        The trial's index in the campaign (its seed follows from it).
+    n_agents : int
+        Number of agents.
+    outcome : str
+        One of :data:`OUTCOMES`.
+    makespan, sum_of_costs : int
+        Of the plan (0 when there is none).
+    lb_makespan, lb_sum_of_costs : int
+        Their lower bounds.
+    repairs, completion_rounds : int
+        How much the ``safe`` policy had to do.
+    plan_time : float
+        Seconds to plan.
+    message : str
+        The error message of a failing trial.
+    """
 
     index: int
     n_agents: int
@@ -412,7 +441,13 @@ class CampaignConfig:
 
 @dataclass(frozen=True)
 class RatioStats:
-    """Mean, median, 95th percentile and maximum of a ratio (``nan`` when empty)."""
+    """Mean, median, 95th percentile and maximum of a ratio (``nan`` when empty).
+
+    Attributes
+    ----------
+    mean, median, p95, max : float
+        The statistics of the ratio.
+    """
 
     mean: float
     median: float
@@ -433,7 +468,15 @@ class RatioStats:
 
 @dataclass(frozen=True)
 class TimeStats:
-    """Wall time of the campaign and mean / median / max plan time, in seconds."""
+    """Wall time of the campaign and mean / median / max plan time, in seconds.
+
+    Attributes
+    ----------
+    wall : float
+        Wall time of the campaign, seconds.
+    plan_mean, plan_median, plan_max : float
+        Mean, median and largest plan time of a trial, seconds.
+    """
 
     wall: float
     plan_mean: float
@@ -451,6 +494,26 @@ class CampaignReport:
     the ``safe`` policy needed a repair / the completion phase, and
     ``repairs_total`` / ``completion_rounds_total`` sum them; ``failures`` lists
     ``(index, outcome, file or None, message)`` of each failing trial.
+
+    Attributes
+    ----------
+    config : CampaignConfig
+        The campaign's settings.
+    counts : dict of str to int
+        Number of trials of each outcome of :data:`OUTCOMES`.
+    makespan_ratio, soc_ratio : RatioStats
+        Makespan / ``lb_makespan`` and sum of costs / ``lb_sum_of_costs`` over the
+        ``done`` trials.
+    repaired, completed : int
+        Trials that needed a repair / the completion phase.
+    repairs_total, completion_rounds_total : int
+        Repairs and completion rounds summed over the trials.
+    failures : tuple of (int, str, str or None, str)
+        ``(index, outcome, file or None, message)`` of each failing trial.
+    timings : TimeStats
+        Wall time and plan times.
+    backend : str
+        Where the trials ran (e.g. ``"local 2 processes"`` or ``"dask ADDRESS"``).
     """
 
     config: CampaignConfig
@@ -471,7 +534,13 @@ class CampaignReport:
 
     def to_dict(self, *, timings: bool = True) -> dict[str, Any]:
         """A JSON-able dict (``format: gridform/verify@1``); ``timings=False`` drops
-        the machine-dependent parts (timings, backend, workers), for comparisons."""
+        the machine-dependent parts (timings, backend, workers), for comparisons.
+
+        Parameters
+        ----------
+        timings : bool
+            Keep the machine-dependent parts.
+        """
         cfg = asdict(self.config)
         cfg["agents"], cfg["obstacles"] = list(self.config.agents), list(self.config.obstacles)
         if not timings:
@@ -531,6 +600,15 @@ class CampaignReport:
 
 def parse_range(text: str, *, name: str, kind: type = int) -> tuple[Any, Any]:
     """Parse ``"LO..HI"`` (or a single value ``"V"``, meaning ``V..V``).
+
+    Parameters
+    ----------
+    text : str
+        ``"LO..HI"`` or ``"V"``.
+    name : str
+        The option's name, for the error message.
+    kind : type
+        ``int`` or ``float``: the type of the bounds.
 
     Raises
     ------
@@ -766,6 +844,17 @@ def enumerate_instances(
     of the rectangle (8 for a square, else 4) is produced; the planner is not
     equivariant under them, so this *reduces coverage* and is for the larger classes.
 
+    Parameters
+    ----------
+    shape : (int, int)
+        The grid shape ``(R, C)``.
+    n_agents : int
+        Number of agents.
+    n_obstacles : int or iterable of int
+        Number(s) of obstacle cells.
+    symmetry : bool
+        Produce one representative per symmetry class only.
+
     Examples
     --------
     >>> sum(1 for _ in enumerate_instances((2, 2), 1))
@@ -800,6 +889,19 @@ class ExhaustiveReport:
     ``mismatches`` the cases where the planner and the component count disagree
     on feasibility (also counted among failures); ``failures`` up to 20 examples
     ``(obstacle cells, start, target, outcome, message)``.
+
+    Attributes
+    ----------
+    cases : int
+        Instances checked.
+    counts : dict of str to int
+        Number of instances of each outcome.
+    infeasible_expected : int
+        Instances the component count says are infeasible.
+    mismatches : int
+        Instances where the planner and the component count disagree.
+    failures : tuple of tuple
+        Up to 20 examples ``(obstacle cells, start, target, outcome, message)``.
     """
 
     cases: int
@@ -828,6 +930,21 @@ def exhaustive_check(
 
     An ``InfeasibleTransitionError`` counts as ``infeasible``; it must happen
     exactly when :func:`feasible` is false, else the case is a *mismatch*.
+
+    Parameters
+    ----------
+    shape : (int, int)
+        The grid shape ``(R, C)``.
+    n_agents : int
+        Number of agents.
+    n_obstacles : int or iterable of int
+        Number(s) of obstacle cells.
+    policy : {'safe', 'paper'}
+        The planner's policy.
+    symmetry : bool
+        One representative per symmetry class only (see :func:`enumerate_instances`).
+    instances : iterable of (obstacles, start, target), optional
+        Check these instead of the enumeration.
 
     Examples
     --------

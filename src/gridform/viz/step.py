@@ -326,6 +326,17 @@ def _step_handles() -> list[Any]:
 def save_paper_figure(run: Any, path: Any, *, panels: int = 6, dpi: int = 100) -> Any:
     """Write :func:`plot_paper_figure` of ``run`` to the PNG ``path``; return the path.
 
+    Parameters
+    ----------
+    run : Run or dict
+        A run (or a ``gridform/run@1`` dict).
+    path : str or Path
+        The PNG file to write.
+    panels : int
+        Number of snapshots.
+    dpi : int
+        Resolution of the picture.
+
     Examples
     --------
     >>> import tempfile, pathlib

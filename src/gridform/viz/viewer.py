@@ -340,6 +340,11 @@ def _template() -> str:
 def viewer_html(source: Any) -> str:
     """The self-contained HTML page of ``source`` (see :func:`scene`).
 
+    Parameters
+    ----------
+    source : str, Path, dict or object
+        What to show (see :func:`scene`).
+
     Examples
     --------
     >>> page = viewer_html({"format": "gridform/instance@1", "grid": {"rows": 2, "cols": 2},
@@ -371,7 +376,15 @@ def _write_atomic(text: str, path: Path, overwrite: bool) -> None:
 
 @dataclass(frozen=True)
 class ViewerPage:
-    """A written viewer page; in Jupyter it shows itself inline (an ``iframe``)."""
+    """A written viewer page; in Jupyter it shows itself inline (an ``iframe``).
+
+    Attributes
+    ----------
+    path : Path
+        The written file.
+    html : str
+        The page.
+    """
 
     path: Path
     html: str
@@ -385,6 +398,15 @@ class ViewerPage:
 
 def write_viewer(source: Any, path: str | Path, *, overwrite: bool = False) -> ViewerPage:
     """Write the viewer page of ``source`` to ``path`` (atomically); return the page.
+
+    Parameters
+    ----------
+    source : str, Path, dict or object
+        What to show (see :func:`scene`).
+    path : str or Path
+        The page to write.
+    overwrite : bool
+        Replace an existing file at ``path``.
 
     Raises
     ------
@@ -417,6 +439,15 @@ def view(source: Any, path: str | Path | None = None, *, overwrite: bool = False
 
     What ``plan.view()`` and ``run.view()`` call. The returned :class:`ViewerPage`
     shows the page inline in Jupyter.
+
+    Parameters
+    ----------
+    source : str, Path, dict or object
+        What to show (see :func:`scene`).
+    path : str or Path, optional
+        The page to write; None: a new temporary folder.
+    overwrite : bool
+        Replace an existing file at ``path``.
 
     Examples
     --------

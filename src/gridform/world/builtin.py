@@ -28,6 +28,11 @@ BUILTIN_SCENARIOS = ("corridor", "diagonal", "pillars", "crossing")
 def builtin_scenario_path(name: str) -> str:
     """Path of the scenario file of a built-in scenario.
 
+    Parameters
+    ----------
+    name : str
+        One of :data:`BUILTIN_SCENARIOS`.
+
     Examples
     --------
     >>> builtin_scenario_path("corridor").endswith("corridor.toml")
@@ -42,6 +47,11 @@ def builtin_scenario_path(name: str) -> str:
 
 def builtin_scenario(name: str) -> Scenario:
     """One of the built-in scenarios (:data:`BUILTIN_SCENARIOS`).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`BUILTIN_SCENARIOS`.
 
     Raises
     ------

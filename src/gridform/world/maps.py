@@ -46,6 +46,13 @@ def parse_world_ascii(text: str, *, name: str = "world") -> BoolGrid:
     Leading and trailing blank lines are ignored; every other line is one row, and
     all rows must have the same length.
 
+    Parameters
+    ----------
+    text : str
+        The picture, one line per row.
+    name : str
+        What the text is, for the error messages.
+
     Raises
     ------
     FileFormatError
@@ -87,6 +94,11 @@ def parse_world_ascii(text: str, *, name: str = "world") -> BoolGrid:
 
 def world_to_ascii(blocked: Any) -> str:
     """Draw a world as ASCII art, the inverse of :func:`parse_world_ascii`.
+
+    Parameters
+    ----------
+    blocked : array_like
+        A 0/1 or boolean world matrix (True = blocked).
 
     Examples
     --------

@@ -200,7 +200,13 @@ class MovingObstacle:
         )
 
     def anchor_at(self, step: int) -> tuple[int, int] | None:
-        """The anchor cell at obstacle step ``step`` (``None`` when absent)."""
+        """The anchor cell at obstacle step ``step`` (``None`` when absent).
+
+        Parameters
+        ----------
+        step : int
+            The obstacle step.
+        """
         k = int(step) - self.start_step
         if k < 0:
             return None
@@ -217,7 +223,15 @@ class MovingObstacle:
         return (int(self.anchors[k, 0]), int(self.anchors[k, 1]))
 
     def cells_at(self, step: int, world_shape: tuple[int, int] | None = None) -> Cells:
-        """World cells occupied at ``step``, ``(K, 2)``; clipped to the world if given."""
+        """World cells occupied at ``step``, ``(K, 2)``; clipped to the world if given.
+
+        Parameters
+        ----------
+        step : int
+            The obstacle step.
+        world_shape : (int, int), optional
+            The world's shape, to clip to.
+        """
         a = self.anchor_at(step)
         if a is None:
             return np.zeros((0, 2), dtype=np.int64)
@@ -271,6 +285,15 @@ def moving_cells(
 ) -> Cells:
     """All world cells held by moving obstacles at ``step`` (unique, sorted), ``(K, 2)``.
 
+    Parameters
+    ----------
+    obstacles : iterable of MovingObstacle
+        The moving obstacles.
+    step : int
+        The obstacle step.
+    world_shape : (int, int)
+        The world's shape; cells outside it are dropped.
+
     Examples
     --------
     >>> obs = [MovingObstacle.from_velocity((0, 0), (0, 1)),
@@ -291,6 +314,15 @@ def moving_occupancy(
     obstacles: Sequence[MovingObstacle], step: int, world_shape: tuple[int, int]
 ) -> BoolGrid:
     """The world's moving-obstacle matrix at ``step``: ``True`` where one is.
+
+    Parameters
+    ----------
+    obstacles : sequence of MovingObstacle
+        The moving obstacles.
+    step : int
+        The obstacle step.
+    world_shape : (int, int)
+        The world's shape.
 
     Examples
     --------

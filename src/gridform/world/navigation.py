@@ -48,6 +48,11 @@ def wall_distance(blocked: BoolGrid) -> np.ndarray:
 
     A free cell next to a wall (or on the border) has distance 1; blocked cells 0.
 
+    Parameters
+    ----------
+    blocked : (H, W) bool ndarray
+        True on blocked world cells.
+
     Examples
     --------
     >>> wall_distance(np.zeros((1, 3), dtype=bool)).tolist()
@@ -65,6 +70,15 @@ def route_cost_field(blocked: BoolGrid, clearance: float, weight: float) -> np.n
     """The cost multiplier ``1 + weight * max(0, clearance - d) / clearance`` of each cell.
 
     Blocked cells get ``inf``.
+
+    Parameters
+    ----------
+    blocked : (H, W) bool ndarray
+        True on blocked world cells.
+    clearance : float
+        Distance to the walls below which a cell costs more.
+    weight : float
+        The extra cost of a cell next to a wall.
 
     Examples
     --------

@@ -134,6 +134,13 @@ class Scenario:
 def run_scenario(scenario: Scenario, *, on_step: Callable[[int, int], None] | None = None) -> Run:
     """Simulate a scenario (:func:`gridform.world.simulate` with its settings).
 
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    on_step : callable, optional
+        Called as ``on_step(step, route_index)`` after every obstacle step.
+
     Examples
     --------
     >>> sc = scenario_from_dict({"agents": 1, "start": [1, 1], "goal": [1, 3],
@@ -160,6 +167,11 @@ def run_scenario(scenario: Scenario, *, on_step: Callable[[int, int], None] | No
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file (``.toml``, or ``.yaml``/``.yml`` with pyyaml).
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file.
 
     Raises
     ------
@@ -243,6 +255,15 @@ def scenario_from_dict(
     """Build a :class:`Scenario` from a dict with the scenario file's keys.
 
     ``base_dir`` resolves a relative ``world.map`` path.
+
+    Parameters
+    ----------
+    data : mapping
+        The scenario file's keys.
+    base_dir : str or Path, optional
+        Folder that a relative ``world.map`` path is relative to.
+    source : str, optional
+        What ``data`` came from (a file name), for messages and ``Scenario.source``.
 
     Examples
     --------

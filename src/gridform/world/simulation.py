@@ -190,7 +190,15 @@ class Run:
         }
 
     def view(self, path: str | Path | None = None, *, overwrite: bool = False) -> Any:
-        """Write the interactive HTML viewer of the run (:func:`gridform.viz.viewer.view`)."""
+        """Write the interactive HTML viewer of the run (:func:`gridform.viz.viewer.view`).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Where to write the page; None writes into a new temporary folder.
+        overwrite : bool
+            Replace an existing file at ``path``.
+        """
         from ..viz.viewer import view
 
         return view(self, path, overwrite=overwrite)
@@ -198,6 +206,13 @@ class Run:
 
 def save_run(run: Run, path: str | Path) -> Path:
     """Write ``run.to_dict()`` as JSON to ``path`` (overwrites); return the path.
+
+    Parameters
+    ----------
+    run : Run
+        The run.
+    path : str or Path
+        The JSON file to write.
 
     Examples
     --------
