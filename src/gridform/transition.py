@@ -166,7 +166,7 @@ class Deadlock:
 
 @dataclass(frozen=True, eq=False)
 class TransitionPlan:
-    """A planned formation transition (see ``docs/architecture.md`` for every field).
+    """A planned formation transition (its place in the pipeline: ``docs/architecture.md``).
 
     Attributes
     ----------

@@ -2,7 +2,7 @@
 
 Design. This module re-derives every rule of the semantics in
 ``docs/architecture.md`` from the raw positions and imports nothing from the planner
-(only numpy and :mod:`gridform.exceptions`), so a bug in the planner cannot hide
+(nothing of gridform at all, only numpy), so a bug in the planner cannot hide
 itself here. Each checker reads plain arrays or JSON-like dicts, never stops at the
 first problem, and returns a list of :class:`Violation` (empty means valid). Bad
 *data* (ragged arrays, missing keys) is reported as a ``"shape"`` violation rather

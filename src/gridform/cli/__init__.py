@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
             mod = importlib.import_module(f"{__name__}.{name}")
         except ModuleNotFoundError as exc:
             if exc.name == f"{__name__}.{name}":
-                continue  # subcommand not built yet
+                continue  # a subcommand module missing from this installation: skip it
             raise
         mod.register(sub)
     return parser
