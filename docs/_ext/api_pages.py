@@ -63,10 +63,10 @@ def write_pages(out: Path) -> list[str]:
     return pages
 
 
-def _generate(app: Any) -> None:
+def _generate(app: Any, config: Any) -> None:
     write_pages(Path(app.srcdir) / "api")
 
 
 def setup(app: Any) -> dict[str, Any]:
-    app.connect("builder-inited", _generate, priority=100)
+    app.connect("config-inited", _generate)  # before Sphinx lists the sources
     return {"parallel_read_safe": True}

@@ -260,7 +260,7 @@ def bfs_cost_matrix(
 
 
 def free_labels(free: BoolGrid) -> NDArray[np.int64]:
-    """Label the 4-connected components of the free cells ``1 .. k`` (0 on blocked cells).
+    """Label the 4-connected components of the free cells ``1`` to ``k`` (0 on blocked cells).
 
     Components are numbered in the order of their first cell (row-major), as
     :func:`scipy.ndimage.label` numbers them; computed with

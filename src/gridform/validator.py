@@ -11,34 +11,34 @@ than raised, so a broken file still gets a readable report.
 Time is discrete, ``k = 0..T``; a *move violation at step k* concerns the move from
 step ``k-1`` to step ``k``. Kinds of violation:
 
-============== ===========================================================
-``shape``      malformed input (wrong array shape, missing key, bad type)
-``off_grid``   an agent outside the grid / world
-``obstacle``   an agent on a static obstacle cell of a plan's grid
-``jump``       a move other than a stay or a 4-neighbour step::
+=================== ===========================================================
+``shape``           malformed input (wrong array shape, missing key, bad type)
+``off_grid``        an agent outside the grid / world
+``obstacle``        an agent on a static obstacle cell of a plan's grid
+``jump``            a move other than a stay or a 4-neighbour step::
 
-                   . x .
-                   x o x      o may stay or go to an x
-                   . x .
+                        . x .
+                        x o x      o may stay or go to an x
+                        . x .
 
-``vertex``     two agents on one cell
-``swap``       two agents exchange cells in one step
-``following``  an agent enters a cell another agent held at step k-1
-               (only checked when ``following=False``, the paper's rule)
-``start``      ``trajectory[0]`` differs from the start, agent by agent
-``target``     the final cells are not the target set (missing / extra)
-``path``       ``targets`` not a permutation of ``target``, or a path that is
-               not 4-connected or does not join start to assigned target
-``shift``      a run's group shift that is not one uniform 8-neighbour offset
-``blocked``    a run's agent on a blocked cell of the world
-``moving_obstacle``  a run's agent on a cell a moving obstacle holds
-``time``       a run's frame times that do not increase by exactly 1; an
-               execution's sample times that do not start at 0 and increase
-``separation`` two robots of an execution closer than one cell (centre to
-               centre) at some instant of continuous time
-``metrics``    an execution's reported makespan or minimum separation differs
-               from the one its samples give
-============== ===========================================================
+``vertex``          two agents on one cell
+``swap``            two agents exchange cells in one step
+``following``       an agent enters a cell another agent held at step k-1
+                    (only checked when ``following=False``, the paper's rule)
+``start``           ``trajectory[0]`` differs from the start, agent by agent
+``target``          the final cells are not the target set (missing / extra)
+``path``            ``targets`` not a permutation of ``target``, or a path that is
+                    not 4-connected or does not join start to assigned target
+``shift``           a run's group shift that is not one uniform 8-neighbour offset
+``blocked``         a run's agent on a blocked cell of the world
+``moving_obstacle`` a run's agent on a cell a moving obstacle holds
+``time``            a run's frame times that do not increase by exactly 1; an
+                    execution's sample times that do not start at 0 and increase
+``separation``      two robots of an execution closer than one cell (centre to
+                    centre) at some instant of continuous time
+``metrics``         an execution's reported makespan or minimum separation differs
+                    from the one its samples give
+=================== ===========================================================
 
 Examples
 --------

@@ -24,13 +24,13 @@ summarised in a small record; records are sorted by trial index before any
 statistics, so 1 worker, K processes and a Dask cluster give the same report
 (timings aside). Outcomes:
 
-=============  ==========================================================
+============== ==========================================================
 ``done``       status ``done`` and no violation
 ``deadlock``   status ``deadlock`` and no violation (a failure)
 ``invalid``    the validator found a violation (a failure)
 ``infeasible`` the planner raised ``InfeasibleTransitionError`` (a failure)
 ``error``      any other exception (a failure)
-=============  ==========================================================
+============== ==========================================================
 
 Work runs in-process (``workers=1``), in a
 :class:`concurrent.futures.ProcessPoolExecutor` (chunks of trials per task), or

@@ -64,7 +64,7 @@ class DESModel:
         matrix (dispatch variables x rules) of the p-invariant LBFS policy.
     ud0 : ndarray of bool
         Initial dispatching vector ``u_d(0)``.
-    resource_cells : (|R|, 2) array
+    resource_cells : (n_resources, 2) array
         Cell of each resource.
     job_offset, rule_offset : arrays
         Index of each agent's first job / first rule.

@@ -5,19 +5,19 @@ Design. A world is a boolean ``(H, W)`` matrix, ``True`` = blocked, addressed
 formation grid). :func:`load_world` is the one entry point; it dispatches on what
 it is given:
 
-==========================  ==================================================
-source                      read as
-==========================  ==================================================
-``numpy`` array             a 0/1 or boolean matrix (``True``/1 = blocked)
-``*.map``                   a MovingAI map: ``@ O T`` blocked, ``W`` (water)
-                            blocked unless ``water_blocked=False``; ``. G S``
-                            free
-``*.png`` (any pillow file) black-and-white image: a pixel darker than
-                            ``threshold`` (0..255 grey level) is blocked
-``*.npy``                   a saved matrix, as for arrays
-any other path, or a str    ASCII art (:func:`parse_world_ascii`): ``'.'`` free,
-with a newline in it        ``'#'`` or ``'@'`` blocked
-==========================  ==================================================
+============================ ==================================================
+source                       read as
+============================ ==================================================
+``numpy`` array              a 0/1 or boolean matrix (``True``/1 = blocked)
+``*.map``                    a MovingAI map: ``@ O T`` blocked, ``W`` (water)
+                             blocked unless ``water_blocked=False``; ``. G S``
+                             free
+``*.png`` (any pillow file)  black-and-white image: a pixel darker than
+                             ``threshold`` (0..255 grey level) is blocked
+``*.npy``                    a saved matrix, as for arrays
+any other path, or a str     ASCII art (:func:`parse_world_ascii`): ``'.'`` free,
+with a newline in it         ``'#'`` or ``'@'`` blocked
+============================ ==================================================
 
 MovingAI files are read by :func:`gridform.io.movingai.read_map` (``x`` = column,
 ``y`` = row).
