@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 
-.PHONY: demo test test-dask test-ros lint bench clean
+.PHONY: demo test test-dask test-ros lint bench docs clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,8 +23,8 @@ demo: $(VENV)/.installed
 	@echo "pictures: out/transition.png, out/corridor/summary.png, out/corridor/formation_error.png, out/corridor/run.gif"
 
 lint: $(VENV)/.installed-test
-	$(VENV)/bin/ruff check src tests benchmarks examples
-	$(VENV)/bin/ruff format --check src tests benchmarks examples
+	$(VENV)/bin/ruff check src tests benchmarks examples docs
+	$(VENV)/bin/ruff format --check src tests benchmarks examples docs
 	$(VENV)/bin/mypy
 
 test: $(VENV)/.installed-test lint
@@ -40,8 +40,20 @@ test-ros: $(VENV)/.installed-test
 	$(PIP) install -q -e ".[ros]"
 	MPLBACKEND=Agg $(PY) -m pytest -q tests/test_execution_ros.py
 
+$(VENV)/.installed-docs: $(VENV)/.installed-test
+	$(PIP) install -q -e ".[docs]"
+	touch $@
+
+# the documentation site, built from scratch into docs/_build/html: warnings are errors,
+# every tutorial and gallery example runs (docs/README.md)
+docs: $(VENV)/.installed-docs
+	rm -rf docs/_build docs/api docs/auto_tutorials docs/auto_examples
+	MPLBACKEND=Agg $(VENV)/bin/sphinx-build -W --keep-going -b html -j 1 docs docs/_build/html
+	@echo "site: docs/_build/html/index.html"
+
 bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_transition.py
 
 clean:
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf docs/_build docs/api docs/auto_tutorials docs/auto_examples

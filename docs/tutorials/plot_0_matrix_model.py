@@ -134,7 +134,7 @@ ax = plan.plot(annotate=True)
 # Jobs, resources, rules
 # ----------------------
 # Each agent's path defines its jobs ``v^n_k`` (agent n on the k-th cell of its
-# path) and its rules ``x^n_k`` (k = 1 .. |P_n|-1); the resources are the distinct
+# path) and its rules ``x^n_k`` (``k = 1 .. |P_n| - 1``); the resources are the distinct
 # cells of all paths. Agents that do not move have a path of one cell and no rule.
 
 model = plan.model

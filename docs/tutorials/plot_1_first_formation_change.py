@@ -79,7 +79,7 @@ ax = plan.plot(annotate=True)
 
 O = np.zeros((11, 11), dtype=bool)
 O[7, 1:10] = True  # a wall between the V (rows 4-6) and a line on row 9
-below = shape_formation("line", 5) + [4, 0]
+below = shape_formation("line", 5) + np.array([4, 0])
 print(format_ascii((11, 11), O, start))
 plan_o = gridform.plan_transition(start, below, O)
 print(plan_o.status, plan_o.metrics.makespan, gridform.validate(plan_o))
@@ -121,5 +121,7 @@ column, line = shape_formation("column", 15), shape_formation("line", 15)
 for method in ("pipeline", "auto", "optimal"):
     p = gridform.plan_transition(column, line, method=method)
     m = p.metrics
-    print(f"{method:>8}: makespan {m.makespan:2d}, lower bound {m.lb_makespan}, optimal {m.optimal}")
+    print(
+        f"{method:>8}: makespan {m.makespan:2d}, lower bound {m.lb_makespan}, optimal {m.optimal}"
+    )
     assert gridform.validate(p) == []

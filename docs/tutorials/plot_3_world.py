@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from PIL import Image
 
+from gridform.grid import shape_formation
 from gridform.io import load_run
 from gridform.validator import validate_run
 from gridform.viz import animate_run, plot_formation_error, plot_run_summary, render_frame
@@ -29,7 +30,6 @@ from gridform.world import (
     save_run,
     simulate,
 )
-from gridform.grid import shape_formation
 
 
 def repo_root() -> Path:
