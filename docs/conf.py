@@ -56,7 +56,6 @@ nitpicky = False
 # --- API reference -----------------------------------------------------------------
 autosummary_generate = True
 autosummary_imported_members = True
-autodoc_default_options = {"members": False}
 autodoc_typehints = "none"  # numpydoc's sections carry the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

@@ -69,7 +69,8 @@ def dataclass_names() -> list[str]:
 
 
 def documented_callables() -> list[tuple[str, Any]]:
-    """Every public function and class at its home, and each class's public methods."""
+    """Every public function and class at its home, and each class's public methods
+    (class and static methods included)."""
     out = []
     for qual, obj in _objects():
         if not (inspect.isfunction(obj) or inspect.isclass(obj)):
@@ -77,6 +78,8 @@ def documented_callables() -> list[tuple[str, Any]]:
         out.append((qual, obj))
         if inspect.isclass(obj):
             for attr, value in vars(obj).items():
+                if isinstance(value, (classmethod, staticmethod)):
+                    value = value.__func__
                 if not attr.startswith("_") and inspect.isfunction(value):
                     out.append((f"{qual}.{attr}", value))
     return out

@@ -456,6 +456,13 @@ class RatioStats:
 
     @classmethod
     def of(cls, values: NDArray[np.float64]) -> RatioStats:
+        """The statistics of ``values`` (all ``nan`` when there are none).
+
+        Parameters
+        ----------
+        values : ndarray of float
+            The ratios.
+        """
         if len(values) == 0:
             return cls(math.nan, math.nan, math.nan, math.nan)
         return cls(

@@ -111,6 +111,20 @@ class MovingObstacle:
     ) -> MovingObstacle:
         """A scripted obstacle: ``path[l]`` is its anchor at step ``start_step + l``.
 
+        Parameters
+        ----------
+        path : sequence of (int, int)
+            World anchor cells, one per obstacle step; each an 8-neighbour of the one
+            before (or the same cell).
+        shape : sequence of (int, int), optional
+            Offsets from the anchor that the obstacle occupies (default: the anchor only).
+        name : str
+            Used in error messages and run files.
+        after : {'stay', 'vanish', 'loop'}
+            What the obstacle does after its last path cell.
+        start_step : int
+            The obstacle step at which it appears.
+
         Raises
         ------
         InvalidInputError
@@ -159,6 +173,21 @@ class MovingObstacle:
         start_step: int = 0,
     ) -> MovingObstacle:
         """An obstacle moving with a constant ``velocity`` from ``start``.
+
+        Parameters
+        ----------
+        start : (int, int)
+            World anchor cell at ``start_step``.
+        velocity : (int, int)
+            ``(drow, dcol)`` per obstacle step, each component -1, 0 or 1.
+        steps : int, optional
+            Move for this many steps and then stay (default: forever).
+        shape : sequence of (int, int), optional
+            Offsets from the anchor that the obstacle occupies (default: the anchor only).
+        name : str
+            Used in error messages and run files.
+        start_step : int
+            The obstacle step at which it appears.
 
         Raises
         ------
