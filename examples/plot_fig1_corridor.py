@@ -9,6 +9,8 @@ layout of the paper's Fig. 1 (the current obstacles O(l) black, the predicted
 O(l+1) grey, the desired formation outlined, the group heading in red).
 """
 
+import matplotlib.pyplot as plt
+
 from gridform.validator import validate_run
 from gridform.viz import plot_paper_figure
 from gridform.world import builtin_scenario, run_scenario
@@ -17,4 +19,5 @@ run = run_scenario(builtin_scenario("corridor"))
 print(run.status, "after", run.metrics["steps"], "obstacle steps;",
       "max agents off the V:", run.metrics["max_off_desired"],
       "| violations:", validate_run(run.to_dict()))  # fmt: skip
-fig = plot_paper_figure(run, panels=6)
+# a pyplot figure, so that the documentation build shows it (three panels a row)
+fig = plot_paper_figure(run, panels=6, fig=plt.figure(figsize=(9.9, 7.4), layout="constrained"))
