@@ -21,8 +21,8 @@ __all__ = ["SYMBOLS", "link_symbols", "setup"]
 SYMBOLS = {
     "Fv": "Fv", "F_v": "Fv", "Sv": "Sv", "S_v": "Sv", "Fr": "Fr", "F_r": "Fr",
     "Sr": "Sr", "S_r": "Sr", "Fd": "Fd", "F_d": "Fd", "Sd": "Sd", "S_d": "Sd",
-    "u_d": "u_d", "u_d(0)": "u_d", "ud0": "u_d", "O(l)": "O(l)", "O(l+1)": "O(l)", "O(l + 1)": "O(l)",
-    "F_e": "F_e",
+    "u_d": "u_d", "u_d(0)": "u_d", "ud0": "u_d",
+    "O(l)": "O(l)", "O(l+1)": "O(l)", "O(l + 1)": "O(l)", "F_e": "F_e",
 }  # fmt: skip
 _PATTERN = re.compile(
     r"(?<![\w.])("
