@@ -40,8 +40,9 @@ test-ros: $(VENV)/.installed-test
 	$(PIP) install -q -e ".[ros]"
 	MPLBACKEND=Agg $(PY) -m pytest -q tests/test_execution_ros.py
 
+# the docs extra, and the ROS 2 wheels so that tutorial 6 runs its ROS 2 part
 $(VENV)/.installed-docs: $(VENV)/.installed-test
-	$(PIP) install -q -e ".[docs]"
+	$(PIP) install -q -e ".[docs,ros]"
 	touch $@
 
 # the documentation site, built from scratch into docs/_build/html: warnings are errors,

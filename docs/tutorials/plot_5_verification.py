@@ -9,8 +9,6 @@ process, on local processes, or on a Dask cluster; the exhaustive check
 enumerates every instance of a small grid.
 """
 
-import importlib.util
-
 from gridform.verify import CampaignConfig, exhaustive_check, generate_instance, run_campaign
 
 # %%
@@ -49,14 +47,21 @@ print(sorted(report.to_dict(timings=False)))
 # -----------------
 # ``dask="local"`` starts a loopback ``LocalCluster``; ``dask="tcp://host:port"``
 # joins a running scheduler. It needs the ``dask`` extra
-# (``pip install 'gridform[dask]'``). The build of this page runs the cell below
-# only when dask is installed, and says which it did:
-
-if importlib.util.find_spec("distributed") is None:
-    print("dask is not installed in this documentation build: the Dask campaign was not run")
-else:
-    cfg = CampaignConfig(trials=50, agents=(5, 10), seed=1, dask="local", workers=2)
-    print("dask:", run_campaign(cfg).counts)
+# (``pip install 'gridform[dask]'``). **This part is not run by the documentation
+# build**: a ``LocalCluster`` starts worker processes that re-import the main
+# script, which here is the documentation build itself. Run it as a script of
+# your own, under ``if __name__ == "__main__":``; ``make test-dask`` runs the same
+# campaign on a ``LocalCluster`` in the tests (``tests/test_verify.py``)::
+#
+#     from gridform.verify import CampaignConfig, run_campaign
+#
+#     if __name__ == "__main__":
+#         cfg = CampaignConfig(trials=1000, agents=(5, 50), seed=1, dask="local", workers=2)
+#         print(run_campaign(cfg).counts)
+#
+# or from the command line::
+#
+#     gridform verify --trials 1000 --agents 5..50 --seed 1 --dask local
 
 # %%
 # Exhaustively, on a small grid
