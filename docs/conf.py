@@ -34,6 +34,7 @@ extensions = [
     "myst_parser",
     "sphinx_gallery.gen_gallery",
     "api_pages",
+    "api_aliases",
     "paper_symbols",
     "offline_check",
 ]
@@ -51,7 +52,12 @@ exclude_patterns = [
     "**/*.md5",
 ]
 templates_path = ["_templates"]
-nitpicky = False
+# every cross-reference must resolve (api_aliases resolves gridform's other names);
+# objects of other packages have no pages here (no intersphinx, no network)
+nitpicky = True
+nitpick_ignore_regex = [
+    (r"py:.*", r"(numpy|scipy|matplotlib|os|argparse|dataclasses|concurrent|tomllib)(\..*)?"),
+]
 
 # --- API reference -----------------------------------------------------------------
 autosummary_generate = True

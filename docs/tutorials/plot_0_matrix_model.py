@@ -24,34 +24,34 @@ documentation build runs this page.
    Fv
       The *job-sequencing matrix* (rules x jobs): ``Fv[x, v] = 1`` when rule x
       needs job v (agent n on cell p_n(k-1)) to be in progress.
-      :attr:`gridform.DESModel.Fv`.
+      ``DESModel.Fv`` (:class:`gridform.DESModel`).
 
    Sv
       The *job-start matrix* (jobs x rules): ``Sv[v, x] = 1`` when rule x starts
-      job v (agent n now on p_n(k)). :attr:`gridform.DESModel.Sv`.
+      job v (agent n now on p_n(k)). ``DESModel.Sv`` (:class:`gridform.DESModel`).
 
    Fr
       The *resource-requirements matrix* (rules x resources): ``Fr[x, r] = 1``
-      when rule x needs cell r idle. :attr:`gridform.DESModel.Fr`.
+      when rule x needs cell r idle. ``DESModel.Fr`` (:class:`gridform.DESModel`).
 
    Sr
       The *resource-release matrix* (resources x rules): ``Sr[r, x] = 1`` when
-      rule x releases cell r. :attr:`gridform.DESModel.Sr`.
+      rule x releases cell r. ``DESModel.Sr`` (:class:`gridform.DESModel`).
 
    Fd
       The *dispatching matrix* (rules x dispatching variables) of Algorithm 1:
       one column per rule that enters a cell several paths share.
-      :attr:`gridform.DESModel.Fd`, :func:`gridform.des.control_matrices`.
+      ``DESModel.Fd`` (:class:`gridform.DESModel`), :func:`gridform.des.control_matrices`.
 
    Sd
       The *dispatching release matrix* (dispatching variables x rules): which
       rule hands a shared cell's token on to the next (p-invariant LBFS).
-      :attr:`gridform.DESModel.Sd`.
+      ``DESModel.Sd`` (:class:`gridform.DESModel`).
 
    u_d
       The *dispatching vector*: ``u_d[c] = 1`` while dispatching variable c holds
       its cell's token; ``u_d(0)`` from Algorithm 1, updated by eq. (5).
-      :attr:`gridform.DESModel.ud0`.
+      ``DESModel.ud0`` (:class:`gridform.DESModel`).
 
    O(l)
       The obstacle matrix at obstacle step l (``True`` = occupied); O(l+1) is the

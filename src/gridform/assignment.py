@@ -416,10 +416,10 @@ class FieldCache:
     assignment and ``bottleneck`` the bottleneck value of the final cost matrix
     (kept by :func:`constrained_assignment` for the lower bounds).
 
-    On the sparse path (more than :data:`SPARSE_ABOVE` agents) ``fields`` is a
-    :class:`~gridform._sparse_assignment.WindowFields` (each target's field on the
+    On the sparse path (more than ``SPARSE_ABOVE`` agents) ``fields`` is a
+    ``WindowFields`` (each target's field on the
     window of its radius, read the same way, ``fields[m, node]``) and ``searches``
-    a :class:`~gridform._sparse_assignment.SparseSearch`.
+    a ``SparseSearch``.
 
     A cache passed again to :func:`bfs_assignment` with the same free cells and
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
@@ -525,7 +525,7 @@ class _Searches:
     small radius costs only the cells within it. The fields are kept (as the
     smallest unsigned integers that hold the radius, ``unreached`` = their largest
     value beyond it) when they fit in
-    :data:`FIELD_CACHE_BYTES`: a shortest path of length <= ``limit[m]`` only
+    ``FIELD_CACHE_BYTES``: a shortest path of length <= ``limit[m]`` only
     passes cells within that radius, so path allocation can read it off them.
 
     On maps of more than :data:`WINDOWS_ABOVE` free cells, a search whose square
@@ -708,7 +708,7 @@ def bfs_assignment(
 
     ``graph`` is accepted for backward compatibility and not used. The targets'
     fields are kept in ``cache`` (a :class:`FieldCache`) for path allocation when
-    they fit in :data:`FIELD_CACHE_BYTES`; the same cache passed again with the
+    they fit in ``FIELD_CACHE_BYTES``; the same cache passed again with the
     same ``free`` and ``target`` (a re-plan from new starts) reuses them: the
     costs are read off the fields and only radii that fall short are searched.
     ``workers`` threads run the searches (and the two assignments of the
@@ -739,8 +739,8 @@ def bfs_assignment(
     cost : (N, N) array or SparseCosts
         Exact BFS distances where known, lower bounds elsewhere, ``inf`` between
         different components. Good for lower bounds (see :func:`bottleneck_assignment`).
-        With more than :data:`SPARSE_ABOVE` agents and the ``bottleneck`` or
-        ``balanced`` objective, a :class:`~gridform._sparse_assignment.SparseCosts`
+        With more than ``SPARSE_ABOVE`` agents and the ``bottleneck`` or
+        ``balanced`` objective, a ``SparseCosts``
         instead (the pairs within the radius searched, memory ``O(N k)``): it reads
         like the matrix (``cost[rows, cols]``) and :func:`assign_targets` and
         :func:`bottleneck_assignment` accept it.
@@ -834,7 +834,7 @@ def bfs_assignment(
 
 
 def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
-    """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
+    """Is ``cost`` the ``SparseCosts`` of the sparse path?"""
     from ._sparse_assignment import SparseCosts
 
     return isinstance(cost, SparseCosts)

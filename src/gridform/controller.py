@@ -24,7 +24,7 @@ cell (F_e avoids O(l) | O(l+1)), so nobody ends on it. Only if that cautious
 obstacle set cuts some agents off from their evasion cells (e.g. an agent
 surrounded by O(l+1) cells) is the step planned with O(l) alone, which the model
 allows because the obstacle only gets to O(l+1) at the end of the step
-(:attr:`StepMetrics.crossed_next`). Either way, and checked by
+(``StepMetrics.crossed_next``). Either way, and checked by
 :func:`gridform.validator.validate_trajectory` in the tests: **no agent is ever on a
 cell of O(l) during the transition of step l, and at its end no agent is on a cell
 of O(l+1)**; and the usual rules (no two agents in a cell, 4-neighbour moves, no
@@ -53,7 +53,7 @@ generator hit this about once in 1500 sequences.
 **Move budget.** The paper assumes an agent can make at least N+1 moves per
 obstacle step. ``moves_per_step`` (default N+1) is that budget; a step whose
 transition needs more time steps (its makespan) triggers a :class:`BudgetWarning`
-and is flagged in :attr:`StepMetrics.over_budget`. The plan is still carried out.
+and is flagged in ``StepMetrics.over_budget``. The plan is still carried out.
 
 **Agent identity.** Agent ``k`` is the ``k``-th cell of the desired formation in
 row-major order, and stays agent ``k``: each step's trajectory is in the order of

@@ -34,7 +34,7 @@ Decisions the paper leaves open (all tested in ``tests/test_obstacles.py``):
   entering over the top-left corner therefore moves ``(+1, +1)``, one entering
   over the right edge below the centre moves ``(-1, -1)``.
 * **Obstacles that leave** (a current obstacle no next obstacle matches) are only
-  reported in :attr:`Matching.left`; they get no gradient (the paper: "we are not
+  reported in ``Matching.left``; they get no gradient (the paper: "we are not
   interested in deducing the direction of motion for obstacles leaving the grid").
   :func:`gridform.evasion.evasion_formation` still keeps agents off their O(l)
   cells.

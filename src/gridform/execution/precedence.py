@@ -307,7 +307,7 @@ def plan_precedence(plan: Any) -> Precedence:
     plan : TransitionPlan, dict
         A :class:`~gridform.transition.TransitionPlan` (or anything with a
         ``trajectory``), a ``gridform/plan@1`` dict, or a ``gridform/run@1`` dict
-        (its frames, diagonal group shifts split in two; see :func:`_run_trajectory`).
+        (its frames, diagonal group shifts split in two; see ``_run_trajectory``).
 
     Returns
     -------

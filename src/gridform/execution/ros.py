@@ -1,6 +1,6 @@
 """ROS 2: the discrete-event supervisor online, and simulated robots (optional extra ``ros``).
 
-Design. :class:`Supervisor` is the executor of :mod:`.executor` driven by
+Design. ``Supervisor`` is the executor of :mod:`.executor` driven by
 messages instead of an event heap. For each robot ``robot_<i>`` it
 
 * publishes the robot's plan once, ``nav_msgs/Path`` on ``/robot_<i>/plan`` in the
@@ -14,7 +14,7 @@ messages instead of an event heap. For each robot ``robot_<i>`` it
 * takes obstacles from ``nav_msgs/OccupancyGrid`` on ``/map``: a waypoint on a
   cell the latest map marks occupied (>= 50) is held until a map frees it.
 
-:class:`SimRobot` is one simulated robot: on a goal it waits out its stall (and,
+``SimRobot`` is one simulated robot: on a goal it waits out its stall (and,
 before its first move, its late start), publishes its pose where it starts, moves
 on the straight line at its speed publishing poses, and publishes its pose on the
 goal when it arrives. Stalls and durations are one realisation of a

@@ -15,7 +15,7 @@ dict format (``gridform/run@1``) is::
     status, metrics {..., per_step: [{step, off_desired, deviation, moves, holds,
                                       budget_violation, planning_time}, ...]}
 
-:func:`_run_view` reads such a dict (or a run object with ``to_dict()``, or the
+``_run_view`` reads such a dict (or a run object with ``to_dict()``, or the
 path of a run JSON file) once into numpy arrays; everything else works on that
 view. Two kinds of picture are made from it:
 
@@ -29,7 +29,7 @@ view. Two kinds of picture are made from it:
   to pillow as palette ("P") images, so a GIF of a few hundred frames takes a
   second or two and no colour is quantised.
 
-Colours (:mod:`gridform.viz._style`, the same in the PNGs, the GIF and the
+Colours (``gridform.viz._style``, the same in the PNGs, the GIF and the
 HTML viewer): walls slate, moving obstacles O(l) black and their cells at the
 next obstacle step O(l+1) grey, the desired cells (centre + ``desired``) light
 green with a green outline, the goal a gold star, agents in the 20 tab10/tab20

@@ -2,7 +2,7 @@
 
 Design
 ------
-A plan is read through :func:`_plan_view`, which accepts either a plan object
+A plan is read through ``_plan_view``, which accepts either a plan object
 (duck-typed: ``shape``, ``obstacles``, ``start``, ``target``, ``targets``,
 ``paths``, ``trajectory``, ``status``, ``metrics.makespan``), a plan dict loaded
 from a ``gridform/plan@1`` JSON file, or the path of such a file, and returns one
