@@ -348,10 +348,6 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
 class FreeGraph:
     """The 4-connected graph of the free cells only, with a neighbour table.
 
-    ``node[r, c]`` is the node of cell ``(r, c)`` (-1 if blocked), ``cells[k]`` the
-    cell of node k, ``csr`` the adjacency, ``nbr[k]`` the up, down, left, right
-    neighbours of node k (-1 where there is none).
-
     Attributes
     ----------
     node : (R, C) int ndarray
@@ -410,16 +406,13 @@ def free_graph(free: BoolGrid) -> FreeGraph:
 class FieldCache:
     """What an assignment found on the way, kept for the next steps of the pipeline.
 
-    ``fields[m]`` holds the BFS distance to target m of every free node
-    (``unreached`` where unreachable) and ``graph`` the :class:`FreeGraph` they refer
-    to (kept by :func:`bfs_assignment` for path allocation); ``minsum`` is the min-sum
-    assignment and ``bottleneck`` the bottleneck value of the final cost matrix
-    (kept by :func:`constrained_assignment` for the lower bounds).
+    :func:`bfs_assignment` keeps the fields and their graph for path allocation;
+    :func:`constrained_assignment` keeps ``minsum`` and ``bottleneck`` for the lower
+    bounds.
 
     On the sparse path (more than ``SPARSE_ABOVE`` agents) ``fields`` is a
-    ``WindowFields`` (each target's field on the
-    window of its radius, read the same way, ``fields[m, node]``) and ``searches``
-    a ``SparseSearch``.
+    ``WindowFields`` (each target's field on the window of its radius, read the
+    same way, ``fields[m, node]``) and ``searches`` a ``SparseSearch``.
 
     A cache passed again to :func:`bfs_assignment` with the same free cells and
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
@@ -443,7 +436,7 @@ class FieldCache:
         The incremental searches behind ``fields`` (private types), reused by the
         later steps.
     lower_bounds : bool
-        Whether the lower bounds (``minsum``, ``bottleneck``) are to be kept.
+        ``False``: skip the min-sum assignment (see above).
     """
 
     graph: FreeGraph | None = None

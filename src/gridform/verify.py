@@ -495,12 +495,8 @@ class TimeStats:
 class CampaignReport:
     """The result of :func:`run_campaign`.
 
-    ``counts`` maps each of :data:`OUTCOMES` to its number of trials; the ratio
-    statistics are over the ``done`` trials (a zero lower bound counts as ratio 1
-    when the value is 0 too); ``repaired`` / ``completed`` count the trials where
-    the ``safe`` policy needed a repair / the completion phase, and
-    ``repairs_total`` / ``completion_rounds_total`` sum them; ``failures`` lists
-    ``(index, outcome, file or None, message)`` of each failing trial.
+    In the ratio statistics a zero lower bound counts as ratio 1 when the value
+    is 0 too.
 
     Attributes
     ----------
@@ -891,12 +887,6 @@ def enumerate_instances(
 class ExhaustiveReport:
     """Counts of :func:`exhaustive_check`.
 
-    ``cases`` instances in all; ``counts`` by outcome as in :data:`OUTCOMES`;
-    ``infeasible_expected`` how many the component count says are infeasible;
-    ``mismatches`` the cases where the planner and the component count disagree
-    on feasibility (also counted among failures); ``failures`` up to 20 examples
-    ``(obstacle cells, start, target, outcome, message)``.
-
     Attributes
     ----------
     cases : int
@@ -906,7 +896,8 @@ class ExhaustiveReport:
     infeasible_expected : int
         Instances the component count says are infeasible.
     mismatches : int
-        Instances where the planner and the component count disagree.
+        Instances where the planner and the component count disagree on
+        feasibility (also counted among the failures).
     failures : tuple of tuple
         Up to 20 examples ``(obstacle cells, start, target, outcome, message)``.
     """
