@@ -35,6 +35,11 @@ IntArray = NDArray[np.int64]
 def flow_arcs(net: TimeNetwork) -> IntArray | None:
     """The arcs of a plan of makespan ``net.T`` under ``following=True``, or None.
 
+    Parameters
+    ----------
+    net : TimeNetwork
+        The time-expanded network.
+
     Examples
     --------
     Two agents in a corridor each move one cell right: one step suffices with
