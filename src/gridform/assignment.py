@@ -65,6 +65,13 @@ NEIGHBOURS = np.array([(-1, 0), (1, 0), (0, -1), (0, 1)], dtype=np.int64)
 def l1_cost_matrix(start: Cells, target: Cells) -> NDArray[np.float64]:
     """L1 distances ``C[n, m] = d(start[n], target[m])`` (eq. 1).
 
+    Parameters
+    ----------
+    start : (N, 2) int array
+        The agents' cells.
+    target : (M, 2) int array
+        The target cells.
+
     Examples
     --------
     >>> l1_cost_matrix(np.array([[0, 0], [1, 1]]), np.array([[0, 2], [2, 0]])).tolist()
@@ -81,6 +88,11 @@ def grid_graph(free: BoolGrid) -> sparse.csr_matrix:
     """The 4-connected graph of the free cells, as a CSR adjacency over flat indices.
 
     Node ``r * C + c`` is cell ``(r, c)``; blocked cells are isolated nodes.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
 
     Examples
     --------
@@ -107,6 +119,15 @@ def bfs_distance_field(
 ) -> NDArray[np.float64]:
     """BFS distance from ``source`` to every cell (``inf`` where unreachable or blocked).
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    source : (int, int)
+        The source cell.
+    graph : scipy.sparse.csr_matrix, optional
+        The free-cell graph (:func:`grid_graph`), if already built.
+
     Examples
     --------
     >>> free = np.array([[True, True, True], [True, False, True]])
@@ -132,6 +153,15 @@ def bounded_distance_field(
     Every path of length <= ``radius`` stays inside the L1 ball around the source, so
     searching the free cells of the square window ``source ± radius`` gives the
     exact distance of every cell within ``radius``; farther cells are ``inf``.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    source : (int, int)
+        The source cell.
+    radius : float
+        The largest distance searched.
 
     Returns
     -------
@@ -196,6 +226,21 @@ def bfs_cost_matrix(
 
     With ``limit``, the searches stop at that distance and longer pairs get ``inf``.
 
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (M, 2) int array
+        The target cells.
+    graph : scipy.sparse.csr_matrix, optional
+        The free-cell graph (:func:`grid_graph`), if already built.
+    chunk : int
+        Number of sources searched per call of the shortest-path routine.
+    limit : float, optional
+        Stop the searches at this distance; longer pairs get ``inf``.
+
     Examples
     --------
     >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
@@ -214,12 +259,17 @@ def bfs_cost_matrix(
 
 
 def free_labels(free: BoolGrid) -> NDArray[np.int64]:
-    """Label the 4-connected components of the free cells ``1 .. k`` (0 on blocked cells).
+    """Label the 4-connected components of the free cells ``1`` to ``k`` (0 on blocked cells).
 
     Components are numbered in the order of their first cell (row-major), as
     :func:`scipy.ndimage.label` numbers them; computed with
     :func:`scipy.sparse.csgraph.connected_components` on :func:`grid_graph`, which
     the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import).
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
 
     Examples
     --------
@@ -247,6 +297,15 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
     Returns the label image (0 on blocked cells). This is exactly the condition for a
     transition to be feasible: a perfect matching of finite cost exists iff every
     component holds as many agents as target cells.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
 
     Raises
     ------
@@ -288,9 +347,16 @@ def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.
 class FreeGraph:
     """The 4-connected graph of the free cells only, with a neighbour table.
 
-    ``node[r, c]`` is the node of cell ``(r, c)`` (-1 if blocked), ``cells[k]`` the
-    cell of node k, ``csr`` the adjacency, ``nbr[k]`` the up, down, left, right
-    neighbours of node k (-1 where there is none).
+    Attributes
+    ----------
+    node : (R, C) int ndarray
+        Node of each cell, -1 on blocked cells.
+    cells : (K, 2) int ndarray
+        Cell of each node.
+    csr : scipy.sparse.csr_matrix
+        The adjacency of the nodes.
+    nbr : (K, 4) int ndarray
+        The up, down, left, right neighbour of each node (-1 where there is none).
     """
 
     node: NDArray[np.int64]
@@ -301,6 +367,11 @@ class FreeGraph:
 
 def free_graph(free: BoolGrid) -> FreeGraph:
     """Build the :class:`FreeGraph` of a free-cell mask.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
 
     Examples
     --------
@@ -334,21 +405,37 @@ def free_graph(free: BoolGrid) -> FreeGraph:
 class FieldCache:
     """What an assignment found on the way, kept for the next steps of the pipeline.
 
-    ``fields[m]`` holds the BFS distance to target m of every free node
-    (``unreached`` where unreachable) and ``graph`` the :class:`FreeGraph` they refer
-    to (kept by :func:`bfs_assignment` for path allocation); ``minsum`` is the min-sum
-    assignment and ``bottleneck`` the bottleneck value of the final cost matrix
-    (kept by :func:`constrained_assignment` for the lower bounds).
+    :func:`bfs_assignment` keeps the fields and their graph for path allocation;
+    :func:`constrained_assignment` keeps ``minsum`` and ``bottleneck`` for the lower
+    bounds.
 
-    On the sparse path (more than :data:`SPARSE_ABOVE` agents) ``fields`` is a
-    :class:`~gridform._sparse_assignment.WindowFields` (each target's field on the
-    window of its radius, read the same way, ``fields[m, node]``) and ``searches``
-    a :class:`~gridform._sparse_assignment.SparseSearch`.
+    On the sparse path (more than ``SPARSE_ABOVE`` agents) ``fields`` is a
+    ``WindowFields`` (each target's field on the window of its radius, read the
+    same way, ``fields[m, node]``) and ``searches`` a ``SparseSearch``.
 
     A cache passed again to :func:`bfs_assignment` with the same free cells and
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
     instead of searching again. With ``lower_bounds=False`` the min-sum assignment
     (one more assignment, for the sum-of-costs bound only) is not computed.
+
+    Attributes
+    ----------
+    graph : FreeGraph or None
+        The free-cell graph the fields refer to.
+    fields : ndarray of int or WindowFields or None
+        Per target, the BFS distance of every free node (``unreached`` where
+        unreachable), or windows of them on large maps.
+    unreached : int
+        The value that marks an unreachable node in ``fields``.
+    minsum : ndarray of int or None
+        The min-sum assignment of the final cost matrix.
+    bottleneck : float or None
+        The bottleneck value of the final cost matrix.
+    searches : object or None
+        The incremental searches behind ``fields`` (private types), reused by the
+        later steps.
+    lower_bounds : bool
+        ``False``: skip the min-sum assignment (see above).
     """
 
     graph: FreeGraph | None = None
@@ -386,6 +473,11 @@ SPARSE_ABOVE = 2500
 def check_workers(workers: Any) -> int:
     """The number of threads for ``workers`` (scipy's convention: ``-1`` = every CPU).
 
+    Parameters
+    ----------
+    workers : int
+        Positive number of threads, or ``-1`` for every CPU.
+
     Examples
     --------
     >>> check_workers(2)
@@ -419,7 +511,7 @@ class _Searches:
     small radius costs only the cells within it. The fields are kept (as the
     smallest unsigned integers that hold the radius, ``unreached`` = their largest
     value beyond it) when they fit in
-    :data:`FIELD_CACHE_BYTES`: a shortest path of length <= ``limit[m]`` only
+    ``FIELD_CACHE_BYTES``: a shortest path of length <= ``limit[m]`` only
     passes cells within that radius, so path allocation can read it off them.
 
     On maps of more than :data:`WINDOWS_ABOVE` free cells, a search whose square
@@ -602,12 +694,29 @@ def bfs_assignment(
 
     ``graph`` is accepted for backward compatibility and not used. The targets'
     fields are kept in ``cache`` (a :class:`FieldCache`) for path allocation when
-    they fit in :data:`FIELD_CACHE_BYTES`; the same cache passed again with the
+    they fit in ``FIELD_CACHE_BYTES``; the same cache passed again with the
     same ``free`` and ``target`` (a re-plan from new starts) reuses them: the
     costs are read off the fields and only radii that fall short are searched.
     ``workers`` threads run the searches (and the two assignments of the
     bottleneck objectives) side by side; the result does not depend on it
     (``-1``: every CPU).
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free (passable) cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
+    graph : scipy.sparse.csr_matrix, optional
+        Unused, kept for backward compatibility.
+    objective : {'sum', 'bottleneck', 'balanced'}
+        The assignment objective (see :func:`constrained_assignment`).
+    cache : FieldCache, optional
+        Filled with the distance fields and the lower bounds, for path allocation.
+    workers : int
+        Threads for the searches (``-1``: every CPU).
 
     Returns
     -------
@@ -616,8 +725,8 @@ def bfs_assignment(
     cost : (N, N) array or SparseCosts
         Exact BFS distances where known, lower bounds elsewhere, ``inf`` between
         different components. Good for lower bounds (see :func:`bottleneck_assignment`).
-        With more than :data:`SPARSE_ABOVE` agents and the ``bottleneck`` or
-        ``balanced`` objective, a :class:`~gridform._sparse_assignment.SparseCosts`
+        With more than ``SPARSE_ABOVE`` agents and the ``bottleneck`` or
+        ``balanced`` objective, a ``SparseCosts``
         instead (the pairs within the radius searched, memory ``O(N k)``): it reads
         like the matrix (``cost[rows, cols]``) and :func:`assign_targets` and
         :func:`bottleneck_assignment` accept it.
@@ -711,7 +820,7 @@ def bfs_assignment(
 
 
 def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
-    """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
+    """Is ``cost`` the ``SparseCosts`` of the sparse path?"""
     from ._sparse_assignment import SparseCosts
 
     return isinstance(cost, SparseCosts)
@@ -748,6 +857,9 @@ def assign_targets(
         Distances, ``inf`` for unreachable pairs.
     target : (N, 2) array, optional
         Target cells, used to name a cell in the error message.
+    start : (N, 2) int array, optional
+        The agents' cells; breaks the remaining ties by the least sum of squared
+        Euclidean displacements.
 
     Raises
     ------
@@ -824,6 +936,19 @@ def constrained_assignment(
     it spreads the lengths, so fewer agents have a path of length b (on crowded maps
     each such agent is a place where one step of waiting lengthens the makespan),
     at the price of a somewhat larger total.
+
+    Parameters
+    ----------
+    cost : (N, N) float ndarray
+        The cost matrix (``inf``: pair not allowed).
+    target : (N, 2) int array, optional
+        The target cells (for the tie-breaking of :func:`assign_targets`).
+    objective : {'sum', 'bottleneck', 'balanced'}
+        What to minimise (see above).
+    start : (N, 2) int array, optional
+        The agents' cells (for the tie-breaking of :func:`assign_targets`).
+    cache : FieldCache, optional
+        Receives the min-sum assignment and the bottleneck value.
 
     Examples
     --------
@@ -913,6 +1038,13 @@ def bottleneck_assignment(
     one per agent and one per rise of the threshold. (scipy's
     ``maximum_bipartite_matching`` was tried for the tests of perfection and took
     over a minute on some 2000 x 2000 threshold graphs, exactly at the answer.)
+
+    Parameters
+    ----------
+    cost : (N, N) float ndarray or sparse costs
+        The cost matrix (``inf``: pair not allowed).
+    lower : float, optional
+        A value known not to exceed the answer, to start the search from.
 
     Raises
     ------

@@ -57,6 +57,11 @@ SHAPES = ("v", "line", "column", "wedge", "diamond", "box", "circle")
 def default_grid_shape(n_agents: int) -> tuple[int, int]:
     """The paper's ``(2N+1) x (2N+1)`` grid shape for ``N`` agents.
 
+    Parameters
+    ----------
+    n_agents : int
+        The number of agents N.
+
     Examples
     --------
     >>> default_grid_shape(5)
@@ -156,6 +161,15 @@ def as_obstacles(obstacles: Any, shape: tuple[int, int], *, name: str = "obstacl
     ``None`` means no obstacles. A binary matrix must have the grid's shape; an
     ``(K, 2)`` array (or list) of cells is also accepted.
 
+    Parameters
+    ----------
+    obstacles : array_like or None
+        A binary ``(R, C)`` matrix, an ``(K, 2)`` array or list of cells, or None.
+    shape : (int, int)
+        The grid shape ``(R, C)``.
+    name : str
+        The argument's name in error messages.
+
     Examples
     --------
     >>> as_obstacles([[0, 1]], (2, 3)).astype(int).tolist()
@@ -192,6 +206,13 @@ def as_obstacles(obstacles: Any, shape: tuple[int, int], *, name: str = "obstacl
 
 def to_matrix(cells: Any, shape: tuple[int, int]) -> BoolGrid:
     """The binary formation matrix F of shape ``shape`` with agents on ``cells``.
+
+    Parameters
+    ----------
+    cells : array_like
+        ``(N, 2)`` cells ``(row, col)``.
+    shape : (int, int)
+        The grid shape ``(R, C)``.
 
     Examples
     --------
@@ -315,6 +336,11 @@ def parse_ascii(text: str) -> tuple[tuple[int, int], BoolGrid, Cells]:
     Blank lines at either end are ignored; every other line is one grid row and all
     rows must have the same length.
 
+    Parameters
+    ----------
+    text : str
+        The picture, one line per grid row.
+
     Returns
     -------
     shape : (int, int)
@@ -360,6 +386,15 @@ def format_ascii(
 ) -> str:
     """Draw a grid as ASCII art, the inverse of :func:`parse_ascii`.
 
+    Parameters
+    ----------
+    shape : (int, int)
+        The grid shape ``(R, C)``.
+    obstacles : array_like, optional
+        Obstacle matrix or cells (see :func:`as_obstacles`).
+    agents : array_like
+        ``(N, 2)`` agent cells.
+
     Examples
     --------
     >>> print(format_ascii((2, 3), [[0, 2]], [[0, 0], [1, 1]]))
@@ -380,6 +415,13 @@ def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Ce
     A file that does not start with the ``.npy`` magic bytes is read as ASCII art
     (:func:`parse_ascii`; its ``'o'`` cells are the formation, its shape the grid's
     unless ``shape`` is given).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npy`` file, or an ASCII grid.
+    shape : (int, int), optional
+        The grid shape, to check the cells against.
 
     Raises
     ------

@@ -34,7 +34,7 @@ Decisions the paper leaves open (all tested in ``tests/test_obstacles.py``):
   entering over the top-left corner therefore moves ``(+1, +1)``, one entering
   over the right edge below the centre moves ``(-1, -1)``.
 * **Obstacles that leave** (a current obstacle no next obstacle matches) are only
-  reported in :attr:`Matching.left`; they get no gradient (the paper: "we are not
+  reported in ``Matching.left``; they get no gradient (the paper: "we are not
   interested in deducing the direction of motion for obstacles leaving the grid").
   :func:`gridform.evasion.evasion_formation` still keeps agents off their O(l)
   cells.
@@ -223,6 +223,11 @@ class Matching:
     def predecessor(self, q: int) -> int | None:
         """The current obstacle matched to next obstacle ``q``, or ``None`` if new.
 
+        Parameters
+        ----------
+        q : int
+            Index of an obstacle of the next step ``O(l+1)``.
+
         Examples
         --------
         >>> import numpy as np
@@ -243,6 +248,13 @@ def new_obstacle_gradient(center: Any, shape: tuple[int, int]) -> tuple[int, int
     ``Δi = sgn(i_centre - i_c)`` and ``Δj = sgn(j_centre - j_c)`` with the grid
     centre ``((R-1)/2, (C-1)/2)``; a zero sign becomes ``+1`` so that the motion
     is always diagonal, as the paper assumes.
+
+    Parameters
+    ----------
+    center : (float, float)
+        The obstacle's centre of mass (eq. 6).
+    shape : (int, int)
+        The grid shape ``(R, C)``.
 
     Examples
     --------

@@ -252,6 +252,15 @@ def find_tswap_map(
     ``../movingai/maps/`` relative to the instance's folder; only inside those
     folders (a ``map_file`` with ``..`` parts that leave them is refused).
 
+    Parameters
+    ----------
+    instance_path : str or Path
+        The instance file.
+    map_file : str
+        The ``map_file`` value of the instance.
+    map_dir : str or Path, optional
+        A folder to look in as well.
+
     Raises
     ------
     FileFormatError

@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
             mod = importlib.import_module(f"{__name__}.{name}")
         except ModuleNotFoundError as exc:
             if exc.name == f"{__name__}.{name}":
-                continue  # subcommand not built yet
+                continue  # a subcommand module missing from this installation: skip it
             raise
         mod.register(sub)
     return parser
@@ -94,6 +94,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments without the program name; None reads ``sys.argv[1:]``.
 
     Examples
     --------

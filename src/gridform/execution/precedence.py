@@ -307,7 +307,7 @@ def plan_precedence(plan: Any) -> Precedence:
     plan : TransitionPlan, dict
         A :class:`~gridform.transition.TransitionPlan` (or anything with a
         ``trajectory``), a ``gridform/plan@1`` dict, or a ``gridform/run@1`` dict
-        (its frames, diagonal group shifts split in two; see :func:`_run_trajectory`).
+        (its frames, diagonal group shifts split in two; see ``_run_trajectory``).
 
     Returns
     -------
@@ -362,6 +362,11 @@ def cell_orders(prec: Precedence) -> dict[tuple[int, int], list[int]]:
     """For every cell, the agents that use it, in the order they use it.
 
     The first agent of a cell is its occupant at step 0 when it has one.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The moves of a plan and their precedence.
 
     Examples
     --------

@@ -63,6 +63,11 @@ def _clip(text: str, limit: int = 60) -> str:
 def read_tswap_instance(path: str | Path) -> TswapInstance:
     """Read a TSWAP instance file.
 
+    Parameters
+    ----------
+    path : str or Path
+        The instance file.
+
     Raises
     ------
     FileFormatError

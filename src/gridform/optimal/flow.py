@@ -36,6 +36,11 @@ def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, int, IntArray, IntArra
     Node ``(v, t)`` is split into ``2k`` (in) and ``2k + 1`` (out); the source is
     ``2K`` and the sink ``2K + 1``. ``a_rows, a_cols`` are the edges of the
     network's arcs, in arc order.
+
+    Parameters
+    ----------
+    net : TimeNetwork
+        The time-expanded network.
     """
     T = net.T
     out_key = net.node_key(net.src, net.layer)
@@ -123,6 +128,11 @@ def flow_arcs(net: TimeNetwork, *, backend: str | None = None) -> IntArray | Non
 
 def flow_feasible(net: TimeNetwork) -> bool:
     """Whether makespan ``net.T`` has a plan under ``following=True`` (no arcs read off).
+
+    Parameters
+    ----------
+    net : TimeNetwork
+        The time-expanded network.
 
     Examples
     --------

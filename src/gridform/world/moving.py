@@ -112,6 +112,20 @@ class MovingObstacle:
     ) -> MovingObstacle:
         """A scripted obstacle: ``path[l]`` is its anchor at step ``start_step + l``.
 
+        Parameters
+        ----------
+        path : sequence of (int, int)
+            World anchor cells, one per obstacle step; each an 8-neighbour of the one
+            before (or the same cell).
+        shape : sequence of (int, int), optional
+            Offsets from the anchor that the obstacle occupies (default: the anchor only).
+        name : str
+            Used in error messages and run files.
+        after : {'stay', 'vanish', 'loop'}
+            What the obstacle does after its last path cell.
+        start_step : int
+            The obstacle step at which it appears.
+
         Raises
         ------
         InvalidInputError
@@ -161,6 +175,21 @@ class MovingObstacle:
     ) -> MovingObstacle:
         """An obstacle moving with a constant ``velocity`` from ``start``.
 
+        Parameters
+        ----------
+        start : (int, int)
+            World anchor cell at ``start_step``.
+        velocity : (int, int)
+            ``(drow, dcol)`` per obstacle step, each component -1, 0 or 1.
+        steps : int, optional
+            Move for this many steps and then stay (default: forever).
+        shape : sequence of (int, int), optional
+            Offsets from the anchor that the obstacle occupies (default: the anchor only).
+        name : str
+            Used in error messages and run files.
+        start_step : int
+            The obstacle step at which it appears.
+
         Raises
         ------
         InvalidInputError
@@ -201,7 +230,13 @@ class MovingObstacle:
         )
 
     def anchor_at(self, step: int) -> tuple[int, int] | None:
-        """The anchor cell at obstacle step ``step`` (``None`` when absent)."""
+        """The anchor cell at obstacle step ``step`` (``None`` when absent).
+
+        Parameters
+        ----------
+        step : int
+            The obstacle step.
+        """
         k = int(step) - self.start_step
         if k < 0:
             return None
@@ -218,7 +253,15 @@ class MovingObstacle:
         return (int(self.anchors[k, 0]), int(self.anchors[k, 1]))
 
     def cells_at(self, step: int, world_shape: tuple[int, int] | None = None) -> Cells:
-        """World cells occupied at ``step``, ``(K, 2)``; clipped to the world if given."""
+        """World cells occupied at ``step``, ``(K, 2)``; clipped to the world if given.
+
+        Parameters
+        ----------
+        step : int
+            The obstacle step.
+        world_shape : (int, int), optional
+            The world's shape, to clip to.
+        """
         a = self.anchor_at(step)
         if a is None:
             return np.zeros((0, 2), dtype=np.int64)
@@ -272,6 +315,15 @@ def moving_cells(
 ) -> Cells:
     """All world cells held by moving obstacles at ``step`` (unique, sorted), ``(K, 2)``.
 
+    Parameters
+    ----------
+    obstacles : iterable of MovingObstacle
+        The moving obstacles.
+    step : int
+        The obstacle step.
+    world_shape : (int, int)
+        The world's shape; cells outside it are dropped.
+
     Examples
     --------
     >>> obs = [MovingObstacle.from_velocity((0, 0), (0, 1)),
@@ -292,6 +344,15 @@ def moving_occupancy(
     obstacles: Sequence[MovingObstacle], step: int, world_shape: tuple[int, int]
 ) -> BoolGrid:
     """The world's moving-obstacle matrix at ``step``: ``True`` where one is.
+
+    Parameters
+    ----------
+    obstacles : sequence of MovingObstacle
+        The moving obstacles.
+    step : int
+        The obstacle step.
+    world_shape : (int, int)
+        The world's shape.
 
     Examples
     --------
