@@ -35,8 +35,8 @@ def main() -> None:
             run = run_scenario(replace(sc, method=method))
             wall = time.perf_counter() - t0
             m = run.metrics
-            spans = [s["makespan"] for s in m["per_step"] if s["makespan"]]
-            rows.append([name, method, run.status, m["steps"], m["agent_moves"],
+            spans = [s.makespan for s in m.per_step if s.makespan]
+            rows.append([name, method, run.status, m.steps, m.agent_moves,
                          len(spans), sum(spans), max(spans, default=0),
                          f"{m['planning_time']:.2f}", f"{wall:.2f}"])  # fmt: skip
     md = "\n".join([

@@ -16,8 +16,8 @@ from gridform.viz import plot_paper_figure
 from gridform.world import builtin_scenario, run_scenario
 
 run = run_scenario(builtin_scenario("corridor"))
-print(run.status, "after", run.metrics["steps"], "obstacle steps;",
-      "max agents off the V:", run.metrics["max_off_desired"],
+print(run.status, "after", run.metrics.steps, "obstacle steps;",
+      "max agents off the V:", run.metrics.max_off_desired,
       "| violations:", validate_run(run.to_dict()))  # fmt: skip
 # a pyplot figure, so that the documentation build shows it (three panels a row)
 fig = plot_paper_figure(run, panels=6, fig=plt.figure(figsize=(9.9, 7.4), layout="constrained"))

@@ -421,8 +421,8 @@ def test_corridor_and_diagonal_reform_in_fewer_steps_with_auto():
         pipe = run_scenario(replace(sc, method="pipeline"))
         auto = run_scenario(replace(sc, method="auto"))
         assert auto.method == "auto" and pipe.method == "pipeline"
-        a = [p["makespan"] for p in auto.metrics["per_step"]]
-        b = [p["makespan"] for p in pipe.metrics["per_step"]]
+        a = [p.makespan for p in auto.metrics.per_step]
+        b = [p.makespan for p in pipe.metrics.per_step]
         assert sum(a) < sum(b)
 
 

@@ -329,7 +329,7 @@ def _run(n_frames: int = 12, rows: int = 8, cols: int = 20, per_step: bool = Tru
                 "off_desired": 2 if s == 3 else 0,
                 "deviation": 4 if s == 3 else 0,
                 "moves": 6,
-                "budget_violation": s == 4,
+                "forced": int(s == 4),
             }
             for s in range(n_frames // 2)
         ]

@@ -60,7 +60,7 @@ def test_demo_writes_everything_and_overwrites_its_own_outputs(tmp_path, capsys)
     with (out / "metrics.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == run["metrics"]["steps"]
-    assert {"step", "off_desired", "deviation", "moves", "holds", "budget_violation",
+    assert {"step", "off_desired", "deviation", "moves", "holds", "forced",
             "planning_time"} <= set(rows[0])  # fmt: skip
     # again into the same directory: allowed for demo
     assert main(["demo", "corridor", "--out", str(out), "--quiet", "--no-animation"]) == 0

@@ -65,7 +65,7 @@ def test_diagonal_shift_never_cuts_a_corner():
     run = simulate(world, [[1, 2]], (6, 1), (1, 6), grid_shape=(3, 3), route=route)
     assert run.status == "goal" and validate_run(run.to_dict()) == []
     assert _no_corner_cutting(run)
-    assert run.metrics["max_off_desired"] == 1 and _restored(run)
+    assert run.metrics.max_off_desired == 1 and _restored(run)
 
 
 def test_open_straight_route_steps_equal_route_length():
@@ -73,12 +73,12 @@ def test_open_straight_route_steps_equal_route_length():
     run = simulate(world, shape_formation("v", 5), (15, 5), (5, 5))
     m = run.metrics
     assert run.status == "goal"
-    assert m["route_length"] == 10 and m["steps_to_goal"] == 10 and m["steps"] == 10
-    assert m["agent_moves"] == 0 and m["holds"] == 0 and m["shifts"] == 10
+    assert m.route_length == 10 and m.steps_to_goal == 10 and m.steps == 10
+    assert m.agent_moves == 0 and m.holds == 0 and m.shifts == 10
     assert len(run.frames) == 11  # the start and one group shift per step
     assert [f.center for f in run.frames] == [(15 - k, 5) for k in range(11)]
-    assert m["min_separation"] == pytest.approx(np.sqrt(2))  # V neighbours are diagonal
-    assert all(r["off_desired"] == 0 and r["deviation"] == 0 for r in m["per_step"])
+    assert m.min_separation == pytest.approx(np.sqrt(2))  # V neighbours are diagonal
+    assert all(r.off_desired == 0 and r.deviation == 0 for r in m.per_step)
     assert validate_run(run.to_dict()) == []
 
 
@@ -94,9 +94,9 @@ def test_one_pillar_by_hand():
     route = [(r, 2) for r in range(7, 0, -1)]
     run = simulate(world, [[1, 2]], (7, 2), (1, 2), grid_shape=(3, 3), route=route)
     m = run.metrics
-    assert run.status == "goal" and m["steps_to_goal"] == 6
-    assert [r["off_desired"] for r in m["per_step"]] == [0, 0, 1, 1, 0, 0]
-    assert m["agent_moves"] == 2 and m["max_off_desired"] == 1
+    assert run.status == "goal" and m.steps_to_goal == 6
+    assert [r.off_desired for r in m.per_step] == [0, 0, 1, 1, 0, 0]
+    assert m.agent_moves == 2 and m.max_off_desired == 1
     assert (4, 3) not in {tuple(f.agents[0]) for f in run.frames}
     assert validate_run(run.to_dict()) == []
     assert _restored(run)
@@ -123,13 +123,13 @@ def test_paper_corridor():
     assert run.status == "goal"
     assert validate_run(run.to_dict()) == []
     # straight route down column 8: 26 -> 3
-    assert m["route_length"] == 23 and (run.route[:, 1] == 8).all()
-    assert m["steps_to_goal"] == m["route_length"] + m["holds"]
+    assert m.route_length == 23 and (run.route[:, 1] == 8).all()
+    assert m.steps_to_goal == m.route_length + m.holds
     # in the one-cell corridor only the apex (on the centre column) is on its cell
-    assert m["max_off_desired"] == 4
-    assert _restored(run) and m["final_off_desired"] == 0 and m["final_deviation"] == 0
-    assert m["min_separation"] >= 1.0
-    assert m["per_step"][0]["off_desired"] == 0 and m["per_step"][-1]["off_desired"] == 0
+    assert m.max_off_desired == 4
+    assert _restored(run) and m.final_off_desired == 0 and m.final_deviation == 0
+    assert m.min_separation >= 1.0
+    assert m.per_step[0].off_desired == 0 and m.per_step[-1].off_desired == 0
 
 
 def test_paper_diagonal():
@@ -137,10 +137,10 @@ def test_paper_diagonal():
     m = run.metrics
     assert run.status == "goal"
     assert validate_run(run.to_dict()) == []
-    assert m["max_off_desired"] >= 1  # someone had to evade the block
-    assert _restored(run) and m["final_off_desired"] == 0
+    assert m.max_off_desired >= 1  # someone had to evade the block
+    assert _restored(run) and m.final_off_desired == 0
     assert _never_swept(run)
-    assert m["budget_violations"] == 0
+    assert m.forced_moves == 0
 
 
 def test_hold_when_the_budget_is_too_small():
@@ -149,11 +149,11 @@ def test_hold_when_the_budget_is_too_small():
         sc.world, sc.desired, sc.start, sc.goal, grid_shape=sc.grid_shape, moves_per_step=1
     )
     m = run.metrics
-    events = [r["event"] for r in m["per_step"]]
+    events = [r.event for r in m.per_step]
     assert run.status == "goal"
-    assert m["holds"] > 0 and m["budget_violations"] == 0  # static walls never force
-    assert m["steps"] == m["shifts"] + m["holds"] + events.count("wait")
-    assert all(r["moves"] <= 1 * 5 and r["makespan"] <= 1 for r in m["per_step"])
+    assert m.holds > 0 and m.forced_moves == 0  # static walls never force
+    assert m.steps == m.shifts + m.holds + events.count("wait")
+    assert all(r.moves <= 1 * 5 and r.makespan <= 1 for r in m.per_step)
     assert validate_run(run.to_dict()) == []
     assert _restored(run)
 
@@ -165,12 +165,12 @@ def test_stuck_when_the_formation_cannot_fit():
     world[0, :] = world[5, :] = False
     run = simulate(world, [[0, 0], [0, 2]], (5, 1), (0, 1), grid_shape=(1, 3), max_holds=3)
     assert run.status == "stuck"
-    assert run.metrics["holds"] == 3 and run.metrics["planner_failures"] >= 1
-    assert run.metrics["per_step"][-1]["note"]
+    assert run.metrics.holds == 3 and run.metrics.planner_failures >= 1
+    assert run.metrics.per_step[-1].note
     assert validate_run(run.to_dict()) == []
 
 
-def test_forced_move_recorded_as_budget_violation():
+def test_forced_move_recorded():
     # A two-cell obstacle moves onto the agent's cell and the cell below; the (fake)
     # planner needs two moves to get out, the budget is one: the truncated plan
     # would end under the obstacle, so the whole plan is made (forced).
@@ -186,9 +186,9 @@ def test_forced_move_recorded_as_budget_violation():
         world, [[1, 1]], (1, 1), (1, 6), grid_shape=(3, 3), moving_obstacles=[ob],
         moves_per_step=1, planner=planner, route=[(1, c) for c in range(1, 7)],
     )  # fmt: skip
-    first = run.metrics["per_step"][0]
-    assert first["event"] == "forced" and first["budget_violation"] == 1
-    assert run.metrics["forced_moves"] == 1 and run.metrics["budget_violations"] == 1
+    first = run.metrics.per_step[0]
+    assert first.event == "forced" and first.to_dict()["forced"] == 1
+    assert run.metrics.forced_moves == 1
     assert validate_run(run.to_dict()) == []
     assert _never_swept(run)
 
@@ -200,7 +200,7 @@ def test_save_run_round_trip(tmp_path):
     assert data["world"] == {"rows": 5, "cols": 5, "blocked": []}
     assert data["desired"] == [[0, 0]] and data["goal"] == [3, 3]
     assert set(data["metrics"]["per_step"][0]) >= {
-        "step", "off_desired", "deviation", "moves", "holds", "budget_violation",
+        "step", "off_desired", "deviation", "moves", "holds", "forced",
         "planning_time",
     }  # fmt: skip
     assert validate_run(data) == []
@@ -227,7 +227,7 @@ def test_large_builtins(name):
     assert validate_run(run.to_dict()) == []
     assert _restored(run)
     assert _never_swept(run) and _no_corner_cutting(run)
-    assert run.metrics["steps_to_goal"] >= run.metrics["route_length"]
+    assert run.metrics.steps_to_goal >= run.metrics.route_length
 
 
 @pytest.mark.parametrize(

@@ -58,8 +58,8 @@ print(scenario.name, "|", scenario.description, "|", scenario.n_agents, "agents"
 
 run = run_scenario(scenario)
 m = run.metrics
-print(f"status {run.status}: {m['steps']} obstacle steps, route {m['route_length']} cells,")
-print(f"{m['agent_moves']} agent moves, {m['holds']} holds, max off desired {m['max_off_desired']}")
+print(f"status {run.status}: {m.steps} obstacle steps, route {m.route_length} cells,")
+print(f"{m.agent_moves} agent moves, {m.holds} holds, max off desired {m.max_off_desired}")
 
 # %%
 # The run file
@@ -114,5 +114,5 @@ start, goal = builtin_scenario("pillars").start, builtin_scenario("pillars").goa
 print("start", start, "goal", goal)
 run2 = simulate(world, shape_formation("wedge", 7), start, goal, moving_obstacles=[cart],
                 name="pillars-wedge")  # fmt: skip
-print(run2.status, run2.metrics["steps"], "steps; violations:", validate_run(run2.to_dict()))
+print(run2.status, run2.metrics.steps, "steps; violations:", validate_run(run2.to_dict()))
 ax = plot_run_summary(run2)

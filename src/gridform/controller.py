@@ -100,7 +100,7 @@ from .exceptions import (
     InvalidObstaclesError,
     NoFreeCellError,
 )
-from .grid import as_cells, as_obstacles
+from .grid import as_cells, as_obstacles, formation_error
 from .obstacles import EPSILON, _check_epsilon
 from .transition import TransitionPlan, _check_method, plan_transition
 
@@ -155,16 +155,6 @@ class StepMetrics:
     crossed_next: bool = False
 
 
-def _deviation(pos: Cells, desired: Cells) -> tuple[int, int]:
-    from scipy.optimize import linear_sum_assignment
-
-    on = {(int(r), int(c)) for r, c in desired}
-    off = sum((int(r), int(c)) not in on for r, c in pos)
-    cost = np.abs(pos[:, None, :] - desired[None, :, :]).sum(axis=2)
-    rows, cols = linear_sum_assignment(cost)
-    return off, int(cost[rows, cols].sum())
-
-
 class FormationController:
     """Keep a formation on the grid while obstacles sweep through it (Section IV).
 
@@ -190,6 +180,9 @@ class FormationController:
         model's deterministic budget of solver work.
     epsilon : float, default 1.5
         Obstacle matching threshold ε, eq. (7).
+    positions : array_like of int, shape (N, 2), optional
+        The agents' cells at the start, agent by agent (default: the desired
+        cells in row-major order).
 
     Attributes
     ----------
@@ -221,6 +214,7 @@ class FormationController:
         epsilon: float = EPSILON,
         method: Literal["auto", "pipeline", "optimal"] | None = None,
         time_limit: float | None = None,
+        positions: Any = None,
     ) -> None:
         arr = np.asarray(desired)
         if arr.ndim != 2 or arr.dtype == object or arr.size == 0:
@@ -243,6 +237,13 @@ class FormationController:
         self._desired_matrix = np.zeros(self.shape, dtype=bool)
         self._desired_matrix[self.desired[:, 0], self.desired[:, 1]] = True
         self._positions = self.desired.copy()
+        if positions is not None:
+            start = as_cells(positions, self.shape, name="positions")
+            if len(start) != n:
+                raise InvalidFormationError(
+                    f"positions must hold the {n} agents of desired, got {len(start)} cells"
+                )
+            self._positions = start
         self.history: list[StepMetrics] = []
 
     @property
@@ -350,7 +351,7 @@ class FormationController:
                 stacklevel=2,
             )
         self._positions = np.ascontiguousarray(plan.trajectory[-1], dtype=np.int64)
-        off, dev = _deviation(self._positions, self.desired)
+        off, dev = formation_error(self._positions, self.desired)
         metrics = StepMetrics(
             step=len(self.history),
             makespan=makespan,

@@ -45,6 +45,7 @@ __all__ = [
     "as_obstacles",
     "default_grid_shape",
     "format_ascii",
+    "formation_error",
     "load_formation",
     "parse_ascii",
     "shape_formation",
@@ -463,3 +464,39 @@ def _file_cells(arr: Any, shape: tuple[int, int] | None, p: Path) -> Cells:
         return as_cells(arr, shape, name=f"formation in {p.name}")
     except InvalidFormationError as exc:
         raise FileFormatError(str(exc)) from None
+
+
+def formation_error(positions: Any, desired: Any) -> tuple[int, int]:
+    """How far the agents are from a formation: ``(off, deviation)``.
+
+    ``off`` is the number of desired cells no agent holds; ``deviation`` the least
+    total L1 distance of moving the agents onto the desired cells, one agent a
+    cell (Kuhn–Munkres). Both are 0 exactly when the formation is restored. The
+    controller's :class:`~gridform.controller.StepMetrics`, the world
+    simulation's per-step rows and the run pictures all report these two.
+
+    Parameters
+    ----------
+    positions : array_like of int, shape (N, 2)
+        The agents' cells.
+    desired : array_like of int, shape (N, 2)
+        The desired cells, in the same frame.
+
+    Returns
+    -------
+    (int, int)
+
+    Examples
+    --------
+    >>> formation_error([[0, 0], [0, 3]], [[0, 0], [0, 1]])
+    (1, 2)
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    pos = np.asarray(positions, dtype=np.int64).reshape(-1, 2)
+    want = np.asarray(desired, dtype=np.int64).reshape(-1, 2)
+    held = {(int(r), int(c)) for r, c in pos}
+    off = sum((int(r), int(c)) not in held for r, c in want)
+    cost = np.abs(pos[:, None, :] - want[None, :, :]).sum(axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return int(off), int(cost[rows, cols].sum())

@@ -109,6 +109,13 @@ def default_max_memory() -> float:
 def memory_limit(max_memory: float | None) -> Iterator[None]:
     """Use ``max_memory`` bytes (``None``: the default) as the limit inside the block.
 
+    Parameters
+    ----------
+    max_memory : float or None
+        Bytes (``math.inf``: no limit).
+
+    Examples
+    --------
     >>> with memory_limit(1e9):
     ...     default_max_memory()
     1000000000.0
@@ -121,7 +128,15 @@ def memory_limit(max_memory: float | None) -> Iterator[None]:
 
 
 def resolve_max_memory(max_memory: Any, name: str = "max_memory") -> float:
-    """``max_memory`` checked (bytes ``> 0``, or ``math.inf``), or the limit in force."""
+    """``max_memory`` checked (bytes ``> 0``, or ``math.inf``), or the limit in force.
+
+    Parameters
+    ----------
+    max_memory : float, int, str or None
+        Bytes, a size (:func:`parse_size`), or None for the limit in force.
+    name : str
+        The argument's name, for the message.
+    """
     if max_memory is None:
         return default_max_memory()
     if isinstance(max_memory, str):
@@ -139,6 +154,13 @@ def parse_size(text: str, name: str = "--max-memory") -> float:
     """A size such as ``"512M"``, ``"1.5G"``, ``"64GiB"``, ``"1000000"`` (bytes), ``"none"``.
 
     Units are binary (K = 1024). ``none`` (or ``inf``) means no limit.
+
+    Parameters
+    ----------
+    text : str
+        The size.
+    name : str
+        The option's name, for the message.
     """
     t = str(text).strip().upper()
     if t in ("NONE", "INF", "UNLIMITED"):
@@ -154,6 +176,13 @@ def parse_size(text: str, name: str = "--max-memory") -> float:
 def format_size(n: float) -> str:
     """``n`` bytes for people.
 
+    Parameters
+    ----------
+    n : float
+        Bytes (``inf``: no limit).
+
+    Examples
+    --------
     >>> format_size(3 << 30), format_size(1536), format_size(float("inf"))
     ('3.0 GiB', '1.5 KiB', 'no limit')
     """
@@ -221,6 +250,13 @@ def simulation_memory(
     The route is a BFS over the world's cells; each obstacle step plans a
     transition on the formation grid with obstacles.
 
+    Parameters
+    ----------
+    world_shape, grid_shape : (int, int)
+        The world's and the formation grid's shapes.
+    n_agents : int
+        The agents of the formation.
+
     Examples
     --------
     >>> format_size(simulation_memory((20000, 20000), (11, 11), 5))
@@ -235,6 +271,15 @@ def check_memory(need: float, max_memory: Any = None, *, what: str) -> None:
 
     ``max_memory``: bytes, ``math.inf``, a size string, or ``None`` for the limit in
     force (:func:`default_max_memory`). ``what`` names the job in the message.
+
+    Parameters
+    ----------
+    need : float
+        Estimated bytes of the job.
+    max_memory : float, int, str or None
+        The limit (see above).
+    what : str
+        The job, for the message.
     """
     limit = resolve_max_memory(max_memory)
     if need > limit:
@@ -249,6 +294,11 @@ def check_memory(need: float, max_memory: Any = None, *, what: str) -> None:
 class Deadline:
     """The end of a time limit on the ``time.perf_counter`` clock (``None``: no limit).
 
+    Parameters
+    ----------
+    end : float or None
+        The ``time.perf_counter()`` value at which the limit is reached.
+
     >>> d = Deadline.after(None)
     >>> d.expired(), d.left() is None
     (False, True)
@@ -260,6 +310,13 @@ class Deadline:
 
     @classmethod
     def after(cls, seconds: float | None) -> Deadline:
+        """The deadline ``seconds`` from now.
+
+        Parameters
+        ----------
+        seconds : float or None
+            None: no limit.
+        """
         return cls(None if seconds is None else time.perf_counter() + seconds)
 
     def expired(self) -> bool:

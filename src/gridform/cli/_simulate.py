@@ -7,7 +7,7 @@ into the output directory:
 
 ==========================  =================================================
 ``run.json``                the run (``gridform/run@1``)
-``metrics.csv``             one row per obstacle step (``metrics["per_step"]``)
+``metrics.csv``             one row per obstacle step (``run.metrics.per_step``)
 ``summary.png``             world, route and snapshots, formation error below
 ``formation_error.png``     agents off their desired cells and total deviation
 ``transition.png``          the step with the longest transition, on its grid
@@ -61,7 +61,7 @@ EXIT_NOT_REACHED = 1
 
 _PER_STEP = (
     "step", "event", "off_desired", "deviation", "moves", "makespan", "holds",
-    "forced", "budget_violation", "planning_time", "note",
+    "forced", "planning_time", "note",
 )  # fmt: skip
 
 
@@ -205,10 +205,10 @@ def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
     _remove_stale(out, written)
     m = run.metrics
     print(
-        f"{scenario.name}: {run.status} after {m['steps']} obstacle steps "
-        f"({m['agent_moves']} agent moves, {m['holds']} holds, "
-        f"{m['budget_violations']} budget violations, final off-desired "
-        f"{m['final_off_desired']})"
+        f"{scenario.name}: {run.status} after {m.steps} obstacle steps "
+        f"({m.agent_moves} agent moves, {m.holds} holds, "
+        f"{m.forced_moves} forced moves over the budget, final off-desired "
+        f"{m.final_off_desired})"
     )
     pictures = [p for p in written if p.suffix in (".png", ".gif", ".mp4")]
     print(f"pictures written to {out}/: " + ", ".join(p.name for p in pictures))
@@ -234,21 +234,21 @@ def _simulate_with_progress(scenario: Scenario, *, quiet: bool) -> Run:
 
 
 def write_metrics_csv(run: Run, path: Path) -> Path:
-    """One row per obstacle step of ``run.metrics["per_step"]`` (written atomically)."""
+    """One row per obstacle step of ``run.metrics.per_step`` (written atomically)."""
     with (
         atomic_output(path, overwrite=True) as tmp,
         tmp.open("x", newline="", encoding="utf-8") as fh,
     ):
         w = csv.DictWriter(fh, fieldnames=list(_PER_STEP), extrasaction="ignore")
         w.writeheader()
-        for row in run.metrics["per_step"]:
+        for row in (r.to_dict() for r in run.metrics.per_step):
             w.writerow(row)
     return path
 
 
 def busiest_transition(run: Run) -> dict[str, Any]:
     """The step with the longest transition as a plan dict on its formation grid."""
-    rows = run.metrics["per_step"]
+    rows = [r.to_dict() for r in run.metrics.per_step]
     best = max(rows, key=lambda r: (r["makespan"], -r["step"]), default=None)
     step = 0 if best is None else int(best["step"])
     frames = [f for f in run.frames if f.step == step]

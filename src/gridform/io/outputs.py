@@ -54,7 +54,13 @@ OutputSpec = tuple[str, "str | Path | None", Sequence[str]]
 
 
 def exists_error(path: str | Path) -> InvalidInputError:
-    """The error for an output that exists and may not be replaced."""
+    """The error for an output that exists and may not be replaced.
+
+    Parameters
+    ----------
+    path : str or Path
+        The existing output.
+    """
     return InvalidInputError(
         f"{path} already exists; pass overwrite=True (--force on the command line) to replace it"
     )
@@ -75,6 +81,13 @@ def atomic_output(path: str | Path, *, overwrite: bool = False) -> Iterator[Path
     format). It does not exist when the block starts. If the block raises
     (also ``KeyboardInterrupt``), the temporary file is removed and ``path`` is
     untouched.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    overwrite : bool
+        Replace ``path`` if it exists (else that is an error).
 
     Raises
     ------
@@ -114,7 +127,19 @@ def atomic_output(path: str | Path, *, overwrite: bool = False) -> Iterator[Path
 def write_text_atomic(
     path: str | Path, text: str, *, overwrite: bool = False, newline: str | None = "\n"
 ) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically; return ``path``."""
+    """Write ``text`` (UTF-8) to ``path`` atomically; return ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    text : str
+        Its content.
+    overwrite : bool
+        Replace ``path`` if it exists.
+    newline : str or None
+        Line endings as for :func:`open` (default ``"\\n"`` on every platform).
+    """
     with atomic_output(path, overwrite=overwrite) as tmp:
         with tmp.open("x", encoding="utf-8", newline=newline) as fh:
             fh.write(text)
@@ -122,7 +147,17 @@ def write_text_atomic(
 
 
 def write_bytes_atomic(path: str | Path, data: bytes, *, overwrite: bool = False) -> Path:
-    """Write ``data`` to ``path`` atomically; return ``path``."""
+    """Write ``data`` to ``path`` atomically; return ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    data : bytes
+        Its content.
+    overwrite : bool
+        Replace ``path`` if it exists.
+    """
     with atomic_output(path, overwrite=overwrite) as tmp:
         with tmp.open("xb") as fh:
             fh.write(data)
@@ -203,6 +238,17 @@ def check_output_folder(
     The folder may not exist yet (it is created later, with its parents): then
     its nearest existing ancestor must be a writable folder. Existing files among
     ``names`` are refused unless ``force``.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
+    names : iterable of str
+        The files the command writes into it.
+    option : str
+        The option's name, for the messages.
+    force : bool
+        Existing files among ``names`` may be replaced.
 
     Raises
     ------

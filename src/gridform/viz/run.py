@@ -13,7 +13,7 @@ dict format (``gridform/run@1``) is::
                     {t, step, center: [row, col], agents: [[row, col], ...] (N),
                      moving_obstacles: [[row, col], ...]}
     status, metrics {..., per_step: [{step, off_desired, deviation, moves, holds,
-                                      budget_violation, planning_time}, ...]}
+                                      planning_time}, ...]}
 
 ``_run_view`` reads such a dict (or a run object with ``to_dict()``, or the
 path of a run JSON file) once into numpy arrays; everything else works on that
@@ -297,19 +297,12 @@ def _formation_errors(v: _RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             "run has no per-step formation errors (metrics.per_step) and no desired "
             "formation to compute them from"
         )
-    from scipy.optimize import linear_sum_assignment
+    from ..grid import formation_error
 
     steps, ends = _last_frames(v)
-    off = np.zeros(len(ends))
-    dev = np.zeros(len(ends))
-    for i, k in enumerate(ends):
-        want = v.desired + v.center[k]
-        have = v.agents[k]
-        occupied = {tuple(c) for c in have.tolist()}
-        off[i] = sum(tuple(c) not in occupied for c in want.tolist())
-        cost = np.abs(have[:, None, :] - want[None, :, :]).sum(axis=2)
-        r, c = linear_sum_assignment(cost)
-        dev[i] = cost[r, c].sum()
+    errors = [formation_error(v.agents[k], v.desired + v.center[k]) for k in ends]
+    off = np.array([e[0] for e in errors], dtype=float).reshape(-1)
+    dev = np.array([e[1] for e in errors], dtype=float).reshape(-1)
     return steps.astype(float), off, dev
 
 
@@ -682,7 +675,7 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     for p in v.per_step:
-        if p.get("budget_violation"):
+        if p.get("forced"):
             s = float(p.get("step", 0))
             ax.axvspan(s - 0.5, s + 0.5, color="tab:orange", alpha=0.2, linewidth=0)
     right = ax.twinx()
@@ -690,7 +683,7 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     right.set_ylabel("total deviation", color="tab:red")
     right.set_ylim(0, max(1.0, 1.1 * float(np.nanmax(dev, initial=0.0))))
     handles: list[Any] = [l1, l2]
-    if any(p.get("budget_violation") for p in v.per_step):
+    if any(p.get("forced") for p in v.per_step):
         from matplotlib.patches import Patch
 
         handles.append(Patch(color="tab:orange", alpha=0.2, label="move-budget violation"))

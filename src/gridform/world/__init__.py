@@ -21,7 +21,7 @@ Examples
 --------
 >>> from gridform.world import builtin_scenario, run_scenario
 >>> run = run_scenario(builtin_scenario("corridor"))
->>> run.status, run.metrics["final_off_desired"]
+>>> run.status, run.metrics.final_off_desired
 ('goal', 0)
 """
 

@@ -147,7 +147,7 @@ def run_scenario(scenario: Scenario, *, on_step: Callable[[int, int], None] | No
     --------
     >>> sc = scenario_from_dict({"agents": 1, "start": [1, 1], "goal": [1, 3],
     ...     "world": {"ascii": "....\\n....\\n...."}, "formation": {"shape": "v"}})
-    >>> run_scenario(sc).metrics["steps_to_goal"]
+    >>> run_scenario(sc).metrics.steps_to_goal
     2
     """
     return simulate(

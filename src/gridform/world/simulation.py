@@ -54,13 +54,12 @@ consecutive holds, or no safe plan at all), ``"max_steps"``.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -68,12 +67,12 @@ import numpy as np
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
-from ..grid import as_cells, default_grid_shape, to_matrix
+from ..grid import as_cells, default_grid_shape, formation_error, to_matrix
 from .maps import load_world
 from .moving import MovingObstacle, moving_cells
 from .navigation import plan_route
 
-__all__ = ["RUN_FORMAT", "Frame", "Run", "save_run", "simulate"]
+__all__ = ["RUN_FORMAT", "Frame", "Run", "RunMetrics", "StepRecord", "save_run", "simulate"]
 
 RUN_FORMAT = "gridform/run@1"
 
@@ -116,6 +115,111 @@ class Frame:
         }
 
 
+@dataclass(frozen=True)
+class StepRecord:
+    """One obstacle step of a run (``run.metrics.per_step``).
+
+    Attributes
+    ----------
+    step : int
+        The obstacle step ``l``.
+    event : {'advance', 'hold', 'wait', 'forced', 'stuck'}
+        What the group did (module docstring: holding, forced moves).
+    off_desired, deviation : int
+        :func:`~gridform.grid.formation_error` after the step's agent moves.
+    moves : int
+        Agent moves made.
+    makespan : int
+        Move times the step's transition took.
+    planning_time : float
+        Seconds spent planning the step.
+    note : str
+        Why a planner call failed, if one did ("" otherwise).
+    """
+
+    step: int
+    event: str
+    off_desired: int
+    deviation: int
+    moves: int
+    makespan: int
+    planning_time: float
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The row of the run file's ``metrics.per_step``."""
+        return {
+            "step": self.step,
+            "event": self.event,
+            "off_desired": self.off_desired,
+            "deviation": self.deviation,
+            "moves": self.moves,
+            "makespan": self.makespan,
+            "holds": int(self.event == "hold"),
+            "forced": int(self.event == "forced"),
+            "planning_time": self.planning_time,
+            "note": self.note,
+        }
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The totals of a run (``run.metrics``; the run file's ``metrics``).
+
+    Attributes
+    ----------
+    steps : int
+        Obstacle steps run.
+    steps_to_goal : int or None
+        Steps until the centre reached the goal (None: never).
+    route_length : int
+        Cells of the centre's route, minus one.
+    frames : int
+        Recorded frames.
+    agent_moves, shifts, holds : int
+        Agent moves, group shifts, holds (the centre waited).
+    forced_moves : int
+        Steps whose whole transition was executed over the budget (the only
+        budget violations a run has).
+    min_separation : float or None
+        Least centre distance of two agents over all frames (None: one agent).
+    max_off_desired, final_off_desired, max_deviation, final_deviation : int
+        :func:`~gridform.grid.formation_error`, the worst and the last.
+    planner_failures : int
+        Steps with a planner error (their ``note`` says which).
+    planning_time, planning_time_max : float
+        Seconds of planning, in total and in the longest step.
+    per_step : tuple of StepRecord
+        One record per obstacle step.
+    """
+
+    steps: int
+    steps_to_goal: int | None
+    route_length: int
+    frames: int
+    agent_moves: int
+    shifts: int
+    holds: int
+    forced_moves: int
+    min_separation: float | None
+    max_off_desired: int
+    final_off_desired: int
+    max_deviation: int
+    final_deviation: int
+    planner_failures: int
+    planning_time: float
+    planning_time_max: float
+    per_step: tuple[StepRecord, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The run file's ``metrics`` (JSON-ready)."""
+        out: dict[str, Any] = {
+            f.name: getattr(self, f.name) for f in fields(self) if f.name != "per_step"
+        }
+        out["per_step"] = [r.to_dict() for r in self.per_step]
+        return out
+
+
 @dataclass(frozen=True, eq=False)
 class Run:
     """The result of :func:`simulate`; ``to_dict()`` is the ``gridform/run@1`` file.
@@ -135,8 +239,8 @@ class Run:
         Agent moves allowed per obstacle step.
     frames : tuple of Frame
     status : {'goal', 'stuck', 'max_steps'}
-    metrics : dict
-        Totals and ``metrics["per_step"]`` (see :func:`simulate`).
+    metrics : RunMetrics
+        Totals and one :class:`StepRecord` per obstacle step.
     moving_obstacles : tuple of MovingObstacle
     name : str
     policy : str
@@ -153,7 +257,7 @@ class Run:
     moves_per_step: int
     frames: tuple[Frame, ...]
     status: str
-    metrics: dict[str, Any]
+    metrics: RunMetrics
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     name: str = "run"
     policy: str = "safe"
@@ -186,7 +290,7 @@ class Run:
             "moving_obstacle_specs": [ob.to_dict() for ob in self.moving_obstacles],
             "frames": [f.to_dict() for f in self.frames],
             "status": self.status,
-            "metrics": self.metrics,
+            "metrics": self.metrics.to_dict(),
         }
 
     def view(self, path: str | Path | None = None, *, overwrite: bool = False) -> Any:
@@ -242,18 +346,18 @@ def _controller_planner(
     """Plans one step with a :class:`~gridform.controller.FormationController`."""
     from ..controller import BudgetWarning, FormationController
 
-    base = FormationController(
-        to_matrix(desired, grid_shape),
-        moves_per_step=None,
-        policy=policy,  # type: ignore[arg-type]
-        epsilon=epsilon,
-        method=method,  # type: ignore[arg-type]
-        time_limit=time_limit,
-    )
+    matrix = to_matrix(desired, grid_shape)
 
     def plan(positions: Cells, O_now: BoolGrid, O_next: BoolGrid) -> Trajectory:
-        ctrl = copy.deepcopy(base)
-        _set_positions(ctrl, positions)
+        ctrl = FormationController(
+            matrix,
+            moves_per_step=None,
+            policy=policy,  # type: ignore[arg-type]
+            epsilon=epsilon,
+            method=method,  # type: ignore[arg-type]
+            time_limit=time_limit,
+            positions=positions,
+        )
         with warnings.catch_warnings():
             # the budget is this module's business (holds, forced moves)
             warnings.simplefilter("ignore", BudgetWarning)
@@ -263,13 +367,6 @@ def _controller_planner(
         return np.asarray(result.trajectory, dtype=np.int64)
 
     return plan
-
-
-def _set_positions(ctrl: Any, positions: Cells) -> None:
-    try:
-        ctrl.positions = positions.copy()
-    except AttributeError:
-        ctrl._positions = positions.copy()
 
 
 class _PlanFailed(Exception):
@@ -355,17 +452,6 @@ class _WorldView:
         return grid_cells + off
 
 
-def _deviation(positions: Cells, desired: Cells) -> tuple[int, int]:
-    """(agents not on a desired cell, min-sum L1 distance to the desired set)."""
-    from scipy.optimize import linear_sum_assignment
-
-    pos = {tuple(p) for p in positions.tolist()}
-    off = len(desired) - len(pos & {tuple(p) for p in desired.tolist()})
-    cost = np.abs(positions[:, None, :] - desired[None, :, :]).sum(axis=2)
-    r, c = linear_sum_assignment(cost)
-    return off, int(cost[r, c].sum())
-
-
 def _min_separation(frames: Sequence[Frame]) -> float | None:
     best = math.inf
     for f in frames:
@@ -381,6 +467,47 @@ def _min_separation(frames: Sequence[Frame]) -> float | None:
 # ----------------------------------------------------------------------------- loop
 
 
+@dataclass(frozen=True, eq=False)
+class _Settings:
+    """The checked arguments of :func:`simulate`."""
+
+    blocked: BoolGrid
+    desired: Cells  # grid cells of the desired formation
+    grid_shape: tuple[int, int]
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    path: Cells  # the centre's route
+    budget: int
+    limit: int  # obstacle steps at most
+    max_holds: int
+    settle_steps: int
+    policy: str
+    method: str
+    moving_obstacles: tuple[MovingObstacle, ...]
+
+
+@dataclass(eq=False)
+class _State:
+    """What changes from one obstacle step to the next."""
+
+    center: tuple[int, int]
+    positions: Cells
+    frames: list[Frame]
+    records: list[StepRecord] = field(default_factory=list)
+    idx: int = 0  # the centre's index on the route
+    steps_to_goal: int | None = None
+    holds_in_a_row: int = 0
+    settled: int = 0  # steps spent at the goal
+    shifts: int = 0
+    status: str = "max_steps"
+    off0: int = 0  # desired cells not held at the start
+
+    @property
+    def off(self) -> int:
+        """Desired cells not held after the last step."""
+        return self.records[-1].off_desired if self.records else self.off0
+
+
 def _pair(value: Any, name: str) -> tuple[int, int]:
     arr = np.asarray(value)
     if arr.shape != (2,) or not np.issubdtype(arr.dtype, np.integer):
@@ -388,12 +515,47 @@ def _pair(value: Any, name: str) -> tuple[int, int]:
     return int(arr[0]), int(arr[1])
 
 
-def _positive(value: Any, name: str, allow_none: bool = True) -> int | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
+def _settings(world: Any, desired: Any, start: Any, goal: Any, **kw: Any) -> _Settings:
+    """Check the arguments of :func:`simulate` (see there) and plan the route."""
+    from .._checks import as_choice, as_int, as_positive_int
+    from ..transition import _check_method
+
+    blocked = load_world(world)
+    desired_arr = np.asarray(desired)
+    n_guess = len(desired_arr) if desired_arr.ndim == 2 else 1
+    gshape = default_grid_shape(n_guess) if kw["grid_shape"] is None else kw["grid_shape"]
+    try:
+        gshape = (int(gshape[0]), int(gshape[1]))
+    except (TypeError, ValueError, IndexError):
+        got = kw["grid_shape"]
+        raise InvalidInputError(f"grid_shape must be (rows, cols), got {got!r}") from None
+    F = as_cells(desired, gshape, name="desired")
+    mps = kw["moves_per_step"]
+    budget = len(F) + 1 if mps is None else as_positive_int(mps, "moves_per_step")
+    max_holds = as_positive_int(kw["max_holds"], "max_holds")
+    settle = as_int(kw["settle_steps"], "settle_steps", minimum=0)
+    policy = as_choice(kw["policy"], "policy", ("safe", "paper"))
+    method = _check_method(kw["method"], policy, kw["time_limit"])
+    obstacles = tuple(kw["moving_obstacles"])
+    for k, ob in enumerate(obstacles):
+        if not isinstance(ob, MovingObstacle):
+            raise InvalidInputError(f"moving_obstacles[{k}] is not a MovingObstacle: {ob!r}")
+    s, g = _pair(start, "start"), _pair(goal, "goal")
+    clearance = kw["clearance"]
+    if clearance is None:
+        clearance = float(max(F.max(axis=0) - F.min(axis=0))) / 2.0 + 1.0
+    route = kw["route"]
+    if route is None:
+        path = plan_route(blocked, s, g, clearance=clearance)
+    else:
+        path = _check_route(route, s, g, blocked)
+    limit = kw["max_steps"]
+    if limit is None:
+        limit = 4 * len(path) + 50 + settle
+    else:
+        limit = as_positive_int(limit, "max_steps")
+    return _Settings(blocked, F, gshape, s, g, path, budget, limit, max_holds, settle,
+                     policy, method, obstacles)  # fmt: skip
 
 
 def simulate(
@@ -465,16 +627,10 @@ def simulate(
     Returns
     -------
     Run
-        ``run.metrics`` has ``steps`` (obstacle steps run), ``steps_to_goal``
-        (steps until the centre reached the goal, ``None`` if never),
-        ``route_length``, ``agent_moves``, ``shifts``, ``holds``, ``forced_moves``,
-        ``budget_violations``, ``min_separation``, ``max_off_desired``,
-        ``final_off_desired``, ``final_deviation``, ``max_deviation``,
-        ``planning_time`` (total seconds), ``planning_time_max`` and
-        ``per_step``: one dict per obstacle step with ``step``, ``event``
-        (``advance``/``hold``/``wait``/``forced``/``stuck``), ``off_desired``,
-        ``deviation`` (after the step's agent moves), ``moves``, ``makespan``,
-        ``holds``, ``forced``, ``budget_violation``, ``planning_time``.
+        ``run.metrics`` is a :class:`RunMetrics`: totals, and per obstacle step a
+        :class:`StepRecord` (``event``: ``advance``/``hold``/``wait``/``forced``/
+        ``stuck``, the formation error after the step's moves, moves, makespan,
+        planning time).
 
     Raises
     ------
@@ -489,197 +645,146 @@ def simulate(
 
     >>> run = simulate(np.zeros((3, 6), dtype=bool), [[1, 1]], (1, 1), (1, 4),
     ...                grid_shape=(3, 3))
-    >>> run.status, run.metrics["steps_to_goal"], [f.center for f in run.frames]
+    >>> run.status, run.metrics.steps_to_goal, [f.center for f in run.frames]
     ('goal', 3, [(1, 1), (1, 2), (1, 3), (1, 4)])
     """
-    blocked = load_world(world)
-    desired_arr = np.asarray(desired)
-    n_guess = len(desired_arr) if desired_arr.ndim == 2 else 1
-    gshape = default_grid_shape(n_guess) if grid_shape is None else grid_shape
-    try:
-        gshape = (int(gshape[0]), int(gshape[1]))
-    except (TypeError, ValueError, IndexError):
-        raise InvalidInputError(f"grid_shape must be (rows, cols), got {grid_shape!r}") from None
-    F = as_cells(desired, gshape, name="desired")
-    n = len(F)
-    budget = _positive(moves_per_step, "moves_per_step")
-    budget = n + 1 if budget is None else budget
-    _positive(max_holds, "max_holds", allow_none=False)
-    if isinstance(settle_steps, bool) or not isinstance(settle_steps, int) or settle_steps < 0:
-        raise InvalidInputError(
-            f"settle_steps must be a non-negative integer, got {settle_steps!r}"
-        )
-    if policy not in ("safe", "paper"):
-        raise InvalidInputError(f"policy must be 'safe' or 'paper', got {policy!r}")
-    from ..transition import _check_method
-
-    method = _check_method(method, policy, time_limit)
-    for k, ob in enumerate(moving_obstacles):
-        if not isinstance(ob, MovingObstacle):
-            raise InvalidInputError(f"moving_obstacles[{k}] is not a MovingObstacle: {ob!r}")
-    s, g = _pair(start, "start"), _pair(goal, "goal")
-    extent = F.max(axis=0) - F.min(axis=0)
-    if clearance is None:
-        clearance = float(max(extent)) / 2.0 + 1.0
-    if route is None:
-        path = plan_route(blocked, s, g, clearance=clearance)
+    cfg = _settings(
+        world, desired, start, goal, moving_obstacles=moving_obstacles, grid_shape=grid_shape,
+        moves_per_step=moves_per_step, policy=policy, method=method, time_limit=time_limit,
+        route=route, clearance=clearance, max_steps=max_steps, max_holds=max_holds,
+        settle_steps=settle_steps,
+    )  # fmt: skip
+    plan = planner or _controller_planner(
+        cfg.desired, cfg.grid_shape, cfg.policy, epsilon, cfg.method, time_limit
+    )
+    view = _WorldView(cfg.blocked, cfg.moving_obstacles, cfg.grid_shape)
+    st = _initial_state(cfg, view)
+    for step in range(cfg.limit):
+        if st.idx == len(cfg.path) - 1 and (st.off == 0 or st.settled >= cfg.settle_steps):
+            st.status = "goal"
+            break
+        if not _obstacle_step(cfg, view, plan, st, step):
+            st.status = "stuck"
+            break
+        if on_step is not None:
+            on_step(step, st.idx)
+        if st.holds_in_a_row >= cfg.max_holds:
+            st.status = "stuck"
+            break
     else:
-        path = _check_route(route, s, g, blocked)
-    limit = _positive(max_steps, "max_steps")
-    limit = 4 * len(path) + 50 + settle_steps if limit is None else limit
-    plan = planner or _controller_planner(F, gshape, policy, epsilon, method, time_limit)
+        if st.idx == len(cfg.path) - 1:
+            st.status = "goal"
+    return Run(
+        world=cfg.blocked,
+        desired=cfg.desired - np.array(view.g, dtype=np.int64),
+        grid_shape=cfg.grid_shape,
+        start=cfg.start,
+        goal=cfg.goal,
+        route=cfg.path,
+        moves_per_step=cfg.budget,
+        frames=tuple(st.frames),
+        status=st.status,
+        metrics=_run_metrics(cfg, st),
+        moving_obstacles=cfg.moving_obstacles,
+        name=str(name),
+        policy=cfg.policy,
+        method=cfg.method,
+    )
 
-    view = _WorldView(blocked, moving_obstacles, gshape)
-    center = s
-    positions = F.copy()
+
+def _initial_state(cfg: _Settings, view: _WorldView) -> _State:
+    """The agents on the desired cells at the start (refused if one is blocked)."""
+    center, positions = cfg.start, cfg.desired.copy()
     bad = view.o_now(0, center)[positions[:, 0], positions[:, 1]]
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         cell = tuple(int(v) for v in view.to_world(positions[k : k + 1], center)[0])
         raise InvalidInputError(
-            f"start {s}: agent {k} of the desired formation would be on the blocked or "
-            f"occupied world cell {cell}"
+            f"start {cfg.start}: agent {k} of the desired formation would be on the blocked "
+            f"or occupied world cell {cell}"
         )
-
-    frames: list[Frame] = [Frame(0, 0, center, view.to_world(positions, center), view.at(0)[0])]
-    per_step: list[dict[str, Any]] = []
-    idx = 0  # index of the centre on the route
-    steps_to_goal: int | None = 0 if len(path) == 1 else None
-    consecutive_holds = 0
-    settle = 0
-    status = "max_steps"
-    totals = {"holds": 0, "forced": 0, "budget": 0, "moves": 0, "shifts": 0}
-    fdes = F
-    off0, dev0 = _deviation(positions, fdes)
-    for step in range(limit):
-        at_goal = idx == len(path) - 1
-        if at_goal and (off0 == 0 or settle >= settle_steps):
-            status = "goal"
-            break
-        O_now = view.o_now(step, center)
-        t0 = time.perf_counter()
-        d = (
-            (0, 0)
-            if at_goal
-            else (
-                int(path[idx + 1][0] - center[0]),
-                int(path[idx + 1][1] - center[1]),
-            )
-        )
-        notes: list[str] = []
-        event, traj = _choose(plan, positions, O_now, view, step, center, d, budget, notes)
-        dt = time.perf_counter() - t0
-        if event == "stuck":
-            status = "stuck"
-            per_step.append(_step_row(step, event, positions, fdes, 0, 0, dt, notes))
-            break
-        shift = d if event == "advance" else (0, 0)
-        # agent-move frames (centre fixed, obstacles at step l)
-        cells_l = view.at(step)[0]
-        for k in range(1, len(traj)):
-            frames.append(Frame(len(frames), step, center, view.to_world(traj[k], center), cells_l))
-        positions = traj[-1].copy()
-        moves = int((np.abs(np.diff(traj, axis=0)).sum(axis=2) > 0).sum())
-        makespan = len(traj) - 1
-        row = _step_row(step, event, positions, fdes, moves, makespan, dt, notes)
-        off0, dev0 = row["off_desired"], row["deviation"]
-        per_step.append(row)
-        totals["moves"] += moves
-        totals["holds"] += row["holds"]
-        totals["forced"] += row["forced"]
-        totals["budget"] += row["budget_violation"]
-        consecutive_holds = consecutive_holds + 1 if event == "hold" else 0
-        # group shift (obstacles move l -> l+1)
-        center = (center[0] + shift[0], center[1] + shift[1])
-        if shift != (0, 0):
-            idx += 1
-            totals["shifts"] += 1
-        if at_goal:
-            settle += 1
-        if idx == len(path) - 1 and steps_to_goal is None:
-            steps_to_goal = step + 1
-        frames.append(
-            Frame(
-                len(frames),
-                step + 1,
-                center,
-                view.to_world(positions, center),
-                view.at(step + 1)[0],
-            )
-        )
-        if on_step is not None:
-            on_step(step, idx)
-        if consecutive_holds >= max_holds:
-            status = "stuck"
-            break
-    else:
-        if idx == len(path) - 1:
-            status = "goal"
-
-    times = [r["planning_time"] for r in per_step]
-    metrics: dict[str, Any] = {
-        "steps": len(per_step),
-        "steps_to_goal": steps_to_goal,
-        "route_length": len(path) - 1,
-        "frames": len(frames),
-        "agent_moves": totals["moves"],
-        "shifts": totals["shifts"],
-        "holds": totals["holds"],
-        "forced_moves": totals["forced"],
-        "budget_violations": totals["budget"],
-        "min_separation": _min_separation(frames),
-        "max_off_desired": max([r["off_desired"] for r in per_step], default=0),
-        "final_off_desired": off0,
-        "max_deviation": max([r["deviation"] for r in per_step], default=0),
-        "final_deviation": dev0,
-        "planner_failures": sum(bool(r["note"]) for r in per_step),
-        "planning_time": float(sum(times)),
-        "planning_time_max": float(max(times, default=0.0)),
-        "per_step": per_step,
-    }
-    offsets = F - np.array(view.g, dtype=np.int64)
-    return Run(
-        world=blocked,
-        desired=offsets,
-        grid_shape=gshape,
-        start=s,
-        goal=g,
-        route=path,
-        moves_per_step=budget,
-        frames=tuple(frames),
-        status=status,
-        metrics=metrics,
-        moving_obstacles=tuple(moving_obstacles),
-        name=str(name),
-        policy=policy,
-        method=method,
-    )
+    frame = Frame(0, 0, center, view.to_world(positions, center), view.at(0)[0])
+    st = _State(center, positions, [frame])
+    st.steps_to_goal = 0 if len(cfg.path) == 1 else None
+    st.off0 = formation_error(positions, cfg.desired)[0]
+    return st
 
 
-def _step_row(
+def _obstacle_step(cfg: _Settings, view: _WorldView, plan: Planner, st: _State, step: int) -> bool:
+    """Obstacle step ``l = step``: the agent moves, then the shift (module docstring).
+
+    Updates ``st``; False when the group is stuck (no safe plan at all).
+    """
+    at_goal = st.idx == len(cfg.path) - 1
+    center = st.center
+    nxt = cfg.path[min(st.idx + 1, len(cfg.path) - 1)]
+    d = (0, 0) if at_goal else (int(nxt[0] - center[0]), int(nxt[1] - center[1]))
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    O_now = view.o_now(step, center)
+    event, traj = _choose(plan, st.positions, O_now, view, step, center, d, cfg.budget, notes)
+    dt = time.perf_counter() - t0
+    if event == "stuck":
+        st.records.append(_record(step, event, st.positions, cfg.desired, None, dt, notes))
+        return False
+    cells_l = view.at(step)[0]  # agent-move frames: centre fixed, obstacles at step l
+    for k in range(1, len(traj)):
+        world = view.to_world(traj[k], center)
+        st.frames.append(Frame(len(st.frames), step, center, world, cells_l))
+    st.positions = traj[-1].copy()
+    st.records.append(_record(step, event, st.positions, cfg.desired, traj, dt, notes))
+    st.holds_in_a_row = st.holds_in_a_row + 1 if event == "hold" else 0
+    shift = d if event == "advance" else (0, 0)  # the group shift, obstacles l -> l+1
+    st.center = (center[0] + shift[0], center[1] + shift[1])
+    if shift != (0, 0):
+        st.idx += 1
+        st.shifts += 1
+    st.settled += at_goal
+    if st.idx == len(cfg.path) - 1 and st.steps_to_goal is None:
+        st.steps_to_goal = step + 1
+    world = view.to_world(st.positions, st.center)
+    st.frames.append(Frame(len(st.frames), step + 1, st.center, world, view.at(step + 1)[0]))
+    return True
+
+
+def _record(
     step: int,
     event: str,
     positions: Cells,
     desired: Cells,
-    moves: int,
-    makespan: int,
+    traj: Trajectory | None,
     dt: float,
     notes: list[str],
-) -> dict[str, Any]:
-    off, dev = _deviation(positions, desired)
-    return {
-        "step": step,
-        "event": event,
-        "off_desired": off,
-        "deviation": dev,
-        "moves": moves,
-        "makespan": makespan,
-        "holds": int(event == "hold"),
-        "forced": int(event == "forced"),
-        "budget_violation": int(event == "forced"),
-        "planning_time": dt,
-        "note": "; ".join(notes),
-    }
+) -> StepRecord:
+    off, dev = formation_error(positions, desired)
+    moves = 0 if traj is None else int((np.abs(np.diff(traj, axis=0)).sum(axis=2) > 0).sum())
+    makespan = 0 if traj is None else len(traj) - 1
+    return StepRecord(step, event, off, dev, moves, makespan, dt, "; ".join(notes))
+
+
+def _run_metrics(cfg: _Settings, st: _State) -> RunMetrics:
+    rs = st.records
+    times = [r.planning_time for r in rs]
+    final_dev = rs[-1].deviation if rs else formation_error(st.positions, cfg.desired)[1]
+    return RunMetrics(
+        steps=len(rs),
+        steps_to_goal=st.steps_to_goal,
+        route_length=len(cfg.path) - 1,
+        frames=len(st.frames),
+        agent_moves=sum(r.moves for r in rs),
+        shifts=st.shifts,
+        holds=sum(r.event == "hold" for r in rs),
+        forced_moves=sum(r.event == "forced" for r in rs),
+        min_separation=_min_separation(st.frames),
+        max_off_desired=max([r.off_desired for r in rs], default=0),
+        final_off_desired=st.off,
+        max_deviation=max([r.deviation for r in rs], default=0),
+        final_deviation=final_dev,
+        planner_failures=sum(bool(r.note) for r in rs),
+        planning_time=float(sum(times)),
+        planning_time_max=float(max(times, default=0.0)),
+        per_step=tuple(rs),
+    )
 
 
 def _try(
