@@ -18,10 +18,9 @@ Examples
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
-
+from .controller import BudgetWarning, FormationController, StepMetrics
 from .des import DESModel, build_model
+from .evasion import evasion_formation
 from .exceptions import (
     DeadlockError,
     FileFormatError,
@@ -35,7 +34,15 @@ from .exceptions import (
     NoRouteError,
 )
 from .grid import as_cells, as_obstacles, parse_ascii, shape_formation, to_matrix
+from .solve import solve_unlabeled
 from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transition
+from .validator import Violation, validate, validate_run, validate_trajectory
+from .viz import plot_step, plot_transition
+from .world import simulate
+
+# gridform's own modules are imported here; the heavy third-party libraries (scipy's
+# sub-packages, matplotlib, python-sat, OR-Tools) are imported inside the functions
+# that use them, so this stays close to ``import numpy`` (tests/test_imports.py)
 
 __version__ = "0.1.0"
 
@@ -57,6 +64,7 @@ __all__ = [
     "StepMetrics",
     "TransitionMetrics",
     "TransitionPlan",
+    "Violation",
     "__version__",
     "as_cells",
     "as_obstacles",
@@ -68,31 +76,9 @@ __all__ = [
     "plot_transition",
     "shape_formation",
     "simulate",
+    "solve_unlabeled",
     "to_matrix",
     "validate",
     "validate_run",
     "validate_trajectory",
 ]
-
-# names that live in modules built alongside the core; resolved on first use so
-# that importing gridform stays light (matplotlib is only imported for pictures)
-_LAZY = {
-    "validate": "gridform.validator",
-    "validate_run": "gridform.validator",
-    "validate_trajectory": "gridform.validator",
-    "FormationController": "gridform.controller",
-    "StepMetrics": "gridform.controller",
-    "BudgetWarning": "gridform.controller",
-    "simulate": "gridform.world",
-    "evasion_formation": "gridform.evasion",
-    "plot_transition": "gridform.viz",
-    "plot_step": "gridform.viz",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'gridform' has no attribute {name!r}")

@@ -15,8 +15,6 @@ serve as examples of the file format) read by :func:`load_scenario`:
 
 from __future__ import annotations
 
-from importlib import resources
-
 from ..exceptions import InvalidInputError
 from .scenario import Scenario, load_scenario
 
@@ -37,6 +35,8 @@ def builtin_scenario_path(name: str) -> str:
         raise InvalidInputError(
             f"unknown built-in scenario {name!r}; known: {', '.join(BUILTIN_SCENARIOS)}"
         )
+    from importlib import resources  # not at import: it pulls in tempfile, zipfile (~7 ms)
+
     return str(resources.files("gridform.world").joinpath("data", f"{name}.toml"))
 
 
