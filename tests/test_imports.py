@@ -65,17 +65,16 @@ def test_solve_unlabeled_and_violation_are_exported() -> None:
     assert {"solve_unlabeled", "Violation"} <= set(gridform.__all__)
 
 
-def test_the_small_solve_path_needs_no_scipy(tmp_path) -> None:
-    # <= 100 agents: BFS in numpy, assignment by lap (when installed): no scipy import
+def test_a_small_solve_imports_neither_scipy_optimize_nor_csgraph() -> None:
+    # small instances: numpy BFS, components and assignment (the same answers as
+    # scipy's, tests/test_numpy_bfs.py, tests/test_lsap.py); scipy.sparse holds the
+    # DES model's matrices
     code = (
         "import numpy as np, gridform; b = np.zeros((40, 40), bool); b[5:30, 20] = True; "
         "p = gridform.solve_unlabeled(b, [[0, 0], [39, 39], [10, 10]], "
         "[[39, 0], [0, 39], [20, 30]], following=True); "
         "assert p.status == 'done' and gridform.validate(p) == []"
     )
-    mods = _modules_after(code)
-    expected = [] if "lap" in mods else ["scipy.optimize"]  # lap missing: scipy's assignment
-    assert [m for m in _heavy(mods) if m.split(".")[0] == "scipy" and m.count(".") < 2] in (
-        expected,
-        [],
-    ), json.dumps(_heavy(mods))
+    heavy = [m for m in _heavy(_modules_after(code)) if not m.startswith("scipy.sparse._")]
+    assert [m for m in heavy if m != "scipy.sparse" and not m.startswith("scipy.sparse.")] == []
+    assert not any(m.startswith("scipy.sparse.csgraph") for m in heavy)

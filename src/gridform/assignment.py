@@ -7,8 +7,9 @@ Pipeline position: *assignment* → paths → balancing → scheduling.
   feasible path lengths on the 4-connected graph of free cells, computed with
   :func:`scipy.sparse.csgraph.shortest_path` (unweighted, i.e. BFS) from the target
   cells in chunks, so memory stays ``O(chunk * R * C)``.
-* :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`)
-  minimising the total distance; a target that no agent can reach raises
+* :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`,
+  or for small matrices its numpy copy :mod:`gridform._lsap`, which spares the
+  import) minimising the total distance; a target that no agent can reach raises
   :class:`~gridform.exceptions.InfeasibleTransitionError` naming the cell.
 * :func:`bfs_assignment` — the same assignments on BFS distances without the full
   matrix: one :func:`scipy.sparse.csgraph.dijkstra` search per target on the
@@ -25,8 +26,10 @@ Unreachable pairs have cost ``inf`` in every cost matrix.
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, TypeGuard
 
 import numpy as np
@@ -220,26 +223,50 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     Components are numbered in the order of their first cell (row-major), as
     :func:`scipy.ndimage.label` numbers them; computed with
     :func:`scipy.sparse.csgraph.connected_components` on :func:`grid_graph`, which
-    the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import).
+    the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import),
+    or on small maps before csgraph is imported by the numpy union-find of
+    :mod:`gridform._numpy_bfs` (:data:`NUMPY_SEARCH_WORK` free cells at most).
 
     Examples
     --------
     >>> free_labels(np.array([[True, False, True], [True, False, False]])).tolist()
     [[1, 0, 2], [1, 0, 0]]
     """
+    free = np.asarray(free, dtype=bool)
+    out = np.zeros(free.shape, dtype=np.int64)
+    if not free.any():
+        return out
+    if _numpy_searches(int(free.sum())):
+        from ._numpy_bfs import component_labels
+
+        g = free_graph(free)
+        # a component's root is its first node (row-major): its rank is its label
+        _, inverse = np.unique(component_labels(g.nbr), return_inverse=True)
+        out[g.cells[:, 0], g.cells[:, 1]] = inverse.ravel() + 1
+        return out
     from scipy.sparse.csgraph import connected_components
 
-    free = np.asarray(free, dtype=bool)
     _, comp = connected_components(grid_graph(free), directed=False)
     comp = comp.reshape(free.shape)
-    out = np.zeros(free.shape, dtype=np.int64)
-    if free.any():
-        # renumber the components of free cells 1..k in order of first appearance
-        _, first, inverse = np.unique(comp[free], return_index=True, return_inverse=True)
-        rank = np.empty(len(first), dtype=np.int64)
-        rank[np.argsort(first, kind="stable")] = np.arange(1, len(first) + 1)
-        out[free] = rank[inverse.ravel()]
+    # renumber the components of free cells 1..k in order of first appearance
+    _, first, inverse = np.unique(comp[free], return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(1, len(first) + 1)
+    out[free] = rank[inverse.ravel()]
     return out
+
+
+#: searches of at most this many (source, cell) pairs run in numpy
+#: (:mod:`gridform._numpy_bfs`, the same distances) while ``scipy.sparse.csgraph`` is
+#: not imported yet: its import costs ~0.07 s over ``scipy.sparse``'s; the numpy BFS
+#: runs at about half dijkstra's speed (den520d, 100 targets, radius 94: 0.46 s
+#: against 0.24 s on a loaded machine), so it pays for small searches only
+NUMPY_SEARCH_WORK = 500_000
+
+
+def _numpy_searches(work: float) -> bool:
+    """Run a search of ``work`` (source, cell) pairs in numpy rather than scipy?"""
+    return work <= NUMPY_SEARCH_WORK and "scipy.sparse.csgraph" not in sys.modules
 
 
 def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:
@@ -290,14 +317,28 @@ class FreeGraph:
     """The 4-connected graph of the free cells only, with a neighbour table.
 
     ``node[r, c]`` is the node of cell ``(r, c)`` (-1 if blocked), ``cells[k]`` the
-    cell of node k, ``csr`` the adjacency, ``nbr[k]`` the up, down, left, right
-    neighbours of node k (-1 where there is none).
+    cell of node k, ``nbr[k]`` the up, down, left, right neighbours of node k (-1
+    where there is none), and ``csr`` the adjacency (a
+    :class:`scipy.sparse.csr_matrix`, built on first use: the numpy searches of
+    small instances need only ``nbr``).
     """
 
     node: NDArray[np.int64]
     cells: Cells
-    csr: sparse.csr_matrix
     nbr: NDArray[np.int64]
+
+    @cached_property
+    def csr(self) -> sparse.csr_matrix:
+        from scipy import sparse
+
+        n = len(self.cells)
+        src = np.repeat(np.arange(n), 4)
+        dst = self.nbr.ravel()
+        ok = dst >= 0
+        # float64 and int32 indices, as csgraph works on: no conversion per search
+        return sparse.csr_matrix(
+            (np.ones(int(ok.sum()), dtype=np.float64), (src[ok], dst[ok])), shape=(n, n)
+        )
 
 
 def free_graph(free: BoolGrid) -> FreeGraph:
@@ -308,9 +349,9 @@ def free_graph(free: BoolGrid) -> FreeGraph:
     >>> g = free_graph(np.array([[True, True], [False, True]]))
     >>> g.cells.tolist(), g.nbr.tolist()
     ([[0, 0], [0, 1], [1, 1]], [[-1, -1, -1, 1], [-1, 2, 0, -1], [1, -1, -1, -1]])
+    >>> g.csr.nnz
+    4
     """
-    from scipy import sparse
-
     free = np.asarray(free, dtype=bool)
     rows, cols = free.shape
     cells = np.argwhere(free).astype(np.int64)
@@ -320,15 +361,7 @@ def free_graph(free: BoolGrid) -> FreeGraph:
     padded[1:-1, 1:-1] = node
     r, c = cells[:, 0] + 1, cells[:, 1] + 1
     nbr = np.stack([padded[r - 1, c], padded[r + 1, c], padded[r, c - 1], padded[r, c + 1]], axis=1)
-    src = np.repeat(np.arange(len(cells)), 4)
-    dst = nbr.ravel()
-    ok = dst >= 0
-    n = len(cells)
-    # float64 and int32 indices, as csgraph works on: no conversion per search
-    csr = sparse.csr_matrix(
-        (np.ones(int(ok.sum()), dtype=np.float64), (src[ok], dst[ok])), shape=(n, n)
-    )
-    return FreeGraph(node=node, cells=cells, csr=csr, nbr=nbr)
+    return FreeGraph(node=node, cells=cells, nbr=nbr.reshape(len(cells), 4))
 
 
 @dataclass
@@ -501,8 +534,6 @@ class _Searches:
         The chunks on the shared graph run on ``workers`` threads (the searches
         release the GIL; each chunk writes its own rows).
         """
-        from scipy.sparse.csgraph import dijkstra
-
         order = np.argsort(radius, kind="stable")
         which, radius = which[order], radius[order]
         shared: list[tuple[NDArray[np.int64], float]] = []
@@ -518,12 +549,19 @@ class _Searches:
             return
         if self.keep:
             self._room(max(lim for _, lim in shared))
+        work = sum(len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole) for idx, lim in shared)
+        numpy_bfs = _numpy_searches(work)
 
         def run(job: tuple[NDArray[np.int64], float]) -> None:
             idx, lim = job
-            d = np.atleast_2d(
-                dijkstra(self.graph.csr, unweighted=True, indices=self.tn[idx], limit=lim)
-            )
+            if numpy_bfs:
+                d = self._numpy_fields(idx, lim)
+            else:
+                from scipy.sparse.csgraph import dijkstra
+
+                d = np.atleast_2d(
+                    dijkstra(self.graph.csr, unweighted=True, indices=self.tn[idx], limit=lim)
+                )
             self.exact_t[idx] = d[:, self.sn]
             if self.fields is not None:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
@@ -532,6 +570,16 @@ class _Searches:
         _run_all(run, shared, workers)
         for idx, lim in shared:
             self._searched(idx, lim)
+
+    def _numpy_fields(self, idx: NDArray[np.int64], lim: float) -> NDArray[np.float64]:
+        """The rows dijkstra would give (``inf`` beyond ``lim``), by the numpy BFS."""
+        from ._numpy_bfs import level_fields
+
+        kind = np.uint16 if min(lim, self.whole) < 65535 else np.uint32
+        raw = level_fields(self.graph.nbr, self.tn[idx], lim, kind)
+        d = raw.astype(np.float64)
+        d[raw == np.iinfo(kind).max] = np.inf
+        return d
 
     def _searched(self, idx: NDArray[np.int64], lim: float) -> None:
         """Record that targets ``idx`` were searched up to ``lim``, and its cost."""
@@ -724,11 +772,29 @@ def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
     return isinstance(cost, SparseCosts)
 
 
-def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
-    """A min-sum assignment without tie-breaking (for lower bounds)."""
+#: square assignments up to this size run on :func:`gridform._lsap.linear_sum_assignment`
+#: (numpy, scipy's algorithm and answer) while ``scipy.optimize`` is not imported yet:
+#: importing it takes ~0.13 s, the numpy routine ~11 ms on 100 x 100 and ~40 ms on
+#: 200 x 200 (scipy's: under 1 ms; measured)
+NUMPY_ASSIGNMENT_MAX = 200
+
+
+def _linear_sum_assignment(cost: NDArray[np.float64]) -> tuple[NDArray[Any], NDArray[Any]]:
+    """``scipy.optimize.linear_sum_assignment`` of a square matrix, the same answer
+    without importing scipy.optimize for small matrices (:data:`NUMPY_ASSIGNMENT_MAX`)."""
+    n = cost.shape[0]
+    if n <= NUMPY_ASSIGNMENT_MAX and "scipy.optimize" not in sys.modules:
+        from ._lsap import linear_sum_assignment as numpy_lsa
+
+        return np.arange(n), numpy_lsa(cost)
     from scipy.optimize import linear_sum_assignment
 
-    rows, cols = linear_sum_assignment(cost)
+    return linear_sum_assignment(cost)
+
+
+def _plain_assignment(cost: NDArray[np.float64]) -> NDArray[np.int64]:
+    """A min-sum assignment without tie-breaking (for lower bounds)."""
+    rows, cols = _linear_sum_assignment(cost)
     perm = np.empty(len(rows), dtype=np.int64)
     perm[rows] = cols
     return perm
@@ -766,8 +832,6 @@ def assign_targets(
     >>> assign_targets(np.array([[1.0, 5.0], [2.0, 1.0]])).tolist()
     [0, 1]
     """
-    from scipy.optimize import linear_sum_assignment
-
     if _is_sparse(cost):  # the pairs of the sparse path: lower-bound costs elsewhere
         return cost.minsum()
     cost = np.asarray(cost, dtype=np.float64)
@@ -793,14 +857,14 @@ def assign_targets(
         moved *= n * float(sq.max()) + 1.0
         moved += sq
     work = np.where(finite, cost * (n * float(moved.max()) + 1.0) + moved, np.inf)
-    # (scipy.sparse.csgraph's LAPJVsp on the finite entries would spare importing
-    # scipy.optimize, 0.2-0.3 s, but it ran over a minute on the within-bottleneck
-    # matrix of a 100-agent brc202d instance: measured, not used)
+    # (small matrices: the numpy copy of scipy's algorithm, see _linear_sum_assignment;
+    # scipy.sparse.csgraph's LAPJVsp on the finite entries ran over a minute on the
+    # within-bottleneck matrix of a 100-agent brc202d instance: measured, not used)
     try:  # inf entries are forbidden pairs for linear_sum_assignment
-        rows, cols = linear_sum_assignment(work)
+        rows, cols = _linear_sum_assignment(work)
     except ValueError:  # no assignment avoids them: name a target that loses out
         big = (float(np.where(finite, work, 0.0).max()) + 1.0) * (n + 1)
-        rows, cols = linear_sum_assignment(np.where(finite, work, big))
+        rows, cols = _linear_sum_assignment(np.where(finite, work, big))
         bad = ~finite[rows, cols]
         m = int(cols[np.flatnonzero(bad)[0]])
         raise InfeasibleTransitionError(

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_array
-from scipy.sparse.csgraph import maximum_flow
 
 from .network import TimeNetwork
 
@@ -47,6 +45,9 @@ def flow_arcs(net: TimeNetwork) -> IntArray | None:
     >>> sorted(zip(net.src[arcs].tolist(), net.dst[arcs].tolist()))
     [(0, 1), (1, 2)]
     """
+    from scipy.sparse import csr_array  # here, not at import (issue 13)
+    from scipy.sparse.csgraph import maximum_flow
+
     T = net.T
     out_key = net.node_key(net.src, net.layer)
     in_key = net.node_key(net.dst, net.layer + 1)

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import dijkstra
 
 from .._typing import BoolGrid, Cells
 from ..assignment import FreeGraph, free_graph
@@ -88,6 +87,8 @@ def cell_distances(graph: FreeGraph, sources: IntArray) -> NDArray[np.float64]:
     >>> cell_distances(g, np.array([0, 3])).tolist()
     [0.0, 1.0, 1.0, 0.0]
     """
+    from scipy.sparse.csgraph import dijkstra  # here, not at import (issue 13)
+
     d = dijkstra(graph.csr, unweighted=True, indices=np.asarray(sources), min_only=True)
     return np.asarray(d, dtype=np.float64)
 
