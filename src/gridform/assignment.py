@@ -767,9 +767,8 @@ def bfs_assignment(
 
 def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
     """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
-    from ._sparse_assignment import SparseCosts
-
-    return isinstance(cost, SparseCosts)
+    sparse_module = sys.modules.get("gridform._sparse_assignment")  # not imported: cannot be
+    return sparse_module is not None and isinstance(cost, sparse_module.SparseCosts)
 
 
 #: square assignments up to this size run on :func:`gridform._lsap.linear_sum_assignment`

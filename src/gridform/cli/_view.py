@@ -11,7 +11,6 @@ suffix ``.html``) unless ``--out`` says where; an existing page is kept unless
 from __future__ import annotations
 
 import argparse
-import webbrowser
 from pathlib import Path
 from typing import Any
 
@@ -51,5 +50,7 @@ def _run_view(args: argparse.Namespace) -> int:
     page = write_viewer(path, out, overwrite=args.force)
     print(f"wrote {page.path} ({len(page.html) / 1e3:.0f} kB)")
     if args.open:
+        import webbrowser  # here: it imports subprocess and more (~15 ms for every command)
+
         webbrowser.open(page.path.resolve().as_uri())
     return 0
