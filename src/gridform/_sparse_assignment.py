@@ -325,9 +325,11 @@ class WindowFields:
         rr = self.cells[node, 0] - self.origin[m, 0]
         cc = self.cells[node, 1] - self.origin[m, 1]
         inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-        out = np.full(m.shape, self.unreached, dtype=self.data.dtype)
-        out[inside] = self.data[m[inside], rr[inside], cc[inside]]
-        return out
+        # one flat index: a third of the time of the three-array fancy index (measured)
+        flat = (m * h + np.where(inside, rr, 0)) * w + np.where(inside, cc, 0)
+        out = np.take(self.data.reshape(-1), flat.ravel())
+        out[~inside.ravel()] = self.unreached
+        return out.reshape(m.shape)
 
     @property
     def dtype(self) -> np.dtype[Any]:
@@ -419,9 +421,14 @@ def search_windows(
 
 
 def pairs_within(
-    fields: WindowFields, target: Cells, start: Cells, node_of_start: NDArray[np.int64]
+    fields: WindowFields,
+    target: Cells,
+    start: Cells,
+    node_of_start: NDArray[np.int64],
+    radius: int | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.unsignedinteger]]:
-    """The ``(agent, target, distance)`` triples the fields reach (distance < unreached).
+    """The ``(agent, target, distance)`` triples the fields reach (distance < unreached),
+    or, with ``radius`` (at most the fields' radius), those of distance <= ``radius``.
 
     Candidates are the starts within Chebyshev distance ``radius`` of each target
     (:class:`scipy.spatial.cKDTree`): every cell within the radius is one, and
@@ -429,14 +436,14 @@ def pairs_within(
     """
     from scipy.spatial import cKDTree
 
-    reach = float(fields.radius)
+    top = fields.radius if radius is None else min(int(radius), fields.radius)
     pairs = cKDTree(target).sparse_distance_matrix(
-        cKDTree(start), reach, p=np.inf, output_type="ndarray"
+        cKDTree(start), float(top), p=np.inf, output_type="ndarray"
     )
     m = pairs["i"].astype(np.int64)
     k = pairs["j"].astype(np.int64)
     d = fields[m, node_of_start[k]]
-    ok = d != fields.unreached
+    ok = d <= top  # unreached is above every radius
     return k[ok], m[ok], d[ok]
 
 
@@ -571,10 +578,14 @@ class SparseSearch:
         self.fields = search_windows(self.free, self.t, lim, self.graph.cells, run=run)
         self.limit = float(lim)
 
-    def pairs(self, start: Cells) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
+    def pairs(
+        self, start: Cells, radius: int | None = None
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
+        """The pairs of ``start`` and the targets within the radius searched (or within
+        ``radius``, if smaller)."""
         assert self.fields is not None
         node = self.graph.node[start[:, 0], start[:, 1]]
-        return pairs_within(self.fields, self.t, start, node)
+        return pairs_within(self.fields, self.t, start, node, radius)
 
 
 def sparse_bfs_assignment(
@@ -608,6 +619,16 @@ def sparse_bfs_assignment(
         reach = 1.25 * b1 + 4.0
     else:
         b_low, reach = None, bfs.limit
+    cap = getattr(cache, "cap", None)
+    if reused and cap is not None and cap < bfs.limit:
+        # a re-plan that must end within cap steps: only the pairs <= cap matter
+        r, c, d = bfs.pairs(start, radius=int(cap))
+        b = sparse_bottleneck(r, c, d, n)
+        if b is None:
+            from .assignment import BeyondCap
+
+            raise BeyondCap(f"no assignment within cap {cap:g} of these starts")
+        return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, float(int(cap)))
     misses = 0
     while True:
         if bfs.limit < min(np.floor(reach), bfs.whole):
@@ -621,6 +642,25 @@ def sparse_bfs_assignment(
         low = bfs.limit + 1.0  # no perfect matching within the radius: b > limit
         grown = 2.0 * reach if misses else 0.0
         b_low, reach, misses = low, max(grown, 1.25 * low + 4.0), misses + 1
+    return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, bfs.limit)
+
+
+def _finish_sparse(
+    r: NDArray[np.int64],
+    c: NDArray[np.int64],
+    d: NDArray[Any],
+    n: int,
+    b: float,
+    objective: str,
+    cache: Any,
+    bfs: SparseSearch,
+    run: Callable[[Callable[[Any], Any], list[Any]], list[Any]],
+    limit: float,
+) -> tuple[NDArray[np.int64], SparseCosts]:
+    """The assignment within the bottleneck ``b`` (and the min-sum bound beside it),
+    stored in ``cache``; every pair not in ``r, c, d`` costs more than ``limit``."""
+    # (the bound runs beside the assignment only in name: OR-Tools holds the GIL
+    # while it solves, measured, so two threads take as long as one)
     jobs: list[Callable[[], NDArray[np.int64]]] = [lambda: sparse_within(r, c, d, n, b, objective)]
     wanted = cache is not None and cache.lower_bounds
     if wanted:
@@ -632,4 +672,4 @@ def sparse_bfs_assignment(
         cache.searches, cache.graph = bfs, bfs.graph
         cache.fields = bfs.fields
         cache.unreached = bfs.fields.unreached if bfs.fields is not None else 0
-    return perm, SparseCosts(r, c, d, n, bfs.limit)
+    return perm, SparseCosts(r, c, d, n, limit)

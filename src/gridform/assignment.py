@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._typing import BoolGrid, Cells
-from .exceptions import InfeasibleTransitionError, InvalidInputError
+from .exceptions import GridformError, InfeasibleTransitionError, InvalidInputError
 
 if TYPE_CHECKING:
     from scipy import sparse
@@ -383,6 +383,12 @@ class FieldCache:
     targets (new starts: a re-plan) reuses the searches kept in ``searches``
     instead of searching again. With ``lower_bounds=False`` the min-sum assignment
     (one more assignment, for the sum-of-costs bound only) is not computed.
+
+    ``cap`` (a re-plan that must not be longer than the plan it may replace): on
+    the sparse path, pairs costlier than ``cap`` are not read off the kept fields,
+    and an assignment whose bottleneck exceeds it raises :class:`BeyondCap` (no
+    plan from these starts can end within ``cap`` steps). The assignment found is
+    the same as without the cap whenever its bottleneck is ``<= cap``.
     """
 
     graph: FreeGraph | None = None
@@ -392,6 +398,12 @@ class FieldCache:
     bottleneck: float | None = None
     searches: _Searches | SparseSearch | None = None
     lower_bounds: bool = True
+    cap: float | None = None
+
+
+class BeyondCap(GridformError):
+    """The bottleneck of an assignment exceeds :attr:`FieldCache.cap` (a re-plan that
+    cannot end before the plan it was to improve)."""
 
 
 #: keep the targets' BFS fields for path allocation when they fit in this many bytes

@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
+    BeyondCap,
     FieldCache,
     assign_targets,
     bfs_assignment,
@@ -529,9 +530,21 @@ def plan_transition(
         tau = max(1, round(i * lb_make / (improve + 1)))
         if tau >= len(traj) - 1:
             break
-        _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
-        t_acc = [x + y for x, y in zip(t_acc, tm)]
-        tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache)
+        # a re-plan longer than the plan is never kept: its assignment needs no pair
+        # costlier than the steps left (the sparse path reads no other pairs)
+        cache.cap = float(len(traj) - 1 - tau)
+        tc: float | None = time.perf_counter()
+        try:
+            _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
+            t_acc = [x + y for x, y in zip(t_acc, tm)]
+            tc = None
+            tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache)
+        except BeyondCap:  # no plan from traj[tau] can end in time
+            if tc is not None:
+                t_acc[0] += time.perf_counter() - tc
+            continue
+        finally:
+            cache.cap = None
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):
             traj, replans = cand, replans + 1
