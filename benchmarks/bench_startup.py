@@ -7,6 +7,13 @@ machine), ``python -c "import gridform"``, and ``gridform solve --tswap-instance
 FILE --out PLAN`` (read, plan, validate, write the plan) on small TSWAP instances.
 The import breakdown is ``python -X importtime -c "import gridform"``.
 
+Bytecode: an installed package has its ``.pyc`` files; an editable checkout
+writes them on first import unless ``PYTHONDONTWRITEBYTECODE`` is set (it is on
+the development machines), and then every start compiles gridform's sources
+again (about 50 ms more). The commands run with ``PYTHONPYCACHEPREFIX`` set to a
+temporary folder and ``PYTHONDONTWRITEBYTECODE`` unset, after one warm-up run
+each, so they measure the installed case; ``--no-bytecode`` measures the other.
+
 Usage::
 
     python benchmarks/bench_startup.py [--repeat 7] [--write docs/benchmarks.md]
@@ -15,6 +22,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -30,11 +38,12 @@ SECTION = "bench_startup"
 INSTANCES = ("random-32-32-20_30agents_1", "den520d_100agents_1", "brc202d_100agents_1")
 
 
-def _times(cmd: list[str], repeat: int) -> tuple[float, float]:
+def _times(cmd: list[str], repeat: int, env: dict[str, str]) -> tuple[float, float]:
+    subprocess.run(cmd, capture_output=True, env=env)  # warm-up: writes the bytecode
     walls = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        done = subprocess.run(cmd, capture_output=True, text=True)
+        done = subprocess.run(cmd, capture_output=True, text=True, env=env)
         walls.append(time.perf_counter() - t0)
         if done.returncode != 0:
             raise SystemExit(f"{' '.join(cmd)} failed: {done.stderr.strip()[-300:]}")
@@ -44,15 +53,23 @@ def _times(cmd: list[str], repeat: int) -> tuple[float, float]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--repeat", type=int, default=7)
+    p.add_argument("--no-bytecode", action="store_true", help="compile the sources at every start")
     add_run_arguments(p)
     args = p.parse_args(argv)
     run = start_run(args.warm_up)
     t0 = time.perf_counter()
     py = sys.executable
     rows = []
+    cache = tempfile.TemporaryDirectory()
+    env = dict(os.environ)
+    if args.no_bytecode:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+    else:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = cache.name
     for label, code in (("python (nothing)", "pass"), ("import numpy", "import numpy"),
                         ("import gridform", "import gridform")):  # fmt: skip
-        best, med = _times([py, "-c", code], args.repeat)
+        best, med = _times([py, "-c", code], args.repeat, env)
         rows.append([label, f"{best:.3f}", f"{med:.3f}"])
     with tempfile.TemporaryDirectory() as tmp:
         for name in INSTANCES:
@@ -60,18 +77,26 @@ def main(argv: list[str] | None = None) -> int:
             out = Path(tmp) / "plan.json"
             cmd = [py, "-m", "gridform", "solve", "--tswap-instance", str(inst)]
             cmd += ["--out", str(out), "--force", "--quiet", "--following"]
-            best, med = _times(cmd, args.repeat)
+            best, med = _times(cmd, args.repeat, env)
             rows.append([f"gridform solve {name} --following", f"{best:.3f}", f"{med:.3f}"])
     total = time.perf_counter() - t0
+    cache.cleanup()
+    bytecode = (
+        "sources compiled at every start (`--no-bytecode`)"
+        if args.no_bytecode
+        else "with a bytecode cache, as an installed package has (one warm-up run each)"
+    )
     text = [
         "## Start-up and end-to-end (`benchmarks/bench_startup.py`)",
         "",
         *run.lines(total),
         "",
-        f"Wall time of each command as a new process, fastest and median of {args.repeat}; "
+        f"Wall time of each command as a new process, fastest and median of {args.repeat}, "
+        f"{bytecode}; "
         "`gridform solve` reads the instance, plans, validates and writes the plan "
         "(`gridform/plan@2`). The floor is Python with numpy; `gridform solve` also "
-        "imports `scipy.sparse.csgraph` (searches) and `scipy.optimize` (assignment).",
+        "imports `scipy.sparse` (the DES model's matrices) and, for searches too large "
+        "for the numpy BFS, `scipy.sparse.csgraph`.",
         "",
         md_table(["command", "fastest s", "median s"], rows),
     ]
