@@ -188,3 +188,28 @@ def test_minsum_bound_both_backends(backend, monkeypatch):
     assert lower[np.arange(n), perm].sum() == lower[rr, cc].sum()
     tr, tc = linear_sum_assignment(full.astype(float))
     assert lower[rr, cc].sum() <= full[tr, tc].sum()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_capped_replan_is_the_same_assignment_or_beyond_cap(seed, monkeypatch):
+    monkeypatch.setattr(asg, "SPARSE_ABOVE", 5)
+    free, s, t = _instance(seed, 40, 0.25, side=20)
+    rng = np.random.default_rng(seed)
+    labels = asg.free_labels(free)
+    home = np.argwhere(labels == labels[t[0, 0], t[0, 1]])  # the component of the targets
+    s2 = rng.permutation(home)[: len(s)]  # the starts of a re-plan
+    caches = []
+    for _ in range(2):  # two caches primed by the same first plan
+        cache = FieldCache()
+        bfs_assignment(free, s, t, objective="balanced", cache=cache)
+        cache.lower_bounds = False
+        caches.append(cache)
+    perm, cost = bfs_assignment(free, s2, t, objective="balanced", cache=caches[0])
+    b = max(cost[np.arange(len(s2)), perm])
+    for cap in (b, b + 2):
+        caches[1].cap = float(cap)
+        capped, _ = bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])
+        assert np.array_equal(capped, perm)
+    caches[1].cap = float(b - 1)
+    with pytest.raises(asg.BeyondCap, match="no assignment within cap"):
+        bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])
