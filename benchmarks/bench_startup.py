@@ -16,7 +16,8 @@ each, so they measure the installed case; ``--no-bytecode`` measures the other.
 
 Usage::
 
-    python benchmarks/bench_startup.py [--repeat 7] [--write docs/benchmarks.md]
+    python benchmarks/bench_startup.py [--repeat 7] [--compare OTHER/src] [--no-bytecode]
+                                       [--write docs/benchmarks.md]
 """
 
 from __future__ import annotations
@@ -38,28 +39,54 @@ SECTION = "bench_startup"
 INSTANCES = ("random-32-32-20_30agents_1", "den520d_100agents_1", "brc202d_100agents_1")
 
 
-def _times(cmd: list[str], repeat: int, env: dict[str, str]) -> tuple[float, float]:
-    subprocess.run(cmd, capture_output=True, env=env)  # warm-up: writes the bytecode
-    walls = []
+def _run(cmd: list[str], env: dict[str, str]) -> float:
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed: {done.stderr.strip()[-300:]}")
+    return time.perf_counter() - t0
+
+
+def _times(cmd: list[str], repeat: int, envs: list[dict[str, str]]) -> list[list[float]]:
+    """Wall times of ``cmd`` under each environment, the environments interleaved
+    (so a change of the machine's load hits them alike), after one warm-up each."""
+    for env in envs:
+        _run(cmd, env)  # warm-up: writes the bytecode
+    walls: list[list[float]] = [[] for _ in envs]
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        done = subprocess.run(cmd, capture_output=True, text=True, env=env)
-        walls.append(time.perf_counter() - t0)
-        if done.returncode != 0:
-            raise SystemExit(f"{' '.join(cmd)} failed: {done.stderr.strip()[-300:]}")
-    return min(walls), statistics.median(walls)
+        for k, env in enumerate(envs):
+            walls[k].append(_run(cmd, env))
+    return walls
+
+
+def _commands(py: str, tmp: str) -> list[tuple[str, list[str]]]:
+    cmds = [
+        ("python (nothing)", [py, "-c", "pass"]),
+        ("import numpy", [py, "-c", "import numpy"]),
+        ("import gridform", [py, "-c", "import gridform"]),
+    ]
+    for name in INSTANCES:
+        inst = SHARED / "tswap-instances" / f"{name}.txt"
+        cmd = [py, "-m", "gridform", "solve", "--tswap-instance", str(inst)]
+        cmd += ["--out", str(Path(tmp) / "plan.json"), "--force", "--quiet", "--following"]
+        cmds.append((f"gridform solve {name} --following", cmd))
+    return cmds
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--repeat", type=int, default=7)
     p.add_argument("--no-bytecode", action="store_true", help="compile the sources at every start")
+    p.add_argument(
+        "--compare",
+        metavar="SRC",
+        help="also run every command with PYTHONPATH=SRC (another gridform's src/), "
+        "interleaved with this one",
+    )
     add_run_arguments(p)
     args = p.parse_args(argv)
     run = start_run(args.warm_up)
     t0 = time.perf_counter()
-    py = sys.executable
-    rows = []
     cache = tempfile.TemporaryDirectory()
     env = dict(os.environ)
     if args.no_bytecode:
@@ -67,18 +94,15 @@ def main(argv: list[str] | None = None) -> int:
     else:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
         env["PYTHONPYCACHEPREFIX"] = cache.name
-    for label, code in (("python (nothing)", "pass"), ("import numpy", "import numpy"),
-                        ("import gridform", "import gridform")):  # fmt: skip
-        best, med = _times([py, "-c", code], args.repeat, env)
-        rows.append([label, f"{best:.3f}", f"{med:.3f}"])
+    envs = [env] if args.compare is None else [env, dict(env, PYTHONPATH=args.compare)]
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name in INSTANCES:
-            inst = SHARED / "tswap-instances" / f"{name}.txt"
-            out = Path(tmp) / "plan.json"
-            cmd = [py, "-m", "gridform", "solve", "--tswap-instance", str(inst)]
-            cmd += ["--out", str(out), "--force", "--quiet", "--following"]
-            best, med = _times(cmd, args.repeat, env)
-            rows.append([f"gridform solve {name} --following", f"{best:.3f}", f"{med:.3f}"])
+        for label, cmd in _commands(sys.executable, tmp):
+            walls = _times(cmd, args.repeat, envs)
+            row = [label, f"{min(walls[0]):.3f}", f"{statistics.median(walls[0]):.3f}"]
+            if args.compare is not None:
+                row += [f"{min(walls[1]):.3f}", f"{statistics.median(walls[1]):.3f}"]
+            rows.append(row)
     total = time.perf_counter() - t0
     cache.cleanup()
     bytecode = (
@@ -86,6 +110,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.no_bytecode
         else "with a bytecode cache, as an installed package has (one warm-up run each)"
     )
+    headers = ["command", "fastest s", "median s"]
+    if args.compare is not None:
+        headers += ["`--compare` fastest s", "`--compare` median s"]
     text = [
         "## Start-up and end-to-end (`benchmarks/bench_startup.py`)",
         "",
@@ -96,9 +123,15 @@ def main(argv: list[str] | None = None) -> int:
         "`gridform solve` reads the instance, plans, validates and writes the plan "
         "(`gridform/plan@2`). The floor is Python with numpy; `gridform solve` also "
         "imports `scipy.sparse` (the DES model's matrices) and, for searches too large "
-        "for the numpy BFS, `scipy.sparse.csgraph`.",
+        "for the numpy BFS, `scipy.sparse.csgraph`."
+        + (
+            f" `--compare {args.compare}`: the same commands with that gridform, "
+            "interleaved run by run."
+            if args.compare is not None
+            else ""
+        ),
         "",
-        md_table(["command", "fastest s", "median s"], rows),
+        md_table(headers, rows),
     ]
     emit("\n".join(text) + "\n", args.write, SECTION)
     return 0

@@ -1,0 +1,96 @@
+"""Is the bottleneck bound reachable on the large instances? (issue 14, ``following=True``)
+
+Design. For one large random instance (``benchmarks/large_instances.py``: map,
+``-N`` agents, seed 0) the pipeline's plan (``method="pipeline"``, ``improve=0``,
+spread on, as :func:`gridform.solve.solve_unlabeled` plans) gives the makespan
+``U`` and the bottleneck bound ``L``. Then the max flow of
+:func:`gridform.optimal.solve_exact` decides the makespans ``L, L + 1, ...`` below
+``U`` (``--steps`` of them) on the whole time-expanded network: the first one
+with a plan is the optimum, every one without is proven impossible. ``--tails``
+re-plans the pipeline's plan exactly from its state at the given steps
+(``traj[tau]``, a max flow of horizon ``T - tau`` for each makespan ``T`` in
+``--tail-makespans``). Each row: the network's estimated arcs
+(:func:`gridform.optimal.improve.estimate_arcs`'s count), the answer, the wall time.
+
+Usage::
+
+    python benchmarks/bench_large_optimum.py --map warehouse-large -N 10000 [--steps 1]
+        [--tails 5,4,3] [--tail-makespans 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import add_run_arguments, emit, md_table, start_run
+from large_instances import load_large_map, random_on_map
+
+from gridform.optimal import solve_exact
+from gridform.optimal.improve import _arcs_at, _spans
+from gridform.transition import plan_transition
+
+
+def _decide(free, start, target, T: int) -> tuple[int, str, float]:
+    """Estimated arcs, 'plan' or 'none', seconds of the max flow at makespan ``T``."""
+    arcs = _arcs_at(_spans(free, start, target), T)
+    t0 = time.perf_counter()
+    res = solve_exact(free, start, target, following=True, lower=T, upper=T + 1, soc_backend=None)
+    answer = "plan" if res.makespan is not None and res.makespan <= T else "none"
+    return arcs, answer, time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--map", default="warehouse-large")
+    p.add_argument("-N", type=int, default=10000)
+    p.add_argument("--steps", type=int, default=1, help="makespans L, L+1, ... to decide")
+    p.add_argument("--tails", default="", help="steps tau to re-plan exactly from")
+    p.add_argument("--tail-makespans", default="", help="makespans for the tail re-plans")
+    add_run_arguments(p)
+    args = p.parse_args(argv)
+    run = start_run(args.warm_up)
+    t_all = time.perf_counter()
+    blocked = load_large_map(args.map)
+    free = ~blocked
+    start, target = random_on_map(blocked, args.N, 0)
+    t0 = time.perf_counter()
+    plan = plan_transition(start, target, obstacles=blocked, distance="bfs", following=True,
+                           method="pipeline", spread=True)  # fmt: skip
+    U, L = plan.metrics.makespan, plan.metrics.lb_makespan
+    rows = [["pipeline", "0", "-", f"makespan {U} (bound {L})", f"{time.perf_counter() - t0:.1f}"]]
+    for T in range(L, min(L + args.steps, U)):
+        arcs, answer, sec = _decide(free, start, target, T)
+        rows.append([f"max flow, makespan {T}", "0", f"{arcs:,}", answer, f"{sec:.1f}"])
+        if answer == "plan":
+            break
+    for T in (int(v) for v in args.tail_makespans.split(",") if v):
+        for tau in (int(v) for v in args.tails.split(",") if v):
+            if tau >= T:
+                continue
+            arcs, answer, sec = _decide(free, plan.trajectory[tau], target, T - tau)
+            rows.append(
+                [f"tail max flow, makespan {T}", str(tau), f"{arcs:,}", answer, f"{sec:.1f}"]
+            )
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    text = [
+        f"## Reachability of the bound, {args.map}, {args.N} agents "
+        "(`benchmarks/bench_large_optimum.py`)",
+        "",
+        *run.lines(time.perf_counter() - t_all),
+        "",
+        f"`following=True`, seed 0; peak RSS of the whole run {rss:.0f} MiB.",
+        "",
+        md_table(["what", "from step", "arcs (est.)", "answer", "s"], rows),
+    ]
+    emit("\n".join(text) + "\n", args.write, f"bench_large_optimum_{args.map}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
