@@ -21,7 +21,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import resource
 import sys
 import time
 from pathlib import Path
@@ -77,14 +76,14 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(
                 [f"tail max flow, makespan {T}", str(tau), f"{arcs:,}", answer, f"{sec:.1f}"]
             )
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     text = [
         f"## Reachability of the bound, {args.map}, {args.N} agents "
         "(`benchmarks/bench_large_optimum.py`)",
         "",
         *run.lines(time.perf_counter() - t_all),
         "",
-        f"`following=True`, seed 0; peak RSS of the whole run {rss:.0f} MiB.",
+        "`following=True`, seed 0; *none*: the max flow proves that no plan of that "
+        "makespan exists (from that step's state).",
         "",
         md_table(["what", "from step", "arcs (est.)", "answer", "s"], rows),
     ]
