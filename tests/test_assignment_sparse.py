@@ -211,5 +211,5 @@ def test_a_capped_replan_is_the_same_assignment_or_beyond_cap(seed, monkeypatch)
         capped, _ = bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])
         assert np.array_equal(capped, perm)
     caches[1].cap = float(b - 1)
-    with pytest.raises(asg.BeyondCap, match="no assignment within cap"):
+    with pytest.raises(asg._BeyondCap, match="no assignment within cap"):
         bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])

@@ -625,9 +625,9 @@ def sparse_bfs_assignment(
         r, c, d = bfs.pairs(start, radius=int(cap))
         b = sparse_bottleneck(r, c, d, n)
         if b is None:
-            from .assignment import BeyondCap
+            from .assignment import _BeyondCap
 
-            raise BeyondCap(f"no assignment within cap {cap:g} of these starts")
+            raise _BeyondCap(f"no assignment within cap {cap:g} of these starts")
         return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, float(int(cap)))
     misses = 0
     while True:

@@ -386,7 +386,7 @@ class FieldCache:
 
     ``cap`` (a re-plan that must not be longer than the plan it may replace): on
     the sparse path, pairs costlier than ``cap`` are not read off the kept fields,
-    and an assignment whose bottleneck exceeds it raises :class:`BeyondCap` (no
+    and an assignment whose bottleneck exceeds it raises :class:`_BeyondCap` (no
     plan from these starts can end within ``cap`` steps). The assignment found is
     the same as without the cap whenever its bottleneck is ``<= cap``.
     """
@@ -401,7 +401,7 @@ class FieldCache:
     cap: float | None = None
 
 
-class BeyondCap(GridformError):
+class _BeyondCap(GridformError):
     """The bottleneck of an assignment exceeds :attr:`FieldCache.cap` (a re-plan that
     cannot end before the plan it was to improve)."""
 

@@ -51,8 +51,8 @@ from numpy.typing import NDArray
 
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
-    BeyondCap,
     FieldCache,
+    _BeyondCap,
     assign_targets,
     bfs_assignment,
     bfs_distance_field,
@@ -539,7 +539,7 @@ def plan_transition(
             t_acc = [x + y for x, y in zip(t_acc, tm)]
             tc = None
             tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache)
-        except BeyondCap:  # no plan from traj[tau] can end in time
+        except _BeyondCap:  # no plan from traj[tau] can end in time
             if tc is not None:
                 t_acc[0] += time.perf_counter() - tc
             continue
