@@ -11,11 +11,15 @@ re-plans the pipeline's plan exactly from its state at the given steps
 (``traj[tau]``, a max flow of horizon ``T - tau`` for each makespan ``T`` in
 ``--tail-makespans``). Each row: the network's estimated arcs
 (:func:`gridform.optimal.improve.estimate_arcs`'s count), the answer, the wall time.
+``--variants`` also plans the instance with the pipeline without spreading, with
+the ``bottleneck`` objective and without balancing (``improve=0`` each). For each
+pipeline plan: its makespan, the agents whose path is as long as the bound, and
+the agents that arrive after the bound.
 
 Usage::
 
     python benchmarks/bench_large_optimum.py --map warehouse-large -N 10000 [--steps 1]
-        [--tails 5,4,3] [--tail-makespans 8]
+        [--tails 5,4,3] [--tail-makespans 8] [--variants]
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import numpy as np
 from _common import add_run_arguments, emit, md_table, start_run
 from large_instances import load_large_map, random_on_map
 
@@ -44,6 +49,21 @@ def _decide(free, start, target, T: int) -> tuple[int, str, float]:
     return arcs, answer, time.perf_counter() - t0
 
 
+def _pipeline_row(label: str, plan, seconds: float) -> list[str]:
+    """What one pipeline plan does against the bound L."""
+    L = plan.metrics.lb_makespan
+    traj = plan.trajectory
+    moving = (traj != traj[-1][None]).any(axis=2)  # (T + 1, N): not yet where it ends
+    last = np.where(moving.any(axis=0), traj.shape[0] - np.argmax(moving[::-1], axis=0), 0)
+    at_bound = sum(len(path) - 1 == L for path in plan.paths)
+    late = int((last > L).sum())
+    what = (
+        f"makespan {plan.metrics.makespan} (bound {L}); paths of length {L}: {at_bound}; "
+        f"arriving after {L}: {late}"
+    )
+    return [label, "0", "-", what, f"{seconds:.1f}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--map", default="warehouse-large")
@@ -51,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=1, help="makespans L, L+1, ... to decide")
     p.add_argument("--tails", default="", help="steps tau to re-plan exactly from")
     p.add_argument("--tail-makespans", default="", help="makespans for the tail re-plans")
+    p.add_argument("--variants", action="store_true", help="also three pipeline variants")
     add_run_arguments(p)
     args = p.parse_args(argv)
     run = start_run(args.warm_up)
@@ -58,11 +79,20 @@ def main(argv: list[str] | None = None) -> int:
     blocked = load_large_map(args.map)
     free = ~blocked
     start, target = random_on_map(blocked, args.N, 0)
+    common = {"obstacles": blocked, "distance": "bfs", "following": True, "method": "pipeline"}
     t0 = time.perf_counter()
-    plan = plan_transition(start, target, obstacles=blocked, distance="bfs", following=True,
-                           method="pipeline", spread=True)  # fmt: skip
+    plan = plan_transition(start, target, spread=True, **common)
     U, L = plan.metrics.makespan, plan.metrics.lb_makespan
-    rows = [["pipeline", "0", "-", f"makespan {U} (bound {L})", f"{time.perf_counter() - t0:.1f}"]]
+    rows = [_pipeline_row("pipeline", plan, time.perf_counter() - t0)]
+    variants = {
+        "pipeline, no spreading": {"spread": False},
+        "pipeline, objective bottleneck": {"spread": True, "objective": "bottleneck"},
+        "pipeline, no balancing": {"spread": True, "balance": False},
+    }
+    for label, kw in variants.items() if args.variants else ():
+        t1 = time.perf_counter()
+        other = plan_transition(start, target, **common, **kw)
+        rows.append(_pipeline_row(label, other, time.perf_counter() - t1))
     for T in range(L, min(L + args.steps, U)):
         arcs, answer, sec = _decide(free, start, target, T)
         rows.append([f"max flow, makespan {T}", "0", f"{arcs:,}", answer, f"{sec:.1f}"])
