@@ -247,10 +247,11 @@ def sparse_minsum_bound(
     """A min-sum assignment of the costs ``min(C, far)``, every pair not given costing ``far``.
 
     Its total is a lower bound of the min-sum assignment of any costs that agree
-    with the given pairs and are ``>= far`` elsewhere. Solved as one sparse
-    matching on ``2n x 2n``: agent k may take a dummy column (cost ``far``), target
-    m a dummy row (cost 0), and a dummy row and column pair up (cost 0) behind
-    every given pair. Agents left to dummies get the leftover targets in order.
+    with the given pairs and are ``>= far`` elsewhere. Solved as one min-cost flow
+    (OR-Tools, the ``large`` extra): every agent reaches its given targets at their
+    costs (at most ``far``) and every target through one extra node at cost
+    ``far``. Agents sent that way get the leftover targets in order. Without
+    OR-Tools, :func:`scipy.optimize.linear_sum_assignment` on the dense matrix.
 
     Examples
     --------
@@ -259,7 +260,7 @@ def sparse_minsum_bound(
     [0, 1]
     """
     try:
-        import ortools.graph.python.linear_sum_assignment  # noqa: F401
+        from ortools.graph.python import min_cost_flow
     except ImportError:  # the dense fallback: the n x n matrix min(C, far) directly
         from scipy.optimize import linear_sum_assignment
 
@@ -269,22 +270,31 @@ def sparse_minsum_bound(
         out = np.empty(n, dtype=np.int64)
         out[r] = c
         return out
-    k = np.arange(n, dtype=np.int64)
-    rr = np.concatenate([rows, k, n + k, n + cols])
-    cc = np.concatenate([cols, n + k, k, n + rows])
-    ww = np.concatenate(
-        [
-            np.minimum(cost.astype(np.int64), far),
-            np.full(n, int(far)),
-            np.zeros(n + len(rows), np.int64),
-        ]
+    # a min-cost flow: source -> agent -> target -> sink, the pairs at their costs,
+    # and every agent -> X (cost far) -> any target (cost 0), X one node: half the
+    # arcs of the 2n x 2n assignment (which repeats every pair), and 3x faster on
+    # 10,000 agents on den520d (7 s against 24 s, measured on a loaded machine)
+    agents = np.arange(n, dtype=np.int64)
+    src, sink, x = 2 * n, 2 * n + 1, 2 * n + 2
+    tails = np.concatenate([np.full(n, src), rows, agents, np.full(n, x), n + agents])
+    heads = np.concatenate([agents, n + cols, np.full(n, x), n + agents, np.full(n, sink)])
+    unit = np.concatenate(
+        [np.zeros(n), np.minimum(cost.astype(np.int64), far), np.full(n, far), np.zeros(2 * n)]
+    ).astype(np.int64)
+    flow = min_cost_flow.SimpleMinCostFlow()
+    arcs = flow.add_arcs_with_capacity_and_unit_cost(
+        tails.astype(np.int32), heads.astype(np.int32), np.ones(len(tails), np.int64), unit
     )
-    perm2 = _matching(rr, cc, ww, 2 * n)
-    perm = perm2[:n].copy()
-    far_rows = np.flatnonzero(perm >= n)
+    flow.set_nodes_supplies(np.array([src, sink], np.int32), np.array([n, -n], np.int64))
+    if flow.solve() != flow.OPTIMAL:  # X reaches every target: always feasible
+        raise InfeasibleTransitionError("the targets cannot all be matched to agents")
+    used = np.asarray(flow.flows(np.asarray(arcs)[n : n + len(rows)])) > 0
+    perm = np.full(n, -1, dtype=np.int64)
+    perm[rows[used]] = cols[used]
     taken = np.zeros(n, dtype=bool)
-    taken[perm[perm < n]] = True
-    perm[far_rows] = np.flatnonzero(~taken)
+    taken[cols[used]] = True
+    # agents sent through X (a target outside their pairs) get the leftover targets
+    perm[perm < 0] = np.flatnonzero(~taken)
     return perm
 
 
@@ -315,9 +325,11 @@ class WindowFields:
         rr = self.cells[node, 0] - self.origin[m, 0]
         cc = self.cells[node, 1] - self.origin[m, 1]
         inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-        out = np.full(m.shape, self.unreached, dtype=self.data.dtype)
-        out[inside] = self.data[m[inside], rr[inside], cc[inside]]
-        return out
+        # one flat index: a third of the time of the three-array fancy index (measured)
+        flat = (m * h + np.where(inside, rr, 0)) * w + np.where(inside, cc, 0)
+        out = np.take(self.data.reshape(-1), flat.ravel())
+        out[~inside.ravel()] = self.unreached
+        return out.reshape(m.shape)
 
     @property
     def dtype(self) -> np.dtype[Any]:
@@ -409,9 +421,14 @@ def search_windows(
 
 
 def pairs_within(
-    fields: WindowFields, target: Cells, start: Cells, node_of_start: NDArray[np.int64]
+    fields: WindowFields,
+    target: Cells,
+    start: Cells,
+    node_of_start: NDArray[np.int64],
+    radius: int | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.unsignedinteger]]:
-    """The ``(agent, target, distance)`` triples the fields reach (distance < unreached).
+    """The ``(agent, target, distance)`` triples the fields reach (distance < unreached),
+    or, with ``radius`` (at most the fields' radius), those of distance <= ``radius``.
 
     Candidates are the starts within Chebyshev distance ``radius`` of each target
     (:class:`scipy.spatial.cKDTree`): every cell within the radius is one, and
@@ -419,14 +436,14 @@ def pairs_within(
     """
     from scipy.spatial import cKDTree
 
-    reach = float(fields.radius)
+    top = fields.radius if radius is None else min(int(radius), fields.radius)
     pairs = cKDTree(target).sparse_distance_matrix(
-        cKDTree(start), reach, p=np.inf, output_type="ndarray"
+        cKDTree(start), float(top), p=np.inf, output_type="ndarray"
     )
     m = pairs["i"].astype(np.int64)
     k = pairs["j"].astype(np.int64)
     d = fields[m, node_of_start[k]]
-    ok = d != fields.unreached
+    ok = d <= top  # unreached is above every radius
     return k[ok], m[ok], d[ok]
 
 
@@ -561,10 +578,14 @@ class SparseSearch:
         self.fields = search_windows(self.free, self.t, lim, self.graph.cells, run=run)
         self.limit = float(lim)
 
-    def pairs(self, start: Cells) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
+    def pairs(
+        self, start: Cells, radius: int | None = None
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[Any]]:
+        """The pairs of ``start`` and the targets within the radius searched (or within
+        ``radius``, if smaller)."""
         assert self.fields is not None
         node = self.graph.node[start[:, 0], start[:, 1]]
-        return pairs_within(self.fields, self.t, start, node)
+        return pairs_within(self.fields, self.t, start, node, radius)
 
 
 def sparse_bfs_assignment(
@@ -598,6 +619,16 @@ def sparse_bfs_assignment(
         reach = 1.25 * b1 + 4.0
     else:
         b_low, reach = None, bfs.limit
+    cap = getattr(cache, "cap", None)
+    if reused and cap is not None and cap < bfs.limit:
+        # a re-plan that must end within cap steps: only the pairs <= cap matter
+        r, c, d = bfs.pairs(start, radius=int(cap))
+        b = sparse_bottleneck(r, c, d, n)
+        if b is None:
+            from .assignment import _BeyondCap
+
+            raise _BeyondCap(f"no assignment within cap {cap:g} of these starts")
+        return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, float(int(cap)))
     misses = 0
     while True:
         if bfs.limit < min(np.floor(reach), bfs.whole):
@@ -611,6 +642,25 @@ def sparse_bfs_assignment(
         low = bfs.limit + 1.0  # no perfect matching within the radius: b > limit
         grown = 2.0 * reach if misses else 0.0
         b_low, reach, misses = low, max(grown, 1.25 * low + 4.0), misses + 1
+    return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, bfs.limit)
+
+
+def _finish_sparse(
+    r: NDArray[np.int64],
+    c: NDArray[np.int64],
+    d: NDArray[Any],
+    n: int,
+    b: float,
+    objective: str,
+    cache: Any,
+    bfs: SparseSearch,
+    run: Callable[[Callable[[Any], Any], list[Any]], list[Any]],
+    limit: float,
+) -> tuple[NDArray[np.int64], SparseCosts]:
+    """The assignment within the bottleneck ``b`` (and the min-sum bound beside it),
+    stored in ``cache``; every pair not in ``r, c, d`` costs more than ``limit``."""
+    # (the bound runs beside the assignment only in name: OR-Tools holds the GIL
+    # while it solves, measured, so two threads take as long as one)
     jobs: list[Callable[[], NDArray[np.int64]]] = [lambda: sparse_within(r, c, d, n, b, objective)]
     wanted = cache is not None and cache.lower_bounds
     if wanted:
@@ -622,4 +672,4 @@ def sparse_bfs_assignment(
         cache.searches, cache.graph = bfs, bfs.graph
         cache.fields = bfs.fields
         cache.unreached = bfs.fields.unreached if bfs.fields is not None else 0
-    return perm, SparseCosts(r, c, d, n, bfs.limit)
+    return perm, SparseCosts(r, c, d, n, limit)

@@ -61,6 +61,7 @@ from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
     SPARSE_ABOVE,
     FieldCache,
+    _BeyondCap,
     assign_targets,
     bfs_assignment,
     bfs_distance_field,
@@ -681,12 +682,24 @@ def plan_transition(
         if tau in tried:  # the same state again: the same re-plan (it is deterministic)
             continue
         tried.add(tau)
-        _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
-        t_acc = [x + y for x, y in zip(t_acc, tm)]
+        # a re-plan longer than the plan is never kept: its assignment needs no pair
+        # costlier than the steps left (the sparse path reads no other pairs)
+        cache.cap = float(len(traj) - 1 - tau)
+        tc: float | None = time.perf_counter()
         try:
+            _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
+            t_acc = [x + y for x, y in zip(t_acc, tm)]
+            tc = None
             tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache, deadline)
+        except _BeyondCap:  # no plan from traj[tau] can end in time
+            if tc is not None:
+                t_acc[0] += time.perf_counter() - tc
+            idle += 1
+            continue
         except TimeLimitError:  # this re-plan did not finish; the plan so far stands
             break
+        finally:
+            cache.cap = None
         cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
         if st_i == "done" and _better(cand, traj):
             traj, replans, tried, idle = cand, replans + 1, set(), 0

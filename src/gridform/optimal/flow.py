@@ -42,6 +42,7 @@ def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, int, IntArray, IntArra
     net : TimeNetwork
         The time-expanded network.
     """
+
     T = net.T
     out_key = net.node_key(net.src, net.layer)
     in_key = net.node_key(net.dst, net.layer + 1)
