@@ -35,7 +35,14 @@ from .constraints import build_constraints
 from .network import TimeNetwork, cell_distances, time_network
 from .solvers import Limits, soc_of_arcs, solve_model
 
-__all__ = ["ExactResult", "extract", "model_of_trajectory", "solve_exact"]
+__all__ = [
+    "FLOW_SECONDS_PER_ARC",
+    "MODEL_SECONDS_PER_ARC",
+    "ExactResult",
+    "extract",
+    "model_of_trajectory",
+    "solve_exact",
+]
 
 IntArray = NDArray[np.int64]
 
@@ -164,6 +171,25 @@ def model_of_trajectory(trajectory: Trajectory) -> DESModel:
     return build_model(paths, policy="plan", rule_time=rule_time)
 
 
+#: seconds per arc to build a solver's model (the CNF clauses are Python lists: 10-15
+#: microseconds an arc were measured on a 170,000-arc network of the rule on a loaded
+#: machine, and loading them into the solver costs as much again); a model that would
+#: take longer to build than the time left is not built, since building cannot be
+#: interrupted
+MODEL_SECONDS_PER_ARC = 3e-5
+
+#: seconds per arc of one max flow, before one has been timed in the search (it
+#: cannot be interrupted either): OR-Tools took 1-2 microseconds an arc on feasible
+#: networks of 150,000 arcs and 14 on an infeasible one of 4 million (room-64-64-8,
+#: 256 agents, 58 s), scipy's Edmonds-Karp about 4
+FLOW_SECONDS_PER_ARC = 1e-5
+
+
+def _too_big(net: TimeNetwork, lim: Limits, per_arc: float = MODEL_SECONDS_PER_ARC) -> bool:
+    """Whether a model of ``net`` (a solver's, or a max flow) would use up the time left."""
+    return lim.seconds is not None and net.n_arcs * per_arc >= lim.seconds
+
+
 def solve_exact(
     free: BoolGrid,
     start: Cells,
@@ -282,11 +308,15 @@ def solve_exact(
         net = time_network(free, start, target, T, graph=g, distances=dist, phased=phased)
         largest = max(largest, net.n_arcs)
         c = None
+        if backend == "flow" and _too_big(net, lim, FLOW_SECONDS_PER_ARC):
+            break
         if backend == "flow":  # decided here, the arcs are read off once at the end
             arcs = np.zeros(0, np.int64)
             status = "sat" if flow_feasible(net) else "unsat"
             per_layer = max(per_layer, (time.perf_counter() - t_try) / T)
         else:
+            if _too_big(net, lim):
+                break
             c = build_constraints(net, following=following)
             ans = solve_model(c, backend=backend, limits=lim)
             used += ans.conflicts
@@ -314,7 +344,7 @@ def solve_exact(
         c = build_constraints(net, following=following)
     soc, soc_opt = soc_of_arcs(c, chosen), False
     lim = limits(nodes)
-    if soc_backend is not None and (lim.seconds is None or lim.seconds > 0):
+    if soc_backend is not None and not _too_big(net, lim):
         better = solve_model(c, backend=soc_backend, limits=lim, soc=True)
         if better.status == "sat" and better.soc is not None and better.soc <= soc:
             arcs, soc, soc_opt = better.arcs, better.soc, better.soc_optimal
