@@ -368,13 +368,49 @@ class _Settings:
     spread: bool
 
 
+Times = tuple[float, float, float, float]  # assignment, paths, model, engine (seconds)
+
+NO_TIME: Times = (0.0, 0.0, 0.0, 0.0)
+
+
+def _add(a: Times, b: Times) -> Times:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3])
+
+
+@dataclass(frozen=True, eq=False)
+class _Pass:
+    """One pass of the pipeline (:func:`_schedule`)."""
+
+    cost: Any  # the assignment's costs (a matrix, or the sparse path's pairs)
+    perm: NDArray[np.int64]  # agent i -> target t[perm[i]]
+    paths: list[Cells]
+    swaps: int  # balancing swaps
+    model: DESModel
+    result: Any  # the engine's run of the model
+    engine: str  # the engine used
+    times: Times
+    cache: FieldCache
+
+
+@dataclass(frozen=True, eq=False)
+class _Finished:
+    """A schedule after repairs and completion (:func:`_finish`)."""
+
+    trajectory: Trajectory
+    status: str
+    waits: tuple[Wait, ...]
+    repairs: int
+    rounds: int  # completion rounds
+    times: Times  # spent in the repairs and the completion
+
+
 def _schedule(
     s: Cells,
     t: Cells,
     free: BoolGrid | None,
     opts: _Settings,
     cache: FieldCache | None = None,
-):
+) -> _Pass:
     """One pass of the pipeline from cells ``s`` to the target set ``t``.
 
     ``cache``: the :class:`FieldCache` of an earlier pass to the same targets on the
@@ -403,7 +439,7 @@ def _schedule(
     result, use = _run_engine(model, following=opts.following, engine=opts.engine)
     t4 = time.perf_counter()
     times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
-    return cost, perm, paths, swaps, model, result, use, times, cache
+    return _Pass(cost, perm, paths, swaps, model, result, use, times, cache)
 
 
 def _complete_by_shifts(
@@ -454,38 +490,36 @@ def _finish(
     result: Any,
     t: Cells,
     free_all: BoolGrid,
-    t_acc: list[float],
     opts: _Settings,
     cache: FieldCache | None = None,
     deadline: Deadline = NO_DEADLINE,
-) -> tuple[Trajectory, str, tuple[Wait, ...], int, int]:
+) -> _Finished:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
-    Returns the trajectory, status, waits, repairs and completion rounds; adds the
-    times spent to ``t_acc``. ``cache`` as for :func:`_schedule`. Raises
-    :class:`TimeLimitError` when ``deadline`` passes before the schedule is complete.
+    ``cache`` as for :func:`_schedule`. Raises :class:`TimeLimitError` when
+    ``deadline`` passes before the schedule is complete.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
     repairs = rounds = 0
+    times = NO_TIME
     if status != "deadlock" or opts.policy != "safe":
-        return traj, status, waits, repairs, rounds
+        return _Finished(traj, status, waits, repairs, rounds, times)
     while status == "deadlock" and repairs < opts.max_repairs:
         _check_deadline(deadline, repairs)
         repairs += 1
-        _, _, _, _, _, res2, _, tm, _ = _schedule(traj[-1], t, free_all, opts, cache)
-        for k in range(4):
-            t_acc[k] += tm[k]
-        traj = np.concatenate([traj, res2.trajectory[1:]], axis=0)
-        status, waits = res2.status, res2.waits
+        again = _schedule(traj[-1], t, free_all, opts, cache)
+        times = _add(times, again.times)
+        traj = np.concatenate([traj, again.result.trajectory[1:]], axis=0)
+        status, waits = again.result.status, again.result.waits
     if status == "deadlock":
         _check_deadline(deadline, repairs)
         tc = time.perf_counter()
         frames, rounds = _complete_by_shifts(traj[-1], t, free_all)
         if frames:
             traj = np.concatenate([traj, np.array(frames, dtype=np.int64)], axis=0)
-        t_acc[3] += time.perf_counter() - tc
+        times = _add(times, (0.0, 0.0, 0.0, time.perf_counter() - tc))
         status, waits = "done", ()
-    return traj, status, waits, repairs, rounds
+    return _Finished(traj, status, waits, repairs, rounds, times)
 
 
 def _check_deadline(deadline: Deadline, repairs: int) -> None:
@@ -501,6 +535,88 @@ def _better(a: Trajectory, b: Trajectory) -> bool:
     if len(a) != len(b):
         return len(a) < len(b)
     return _arrival_metrics(a)[0] < _arrival_metrics(b)[0]
+
+
+def _lower_bounds(first: _Pass, s: Cells, t: Cells) -> tuple[int, int]:
+    """The sum-of-costs and makespan lower bounds of the first pass's costs.
+
+    Exact distances or lower bounds of them: the min-sum assignment's total and the
+    bottleneck value (kept by the cache when the assignment computed them).
+    """
+    cache, cost = first.cache, first.cost
+    minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
+    lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
+    b = cache.bottleneck if cache.bottleneck is not None else bottleneck_assignment(cost)
+    return lb_sum, int(round(b))
+
+
+@dataclass(frozen=True, eq=False)
+class _Replanned:
+    """The plan after the re-planning rounds of ``improve`` (:func:`_replan`)."""
+
+    trajectory: Trajectory
+    replans: int  # re-plans kept
+    repairs: int  # their repairs
+    rounds: int  # their completion rounds
+    times: Times
+
+
+def _replan(
+    traj: Trajectory,
+    t: Cells,
+    O: BoolGrid,
+    free: BoolGrid | None,
+    opts: _Settings,
+    cache: FieldCache,
+    deadline: Deadline,
+    improve: int,
+    lb_make: int,
+) -> _Replanned:
+    """Up to ``improve`` re-plans from steps of the plan; keep those that are better.
+
+    A re-plan from step ``tau`` is the pipeline again from ``traj[tau]``; it is kept
+    if the whole is shorter (then of smaller sum of costs). Stops at the bound, at
+    the deadline, after :data:`REPLAN_PATIENCE` re-plans in a row that kept nothing,
+    and never re-plans twice from one state.
+    """
+    replans = repairs = rounds = 0
+    times = NO_TIME
+    tried: set[int] = set()  # steps re-planned from on the current trajectory
+    idle = 0  # re-plans in a row that kept nothing
+    for i in range(1, improve + 1):
+        if len(traj) - 1 <= max(lb_make + 1, 1.05 * lb_make):  # close enough to the bound
+            break
+        if deadline.expired() or idle >= REPLAN_PATIENCE:
+            break
+        tau = max(1, round(i * lb_make / (improve + 1)))
+        if tau >= len(traj) - 1:
+            break
+        if tau in tried:  # the same state again: the same re-plan (it is deterministic)
+            continue
+        tried.add(tau)
+        # a re-plan longer than the plan is never kept: its assignment needs no pair
+        # costlier than the steps left (the sparse path reads no other pairs)
+        cache.cap = float(len(traj) - 1 - tau)
+        tc = time.perf_counter()
+        try:
+            again = _schedule(traj[tau], t, free, opts, cache)
+            fin = _finish(again.result, t, ~O, opts, cache, deadline)
+        except _BeyondCap:  # no plan from traj[tau] can end in time
+            times = _add(times, (time.perf_counter() - tc, 0.0, 0.0, 0.0))
+            idle += 1
+            continue
+        except TimeLimitError:  # this re-plan did not finish; the plan so far stands
+            break
+        finally:
+            cache.cap = None
+        times = _add(times, _add(again.times, fin.times))
+        cand = np.concatenate([traj[: tau + 1], fin.trajectory[1:]], axis=0)
+        if fin.status == "done" and _better(cand, traj):
+            traj, replans, tried, idle = cand, replans + 1, set(), 0
+            repairs, rounds = repairs + fin.repairs, rounds + fin.rounds
+        else:
+            idle += 1
+    return _Replanned(traj, replans, repairs, rounds, times)
 
 
 def plan_transition(
@@ -656,56 +772,20 @@ def plan_transition(
     opts = _Settings(
         policy, engine, bool(following), balance, objective, max_repairs, workers, bool(spread)
     )
-    cost, _perm, paths, swaps, model, result, used, times, cache = _schedule(s, t, free, opts)
-    opts = replace(opts, engine=used)  # the later passes use the engine the first chose
-    # lower bounds from the cost matrix (exact distances or lower bounds of them)
-    minsum = cache.minsum if cache.minsum is not None else assign_targets(cost, t, start=s)
-    lb_sum = int(round(cost[np.arange(len(s)), minsum].sum()))
-    b = cache.bottleneck
-    if b is None:
-        b = bottleneck_assignment(cost)
-    lb_make = int(round(b))
-    t_acc = list(times)
+    first = _schedule(s, t, free, opts)
+    opts = replace(opts, engine=first.engine)  # the later passes use the engine the first chose
+    lb_sum, lb_make = _lower_bounds(first, s, t)
+    cache = first.cache
     cache.lower_bounds = False  # repairs and re-plans reuse the searches, not the bounds
-    traj, status, waits, repairs, rounds = _finish(result, t, ~O, t_acc, opts, cache, deadline)
-    replans = 0
-    tried: set[int] = set()  # steps re-planned from on the current trajectory
-    idle = 0  # re-plans in a row that kept nothing
-    for i in range(1, improve + 1 if status == "done" else 1):
-        if len(traj) - 1 <= max(lb_make + 1, 1.05 * lb_make):  # close enough to the bound
-            break
-        if deadline.expired() or idle >= REPLAN_PATIENCE:
-            break
-        tau = max(1, round(i * lb_make / (improve + 1)))
-        if tau >= len(traj) - 1:
-            break
-        if tau in tried:  # the same state again: the same re-plan (it is deterministic)
-            continue
-        tried.add(tau)
-        # a re-plan longer than the plan is never kept: its assignment needs no pair
-        # costlier than the steps left (the sparse path reads no other pairs)
-        cache.cap = float(len(traj) - 1 - tau)
-        tc: float | None = time.perf_counter()
-        try:
-            _, _, _, _, _, res_i, _, tm, _ = _schedule(traj[tau], t, free, opts, cache)
-            t_acc = [x + y for x, y in zip(t_acc, tm)]
-            tc = None
-            tail, st_i, _, rep_i, rounds_i = _finish(res_i, t, ~O, t_acc, opts, cache, deadline)
-        except _BeyondCap:  # no plan from traj[tau] can end in time
-            if tc is not None:
-                t_acc[0] += time.perf_counter() - tc
-            idle += 1
-            continue
-        except TimeLimitError:  # this re-plan did not finish; the plan so far stands
-            break
-        finally:
-            cache.cap = None
-        cand = np.concatenate([traj[: tau + 1], tail[1:]], axis=0)
-        if st_i == "done" and _better(cand, traj):
-            traj, replans, tried, idle = cand, replans + 1, set(), 0
-            repairs, rounds = repairs + rep_i, rounds + rounds_i
-        else:
-            idle += 1
+    fin = _finish(first.result, t, ~O, opts, cache, deadline)
+    traj, status, waits = fin.trajectory, fin.status, fin.waits
+    t_acc = _add(first.times, fin.times)
+    repairs, rounds, replans = fin.repairs, fin.rounds, 0
+    if status == "done" and improve:
+        again = _replan(traj, t, O, free, opts, cache, deadline, improve, lb_make)
+        traj, replans, t_acc = again.trajectory, again.replans, _add(t_acc, again.times)
+        repairs, rounds = repairs + again.repairs, rounds + again.rounds
+    paths, model, swaps, used = first.paths, first.model, first.swaps, first.engine
     deadlock = None
     if status == "deadlock":
         deadlock = Deadlock(step=len(traj) - 1, waits=waits)
@@ -718,7 +798,7 @@ def plan_transition(
         tc = time.perf_counter()
         model = model_of_trajectory(traj)
         traj = _run_engine(model, following=opts.following, engine=opts.engine)[0].trajectory
-        t_acc[2] += time.perf_counter() - tc
+        t_acc = _add(t_acc, (0.0, 0.0, time.perf_counter() - tc, 0.0))
     soc, waiting, moves = _arrival_metrics(traj)
     metrics = TransitionMetrics(
         makespan=len(traj) - 1,
