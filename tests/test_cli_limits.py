@@ -198,18 +198,27 @@ def test_keyboard_interrupt_is_one_line_and_130(
 
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_sigint_during_a_campaign(tmp_path: Path, workers: str) -> None:
-    """A real SIGINT to the process group: exit 130, one line, no worker traceback."""
+    """A real SIGINT to the process group: exit 130, one line, no worker traceback.
+
+    A SAT call of the exact model runs in a thread (gridform.optimal.solvers), so
+    the interrupt is not held back until the solver returns.
+    """
+    import os
+
     proc = subprocess.Popen(
         [sys.executable, "-m", "gridform", "verify", "--trials", "100000", "--agents", "5..30",
          "--workers", workers, "-q"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
     )  # fmt: skip
-    time.sleep(3.0)  # started, planning
-    import os
-
-    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
-    _out, err = proc.communicate(timeout=QUICK)
+    try:
+        time.sleep(4.0)  # started (imports can take seconds on a busy machine), planning
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        _out, err = proc.communicate(timeout=QUICK)
+    finally:  # never leave it running (its pipes would warn in later tests)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == ["gridform verify: error: interrupted"], err
 

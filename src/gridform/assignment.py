@@ -8,7 +8,7 @@ Pipeline position: *assignment* → paths → balancing → scheduling.
   :func:`scipy.sparse.csgraph.shortest_path` (unweighted, i.e. BFS) from the target
   cells in chunks, so memory stays ``O(chunk * R * C)``.
 * :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`,
-  or for small matrices its numpy copy :mod:`gridform._lsap`, which spares the
+  or for small matrices its numpy copy ``gridform._lsap``, which spares the
   import) minimising the total distance; a target that no agent can reach raises
   :class:`~gridform.exceptions.InfeasibleTransitionError` naming the cell.
 * :func:`bfs_assignment` — the same assignments on BFS distances without the full
@@ -269,7 +269,7 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     :func:`scipy.sparse.csgraph.connected_components` on :func:`grid_graph`, which
     the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import),
     or on small maps before csgraph is imported by the numpy union-find of
-    :mod:`gridform._numpy_bfs` (:data:`NUMPY_SEARCH_WORK` free cells at most).
+    ``gridform._numpy_bfs`` (``NUMPY_SEARCH_WORK`` free cells at most).
 
     Parameters
     ----------
@@ -306,7 +306,7 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
 
 
 #: searches of at most this many (source, cell) pairs run in numpy
-#: (:mod:`gridform._numpy_bfs`, the same distances) while ``scipy.sparse.csgraph`` is
+#: (``gridform._numpy_bfs``, the same distances) while ``scipy.sparse.csgraph`` is
 #: not imported yet: its import costs ~0.07 s over ``scipy.sparse``'s; the numpy BFS
 #: runs at about half dijkstra's speed (den520d, 100 targets, radius 94: 0.46 s
 #: against 0.24 s on a loaded machine), so it pays for small searches only
@@ -452,7 +452,7 @@ class FieldCache:
 
     ``cap`` (a re-plan that must not be longer than the plan it may replace): on
     the sparse path, pairs costlier than ``cap`` are not read off the kept fields,
-    and an assignment whose bottleneck exceeds it raises :class:`_BeyondCap` (no
+    and an assignment whose bottleneck exceeds it raises ``_BeyondCap`` (no
     plan from these starts can end within ``cap`` steps). The assignment found is
     the same as without the cap whenever its bottleneck is ``<= cap``.
 

@@ -215,7 +215,7 @@ def transition_memory(
     dense_pairs : bool
         The assignment holds ``N x N`` matrices (every path but the sparse one of
         more than ``SPARSE_ABOVE`` agents with BFS; that one holds ``O(N k)`` pairs,
-        counted here as :data:`SPARSE_PAIRS_PER_AGENT` per agent).
+        counted here as ``SPARSE_PAIRS_PER_AGENT`` per agent).
     span : int, optional
         Rows plus columns of the box around the start and target cells (the
         longest L1 path, a stand-in for the makespan); default ``R + C``.

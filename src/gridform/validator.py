@@ -824,7 +824,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     (``"blocked"``), on a moving obstacle of that frame (``"moving_obstacle"``) or
     on another agent (``"vertex"``). Frame times ``t`` must increase by exactly 1
     and ``step`` must never decrease (``"time"``). ``status`` must be one of
-    :data:`RUN_STATUSES` and ``following``, when given, a bool (else ``"shape"``);
+    ``RUN_STATUSES`` and ``following``, when given, a bool (else ``"shape"``);
     a run that claims ``"goal"`` must end with its centre on ``goal``
     (``"status"``). ``step`` of a violation is the frame's ``t``.
 

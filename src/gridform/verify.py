@@ -441,7 +441,7 @@ class CampaignConfig:
         Seconds for the whole campaign: no trial starts after it, a trial still
         running gets what is left as its ``time_limit``, and the report covers the
         trials that finished (``report.finished``, ``report.stopped``). Local
-        processes still running :data:`DEADLINE_GRACE` seconds after the limit
+        processes still running ``DEADLINE_GRACE`` seconds after the limit
         are stopped; in this process (``workers=1``) and on Dask a trial running
         at the limit ends at its next check (the pipeline's first pass, one
         assignment or solver call, is not interrupted).

@@ -237,8 +237,8 @@ def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult
 
     Each step: the candidates (agents whose rule may have become enabled) that are
     enabled fire; with ``following`` the cells they release enable waiting agents
-    in the same step (:func:`_cascade`); then the fired rules update occupancy and
-    dispatching (:func:`_fire_all`). No candidate fires: a deadlock.
+    in the same step (``_cascade``); then the fired rules update occupancy and
+    dispatching (``_fire_all``). No candidate fires: a deadlock.
 
     Parameters
     ----------

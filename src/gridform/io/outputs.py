@@ -138,7 +138,7 @@ def write_text_atomic(
     overwrite : bool
         Replace ``path`` if it exists.
     newline : str or None
-        Line endings as for :func:`open` (default ``"\\n"`` on every platform).
+        Line endings as for ``open`` (default ``"\\n"`` on every platform).
     """
     with atomic_output(path, overwrite=overwrite) as tmp:
         with tmp.open("x", encoding="utf-8", newline=newline) as fh:

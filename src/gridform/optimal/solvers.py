@@ -30,6 +30,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -215,26 +216,52 @@ class _Sat:
 
     def run(self, assumptions: list[int]) -> bool | None:
         """Solve under ``assumptions``; None when a limit is reached first."""
-        lim, solver = self.limits, self.solver
-        if lim.seconds is None and lim.conflicts is None:
-            return bool(solver.solve(assumptions=assumptions))
+        lim = self.limits
         if lim.conflicts is not None:
             budget = lim.conflicts - self.conflicts()
             if budget <= 0:
                 return None
-            solver.conf_budget(budget)
-        if self.t_end is None:
-            return solver.solve_limited(assumptions=assumptions)
-        rem = self.t_end - time.perf_counter()
-        if rem <= 0:
+            self.solver.conf_budget(budget)
+        rem = None if self.t_end is None else self.t_end - time.perf_counter()
+        if rem is not None and rem <= 0:
             return None
-        timer = threading.Timer(rem, solver.interrupt)
-        timer.start()
+        return self._solve(assumptions, rem)
+
+    def _solve(self, assumptions: list[int], seconds: float | None) -> bool | None:
+        """``solve_limited`` in a thread, so that the caller's thread stays responsive.
+
+        python-sat releases the GIL while it solves, but a Ctrl-C (KeyboardInterrupt)
+        reaches Python only in the main thread, between bytecodes: waiting for the
+        solver in short joins lets it arrive at once, and the solver is then
+        interrupted. The time limit interrupts it the same way.
+        """
+        solver = self.solver
+        out: list[Any] = []
+
+        def work() -> None:
+            try:
+                out.append(solver.solve_limited(assumptions=assumptions, expect_interrupt=True))
+            except BaseException as exc:  # pragma: no cover - handed to the caller
+                out.append(exc)
+
+        end = None if seconds is None else time.perf_counter() + seconds
+        worker = threading.Thread(target=work, name="gridform-sat", daemon=True)
+        worker.start()
         try:
-            return solver.solve_limited(assumptions=assumptions, expect_interrupt=True)
+            while worker.is_alive():
+                worker.join(0.05)
+                if end is not None and time.perf_counter() >= end:
+                    solver.interrupt()
+                    end = None
+        except BaseException:
+            solver.interrupt()
+            worker.join()
+            raise
         finally:
-            timer.cancel()
             solver.clear_interrupt()
+        if out and isinstance(out[0], BaseException):  # pragma: no cover
+            raise out[0]
+        return out[0] if out else None
 
 
 def _solve_sat(
