@@ -32,7 +32,7 @@ from .maps import load_world, parse_world_ascii, world_to_ascii
 from .moving import MovingObstacle, moving_cells, moving_occupancy
 from .navigation import plan_route, route_cost_field, wall_distance
 from .scenario import Scenario, load_scenario, run_scenario, scenario_from_dict
-from .simulation import RUN_FORMAT, Frame, Run, save_run, simulate
+from .simulation import RUN_FORMAT, Frame, Run, RunMetrics, StepRecord, save_run, simulate
 
 __all__ = [
     "BUILTIN_SCENARIOS",
@@ -40,7 +40,9 @@ __all__ = [
     "Frame",
     "MovingObstacle",
     "Run",
+    "RunMetrics",
     "Scenario",
+    "StepRecord",
     "builtin_scenario",
     "builtin_scenario_path",
     "load_scenario",
