@@ -662,3 +662,14 @@ def test_grid_size_must_be_an_integer():
 def only_kinds(out, kind):
     assert {v.kind for v in out} == {kind}, out
     return out
+
+
+def test_the_validators_own_format_names_agree_with_the_package():
+    """The validator repeats the format names on purpose (it imports no package code)."""
+    from gridform import validator
+    from gridform.execution import fileio
+    from gridform.io import jsonfmt
+
+    assert validator.RUN_FORMAT == jsonfmt.RUN_FORMAT
+    assert validator.PLAN_FORMAT == jsonfmt.PLAN_FORMAT
+    assert validator.EXECUTION_FORMAT == fileio.EXECUTION_FORMAT

@@ -63,6 +63,8 @@ import numpy as np
 
 __all__ = ["Violation", "validate", "validate_execution", "validate_run", "validate_trajectory"]
 
+# the format names again, on purpose: the validator imports no package code (they are
+# defined for the package in gridform.io.jsonfmt; tests/test_validator.py checks both agree)
 RUN_FORMAT = "gridform/run@1"
 PLAN_FORMAT = "gridform/plan@1"
 #: the compact plan files (map as text rows, flat arrays); read here by the

@@ -49,6 +49,7 @@ import numpy as np
 from .._checks import as_positive_int, is_integer
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from ..io.jsonfmt import RUN_FORMAT
 from ..io.outputs import atomic_output
 from . import _style
 from .transition import (
@@ -74,7 +75,6 @@ __all__ = [
     "save_run_summary",
 ]
 
-RUN_FORMAT = "gridform/run@1"
 _SMALL_WORLD = 64  # worlds up to this many cells a side are shown whole
 
 # palette indices of the rasters (colours from gridform.viz._style, as in the PNGs)

@@ -33,6 +33,7 @@ import numpy as np
 from .._checks import as_positive_int
 from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
+from ..io.jsonfmt import PLAN_FORMAT
 from ..io.outputs import atomic_output
 from . import _style
 
@@ -41,7 +42,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["plot_transition", "save_transition_png"]
 
-PLAN_FORMAT = "gridform/plan@1"
 
 # tab10 / tab20 colours as RGB in 0..255: agents are coloured without matplotlib
 # in the rasters of run.py, and the same way in the vector pictures.

@@ -44,15 +44,12 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
+from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FORMAT
 from . import _style
 from .transition import AGENT_PALETTE, _load_json, _wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
-PLAN_FORMAT = "gridform/plan@1"
-PLAN_FILE_FORMAT = "gridform/plan@2"
-RUN_FORMAT = "gridform/run@1"
-INSTANCE_FORMAT = "gridform/instance@1"
 EXECUTION_FORMAT = "gridform/execution@1"
 FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT, RUN_FORMAT, INSTANCE_FORMAT, EXECUTION_FORMAT)
 

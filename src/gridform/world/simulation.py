@@ -68,13 +68,13 @@ import numpy as np
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
 from ..grid import as_cells, default_grid_shape, formation_error, to_matrix
+from ..io.jsonfmt import RUN_FORMAT
 from .maps import load_world
 from .moving import MovingObstacle, moving_cells
 from .navigation import plan_route
 
 __all__ = ["RUN_FORMAT", "Frame", "Run", "RunMetrics", "StepRecord", "save_run", "simulate"]
 
-RUN_FORMAT = "gridform/run@1"
 
 #: a planner maps (positions, O(l), O(l+1)) in grid cells to a trajectory (T+1, N, 2)
 Planner = Callable[[Cells, BoolGrid, BoolGrid], Trajectory]
