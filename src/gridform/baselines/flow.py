@@ -149,6 +149,9 @@ def _check_instance(free: Any, starts: Any, goals: Any) -> tuple[BoolGrid, Cells
 
 
 def _build_graph(free: BoolGrid) -> _Graph:
+    # the baselines build their own graph and check their own components, on purpose:
+    # they are the independent check of the planner (gridform.assignment has the
+    # planner's free_graph / grid_graph / check_components)
     cells = np.argwhere(free).astype(np.int64)
     index = np.full(free.shape, -1, dtype=np.int64)
     index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
