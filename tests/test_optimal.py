@@ -499,3 +499,26 @@ def test_phased_flow_plans_keep_the_papers_rule(seed, n):
                             target=t, following=False)  # fmt: skip
     assert v == []
     assert phased.makespan >= rule.makespan
+
+
+def test_ctrl_c_interrupts_a_sat_call_at_once():
+    """SIGINT during a long SAT call raises KeyboardInterrupt at once, not when it ends.
+
+    The pigeonhole formula PHP(11) keeps Glucose busy far longer than the test waits
+    (it ran over 60 s when the call was made in the main thread).
+    """
+    import os
+    import signal
+    import threading
+
+    from pysat.examples.genhard import PHP
+
+    from gridform.optimal.solvers import _Sat
+
+    sat = _Sat("glucose4", PHP(11).clauses, Limits(conflicts=2_000_000))
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sat.run([])
+    assert time.perf_counter() - t0 < 10.0
