@@ -13,6 +13,7 @@ from scipy import ndimage
 
 from gridform.controller import BudgetWarning, FormationController, StepMetrics
 from gridform.exceptions import (
+    DeadlockError,
     InvalidFormationError,
     InvalidInputError,
     InvalidObstaclesError,
@@ -396,3 +397,19 @@ def test_paper_policy_on_the_fig2_setting() -> None:
     ctrl = FormationController(V5, policy="paper")
     run_checked(ctrl, [*seq, empty()])
     assert ctrl.restored
+
+
+def test_paper_policy_deadlock_raises_with_the_plan() -> None:
+    # the counterexample of issue 3 (tests/test_transition.py) as one controller step:
+    # agent 0 on (1, 1) goes to (0, 0), agent 1 behind it on (2, 1) goes to (0, 3)
+    desired = to_matrix(np.array([[0, 0], [0, 3]]), (3, 4))
+    start = np.array([[1, 1], [2, 1]])
+    ctrl = FormationController(desired, policy="paper", method="pipeline", positions=start)
+    with pytest.raises(DeadlockError, match=r"step 0: the transition stopped: deadlock") as info:
+        ctrl.step(empty((3, 4)), empty((3, 4)))
+    plan = info.value.plan
+    assert isinstance(plan, TransitionPlan)
+    assert plan.status == "deadlock" and plan.deadlock is not None
+    assert plan.trajectory[0].tolist() == start.tolist()
+    assert validate_trajectory(plan.trajectory, shape=(3, 4), start=start) == []
+    assert ctrl.positions.tolist() == start.tolist() and ctrl.history == []  # unchanged

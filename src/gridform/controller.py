@@ -337,9 +337,9 @@ class FormationController:
         )
         if plan.status != "done":
             detail = plan.deadlock.describe() if plan.deadlock is not None else plan.status
-            err = DeadlockError(f"step {len(self.history)}: the transition stopped: {detail}")
-            err.plan = plan  # type: ignore[attr-defined]
-            raise err
+            raise DeadlockError(
+                f"step {len(self.history)}: the transition stopped: {detail}", plan=plan
+            )
         makespan = int(plan.metrics.makespan)
         over = makespan > self.moves_per_step
         if over:

@@ -27,6 +27,11 @@ True
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # for the annotation only: importing the planner here would be circular
+    from .transition import TransitionPlan
+
 __all__ = [
     "DeadlockError",
     "FileFormatError",
@@ -80,7 +85,32 @@ class NoRouteError(InfeasibleError):
 
 
 class DeadlockError(GridformError, RuntimeError):
-    """A schedule stopped before reaching its target formation."""
+    """A schedule stopped before reaching its target formation.
+
+    Parameters
+    ----------
+    message : str
+        What stopped, and where.
+    plan : TransitionPlan, optional
+        The plan that stopped (its ``status`` is not ``"done"``; ``plan.deadlock``
+        says who waits for whom), kept as the attribute ``plan``. None when the
+        error comes from no plan of gridform's (the executor, the ROS 2 demo).
+
+    Attributes
+    ----------
+    plan : TransitionPlan or None
+        The ``plan`` argument.
+
+    Examples
+    --------
+    >>> err = DeadlockError("step 0: the transition stopped")
+    >>> err.plan is None, str(err)
+    (True, 'step 0: the transition stopped')
+    """
+
+    def __init__(self, message: str, *, plan: TransitionPlan | None = None) -> None:
+        super().__init__(message)
+        self.plan = plan
 
 
 class ResourceLimitError(InvalidInputError):
