@@ -315,3 +315,10 @@ def test_bad_workers_are_refused(workers):
     free = np.ones((3, 3), dtype=bool)
     with pytest.raises(InvalidInputError, match="workers must be a positive integer or -1"):
         bfs_assignment(free, np.array([[0, 0]]), np.array([[2, 2]]), workers=workers)
+
+
+def test_bfs_assignment_has_no_graph_argument():
+    # 0.x: the unused ``graph=`` was dropped without an alias (CHANGELOG.md)
+    free = np.ones((3, 3), dtype=bool)
+    with pytest.raises(TypeError, match="graph"):
+        bfs_assignment(free, np.array([[0, 0]]), np.array([[2, 2]]), graph=None)

@@ -722,7 +722,6 @@ def bfs_assignment(
     start: Cells,
     target: Cells,
     *,
-    graph: sparse.csr_matrix | None = None,
     objective: str = "sum",
     cache: FieldCache | None = None,
     workers: int = 1,
@@ -753,10 +752,9 @@ def bfs_assignment(
       assignment kept in ``cache.minsum`` (for the sum-of-costs lower bound) is then
       the one of the bounded costs: its total is a lower bound of the true one.
 
-    ``graph`` is accepted for backward compatibility and not used. The targets'
-    fields are kept in ``cache`` (a :class:`FieldCache`) for path allocation when
-    they fit in ``FIELD_CACHE_BYTES``; the same cache passed again with the
-    same ``free`` and ``target`` (a re-plan from new starts) reuses them: the
+    The targets' fields are kept in ``cache`` (a :class:`FieldCache`) for path
+    allocation when they fit in ``FIELD_CACHE_BYTES``; the same cache passed again
+    with the same ``free`` and ``target`` (a re-plan from new starts) reuses them: the
     costs are read off the fields and only radii that fall short are searched.
     ``workers`` threads run the searches (and the two assignments of the
     bottleneck objectives) side by side; the result does not depend on it
@@ -770,8 +768,6 @@ def bfs_assignment(
         The agents' cells.
     target : (N, 2) int array
         The target cells.
-    graph : scipy.sparse.csr_matrix, optional
-        Unused, kept for backward compatibility.
     objective : {'sum', 'bottleneck', 'balanced'}
         The assignment objective (see :func:`constrained_assignment`).
     cache : FieldCache, optional
