@@ -14,6 +14,7 @@ from gridform.des import (
     run_matrix_engine,
 )
 from gridform.des.algebra import not_, or_, or_and
+from gridform.exceptions import InvalidInputError
 
 
 def dense(m):
@@ -115,10 +116,51 @@ def test_lbfs_distances_are_column_maxima_of_Dx():
         assert lbfs_distances(lengths).tolist() == Dx.max(axis=0).tolist()
 
 
-def test_control_matrices_rejects_unknown_policy():
+@pytest.mark.parametrize(
+    ("kwargs", "msg"),
+    [
+        ({"policy": "fifo"}, "policy must be 'lbfs', 'lbfs-arrival' or 'plan', got 'fifo'"),
+        (
+            {"policy": "plan"},
+            "rule_time must be given with policy='plan' and only then, "
+            "got policy='plan' and rule_time None",
+        ),
+        ({"rule_time": np.array([0, 1, 2])}, "got policy='lbfs' and rule_time an array"),
+        (
+            {"policy": "plan", "rule_time": np.array([0, 1])},
+            r"rule_time must hold one step per rule \(3\), got 2",
+        ),
+        (
+            {"policy": "plan", "rule_time": np.array([0.0, 1.0, 2.0])},
+            r"rule_time must be a 1-D array of integers, got array\(\[0\., 1\., 2\.\]\)",
+        ),
+        (
+            {"path_lengths": np.array([3, 3])},
+            r"path_lengths \[3, 3\] give 4 rules \(sum of \|P_n\| - 1\), Fr has 3 rows",
+        ),
+        ({"path_lengths": np.array([4, 0])}, r"path_lengths\[1\] must be >= 1, got 0"),
+        ({"path_lengths": [[3, 2]]}, r"path_lengths must be a 1-D array of integers"),
+        ({"Fr": "matrix"}, "Fr must be a 2-D \\(rules x resources\\) matrix, got 'matrix'"),
+    ],
+)
+def test_control_matrices_bad_input(kwargs, msg):
+    """Each kind of bad argument: the package's InvalidInputError (a ValueError),
+    naming the argument and the value."""
+    args = {"Fr": build_model(TWO).Fr, "path_lengths": np.array([3, 2]), **kwargs}
+    Fr, lengths = args.pop("Fr"), args.pop("path_lengths")
+    with pytest.raises(InvalidInputError, match=msg):
+        control_matrices(Fr, lengths, **args)
+
+
+def test_control_matrices_plan_policy_follows_rule_time():
+    # shared cell (0, 1): rule 0 (agent 0) and rule 2 (agent 1); agent 1 fires first in
+    # the plan, so the token starts at agent 1's rule, against LBFS (agent 0 first)
     m = build_model(TWO)
-    with pytest.raises(ValueError, match="unknown dispatching policy 'fifo'"):
-        control_matrices(m.Fr, np.array([3, 2]), policy="fifo")
+    Fd, _, ud0, _, rule = control_matrices(
+        m.Fr, np.array([3, 2]), policy="plan", rule_time=np.array([2, 3, 1])
+    )
+    assert rule.tolist() == [2, 0] and ud0.tolist() == [True, False]
+    assert dense(Fd) == [[0, 1], [0, 0], [1, 0]]
 
 
 def test_and_or_algebra():

@@ -278,7 +278,9 @@ def test_l1_with_obstacles_rejected():
 
 def test_allocate_paths_bfs_reports_unreachable():
     free = np.array([[True, False, True]])
-    with pytest.raises(ValueError, match="unreachable"):
+    with pytest.raises(
+        InfeasibleTransitionError, match=r"targets\[0\] \(0, 2\) cannot be reached from start"
+    ):
         allocate_paths(np.array([[0, 0]]), np.array([[0, 2]]), free)
 
 

@@ -31,17 +31,93 @@ exchanged there, so the agent in front always carries the longer remainder, whic
 is what the LBFS dispatching then serves first. Both loops stop when nothing
 changes, or after ``max_swaps`` exchanges (default ``4 N``), so they always
 terminate.
+
+Bad input: the public functions check their arguments once
+(:class:`~gridform.exceptions.InvalidInputError` and its subclasses, naming the
+argument and the value) and call private kernels that trust them; a target that
+cannot be reached is an :class:`~gridform.exceptions.InfeasibleTransitionError`.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import _short, as_bool, as_choice, as_int, as_int_cells, as_real_array
 from ._typing import BoolGrid, Cells
 from .assignment import NEIGHBOURS, FieldCache, bounded_distance_field
+from .exceptions import (
+    InfeasibleTransitionError,
+    InvalidFormationError,
+    InvalidInputError,
+    InvalidObstaclesError,
+)
 
 __all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path", "remove_loops"]
+
+
+def _cell(c: Any) -> str:
+    return f"({int(c[0])}, {int(c[1])})"
+
+
+def _as_cell(value: Any, name: str) -> Cells:
+    """One cell ``(row, col)`` of two integers, as a ``(2,)`` int64 array."""
+    arr = as_real_array(value, name)
+    exact = arr.dtype.kind in "iu" or (
+        arr.dtype.kind == "f" and bool(np.all(np.isfinite(arr) & (arr == np.round(arr))))
+    )
+    if arr.shape != (2,) or not exact or np.abs(arr).max() >= 2**62:
+        raise InvalidInputError(
+            f"{name} must be a cell (row, col) of two integers, got {_short(value)}"
+        )
+    return arr.astype(np.int64)
+
+
+def _as_free(free: Any) -> BoolGrid:
+    """The passable-cell mask: a non-empty 2-D matrix of bools (or 0/1)."""
+    arr = as_real_array(free, "free", error=InvalidObstaclesError)
+    if arr.ndim != 2 or arr.size == 0:
+        raise InvalidObstaclesError(
+            f"free must be a non-empty (R, C) matrix (True = passable), got shape {arr.shape}"
+        )
+    if arr.dtype != np.bool_:
+        bad = (arr != 0) & (arr != 1)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise InvalidObstaclesError(
+                f"free must be binary (0/1), got {arr[r, c].item()!r} at ({r}, {c})"
+            )
+    return arr.astype(bool, copy=False)
+
+
+def _check_on_free(cells: Cells, name: str, free: BoolGrid, *, single: bool = False) -> None:
+    """Every cell inside the grid and free; the message names ``name[k]`` and the cell."""
+    rows, cols = free.shape
+    off = (cells[:, 0] < 0) | (cells[:, 0] >= rows) | (cells[:, 1] < 0) | (cells[:, 1] >= cols)
+    if off.any():
+        k = int(np.flatnonzero(off)[0])
+        label = name if single else f"{name}[{k}]"
+        raise InvalidFormationError(f"{label} {_cell(cells[k])} is off the {rows}x{cols} grid")
+    blocked = ~free[cells[:, 0], cells[:, 1]]
+    if blocked.any():
+        k = int(np.flatnonzero(blocked)[0])
+        label = name if single else f"{name}[{k}]"
+        raise InvalidFormationError(f"{label} {_cell(cells[k])} is not a free cell")
+
+
+def _check_walk(cells: Cells, name: str, *, waits: bool) -> None:
+    """Consecutive cells 4-neighbours (or, with ``waits``, also equal)."""
+    step = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    bad = (step > 1) | (step == 0) if not waits else step > 1
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        what = "4-neighbour moves and waits" if waits else "4-neighbour moves"
+        raise InvalidInputError(
+            f"{name} is not a walk of {what}: {_cell(cells[i])} to {_cell(cells[i + 1])} "
+            f"at index {i}"
+        )
 
 
 def l1_path(a: Cells, b: Cells) -> Cells:
@@ -57,6 +133,10 @@ def l1_path(a: Cells, b: Cells) -> Cells:
     >>> l1_path(np.array([0, 0]), np.array([1, 2])).tolist()
     [[0, 0], [1, 0], [1, 1], [1, 2]]
     """
+    return _l1_path(_as_cell(a, "a"), _as_cell(b, "b"))
+
+
+def _l1_path(a: Cells, b: Cells) -> Cells:
     (r0, c0), (r1, c1) = (int(v) for v in a), (int(v) for v in b)
     dr = 1 if r1 >= r0 else -1
     dc = 1 if c1 >= c0 else -1
@@ -105,7 +185,9 @@ def _descend_fields(
     d = fields[tidx, cur].astype(np.int64)
     if (d == cache.unreached).any():
         k = int(np.flatnonzero(d == cache.unreached)[0])
-        raise ValueError(f"target unreachable from {tuple(starts[k])}")
+        raise InfeasibleTransitionError(
+            f"the target of the agent at {_cell(starts[k])} cannot be reached from it"
+        )
     steps = [cur.copy()]
     length = d.copy()
     big = np.iinfo(np.int64).max
@@ -137,24 +219,41 @@ def _descend_fields(
 def bfs_path(free: BoolGrid, a: Cells, b: Cells) -> Cells:
     """A shortest feasible path from ``a`` to ``b`` on the free cells (BFS).
 
-    Raises ``ValueError`` if ``b`` is not reachable (callers check reachability
-    first).
-
     Parameters
     ----------
     free : (R, C) bool ndarray
         True on free cells.
     a, b : (2,) int array
-        The first and the last cell.
+        The first and the last cell (both free).
+
+    Raises
+    ------
+    InvalidInputError
+        ``free`` is not a 2-D binary matrix (:class:`InvalidObstaclesError`), ``a``
+        or ``b`` is not a cell, off the grid or blocked (:class:`InvalidFormationError`).
+    InfeasibleTransitionError
+        ``b`` cannot be reached from ``a``.
 
     Examples
     --------
     >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
     >>> bfs_path(free, np.array([0, 1]), np.array([2, 1])).tolist()
     [[0, 1], [0, 0], [1, 0], [2, 0], [2, 1]]
+    >>> bfs_path(free, np.array([0, 1]), np.array([1, 1]))
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidFormationError: b (1, 1) is not a free cell
     """
-    free = np.asarray(free, dtype=bool)
-    return allocate_paths(np.asarray([a]), np.asarray([b]), free)[0]
+    grid = _as_free(free)
+    s, t = _as_cell(a, "a")[None], _as_cell(b, "b")[None]
+    _check_on_free(s, "a", grid, single=True)
+    _check_on_free(t, "b", grid, single=True)
+    try:
+        return _allocate(s, t, grid, None, None, False)[0]
+    except InfeasibleTransitionError:
+        raise InfeasibleTransitionError(
+            f"b {_cell(t[0])} cannot be reached from a {_cell(s[0])}"
+        ) from None
 
 
 def allocate_paths(
@@ -196,16 +295,70 @@ def allocate_paths(
     spread : bool
         Spread the traffic over the shortest paths (see above).
 
+    Raises
+    ------
+    InvalidInputError
+        ``start``/``targets`` not ``(N, 2)`` integer arrays of the same length, off
+        the grid or on blocked cells (:class:`InvalidFormationError`), ``free`` not
+        a 2-D binary matrix (:class:`InvalidObstaclesError`), a bad ``spread`` or
+        ``target_index``.
+    InfeasibleTransitionError
+        A target cannot be reached from its agent's start.
+
     Examples
     --------
     >>> [p.tolist() for p in allocate_paths(np.array([[0, 0]]), np.array([[0, 1]]))]
     [[[0, 0], [0, 1]]]
+    >>> allocate_paths([[0, 0]], [[0, 1], [1, 1]])
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidFormationError: targets has 2 agents, start has 1
     """
-    s = np.asarray(start, dtype=np.int64)
-    t = np.asarray(targets, dtype=np.int64)
+    s, t = as_int_cells(start, "start"), as_int_cells(targets, "targets")
+    if len(t) != len(s):
+        raise InvalidFormationError(f"targets has {len(t)} agents, start has {len(s)}")
+    spread = as_bool(spread, "spread")
     if free is None:
-        return [l1_path(a, b) for a, b in zip(s, t)]
-    free = np.asarray(free, dtype=bool)
+        return [_l1_path(a, b) for a, b in zip(s, t)]
+    grid = _as_free(free)
+    _check_on_free(s, "start", grid)
+    _check_on_free(t, "targets", grid)
+    tidx = None
+    if cache is not None and cache.fields is not None and target_index is not None:
+        tidx = _as_target_index(target_index, len(s), cache)
+    return _allocate(s, t, grid, cache, tidx, spread)
+
+
+def _as_target_index(value: Any, n: int, cache: FieldCache) -> NDArray[np.int64]:
+    """``target_index``: one integer per agent, an index of the cache's fields."""
+    arr = as_real_array(value, "target_index")
+    fields = cache.fields
+    if fields is None:  # allocate_paths only calls this with kept fields
+        raise InvalidInputError("target_index is given with a cache that holds no fields")
+    n_fields = int(fields.shape[0] if isinstance(fields, np.ndarray) else fields.data.shape[0])
+    if arr.shape != (n,) or arr.dtype.kind not in "iu":
+        raise InvalidInputError(
+            f"target_index must hold one integer per agent ({n}), got {arr.dtype} "
+            f"of shape {arr.shape}"
+        )
+    bad = (arr < 0) | (arr >= n_fields)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InvalidInputError(
+            f"target_index[{k}] must be in [0, {n_fields}) (the cached fields), got {arr[k]}"
+        )
+    return arr.astype(np.int64, copy=False)
+
+
+def _allocate(
+    s: Cells,
+    t: Cells,
+    free: BoolGrid,
+    cache: FieldCache | None,
+    target_index: NDArray[np.int64] | None,
+    spread: bool,
+) -> list[Cells]:
+    """:func:`allocate_paths` on checked arguments (BFS paths)."""
     out: list[Cells] = [np.empty((0, 2), dtype=np.int64)] * len(s)
     # agents whose target is the start need no search
     still = np.all(s == t, axis=1)
@@ -230,7 +383,9 @@ def allocate_paths(
             if 0 <= rr < field.shape[0] and 0 <= cc < field.shape[1] and np.isfinite(field[rr, cc]):
                 break
             if radius > free.size:
-                raise ValueError(f"target {tuple(t[n])} unreachable from {tuple(s[n])}")
+                raise InfeasibleTransitionError(
+                    f"targets[{n}] {_cell(t[n])} cannot be reached from start[{n}] {_cell(s[n])}"
+                )
             radius *= 2.0
         window = None
         if load is not None:
@@ -254,13 +409,31 @@ def remove_loops(path: Cells) -> Cells:
     Parameters
     ----------
     path : (L, 2) int array
-        A path of adjacent cells.
+        A walk: consecutive cells are 4-neighbours or equal (a wait), ``L >= 1``.
+
+    Returns
+    -------
+    (L', 2) int array
+        A walk from the same first to the same last cell, through no cell twice,
+        made of cells of ``path`` in their order (``L' <= L``).
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` is not a non-empty ``(L, 2)`` integer array, or two consecutive
+        cells are not neighbours.
 
     Examples
     --------
     >>> remove_loops(np.array([[0, 0], [0, 1], [1, 1], [0, 1], [0, 2]])).tolist()
     [[0, 0], [0, 1], [0, 2]]
     """
+    cells = as_int_cells(path, "path")
+    _check_walk(cells, "path", waits=True)
+    return _remove_loops(cells)
+
+
+def _remove_loops(path: Cells) -> Cells:
     last = {}
     for k, (r, c) in enumerate(path.tolist()):
         last[(r, c)] = k
@@ -302,6 +475,13 @@ def balance_paths(
     swaps : int
         Number of tail exchanges made.
 
+    Raises
+    ------
+    InvalidInputError
+        An unknown ``mode``, a ``max_swaps`` that is not an integer ``>= 0``, a path
+        that is not a non-empty ``(L, 2)`` integer array of 4-neighbour moves, or
+        two paths that start (or end) on the same cell.
+
     Examples
     --------
     Agent 1 reaches its goal (0, 2) after one move and would sit there while agent
@@ -313,9 +493,10 @@ def balance_paths(
     >>> [q.tolist() for q in new], swaps
     ([[[0, 0], [0, 1], [0, 2]], [[1, 2], [0, 2], [0, 3]]], 1)
     """
-    paths = [np.asarray(p, dtype=np.int64).copy() for p in paths]
+    mode = as_choice(mode, "mode", ("paper", "safe", "literal"))
+    paths = _as_paths(paths)
     n_agents = len(paths)
-    limit = 4 * n_agents if max_swaps is None else int(max_swaps)
+    limit = 4 * n_agents if max_swaps is None else as_int(max_swaps, "max_swaps", minimum=0)
     swaps = 0
     # goal cell -> agent; start cells never change (exchanges keep first cells)
     goal_of = {(int(p[-1, 0]), int(p[-1, 1])): m for m, p in enumerate(paths)}
@@ -337,7 +518,7 @@ def balance_paths(
                     n,
                     m,
                     p_n[: k + 1].copy(),
-                    remove_loops(np.concatenate([paths[m], p_n[k + 1 :]])),
+                    _remove_loops(np.concatenate([paths[m], p_n[k + 1 :]])),
                 )
                 return True
             if mode == "safe":
@@ -349,8 +530,8 @@ def balance_paths(
                     exchange(
                         s_,
                         n,
-                        remove_loops(np.concatenate([paths[s_][:1], p_n[k + 1 :]])),
-                        remove_loops(np.concatenate([p_n[: k + 1], tail_s])),
+                        _remove_loops(np.concatenate([paths[s_][:1], p_n[k + 1 :]])),
+                        _remove_loops(np.concatenate([p_n[: k + 1], tail_s])),
                     )
                     return True
         return False
@@ -363,3 +544,27 @@ def balance_paths(
                 swaps += 1
                 changed = True
     return paths, swaps
+
+
+def _as_paths(paths: Any) -> list[Cells]:
+    """Copies of the paths, checked: walks of 4-neighbour moves, distinct first cells,
+    distinct last cells."""
+    try:
+        items = list(paths)
+    except TypeError:
+        raise InvalidInputError(
+            f"paths must be a list of (L, 2) arrays, got {_short(paths)}"
+        ) from None
+    out = [as_int_cells(p, f"paths[{k}]").copy() for k, p in enumerate(items)]
+    for k, p in enumerate(out):
+        _check_walk(p, f"paths[{k}]", waits=False)
+    for end, word in ((0, "start"), (-1, "end")):
+        cells = np.array([p[end] for p in out], dtype=np.int64).reshape(-1, 2)
+        _, first, counts = np.unique(cells, axis=0, return_index=True, return_counts=True)
+        if (counts > 1).any():
+            a = int(first[np.flatnonzero(counts > 1)[0]])
+            b = int(np.flatnonzero((cells == cells[a]).all(axis=1))[1])
+            raise InvalidInputError(
+                f"paths[{a}] and paths[{b}] {word} on the same cell {_cell(cells[a])}"
+            )
+    return out

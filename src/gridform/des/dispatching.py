@@ -28,10 +28,13 @@ checks the two agree.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .._checks import _short, as_choice, as_real_array
+from ..exceptions import InvalidInputError
 
 if TYPE_CHECKING:
     from scipy import sparse
@@ -119,6 +122,14 @@ def control_matrices(
     dispatch_resource, dispatch_rule : ndarray of int
         Resource and rule of each dispatch variable.
 
+    Raises
+    ------
+    InvalidInputError
+        An unknown ``policy``; ``rule_time`` without ``policy="plan"`` (or the
+        other way round) or not one integer per rule; ``Fr`` not a 2-D matrix;
+        ``path_lengths`` not integers ``>= 1`` whose rules (``sum |P_n| - 1``)
+        are the rows of ``Fr``.
+
     Examples
     --------
     Two rules need resource 0; the rule with the longer remaining path (rule 0)
@@ -131,14 +142,14 @@ def control_matrices(
     ([[1, 0], [0, 0], [0, 1]], [[0, 0, 1], [1, 0, 0]])
     >>> ud0.astype(int).tolist()
     [1, 0]
+    >>> control_matrices(Fr, np.array([3, 3]))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: path_lengths [3, 3] give 4 rules ..., Fr has 3 rows
     """
     from scipy import sparse
 
-    if policy not in ("lbfs", "lbfs-arrival", "plan"):
-        raise ValueError(f"unknown dispatching policy {policy!r}")
-    if (policy == "plan") != (rule_time is not None):
-        raise ValueError("rule_time is given with policy='plan', and only then")
-    Fr = sparse.csc_matrix(Fr)
+    Fr, path_lengths, rule_time = _check_arguments(Fr, path_lengths, policy, rule_time)
     n_rules, n_res = Fr.shape
     counts = np.diff(Fr.indptr)
     res_of_nz = np.repeat(np.arange(n_res), counts)
@@ -148,7 +159,7 @@ def control_matrices(
     rule = rule_of_nz[shared]
     d = lbfs_distances(np.asarray(path_lengths, dtype=np.int64))[rule] if len(rule) else rule
     if policy == "plan":
-        order = np.lexsort((rule, np.asarray(rule_time, dtype=np.int64)[rule], res))
+        order = np.lexsort((rule, np.asarray(rule_time)[rule], res))
     elif policy == "lbfs-arrival":
         # ties broken by how soon the agent reaches the cell along its path
         lengths = np.asarray(path_lengths, dtype=np.int64)
@@ -172,3 +183,50 @@ def control_matrices(
     Fd = sparse.csr_matrix((ones, (rule, var)), shape=(n_rules, n_var))
     Sd = sparse.csr_matrix((ones, (nxt, rule)), shape=(n_var, n_rules))
     return Fd, Sd, first.copy(), res, rule
+
+
+def _check_arguments(
+    Fr: Any, path_lengths: Any, policy: Any, rule_time: Any
+) -> tuple[sparse.csc_matrix, NDArray[np.int64], NDArray[np.int64] | None]:
+    """The arguments of :func:`control_matrices`, checked: ``Fr`` as CSC, the
+    lengths and the rule times as int64 arrays."""
+    from scipy import sparse
+
+    as_choice(policy, "policy", ("lbfs", "lbfs-arrival", "plan"))
+    if (policy == "plan") != (rule_time is not None):
+        given = "None" if rule_time is None else "an array"
+        raise InvalidInputError(
+            f"rule_time must be given with policy='plan' and only then, got policy={policy!r} "
+            f"and rule_time {given}"
+        )
+    try:
+        csc = sparse.csc_matrix(Fr)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"Fr must be a 2-D (rules x resources) matrix, got {_short(Fr)}"
+        ) from None
+    lengths = _as_int_vector(path_lengths, "path_lengths", minimum=1)
+    n_rules = int((lengths - 1).sum())
+    if n_rules != csc.shape[0]:
+        raise InvalidInputError(
+            f"path_lengths {_short(lengths.tolist())} give {n_rules} rules (sum of |P_n| - 1), "
+            f"Fr has {csc.shape[0]} rows"
+        )
+    times = None
+    if rule_time is not None:
+        times = _as_int_vector(rule_time, "rule_time", minimum=None)
+        if len(times) != n_rules:
+            raise InvalidInputError(
+                f"rule_time must hold one step per rule ({n_rules}), got {len(times)}"
+            )
+    return csc, lengths, times
+
+
+def _as_int_vector(value: Any, name: str, *, minimum: int | None) -> NDArray[np.int64]:
+    arr = as_real_array(value, name)
+    if arr.ndim != 1 or arr.dtype.kind not in "iu":
+        raise InvalidInputError(f"{name} must be a 1-D array of integers, got {_short(value)}")
+    if minimum is not None and (arr < minimum).any():
+        k = int(np.flatnonzero(arr < minimum)[0])
+        raise InvalidInputError(f"{name}[{k}] must be >= {minimum}, got {arr[k]}")
+    return arr.astype(np.int64, copy=False)
