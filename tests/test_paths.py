@@ -206,6 +206,20 @@ def test_balance_paths_no_swap_when_the_goal_is_reached_later():
     assert swaps == 0 and [q.tolist() for q in new] == [q.tolist() for q in p]
 
 
+def test_balance_paths_ties_exchange_nothing():
+    # goal rule: agent 0 passes (0, 2) after 2 moves, agent 1 is on it after 2 moves too;
+    # start rule: agent 0 passes agent 2's start (3, 1) with 2 moves left, agent 2 has 2
+    p = [
+        P((0, 0), (0, 1), (0, 2), (0, 3)),
+        P((2, 2), (1, 2), (0, 2)),
+        P((3, 0), (3, 1), (3, 2), (3, 3)),
+        P((3, 1), (4, 1), (5, 1)),
+    ]
+    for mode in ("paper", "safe"):
+        new, swaps = balance_paths(p, mode=mode)
+        assert swaps == 0 and [q.tolist() for q in new] == [q.tolist() for q in p]
+
+
 def test_balance_paths_literal_mode_swaps_back_and_forth_until_the_bound():
     # the paper's words: agent 0 has the longer path (5 > 4 cells) and crosses agent 1's
     # goal (0, 1): swap; then agent 1 is longer (7 > 2) and crosses (0, 1): swap back
