@@ -183,12 +183,51 @@ def test_property_narrow_corridor(length, seed):
     assert validate(plan) == []
 
 
-@pytest.mark.parametrize("engine", ["matrix", "fast"])
-def test_engines_give_same_plan(engine):
-    s, t = shape_formation("wedge", 12), shape_formation("circle", 12)
-    a = plan_transition(s, t, engine=engine)
-    b = plan_transition(s, t, engine="matrix")
+def _maze_instance():
+    _, O, _ = parse_ascii(
+        """
+        ........
+        .##.###.
+        .#....#.
+        .#.##.#.
+        ...#....
+        """
+    )
+    free = np.argwhere(~O)
+    rng = np.random.default_rng(11)
+    s, t = free[rng.permutation(len(free))[:10]], free[rng.permutation(len(free))[:10]]
+    return s, t, O
+
+
+@pytest.mark.parametrize(
+    ("case", "options"),
+    [
+        ("wedge-circle", {}),
+        ("wedge-circle", {"following": True}),
+        ("wedge-circle", {"policy": "paper"}),
+        ("maze", {}),
+        ("maze", {"following": True, "spread": True}),
+        ("maze", {"policy": "paper", "balance": False}),
+        ("counterexample", {"policy": "paper"}),  # deadlocks: both engines stop alike
+    ],
+)
+def test_engines_give_same_plan(case, options):
+    """The matrix engine and the fast engine schedule the same paths the same way."""
+    if case == "wedge-circle":
+        s, t, O = shape_formation("wedge", 12), shape_formation("circle", 12), None
+    elif case == "maze":
+        s, t, O = _maze_instance()
+    else:
+        s, t, O = CE_START, CE_TARGET, np.zeros(CE_SHAPE, dtype=bool)
+    a = plan_transition(s, t, O, method="pipeline", engine="matrix", **options)
+    b = plan_transition(s, t, O, method="pipeline", engine="fast", **options)
+    assert (a.engine, b.engine) == ("matrix", "fast")
+    assert validate(a) == [] and validate(b) == []
+    assert a.status == b.status
     np.testing.assert_array_equal(a.trajectory, b.trajectory)
+    if case == "counterexample":
+        assert a.status == "deadlock" and a.deadlock is not None and b.deadlock is not None
+        assert a.deadlock.describe() == b.deadlock.describe()
 
 
 def test_following_semantics():
