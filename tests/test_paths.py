@@ -298,6 +298,12 @@ def test_property_balance_paths(inst, mode):
         ),
         ([P((0, 0), (0, 0))], {}, r"paths\[0\] is not a walk of 4-neighbour moves"),
         (
+            [P((0, 0), (0, 1)), P((3, 3)), P((5, 5), (5, 6), (6, 7))],
+            {},
+            r"paths\[2\] is not a walk of 4-neighbour moves: \(5, 6\) to \(6, 7\) at index 1",
+        ),
+        ([[[0, 0], [0, 1]], [[1, 1], [3, 1]]], {}, r"paths\[1\] is not a walk"),
+        (
             [P((0, 0), (0, 1)), np.zeros((0, 2), int)],
             {},
             r"paths\[1\] must be a non-empty \(N, 2\) array",
