@@ -105,7 +105,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["transition", "--agents", "3", "--from", "line", "--to", "column", "--quiet"])
     0
     """
-    parser = build_parser()
+    try:
+        parser = build_parser()  # imports the subcommands' modules
+    except KeyboardInterrupt:
+        sys.stderr.write("gridform: error: interrupted\n")
+        return EXIT_INTERRUPTED
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
