@@ -196,6 +196,16 @@ def test_keyboard_interrupt_is_one_line_and_130(
     assert capsys.readouterr().err == "gridform transition: error: interrupted\n"
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT as a terminal's process has it.
+
+    A job started in the background of a non-interactive shell (as a CI script may
+    start the tests) inherits SIGINT ignored, and Python then installs no
+    KeyboardInterrupt handler: the child would rightly ignore the signal.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_sigint_during_a_campaign(tmp_path: Path, workers: str) -> None:
     """A real SIGINT to the process group: exit 130, one line, no worker traceback.
@@ -209,20 +219,12 @@ def test_sigint_during_a_campaign(tmp_path: Path, workers: str) -> None:
         [sys.executable, "-m", "gridform", "verify", "--trials", "100000", "--agents", "5..30",
          "--workers", workers, "-q"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        start_new_session=True,
+        start_new_session=True, preexec_fn=_default_sigint,
     )  # fmt: skip
     try:
         time.sleep(4.0)  # started (imports can take seconds on a busy machine), planning
-        err = ""
-        for _ in range(QUICK):  # Ctrl-C (a terminal sends SIGINT to the process group)
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                _out, err = proc.communicate(timeout=1.0)
-                break
-            except subprocess.TimeoutExpired:
-                # in two full-suite runs on a loaded machine a first SIGINT was not
-                # honoured (cause not found; noted in issue 12): a user presses again
-                continue
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        _out, err = proc.communicate(timeout=QUICK)
     finally:  # never leave it running (its pipes would warn in later tests)
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

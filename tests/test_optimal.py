@@ -516,9 +516,16 @@ def test_ctrl_c_interrupts_a_sat_call_at_once():
     from gridform.optimal.solvers import _Sat
 
     sat = _Sat("glucose4", PHP(11).clauses, Limits(conflicts=2_000_000))
+    # Python's own handler, whatever this process inherited (a job started in the
+    # background of a non-interactive shell ignores SIGINT)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    t0 = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        sat.run([])
-    assert time.perf_counter() - t0 < 10.0
+    try:
+        t0 = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            sat.run([])
+        assert time.perf_counter() - t0 < 10.0
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
