@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     pass
 
 from ._typing import BoolGrid, Cells
+from .assignment import _flip_path
 from .exceptions import InfeasibleTransitionError
 
 __all__ = [
@@ -170,12 +171,7 @@ def _sparse_augment(
         seen[c] = True
         free = c[row_of_col[c] < 0]
         if len(free):
-            j = int(free[0])
-            while j >= 0:  # flip the path back to r0
-                r = int(via[j])
-                j_prev = int(col_of_row[r])
-                col_of_row[r], row_of_col[j] = j, r
-                j = j_prev
+            _flip_path(int(free[0]), via, col_of_row, row_of_col)
             return None
         frontier = row_of_col[c]
         visited.append(frontier)

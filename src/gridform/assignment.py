@@ -1189,6 +1189,21 @@ def _small_integers(
     return np.where(finite, cost, np.iinfo(kind).max).astype(kind)
 
 
+def _flip_path(
+    c: int, via: NDArray[np.int64], col_of_row: NDArray[np.int64], row_of_col: NDArray[np.int64]
+) -> None:
+    """Flip the augmenting path that ends at free column ``c`` (in place).
+
+    ``via[c]`` is the row the search reached column ``c`` from; the path runs back
+    through each row's matched column to the free row it started from.
+    """
+    while c >= 0:
+        r = int(via[c])
+        c_prev = int(col_of_row[r])
+        col_of_row[r], row_of_col[c] = c, r
+        c = c_prev
+
+
 def _augment(
     adj: NDArray[np.bool_],
     col_of_row: NDArray[np.int64],
@@ -1213,12 +1228,7 @@ def _augment(
         seen[cols] = True
         free = cols[row_of_col[cols] < 0]
         if len(free):
-            c = int(free[0])
-            while c >= 0:  # flip the path back to r0
-                r = int(via[c])
-                c_prev = int(col_of_row[r])
-                col_of_row[r], row_of_col[c] = c, r
-                c = c_prev
+            _flip_path(int(free[0]), via, col_of_row, row_of_col)
             return None
         frontier = row_of_col[cols]
         visited.append(frontier)

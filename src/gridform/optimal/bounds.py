@@ -29,7 +29,7 @@ from .._typing import BoolGrid, Cells
 from ..assignment import FreeGraph, free_graph
 from .network import cell_distances
 
-__all__ = ["visit_bound"]
+__all__ = ["visit_bound", "visit_bounds"]
 
 
 def _feasible(g: FreeGraph, s, tg, span: NDArray[np.float64], T: int, following: bool) -> bool:
@@ -99,12 +99,55 @@ def visit_bound(
     >>> visit_bound(free, start, target, following=False)
     2
     """
+    return visit_bounds(free, start, target, lower=lower, upper=upper, rule=not following)[-1]
+
+
+def visit_bounds(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    *,
+    lower: int = 0,
+    upper: int | None = None,
+    rule: bool = True,
+) -> tuple[int, ...]:
+    """:func:`visit_bound` with following, then (``rule``) under the paper's rule.
+
+    One graph and one pair of searches serve both; the rule's search starts at the
+    following bound, which it can only exceed (its capacities are smaller).
+
+    Parameters
+    ----------
+    free, start, target, lower, upper
+        As for :func:`visit_bound`.
+    rule : bool
+        Also the bound of the paper's rule.
+
+    Returns
+    -------
+    tuple of int
+        ``(following,)`` or ``(following, rule)``.
+
+    Examples
+    --------
+    >>> free = np.ones((1, 3), bool)
+    >>> visit_bounds(free, np.array([[0, 0], [0, 1]]), np.array([[0, 1], [0, 2]]))
+    (1, 2)
+    """
     g = free_graph(free)
     s = g.node[start[:, 0], start[:, 1]].astype(np.int64)
     tg = g.node[target[:, 0], target[:, 1]].astype(np.int64)
     if np.array_equal(np.sort(s), np.sort(tg)):
-        return max(lower, 0)
+        return (max(lower, 0),) * (2 if rule else 1)
     span = cell_distances(g, s) + cell_distances(g, tg)
+    found = [_search(g, s, tg, span, True, lower, upper)]
+    if rule:
+        found.append(_search(g, s, tg, span, False, found[0], upper))
+    return tuple(found)
+
+
+def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int | None) -> int:
+    """The least ``T >= lower`` the static flow does not refute (gallop, then bisect)."""
     lo = max(int(lower), 1)
     if upper is None:  # gallop: lo, lo + 1, lo + 3, ... until one is not refuted
         step, ceiling = 1, len(g.cells) * len(s) + 1  # no solvable instance needs more

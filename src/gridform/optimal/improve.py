@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import GridformError
-from .bounds import visit_bound
+from .bounds import visit_bounds
 from .planner import ExactResult, model_of_trajectory, solve_exact
 
 __all__ = [
@@ -216,12 +216,9 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         # it replaces, and for "optimal")
         return _mark(plan, method, m.lb_makespan, False, 0.0)
     # the visit-count bounds (cheap: a max flow on the grid per makespan tried)
-    lb_f = visit_bound(free, plan.start, plan.target, following=True,
-                       lower=m.lb_makespan, upper=m.makespan)  # fmt: skip
-    lb = lb_f
-    if not plan.following:
-        lb = visit_bound(free, plan.start, plan.target, following=False,
-                         lower=lb_f, upper=m.makespan)  # fmt: skip
+    bounds = visit_bounds(free, plan.start, plan.target, lower=m.lb_makespan,
+                          upper=m.makespan, rule=not plan.following)  # fmt: skip
+    lb_f, lb = bounds[0], bounds[-1]
     if auto and m.makespan <= lb:
         return _mark(plan, method, lb, False, time.perf_counter() - t0)
     # auto looks only at makespans whose networks are small enough (estimated)
@@ -277,17 +274,16 @@ def _choose(best, res: ExactResult, method: str, lb: int, seconds: float):
     return _as_plan(best, res.trajectory, method, lb, res.soc_optimal, seconds)
 
 
-def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None, top: int) -> int:
-    """A lower bound of the rule from following=True: its optimum, if above ``lower``.
+def _flow_search(best, free: BoolGrid, lower: int, time_limit: float | None, top: int, **kw):
+    """The max-flow search over the makespans from ``lower`` below ``best``'s, up to ``top``.
 
-    Every plan of the rule is one of following=True, so the max flow's optimum
-    bounds the rule's. Only makespans from ``lower`` below ``best``'s and up to
-    ``top`` are decided; no plan is read off.
+    None when that range is empty. ``kw`` goes to :func:`solve_exact` (``phased``,
+    ``read_plan``).
     """
-    upper = min(best.metrics.makespan - 1, top) + 1
+    upper = min(best.metrics.makespan, top + 1)
     if upper <= lower:
-        return lower
-    res = solve_exact(
+        return None
+    return solve_exact(
         free,
         best.start,
         best.target,
@@ -296,9 +292,18 @@ def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None,
         upper=upper,
         time_limit=time_limit,
         soc_backend=None,
-        read_plan=False,
+        **kw,
     )
-    return max(lower, res.lower_bound)
+
+
+def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None, top: int) -> int:
+    """A lower bound of the rule from following=True: its optimum, if above ``lower``.
+
+    Every plan of the rule is one of following=True, so the max flow's optimum
+    bounds the rule's. No plan is read off.
+    """
+    res = _flow_search(best, free, lower, time_limit, top, read_plan=False)
+    return lower if res is None else max(lower, res.lower_bound)
 
 
 def _phased(best, free: BoolGrid, lb: int, time_limit: float | None, top: int):
@@ -309,26 +314,11 @@ def _phased(best, free: BoolGrid, lb: int, time_limit: float | None, top: int):
     no cell is entered in the step it is left: every flow is a plan of the paper's
     rule, found in polynomial time. Agents that move on keep their pace (the
     colour alternates as they go); a wait lasts an even number of steps. Dense
-    groups, which the re-timed relaxation serialises one after the other, then
-    move as trains with one free cell between agents. Makespans from ``lb`` below
-    ``best``'s (and up to ``top``) are tried.
+    groups, which a schedule of shortest paths serialises one after the other,
+    then move as trains with one free cell between agents.
     """
-    m = best.metrics
-    upper = min(m.makespan - 1, top) + 1
-    if upper <= lb:
+    res = _flow_search(best, free, lb, time_limit, top, phased=True)
+    if res is None or res.trajectory is None:
         return best
-    res = solve_exact(
-        free,
-        best.start,
-        best.target,
-        following=True,
-        lower=lb,
-        upper=upper,
-        time_limit=time_limit,
-        soc_backend=None,
-        phased=True,
-    )
-    if res.trajectory is None:
-        return best
-    cand = _as_plan(best, res.trajectory, m.method, lb, False, 0.0)
-    return cand if cand.metrics.makespan < m.makespan else best
+    cand = _as_plan(best, res.trajectory, best.metrics.method, lb, False, 0.0)
+    return cand if cand.metrics.makespan < best.metrics.makespan else best
