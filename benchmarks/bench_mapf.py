@@ -159,7 +159,7 @@ def _worker(payload: dict[str, Any]) -> None:
     if payload["spec"]["family"] == "tswap":  # (large: N x N is what we avoid)
         from scipy.optimize import linear_sum_assignment
 
-        from gridform.assignment import bfs_cost_matrix
+        from gridform.graph import bfs_cost_matrix
 
         full = bfs_cost_matrix(~blocked, starts, goals)
         r, c = linear_sum_assignment(full)

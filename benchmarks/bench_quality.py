@@ -53,7 +53,7 @@ def _shape_obstacles(s, t, side, rng, density=0.1):
 
 def _block(free, centre, n):
     """The n free cells nearest ``centre`` (BFS order, ties by cell)."""
-    from gridform.assignment import bfs_distance_field
+    from gridform.graph import bfs_distance_field
 
     d = bfs_distance_field(free, centre)
     cells = np.argwhere(np.isfinite(d))

@@ -16,17 +16,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
-from gridform.assignment import (
-    FieldCache,
-    bfs_assignment,
-    bfs_cost_matrix,
-    bottleneck_assignment,
-    check_components,
-    constrained_assignment,
-    l1_cost_matrix,
-)
+from gridform.assignment import bfs_assignment, bottleneck_assignment, constrained_assignment
 from gridform.exceptions import InfeasibleTransitionError, InvalidInputError
+from gridform.graph import bfs_cost_matrix, check_components, l1_cost_matrix
 from gridform.paths import allocate_paths
+from gridform.searches import FieldCache
 
 
 def _brute_bottleneck(cost: np.ndarray) -> float:
@@ -221,7 +215,7 @@ def test_bfs_assignment_balanced_is_optimal(inst):
 @pytest.mark.parametrize("objective", ["sum", "bottleneck", "balanced"])
 def test_window_searches_on_large_maps_give_the_same_assignment(objective, monkeypatch):
     """Above WINDOWS_ABOVE free cells small searches run on windows: same answer."""
-    import gridform.assignment as A
+    import gridform.searches as A
 
     rng = np.random.default_rng(7)
     blocked = rng.random((120, 120)) < 0.15
@@ -291,7 +285,7 @@ def test_a_cache_passed_again_reuses_the_searches_for_new_starts(inst, objective
 def test_threads_give_the_same_assignment(inst, objective):
     """``workers=2``: the chunks of searches (one target each here) run on two threads;
     the assignment, the costs and the kept fields are those of one thread."""
-    import gridform.assignment as A
+    import gridform.searches as A
 
     blocked, s, t = inst
     free = ~blocked

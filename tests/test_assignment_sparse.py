@@ -19,8 +19,12 @@ from scipy.optimize import linear_sum_assignment
 
 import gridform._sparse_assignment as sa
 import gridform.assignment as asg
-from gridform.assignment import FieldCache, bfs_assignment, bfs_cost_matrix, check_components
+import gridform.graph as graph
+import gridform.searches as searches
+from gridform.assignment import bfs_assignment
+from gridform.graph import bfs_cost_matrix, check_components
 from gridform.paths import allocate_paths
+from gridform.searches import FieldCache
 from gridform.solve import solve_unlabeled
 from gridform.validator import validate
 
@@ -154,7 +158,7 @@ def test_solve_on_the_sparse_path_validates(monkeypatch):
 
 def test_window_fields_read_outside_is_unreached():
     free = np.ones((6, 6), dtype=bool)
-    g = asg.free_graph(free)
+    g = graph.free_graph(free)
     f = sa.search_windows(free, np.array([[0, 0], [5, 5]]), 2, g.cells)
     assert f.data.shape == (2, 5, 5) and f.dtype == np.uint8
     assert f[0, g.node[2, 0]].item() == 2
@@ -168,7 +172,7 @@ def test_free_labels_equal_ndimage_label(seed, holes):
 
     free = np.random.default_rng(seed).random((9, 11)) > holes
     want, _ = ndimage.label(free)
-    assert np.array_equal(asg.free_labels(free), want)
+    assert np.array_equal(graph.free_labels(free), want)
 
 
 @pytest.mark.parametrize("backend", ["ortools", "scipy"])
@@ -195,7 +199,7 @@ def test_a_capped_replan_is_the_same_assignment_or_beyond_cap(seed, monkeypatch)
     monkeypatch.setattr(asg, "SPARSE_ABOVE", 5)
     free, s, t = _instance(seed, 40, 0.25, side=20)
     rng = np.random.default_rng(seed)
-    labels = asg.free_labels(free)
+    labels = graph.free_labels(free)
     home = np.argwhere(labels == labels[t[0, 0], t[0, 1]])  # the component of the targets
     s2 = rng.permutation(home)[: len(s)]  # the starts of a re-plan
     caches = []
@@ -211,5 +215,5 @@ def test_a_capped_replan_is_the_same_assignment_or_beyond_cap(seed, monkeypatch)
         capped, _ = bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])
         assert np.array_equal(capped, perm)
     caches[1].cap = float(b - 1)
-    with pytest.raises(asg._BeyondCap, match="no assignment within cap"):
+    with pytest.raises(searches._BeyondCap, match="no assignment within cap"):
         bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])

@@ -11,13 +11,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gridform import _checks as C
-from gridform.assignment import (
-    assign_targets,
-    bottleneck_assignment,
-    constrained_assignment,
-    l1_cost_matrix,
-)
+from gridform.assignment import assign_targets, bottleneck_assignment, constrained_assignment
 from gridform.exceptions import InvalidFormationError, InvalidInputError
+from gridform.graph import l1_cost_matrix
 from gridform.grid import as_cells
 from gridform.transition import plan_transition
 

@@ -10,6 +10,7 @@ from scipy.optimize import linear_sum_assignment
 
 from gridform import _lsap
 from gridform import assignment as asg
+from gridform.graph import l1_cost_matrix
 
 
 @settings(max_examples=300, deadline=None)
@@ -55,7 +56,7 @@ def test_assign_targets_is_the_same_either_way(monkeypatch):
     rng = np.random.default_rng(3)
     start = rng.integers(0, 12, size=(30, 2))
     target = rng.permutation(np.argwhere(np.ones((12, 12), bool)))[:30]
-    cost = asg.l1_cost_matrix(start, target)
+    cost = l1_cost_matrix(start, target)
     with_scipy = asg.assign_targets(cost, target, start=start)  # scipy.optimize is imported
     import sys
 

@@ -10,8 +10,10 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 import gridform.assignment as asg
+import gridform.graph as graph
+import gridform.searches as searches
 from gridform._numpy_bfs import component_labels, level_fields
-from gridform.assignment import free_graph
+from gridform.graph import free_graph
 
 
 @settings(max_examples=60, deadline=None)
@@ -64,9 +66,13 @@ def test_bfs_assignment_and_labels_the_same_with_either_search(seed, objective):
     start, target = cells[:n], cells[n : 2 * n]
     out = []
     for numpy_bfs in (True, False):
-        with mock.patch.object(asg, "_numpy_searches", lambda work, flag=numpy_bfs: flag):
+        fake = lambda work, flag=numpy_bfs: flag  # noqa: E731
+        with (
+            mock.patch.object(graph, "_numpy_searches", fake),
+            mock.patch.object(searches, "_numpy_searches", fake),
+        ):
             try:
-                labels = asg.free_labels(free)
+                labels = graph.free_labels(free)
                 perm, cost = asg.bfs_assignment(free, start, target, objective=objective)
                 out.append((labels, perm, np.asarray(cost)))
             except asg.InfeasibleTransitionError as err:

@@ -8,14 +8,16 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gridform.assignment import FieldCache, bfs_assignment, bfs_cost_matrix
+from gridform.assignment import bfs_assignment
 from gridform.exceptions import (
     InfeasibleTransitionError,
     InvalidFormationError,
     InvalidInputError,
     InvalidObstaclesError,
 )
+from gridform.graph import bfs_cost_matrix
 from gridform.paths import allocate_paths, balance_paths, bfs_path, l1_path, remove_loops
+from gridform.searches import FieldCache
 from gridform.solve import solve_unlabeled
 from gridform.transition import plan_transition
 from gridform.validator import validate

@@ -384,7 +384,7 @@ def test_improve_replans_to_a_shorter_makespan():
 
 def test_replans_reuse_the_first_plans_searches(monkeypatch):
     """Re-plans go to the same targets on the same map: the BFS searches are made once."""
-    import gridform.assignment as A
+    import gridform.searches as A
 
     made = []
     original = A._Searches.__init__

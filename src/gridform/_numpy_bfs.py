@@ -8,7 +8,7 @@ searches these kernels give the same results without scipy:
 * :func:`level_fields` — BFS from many sources at once, one level at a time: the
   frontier of every source is one flat array of ``source * V + node`` keys, its
   neighbours are read off the neighbour table of
-  :class:`~gridform.assignment.FreeGraph` (``nbr``, ``-1`` where there is none),
+  :class:`~gridform.graph.FreeGraph` (``nbr``, ``-1`` where there is none),
   and the nodes not reached before get the level. Work: about four array
   elements per reached (source, node) pair, plus ~10 numpy calls per level.
 * :func:`component_labels` — connected components by hooking and pointer
@@ -17,7 +17,7 @@ searches these kernels give the same results without scipy:
   edge joins two roots. Each node's root is the smallest node of its component.
 
 This module is private: :mod:`gridform.assignment` chooses between it and scipy
-by the size of the search (:data:`gridform.assignment.NUMPY_SEARCH_WORK`); the
+by the size of the search (:data:`gridform.graph.NUMPY_SEARCH_WORK`); the
 results are the same (tests/test_numpy_bfs.py compares them).
 """
 

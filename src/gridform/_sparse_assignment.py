@@ -303,7 +303,7 @@ class WindowFields:
 
     ``data[m]`` is target m's field on the window of ``shape`` cells whose top-left
     cell is ``origin[m]`` (``unreached`` beyond the radius searched); ``cells`` maps
-    the free-cell nodes of :class:`gridform.assignment.FreeGraph` to cells.
+    the free-cell nodes of :class:`gridform.graph.FreeGraph` to cells.
     ``fields[m, node]`` (arrays that broadcast) reads the distance of node from
     target m, ``unreached`` outside the window: the interface path allocation
     reads (:func:`gridform.paths.allocate_paths`).
@@ -361,7 +361,7 @@ def search_windows(
     Examples
     --------
     >>> free = np.ones((4, 5), dtype=bool); free[1, 1:4] = False
-    >>> from gridform.assignment import free_graph
+    >>> from gridform.graph import free_graph
     >>> g = free_graph(free)
     >>> f = search_windows(free, np.array([[0, 0]]), 3, g.cells)
     >>> f.data.shape, f[0, g.node[2, 1]].tolist(), int(f[0, g.node[3, 4]]) == f.unreached
@@ -369,7 +369,7 @@ def search_windows(
     """
     from scipy.sparse.csgraph import dijkstra
 
-    from .assignment import free_graph
+    from .graph import free_graph
 
     rows, cols = free.shape
     L = int(radius)
@@ -552,7 +552,7 @@ class SparseSearch:
     """
 
     def __init__(self, free: BoolGrid, target: Cells) -> None:
-        from .assignment import free_graph
+        from .graph import free_graph
 
         self.free, self.t = free, target
         self.graph = free_graph(free)
@@ -602,7 +602,7 @@ def sparse_bfs_assignment(
     is the true one and the assignment on the pairs <= ``b`` is exact; otherwise
     the true bottleneck exceeds ``L`` and the searches repeat with
     ``L' = 1.25 (L + 1) + 4``, at least doubling after a second miss.
-    ``cache`` (a :class:`~gridform.assignment.FieldCache`) receives the searches,
+    ``cache`` (a :class:`~gridform.searches.FieldCache`) receives the searches,
     fields, bottleneck and (``cache.lower_bounds``) the min-sum bound assignment.
     """
     n = len(start)
@@ -621,7 +621,7 @@ def sparse_bfs_assignment(
         r, c, d = bfs.pairs(start, radius=int(cap))
         b = sparse_bottleneck(r, c, d, n)
         if b is None:
-            from .assignment import _BeyondCap
+            from .searches import _BeyondCap
 
             raise _BeyondCap(f"no assignment within cap {cap:g} of these starts")
         return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, float(int(cap)))

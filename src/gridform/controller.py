@@ -95,11 +95,13 @@ from ._typing import BoolGrid, Cells
 from .evasion import evasion_formation
 from .exceptions import (
     DeadlockError,
+    InfeasibleTransitionError,
     InvalidFormationError,
     InvalidInputError,
     InvalidObstaclesError,
     NoFreeCellError,
 )
+from .graph import check_components, free_labels
 from .grid import as_cells, as_obstacles, formation_error
 from .obstacles import EPSILON, _check_epsilon
 from .transition import TransitionPlan, _check_method, plan_transition
@@ -296,8 +298,6 @@ class FormationController:
         BudgetWarning
             The transition's makespan exceeds ``moves_per_step``.
         """
-        from scipy import ndimage
-
         O_l = as_obstacles(O_now, self.shape, name="O_now")
         O_l1 = as_obstacles(O_next, self.shape, name="O_next")
         pos = self._positions
@@ -313,7 +313,7 @@ class FormationController:
         O_union = O_l | O_l1
         # reachability in the free space of the transition: during step l the
         # obstacles are at O(l)
-        labels, _ = ndimage.label(~O_l)  # 4-connected regions
+        labels = free_labels(~O_l)  # 4-connected regions
         agent_regions = np.unique(labels[pos[:, 0], pos[:, 1]])
         blocked = ~np.isin(labels, agent_regions) & ~O_union
         F_e = evasion_formation(
@@ -400,13 +400,11 @@ class FormationController:
 
 def _balanced(obstacles: BoolGrid, pos: Cells, F_e: BoolGrid) -> bool:
     """Whether every free region of ``~obstacles`` holds as many targets as agents."""
-    from scipy import ndimage
-
-    labels, count = ndimage.label(~obstacles)
-    tc = np.argwhere(F_e)
-    agents = np.bincount(labels[pos[:, 0], pos[:, 1]], minlength=count + 1)
-    targets = np.bincount(labels[tc[:, 0], tc[:, 1]], minlength=count + 1)
-    return bool((agents == targets).all())
+    try:
+        check_components(~obstacles, pos, np.argwhere(F_e))
+    except InfeasibleTransitionError:
+        return False
+    return True
 
 
 def _rebalance_regions(

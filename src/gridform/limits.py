@@ -79,7 +79,7 @@ BYTES_PER_AGENT_STEP = 64
 #: bytes per arc of the exact time-expanded model (network, linear model, solver;
 #: measured 420-500 on column -> line, N = 15..40, both rules)
 BYTES_PER_ARC = 600
-#: the kept BFS fields are capped (``assignment.FIELD_CACHE_BYTES``); searches run
+#: the kept BFS fields are capped (``searches.FIELD_CACHE_BYTES``); searches run
 #: in chunks of this many targets, one float64 row of the free cells each
 SEARCH_CHUNK = 64
 
@@ -233,7 +233,7 @@ def transition_memory(
     total = BASE_BYTES + cells * (BYTES_PER_CELL_BFS if bfs else BYTES_PER_CELL_L1)
     total += n * (n if dense_pairs else SPARSE_PAIRS_PER_AGENT) * BYTES_PER_PAIR
     if bfs:
-        from .assignment import FIELD_CACHE_BYTES
+        from .searches import FIELD_CACHE_BYTES
 
         # one chunk of searches (float64 rows), and the kept fields (uint16, capped)
         total += min(n, SEARCH_CHUNK) * cells * 8 + min(n * cells * 2, FIELD_CACHE_BYTES)

@@ -47,13 +47,14 @@ from numpy.typing import NDArray
 
 from ._checks import _short, as_bool, as_choice, as_int, as_int_cells, as_real_array
 from ._typing import BoolGrid, Cells
-from .assignment import NEIGHBOURS, FieldCache, bounded_distance_field
 from .exceptions import (
     InfeasibleTransitionError,
     InvalidFormationError,
     InvalidInputError,
     InvalidObstaclesError,
 )
+from .graph import NEIGHBOURS, bounded_distance_field
+from .searches import FieldCache
 
 __all__ = ["allocate_paths", "balance_paths", "bfs_path", "l1_path", "remove_loops"]
 

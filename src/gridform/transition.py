@@ -60,15 +60,10 @@ from ._checks import (
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
     SPARSE_ABOVE,
-    FieldCache,
-    _BeyondCap,
     assign_targets,
     bfs_assignment,
-    bfs_distance_field,
     bottleneck_assignment,
     constrained_assignment,
-    grid_graph,
-    l1_cost_matrix,
 )
 from .des import DESModel, Wait, build_model, run_fast_engine, run_matrix_engine
 from .exceptions import (
@@ -77,9 +72,11 @@ from .exceptions import (
     InvalidObstaclesError,
     TimeLimitError,
 )
+from .graph import bfs_distance_field, free_graph, l1_cost_matrix
 from .grid import _check_shape, as_cells, as_obstacles, default_grid_shape
 from .limits import BASE_BYTES, BYTES_PER_ARC, Deadline, check_memory, transition_memory
 from .paths import _descend, allocate_paths, balance_paths
+from .searches import FieldCache, _BeyondCap
 
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
 
@@ -453,7 +450,7 @@ def _complete_by_shifts(
     target_set = {(int(r), int(c)) for r, c in t}
     frames: list[NDArray[np.int64]] = []
     rounds = 0
-    graph = grid_graph(free)
+    graph = free_graph(free)
     while True:
         occupied = {(int(r), int(c)): n for n, (r, c) in enumerate(pos)}
         empty_targets = sorted(c for c in target_set if c not in occupied)

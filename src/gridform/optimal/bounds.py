@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells
-from ..assignment import FreeGraph, free_graph
+from ..graph import FreeGraph, free_graph
 from .network import cell_distances
 
 __all__ = ["visit_bound", "visit_bounds"]

@@ -74,7 +74,7 @@ AUTO_NODES = 200
 
 def _spans(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.float64]:
     """``ds(v) + dg(v)`` of every free cell a start and a target can reach."""
-    from ..assignment import free_graph
+    from ..graph import free_graph
     from .network import cell_distances
 
     g = free_graph(free)

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells
-from ..assignment import FreeGraph, free_graph
+from ..graph import FreeGraph, free_graph
 
 __all__ = ["TimeNetwork", "cell_distances", "time_network"]
 

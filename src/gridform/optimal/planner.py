@@ -28,9 +28,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
-from ..assignment import free_graph
 from ..des import DESModel, build_model
 from ..exceptions import InvalidInputError
+from ..graph import free_graph
 from .constraints import build_constraints
 from .network import TimeNetwork, cell_distances, time_network
 from .solvers import Limits, soc_of_arcs, solve_model

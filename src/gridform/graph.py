@@ -1,0 +1,383 @@
+"""The free cells of a grid as a graph: neighbours, BFS distance fields, components.
+
+Every search of the pipeline runs on this graph: the assignment's distances
+(:mod:`gridform.assignment`, :mod:`gridform.searches`), the paths
+(:mod:`gridform.paths`) and the exact planner's networks (:mod:`gridform.optimal`).
+
+* :class:`FreeGraph` / :func:`free_graph` — the free cells as nodes (row-major), a
+  neighbour table in the fixed order :data:`NEIGHBOURS` and, on first use, a CSR
+  adjacency for :mod:`scipy.sparse.csgraph`.
+* :func:`bfs_distance_field`, :func:`bounded_distance_field`, :func:`bfs_cost_matrix`
+  — shortest feasible path lengths (unweighted, i.e. BFS), from the target cells in
+  chunks, so memory stays ``O(chunk * free cells)``; ``inf`` where unreachable.
+* :func:`free_labels`, :func:`check_components` — the 4-connected components, and the
+  exact feasibility condition of a transition (every component holds as many agents
+  as targets). The baselines and :func:`gridform.verify.feasible` keep their own
+  copies on purpose: they check the planner.
+
+Small searches run in numpy (:mod:`gridform._numpy_bfs`) while
+:mod:`scipy.sparse.csgraph` is not imported yet (:data:`NUMPY_SEARCH_WORK`).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._checks import as_int_cells
+from ._typing import BoolGrid, Cells
+from .exceptions import InfeasibleTransitionError
+
+if TYPE_CHECKING:
+    from scipy import sparse
+
+__all__ = [
+    "NEIGHBOURS",
+    "FreeGraph",
+    "bfs_cost_matrix",
+    "bfs_distance_field",
+    "bounded_distance_field",
+    "check_components",
+    "free_graph",
+    "free_labels",
+    "l1_cost_matrix",
+]
+
+#: neighbour offsets in the fixed order used everywhere: up, down, left, right
+NEIGHBOURS = np.array([(-1, 0), (1, 0), (0, -1), (0, 1)], dtype=np.int64)
+
+
+def l1_cost_matrix(start: Cells, target: Cells) -> NDArray[np.float64]:
+    """L1 distances ``C[n, m] = d(start[n], target[m])`` (eq. 1).
+
+    Parameters
+    ----------
+    start : (N, 2) int array
+        The agents' cells.
+    target : (M, 2) int array
+        The target cells.
+
+    Examples
+    --------
+    >>> l1_cost_matrix(np.array([[0, 0], [1, 1]]), np.array([[0, 2], [2, 0]])).tolist()
+    [[2.0, 2.0], [2.0, 2.0]]
+    """
+    s = as_int_cells(start, "start").astype(np.float64)
+    t = as_int_cells(target, "target").astype(np.float64)
+    out = np.abs(s[:, None, 0] - t[None, :, 0])
+    out += np.abs(s[:, None, 1] - t[None, :, 1])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class FreeGraph:
+    """The 4-connected graph of the free cells only, with a neighbour table.
+
+    Attributes
+    ----------
+    node : (R, C) int ndarray
+        Node of each cell, -1 on blocked cells.
+    cells : (K, 2) int ndarray
+        Cell of each node.
+    csr : scipy.sparse.csr_matrix
+        The adjacency of the nodes (built on first use: the numpy searches of
+        small instances need only ``nbr``).
+    nbr : (K, 4) int ndarray
+        The up, down, left, right neighbour of each node (-1 where there is none).
+    """
+
+    node: NDArray[np.int64]
+    cells: Cells
+    nbr: NDArray[np.int64]
+
+    @cached_property
+    def csr(self) -> sparse.csr_matrix:
+        from scipy import sparse
+
+        n = len(self.cells)
+        src = np.repeat(np.arange(n), 4)
+        dst = self.nbr.ravel()
+        ok = dst >= 0
+        # float64 and int32 indices, as csgraph works on: no conversion per search
+        return sparse.csr_matrix(
+            (np.ones(int(ok.sum()), dtype=np.float64), (src[ok], dst[ok])), shape=(n, n)
+        )
+
+
+def free_graph(free: BoolGrid) -> FreeGraph:
+    """Build the :class:`FreeGraph` of a free-cell mask.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+
+    Examples
+    --------
+    >>> g = free_graph(np.array([[True, True], [False, True]]))
+    >>> g.cells.tolist(), g.nbr.tolist()
+    ([[0, 0], [0, 1], [1, 1]], [[-1, -1, -1, 1], [-1, 2, 0, -1], [1, -1, -1, -1]])
+    >>> g.csr.nnz
+    4
+    """
+    free = np.asarray(free, dtype=bool)
+    rows, cols = free.shape
+    cells = np.argwhere(free).astype(np.int64)
+    node = np.full(free.shape, -1, dtype=np.int64)
+    node[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    padded = np.full((rows + 2, cols + 2), -1, dtype=np.int64)
+    padded[1:-1, 1:-1] = node
+    r, c = cells[:, 0] + 1, cells[:, 1] + 1
+    nbr = np.stack([padded[r - 1, c], padded[r + 1, c], padded[r, c - 1], padded[r, c + 1]], axis=1)
+    return FreeGraph(node=node, cells=cells, nbr=nbr.reshape(len(cells), 4))
+
+
+def bfs_distance_field(
+    free: BoolGrid, source: Any, graph: FreeGraph | None = None
+) -> NDArray[np.float64]:
+    """BFS distance from ``source`` to every cell (``inf`` where unreachable or blocked).
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    source : (int, int)
+        The source cell.
+    graph : FreeGraph, optional
+        The free-cell graph of ``free`` (:func:`free_graph`), if already built.
+
+    Examples
+    --------
+    >>> free = np.array([[True, True, True], [True, False, True]])
+    >>> bfs_distance_field(free, (1, 0)).tolist()
+    [[1.0, 2.0, 3.0], [0.0, inf, 4.0]]
+    """
+    free = np.asarray(free, dtype=bool)
+    g = free_graph(free) if graph is None else graph
+    return _on_grid(g, free.shape, _node_fields(g, [g.node[int(source[0]), int(source[1])]])[0])
+
+
+def _node_fields(g: FreeGraph, nodes: Any, limit: float | None = None) -> NDArray[np.float64]:
+    """BFS distances from ``nodes`` (a node -1, a blocked cell, reaches nothing) to every node."""
+    from scipy.sparse.csgraph import dijkstra
+
+    nodes = np.asarray(nodes, dtype=np.int64)
+    out = np.full((len(nodes), len(g.cells)), np.inf)
+    ok = nodes >= 0
+    if ok.any():
+        lim = np.inf if limit is None else float(limit)
+        out[ok] = np.atleast_2d(dijkstra(g.csr, unweighted=True, indices=nodes[ok], limit=lim))
+    return out
+
+
+def _on_grid(
+    g: FreeGraph, shape: tuple[int, ...], values: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Node values as an (R, C) image, ``inf`` on blocked cells."""
+    out = np.full(shape, np.inf)
+    out[g.cells[:, 0], g.cells[:, 1]] = values
+    return out
+
+
+def bounded_distance_field(
+    free: BoolGrid, source: Any, radius: float
+) -> tuple[NDArray[np.float64], tuple[int, int]]:
+    """BFS distances from ``source`` up to ``radius``, on the window that can hold them.
+
+    Every path of length <= ``radius`` stays inside the L1 ball around the source, so
+    searching the free cells of the square window ``source ± radius`` gives the
+    exact distance of every cell within ``radius``; farther cells are ``inf``.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    source : (int, int)
+        The source cell.
+    radius : float
+        The largest distance searched.
+
+    Returns
+    -------
+    field : (h, w) array
+        Distances on the window (``inf`` beyond ``radius``, on blocked cells and
+        outside the reach).
+    origin : (int, int)
+        Grid cell of the window's top-left corner.
+
+    Examples
+    --------
+    >>> field, origin = bounded_distance_field(np.ones((5, 5), dtype=bool), (2, 2), 1)
+    >>> origin, field.tolist()
+    ((1, 1), [[inf, 1.0, inf], [1.0, 0.0, 1.0], [inf, 1.0, inf]])
+    """
+    rows, cols = free.shape
+    r, c = int(source[0]), int(source[1])
+    k = int(min(radius, rows + cols))
+    r0, r1 = max(0, r - k), min(rows, r + k + 1)
+    c0, c1 = max(0, c - k), min(cols, c + k + 1)
+    win = np.asarray(free[r0:r1, c0:c1], dtype=bool)
+    g = free_graph(win)
+    d = _node_fields(g, [g.node[r - r0, c - c0]], limit=radius)[0]
+    return _on_grid(g, win.shape, d), (r0, c0)
+
+
+def bfs_cost_matrix(
+    free: BoolGrid,
+    start: Cells,
+    target: Cells,
+    *,
+    graph: FreeGraph | None = None,
+    chunk: int = 64,
+    limit: float | None = None,
+) -> NDArray[np.float64]:
+    """Shortest feasible path lengths ``C[n, m]`` from ``start[n]`` to ``target[m]``.
+
+    With ``limit``, the searches stop at that distance and longer pairs get ``inf``.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (M, 2) int array
+        The target cells.
+    graph : FreeGraph, optional
+        The free-cell graph of ``free`` (:func:`free_graph`), if already built.
+    chunk : int
+        Number of sources searched per call of the shortest-path routine.
+    limit : float, optional
+        Stop the searches at this distance; longer pairs get ``inf``.
+
+    Examples
+    --------
+    >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
+    >>> bfs_cost_matrix(free, np.array([[0, 1]]), np.array([[2, 1], [0, 2]])).tolist()
+    [[4.0, 1.0]]
+    """
+    free = np.asarray(free, dtype=bool)
+    s = np.asarray(start, dtype=np.int64)
+    t = np.asarray(target, dtype=np.int64)
+    g = free_graph(free) if graph is None else graph
+    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    out = np.full((len(s), len(t)), np.inf)
+    ok = sn >= 0
+    for lo in range(0, len(tn), chunk):
+        d = _node_fields(g, tn[lo : lo + chunk], limit)
+        out[ok, lo : lo + len(d)] = d[:, sn[ok]].T
+    return out
+
+
+def free_labels(free: BoolGrid) -> NDArray[np.int64]:
+    """Label the 4-connected components of the free cells ``1`` to ``k`` (0 on blocked cells).
+
+    Components are numbered in the order of their first cell (row-major), as
+    :func:`scipy.ndimage.label` numbers them; computed with
+    :func:`scipy.sparse.csgraph.connected_components` on :class:`FreeGraph`, which
+    the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import),
+    or on small maps before csgraph is imported by the numpy union-find of
+    ``gridform._numpy_bfs`` (``NUMPY_SEARCH_WORK`` free cells at most).
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+
+    Examples
+    --------
+    >>> free_labels(np.array([[True, False, True], [True, False, False]])).tolist()
+    [[1, 0, 2], [1, 0, 0]]
+    """
+    free = np.asarray(free, dtype=bool)
+    out = np.zeros(free.shape, dtype=np.int64)
+    if not free.any():
+        return out
+    if _numpy_searches(int(free.sum())):
+        from ._numpy_bfs import component_labels
+
+        g = free_graph(free)
+        # a component's root is its first node (row-major): its rank is its label
+        _, inverse = np.unique(component_labels(g.nbr), return_inverse=True)
+        out[g.cells[:, 0], g.cells[:, 1]] = inverse.ravel() + 1
+        return out
+    from scipy.sparse.csgraph import connected_components
+
+    g = free_graph(free)
+    _, comp = connected_components(g.csr, directed=False)
+    # renumber the components 1..k in order of their first node (row-major)
+    _, first, inverse = np.unique(comp, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(1, len(first) + 1)
+    out[g.cells[:, 0], g.cells[:, 1]] = rank[inverse.ravel()]
+    return out
+
+
+#: searches of at most this many (source, cell) pairs run in numpy
+#: (``gridform._numpy_bfs``, the same distances) while ``scipy.sparse.csgraph`` is
+#: not imported yet: its import costs ~0.07 s over ``scipy.sparse``'s; the numpy BFS
+#: runs at about half dijkstra's speed (den520d, 100 targets, radius 94: 0.46 s
+#: against 0.24 s on a loaded machine), so it pays for small searches only
+NUMPY_SEARCH_WORK = 500_000
+
+
+def _numpy_searches(work: float) -> bool:
+    """Run a search of ``work`` (source, cell) pairs in numpy rather than scipy?"""
+    return work <= NUMPY_SEARCH_WORK and "scipy.sparse.csgraph" not in sys.modules
+
+
+def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:
+    """Label the 4-connected free components and check each has as many starts as targets.
+
+    Returns the label image (0 on blocked cells). This is exactly the condition for a
+    transition to be feasible: a perfect matching of finite cost exists iff every
+    component holds as many agents as target cells.
+
+    Parameters
+    ----------
+    free : (R, C) bool ndarray
+        True on free cells.
+    start : (N, 2) int array
+        The agents' cells.
+    target : (N, 2) int array
+        The target cells.
+
+    Raises
+    ------
+    InfeasibleTransitionError
+        Naming a target cell of a component with too few agents (or, if targets are
+        missing, a start cell whose component has too few targets).
+
+    Examples
+    --------
+    >>> free = np.array([[True, False, True]])
+    >>> check_components(free, np.array([[0, 0]]), np.array([[0, 2]]))
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InfeasibleTransitionError: target cell (0, 2) cannot be reached by any agent
+    """
+    labels = free_labels(free)
+    ls = labels[start[:, 0], start[:, 1]]
+    lt = labels[target[:, 0], target[:, 1]]
+    n_lab = int(labels.max()) + 1
+    cs = np.bincount(ls, minlength=n_lab)
+    ct = np.bincount(lt, minlength=n_lab)
+    short = np.flatnonzero(ct > cs)
+    if len(short):
+        lab = int(short[0])
+        m = int(np.flatnonzero(lt == lab)[0])
+        r, c = int(target[m, 0]), int(target[m, 1])
+        if cs[lab] == 0:
+            raise InfeasibleTransitionError(
+                f"target cell ({r}, {c}) cannot be reached by any agent"
+            )
+        raise InfeasibleTransitionError(
+            f"target cell ({r}, {c}) cannot be matched: its region holds {ct[lab]} target "
+            f"cells but only {cs[lab]} agents"
+        )
+    return labels.astype(np.int64)
