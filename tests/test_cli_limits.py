@@ -165,7 +165,7 @@ def test_verify_time_limit_reports_what_finished(capsys: pytest.CaptureFixture[s
 def test_verify_time_limit_with_no_trial_finished_exits_4(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import gridform.verify as verify
+    import gridform.verify.campaign as verify
 
     monkeypatch.setattr(verify, "_run_chunk", lambda *a, **k: [])  # nothing finishes
     argv = ["verify", "--trials", "5", "--workers", "1", "--time-limit", "1", "-q"]

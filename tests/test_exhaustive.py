@@ -31,7 +31,8 @@ from collections import deque
 import numpy as np
 import pytest
 
-from gridform.verify import _canonical, _symmetries, enumerate_instances, exhaustive_check, feasible
+from gridform.verify import enumerate_instances, exhaustive_check, feasible
+from gridform.verify.instances import _canonical, _symmetries
 
 #: (shape, agents, obstacle cells, symmetry reduction, number of cases, infeasible cases)
 CASES = [

@@ -1,56 +1,10 @@
-"""Verification at scale: random campaigns and exhaustive small-grid checks.
+"""Random campaigns: trials, their configuration and report, local and Dask runners.
 
-Design. Everything here treats the planner as a black box and the independent
-:func:`gridform.validator.validate` as the oracle.
-
-*Campaign* (:func:`run_campaign`). Trial ``i`` of seed ``S`` is the instance
-:func:`generate_instance(S, i) <generate_instance>`, drawn from
-``numpy.random.default_rng([S, i])`` alone, so a campaign's results do not depend
-on how the trials are spread over workers. The draw, in this order:
-
-1. ``N`` uniform in the ``agents`` range (inclusive), the grid ``(2N+1, 2N+1)``;
-2. an obstacle density ``d`` uniform in the ``obstacles`` range, then
-   ``round(d R C)`` obstacle cells (at most ``R C - N``) uniformly without
-   replacement;
-3. ``N`` distinct start cells uniformly among the free cells;
-4. per 4-connected component of free cells holding ``k`` starts, ``k`` distinct
-   target cells uniformly in that component (targets may be start cells).
-
-Step 4 makes every generated instance feasible by construction (each component
-has as many targets as starts), so ``InfeasibleTransitionError`` from the
-planner is a wrong answer; it is counted as ``infeasible`` and saved like the
-other failures. Each trial is planned, validated against its instance, and
-summarised in a small record; records are sorted by trial index before any
-statistics, so 1 worker, K processes and a Dask cluster give the same report
-(timings aside). Outcomes:
-
-============== ==========================================================
-``done``       status ``done`` and no violation
-``deadlock``   status ``deadlock`` and no violation (a failure)
-``invalid``    the validator found a violation (a failure)
-``infeasible`` the planner raised ``InfeasibleTransitionError`` (a failure)
-``error``      any other exception (a failure)
-============== ==========================================================
-
-Work runs in-process (``workers=1``), in a
-:class:`concurrent.futures.ProcessPoolExecutor` (chunks of trials per task), or
-on a Dask cluster (``dask="local"`` starts a loopback ``LocalCluster``,
-``dask="tcp://host:port"`` joins a scheduler; needs the ``gridform[dask]``
-extra). Failing instances are written as ``gridform/instance@1`` files that
-``gridform transition FILE.json`` replays.
-
-*Exhaustive check* (:func:`enumerate_instances`, :func:`exhaustive_check`).
-Every obstacle pattern with a given number of cells, every set of start cells
-and every set of target cells on a small grid (starts are taken as sorted sets:
-the planner's agents differ only by index). Feasibility is decided
-independently of the planner: per 4-connected component of free cells, the
-number of starts must equal the number of targets.
+See :mod:`gridform.verify` for the design (one generator per trial, results sorted
+by trial index, the outcomes).
 
 Examples
 --------
->>> inst = generate_instance(1, 0, agents=(3, 3), obstacles=(0.0, 0.0))
->>> inst.shape, len(inst.start)
-((7, 7), 3)
 >>> report = run_campaign(CampaignConfig(trials=4, agents=(3, 4), seed=1, workers=1))
 >>> report.counts["done"], report.failures
 (4, ())
@@ -58,49 +12,42 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 import math
 import os
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures import TimeoutError as FuturesTimeout
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ._checks import (
+from .._checks import (
     as_bool,
     as_choice,
     as_int,
     as_optional_int,
     as_time_limit,
     as_workers,
-    is_integer,
 )
-from ._typing import BoolGrid, Cells
-from .exceptions import InfeasibleTransitionError, InvalidInputError, TimeLimitError
-from .io import Instance, save_instance
-from .limits import check_memory, default_max_memory, resolve_max_memory, transition_memory
-from .transition import plan_transition
-from .validator import validate
+from ..exceptions import InfeasibleTransitionError, InvalidInputError, TimeLimitError
+from ..io import Instance, save_instance
+from ..limits import check_memory, default_max_memory, resolve_max_memory, transition_memory
+from ..transition import plan_transition
+from ..validator import validate
+from .instances import _check_density_range, _check_int_range, _generate
 
 __all__ = [
     "OUTCOMES",
     "CampaignConfig",
     "CampaignReport",
-    "ExhaustiveReport",
     "RatioStats",
     "TimeStats",
     "TrialResult",
-    "enumerate_instances",
-    "exhaustive_check",
-    "feasible",
-    "generate_instance",
     "parse_range",
     "run_campaign",
     "run_trial",
@@ -115,146 +62,6 @@ Policy = Literal["paper", "safe"]
 
 #: seconds past a campaign's time limit that local processes get to return their trials
 DEADLINE_GRACE = 1.0
-
-
-# ------------------------------------------------------------------ instances
-
-
-def _check_int_range(value: Any, name: str) -> tuple[int, int]:
-    try:
-        lo, hi = value
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be a pair (lo, hi), got {value!r}") from None
-    if not (is_integer(lo) and is_integer(hi)):
-        raise InvalidInputError(f"{name} must be a pair of integers, got {value!r}")
-    if not 1 <= lo <= hi:
-        raise InvalidInputError(f"{name} must satisfy 1 <= lo <= hi, got {value!r}")
-    return int(lo), int(hi)
-
-
-def _check_density_range(value: Any, name: str) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(
-            f"{name} must be a pair (lo, hi) of numbers, got {value!r}"
-        ) from None
-    if not (0.0 <= lo <= hi < 1.0):
-        raise InvalidInputError(f"{name} must satisfy 0 <= lo <= hi < 1, got {value!r}")
-    return lo, hi
-
-
-def generate_instance(
-    seed: int,
-    i: int,
-    agents: tuple[int, int] = (5, 50),
-    obstacles: tuple[float, float] = (0.0, 0.3),
-    *,
-    following: bool = False,
-) -> Instance:
-    """Trial ``i`` of campaign ``seed``: a random feasible transition instance.
-
-    The draw is described in the module docstring; it uses only
-    ``numpy.random.default_rng([seed, i])``.
-
-    Parameters
-    ----------
-    seed, i : int
-        Campaign seed and trial index (both >= 0).
-    agents : (int, int)
-        Inclusive range of the number of agents ``N``; the grid is ``(2N+1, 2N+1)``.
-    obstacles : (float, float)
-        Range of the obstacle density, ``0 <= lo <= hi < 1``.
-    following : bool
-        Stored in the instance (the planner's semantics).
-
-    Returns
-    -------
-    Instance
-        Named ``"verify seed=S trial=i"``.
-
-    Examples
-    --------
-    >>> a = generate_instance(7, 3, agents=(5, 8))
-    >>> b = generate_instance(7, 3, agents=(5, 8))
-    >>> bool((a.start == b.start).all() and (a.obstacles == b.obstacles).all())
-    True
-    """
-    for name, v in (("seed", seed), ("i", i)):
-        as_int(v, name, minimum=0)
-    lo, hi = _check_int_range(agents, "agents")
-    dlo, dhi = _check_density_range(obstacles, "obstacles")
-    return _generate(int(seed), int(i), (lo, hi), (dlo, dhi), bool(following))
-
-
-def _generate(
-    seed: int, i: int, agents: tuple[int, int], obstacles: tuple[float, float], following: bool
-) -> Instance:
-    from scipy import ndimage
-
-    rng = np.random.default_rng([seed, i])
-    n = int(rng.integers(agents[0], agents[1] + 1))
-    side = 2 * n + 1
-    size = side * side
-    density = float(rng.uniform(obstacles[0], obstacles[1]))
-    k = min(round(density * size), size - n)
-    grid = np.zeros(size, dtype=bool)
-    grid[rng.choice(size, size=k, replace=False)] = True
-    free_idx = np.flatnonzero(~grid)
-    grid2 = grid.reshape(side, side)
-    start_idx = rng.choice(free_idx, size=n, replace=False)
-    labels, _ = ndimage.label(~grid2)
-    flat = labels.ravel()
-    target_idx = np.empty(n, dtype=np.int64)
-    # per component (in increasing label order), as many targets as starts
-    comp_of_start = flat[start_idx]
-    pos = 0
-    for lab in np.unique(comp_of_start):
-        cnt = int((comp_of_start == lab).sum())
-        cells = np.flatnonzero(flat == lab)
-        target_idx[pos : pos + cnt] = rng.choice(cells, size=cnt, replace=False)
-        pos += cnt
-    target_idx = rng.permutation(target_idx)
-    start = np.stack(np.unravel_index(start_idx, (side, side)), axis=1).astype(np.int64)
-    target = np.stack(np.unravel_index(target_idx, (side, side)), axis=1).astype(np.int64)
-    return Instance(
-        (side, side),
-        start,
-        target,
-        grid2,
-        following=following,
-        name=f"verify seed={seed} trial={i}",
-    )
-
-
-def feasible(obstacles: BoolGrid, start: Cells, target: Cells) -> bool:
-    """Whether every target can be reached: per 4-connected free component, #starts == #targets.
-
-    Independent of the planner (``scipy.ndimage.label`` with the 4-neighbour cross).
-
-    Parameters
-    ----------
-    obstacles : (R, C) bool ndarray
-        The obstacle matrix O.
-    start : (N, 2) int array
-        The agents' cells.
-    target : (N, 2) int array
-        The target cells.
-
-    Examples
-    --------
-    >>> O = np.array([[0, 1, 0]], dtype=bool)      # . # .
-    >>> feasible(O, np.array([[0, 0]]), np.array([[0, 2]]))
-    False
-    >>> feasible(O, np.array([[0, 0]]), np.array([[0, 0]]))
-    True
-    """
-    from scipy import ndimage
-
-    labels, _ = ndimage.label(~np.asarray(obstacles, dtype=bool))
-    s = np.sort(labels[start[:, 0], start[:, 1]])
-    t = np.sort(labels[target[:, 0], target[:, 1]])
-    return bool(len(s) == len(t) and (s == t).all() and (s > 0).all())
 
 
 # --------------------------------------------------------------------- trials
@@ -922,175 +729,3 @@ def _report(
         finished=len(results),
         stopped=len(results) < cfg.trials,
     )
-
-
-# ----------------------------------------------------------------- exhaustive
-
-_Case = tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]
-
-
-def _symmetries(rows: int, cols: int) -> list[Callable[[tuple[int, int]], tuple[int, int]]]:
-    R, C = rows - 1, cols - 1
-    maps: list[Callable[[tuple[int, int]], tuple[int, int]]] = [
-        lambda p: p,
-        lambda p: (R - p[0], p[1]),
-        lambda p: (p[0], C - p[1]),
-        lambda p: (R - p[0], C - p[1]),
-    ]
-    if rows == cols:
-        maps += [
-            lambda p: (p[1], p[0]),
-            lambda p: (C - p[1], p[0]),
-            lambda p: (p[1], R - p[0]),
-            lambda p: (C - p[1], R - p[0]),
-        ]
-    return maps
-
-
-def _canonical(case: _Case, maps: Sequence[Callable[[Any], Any]]) -> _Case:
-    return min(tuple(tuple(sorted(map(f, part))) for part in case) for f in maps)  # type: ignore[return-value]
-
-
-def enumerate_instances(
-    shape: tuple[int, int],
-    n_agents: int,
-    n_obstacles: int | Iterable[int] = 0,
-    *,
-    symmetry: bool = False,
-) -> Iterator[tuple[BoolGrid, Cells, Cells]]:
-    """Every ``(obstacles, start, target)`` on a small grid.
-
-    Every obstacle pattern with ``n_obstacles`` cells (or each count of an
-    iterable), every set of ``n_agents`` distinct free start cells (sorted, row
-    major) and every set of ``n_agents`` distinct free target cells. With
-    ``symmetry=True`` only one representative of each class under the symmetries
-    of the rectangle (8 for a square, else 4) is produced; the planner is not
-    equivariant under them, so this *reduces coverage* and is for the larger classes.
-
-    Parameters
-    ----------
-    shape : (int, int)
-        The grid shape ``(R, C)``.
-    n_agents : int
-        Number of agents.
-    n_obstacles : int or iterable of int
-        Number(s) of obstacle cells.
-    symmetry : bool
-        Produce one representative per symmetry class only.
-
-    Examples
-    --------
-    >>> sum(1 for _ in enumerate_instances((2, 2), 1))
-    16
-    >>> sum(1 for _ in enumerate_instances((2, 2), 1, symmetry=True))
-    3
-    """
-    rows, cols = (int(v) for v in shape)
-    counts = [n_obstacles] if isinstance(n_obstacles, (int, np.integer)) else list(n_obstacles)
-    cells = [(r, c) for r in range(rows) for c in range(cols)]
-    maps = _symmetries(rows, cols) if symmetry else None
-    for k in counts:
-        for obs in itertools.combinations(cells, int(k)):
-            grid = np.zeros((rows, cols), dtype=bool)
-            for p in obs:
-                grid[p] = True
-            free = [p for p in cells if not grid[p]]
-            for s in itertools.combinations(free, n_agents):
-                s_arr = np.array(s, dtype=np.int64).reshape(-1, 2)
-                for t in itertools.combinations(free, n_agents):
-                    if maps is not None and _canonical((obs, s, t), maps) != (obs, s, t):
-                        continue
-                    yield grid, s_arr, np.array(t, dtype=np.int64).reshape(-1, 2)
-
-
-@dataclass(frozen=True)
-class ExhaustiveReport:
-    """Counts of :func:`exhaustive_check`.
-
-    Attributes
-    ----------
-    cases : int
-        Instances checked.
-    counts : dict of str to int
-        Number of instances of each outcome.
-    infeasible_expected : int
-        Instances the component count says are infeasible.
-    mismatches : int
-        Instances where the planner and the component count disagree on
-        feasibility (also counted among the failures).
-    failures : tuple of tuple
-        Up to 20 examples ``(obstacle cells, start, target, outcome, message)``.
-    """
-
-    cases: int
-    counts: dict[str, int]
-    infeasible_expected: int
-    mismatches: int
-    failures: tuple[tuple[Any, ...], ...] = field(default=())
-
-    @property
-    def ok(self) -> bool:
-        """No deadlock, invalid plan, error or feasibility mismatch."""
-        c = self.counts
-        return self.mismatches == 0 and c["deadlock"] == c["invalid"] == c["error"] == 0
-
-
-def exhaustive_check(
-    shape: tuple[int, int],
-    n_agents: int,
-    n_obstacles: int | Iterable[int] = 0,
-    *,
-    policy: Policy = "safe",
-    symmetry: bool = False,
-    instances: Iterable[tuple[BoolGrid, Cells, Cells]] | None = None,
-) -> ExhaustiveReport:
-    """Plan and validate every instance of :func:`enumerate_instances`.
-
-    An ``InfeasibleTransitionError`` counts as ``infeasible``; it must happen
-    exactly when :func:`feasible` is false, else the case is a *mismatch*.
-
-    Parameters
-    ----------
-    shape : (int, int)
-        The grid shape ``(R, C)``.
-    n_agents : int
-        Number of agents.
-    n_obstacles : int or iterable of int
-        Number(s) of obstacle cells.
-    policy : {'safe', 'paper'}
-        The planner's policy.
-    symmetry : bool
-        One representative per symmetry class only (see :func:`enumerate_instances`).
-    instances : iterable of (obstacles, start, target), optional
-        Check these instead of the enumeration.
-
-    Examples
-    --------
-    One agent on a 1x3 grid, with no obstacle or one (``. # .`` walls it off):
-
-    >>> r = exhaustive_check((1, 3), 1, [0, 1])
-    >>> r.cases, r.counts["done"], r.counts["infeasible"], r.infeasible_expected, r.ok
-    (21, 19, 2, 2, True)
-    """
-    if instances is None:
-        instances = enumerate_instances(shape, n_agents, n_obstacles, symmetry=symmetry)
-    counts = {k: 0 for k in OUTCOMES}
-    cases = expected = mismatches = 0
-    failures: list[tuple[Any, ...]] = []
-    rows, cols = (int(v) for v in shape)
-    for grid, s, t in instances:
-        cases += 1
-        ok = feasible(grid, s, t)
-        expected += not ok
-        inst = Instance((rows, cols), s, t, grid)
-        r = run_trial(inst, policy=policy, index=cases - 1)
-        counts[r.outcome] += 1
-        bad = r.outcome in ("deadlock", "invalid", "error")
-        wrong = (r.outcome == "infeasible") == ok
-        if wrong:
-            mismatches += 1
-        if (bad and not (policy == "paper" and r.outcome == "deadlock")) or wrong:
-            if len(failures) < 20:
-                failures.append((np.argwhere(grid).tolist(), s.tolist(), t.tolist(),
-                                 r.outcome, r.message))  # fmt: skip
-    return ExhaustiveReport(cases, counts, expected, mismatches, tuple(failures))
