@@ -20,7 +20,8 @@ from _common import SHARED, add_run_arguments, emit, md_table, start_run
 
 
 def main() -> None:
-    from gridform.solve import from_tswap_instance, solve_unlabeled
+    from gridform.io import load_tswap
+    from gridform.mapf import solve_unlabeled
     from gridform.validator import validate
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -42,7 +43,8 @@ def main() -> None:
     for _name, files in sorted(groups.items(), key=lambda kv: (int(kv[0].split()[-1]), kv[0])):
         files.sort(key=lambda f: int(re.search(r"_(\d+)\.txt$", f.name).group(1)))
         for f in files[: args.instances]:
-            blocked, starts, goals = from_tswap_instance(f)
+            inst = load_tswap(f)
+            blocked, starts, goals = inst.obstacles, inst.start, inst.target
             row = [f.name]
             for method in ("pipeline", "auto"):
                 t0 = time.perf_counter()

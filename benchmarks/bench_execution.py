@@ -7,7 +7,7 @@ Design. Plans of two families, each executed by :func:`gridform.execution.execut
 * **transition** -- :func:`gridform.plan_transition`, line -> box on the (2N+1)
   grid (N = 10, 100, 400), both semantics; and a 10 x 100 block of 1000 robots
   shifted by 100 columns (every robot makes 100 moves: 100,000 moves);
-* **solve** -- :func:`gridform.solve.solve_unlabeled` on TSWAP instances from
+* **solve** -- :func:`gridform.mapf.solve_unlabeled` on TSWAP instances from
   ``shared/benchmarks/tswap-instances`` (30 to 1000 agents), ``following=True``
   (the TSWAP semantics) and ``False``.
 
@@ -50,7 +50,8 @@ from gridform.execution import (
     plan_precedence,
 )
 from gridform.grid import shape_formation
-from gridform.solve import from_tswap_instance, solve_unlabeled
+from gridform.io import load_tswap
+from gridform.mapf import solve_unlabeled
 from gridform.validator import validate_execution
 
 PROBS = (0.0, 0.1, 0.3, 0.5)
@@ -86,7 +87,8 @@ def _plans(quick: bool) -> list[tuple[str, str, Any]]:
         if not path.exists():
             print(f"skipping {name}: {path} not found", file=sys.stderr)
             continue
-        blocked, starts, goals = from_tswap_instance(path)[:3]
+        inst = load_tswap(path)
+        blocked, starts, goals = inst.obstacles, inst.start, inst.target
         for following in (True, False):
             plan = solve_unlabeled(blocked, starts, goals, following=following)
             out.append(("solve", name.rsplit("_", 1)[0].replace("agents", " agents"), plan))

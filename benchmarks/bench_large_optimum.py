@@ -2,7 +2,7 @@
 
 Design. For one large random instance (``benchmarks/large_instances.py``: map,
 ``-N`` agents, seed 0) the pipeline's plan (``method="pipeline"``, ``improve=0``,
-spread on, as :func:`gridform.solve.solve_unlabeled` plans) gives the makespan
+spread on, as :func:`gridform.mapf.solve_unlabeled` plans) gives the makespan
 ``U`` and the bottleneck bound ``L``. Then the max flow of
 :func:`gridform.optimal.solve_exact` decides the makespans ``L, L + 1, ...`` below
 ``U`` (``--steps`` of them) on the whole time-expanded network: the first one

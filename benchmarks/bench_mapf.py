@@ -5,7 +5,7 @@ Design. Two families of instances:
 * the TSWAP instances in ``shared/benchmarks/tswap-instances`` (random-32-32-20,
   random-64-64-20, den520d, lak303d, brc202d; 30 to 2000 agents), grouped by
   (map, agents); ``--instances K`` of each group (default 1), ``--groups`` filters;
-  planned by :func:`gridform.solve.solve_unlabeled` (BFS distances on the map);
+  planned by :func:`gridform.mapf.solve_unlabeled` (BFS distances on the map);
 * generated formation-like instances on an open grid -- a block to a block (opposite
   corners), a line to a square (``box``), a V to a wedge -- at 16, 64, 144 and 400
   agents, planned by :func:`gridform.transition.plan_transition` with L1 distances
@@ -110,9 +110,10 @@ def _load(spec: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         blocked = load_large_map(spec["map"])
         return (blocked, *random_on_map(blocked, spec["n"], spec["seed"]))
     if spec["family"] == "tswap":
-        from gridform.solve import from_tswap_instance
+        from gridform.io import load_tswap
 
-        return from_tswap_instance(spec["path"])
+        inst = load_tswap(spec["path"])
+        return inst.obstacles, inst.start, inst.target
     return generated_instance(spec["kind"], spec["n"])
 
 
@@ -139,7 +140,7 @@ def _worker(payload: dict[str, Any]) -> None:
 
     t0 = time.perf_counter()
     if payload["spec"]["family"] in ("tswap", "large"):
-        from gridform.solve import solve_unlabeled
+        from gridform.mapf import solve_unlabeled
 
         plan = solve_unlabeled(
             blocked, starts, goals, following=following, improve=IMPROVE, workers=workers

@@ -3,7 +3,7 @@ Unlabeled MAPF on Berlin_1_256
 ==============================
 
 500 agents of the MovingAI scenario ``Berlin_1_256-random-1`` on the 256 x 256
-city map, planned by :func:`gridform.solve.solve_unlabeled` under both semantics
+city map, planned by :func:`gridform.mapf.solve_unlabeled` under both semantics
 and checked by the independent validator; the picture shows the map, the starts,
 the goals the agents were assigned and twenty of the paths.
 
@@ -20,7 +20,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from gridform.solve import from_movingai, solve_unlabeled
+from gridform.io import load_movingai
+from gridform.mapf import solve_unlabeled
 from gridform.validator import validate
 
 N = 500
@@ -45,9 +46,10 @@ if folder is None:
     ax.text(0.5, 0.5, "skipped: " + message, ha="center", va="center")
     ax.axis("off")
 else:
-    blocked, starts, goals = from_movingai(
+    inst = load_movingai(
         folder / "maps" / "Berlin_1_256.map", folder / "scen" / "Berlin_1_256-random-1.scen", N
     )
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
     print(f"Berlin_1_256: {blocked.shape}, {blocked.mean():.0%} blocked, {N} agents")
     for following in (False, True):
         plan = solve_unlabeled(blocked, starts, goals, following=following)

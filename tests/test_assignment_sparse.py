@@ -23,9 +23,9 @@ import gridform.graph as graph
 import gridform.searches as searches
 from gridform.assignment import bfs_assignment
 from gridform.graph import bfs_cost_matrix, check_components
+from gridform.mapf import solve_unlabeled
 from gridform.paths import allocate_paths
 from gridform.searches import FieldCache
-from gridform.solve import solve_unlabeled
 from gridform.validator import validate
 
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from gridform import plan_transition
 from gridform.exceptions import InfeasibleError
 from gridform.execution import DelayModel, execute
-from gridform.solve import solve_unlabeled
+from gridform.mapf import solve_unlabeled
 from gridform.validator import validate, validate_execution
 
 delay_models = st.builds(

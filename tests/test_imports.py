@@ -57,7 +57,7 @@ def test_every_public_name_is_a_real_attribute_listed_by_dir() -> None:
 
 
 def test_solve_unlabeled_and_violation_are_exported() -> None:
-    from gridform.solve import solve_unlabeled
+    from gridform.mapf import solve_unlabeled
     from gridform.validator import Violation
 
     assert gridform.solve_unlabeled is solve_unlabeled

@@ -17,9 +17,15 @@ import pytest
 from gridform.cli import main
 from gridform.exceptions import FileFormatError
 from gridform.grid import load_formation
-from gridform.io import load_instance, load_plan, read_map, read_tswap_instance
+from gridform.io import (
+    find_tswap_map,
+    load_instance,
+    load_plan,
+    load_tswap,
+    read_map,
+    read_tswap_instance,
+)
 from gridform.io._decode import json_depth, load_npy_bytes, loads_json
-from gridform.solve import find_tswap_map, from_tswap_instance
 from gridform.world import load_scenario
 
 DATA = Path(__file__).parent / "data"
@@ -202,7 +208,7 @@ def test_tswap_map_file_cannot_leave_the_map_folders(tmp_path: Path, capsys) -> 
     inst = tmp_path / "inst.txt"
     inst.write_text("map_file=../../../../etc/passwd\nagents=1\n0,0,1,0\n")
     with pytest.raises(FileFormatError, match="points outside the map folders") as exc:
-        from_tswap_instance(inst)
+        load_tswap(inst)
     assert "root:" not in str(exc.value)
     err = _one_line_exit_2(["solve", "--tswap-instance", str(inst)], capsys, "outside")
     assert "root:" not in err
@@ -216,5 +222,5 @@ def test_a_file_that_is_not_a_map_is_never_echoed(tmp_path: Path) -> None:
     inst = tmp_path / "inst.txt"
     inst.write_text("map_file=secret.map\nagents=1\n0,0,1,0\n")
     with pytest.raises(FileFormatError, match=r"not a Moving AI \.map file") as exc:
-        from_tswap_instance(inst)
+        load_tswap(inst)
     assert "root:" not in str(exc.value) and "/bin/bash" not in str(exc.value)

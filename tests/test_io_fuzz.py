@@ -35,6 +35,7 @@ from gridform.exceptions import FileFormatError
 from gridform.grid import load_formation
 from gridform.io import (
     load_instance,
+    load_movingai,
     load_plan,
     load_run,
     read_map,
@@ -43,7 +44,6 @@ from gridform.io import (
     read_tswap_instance,
     save_plan,
 )
-from gridform.solve import from_movingai
 from gridform.validator import validate, validate_execution, validate_run
 from gridform.world import load_scenario, load_world
 
@@ -296,7 +296,7 @@ def test_movingai_pair_on_mutated_files(data: st.DataObject) -> None:
         (Path(d) / "m.map").write_bytes(map_bytes)
         (Path(d) / "m.scen").write_bytes(scen_bytes)
         with contextlib.suppress(FileFormatError):
-            from_movingai(Path(d) / "m.map", Path(d) / "m.scen")
+            load_movingai(Path(d) / "m.map", Path(d) / "m.scen")
 
 
 @FUZZ

@@ -23,7 +23,7 @@ from gridform.io import (
     plan_to_dict,
     save_plan,
 )
-from gridform.solve import solve_unlabeled
+from gridform.mapf import solve_unlabeled
 from gridform.validator import validate
 
 DATA = Path(__file__).parent / "data"

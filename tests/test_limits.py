@@ -11,7 +11,7 @@ import pytest
 import gridform.transition as transition_module
 from gridform import limits
 from gridform.exceptions import InvalidInputError, ResourceLimitError, TimeLimitError
-from gridform.solve import solve_unlabeled
+from gridform.mapf import solve_unlabeled
 from gridform.transition import REPLAN_PATIENCE, plan_transition
 from gridform.validator import validate
 from gridform.verify import CampaignConfig, run_campaign

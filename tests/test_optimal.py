@@ -20,12 +20,12 @@ from gridform import plan_transition, shape_formation
 from gridform.baselines import bottleneck_lower_bound, optimal_makespan
 from gridform.des import run_fast_engine, run_matrix_engine
 from gridform.exceptions import InfeasibleTransitionError, InvalidInputError
+from gridform.mapf import solve_unlabeled
 from gridform.optimal import model_of_trajectory, solve_exact
 from gridform.optimal.constraints import build_constraints
 from gridform.optimal.network import time_network
 from gridform.optimal.planner import extract
 from gridform.optimal.solvers import Limits, solve_model
-from gridform.solve import solve_unlabeled
 from gridform.validator import validate, validate_trajectory
 
 # ------------------------------------------------------------------ brute force

@@ -16,9 +16,9 @@ from gridform.exceptions import (
     InvalidObstaclesError,
 )
 from gridform.graph import bfs_cost_matrix
+from gridform.mapf import solve_unlabeled
 from gridform.paths import allocate_paths, balance_paths, bfs_path, l1_path, remove_loops
 from gridform.searches import FieldCache
-from gridform.solve import solve_unlabeled
 from gridform.transition import plan_transition
 from gridform.validator import validate
 from test_assignment import maps

@@ -1,4 +1,4 @@
-"""Tests of the unlabeled-MAPF front end (gridform.solve) and ``gridform solve``.
+"""Tests of the unlabeled-MAPF front end (gridform.mapf) and ``gridform solve``.
 
 The small benchmark files used here are copies in ``tests/data/`` (empty-8-8.map and
 its random-1 scen, random-32-32-20.map and the TSWAP instance
@@ -16,8 +16,8 @@ import pytest
 
 from gridform.cli import main
 from gridform.exceptions import FileFormatError, InvalidInputError, InvalidObstaclesError
-from gridform.io import load_plan, read_mapf_vis
-from gridform.solve import find_tswap_map, from_movingai, from_tswap_instance, solve_unlabeled
+from gridform.io import find_tswap_map, load_movingai, load_plan, load_tswap, read_mapf_vis
+from gridform.mapf import solve_unlabeled
 from gridform.validator import validate, validate_trajectory
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -37,7 +37,8 @@ def _same_set(a: np.ndarray, b: np.ndarray) -> bool:
 
 @pytest.mark.parametrize("following", [False, True])
 def test_movingai_empty_8x8_ten_agents_valid(following: bool) -> None:
-    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
+    inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
     assert blocked.shape == (8, 8) and not blocked.any()
     assert starts.shape == goals.shape == (10, 2)
     # the first scen line is "1 empty-8-8.map 8 8 1 4 4 7": x=1, y=4 -> (row 4, col 1)
@@ -54,7 +55,9 @@ def test_movingai_empty_8x8_ten_agents_valid(following: bool) -> None:
 
 @pytest.mark.parametrize("following", [False, True])
 def test_tswap_random_32_32_20_thirty_agents_valid(following: bool) -> None:
-    blocked, starts, goals = from_tswap_instance(TSWAP)  # map found next to the instance
+    inst = load_tswap(TSWAP)  # map found next to the instance
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
+    assert inst.name == TSWAP.stem
     assert blocked.shape == (32, 32) and blocked.any()
     assert len(starts) == len(goals) == 30
     # first agent line "12,21,21,19": start x=12, y=21 -> (21, 12); goal (19, 21)
@@ -78,7 +81,8 @@ def test_tswap_random_32_32_20_thirty_agents_valid(following: bool) -> None:
 
 @pytest.mark.parametrize("engine", ["matrix", "fast"])
 def test_engines_give_the_same_solution(engine: str) -> None:
-    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 12)
+    inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 12)
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
     ref = solve_unlabeled(blocked, starts, goals, engine="matrix")
     plan = solve_unlabeled(blocked, starts, goals, engine=engine)  # type: ignore[arg-type]
     assert plan.engine == engine
@@ -87,7 +91,8 @@ def test_engines_give_the_same_solution(engine: str) -> None:
 
 def test_paper_policy_can_deadlock_safe_completes() -> None:
     # the first 21 agents of the scen: found by search to deadlock the paper's method
-    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 21)
+    inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 21)
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
     paper = solve_unlabeled(blocked, starts, goals, policy="paper")
     assert paper.status == "deadlock" and paper.deadlock is not None
     assert validate(paper) == []  # a deadlocked plan is still collision-free
@@ -95,10 +100,10 @@ def test_paper_policy_can_deadlock_safe_completes() -> None:
     assert safe.status == "done" and validate(safe) == []
 
 
-def test_blocked_must_be_a_2d_boolean_matrix() -> None:
-    with pytest.raises(InvalidObstaclesError, match=r"blocked must be a non-empty 2-D"):
+def test_obstacles_must_be_a_2d_boolean_matrix() -> None:
+    with pytest.raises(InvalidObstaclesError, match=r"obstacles must be a non-empty 2-D"):
         solve_unlabeled(np.zeros(5, dtype=bool), [[0, 0]], [[0, 1]])
-    with pytest.raises(InvalidObstaclesError, match=r"blocked must be a boolean \(0/1\)"):
+    with pytest.raises(InvalidObstaclesError, match=r"obstacles must be a boolean \(0/1\)"):
         solve_unlabeled(np.full((2, 2), 3), [[0, 0]], [[0, 1]])
 
 
@@ -113,7 +118,7 @@ def test_movingai_scen_cell_on_a_wall(tmp_path: Path) -> None:
     (tmp_path / "m.map").write_text("type octile\nheight 1\nwidth 3\nmap\n.@.\n")
     (tmp_path / "m.scen").write_text("version 1\n0\tm.map\t3\t1\t1\t0\t2\t0\t1\n")
     with pytest.raises(FileFormatError, match=r"start \(0, 1\) of agent 0 is on a blocked cell"):
-        from_movingai(tmp_path / "m.map", tmp_path / "m.scen")
+        load_movingai(tmp_path / "m.map", tmp_path / "m.scen")
 
 
 def test_movingai_scen_cell_off_the_map(tmp_path: Path) -> None:
@@ -122,19 +127,19 @@ def test_movingai_scen_cell_off_the_map(tmp_path: Path) -> None:
     (tmp_path / "m.map").write_text("type octile\nheight 1\nwidth 2\nmap\n..\n")
     (tmp_path / "m.scen").write_text("version 1\n0\tm.map\t3\t1\t0\t0\t2\t0\t1\n")
     with pytest.raises(FileFormatError, match=r"line 2: map_width x map_height 3x1 differs"):
-        from_movingai(tmp_path / "m.map", tmp_path / "m.scen")
+        load_movingai(tmp_path / "m.map", tmp_path / "m.scen")
 
 
 def test_movingai_missing_files(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match=r"map_path .*nope.map.*: no such file"):
-        from_movingai(tmp_path / "nope.map", EMPTY_SCEN)
+        load_movingai(tmp_path / "nope.map", EMPTY_SCEN)
     with pytest.raises(FileFormatError, match=r"scen_path .*nope.scen.*: no such file"):
-        from_movingai(EMPTY_MAP, tmp_path / "nope.scen")
+        load_movingai(EMPTY_MAP, tmp_path / "nope.scen")
 
 
 def test_movingai_too_many_agents() -> None:
     with pytest.raises(InvalidInputError, match=r"n=40 but .* has only 32 agents"):
-        from_movingai(EMPTY_MAP, EMPTY_SCEN, 40)
+        load_movingai(EMPTY_MAP, EMPTY_SCEN, 40)
 
 
 def _tswap_copy(folder: Path) -> Path:
@@ -158,28 +163,29 @@ def test_tswap_map_lookup_order(tmp_path: Path) -> None:
     # 1. next to the instance wins over both
     shutil.copy(DATA / name, inst.parent / name)
     assert find_tswap_map(inst, name, mdir) == inst.parent / name
-    blocked, starts, _ = from_tswap_instance(inst, mdir)
+    inst = load_tswap(inst, mdir)
+    blocked, starts, _ = inst.obstacles, inst.start, inst.target
     assert blocked.shape == (32, 32) and len(starts) == 30
 
 
 def test_tswap_map_not_found_lists_the_places(tmp_path: Path) -> None:
     inst = _tswap_copy(tmp_path)
     with pytest.raises(FileFormatError, match=r"map_file 'random-32-32-20.map' not found; tried"):
-        from_tswap_instance(inst, tmp_path / "elsewhere")
+        load_tswap(inst, tmp_path / "elsewhere")
 
 
 def test_tswap_missing_instance(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match=r"path .*none.txt.*: no such file"):
-        from_tswap_instance(tmp_path / "none.txt")
+        load_tswap(tmp_path / "none.txt")
 
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="shared/benchmarks is not beside the repository")
 def test_shared_tswap_instance_finds_map_in_movingai_maps() -> None:
     inst = SHARED / "tswap-instances" / TSWAP.name
-    blocked, starts, goals = from_tswap_instance(inst)  # via ../movingai/maps
-    ref = from_tswap_instance(TSWAP)
-    assert np.array_equal(blocked, ref[0])
-    assert np.array_equal(starts, ref[1]) and np.array_equal(goals, ref[2])
+    got = load_tswap(inst)  # via ../movingai/maps
+    ref = load_tswap(TSWAP)
+    assert np.array_equal(got.obstacles, ref.obstacles)
+    assert np.array_equal(got.start, ref.start) and np.array_equal(got.target, ref.target)
 
 
 # ---------------------------------------------------------------------------------- CLI
@@ -214,7 +220,8 @@ def test_cli_spread_and_workers_options(tmp_path: Path) -> None:
         assert main(_movingai_args("--following", "--out", str(out), *extra)) == 0
         plans[name] = load_plan(out)
         assert validate(plans[name]) == []
-    blocked, starts, goals = from_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
+    inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
     fixed = solve_unlabeled(blocked, starts, goals, following=True, spread=False)
     assert np.array_equal(np.asarray(plans["fixed"]["trajectory"]), fixed.trajectory)
     assert plans["two"]["trajectory"] == plans["default"]["trajectory"]

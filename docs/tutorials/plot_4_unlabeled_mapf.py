@@ -3,7 +3,7 @@
 ==========================
 
 A formation change is an *unlabeled* multi-agent path finding problem: any agent
-may take any target. :func:`gridform.solve.solve_unlabeled` runs the transition
+may take any target. :func:`gridform.mapf.solve_unlabeled` runs the transition
 planner on maps and instances from the MAPF community (MovingAI ``.map``/``.scen``
 files, TSWAP instances), and :func:`gridform.baselines.optimal_makespan` computes
 the optimum to compare with.
@@ -16,7 +16,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from gridform.baselines import optimal_makespan
-from gridform.solve import from_tswap_instance, solve_unlabeled
+from gridform.io import load_tswap
+from gridform.mapf import solve_unlabeled
 from gridform.validator import validate
 
 
@@ -35,7 +36,8 @@ def repo_root() -> Path:
 # ship in ``tests/data``). Start and goal cells are ``(row, col)``.
 
 data = repo_root() / "tests" / "data"
-blocked, starts, goals = from_tswap_instance(data / "random-32-32-20_30agents_1.txt", map_dir=data)
+inst = load_tswap(data / "random-32-32-20_30agents_1.txt", map_dir=data)
+blocked, starts, goals = inst.obstacles, inst.start, inst.target
 print(blocked.shape, f"{blocked.mean():.0%} blocked,", len(starts), "agents")
 
 # %%

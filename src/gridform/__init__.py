@@ -36,7 +36,7 @@ from .exceptions import (
     TimeLimitError,
 )
 from .grid import as_cells, as_obstacles, parse_ascii, shape_formation, to_matrix
-from .solve import solve_unlabeled
+from .mapf import solve_unlabeled
 from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transition
 from .validator import Violation, validate, validate_run, validate_trajectory
 from .viz import plot_step, plot_transition

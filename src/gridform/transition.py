@@ -690,7 +690,7 @@ def plan_transition(
         spreads over parallel corridors (see
         :func:`~gridform.paths.allocate_paths`). The paths stay shortest. Default
         False (the fixed order up, down, left, right);
-        :func:`~gridform.solve.solve_unlabeled` turns it on.
+        :func:`~gridform.mapf.solve_unlabeled` turns it on.
     method : {'auto', 'pipeline', 'optimal'}, optional
         ``pipeline``: the steps above (assignment, paths, balancing, the DES
         schedule); the only method of ``policy="paper"`` (its default).

@@ -2,8 +2,8 @@
 
 Design. The instance comes either from ``--map MAP --scen SCEN -N N`` (the first N
 agents of a Moving AI scenario; the start/goal pairing is dropped) or from
-``--tswap-instance FILE`` (its map looked up as :func:`gridform.solve.find_tswap_map`
-says). :func:`gridform.solve.solve_unlabeled` plans it, the plan is checked by
+``--tswap-instance FILE`` (its map looked up as :func:`gridform.io.find_tswap_map`
+says). :func:`gridform.mapf.solve_unlabeled` plans it, the plan is checked by
 :func:`gridform.validator.validate` (the independent checker), and a short summary is
 printed. Files named by ``--out`` (a ``gridform/plan@2`` JSON) and ``--mapf-vis`` (a
 mapf-visualizer solution, with the map copied beside it when it is not already
@@ -26,9 +26,9 @@ from typing import Any
 
 from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
-from ..io import save_plan, write_mapf_vis
+from ..io import Instance, find_tswap_map, load_movingai, load_tswap, save_plan, write_mapf_vis
 from ..io.outputs import atomic_output, check_outputs
-from ..solve import find_tswap_map, from_movingai, from_tswap_instance, solve_unlabeled
+from ..mapf import solve_unlabeled
 from ..validator import validate
 from ._options import add_planner_options, check_planner_options
 
@@ -118,8 +118,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _instance(args: argparse.Namespace) -> tuple[Any, Any, Any, Path, str]:
-    """(blocked, starts, goals, map path, instance description) from the arguments."""
+def _instance(args: argparse.Namespace) -> tuple[Instance, Path, str]:
+    """(instance, map path, instance description) from the arguments."""
     if args.tswap_instance is not None:
         if args.map is not None or args.scen is not None:
             raise InvalidInputError(
@@ -131,12 +131,12 @@ def _instance(args: argparse.Namespace) -> tuple[Any, Any, Any, Path, str]:
                 "-N/--agents is for --scen; a TSWAP instance has its own agents, "
                 f"got -N {args.agents}"
             )
-        blocked, starts, goals = from_tswap_instance(args.tswap_instance, args.map_dir)
+        inst = load_tswap(args.tswap_instance, args.map_dir)
         from ..io import read_tswap_instance
 
         name = read_tswap_instance(args.tswap_instance).map_file
         map_path = find_tswap_map(args.tswap_instance, name, args.map_dir)
-        return blocked, starts, goals, map_path, str(args.tswap_instance)
+        return inst, map_path, str(args.tswap_instance)
     if args.map is None or args.scen is None:
         raise InvalidInputError(
             "give --map MAP --scen SCEN (and -N N) or --tswap-instance FILE, got "
@@ -148,8 +148,8 @@ def _instance(args: argparse.Namespace) -> tuple[Any, Any, Any, Path, str]:
         )
     if args.agents is not None:
         as_positive_int(args.agents, "-N/--agents")
-    blocked, starts, goals = from_movingai(args.map, args.scen, args.agents)
-    return blocked, starts, goals, Path(args.map), f"{args.scen} ({len(starts)} agents)"
+    inst = load_movingai(args.map, args.scen, args.agents)
+    return inst, Path(args.map), f"{args.scen} ({len(inst.start)} agents)"
 
 
 def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> Path:
@@ -174,7 +174,8 @@ def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> P
 
 def run(args: argparse.Namespace) -> int:
     """Run ``gridform solve``; return the exit code."""
-    blocked, starts, goals, map_path, what = _instance(args)
+    inst, map_path, what = _instance(args)
+    blocked, starts, goals = inst.obstacles, inst.start, inst.target
     check_planner_options(args)
     check_outputs(
         [("--out", args.out, ()), ("--mapf-vis", args.mapf_vis, ())],

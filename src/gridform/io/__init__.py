@@ -11,6 +11,8 @@ else. See ``docs/formats.md`` for the formats field by field.
 :func:`read_map` / ``write_map``   Moving AI ``.map``
 :func:`read_scen`                  Moving AI ``.scen``
 :func:`read_tswap_instance`        TSWAP instance ``.txt``
+:func:`load_movingai`              ``.map`` + ``.scen`` as an :class:`Instance`
+:func:`load_tswap`                 TSWAP instance + its map as an :class:`Instance`
 :func:`write_mapf_vis`             mapf-visualizer solution text
 :mod:`gridform.io.outputs`         atomic writes, up-front output checks
 =================================  =============================================
@@ -44,8 +46,8 @@ from .jsonfmt import (
     save_plan,
 )
 from .mapfvis import format_mapf_vis, read_mapf_vis, write_mapf_vis
-from .movingai import read_map, read_scen, write_map
-from .tswap import TswapInstance, read_tswap_instance
+from .movingai import load_movingai, read_map, read_scen, write_map
+from .tswap import TswapInstance, find_tswap_map, load_tswap, read_tswap_instance
 
 __all__ = [
     "INSTANCE_FORMAT",
@@ -55,13 +57,16 @@ __all__ = [
     "RUN_FORMAT",
     "Instance",
     "TswapInstance",
+    "find_tswap_map",
     "format_mapf_vis",
     "instance_from_dict",
     "instance_to_dict",
     "load_instance",
     "load_json",
+    "load_movingai",
     "load_plan",
     "load_run",
+    "load_tswap",
     "plan_from_compact",
     "plan_to_compact",
     "plan_to_dict",

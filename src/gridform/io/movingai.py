@@ -31,10 +31,11 @@ import numpy as np
 
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
-from ._decode import INT_LIMIT, read_input_text
+from ._decode import INT_LIMIT, check_input_file, read_input_text
+from .jsonfmt import Instance
 from .outputs import write_text_atomic
 
-__all__ = ["read_map", "read_scen", "write_map"]
+__all__ = ["load_movingai", "read_map", "read_scen", "write_map"]
 
 
 def _lines(path: Path) -> list[str]:
@@ -314,3 +315,76 @@ def _read_scen(path: str | Path, n: int | None) -> _Scen:
         map_name,
         tuple(sizes),
     )
+
+
+def _check_on_map(blocked: BoolGrid, cells: Cells, what: str, source: str) -> None:
+    rows, cols = blocked.shape
+    off = (cells[:, 0] >= rows) | (cells[:, 1] >= cols)
+    if off.any():
+        k = int(np.flatnonzero(off)[0])
+        raise FileFormatError(
+            f"{source}: {what} ({cells[k, 0]}, {cells[k, 1]}) of agent {k} is off the "
+            f"{rows}x{cols} map"
+        )
+    on = blocked[cells[:, 0], cells[:, 1]]
+    if on.any():
+        k = int(np.flatnonzero(on)[0])
+        raise FileFormatError(
+            f"{source}: {what} ({cells[k, 0]}, {cells[k, 1]}) of agent {k} is on a blocked cell"
+        )
+
+
+def load_movingai(map_path: str | Path, scen_path: str | Path, n: int | None = None) -> Instance:
+    """Read a Moving AI map and the first ``n`` agents of a scenario as an :class:`Instance`.
+
+    Parameters
+    ----------
+    map_path : str or Path
+        The ``.map`` file.
+    scen_path : str or Path
+        The ``.scen`` file (its ``map_file`` field is not used to find the map).
+    n : int, optional
+        How many agents (the first ``n`` lines); all by default.
+
+    Returns
+    -------
+    Instance
+        ``obstacles`` the map (True = blocked), ``start`` and ``target`` the
+        scenario's start and goal cells as ``(row, col)`` (the scenario's pairing
+        of starts with goals is dropped: only the sets matter), ``name`` the
+        scenario file's stem.
+
+    Raises
+    ------
+    FileFormatError
+        A malformed file, a scenario line whose ``map_width x map_height`` is not the
+        map's, or a start/goal off the map or on a blocked cell.
+    InvalidInputError
+        ``n`` is not a positive integer or the scenario has fewer agents.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "m.map").write_text("type octile\\nheight 2\\nwidth 3\\nmap\\n...\\n.@.\\n")
+    >>> _ = (d / "m.scen").write_text("version 1\\n0\\tm.map\\t3\\t2\\t0\\t1\\t2\\t1\\t3\\n")
+    >>> inst = load_movingai(d / "m.map", d / "m.scen", 1)
+    >>> inst.shape, inst.start.tolist(), inst.target.tolist()
+    ((2, 3), [[1, 0]], [[1, 2]])
+    """
+    check_input_file(map_path, "map_path")
+    check_input_file(scen_path, "scen_path")
+    blocked = read_map(map_path)
+    scen = _read_scen(scen_path, n)
+    starts, goals = scen.starts, scen.goals
+    rows, cols = blocked.shape
+    for lineno, width, height in scen.sizes:
+        if (width, height) != (cols, rows):
+            raise FileFormatError(
+                f"{scen_path}: line {lineno}: map_width x map_height {width}x{height} differs "
+                f"from the map {map_path} (width {cols}, height {rows})"
+            )
+    _check_on_map(blocked, starts, "start", str(scen_path))
+    _check_on_map(blocked, goals, "goal", str(scen_path))
+    return Instance(blocked.shape, starts, goals, blocked, name=Path(scen_path).stem)

@@ -20,6 +20,7 @@ Examples
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,9 +28,11 @@ import numpy as np
 
 from .._typing import Cells
 from ..exceptions import FileFormatError
-from ._decode import is_int, read_input_text
+from ._decode import check_input_file, is_int, read_input_text
+from .jsonfmt import Instance
+from .movingai import _check_on_map, read_map
 
-__all__ = ["TswapInstance", "read_tswap_instance"]
+__all__ = ["TswapInstance", "find_tswap_map", "load_tswap", "read_tswap_instance"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,3 +135,103 @@ def read_tswap_instance(path: str | Path) -> TswapInstance:
     starts = np.ascontiguousarray(arr[:, [1, 0]])
     goals = np.ascontiguousarray(arr[:, [3, 2]])
     return TswapInstance(header["map_file"], starts, goals, header, str(path))
+
+
+def find_tswap_map(
+    instance_path: str | Path, map_file: str, map_dir: str | Path | None = None
+) -> Path:
+    """Where the map ``map_file`` named by a TSWAP instance is.
+
+    Looked up next to the instance, then in ``map_dir``, then in
+    ``../movingai/maps/`` relative to the instance's folder; only inside those
+    folders (a ``map_file`` with ``..`` parts that leave them is refused).
+
+    Parameters
+    ----------
+    instance_path : str or Path
+        The instance file.
+    map_file : str
+        The ``map_file`` value of the instance.
+    map_dir : str or Path, optional
+        A folder to look in as well.
+
+    Raises
+    ------
+    FileFormatError
+        ``map_file`` leaves the folders, or none of them has the file (the message
+        lists the places tried).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "m.map").write_text("type octile\\nheight 1\\nwidth 1\\nmap\\n.\\n")
+    >>> find_tswap_map(d / "inst.txt", "m.map") == d / "m.map"
+    True
+    """
+    here = Path(instance_path).parent
+    name = Path(map_file).name if Path(map_file).is_absolute() else map_file
+    places = [here]
+    if map_dir is not None:
+        places.append(Path(map_dir))
+    places.append(here / ".." / "movingai" / "maps")
+    # only files inside the folders: map_file=../../etc/passwd must not leave them
+    if os.path.isabs(name) or os.path.normpath(name).split(os.sep)[0] == os.pardir:
+        raise FileFormatError(
+            f"{instance_path}: map_file {map_file!r} points outside the map folders; "
+            f"only files inside {', '.join(str(f) for f in places)} are read"
+        )
+    tried = []
+    for folder in places:
+        candidate = folder / name
+        if candidate.is_file():
+            return candidate
+        tried.append(str(candidate))
+    raise FileFormatError(
+        f"{instance_path}: map_file {map_file!r} not found; tried " + ", ".join(tried)
+    )
+
+
+def load_tswap(path: str | Path, map_dir: str | Path | None = None) -> Instance:
+    """Read a TSWAP instance and its map as an :class:`Instance`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The instance ``.txt`` file.
+    map_dir : str or Path, optional
+        A folder holding the map named by ``map_file=``. The map is looked up next
+        to the instance first, then here, then in ``../movingai/maps/`` relative to
+        the instance's folder (see :func:`find_tswap_map`).
+
+    Returns
+    -------
+    Instance
+        ``obstacles`` the map (True = blocked), ``start`` and ``target`` the
+        instance's start and goal cells as ``(row, col)``, ``name`` the file's stem.
+
+    Raises
+    ------
+    FileFormatError
+        A malformed instance or map, the map not found, or a start/goal off the map
+        or on a blocked cell.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "m.map").write_text("type octile\\nheight 1\\nwidth 3\\nmap\\n...\\n")
+    >>> _ = (d / "i.txt").write_text("map_file=m.map\\nagents=1\\n0,0,2,0\\n")
+    >>> inst = load_tswap(d / "i.txt")
+    >>> inst.shape, inst.start.tolist(), inst.target.tolist()
+    ((1, 3), [[0, 0]], [[0, 2]])
+    """
+    check_input_file(path, "path")
+    inst = read_tswap_instance(path)
+    map_path = find_tswap_map(path, inst.map_file, map_dir)
+    blocked = read_map(map_path)
+    _check_on_map(blocked, inst.starts, "start", str(path))
+    _check_on_map(blocked, inst.goals, "goal", str(path))
+    return Instance(blocked.shape, inst.starts, inst.goals, blocked, name=Path(path).stem)
