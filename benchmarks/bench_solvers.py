@@ -55,7 +55,7 @@ def main() -> None:
             soc_proven: dict[str, int] = {}
             for a, b in PAIRS:
                 s, t = shape_formation(a, n), shape_formation(b, n)
-                lb = bottleneck_lower_bound(free, s, t)
+                lb = bottleneck_lower_bound(~free, s, t)
                 opt = None
                 for be in backends + (["flow"] if f else []):
                     if n not in args.sizes:

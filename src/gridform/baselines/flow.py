@@ -37,7 +37,7 @@ program over the same network (:mod:`gridform.baselines.milp`).
 Both tests are monotone in ``T`` (agents can wait on their goals), so the optimum is
 found by galloping from a lower bound (``T, T+1, T+3, T+7, ...``) and then bisecting.
 The lower bound is the bottleneck assignment, the least over start/goal matchings of
-the largest BFS distance; under the strict rule, the flow optimum is used as the
+the largest BFS distance; under the paper's rule, the flow optimum is used as the
 lower bound of the integer program.
 
 Pruning: a cell is kept in layer ``t`` only if a start is within ``t`` steps and a
@@ -46,7 +46,7 @@ of the grid.
 
 Timings (one core): with following, 30 or 110 agents on random-32-32-20 take
 0.02-0.06 s, 1000 agents on random-64-64-20 about 2 s, 1000 agents on den520d
-(makespan 43) about a minute, almost all of it in the max flow. Under the strict rule,
+(makespan 43) about a minute, almost all of it in the max flow. Under the paper's rule,
 30 agents on random-32-32-20 take 2-15 s, 110 agents about 1 s, a 9x9 block shifted
 by 10 cells on a 15x30 grid about 9 s.
 """
@@ -120,38 +120,40 @@ class _Graph:
     adjacency: csr_array  # (V, V) symmetric 0/1
 
 
-def _check_free(free: Any) -> BoolGrid:
-    arr = np.asarray(free)
+def _check_obstacles(obstacles: Any) -> BoolGrid:
+    """The free cells of a checked obstacle matrix (True = blocked)."""
+    arr = np.asarray(obstacles)
     if arr.ndim != 2 or arr.size == 0 or arr.dtype == object:
         raise InvalidObstaclesError(
-            f"free must be a non-empty boolean (R, C) matrix, got an array of shape {arr.shape}"
+            "obstacles must be a non-empty boolean (R, C) matrix, "
+            f"got an array of shape {arr.shape}"
         )
     if arr.dtype != np.bool_:
         if not np.isin(arr, (0, 1)).all():
-            raise InvalidObstaclesError("free matrix must be binary (True/1 = passable)")
-    return arr.astype(bool)
+            raise InvalidObstaclesError("obstacles must be a binary matrix (True/1 = blocked)")
+    return ~arr.astype(bool)
 
 
-def _check_instance(free: Any, starts: Any, goals: Any) -> tuple[BoolGrid, Cells, Cells]:
-    grid = _check_free(free)
+def _check_instance(obstacles: Any, start: Any, target: Any) -> tuple[BoolGrid, Cells, Cells]:
+    grid = _check_obstacles(obstacles)
     shape = (int(grid.shape[0]), int(grid.shape[1]))
-    s = as_cells(starts, shape, name="starts")
-    g = as_cells(goals, shape, name="goals")
+    s = as_cells(start, shape, name="start")
+    g = as_cells(target, shape, name="target")
     if len(s) != len(g):
-        raise InvalidFormationError(f"goals has {len(g)} agents, starts has {len(s)}")
-    for name, cells in (("starts", s), ("goals", g)):
+        raise InvalidFormationError(f"target has {len(g)} cells, start has {len(s)}")
+    for name, cells in (("start", s), ("target", g)):
         blocked = ~grid[cells[:, 0], cells[:, 1]]
         if blocked.any():
             k = int(np.flatnonzero(blocked)[0])
             r, c = cells[k]
-            raise InvalidObstaclesError(f"{name} cell ({r}, {c}) of agent {k} is not free")
+            raise InvalidObstaclesError(f"{name} cell ({r}, {c}) of agent {k} is blocked")
     return grid, s, g
 
 
 def _build_graph(free: BoolGrid) -> _Graph:
     # the baselines build their own graph and check their own components, on purpose:
-    # they are the independent check of the planner (gridform.assignment has the
-    # planner's free_graph / grid_graph / check_components)
+    # they are the independent check of the planner (it has
+    # planner's gridform.graph.free_graph / check_components)
     cells = np.argwhere(free).astype(np.int64)
     index = np.full(free.shape, -1, dtype=np.int64)
     index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
@@ -180,8 +182,8 @@ def _check_components(graph: _Graph, s_idx: IntArray, g_idx: IntArray) -> None:
         k = int(np.flatnonzero(label[g_idx] == comp)[0])
         r, c = graph.cells[g_idx[k]]
         raise InfeasibleTransitionError(
-            f"goals cell ({r}, {c}) cannot be reached: its connected region holds "
-            f"{ns[comp]} starts and {ng[comp]} goals"
+            f"target cell ({r}, {c}) cannot be reached: its connected region holds "
+            f"{ns[comp]} starts and {ng[comp]} targets"
         )
 
 
@@ -227,7 +229,7 @@ def _bottleneck(cost: NDArray[np.float64]) -> int:
     return int(values[lo])
 
 
-def bottleneck_lower_bound(free: Any, starts: Any, goals: Any) -> int:
+def bottleneck_lower_bound(obstacles: Any, start: Any, target: Any) -> int:
     """The bottleneck lower bound on the makespan: min over matchings of the max distance.
 
     Distances are 4-connected BFS distances through the free cells. No plan (in
@@ -235,26 +237,26 @@ def bottleneck_lower_bound(free: Any, starts: Any, goals: Any) -> int:
 
     Parameters
     ----------
-    free : array_like of bool, shape (R, C)
-        ``True`` on passable cells (the complement of the obstacle matrix O).
-    starts, goals : array_like of int, shape (N, 2)
-        ``(row, col)`` cells; ``goals`` is an unordered set.
+    obstacles : array_like of bool, shape (R, C)
+        The obstacle matrix O, ``True`` on blocked cells.
+    start, target : array_like of int, shape (N, 2)
+        ``(row, col)`` cells; ``target`` is an unordered set.
 
     Raises
     ------
     InvalidObstaclesError, InvalidFormationError
         Malformed input (see :func:`optimal_makespan`).
     InfeasibleTransitionError
-        A goal cannot be reached: its connected region holds fewer starts than goals.
+        A target cell cannot be reached: its connected region holds fewer starts
+        than targets.
 
     Examples
     --------
     >>> import numpy as np
-    >>> free = np.ones((1, 4), dtype=bool)
-    >>> bottleneck_lower_bound(free, [[0, 0], [0, 1]], [[0, 2], [0, 3]])
+    >>> bottleneck_lower_bound(np.zeros((1, 4), bool), [[0, 0], [0, 1]], [[0, 2], [0, 3]])
     2
     """
-    grid, s, g = _check_instance(free, starts, goals)
+    grid, s, g = _check_instance(obstacles, start, target)
     graph = _build_graph(grid)
     s_idx = graph.index[s[:, 0], s[:, 1]]
     g_idx = graph.index[g[:, 0], g[:, 1]]
@@ -406,9 +408,9 @@ def _gallop(lo: int, hi: int | None, test: Callable[[int], IntArray | None]) -> 
 
 
 def optimal_makespan(
-    free: Any,
-    starts: Any,
-    goals: Any,
+    obstacles: Any,
+    start: Any,
+    target: Any,
     *,
     following: bool = True,
     max_makespan: int | None = None,
@@ -417,18 +419,18 @@ def optimal_makespan(
 
     Agents move on the free cells of a 4-connected grid; at each step every agent
     stays or moves to a neighbour, never two agents on one cell, never a swap along
-    an edge. ``goals`` is an unordered set: any agent may end on any goal.
+    an edge. ``target`` is an unordered set: any agent may end on any of its cells.
 
     Parameters
     ----------
-    free : array_like of bool, shape (R, C)
-        ``True`` (or 1) on passable cells; this is ``~O`` for an obstacle matrix O.
-    starts : array_like of int, shape (N, 2)
+    obstacles : array_like of bool, shape (R, C)
+        The obstacle matrix O: ``True`` (or 1) on blocked cells.
+    start : array_like of int, shape (N, 2)
         ``(row, col)`` start cells, one per agent; the trajectory follows this order.
         (A boolean formation matrix of the grid's shape is also read, agents in
         row-major order, as by :func:`gridform.grid.as_cells`.)
-    goals : array_like of int, shape (N, 2)
-        ``(row, col)`` goal cells, a set (order has no meaning).
+    target : array_like of int, shape (N, 2)
+        ``(row, col)`` target cells, a set (order has no meaning).
     following : bool, default True
         ``True``: standard MAPF, an agent may enter a cell another agent leaves in
         the same step (max flow on the time-expanded network; fast, hundreds of
@@ -437,7 +439,7 @@ def optimal_makespan(
         solved with HiGHS; for small and medium instances, see Raises).
     max_makespan : int, optional
         Give up beyond this makespan. Without it the search goes on until a plan is
-        found (every instance whose connected regions hold as many starts as goals
+        found (every instance whose connected regions hold as many starts as targets
         has one, in both semantics).
 
     Returns
@@ -450,9 +452,9 @@ def optimal_makespan(
     Raises
     ------
     InvalidObstaclesError
-        ``free`` is not a binary 2-D matrix, or a start/goal is on a blocked cell.
+        ``obstacles`` is not a binary 2-D matrix, or a start/target cell is blocked.
     InvalidFormationError
-        ``starts``/``goals`` malformed, off the grid, with duplicates, or of
+        ``start``/``target`` malformed, off the grid, with duplicates, or of
         different lengths.
     InvalidInputError
         ``following`` is not a bool, ``max_makespan`` is not a non-negative
@@ -462,8 +464,8 @@ def optimal_makespan(
         raised; 30 agents on random-64-64-20 need 160,000 at makespan 28, while
         30 agents on random-32-32-20 need about 20,000 and take 2-15 s).
     InfeasibleTransitionError
-        A connected region holds more goals than starts (the message names one
-        of its goal cells); or no plan has makespan ``<= max_makespan``.
+        A connected region holds more targets than starts (the message names one
+        of its target cells); or no plan has makespan ``<= max_makespan``.
 
     Examples
     --------
@@ -471,18 +473,18 @@ def optimal_makespan(
     together; under the paper's rule the front agent must go first:
 
     >>> import numpy as np
-    >>> free = np.ones((1, 4), dtype=bool)
-    >>> starts = [[0, 0], [0, 1], [0, 2]]
-    >>> goals = [[0, 1], [0, 2], [0, 3]]
-    >>> optimal_makespan(free, starts, goals).makespan
+    >>> obstacles = np.zeros((1, 4), dtype=bool)
+    >>> start = [[0, 0], [0, 1], [0, 2]]
+    >>> target = [[0, 1], [0, 2], [0, 3]]
+    >>> optimal_makespan(obstacles, start, target).makespan
     1
-    >>> plan = optimal_makespan(free, starts, goals, following=False)
+    >>> plan = optimal_makespan(obstacles, start, target, following=False)
     >>> plan.makespan
     3
     >>> plan.trajectory[:, :, 1].tolist()
     [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]
     """
-    grid, s, g = _check_instance(free, starts, goals)
+    grid, s, g = _check_instance(obstacles, start, target)
     as_bool(following, "following")
     if max_makespan is not None:
         max_makespan = as_int(max_makespan, "max_makespan", minimum=0)
@@ -507,7 +509,7 @@ def optimal_makespan(
     if not following:
         flow_opt = len(paths) - 1
 
-        def strict(T: int) -> IntArray | None:
+        def rule(T: int) -> IntArray | None:
             n_vars = len(_milp.milp_arcs(graph.edges, ds, dg, T)[0])
             limit = _milp.MAX_MILP_VARIABLES
             if n_vars > limit:
@@ -516,9 +518,9 @@ def optimal_makespan(
                     f"more than MAX_MILP_VARIABLES={limit}; use a smaller "
                     f"instance, a smaller max_makespan or following=True"
                 )
-            return _milp.strict_paths_milp(len(graph.cells), graph.edges, ds, dg, s_idx, T)
+            return _milp.rule_paths_milp(len(graph.cells), graph.edges, ds, dg, s_idx, T)
 
-        paths = _gallop(flow_opt, max_makespan, strict)
+        paths = _gallop(flow_opt, max_makespan, rule)
         if paths is None:
             raise too_long(flow_opt)
     trajectory = np.ascontiguousarray(graph.cells[paths])

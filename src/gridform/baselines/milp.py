@@ -1,4 +1,4 @@
-"""Exact makespan test for the strict (paper's) semantics, as a 0/1 integer program.
+"""Exact makespan test for the paper's rule (``following=False``), as a 0/1 integer program.
 
 Under the paper's rule (``following=False``) an agent may enter a cell only if that
 cell was free at the previous step. A plain max-flow cannot express this (a gate
@@ -21,7 +21,7 @@ occupancy of ``v`` at ``t``) and ``in(v, t)`` the sum of the arcs entering ``v``
     out(v, t) + sum of move arcs u -> v at t        <= 1          (t = 0 .. T-1)
 
 The first row is flow conservation (with the boundary conditions); the second is
-the strict rule, which also forbids two agents in one cell (``in(v, t+1) <= 1``)
+the paper's rule, which also forbids two agents in one cell (``in(v, t+1) <= 1``)
 and swaps (a swap ``u <-> v`` puts 2 on the row of ``v``). The objective is zero:
 this is a feasibility problem, and the returned witness is *a* plan of makespan
 ``T``, not one with the fewest moves.
@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import csr_array
 
-__all__ = ["MAX_MILP_VARIABLES", "milp_arcs", "strict_paths_milp"]
+__all__ = ["MAX_MILP_VARIABLES", "milp_arcs", "rule_paths_milp"]
 
 #: The largest number of binary arc variables :func:`gridform.baselines.optimal_makespan`
 #: hands to HiGHS (read at call time, so it can be raised). For scale: 30 agents on the
@@ -98,7 +98,7 @@ def milp_arcs(
     )
 
 
-def strict_paths_milp(
+def rule_paths_milp(
     n_vertices: int,
     edges: IntArray,
     ds: IntArray,
@@ -108,7 +108,7 @@ def strict_paths_milp(
     *,
     time_limit: float | None = None,
 ) -> IntArray | None:
-    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan under the strict rule, or ``None``.
+    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan under the paper's rule, or ``None``.
 
     ``start_idx`` gives the start vertex of each agent (the rows of the result follow
     it); the goals are the vertices with ``dg == 0``. Returns ``None`` when no plan of
@@ -140,9 +140,9 @@ def strict_paths_milp(
     >>> import numpy as np
     >>> edges = np.array([[0, 1], [1, 2]])
     >>> ds, dg = np.array([0, 0, 1]), np.array([1, 0, 0])
-    >>> strict_paths_milp(3, edges, ds, dg, np.array([0, 1]), 1) is None
+    >>> rule_paths_milp(3, edges, ds, dg, np.array([0, 1]), 1) is None
     True
-    >>> strict_paths_milp(3, edges, ds, dg, np.array([0, 1]), 2).tolist()
+    >>> rule_paths_milp(3, edges, ds, dg, np.array([0, 1]), 2).tolist()
     [[0, 1], [0, 2], [1, 2]]
     """
     if T == 0:
@@ -170,7 +170,7 @@ def strict_paths_milp(
     if n_start_rows < len(start_idx) or n_goal_rows < int((dg == 0).sum()):
         return None
     A_eq = csr_array((eq_vals, (eq_rows, eq_cols)), shape=(len(keys), K))
-    # strict rows: out(v, t) + moves into v at t <= 1
+    # the rule's rows: out(v, t) + moves into v at t <= 1
     st_rows = np.concatenate([arc_t * V + arc_from, arc_t[move] * V + arc_to[move]])
     st_cols = np.concatenate([cols, cols[move]])
     st_keys, st_rows = np.unique(st_rows, return_inverse=True)
