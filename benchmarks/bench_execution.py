@@ -13,7 +13,7 @@ Design. Plans of two families, each executed by :func:`gridform.execution.execut
 
 Reported per (plan, p), means over the seeds: the makespan in move times and its
 inflation over the plan's T; total waiting (time robots sat ready but blocked);
-the minimum separation over all seeds (exact, centre to centre, in cells; >= 1
+the minimum separation over all seeds (exact, center to center, in cells; >= 1
 always); the executor's CPU time (the event loop only), per event; the time to
 measure the separation (a separate, vectorised computation); and, for comparison,
 the minimum separation of the clock-driven baseline (:func:`gridform.execution.clock_samples`)
@@ -171,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             f"Each plan executed by `gridform.execution.execute` with {args.seeds} seeds per "
             "stall probability p (exponential stalls of mean 1 move time before a move; "
             "moves last 1). *makespan* and *total waiting* in move times, means over the "
-            "seeds; *inflation* = makespan / plan T; *min sep.*: the least centre-to-centre "
+            "seeds; *inflation* = makespan / plan T; *min sep.*: the least center-to-center "
             "distance of any two robots over continuous time, over all seeds (exact); "
             "*clock min sep.*: the same for the baseline without a supervisor, each robot "
             "following the plan's clock (`clock_samples`: a move starts at its step plus "

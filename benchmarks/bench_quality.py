@@ -51,11 +51,11 @@ def _shape_obstacles(s, t, side, rng, density=0.1):
     raise RuntimeError("no connected obstacle draw")
 
 
-def _block(free, centre, n):
-    """The n free cells nearest ``centre`` (BFS order, ties by cell)."""
+def _block(free, center, n):
+    """The n free cells nearest ``center`` (BFS order, ties by cell)."""
     from gridform.graph import bfs_distance_field
 
-    d = bfs_distance_field(free, centre)
+    d = bfs_distance_field(free, center)
     cells = np.argwhere(np.isfinite(d))
     order = np.lexsort((cells[:, 1], cells[:, 0], d[cells[:, 0], cells[:, 1]]))
     return cells[order[:n]].astype(np.int64)

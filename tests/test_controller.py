@@ -277,7 +277,7 @@ def test_fig1_corridor_squeezes_the_v() -> None:
 
 
 def test_fig1_narrower_corridor() -> None:
-    seq = [corridor(k, length=4, width=(5, 8)) for k in range(17)]  # 3 free columns, off centre
+    seq = [corridor(k, length=4, width=(5, 8)) for k in range(17)]  # 3 free columns, off center
     ctrl = FormationController(V5)
     ms = run_checked(ctrl, seq)
     assert max(m.evading for m in ms) >= 2
@@ -298,7 +298,7 @@ def _sgn(x: int) -> int:
 def obstacle_runs(draw: st.DrawFn) -> list[np.ndarray]:
     """1-3 blobs of 1-6 cells moving by one 8-neighbour offset per step (so every
     obstacle cell moves to one of its 8 neighbours), 3-10 steps. Each blob starts
-    anywhere off the V and mostly heads for the grid centre, so it sweeps through
+    anywhere off the V and mostly heads for the grid center, so it sweeps through
     the formation (or nearby); blobs may leave the grid, merge and separate."""
     n_blobs = draw(st.integers(1, 3))
     steps = draw(st.integers(3, 10))

@@ -62,16 +62,16 @@ def test_perpendicular_directions_bad(di: object, dj: object) -> None:
 # --- search order --------------------------------------------------------------------
 
 
-def test_search_order_axis_motion_centre_then_near_edge_then_far_edge() -> None:
+def test_search_order_axis_motion_center_then_near_edge_then_far_edge() -> None:
     order = search_order(5, 2, 1, 0, (11, 11))
-    assert order[:3] == [(5, 3), (5, 4), (5, 5)]  # towards the centre, up to it
+    assert order[:3] == [(5, 3), (5, 4), (5, 5)]  # towards the center, up to it
     assert order[3:5] == [(5, 1), (5, 0)]  # the near edge
     assert order[5:] == [(5, 6), (5, 7), (5, 8), (5, 9), (5, 10)]  # beyond: far edge
 
 
 def test_search_order_diagonal_motion() -> None:
     # (6, 3), obstacle moving (1, 1): perpendiculars (-1, 1) and (1, -1).
-    # (5, 4) is strictly closer to the centre (5, 5); (4, 5) is not closer than (5, 4).
+    # (5, 4) is strictly closer to the center (5, 5); (4, 5) is not closer than (5, 4).
     assert search_order(6, 3, 1, 1, (11, 11)) == [
         (5, 4),
         (7, 2),
@@ -91,11 +91,11 @@ def test_search_order_tie_goes_to_the_nearest_edge() -> None:
 
 
 def test_search_order_full_tie_goes_to_the_first_perpendicular() -> None:
-    # the centre cell itself: both rays have 2 cells, (-1, 0) (up) first for motion (0, 1)
+    # the center cell itself: both rays have 2 cells, (-1, 0) (up) first for motion (0, 1)
     assert search_order(2, 2, 0, 1, (5, 5)) == [(1, 2), (0, 2), (3, 2), (4, 2)]
 
 
-def test_search_order_static_obstacle_all_four_axes_centre_first() -> None:
+def test_search_order_static_obstacle_all_four_axes_center_first() -> None:
     order = search_order(1, 2, 0, 0, (11, 11))
     # phase 1: down (towards row 5) and right (towards col 5), interleaved by distance
     assert order[:7] == [(2, 2), (1, 3), (3, 2), (1, 4), (4, 2), (1, 5), (5, 2)]
@@ -121,10 +121,10 @@ def test_find_free_prefers_the_perpendicular_line_to_a_nearer_cell() -> None:
     assert find_free(5, 4, O, 0, 1, F_e) == (3, 4)
 
 
-def test_find_free_centre_before_near_edge_before_far_edge() -> None:
+def test_find_free_center_before_near_edge_before_far_edge() -> None:
     F_e = np.zeros((11, 11), dtype=bool)
     O = np.zeros((11, 11), dtype=bool)
-    assert find_free(2, 3, O, 1, 0, F_e) == (2, 4)  # towards the centre column 5
+    assert find_free(2, 3, O, 1, 0, F_e) == (2, 4)  # towards the center column 5
     O[2, 4] = True
     F_e[2, 5] = True  # taken counts like an obstacle
     assert find_free(2, 3, O, 1, 0, F_e) == (2, 2)  # then the near edge (left)
@@ -132,7 +132,7 @@ def test_find_free_centre_before_near_edge_before_far_edge() -> None:
     assert find_free(2, 3, O, 1, 0, F_e) == (2, 6)  # then the far edge
 
 
-def test_find_free_fallback_nearest_l1_then_centre_then_row_major() -> None:
+def test_find_free_fallback_nearest_l1_then_center_then_row_major() -> None:
     O = np.zeros((5, 5), dtype=bool)
     O[2, :] = True  # the whole perpendicular line of (2, 2) for motion (1, 0)
     F_e = np.zeros((5, 5), dtype=bool)
@@ -140,7 +140,7 @@ def test_find_free_fallback_nearest_l1_then_centre_then_row_major() -> None:
     F_e[1, 2] = True
     assert find_free(2, 2, O, 1, 0, F_e) == (3, 2)
     F_e[3, 2] = True
-    # L1 = 2: (0,2),(1,1),(1,3),(3,1),(3,3),(4,2); nearest the centre: the (1|3, 1|3)
+    # L1 = 2: (0,2),(1,1),(1,3),(3,1),(3,3),(4,2); nearest the center: the (1|3, 1|3)
     # ones; row-major first: (1, 1)
     assert find_free(2, 2, O, 1, 0, F_e) == (1, 1)
 
@@ -223,7 +223,7 @@ def test_blocked_cells_are_avoided_and_relocated() -> None:
     none = np.zeros(shape, dtype=bool)
     blocked = mat(shape, (2, 2), (1, 2))
     F_e = evasion_formation(F, none, none, blocked=blocked)
-    # the centre: four tied rays, up first: (1, 2) is blocked, (0, 2) is not
+    # the center: four tied rays, up first: (1, 2) is blocked, (0, 2) is not
     assert cells(F_e) == [(0, 2)]
 
 

@@ -27,7 +27,7 @@ def test_shapes_fit_the_default_grid_and_are_distinct(name, n):
     side = 2 * n + 1
     assert (cells >= 0).all() and (cells < side).all()
     assert len(np.unique(cells, axis=0)) == n
-    # centred: the bounding box centre is within one cell of the grid centre
+    # centered: the bounding box center is within one cell of the grid center
     mid = (cells.min(axis=0) + cells.max(axis=0)) / 2
     assert np.abs(mid - n).max() <= 1
 

@@ -1,4 +1,4 @@
-"""Segmentation, centres of mass (eq. 6), matching (eq. 7) and gradients (eq. 8)."""
+"""Segmentation, centers of mass (eq. 6), matching (eq. 7) and gradients (eq. 8)."""
 
 from __future__ import annotations
 
@@ -75,10 +75,10 @@ def test_segmentation_bad_input(bad: np.ndarray, msg: str) -> None:
         segment_obstacles(bad)
 
 
-# --- centres of mass ---------------------------------------------------------------
+# --- centers of mass ---------------------------------------------------------------
 
 
-def test_centres_are_zero_based_means() -> None:
+def test_centers_are_zero_based_means() -> None:
     O = grid(
         """
         ##...
@@ -93,11 +93,11 @@ def test_centres_are_zero_based_means() -> None:
     assert c.dtype == np.float64
 
 
-def test_centres_of_no_segments() -> None:
+def test_centers_of_no_segments() -> None:
     assert centers_of_mass([]).shape == (0, 2)
 
 
-def test_centre_of_empty_segment_raises() -> None:
+def test_center_of_empty_segment_raises() -> None:
     with pytest.raises(InvalidObstaclesError, match=r"segments\[1\] has no obstacle cell"):
         centers_of_mass([np.ones((2, 2), bool), np.zeros((2, 2), bool)])
 
@@ -134,9 +134,9 @@ def test_static_obstacle_has_zero_gradient() -> None:
     assert m.gradients.tolist() == [[0, 0]]
 
 
-def test_merging_obstacles_match_the_nearer_centre_the_other_leaves() -> None:
+def test_merging_obstacles_match_the_nearer_center_the_other_leaves() -> None:
     # left obstacle moves right onto the right one's neighbour; the right one stays.
-    # merged centre (2, 3.5): 1.5 from (2, 2) -- not < 1.5 -- and 0.5 from (2, 4).
+    # merged center (2, 3.5): 1.5 from (2, 2) -- not < 1.5 -- and 0.5 from (2, 4).
     m = match(
         """
         .......
@@ -157,7 +157,7 @@ def test_merging_obstacles_match_the_nearer_centre_the_other_leaves() -> None:
 
 def test_merging_obstacles_both_far_counts_as_new() -> None:
     # two vertical bars move towards each other and merge into one 2x2 block... the
-    # merged centre is 1.5 from both old centres (not < 1.5): the block is new.
+    # merged center is 1.5 from both old centers (not < 1.5): the block is new.
     now = np.zeros((6, 8), dtype=bool)
     now[2:4, 2] = True
     now[2:4, 5] = True
@@ -167,12 +167,12 @@ def test_merging_obstacles_both_far_counts_as_new() -> None:
     assert m.pairs == ()
     assert m.new == (0,)
     assert m.left == (0, 1)
-    # a new obstacle moves diagonally into the grid: centre (2.5, 3.5) vs grid centre
+    # a new obstacle moves diagonally into the grid: center (2.5, 3.5) vs grid center
     # (2.5, 3.5) -> both signs zero -> (+1, +1)
     assert m.gradients.tolist() == [[1, 1]]
 
 
-def test_merging_with_larger_epsilon_matches_first_of_equal_centres() -> None:
+def test_merging_with_larger_epsilon_matches_first_of_equal_centers() -> None:
     now = np.zeros((6, 8), dtype=bool)
     now[2:4, 2] = True
     now[2:4, 5] = True
@@ -186,10 +186,10 @@ def test_merging_with_larger_epsilon_matches_first_of_equal_centres() -> None:
 
 def test_splitting_obstacle_pieces_share_the_parent() -> None:
     now = np.zeros((5, 5), dtype=bool)
-    now[2, 1:4] = True  # centre (2, 2)
+    now[2, 1:4] = True  # center (2, 2)
     nxt = np.zeros((5, 5), dtype=bool)
-    nxt[2, 1] = True  # centre (2, 1): distance 1
-    nxt[2, 3] = True  # centre (2, 3): distance 1
+    nxt[2, 1] = True  # center (2, 1): distance 1
+    nxt[2, 3] = True  # center (2, 3): distance 1
     m = match_obstacles(segment_obstacles(now), segment_obstacles(nxt))
     assert m.pairs == ((0, 0), (0, 1))
     assert m.gradients.tolist() == [[0, -1], [0, 1]]
@@ -288,20 +288,20 @@ def test_motion_gradients_direct() -> None:
 
 
 @pytest.mark.parametrize(
-    ("centre", "expected"),
+    ("center", "expected"),
     [
         ((0.0, 0.0), (1, 1)),
         ((0.0, 10.0), (1, -1)),
         ((10.0, 0.0), (-1, 1)),
         ((10.0, 10.0), (-1, -1)),
-        ((5.0, 5.0), (1, 1)),  # at the centre: both zero signs become +1
+        ((5.0, 5.0), (1, 1)),  # at the center: both zero signs become +1
         ((0.0, 5.0), (1, 1)),
     ],
 )
 def test_new_obstacle_gradient_points_into_the_grid(
-    centre: tuple[float, float], expected: tuple[int, int]
+    center: tuple[float, float], expected: tuple[int, int]
 ) -> None:
-    assert new_obstacle_gradient(centre, (11, 11)) == expected
+    assert new_obstacle_gradient(center, (11, 11)) == expected
 
 
 def test_matching_is_frozen() -> None:

@@ -353,7 +353,7 @@ def test_good_run_is_valid():
 
 def test_run_jump():
     run = run_dict()
-    run["frames"][2]["agents"][0] = [3, 2]  # two rows down while the centre stays
+    run["frames"][2]["agents"][0] = [3, 2]  # two rows down while the center stays
     v = only(validate_run(run), "jump")
     assert (v.step, v.agents) == (2, (0,))
 
@@ -374,7 +374,7 @@ def test_run_agent_through_a_wall():
 
 def test_run_non_uniform_shift():
     run = run_dict()
-    run["frames"][1]["agents"] = [[1, 2], [1, 2]]  # agent 1 does not move with the centre
+    run["frames"][1]["agents"] = [[1, 2], [1, 2]]  # agent 1 does not move with the center
     out = validate_run(run)
     v = only(out, "shift")
     assert (v.step, v.agents) == (1, (1,))
@@ -414,7 +414,7 @@ def test_run_agent_moves_follow_the_paper_rule():
 
 
 def mini_run(agents: list[list[list[int]]], times: list[int] | None = None) -> dict[str, Any]:
-    """A run on an open 3x3 world whose centre stays at (1, 1)."""
+    """A run on an open 3x3 world whose center stays at (1, 1)."""
     frames = [
         {"t": t, "step": 0, "center": [1, 1], "agents": a, "moving_obstacles": []}
         for t, a in zip(times or range(len(agents)), agents, strict=True)
@@ -611,7 +611,7 @@ def test_run_that_claims_goal_is_checked_against_its_goal():
     assert validate_run(run) == []
     run["goal"] = [0, 0]
     v = only(validate_run(run), "status")
-    assert "status is 'goal' but the centre ends on (1, 3), not (0, 0)" in v.message
+    assert "status is 'goal' but the center ends on (1, 3), not (0, 0)" in v.message
     run["status"] = "stuck"
     assert validate_run(run) == []
 

@@ -347,7 +347,7 @@ def _html(src: Path) -> Path:
 
 
 def _pixels(page):
-    """The canvas as an RGB array, and a function from a cell to its centre pixel."""
+    """The canvas as an RGB array, and a function from a cell to its center pixel."""
     from io import BytesIO
 
     from PIL import Image
@@ -357,18 +357,18 @@ def _pixels(page):
         float(page.get_attribute("#canvas", f"data-{k}")) for k in ("scale", "ox", "oy")
     )
 
-    def centre(r, c):
+    def center(r, c):
         return int(round(oy + (r + 0.5) * scale)), int(round(ox + (c + 0.5) * scale))
 
-    return img, centre, scale
+    return img, center, scale
 
 
 def _assert_agent_colours(page, agents):
-    img, centre, scale = _pixels(page)
+    img, center, scale = _pixels(page)
     assert scale >= 4
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10  # not blank
     for i, (r, c) in enumerate(agents):
-        y, x = centre(r, c)
+        y, x = center(r, c)
         assert np.abs(img[y, x].astype(int) - AGENT_PALETTE[i % 20]).max() <= 12, (i, r, c)
 
 
@@ -403,10 +403,10 @@ def test_browser_plan_frames_play_and_pixels(page, plan_file):
 def test_browser_hover_tooltip(page, plan_file):
     d = json.loads(plan_file.read_text())
     _open(page, _html(plan_file), 0)
-    _, centre, _ = _pixels(page)
+    _, center, _ = _pixels(page)
     box = page.locator("#canvas").bounding_box()
     r, c = d["trajectory"][0][3]
-    y, x = centre(r, c)
+    y, x = center(r, c)
     page.mouse.move(box["x"] + x, box["y"] + y)
     tip = page.text_content("#tip")
     assert page.is_visible("#tip")
@@ -425,11 +425,11 @@ def test_browser_run(page, run_file):
     k = next(k for k, f in enumerate(frames) if f["moving_obstacles"])
     _open(page, html, k)
     _assert_agent_colours(page, frames[k]["agents"])
-    img, centre, _ = _pixels(page)
+    img, center, _ = _pixels(page)
     for r, c in frames[k]["moving_obstacles"]:
-        assert img[centre(r, c)].tolist() == [0, 0, 0]
+        assert img[center(r, c)].tolist() == [0, 0, 0]
     br, bc = d["world"]["blocked"][0]
-    assert img[centre(br, bc)].tolist() == [0x4D, 0x58, 0x66]  # walls in their own colour
+    assert img[center(br, bc)].tolist() == [0x4D, 0x58, 0x66]  # walls in their own colour
     page.click("#play")
     page.wait_for_function(
         f"JSON.parse(document.getElementById('gridform-state').textContent).frame > {k}",

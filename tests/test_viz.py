@@ -255,7 +255,7 @@ def test_plot_step_layers():
     np.testing.assert_array_equal(quivers[0].U, [-1, 0, 1])  # dcol of each move
     (heading,) = ax.lines
     assert heading.get_color() == "red"
-    np.testing.assert_allclose(heading.get_xydata()[0], (2, 2))  # from the grid centre
+    np.testing.assert_allclose(heading.get_xydata()[0], (2, 2))  # from the grid center
     assert heading.get_xydata()[1][1] < 2  # heading up = towards row 0
 
 
@@ -385,7 +385,7 @@ def test_plot_run_summary():
     assert isinstance(ax, Axes)
     assert ax.get_title() == "3 agents, 5 obstacle steps, done"
     heads = [t for t in ax.texts if isinstance(t, Annotation) and t.arrow_patch is not None]
-    assert heads  # heading arrows: short, at the group centre
+    assert heads  # heading arrows: short, at the group center
     for t in heads:
         (x0, y0), (x1, y1) = t.xyann, t.xy
         assert np.hypot(x1 - x0, y1 - y0) == pytest.approx(1.6)
@@ -467,7 +467,7 @@ def test_render_frame_colours():
     img = render_frame(run, 0, scale=s)
     assert img.shape == (8 * s, 20 * s, 3) and img.dtype == np.uint8
 
-    def at(r, c):  # the centre pixel of cell (r, c)
+    def at(r, c):  # the center pixel of cell (r, c)
         return img[r * s + s // 2, c * s + s // 2].tolist()
 
     assert at(0, 4) == _rgb(_BASE_COLORS[2])  # blocked
@@ -478,11 +478,11 @@ def test_render_frame_colours():
         assert at(r, c) == _rgb(AGENT_PALETTE[i])
     # the corner of an agent's cell is not the agent's colour (a disc)
     assert img[4 * s + 1, 1 * s + 1].tolist() != _rgb(AGENT_PALETTE[1])
-    # heading to the right: red pixels on row 3, right of the centre
+    # heading to the right: red pixels on row 3, right of the center
     assert at(3, 3)[0] > 200 or img[3 * s + s // 2, 3 * s + 1].tolist() == [220, 0, 0]
     # grid line on the top border of a free cell
     assert img[5 * s, 10 * s + 3].tolist() == _rgb(_BASE_COLORS[1])
-    # desired cells while squeezed (frame 6, centre (3, 8)): (4, 7) is free, light
+    # desired cells while squeezed (frame 6, center (3, 8)): (4, 7) is free, light
     img6 = render_frame(run, 6, scale=s)
     assert img6[4 * s + s // 2, 7 * s + s // 2].tolist() == _rgb(_BASE_COLORS[5])
 
@@ -491,7 +491,7 @@ def test_render_frame_windows():
     run = _run()
     assert render_frame(run, 0, window=5, scale=2).shape == (10, 10, 3)
     assert render_frame(run, -1, window=(3, 100), scale=1).shape == (3, 20, 3)
-    # the window stays inside the world: at frame 0 (centre col 2) it starts at col 0
+    # the window stays inside the world: at frame 0 (center col 2) it starts at col 0
     win = render_frame(run, 0, window=6, scale=1)
     full = render_frame(run, 0, scale=1)
     np.testing.assert_array_equal(win, full[0:6, 0:6])

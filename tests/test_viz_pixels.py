@@ -49,7 +49,7 @@ def _render(fig: Figure) -> np.ndarray:
 
 
 def _px(ax, img: np.ndarray, r: float, c: float) -> np.ndarray:
-    """The pixel at the centre of cell (r, c) of ``ax``."""
+    """The pixel at the center of cell (r, c) of ``ax``."""
     x, y = ax.transData.transform((c, r))
     return img[int(img.shape[0] - y), int(x)]
 
@@ -97,7 +97,7 @@ def test_transition_picture_pixels():
     # the legend: a box with dark handles and text, outside the map
     legend = _legend_box(ax, img)
     assert (legend.max(axis=2) < 120).sum() > 200
-    # each agent's colour at its assigned target (the cross's centre)
+    # each agent's colour at its assigned target (the cross's center)
     for i, (r, c) in enumerate(plan.targets):
         assert _close(_px(ax, img, r, c), AGENT_PALETTE[i % 20], tol=40), i
     # obstacle cells in the wall colour
@@ -218,7 +218,7 @@ def test_gif_colours_match_the_pngs(tmp_path, two_gates):
     r, c = sorted(nxt)[0]
     assert _close(at(r, c), _style.MOVING_NEXT, tol=0)
     gr, gc = two_gates["goal"]
-    assert _close(at(gr, gc), _style.GOAL, tol=0)  # the star's centre
+    assert _close(at(gr, gc), _style.GOAL, tol=0)  # the star's center
     wall, moving, pred = at(*np.argwhere(v.blocked)[0]), at(*v.moving[k][0]), at(r, c)
     assert (
         min(np.abs(wall - moving).max(), np.abs(wall - pred).max(), np.abs(moving - pred).max())

@@ -1,4 +1,4 @@
-"""Route planning of the group centre: 8-connected A*, wide passages, no corner cutting."""
+"""Route planning of the group center: 8-connected A*, wide passages, no corner cutting."""
 
 from __future__ import annotations
 

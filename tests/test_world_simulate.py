@@ -57,8 +57,8 @@ def _no_corner_cutting(run):
 
 
 def test_diagonal_shift_never_cuts_a_corner():
-    # the centre goes diagonally up-right; the agent at offset (0, +1) would cut
-    # the corner (5, 4) when the centre moves (5, 2) -> (4, 3): it evades first
+    # the center goes diagonally up-right; the agent at offset (0, +1) would cut
+    # the corner (5, 4) when the center moves (5, 2) -> (4, 3): it evades first
     world = np.zeros((8, 8), dtype=bool)
     world[5, 4] = True
     route = [(6 - k, 1 + k) for k in range(6)]
@@ -83,12 +83,12 @@ def test_open_straight_route_steps_equal_route_length():
 
 
 def test_one_pillar_by_hand():
-    # One agent at offset (0, +1) of a 3x3 grid, the centre goes up column 2 from
+    # One agent at offset (0, +1) of a 3x3 grid, the center goes up column 2 from
     # row 7 to row 1, a pillar at (4, 3) is on the agent's desired column. After
-    # step l the centre is at row 6 - l and the pillar at grid row l - 1 of
+    # step l the center is at row 6 - l and the pillar at grid row l - 1 of
     # column 2, which is the agent's desired cell (1, 2) for l = 2 (O(l+1)) and
     # l = 3 (O(l)); so the agent is off its cell after steps 2 and 3 only, one
-    # move to step aside (to the centre cell) and one move back.
+    # move to step aside (to the center cell) and one move back.
     world = np.zeros((9, 5), dtype=bool)
     world[4, 3] = True
     route = [(r, 2) for r in range(7, 0, -1)]
@@ -106,11 +106,11 @@ def test_frame_layout_within_a_step():
     run = run_scenario(builtin_scenario("diagonal"))
     for a, b in zip(run.frames[:-1], run.frames[1:]):
         assert b.t == a.t + 1
-        if b.step == a.step:  # agent moves: centre and moving obstacles fixed
+        if b.step == a.step:  # agent moves: center and moving obstacles fixed
             assert b.center == a.center
             assert _cells(b.moving_obstacles) == _cells(a.moving_obstacles)
             assert (np.abs(b.agents - a.agents).sum(axis=1) <= 1).all()
-        else:  # group shift: everyone by the centre's offset
+        else:  # group shift: everyone by the center's offset
             assert b.step == a.step + 1
             d = np.subtract(b.center, a.center)
             assert (b.agents - a.agents == d).all()
@@ -125,7 +125,7 @@ def test_paper_corridor():
     # straight route down column 8: 26 -> 3
     assert m.route_length == 23 and (run.route[:, 1] == 8).all()
     assert m.steps_to_goal == m.route_length + m.holds
-    # in the one-cell corridor only the apex (on the centre column) is on its cell
+    # in the one-cell corridor only the apex (on the center column) is on its cell
     assert m.max_off_desired == 4
     assert _restored(run) and m.final_off_desired == 0 and m.final_deviation == 0
     assert m.min_separation >= 1.0

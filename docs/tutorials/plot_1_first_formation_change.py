@@ -30,7 +30,7 @@ def repo_root() -> Path:
 # ------
 # A formation is a set of cells ``(row, col)`` on the formation grid, zero-based
 # from the top-left corner. :func:`gridform.grid.shape_formation` gives the named
-# shapes, centred on the paper's ``(2N+1) x (2N+1)`` grid:
+# shapes, centered on the paper's ``(2N+1) x (2N+1)`` grid:
 
 print("named shapes:", SHAPES)
 start = shape_formation("v", 5)

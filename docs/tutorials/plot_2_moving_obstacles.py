@@ -42,7 +42,7 @@ print(format_ascii(shape, obstacle(4) | obstacle(5), np.argwhere(F)))
 # ---------------------
 # :func:`gridform.evasion_formation` is Algorithm 2 on its own: the agent at
 # (5, 4), in the obstacle's way at l = 4, steps aside perpendicular to the motion,
-# towards the grid centre:
+# towards the grid center:
 
 F_e = gridform.evasion_formation(F, obstacle(4), obstacle(5))
 print("F  :", np.argwhere(F).tolist())

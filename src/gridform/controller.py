@@ -298,10 +298,10 @@ class FormationController:
         BudgetWarning
             The transition's makespan exceeds ``moves_per_step``.
         """
-        O_l = as_obstacles(O_now, self.shape, name="O_now")
-        O_l1 = as_obstacles(O_next, self.shape, name="O_next")
+        O_now = as_obstacles(O_now, self.shape, name="O_now")
+        O_next = as_obstacles(O_next, self.shape, name="O_next")
         pos = self._positions
-        on = O_l[pos[:, 0], pos[:, 1]]
+        on = O_now[pos[:, 0], pos[:, 1]]
         if on.any():
             k = int(np.flatnonzero(on)[0])
             raise InvalidObstaclesError(
@@ -310,20 +310,20 @@ class FormationController:
             )
         start_mask = np.zeros(self.shape, dtype=bool)
         start_mask[pos[:, 0], pos[:, 1]] = True
-        O_union = O_l | O_l1
+        O_union = O_now | O_next
         # reachability in the free space of the transition: during step l the
         # obstacles are at O(l)
-        labels = free_labels(~O_l)  # 4-connected regions
+        labels = free_labels(~O_now)  # 4-connected regions
         agent_regions = np.unique(labels[pos[:, 0], pos[:, 1]])
         blocked = ~np.isin(labels, agent_regions) & ~O_union
         F_e = evasion_formation(
-            self._desired_matrix, O_l, O_l1, epsilon=self.epsilon, blocked=blocked
+            self._desired_matrix, O_now, O_next, epsilon=self.epsilon, blocked=blocked
         )
         F_e, rebalanced = _rebalance_regions(F_e, labels, pos, O_union, self._desired_matrix)
         # prefer the cautious plan that also keeps off O(l+1), except the start cells
         cautious = O_union & ~start_mask
         crossed = not _balanced(cautious, pos, F_e)
-        plan_obstacles = O_l if crossed else cautious
+        plan_obstacles = O_now if crossed else cautious
 
         plan = plan_transition(
             pos,
@@ -366,7 +366,7 @@ class FormationController:
         )
         self.history.append(metrics)
         extra = dict(plan.extra)
-        extra.update(step_metrics=metrics, evasion_formation=F_e, O_now=O_l, O_next=O_l1)
+        extra.update(step_metrics=metrics, evasion_formation=F_e, O_now=O_now, O_next=O_next)
         return dataclasses.replace(plan, extra=extra)
 
     def run(self, obstacles: Sequence[Any]) -> list[TransitionPlan]:

@@ -24,15 +24,15 @@ in the order of :func:`search_order`:
   ``(-1, 1)`` and ``(1, -1)``, for ``(1, 0)`` they are ``(0, 1)`` and ``(0, -1)``;
   for a static obstacle ``(0, 0)`` all four axis directions up, left, down, right
   (for a moving one, the first direction is on the obstacle's left-hand side);
-* phase 1, **towards the grid centre**: along each direction, the cells that get
-  strictly closer (Euclidean) to the grid centre ``((R-1)/2, (C-1)/2)`` with every
+* phase 1, **towards the grid center**: along each direction, the cells that get
+  strictly closer (Euclidean) to the grid center ``((R-1)/2, (C-1)/2)`` with every
   step, nearest first (ties between directions: the order above);
 * phase 2, **towards the nearest edge, then the far edge**: the rest of each line
-  -- the whole ray that points away from the centre, and the part of the
-  centre-ward ray beyond the centre -- one ray after the other, the ray ending at
+  -- the whole ray that points away from the center, and the part of the
+  center-ward ray beyond the center -- one ray after the other, the ray ending at
   the nearest grid edge first (ties: the order above), nearest cell first;
 * **fallback** when those lines hold no free cell: the free cell nearest to
-  ``(i, j)`` in L1 distance, ties by Euclidean distance to the grid centre, then
+  ``(i, j)`` in L1 distance, ties by Euclidean distance to the grid center, then
   row-major order. FindFree works on the matrix only; whether the cell can be
   reached is the transition's business (see :mod:`gridform.controller`, which
   passes unreachable cells in as ``blocked``).
@@ -57,9 +57,9 @@ Findings (where this implementation deliberately reads the paper):
 
 Examples
 --------
-A 1-agent formation at the centre of a 5x5 grid, an obstacle coming down column 2
+A 1-agent formation at the center of a 5x5 grid, an obstacle coming down column 2
 (``(Δi, Δj) = (1, 0)``): the agent steps sideways; both sides are equally near the
-centre, and the tie goes to the first perpendicular ``(0, 1)`` (the obstacle's left).
+center, and the tie goes to the first perpendicular ``(0, 1)`` (the obstacle's left).
 
 >>> import numpy as np
 >>> F = np.zeros((5, 5), dtype=bool); F[2, 2] = True
@@ -150,7 +150,7 @@ def search_order(i: int, j: int, di: int, dj: int, shape: tuple[int, int]) -> li
     Returns
     -------
     list of (int, int)
-        Phase 1: cells on the perpendicular lines that approach the grid centre,
+        Phase 1: cells on the perpendicular lines that approach the grid center,
         nearest first; phase 2: the rest of the lines, ray by ray, the ray ending
         at the nearest edge first. See the module docstring.
 
@@ -161,9 +161,9 @@ def search_order(i: int, j: int, di: int, dj: int, shape: tuple[int, int]) -> li
 
     Examples
     --------
-    A cell left of the centre of an 11x11 grid, obstacle moving down: first right
-    (towards the centre) up to the centre, then left to the near edge, then on
-    right beyond the centre to the far edge.
+    A cell left of the center of an 11x11 grid, obstacle moving down: first right
+    (towards the center) up to the center, then left to the near edge, then on
+    right beyond the center to the far edge.
 
     >>> search_order(5, 2, 1, 0, (11, 11))
     [(5, 3), (5, 4), (5, 5), (5, 1), (5, 0), (5, 6), (5, 7), (5, 8), (5, 9), (5, 10)]
@@ -195,7 +195,7 @@ def _search_order(i: int, j: int, di: int, dj: int, rows: int, cols: int) -> lis
         while 0 <= i + k * a < rows and 0 <= j + k * b < cols:
             ray.append((i + k * a, j + k * b))
             k += 1
-        # projection of the centre on the line: step k is strictly closer than
+        # projection of the center on the line: step k is strictly closer than
         # step k-1 iff k < k* + 1/2
         kstar = ((ci - i) * a + (cj - j) * b) / float(a * a + b * b)
         n_towards = min(max(math.ceil(kstar + 0.5) - 1, 0), len(ray))
@@ -227,7 +227,7 @@ def find_free(i: int, j: int, O_all: Any, di: int, dj: int, F_e: Any) -> Coord:
     -------
     (int, int)
         The first cell of :func:`search_order` free of ``O_all`` and ``F_e``, or
-        else the nearest such cell (L1; ties by distance to the grid centre, then
+        else the nearest such cell (L1; ties by distance to the grid center, then
         row-major).
 
     Raises
@@ -245,7 +245,7 @@ def find_free(i: int, j: int, O_all: Any, di: int, dj: int, F_e: Any) -> Coord:
     >>> find_free(2, 2, O, 0, 1, F_e)    # moving right: search up, then down
     (1, 2)
     >>> F_e[1, 2] = True                  # the whole upward ray comes first (a tie:
-    >>> find_free(2, 2, O, 0, 1, F_e)     # (2, 2) is the centre, both edges as near)
+    >>> find_free(2, 2, O, 0, 1, F_e)     # (2, 2) is the center, both edges as near)
     (0, 2)
     >>> F_e[0, 2] = True
     >>> find_free(2, 2, O, 0, 1, F_e)
@@ -284,9 +284,9 @@ def _find_free(i: int, j: int, unavailable: BoolGrid, di: int, dj: int) -> Coord
         )
     ci, cj = (rows - 1) / 2.0, (cols - 1) / 2.0
     l1 = np.abs(free[:, 0] - i) + np.abs(free[:, 1] - j)
-    centre = (free[:, 0] - ci) ** 2 + (free[:, 1] - cj) ** 2
+    center = (free[:, 0] - ci) ** 2 + (free[:, 1] - cj) ** 2
     # lexsort: last key is primary; row-major is free's own order (argwhere)
-    k = int(np.lexsort((np.arange(len(free)), centre, l1))[0])
+    k = int(np.lexsort((np.arange(len(free)), center, l1))[0])
     return (int(free[k, 0]), int(free[k, 1]))
 
 
@@ -329,7 +329,7 @@ def evasion_formation(
     --------
     The paper's V of five agents on the 11x11 grid; an obstacle comes down column 4
     (``(Δi, Δj) = (1, 0)``) onto the left arm. The agent at ``(5, 4)`` steps aside
-    perpendicular to the motion, towards the centre, to ``(5, 5)``:
+    perpendicular to the motion, towards the center, to ``(5, 5)``:
 
     >>> import numpy as np
     >>> from gridform.grid import shape_formation, to_matrix
@@ -356,13 +356,13 @@ def evasion_formation(
     if not F_b.any():
         raise InvalidFormationError("F has no agents")
     shape = F_b.shape
-    O_l = _as_matrix(O_now, "O_now", shape)
-    O_l1 = _as_matrix(O_next, "O_next", shape)
+    O_now = _as_matrix(O_now, "O_now", shape)
+    O_next = _as_matrix(O_next, "O_next", shape)
     extra = (
         np.zeros(shape, dtype=bool) if blocked is None else _as_matrix(blocked, "blocked", shape)
     )
     eps = _check_epsilon(epsilon)
-    return _evasion_formation(F_b, O_l, O_l1, extra, eps)
+    return _evasion_formation(F_b, O_now, O_next, extra, eps)
 
 
 def _evasion_formation(

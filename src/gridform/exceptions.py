@@ -81,7 +81,7 @@ class NoFreeCellError(InfeasibleError):
 
 
 class NoRouteError(InfeasibleError):
-    """The group's centre cannot reach the goal through the world."""
+    """The group's center cannot reach the goal through the world."""
 
 
 class DeadlockError(GridformError, RuntimeError):

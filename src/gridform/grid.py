@@ -2,7 +2,7 @@
 
 A formation grid has ``R x C`` cells addressed ``(row, col)``, zero-based, origin
 at the top-left corner (standard matrix notation, as in the paper). For ``N``
-agents the paper's grid is ``(2N+1) x (2N+1)`` with the centre cell ``(N, N)``;
+agents the paper's grid is ``(2N+1) x (2N+1)`` with the center cell ``(N, N)``;
 any size is allowed here.
 
 A formation is given either as a binary *formation matrix* F of shape ``(R, C)``
@@ -12,7 +12,7 @@ matrix. Agents are numbered in row-major order when a formation comes as a
 matrix, and in the given order when it comes as cells.
 
 Named shapes (:func:`shape_formation`) are laid out with the group heading
-towards row 0 (up) and centred on the grid::
+towards row 0 (up) and centered on the grid::
 
     v        line       column    wedge      diamond    box       circle
     ..o..    .....      ..o..     ..o..      ..o..      .ooo.     .ooo.
@@ -227,7 +227,7 @@ def to_matrix(cells: Any, shape: tuple[int, int]) -> BoolGrid:
 
 
 def _offsets(name: str, n: int) -> list[tuple[int, int]]:
-    """Cells of a named shape as offsets from an apex or centre, before centring."""
+    """Cells of a named shape as offsets from an apex or center, before centering."""
     if name == "v":
         out = [(0, 0)]
         k = 1
@@ -285,7 +285,7 @@ def _offsets(name: str, n: int) -> list[tuple[int, int]]:
 
 
 def shape_formation(name: str, n_agents: int, shape: tuple[int, int] | None = None) -> Cells:
-    """Cells of a named formation of ``n_agents`` agents centred on the grid.
+    """Cells of a named formation of ``n_agents`` agents centered on the grid.
 
     Parameters
     ----------
@@ -322,8 +322,8 @@ def shape_formation(name: str, n_agents: int, shape: tuple[int, int] | None = No
     check_memory(64 * int(n_agents), what=f"a {name!r} formation of {n_agents} agents")
     offs = np.array(_offsets(name.lower(), int(n_agents)), dtype=np.int64)
     lo, hi = offs.min(axis=0), offs.max(axis=0)
-    centre = np.array([(grid[0] - 1) // 2, (grid[1] - 1) // 2])
-    cells = offs - (lo + hi) // 2 + centre
+    center = np.array([(grid[0] - 1) // 2, (grid[1] - 1) // 2])
+    cells = offs - (lo + hi) // 2 + center
     if (cells < 0).any() or (cells[:, 0] >= grid[0]).any() or (cells[:, 1] >= grid[1]).any():
         raise InvalidFormationError(
             f"shape {name!r} of {n_agents} agents does not fit the {grid[0]}x{grid[1]} grid"

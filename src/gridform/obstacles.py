@@ -1,4 +1,4 @@
-"""Moving obstacles on the formation grid: segmentation, centres, matching, motion.
+"""Moving obstacles on the formation grid: segmentation, centers, matching, motion.
 
 Section IV-A of the paper, step 1 of the evasion strategy ("determine the movement
 direction for each obstacle"). Given the obstacle matrices O(l) (now) and O(l+1)
@@ -13,12 +13,12 @@ direction for each obstacle"). Given the obstacle matrices O(l) (now) and O(l+1)
        o o o
 
    Obstacles are numbered in row-major order of their first (top-left-most) cell.
-2. :func:`centers_of_mass` gives each obstacle's centre of mass, eq. (6). The paper
+2. :func:`centers_of_mass` gives each obstacle's center of mass, eq. (6). The paper
    writes eq. (6) with 1-based indices; here coordinates are 0-based ``(row, col)``
-   like everywhere else in gridform (a 1-based centre is this one plus 1).
+   like everywhere else in gridform (a 1-based center is this one plus 1).
 3. :func:`match_obstacles` matches every next obstacle O_q(l+1) to the current
-   obstacle O_p(l) whose centre is nearest, provided the Euclidean distance of the
-   centres, eq. (7), is smaller than ``epsilon`` (``d < epsilon`` strictly; the
+   obstacle O_p(l) whose center is nearest, provided the Euclidean distance of the
+   centers, eq. (7), is smaller than ``epsilon`` (``d < epsilon`` strictly; the
    paper uses 1.5 because an obstacle moves at most one diagonal cell per step).
    Ties between equally near current obstacles go to the lower index p.
 4. :func:`motion_gradients` gives each next obstacle its quantised motion
@@ -28,11 +28,11 @@ Decisions the paper leaves open (all tested in ``tests/test_obstacles.py``):
 
 * **New obstacles** (a next obstacle with no match, e.g. one entering at an edge)
   are assumed to move diagonally, as in the paper, along the diagonal that points
-  *into* the grid: ``Δi = sgn(i_centre - i_c)``, ``Δj = sgn(j_centre - j_c)`` where
-  ``(i_centre, j_centre) = ((R-1)/2, (C-1)/2)`` is the grid centre; a zero sign
-  (the obstacle sits on the centre row or column) becomes ``+1``. An obstacle
+  *into* the grid: ``Δi = sgn(i_center - i_c)``, ``Δj = sgn(j_center - j_c)`` where
+  ``(i_center, j_center) = ((R-1)/2, (C-1)/2)`` is the grid center; a zero sign
+  (the obstacle sits on the center row or column) becomes ``+1``. An obstacle
   entering over the top-left corner therefore moves ``(+1, +1)``, one entering
-  over the right edge below the centre moves ``(-1, -1)``.
+  over the right edge below the center moves ``(-1, -1)``.
 * **Obstacles that leave** (a current obstacle no next obstacle matches) are only
   reported in ``Matching.left``; they get no gradient (the paper: "we are not
   interested in deducing the direction of motion for obstacles leaving the grid").
@@ -40,14 +40,14 @@ Decisions the paper leaves open (all tested in ``tests/test_obstacles.py``):
   cells.
 * **Merging.** Matching is many-to-one from next to current: each next obstacle
   picks its nearest current obstacle. When two obstacles merge, the merged
-  obstacle's centre lies between the two old centres; it is matched to whichever
-  old centre is nearer (and within ``epsilon``), and its gradient is computed from
+  obstacle's center lies between the two old centers; it is matched to whichever
+  old center is nearer (and within ``epsilon``), and its gradient is computed from
   that one. The other old obstacle is then reported as *left*. If neither old
-  centre is within ``epsilon`` the merged obstacle counts as *new*.
+  center is within ``epsilon`` the merged obstacle counts as *new*.
 * **Splitting.** Each piece is matched independently; several pieces may share the
-  same current obstacle (each gets its own gradient). A piece whose centre is
-  ``epsilon`` or more away from every old centre counts as *new*.
-* A matched obstacle whose centre did not move gets the gradient ``(0, 0)``
+  same current obstacle (each gets its own gradient). A piece whose center is
+  ``epsilon`` or more away from every old center counts as *new*.
+* A matched obstacle whose center did not move gets the gradient ``(0, 0)``
   (static); the evasion search then looks in all four axis directions.
 
 Examples
@@ -154,7 +154,7 @@ def _segment(grid: BoolGrid) -> list[BoolGrid]:
 
 
 def centers_of_mass(segments: Sequence[Any]) -> NDArray[np.float64]:
-    """Centres of mass ``(i_c, j_c)`` of obstacles, eq. (6), 0-based.
+    """Centers of mass ``(i_c, j_c)`` of obstacles, eq. (6), 0-based.
 
     Parameters
     ----------
@@ -210,7 +210,7 @@ class Matching:
         Current obstacles no next obstacle is matched to (O_seg(l) \\ O_seg(l+1)),
         ascending.
     centers_now, centers_next : ndarray of float, shapes (P, 2) and (P_next, 2)
-        Centres of mass, eq. (6), 0-based.
+        Centers of mass, eq. (6), 0-based.
     """
 
     pairs: tuple[tuple[int, int], ...]
@@ -245,14 +245,14 @@ class Matching:
 def new_obstacle_gradient(center: Any, shape: tuple[int, int]) -> tuple[int, int]:
     """The assumed motion of a new obstacle: the diagonal pointing into the grid.
 
-    ``Δi = sgn(i_centre - i_c)`` and ``Δj = sgn(j_centre - j_c)`` with the grid
-    centre ``((R-1)/2, (C-1)/2)``; a zero sign becomes ``+1`` so that the motion
+    ``Δi = sgn(i_center - i_c)`` and ``Δj = sgn(j_center - j_c)`` with the grid
+    center ``((R-1)/2, (C-1)/2)``; a zero sign becomes ``+1`` so that the motion
     is always diagonal, as the paper assumes.
 
     Parameters
     ----------
     center : (float, float)
-        The obstacle's centre of mass (eq. 6).
+        The obstacle's center of mass (eq. 6).
     shape : (int, int)
         The grid shape ``(R, C)``.
 
@@ -260,9 +260,9 @@ def new_obstacle_gradient(center: Any, shape: tuple[int, int]) -> tuple[int, int
     --------
     >>> new_obstacle_gradient((0.0, 0.5), (11, 11))   # entering at the top-left
     (1, 1)
-    >>> new_obstacle_gradient((7.0, 10.0), (11, 11))  # right edge, below the centre
+    >>> new_obstacle_gradient((7.0, 10.0), (11, 11))  # right edge, below the center
     (-1, -1)
-    >>> new_obstacle_gradient((5.0, 0.0), (11, 11))   # left edge, on the centre row
+    >>> new_obstacle_gradient((5.0, 0.0), (11, 11))   # left edge, on the center row
     (1, 1)
     """
     ci, cj = (shape[0] - 1) / 2.0, (shape[1] - 1) / 2.0
@@ -290,7 +290,7 @@ def motion_gradients(
     Parameters
     ----------
     centers_now, centers_next : array_like of float, shapes (P, 2) and (P_next, 2)
-        Centres of mass of O_seg(l) and O_seg(l+1).
+        Centers of mass of O_seg(l) and O_seg(l+1).
     pairs : sequence of (p, q)
         The matching; a next obstacle ``q`` in no pair is new.
     shape : (int, int)
@@ -323,10 +323,10 @@ def motion_gradients(
 def match_obstacles(
     seg_now: Sequence[Any], seg_next: Sequence[Any], epsilon: float = EPSILON
 ) -> Matching:
-    """Match the obstacles of O(l) and O(l+1) by their centres, eq. (7).
+    """Match the obstacles of O(l) and O(l+1) by their centers, eq. (7).
 
     Each next obstacle O_q(l+1) is matched to the current obstacle O_p(l) with the
-    nearest centre of mass, if that Euclidean distance is smaller than ``epsilon``
+    nearest center of mass, if that Euclidean distance is smaller than ``epsilon``
     (ties: lower ``p``). Several next obstacles may match the same current one
     (a split); a current obstacle no one matches is *left* (it left the grid, or
     it merged into an obstacle matched to another one).
@@ -352,7 +352,7 @@ def match_obstacles(
     Examples
     --------
     Two single-cell obstacles merge: the left one moves right next to the other,
-    which stays. The merged centre ``(2, 3.5)`` is 0.5 from the right one and 1.5
+    which stays. The merged center ``(2, 3.5)`` is 0.5 from the right one and 1.5
     (not < 1.5) from the left one:
 
     >>> import numpy as np

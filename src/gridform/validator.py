@@ -35,13 +35,13 @@ step ``k-1`` to step ``k``. Kinds of violation:
 ``moving_obstacle`` a run's agent on a cell a moving obstacle holds
 ``time``            a run's frame times that do not increase by exactly 1; an
                     execution's sample times that do not start at 0 and increase
-``separation``      two robots of an execution closer than one cell (centre to
-                    centre) at some instant of continuous time
+``separation``      two robots of an execution closer than one cell (center to
+                    center) at some instant of continuous time
 ``metrics``         an execution's reported makespan or minimum separation differs
                     from the one its samples give; a plan's makespan, sum of costs,
                     waiting steps or moves differ from its trajectory's, or its lower
                     bounds exceed them
-``status``          a run that claims ``"goal"`` whose centre ends off the goal
+``status``          a run that claims ``"goal"`` whose center ends off the goal
 =================== ===========================================================
 
 Examples
@@ -817,9 +817,9 @@ RUN_STATUSES = ("goal", "stuck", "max_steps")
 def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     """Every violation in a ``gridform/run@1`` run (a group navigating a world).
 
-    Between consecutive frames either the whole group shifts (the centre and every
+    Between consecutive frames either the whole group shifts (the center and every
     agent move by the same offset, one of the 8 neighbours; otherwise ``"shift"``),
-    or the centre stays and each agent stays or makes one 4-neighbour move
+    or the center stays and each agent stays or makes one 4-neighbour move
     (``"jump"``), with the paper's rule for agent moves (no ``"following"``, no
     ``"swap"``; a run may set ``"following": true`` to allow following). In every
     frame no agent is off the world (``"off_grid"``), on a blocked world cell
@@ -827,7 +827,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     on another agent (``"vertex"``). Frame times ``t`` must increase by exactly 1
     and ``step`` must never decrease (``"time"``). ``status`` must be one of
     ``RUN_STATUSES`` and ``following``, when given, a bool (else ``"shape"``);
-    a run that claims ``"goal"`` must end with its centre on ``goal``
+    a run that claims ``"goal"`` must end with its center on ``goal``
     (``"status"``). ``step`` of a violation is the frame's ``t``.
 
     Parameters
@@ -947,7 +947,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
                 last_t,
                 (),
                 (a, b),
-                f"status is 'goal' but the centre ends on {a}, not {b}",
+                f"status is 'goal' but the center ends on {a}, not {b}",
             )
         )
     return out
@@ -982,7 +982,7 @@ def _run_move(
                 t,
                 agents,
                 (a, b),
-                f"t {t}: the centre moves {a} -> {b} (offset {_cell(shift)}) but {which}",
+                f"t {t}: the center moves {a} -> {b} (offset {_cell(shift)}) but {which}",
             )
         )
 
@@ -1129,7 +1129,7 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     (``"time"``), join equal cells (a wait) or 4-neighbours (``"jump"``), stay on
     the grid and off obstacles when the file gives them. Between samples a robot
     moves on the straight line; after its last sample it stays. No two robots may
-    ever be closer than one cell centre to centre (``"separation"``): the least
+    ever be closer than one cell center to center (``"separation"``): the least
     distance of every pair of linear pieces that overlap in time is found in
     closed form. A ``"done"`` execution ends on the ``target`` set when given
     (``"target"``), and ``metrics.makespan`` / ``metrics.min_separation``, when

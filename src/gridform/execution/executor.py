@@ -20,7 +20,7 @@ was ready (stall over) but its next cell was not released.
 
 Guarantees (the tests check them with the independent validator): at every
 instant the cells held by two robots are disjoint (a moving robot holds two), so
-no two robots are ever closer than one cell centre to centre; the precedence is
+no two robots are ever closer than one cell center to center; the precedence is
 acyclic, so every move fires and every robot reaches its target.
 
 Examples
@@ -79,7 +79,7 @@ class ExecutionMetrics:
     total_stall : float
         Sum of the stalls drawn by the delay model.
     min_separation : float or None
-        The smallest centre-to-centre distance between two robots over the whole
+        The smallest center-to-center distance between two robots over the whole
         execution (exact; ``None`` when no two robots ever come within 2 cells).
     events : int
         Events the executor processed.
@@ -139,7 +139,7 @@ class Execution:
     def samples(self, robot: int) -> NDArray[np.float64]:
         """Robot ``robot``'s motion as ``(K, 3)`` samples ``[t, row, col]``.
 
-        Samples at cell centres, ``t`` strictly increasing from 0 to the makespan,
+        Samples at cell centers, ``t`` strictly increasing from 0 to the makespan,
         straight-line motion between two samples (equal cells: a wait).
 
         Parameters

@@ -2,7 +2,7 @@
 
 Conventions (REP-103). The world frame is right-handed, ``x`` forward (east on a
 map), ``y`` left (north), ``z`` up, yaw counter-clockwise from ``x``, in radians.
-The formation grid is laid on it by a :class:`WorldFrame`: the centre of cell
+The formation grid is laid on it by a :class:`WorldFrame`: the center of cell
 ``(0, 0)`` at ``origin``, the column axis along the frame's heading and the row
 axis 90 degrees clockwise from it (rows grow "down" the map, as on screen), cells
 ``cell_size`` metres apart::
@@ -60,9 +60,9 @@ class WorldFrame:
     Attributes
     ----------
     cell_size : float
-        Metres between two cell centres (> 0).
+        Metres between two cell centers (> 0).
     origin : (float, float)
-        World ``(x, y)`` of the centre of cell ``(0, 0)``.
+        World ``(x, y)`` of the center of cell ``(0, 0)``.
     heading : float
         Yaw (radians, counter-clockwise) of the grid's column axis.
     frame_id : str

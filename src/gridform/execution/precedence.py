@@ -13,7 +13,7 @@ Hönig et al., RA-L 2019):
 A moving robot holds both the cell it leaves and the cell it enters; a waiting
 robot holds its cell. The cell order makes the held cells of any two robots
 disjoint at every instant, and two robots on lattice segments with four distinct
-end cells are never closer than one cell (centre to centre) — so the rule gives
+end cells are never closer than one cell (center to center) — so the rule gives
 separation >= 1 in continuous time, also for ``following=True`` plans, where the
 grid plan itself lets an agent enter a cell at the step its occupant leaves (at a
 right angle that is 0.707 cells if executed as two simultaneous moves).

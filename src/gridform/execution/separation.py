@@ -123,7 +123,7 @@ def _closest(
 
 
 def min_separation(samples: Sequence[NDArray[np.float64]]) -> float | None:
-    """The least centre-to-centre distance between two robots, over continuous time.
+    """The least center-to-center distance between two robots, over continuous time.
 
     Parameters
     ----------

@@ -35,7 +35,7 @@ DESIRED_EDGE = "#2ca02c"  # desired cell (outline)
 GOAL = "#ffc800"  # the goal: a gold star everywhere
 GRID = "#dcdcdc"  # cell borders
 HEADING = "#dc0000"  # the group heading
-ROUTE = "#707070"  # the centre's route
+ROUTE = "#707070"  # the center's route
 WAIT = "#d00000"  # waiting relation, agents on a deadlock cycle
 WAIT_OTHER = "#e08000"  # waiting relation, agents not on a cycle
 

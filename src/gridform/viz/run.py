@@ -7,7 +7,7 @@ dict format (``gridform/run@1``) is::
 
     world           {rows, cols, blocked: [[row, col], ...]}   static obstacles
     moves_per_step  agent moves per obstacle step
-    desired         [[drow, dcol], ...] the formation, offsets from the group centre
+    desired         [[drow, dcol], ...] the formation, offsets from the group center
     goal            [row, col]
     frames          one per agent move time:
                     {t, step, center: [row, col], agents: [[row, col], ...] (N),
@@ -20,7 +20,7 @@ path of a run JSON file) once into numpy arrays; everything else works on that
 view. Two kinds of picture are made from it:
 
 * vector figures with matplotlib (imported lazily): :func:`plot_run_summary`
-  (the world, the centre's route and snapshots of the group, in the paper's
+  (the world, the center's route and snapshots of the group, in the paper's
   style) and :func:`plot_formation_error` (the formation error per obstacle
   step);
 * rasters with numpy only: :func:`render_frame` paints each cell with a
@@ -31,9 +31,9 @@ view. Two kinds of picture are made from it:
 
 Colours (``gridform.viz._style``, the same in the PNGs, the GIF and the
 HTML viewer): walls slate, moving obstacles O(l) black and their cells at the
-next obstacle step O(l+1) grey, the desired cells (centre + ``desired``) light
+next obstacle step O(l+1) grey, the desired cells (center + ``desired``) light
 green with a green outline, the goal a gold star, agents in the 20 tab10/tab20
-colours (cycled), and the heading -- the direction of the centre's next move --
+colours (cycled), and the heading -- the direction of the center's next move --
 a short red arrow (a short red line in the rasters).
 """
 
@@ -128,7 +128,7 @@ class _RunView:
     cols: int
     blocked: np.ndarray  # (R, C) bool
     moves_per_step: int | None
-    desired: np.ndarray | None  # (M, 2) offsets from the centre
+    desired: np.ndarray | None  # (M, 2) offsets from the center
     goal: np.ndarray | None  # (2,)
     t: np.ndarray  # (K,)
     step: np.ndarray  # (K,)
@@ -136,11 +136,11 @@ class _RunView:
     agents: np.ndarray  # (K, N, 2)
     moving: tuple[np.ndarray, ...]  # K arrays (m_k, 2)
     next_moving: tuple[np.ndarray, ...]  # K arrays: moving obstacles at the next step
-    next_center: np.ndarray  # (K, 2): the centre after its next move (itself at the end)
+    next_center: np.ndarray  # (K, 2): the center after its next move (itself at the end)
     status: str
     per_step: tuple[Mapping[str, Any], ...]
-    span: int  # Chebyshev radius of the group around its centre, over the run
-    route: np.ndarray  # (L, 2) the centre's planned route (may be empty)
+    span: int  # Chebyshev radius of the group around its center, over the run
+    route: np.ndarray  # (L, 2) the center's planned route (may be empty)
     grid: tuple[int, int] | None  # the formation grid (R, C), when the run says
     n_steps: int  # obstacle steps taken (metrics.steps, else the last l minus the first)
 
@@ -348,15 +348,15 @@ def _snapshot_frames(v: _RunView, snapshots: int) -> list[int]:
 def plot_run_summary(
     run: Any, ax: Axes | None = None, *, snapshots: int = 6, legend: bool = True
 ) -> Axes:
-    """Draw a run: the world, the centre's route and snapshots of the group.
+    """Draw a run: the world, the center's route and snapshots of the group.
 
-    Walls are slate; the centre's route a grey line from a circle (start) to
+    Walls are slate; the center's route a grey line from a circle (start) to
     the goal (a gold star). The snapshots are evenly spaced obstacle steps plus
     the steps where the formation error peaks, each at its last frame, keeping
     only snapshots whose groups do not overlap. At each, the agents are discs
     of their colours, the moving obstacles near the group black (O(l)) and
     their next cells grey (O(l+1)) -- each snapshot's own, not merged over the
-    run -- the heading a short red arrow at the group centre and the step a
+    run -- the heading a short red arrow at the group center and the step a
     label ``l=..`` inside the axes. Earlier snapshots are fainter. The view is
     zoomed to the route and the agents, with a legend on the right.
 
@@ -498,7 +498,7 @@ def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
     """Each snapshot's moving obstacles near its group, numbered with the step ``l``.
 
     O(l) black with ``l`` written in white, the predicted O(l+1) grey where no
-    snapshot's O(l) is drawn; "near" is within ``span + 3`` cells of the centre.
+    snapshot's O(l) is drawn; "near" is within ``span + 3`` cells of the center.
     Not faded (a faded black would read as the grey of O(l+1)).
     """
     from matplotlib.collections import PatchCollection
@@ -597,7 +597,7 @@ def _summary_handles(v: _RunView, numbered: bool) -> list[Any]:
             marker="o",
             markerfacecolor="none",
             markevery=[0],
-            label="route of the centre",
+            label="route of the center",
         ),
         Line2D(
             [],
@@ -788,7 +788,7 @@ def _window_size(v: _RunView, window: Any) -> tuple[int, int]:
 
 
 def _window_at(v: _RunView, size: tuple[int, int], k: int) -> tuple[int, int]:
-    """Top-left cell of a ``size`` window centred on the group at frame ``k``."""
+    """Top-left cell of a ``size`` window centered on the group at frame ``k``."""
     h, w = size
     cr, cc = (int(x) for x in v.center[k])
     r0 = min(max(cr - h // 2, 0), v.rows - h)
@@ -875,7 +875,7 @@ def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.n
 def _heading(
     out: np.ndarray, v: _RunView, k: int, origin: np.ndarray, scale: int, size: tuple[int, int]
 ) -> None:
-    """The heading: a short red line, 1.6 cells from the centre towards its next move."""
+    """The heading: a short red line, 1.6 cells from the center towards its next move."""
     d = (v.next_center[k] - v.center[k]).astype(float)
     if not d.any():
         return
@@ -919,10 +919,10 @@ def render_frame(run: Any, k: int, *, window: Any = None, scale: int = 8) -> np.
     k : int
         The frame index (negative counts from the end).
     window : None, int or (int, int)
-        The cells shown, centred on the group (and kept inside the world):
+        The cells shown, centered on the group (and kept inside the world):
         ``None`` shows the whole world when it is at most 64 cells a side and
         a square of ``2*span + 9`` cells otherwise (``span`` the group's
-        largest distance from its centre over the run); an int is the side
+        largest distance from its center over the run); an int is the side
         of a square, a pair ``(rows, cols)`` a rectangle.
     scale : int
         Pixels per cell.

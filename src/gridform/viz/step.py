@@ -7,7 +7,7 @@ grid: the current obstacles O(l) as black squares, the predicted obstacles
 O(l+1) as grey squares, the desired formation as outlined cells, each agent's
 position before the step as a hollow disc and after the step as a filled disc
 of its colour, its moves during the step as unit arrows, and the group heading
-as a solid red line from the grid centre. The inputs are plain arrays; they
+as a solid red line from the grid center. The inputs are plain arrays; they
 are checked once (:func:`gridform.grid.as_obstacles`, shapes of the
 positions), then drawn with the helpers of :mod:`gridform.viz.transition`.
 """
@@ -67,7 +67,7 @@ def plot_step(
     desired : (N, 2) array_like, optional
         The desired formation, drawn as outlined cells.
     heading : (drow, dcol), optional
-        The group heading, drawn as a red line from the grid centre.
+        The group heading, drawn as a red line from the grid center.
     legend : bool
         Add a legend right of the axes (:func:`plot_paper_figure` puts one
         legend under all its panels instead).
@@ -161,10 +161,10 @@ def plot_step(
                 zorder=4,
             )
     if head is not None:
-        centre = np.array([(rows - 1) / 2, (cols - 1) / 2])
+        center = np.array([(rows - 1) / 2, (cols - 1) / 2])
         length = max(1.0, min(rows, cols) / 3)
-        tip = centre + head / np.linalg.norm(head) * length
-        ax.plot([centre[1], tip[1]], [centre[0], tip[0]], color="red", linewidth=2.5, zorder=5)
+        tip = center + head / np.linalg.norm(head) * length
+        ax.plot([center[1], tip[1]], [center[0], tip[0]], color="red", linewidth=2.5, zorder=5)
     ax.set_title(f"{n} agents, {int(o_now.sum())} obstacle cells")
     if legend:
         ax.legend(
@@ -183,7 +183,7 @@ def plot_step(
 def _grid_steps(v: Any) -> list[dict[str, Any]]:
     """Each obstacle step of a run in the formation grid's frame (for :func:`plot_step`).
 
-    For step ``l`` at centre ``c`` (next centre ``c'``): the agents' grid cells
+    For step ``l`` at center ``c`` (next center ``c'``): the agents' grid cells
     over the step's frames, O(l) = walls and moving obstacles at ``l`` with the
     grid at ``c``, O(l+1) = those at ``l+1`` with the grid at ``c'`` (cells off
     the world count as blocked), and the heading ``c' - c``.
@@ -196,7 +196,7 @@ def _grid_steps(v: Any) -> list[dict[str, Any]]:
     steps, ends = _last_frames(v)
     firsts = np.r_[0, ends[:-1] + 1]
 
-    def obstacles(k: int, centre: np.ndarray) -> np.ndarray:
+    def obstacles(k: int, center: np.ndarray) -> np.ndarray:
         world = np.pad(v.blocked, pad, constant_values=True)
         m = v.moving[k]
         if len(m):
@@ -204,7 +204,7 @@ def _grid_steps(v: Any) -> list[dict[str, Any]]:
             ok = (m[:, 0] >= 0) & (m[:, 0] < world.shape[0]) & (m[:, 1] >= 0)
             ok &= m[:, 1] < world.shape[1]
             world[m[ok, 0], m[ok, 1]] = True
-        r0, c0 = centre - g + pad
+        r0, c0 = center - g + pad
         return world[r0 : r0 + rows, c0 : c0 + cols]
 
     out = []

@@ -9,7 +9,7 @@ from a ``gridform/plan@1`` JSON file, or the path of such a file, and returns on
 small frozen view with numpy arrays. The drawing then only knows the view.
 
 Every picture of this package follows the paper's style: cell ``(r, c)`` is
-drawn centred at ``x = c, y = r`` with the y axis inverted (row 0 at the top),
+drawn centered at ``x = c, y = r`` with the y axis inverted (row 0 at the top),
 grid lines on the cell borders, obstacles as black squares, agents in one
 colour each. Sizes are in data units (cells), so the pictures scale with the
 grid. matplotlib is imported inside the functions only; nothing is shown, the
@@ -294,7 +294,7 @@ def _discs(
     zorder: float = 3,
     linewidth: float = 1.5,
 ) -> Any:
-    """Discs of diameter ``size`` cells centred on ``cells`` ((row, col))."""
+    """Discs of diameter ``size`` cells centered on ``cells`` ((row, col))."""
     from matplotlib.collections import EllipseCollection
 
     cells = np.asarray(cells, dtype=float).reshape(-1, 2)

@@ -5,7 +5,7 @@ Design
 :func:`scene` reads any gridform file (or a plan / run object) into one small,
 JSON-ready *scene* dict -- the grid, the blocked cells, the agents' cells at every
 frame and what belongs to the kind of file (assigned targets and the DES waiting
-relation of a plan; the centre, desired cells and moving obstacles of a run; the
+relation of a plan; the center, desired cells and moving obstacles of a run; the
 piecewise-linear samples of an execution). :func:`viewer_html` puts the scene
 into the page template ``_viewer_template.html`` (vanilla JavaScript and a
 ``<canvas>``: nothing is fetched from the network and no server is needed), and

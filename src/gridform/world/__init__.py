@@ -1,6 +1,6 @@
 """The group in the world: maps, moving obstacles, navigation, simulation runs.
 
-The paper (Sec. II) splits formation control in two levels: driving the centre
+The paper (Sec. II) splits formation control in two levels: driving the center
 of the formation grid through the world towards a goal, and keeping the agents in
 formation on the grid around it. This package is the first level and the loop
 that joins both:

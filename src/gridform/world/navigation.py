@@ -1,7 +1,7 @@
-"""Group navigation: the route of the formation grid's centre through the world.
+"""Group navigation: the route of the formation grid's center through the world.
 
 Design. The paper splits the problem in two (Sec. II): a higher level drives the
-centre cell of the formation grid towards the goal, and the formation controller
+center cell of the formation grid towards the goal, and the formation controller
 keeps the agents in formation around it. This module is the higher level. The
 route is an 8-connected A* path over the free cells of the world, one cell per
 obstacle step, with
@@ -109,7 +109,7 @@ def plan_route(
     clearance: float = 3.0,
     weight: float = 4.0,
 ) -> Cells:
-    """The centre's route from ``start`` to ``goal``: 8-connected A*, wide passages first.
+    """The center's route from ``start`` to ``goal``: 8-connected A*, wide passages first.
 
     Parameters
     ----------

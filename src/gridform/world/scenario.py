@@ -9,7 +9,7 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
     name = "corridor"                 # optional, default the file name
     description = "..."               # optional
     agents = 5                        # N (needed with a formation shape)
-    start = [24, 7]                   # world cell (row, col) of the grid centre
+    start = [24, 7]                   # world cell (row, col) of the grid center
     goal = [3, 7]
     moves_per_step = 6                # optional, default N + 1
     policy = "safe"                   # optional: "safe" | "paper"
@@ -31,7 +31,7 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
 
     [formation]                       # exactly one of shape / offsets / cells
     shape = "v"                       # gridform.grid.SHAPES
-    offsets = [[-1, 0], [0, -1]]      # (drow, dcol) from the grid centre
+    offsets = [[-1, 0], [0, -1]]      # (drow, dcol) from the grid center
     cells = [[4, 5], [5, 4]]          # (row, col) cells of the formation grid
     grid = [11, 11]                   # optional, default (2N+1, 2N+1)
 
@@ -96,7 +96,7 @@ class Scenario:
         Desired formation as cells of the formation grid.
     grid_shape : (int, int)
     start, goal : (int, int)
-        World cells of the grid centre.
+        World cells of the grid center.
     moving_obstacles : tuple of MovingObstacle
     moves_per_step : int or None
         ``None``: the default ``N + 1``.

@@ -1,17 +1,17 @@
 """The simulation loop: a formation navigating a world with moving obstacles.
 
 Design. The world is fixed; the formation grid G (``R x C``, default the paper's
-``(2N+1) x (2N+1)``) rides on the group centre. Grid cell ``(i, j)`` is world
-cell ``centre - g + (i, j)`` with ``g = ((R-1)//2, (C-1)//2)`` the grid's centre
-cell. The centre follows a route (:func:`~gridform.world.plan_route`), at most one
+``(2N+1) x (2N+1)``) rides on the group center. Grid cell ``(i, j)`` is world
+cell ``center - g + (i, j)`` with ``g = ((R-1)//2, (C-1)//2)`` the grid's center
+cell. The center follows a route (:func:`~gridform.world.plan_route`), at most one
 cell per obstacle step ``l``. Each obstacle step is
 
-1. **agent moves** (centre fixed, time ``l``): the
+1. **agent moves** (center fixed, time ``l``): the
    :class:`~gridform.controller.FormationController` plans the evasion formation
    and the transition to it, at most ``moves_per_step`` agent moves, each agent
    one 4-neighbour move or a stay per move time, the paper's no-following rule.
    During these frames the moving obstacles stay at their step-``l`` cells.
-2. **the group shift** (``l -> l+1``): the centre and every agent move by the
+2. **the group shift** (``l -> l+1``): the center and every agent move by the
    same offset ``d`` (one of the 8 neighbours, or ``(0, 0)`` when the group
    holds), while every moving obstacle moves to its step-``l+1`` cells. A frame
    is recorded even for ``d = (0, 0)``, so frames and obstacle steps line up.
@@ -25,9 +25,9 @@ The controller sees two obstacle matrices in the grid frame (cells outside the
 world count as blocked):
 
 * ``O(l)``: static and moving obstacles at time ``l``, grid at the current
-  centre ``c``;
+  center ``c``;
 * ``O(l+1)``: static and moving obstacles at time ``l+1`` with the grid at the
-  *next* centre ``c + d`` -- the agents' grid cells do not change in the shift,
+  *next* center ``c + d`` -- the agents' grid cells do not change in the shift,
   so a final formation free of this matrix is exactly a formation whose cells are
   free after the shift (static walls thus "sweep through" the grid, as in the
   paper). Two kinds of cells are added so that every shift is legal: the cells a
@@ -35,20 +35,20 @@ world count as blocked):
   swept: the obstacle enters its cell while it leaves), and, for a diagonal
   ``d``, the cells whose shift would cut a blocked corner.
 
-Holding. If the transition for the next centre needs more than
-``moves_per_step`` moves, or cannot be planned, the centre waits (a *hold*):
+Holding. If the transition for the next center needs more than
+``moves_per_step`` moves, or cannot be planned, the center waits (a *hold*):
 the first ``moves_per_step`` moves of that transition are made (so the group
 makes progress on it and can shift at a later step) if they end on cells that
-are safe at ``l+1``; otherwise the controller plans for the current centre. If
+are safe at ``l+1``; otherwise the controller plans for the current center. If
 even that transition needs more than the budget and a moving obstacle makes its
 truncation unsafe, the whole transition is executed anyway -- a *forced move*,
 recorded as a budget violation. A planner error (no free cell, a deadlock)
-also makes the centre wait; its message is kept in the step's ``note``. Every
+also makes the center wait; its message is kept in the step's ``note``. Every
 event is counted in the metrics. After
-the centre has reached the goal the group keeps stepping (``d = (0, 0)``) for up
+the center has reached the goal the group keeps stepping (``d = (0, 0)``) for up
 to ``settle_steps`` steps until the full desired formation is restored.
 
-Statuses: ``"goal"`` (centre at the goal), ``"stuck"`` (``max_holds``
+Statuses: ``"goal"`` (center at the goal), ``"stuck"`` (``max_holds``
 consecutive holds, or no safe plan at all), ``"max_steps"``.
 """
 
@@ -91,7 +91,7 @@ class Frame:
     step : int
         Obstacle step ``l`` the frame belongs to.
     center : (int, int)
-        World cell of the grid centre.
+        World cell of the grid center.
     agents : Cells
         ``(N, 2)`` world cells, same agent order in every frame.
     moving_obstacles : Cells
@@ -171,18 +171,18 @@ class RunMetrics:
     steps : int
         Obstacle steps run.
     steps_to_goal : int or None
-        Steps until the centre reached the goal (None: never).
+        Steps until the center reached the goal (None: never).
     route_length : int
-        Cells of the centre's route, minus one.
+        Cells of the center's route, minus one.
     frames : int
         Recorded frames.
     agent_moves, shifts, holds : int
-        Agent moves, group shifts, holds (the centre waited).
+        Agent moves, group shifts, holds (the center waited).
     forced_moves : int
         Steps whose whole transition was executed over the budget (the only
         budget violations a run has).
     min_separation : float or None
-        Least centre distance of two agents over all frames (None: one agent).
+        Least center distance of two agents over all frames (None: one agent).
     max_off_desired, final_off_desired, max_deviation, final_deviation : int
         :func:`~gridform.grid.formation_error`, the worst and the last.
     planner_failures : int
@@ -229,12 +229,12 @@ class Run:
     world : BoolGrid
         Static obstacles, ``True`` = blocked.
     desired : Cells
-        Desired formation as ``(drow, dcol)`` offsets from the grid centre.
+        Desired formation as ``(drow, dcol)`` offsets from the grid center.
     grid_shape : (int, int)
     start, goal : (int, int)
-        World cells of the centre.
+        World cells of the center.
     route : Cells
-        The planned centre route, ``(K+1, 2)``.
+        The planned center route, ``(K+1, 2)``.
     moves_per_step : int
         Agent moves allowed per obstacle step.
     frames : tuple of Frame
@@ -476,7 +476,7 @@ class _Settings:
     grid_shape: tuple[int, int]
     start: tuple[int, int]
     goal: tuple[int, int]
-    path: Cells  # the centre's route
+    path: Cells  # the center's route
     budget: int
     limit: int  # obstacle steps at most
     max_holds: int
@@ -494,7 +494,7 @@ class _State:
     positions: Cells
     frames: list[Frame]
     records: list[StepRecord] = field(default_factory=list)
-    idx: int = 0  # the centre's index on the route
+    idx: int = 0  # the center's index on the route
     steps_to_goal: int | None = None
     holds_in_a_row: int = 0
     settled: int = 0  # steps spent at the goal
@@ -590,7 +590,7 @@ def simulate(
         Desired formation as ``(N, 2)`` cells on the formation grid (e.g.
         :func:`gridform.grid.shape_formation`).
     start, goal : (int, int)
-        World cells of the grid centre.
+        World cells of the grid center.
     moving_obstacles : sequence of MovingObstacle
     grid_shape : (int, int), optional
         Formation grid shape; default ``(2N+1, 2N+1)``.
@@ -606,7 +606,7 @@ def simulate(
     time_limit : float, optional
         Seconds per obstacle step for the exact model of ``auto``/``optimal``.
     route : array_like, optional
-        A centre route to follow instead of :func:`plan_route` (each cell an
+        A center route to follow instead of :func:`plan_route` (each cell an
         8-neighbour of the one before).
     clearance : float, optional
         Route planning clearance; default half the formation's larger extent + 1.
@@ -641,7 +641,7 @@ def simulate(
 
     Examples
     --------
-    One agent, an empty 3x6 world, the centre moves 3 cells to the right:
+    One agent, an empty 3x6 world, the center moves 3 cells to the right:
 
     >>> run = simulate(np.zeros((3, 6), dtype=bool), [[1, 1]], (1, 1), (1, 4),
     ...                grid_shape=(3, 3))
@@ -727,7 +727,7 @@ def _obstacle_step(cfg: _Settings, view: _WorldView, plan: Planner, st: _State, 
     if event == "stuck":
         st.records.append(_record(step, event, st.positions, cfg.desired, None, dt, notes))
         return False
-    cells_l = view.at(step)[0]  # agent-move frames: centre fixed, obstacles at step l
+    cells_l = view.at(step)[0]  # agent-move frames: center fixed, obstacles at step l
     for k in range(1, len(traj)):
         world = view.to_world(traj[k], center)
         st.frames.append(Frame(len(st.frames), step, center, world, cells_l))
