@@ -24,7 +24,7 @@ from gridform.exceptions import FileFormatError, InvalidInputError
 from gridform.grid import shape_formation
 from gridform.transition import plan_transition
 from gridform.validator import validate, validate_run
-from gridform.viz.transition import AGENT_PALETTE
+from gridform.viz._draw import AGENT_PALETTE
 from gridform.viz.viewer import ViewerPage, scene, view, viewer_html, write_viewer
 from gridform.world import load_scenario, run_scenario
 

@@ -36,7 +36,7 @@ from gridform.viz import (
     plot_transition,
 )
 from gridform.viz.run import _MARGIN, _run_view, _separated, _snapshot_frames
-from gridform.viz.transition import AGENT_PALETTE
+from gridform.viz._draw import AGENT_PALETTE
 from gridform.world import builtin_scenario, load_scenario, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -52,7 +52,7 @@ from ..grid import as_obstacles
 from ..io.jsonfmt import RUN_FORMAT
 from ..io.outputs import atomic_output
 from . import _style
-from .transition import (
+from ._draw import (
     AGENT_PALETTE,
     _agent_colors,
     _cells_image,

@@ -22,7 +22,7 @@ from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
 from ..grid import as_obstacles
 from ..io.outputs import atomic_output
-from .transition import _agent_colors, _cells_image, _discs, _new_axes, _setup_grid_axes
+from ._draw import _agent_colors, _cells_image, _discs, _new_axes, _setup_grid_axes
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes

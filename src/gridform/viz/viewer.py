@@ -46,7 +46,8 @@ import numpy as np
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FORMAT
 from . import _style
-from .transition import AGENT_PALETTE, _load_json, _wait_rows
+from ._draw import AGENT_PALETTE, _load_json
+from .transition import _wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
