@@ -20,7 +20,6 @@ from gridform.assignment import bfs_assignment, bottleneck_assignment, constrain
 from gridform.exceptions import InfeasibleTransitionError, InvalidInputError
 from gridform.graph import bfs_cost_matrix, check_components, l1_cost_matrix
 from gridform.paths import allocate_paths
-from gridform.searches import FieldCache
 
 
 def _brute_bottleneck(cost: np.ndarray) -> float:
@@ -115,8 +114,7 @@ def test_bfs_assignment_min_sum_is_optimal(inst):
     free = ~blocked
     full = bfs_cost_matrix(free, s, t)
     r, c = linear_sum_assignment(full)
-    cache = FieldCache()
-    perm, cost = bfs_assignment(free, s, t, cache=cache)
+    perm, cost, _ = bfs_assignment(free, s, t)
     n = np.arange(len(s))
     assert full[n, perm].sum() == full[r, c].sum()
     assert np.array_equal(cost[n, perm], full[n, perm])  # the chosen pairs are exact
@@ -130,8 +128,7 @@ def test_bfs_assignment_bottleneck_is_optimal(inst):
     full = bfs_cost_matrix(free, s, t)
     b = _threshold_bottleneck(full)
     r, c = linear_sum_assignment(np.where(full <= b, full, np.inf))
-    cache = FieldCache()
-    perm, cost = bfs_assignment(free, s, t, objective="bottleneck", cache=cache)
+    perm, cost, cache = bfs_assignment(free, s, t, objective="bottleneck")
     n = np.arange(len(s))
     assert cache.bottleneck == b
     assert full[n, perm].max() == b
@@ -147,8 +144,7 @@ def test_bfs_assignment_bottleneck_is_optimal(inst):
 def test_paths_from_kept_fields_are_shortest_and_free(inst, objective):
     blocked, s, t = inst
     free = ~blocked
-    cache = FieldCache()
-    perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache)
+    perm, cost, cache = bfs_assignment(free, s, t, objective=objective)
     assert cache.fields is not None
     paths = allocate_paths(s, t[perm], free, cache=cache, target_index=perm)
     plain = allocate_paths(s, t[perm], free)  # bounded windows, no cache
@@ -170,7 +166,7 @@ def test_maze_needs_more_than_the_first_radius():
     first = 1.25 * bottleneck_assignment(l1_cost_matrix(s, t)) + 4
     assert _threshold_bottleneck(full) > first  # the first radius cannot certify
     for objective in ("sum", "bottleneck"):
-        perm, _ = bfs_assignment(free, s, t, objective=objective)
+        perm, _, _ = bfs_assignment(free, s, t, objective=objective)
         n = np.arange(len(s))
         want = constrained_assignment(full, t, objective=objective, start=s)
         assert full[n, perm].sum() == full[n, want].sum()
@@ -187,8 +183,7 @@ def test_kept_fields_widen_when_the_radius_outgrows_them():
     full = bfs_cost_matrix(free, s, t)
     assert full.min() > 255
     for objective in ("sum", "bottleneck"):
-        cache = FieldCache()
-        perm, cost = bfs_assignment(free, s, t, objective=objective, cache=cache)
+        perm, cost, cache = bfs_assignment(free, s, t, objective=objective)
         assert cache.fields is not None and cache.fields.dtype == np.uint16
         n = np.arange(len(s))
         assert np.array_equal(cost[n, perm], full[n, perm])
@@ -205,7 +200,7 @@ def test_bfs_assignment_balanced_is_optimal(inst):
     full = bfs_cost_matrix(free, s, t)
     b = _threshold_bottleneck(full)
     r, c = linear_sum_assignment(np.where(full <= b, full**3, np.inf))
-    perm, cost = bfs_assignment(free, s, t, objective="balanced")
+    perm, cost, _ = bfs_assignment(free, s, t, objective="balanced")
     n = np.arange(len(s))
     assert full[n, perm].max() == b
     assert (full[n, perm] ** 3).sum() == (full[r, c] ** 3).sum()
@@ -223,7 +218,7 @@ def test_window_searches_on_large_maps_give_the_same_assignment(objective, monke
     near = np.argwhere(~blocked[50:62, 50:62]) + 50
     pick = rng.choice(len(near), 40, replace=False)
     s, t = near[pick[:20]], near[pick[20:]]
-    perm_shared, _ = bfs_assignment(~blocked, s, t, objective=objective)
+    perm_shared, _, _ = bfs_assignment(~blocked, s, t, objective=objective)
     monkeypatch.setattr(A, "WINDOWS_ABOVE", 100)
     monkeypatch.setattr(A, "WINDOW_FRACTION", 0.5)
     calls = []
@@ -231,8 +226,7 @@ def test_window_searches_on_large_maps_give_the_same_assignment(objective, monke
     monkeypatch.setattr(
         A._Searches, "_search_windows", lambda self, *a: calls.append(1) or original(self, *a)
     )
-    cache = FieldCache()
-    perm_win, cost_win = bfs_assignment(~blocked, s, t, objective=objective, cache=cache)
+    perm_win, cost_win, cache = bfs_assignment(~blocked, s, t, objective=objective)
     assert calls  # the windows were used
     assert cache.fields is None  # not kept with windows; paths search again
     full = bfs_cost_matrix(~blocked, s, t)
@@ -256,15 +250,14 @@ def test_a_cache_passed_again_reuses_the_searches_for_new_starts(inst, objective
     labels = check_components(free, s, t)
     same = cells[labels[cells[:, 0], cells[:, 1]] == labels[s[0, 0], s[0, 1]]]
     s2 = same[rng.permutation(len(same))[: len(s)]]
-    cache = FieldCache()
-    bfs_assignment(free, s, t, objective=objective, cache=cache)
-    first = cache.searches
-    cache.lower_bounds = False
-    perm, cost = bfs_assignment(free, s2, t, objective=objective, cache=cache)
-    if first is not None:
-        assert cache.searches is first  # searched on, not from scratch
+    *_, first = bfs_assignment(free, s, t, objective=objective)
+    perm, cost, cache = bfs_assignment(
+        free, s2, t, objective=objective, reuse=first, lower_bounds=False
+    )
+    if first.searches is not None:
+        assert cache.searches is first.searches  # searched on, not from scratch
     assert cache.minsum is None or objective == "sum"
-    fresh, _ = bfs_assignment(free, s2, t, objective=objective)
+    fresh, *_ = bfs_assignment(free, s2, t, objective=objective)
     full = bfs_cost_matrix(free, s2, t)
     n = np.arange(len(s2))
     assert np.array_equal(cost[n, perm], full[n, perm])  # exact where chosen
@@ -276,7 +269,7 @@ def test_a_cache_passed_again_reuses_the_searches_for_new_starts(inst, objective
     else:
         assert (full[n, perm] ** power).sum() == (full[n, fresh] ** power).sum()
     # other targets: not reused, still right
-    perm3, cost3 = bfs_assignment(free, s2, s, objective=objective, cache=cache)
+    perm3, cost3, _ = bfs_assignment(free, s2, s, objective=objective, reuse=cache)
     full3 = bfs_cost_matrix(free, s2, s)
     assert np.array_equal(cost3[n, perm3], full3[n, perm3])
 
@@ -289,12 +282,11 @@ def test_threads_give_the_same_assignment(inst, objective):
 
     blocked, s, t = inst
     free = ~blocked
-    one, two = FieldCache(), FieldCache()
     saved = A.CHUNK_BYTES
     A.CHUNK_BYTES = 1  # one target per chunk
     try:
-        perm1, cost1 = bfs_assignment(free, s, t, objective=objective, cache=one)
-        perm2, cost2 = bfs_assignment(free, s, t, objective=objective, cache=two, workers=2)
+        perm1, cost1, one = bfs_assignment(free, s, t, objective=objective)
+        perm2, cost2, two = bfs_assignment(free, s, t, objective=objective, workers=2)
     finally:
         A.CHUNK_BYTES = saved
     assert np.array_equal(perm1, perm2)

@@ -25,7 +25,6 @@ from gridform.assignment import bfs_assignment
 from gridform.graph import bfs_cost_matrix, check_components
 from gridform.mapf import solve_unlabeled
 from gridform.paths import allocate_paths
-from gridform.searches import FieldCache
 from gridform.validator import validate
 
 
@@ -74,18 +73,17 @@ def test_sparse_equals_dense(seed, n, holes, objective, tiny_radius):
     free, s, t = _instance(seed, n, holes)
     full = bfs_cost_matrix(free, s, t)
     labels = check_components(free, s, t)
-    cache = FieldCache()
     if tiny_radius:  # the first radius far too small: the certificate must catch it
         orig = sa.l1_bottleneck
         sa.l1_bottleneck = lambda *a: 0.0  # type: ignore[assignment]
     try:
-        perm, cost = sa.sparse_bfs_assignment(
-            free, s, t, labels, objective, cache, lambda fn, jobs: [fn(j) for j in jobs]
+        perm, cost, cache = sa.sparse_bfs_assignment(
+            free, s, t, labels, objective, None, True, None, lambda fn, jobs: [fn(j) for j in jobs]
         )
     finally:
         if tiny_radius:
             sa.l1_bottleneck = orig  # type: ignore[assignment]
-    dense_perm, _ = bfs_assignment(free, s, t, objective=objective)
+    dense_perm, _, _ = bfs_assignment(free, s, t, objective=objective)
     b = _dense_bottleneck(full)
     assert cache.bottleneck == b
     assert sorted(perm.tolist()) == list(range(len(s)))
@@ -202,18 +200,16 @@ def test_a_capped_replan_is_the_same_assignment_or_beyond_cap(seed, monkeypatch)
     labels = graph.free_labels(free)
     home = np.argwhere(labels == labels[t[0, 0], t[0, 1]])  # the component of the targets
     s2 = rng.permutation(home)[: len(s)]  # the starts of a re-plan
-    caches = []
-    for _ in range(2):  # two caches primed by the same first plan
-        cache = FieldCache()
-        bfs_assignment(free, s, t, objective="balanced", cache=cache)
-        cache.lower_bounds = False
-        caches.append(cache)
-    perm, cost = bfs_assignment(free, s2, t, objective="balanced", cache=caches[0])
+    # two caches primed by the same first plan
+    caches = [bfs_assignment(free, s, t, objective="balanced")[2] for _ in range(2)]
+    perm, cost, _ = bfs_assignment(
+        free, s2, t, objective="balanced", reuse=caches[0], lower_bounds=False
+    )
     b = max(cost[np.arange(len(s2)), perm])
     for cap in (b, b + 2):
-        caches[1].cap = float(cap)
-        capped, _ = bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])
+        capped, *_ = bfs_assignment(
+            free, s2, t, objective="balanced", reuse=caches[1], lower_bounds=False, cap=cap
+        )
         assert np.array_equal(capped, perm)
-    caches[1].cap = float(b - 1)
     with pytest.raises(searches._BeyondCap, match="no assignment within cap"):
-        bfs_assignment(free, s2, t, objective="balanced", cache=caches[1])
+        bfs_assignment(free, s2, t, objective="balanced", reuse=caches[1], cap=b - 1)

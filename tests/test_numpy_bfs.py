@@ -73,7 +73,7 @@ def test_bfs_assignment_and_labels_the_same_with_either_search(seed, objective):
         ):
             try:
                 labels = graph.free_labels(free)
-                perm, cost = asg.bfs_assignment(free, start, target, objective=objective)
+                perm, cost, _ = asg.bfs_assignment(free, start, target, objective=objective)
                 out.append((labels, perm, np.asarray(cost)))
             except asg.InfeasibleTransitionError as err:
                 out.append((str(err),))

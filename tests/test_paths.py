@@ -18,7 +18,6 @@ from gridform.exceptions import (
 from gridform.graph import bfs_cost_matrix
 from gridform.mapf import solve_unlabeled
 from gridform.paths import allocate_paths, balance_paths, bfs_path, l1_path, remove_loops
-from gridform.searches import FieldCache
 from gridform.transition import plan_transition
 from gridform.validator import validate
 from test_assignment import maps
@@ -39,8 +38,7 @@ def test_spread_paths_are_shortest_and_free(inst, kept):
     """On kept fields (all agents together) and on windows (one after the other)."""
     blocked, s, t = inst
     free = ~blocked
-    cache = FieldCache()
-    perm, _ = bfs_assignment(free, s, t, cache=cache)
+    perm, _, cache = bfs_assignment(free, s, t)
     if kept:
         paths = allocate_paths(s, t[perm], free, cache=cache, target_index=perm, spread=True)
     else:
@@ -260,7 +258,7 @@ def test_property_balance_paths(inst, mode):
     shortest), and, unless the bound stopped it, no rule applies any more."""
     blocked, s, t = inst
     free = ~blocked
-    perm, _ = bfs_assignment(free, s, t)
+    perm, _, _ = bfs_assignment(free, s, t)
     paths = allocate_paths(s, t[perm], free)
     new, swaps = balance_paths(paths, mode=mode)
     assert 0 <= swaps <= 4 * len(s)
@@ -411,8 +409,7 @@ def test_path_functions_bad_input(call, exc, msg):
 
 def test_allocate_paths_bad_target_index():
     s, t = np.array([[0, 0], [2, 2]]), np.array([[0, 2], [2, 0]])
-    cache = FieldCache()
-    perm, _ = bfs_assignment(FREE, s, t, cache=cache)
+    perm, _, cache = bfs_assignment(FREE, s, t)
     assert cache.fields is not None
     with pytest.raises(InvalidInputError, match=r"target_index\[1\] must be in \[0, 2\)"):
         allocate_paths(s, t[perm], FREE, cache=cache, target_index=np.array([0, 2]))

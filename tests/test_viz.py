@@ -38,9 +38,9 @@ from gridform.viz import (
     save_run_summary,
     save_transition_png,
 )
+from gridform.viz._draw import AGENT_PALETTE
 from gridform.viz._style import WALL, rgb
 from gridform.viz.run import _BASE_COLORS, _MARGIN, _run_view, _snapshot_frames
-from gridform.viz._draw import AGENT_PALETTE
 
 
 @pytest.fixture(autouse=True)

@@ -35,8 +35,8 @@ from gridform.viz import (
     plot_run_summary,
     plot_transition,
 )
-from gridform.viz.run import _MARGIN, _run_view, _separated, _snapshot_frames
 from gridform.viz._draw import AGENT_PALETTE
+from gridform.viz.run import _MARGIN, _run_view, _separated, _snapshot_frames
 from gridform.world import builtin_scenario, load_scenario, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
 from ._typing import BoolGrid, Cells
 from .assignment import _flip_path
 from .exceptions import InfeasibleTransitionError
+from .searches import FieldCache, _BeyondCap
 
 __all__ = [
     "SparseCosts",
@@ -590,9 +591,11 @@ def sparse_bfs_assignment(
     target: Cells,
     labels: NDArray[np.int64],
     objective: str,
-    cache: Any,
+    reuse: Any,
+    lower_bounds: bool,
+    cap: float | None,
     run: Callable[[Callable[[Any], Any], list[Any]], list[Any]],
-) -> tuple[NDArray[np.int64], SparseCosts]:
+) -> tuple[NDArray[np.int64], SparseCosts, Any]:
     """The bottleneck/balanced assignment of :func:`~gridform.assignment.bfs_assignment`
     on pairs: the same radii and certificate, ``O(N k)`` memory.
 
@@ -602,11 +605,12 @@ def sparse_bfs_assignment(
     is the true one and the assignment on the pairs <= ``b`` is exact; otherwise
     the true bottleneck exceeds ``L`` and the searches repeat with
     ``L' = 1.25 (L + 1) + 4``, at least doubling after a second miss.
-    ``cache`` (a :class:`~gridform.searches.FieldCache`) receives the searches,
-    fields, bottleneck and (``cache.lower_bounds``) the min-sum bound assignment.
+    Returns the assignment, its costs and a :class:`~gridform.searches.FieldCache`
+    of the searches, fields, bottleneck and (``lower_bounds``) the min-sum bound
+    assignment; ``reuse`` and ``cap`` as for ``bfs_assignment``.
     """
     n = len(start)
-    bfs = getattr(cache, "searches", None) if cache is not None else None
+    bfs = getattr(reuse, "searches", None) if reuse is not None else None
     reused = isinstance(bfs, SparseSearch) and bfs.restart(free, target)
     if not reused or not isinstance(bfs, SparseSearch):
         bfs = SparseSearch(free, target)
@@ -615,16 +619,13 @@ def sparse_bfs_assignment(
         reach = 1.25 * b1 + 4.0
     else:
         b_low, reach = None, bfs.limit
-    cap = getattr(cache, "cap", None)
     if reused and cap is not None and cap < bfs.limit:
         # a re-plan that must end within cap steps: only the pairs <= cap matter
         r, c, d = bfs.pairs(start, radius=int(cap))
         b = sparse_bottleneck(r, c, d, n)
         if b is None:
-            from .searches import _BeyondCap
-
             raise _BeyondCap(f"no assignment within cap {cap:g} of these starts")
-        return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, float(int(cap)))
+        return _finish_sparse(r, c, d, n, b, objective, lower_bounds, bfs, run, float(int(cap)))
     misses = 0
     while True:
         if bfs.limit < min(np.floor(reach), bfs.whole):
@@ -638,7 +639,7 @@ def sparse_bfs_assignment(
         low = bfs.limit + 1.0  # no perfect matching within the radius: b > limit
         grown = 2.0 * reach if misses else 0.0
         b_low, reach, misses = low, max(grown, 1.25 * low + 4.0), misses + 1
-    return _finish_sparse(r, c, d, n, b, objective, cache, bfs, run, bfs.limit)
+    return _finish_sparse(r, c, d, n, b, objective, lower_bounds, bfs, run, bfs.limit)
 
 
 def _finish_sparse(
@@ -648,24 +649,25 @@ def _finish_sparse(
     n: int,
     b: float,
     objective: str,
-    cache: Any,
+    lower_bounds: bool,
     bfs: SparseSearch,
     run: Callable[[Callable[[Any], Any], list[Any]], list[Any]],
     limit: float,
-) -> tuple[NDArray[np.int64], SparseCosts]:
+) -> tuple[NDArray[np.int64], SparseCosts, Any]:
     """The assignment within the bottleneck ``b`` (and the min-sum bound beside it),
-    stored in ``cache``; every pair not in ``r, c, d`` costs more than ``limit``."""
+    with its cache; every pair not in ``r, c, d`` costs more than ``limit``."""
     # (the bound runs beside the assignment only in name: OR-Tools holds the GIL
     # while it solves, measured, so two threads take as long as one)
     jobs: list[Callable[[], NDArray[np.int64]]] = [lambda: sparse_within(r, c, d, n, b, objective)]
-    wanted = cache is not None and cache.lower_bounds
-    if wanted:
+    if lower_bounds:
         jobs.append(lambda: sparse_minsum_bound(r, c, d, n, int(bfs.limit) + 1))
     perm, *minsum = run(lambda job: job(), jobs)
-    if cache is not None:
-        cache.minsum = minsum[0] if minsum else None
-        cache.bottleneck = b
-        cache.searches, cache.graph = bfs, bfs.graph
-        cache.fields = bfs.fields
-        cache.unreached = bfs.fields.unreached if bfs.fields is not None else 0
-    return perm, SparseCosts(r, c, d, n, limit)
+    cache = FieldCache(
+        graph=bfs.graph,
+        fields=bfs.fields,
+        unreached=bfs.fields.unreached if bfs.fields is not None else 0,
+        minsum=minsum[0] if minsum else None,
+        bottleneck=b,
+        searches=bfs,
+    )
+    return perm, SparseCosts(r, c, d, n, limit), cache

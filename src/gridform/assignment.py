@@ -61,9 +61,11 @@ def bfs_assignment(
     target: Cells,
     *,
     objective: str = "sum",
-    cache: FieldCache | None = None,
+    reuse: FieldCache | None = None,
+    lower_bounds: bool = True,
+    cap: float | None = None,
     workers: int = 1,
-) -> tuple[NDArray[np.int64], Any]:
+) -> tuple[NDArray[np.int64], Any, FieldCache]:
     """The optimal assignment on BFS distances, searching only as far as needed.
 
     Every target's BFS (on the free-cell graph, :class:`FreeGraph`) stops at a
@@ -87,16 +89,16 @@ def bfs_assignment(
       ``b`` is a lower bound of the true one), and with ``L`` at least doubled
       after a second miss. ``L`` starts at ``1.25 b1 + 4``, with ``b1`` the
       bottleneck value of the L1 distances (a lower bound too). The min-sum
-      assignment kept in ``cache.minsum`` (for the sum-of-costs lower bound) is then
-      the one of the bounded costs: its total is a lower bound of the true one.
+      assignment returned in ``cache.minsum`` (for the sum-of-costs lower bound) is
+      then the one of the bounded costs: its total is a lower bound of the true one.
 
-    The targets' fields are kept in ``cache`` (a :class:`FieldCache`) for path
-    allocation when they fit in ``FIELD_CACHE_BYTES``; the same cache passed again
-    with the same ``free`` and ``target`` (a re-plan from new starts) reuses them: the
-    costs are read off the fields and only radii that fall short are searched.
-    ``workers`` threads run the searches (and the two assignments of the
-    bottleneck objectives) side by side; the result does not depend on it
-    (``-1``: every CPU).
+    The targets' fields come back in a :class:`~gridform.searches.FieldCache` for
+    path allocation when they fit in ``FIELD_CACHE_BYTES``; that cache given again
+    as ``reuse`` with the same ``free`` and ``target`` (a re-plan from new starts)
+    lends its searches: the costs are read off the fields and only radii that fall
+    short are searched. ``workers`` threads run the searches (and the two
+    assignments of the bottleneck objectives) side by side; the result does not
+    depend on it (``-1``: every CPU).
 
     Parameters
     ----------
@@ -108,8 +110,18 @@ def bfs_assignment(
         The target cells.
     objective : {'sum', 'bottleneck', 'balanced'}
         The assignment objective (see :func:`constrained_assignment`).
-    cache : FieldCache, optional
-        Filled with the distance fields and the lower bounds, for path allocation.
+    reuse : FieldCache, optional
+        The cache of an earlier call with the same ``free`` and ``target``, whose
+        searches are reused.
+    lower_bounds : bool
+        Also compute the min-sum assignment (``cache.minsum``, for the sum-of-costs
+        bound; one more assignment with the bottleneck objectives).
+    cap : float, optional
+        A re-plan that must not be longer than the plan it may replace: on the
+        sparse path, pairs costlier than ``cap`` are not read off the reused fields,
+        and an assignment whose bottleneck exceeds it raises ``_BeyondCap``. The
+        assignment is the same as without the cap whenever its bottleneck is
+        ``<= cap``.
     workers : int
         Threads for the searches (``-1``: every CPU).
 
@@ -125,15 +137,17 @@ def bfs_assignment(
         instead (the pairs within the radius searched, memory ``O(N k)``): it reads
         like the matrix (``cost[rows, cols]``) and :func:`assign_targets` and
         :func:`bottleneck_assignment` accept it.
+    cache : FieldCache
+        The fields, the lower bounds and the searches (see above).
 
     Examples
     --------
     >>> free = np.ones((3, 3), dtype=bool); free[1, 1] = False
-    >>> perm, cost = bfs_assignment(free, np.array([[0, 1], [2, 1]]), np.array([[2, 0], [0, 0]]))
-    >>> perm.tolist(), cost[np.arange(2), perm].tolist()
-    ([1, 0], [1.0, 1.0])
-    >>> perm, cost = bfs_assignment(free, np.array([[0, 1], [2, 1]]), np.array([[2, 0], [0, 0]]),
-    ...                             objective="bottleneck")
+    >>> s, t = np.array([[0, 1], [2, 1]]), np.array([[2, 0], [0, 0]])
+    >>> perm, cost, cache = bfs_assignment(free, s, t)
+    >>> perm.tolist(), cost[np.arange(2), perm].tolist(), cache.fields.shape
+    ([1, 0], [1.0, 1.0], (2, 8))
+    >>> perm, cost, _ = bfs_assignment(free, s, t, objective="bottleneck", reuse=cache)
     >>> perm.tolist(), cost[np.arange(2), perm].tolist()
     ([1, 0], [1.0, 1.0])
     """
@@ -148,17 +162,24 @@ def bfs_assignment(
         from ._sparse_assignment import sparse_bfs_assignment
 
         return sparse_bfs_assignment(
-            free, s, t, labels, objective, cache, lambda fn, jobs: _run_all(fn, jobs, workers)
+            free,
+            s,
+            t,
+            labels,
+            objective,
+            reuse,
+            lower_bounds,
+            cap,
+            lambda fn, jobs: _run_all(fn, jobs, workers),
         )
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
-    bfs = cache.searches if cache is not None else None
+    bfs = reuse.searches if reuse is not None else None
     if not isinstance(bfs, _Searches):
         bfs = None
     reused = bfs is not None and bfs.restart(free, s, t)
     if bfs is None or not reused:
-        bfs = _Searches(free, s, t, keep=cache is not None)
+        bfs = _Searches(free, s, t, keep=True)
     every = np.arange(n)
-    minsum_wanted = cache is not None and cache.lower_bounds
     if objective != "sum":
         if reused:  # start from the radius already searched
             b_low, reach = None, float(bfs.limit.min())
@@ -177,14 +198,10 @@ def bfs_assignment(
             grown = 2.0 * reach if misses else 0.0
             b_low, reach, misses = b, max(grown, 1.25 * b + 4.0), misses + 1
         jobs = [lambda: _within_bottleneck(cost, b, objective, t, s)]
-        if minsum_wanted:  # the min-sum bound, beside it
+        if lower_bounds:  # the min-sum bound, beside it
             jobs.append(lambda: _plain_assignment(cost))
         perm, *minsum = _run_all(lambda job: job(), jobs, workers)
-        if cache is not None:
-            cache.minsum = minsum[0] if minsum else None
-            cache.bottleneck = b
-        bfs.store(cache)
-        return perm, cost
+        return perm, cost, bfs.result(minsum[0] if minsum else None, b)
     radius = np.empty(n, dtype=np.float64)
     if reused:  # start from the radii already searched
         radius[:], todo = bfs.limit, every[:0]
@@ -208,10 +225,7 @@ def bfs_assignment(
         if len(todo) > 0.05 * n or bfs.spent >= n * bfs.whole:
             todo = np.flatnonzero(bfs.limit < bfs.whole)
             radius[todo] = bfs.whole
-    if cache is not None:
-        cache.minsum, cache.bottleneck = perm, None
-    bfs.store(cache)
-    return perm, cost
+    return perm, cost, bfs.result(perm, None)
 
 
 def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
@@ -334,7 +348,6 @@ def constrained_assignment(
     *,
     objective: str = "sum",
     start: Cells | None = None,
-    cache: FieldCache | None = None,
 ) -> NDArray[np.int64]:
     """Assignment by ``objective``: ``"sum"``, ``"bottleneck"`` or ``"balanced"``.
 
@@ -357,8 +370,6 @@ def constrained_assignment(
         What to minimise (see above).
     start : (N, 2) int array, optional
         The agents' cells (for the tie-breaking of :func:`assign_targets`).
-    cache : FieldCache, optional
-        Receives the min-sum assignment and the bottleneck value.
 
     Examples
     --------
@@ -381,20 +392,23 @@ def constrained_assignment(
     [1.0, 2.0, 3.0]
     """
     _check_objective(objective)
-    cost = as_cost_matrix(cost, "cost")
+    return _constrained(as_cost_matrix(cost, "cost"), target, objective, start)[0]
+
+
+def _constrained(
+    cost: NDArray[np.float64], target: Cells | None, objective: str, start: Cells | None
+) -> tuple[NDArray[np.int64], NDArray[np.int64], float | None]:
+    """:func:`constrained_assignment`, with the min-sum assignment and the
+    bottleneck value (None for ``"sum"``) found on the way."""
     perm = assign_targets(cost, target, start=start)
-    if cache is not None:
-        cache.minsum, cache.bottleneck = perm, None
     if objective == "sum":
-        return perm
+        return perm, perm, None
     n = len(perm)
     top = float(cost[np.arange(n), perm].max())
     b = bottleneck_assignment(cost)
-    if cache is not None:
-        cache.bottleneck = b
     if b >= top and objective == "bottleneck":
-        return perm
-    return _within_bottleneck(cost, b, objective, target, start)
+        return perm, perm, b
+    return _within_bottleneck(cost, b, objective, target, start), perm, b
 
 
 OBJECTIVES = ("sum", "bottleneck", "balanced")

@@ -37,28 +37,20 @@ __all__ = [
 ]
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class FieldCache:
-    """What an assignment found on the way, kept for the next steps of the pipeline.
+    """What an assignment found on the way, returned for the next steps of the pipeline.
 
-    :func:`bfs_assignment` keeps the fields and their graph for path allocation;
-    :func:`constrained_assignment` keeps ``minsum`` and ``bottleneck`` for the lower
-    bounds.
+    :func:`~gridform.assignment.bfs_assignment` returns one: the fields and their
+    graph for path allocation (:func:`~gridform.paths.allocate_paths` reads the
+    shortest paths off them), ``minsum`` and ``bottleneck`` for the lower bounds,
+    and the searches behind the fields. Passed back as ``reuse=`` with the same
+    free cells and targets (new starts: a repair or a re-plan), the searches are
+    reused instead of searched again.
 
     On the sparse path (more than ``SPARSE_ABOVE`` agents) ``fields`` is a
     ``WindowFields`` (each target's field on the window of its radius, read the
     same way, ``fields[m, node]``) and ``searches`` a ``SparseSearch``.
-
-    A cache passed again to :func:`bfs_assignment` with the same free cells and
-    targets (new starts: a re-plan) reuses the searches kept in ``searches``
-    instead of searching again. With ``lower_bounds=False`` the min-sum assignment
-    (one more assignment, for the sum-of-costs bound only) is not computed.
-
-    ``cap`` (a re-plan that must not be longer than the plan it may replace): on
-    the sparse path, pairs costlier than ``cap`` are not read off the kept fields,
-    and an assignment whose bottleneck exceeds it raises ``_BeyondCap`` (no
-    plan from these starts can end within ``cap`` steps). The assignment found is
-    the same as without the cap whenever its bottleneck is ``<= cap``.
 
     Attributes
     ----------
@@ -66,20 +58,17 @@ class FieldCache:
         The free-cell graph the fields refer to.
     fields : ndarray of int or WindowFields or None
         Per target, the BFS distance of every free node (``unreached`` where
-        unreachable), or windows of them on large maps.
+        unreachable), or windows of them on large maps; None when they did not
+        fit in :data:`FIELD_CACHE_BYTES` (path allocation then searches again).
     unreached : int
         The value that marks an unreachable node in ``fields``.
     minsum : ndarray of int or None
-        The min-sum assignment of the final cost matrix.
+        The min-sum assignment of the final cost matrix (None when not asked for).
     bottleneck : float or None
-        The bottleneck value of the final cost matrix.
+        The bottleneck value of the final cost matrix (None for ``objective="sum"``).
     searches : object or None
-        The incremental searches behind ``fields`` (private types), reused by the
-        later steps.
-    lower_bounds : bool
-        ``False``: skip the min-sum assignment (see above).
-    cap : float or None
-        The longest pair cost a re-plan may use (see above); None: no cap.
+        The incremental searches behind ``fields`` (private types), reused by a
+        later call given this cache as ``reuse``.
     """
 
     graph: FreeGraph | None = None
@@ -88,13 +77,11 @@ class FieldCache:
     minsum: NDArray[np.int64] | None = None
     bottleneck: float | None = None
     searches: _Searches | SparseSearch | None = None
-    lower_bounds: bool = True
-    cap: float | None = None
 
 
 class _BeyondCap(GridformError):
-    """The bottleneck of an assignment exceeds :attr:`FieldCache.cap` (a re-plan that
-    cannot end before the plan it was to improve)."""
+    """The bottleneck of an assignment exceeds its ``cap`` (a re-plan that cannot end
+    before the plan it was to improve)."""
 
 
 #: keep the targets' BFS fields for path allocation when they fit in this many bytes
@@ -307,8 +294,13 @@ class _Searches:
         n = np.arange(len(perm))
         return np.isfinite(self.exact_t[perm, n]) | (self.limit[perm] >= self.whole)
 
-    def store(self, cache: FieldCache | None) -> None:
-        if cache is None:
-            return
-        cache.searches = self if self.fields is not None else None
-        cache.graph, cache.fields, cache.unreached = self.graph, self.fields, self.unreached
+    def result(self, minsum: NDArray[np.int64] | None, bottleneck: float | None) -> FieldCache:
+        """The :class:`FieldCache` of these searches (reusable only with kept fields)."""
+        return FieldCache(
+            graph=self.graph,
+            fields=self.fields,
+            unreached=self.unreached,
+            minsum=minsum,
+            bottleneck=bottleneck,
+            searches=self if self.fields is not None else None,
+        )

@@ -60,10 +60,10 @@ from ._checks import (
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
     SPARSE_ABOVE,
+    _constrained,
     assign_targets,
     bfs_assignment,
     bottleneck_assignment,
-    constrained_assignment,
 )
 from .des import DESModel, Wait, build_model, run_fast_engine, run_matrix_engine
 from .exceptions import (
@@ -406,23 +406,31 @@ def _schedule(
     t: Cells,
     free: BoolGrid | None,
     opts: _Settings,
-    cache: FieldCache | None = None,
+    reuse: FieldCache | None = None,
+    cap: float | None = None,
 ) -> _Pass:
     """One pass of the pipeline from cells ``s`` to the target set ``t``.
 
-    ``cache``: the :class:`FieldCache` of an earlier pass to the same targets on the
-    same free cells (a repair or re-plan), whose searches are reused.
+    ``reuse``: the :class:`FieldCache` of an earlier pass to the same targets on the
+    same free cells (a repair or re-plan), whose searches are reused (and the lower
+    bounds not computed again); ``cap`` as for :func:`bfs_assignment`.
     """
     policy, objective = opts.policy, opts.objective
     t0 = time.perf_counter()
-    if cache is None or free is None:
-        cache = FieldCache()
     if free is None:
         cost = l1_cost_matrix(s, t)
-        perm = constrained_assignment(cost, t, objective=objective, start=s, cache=cache)
+        perm, minsum, b = _constrained(cost, t, objective, s)
+        cache = FieldCache(minsum=minsum, bottleneck=b)
     else:
-        perm, cost = bfs_assignment(
-            free, s, t, objective=objective, cache=cache, workers=opts.workers
+        perm, cost, cache = bfs_assignment(
+            free,
+            s,
+            t,
+            objective=objective,
+            reuse=reuse,
+            lower_bounds=reuse is None,
+            cap=cap,
+            workers=opts.workers,
         )
     targets = t[perm]
     t1 = time.perf_counter()
@@ -488,12 +496,12 @@ def _finish(
     t: Cells,
     free_all: BoolGrid,
     opts: _Settings,
-    cache: FieldCache | None = None,
+    reuse: FieldCache | None = None,
     deadline: Deadline = NO_DEADLINE,
 ) -> _Finished:
     """Repair (``safe``) a schedule that stopped, then complete it if still stuck.
 
-    ``cache`` as for :func:`_schedule`. Raises :class:`TimeLimitError` when
+    ``reuse`` as for :func:`_schedule`. Raises :class:`TimeLimitError` when
     ``deadline`` passes before the schedule is complete.
     """
     traj, status, waits = result.trajectory, result.status, result.waits
@@ -504,7 +512,7 @@ def _finish(
     while status == "deadlock" and repairs < opts.max_repairs:
         _check_deadline(deadline, repairs)
         repairs += 1
-        again = _schedule(traj[-1], t, free_all, opts, cache)
+        again = _schedule(traj[-1], t, free_all, opts, reuse)
         times = _add(times, again.times)
         traj = np.concatenate([traj, again.result.trajectory[1:]], axis=0)
         status, waits = again.result.status, again.result.waits
@@ -593,19 +601,17 @@ def _replan(
         tried.add(tau)
         # a re-plan longer than the plan is never kept: its assignment needs no pair
         # costlier than the steps left (the sparse path reads no other pairs)
-        cache.cap = float(len(traj) - 1 - tau)
+        cap = float(len(traj) - 1 - tau)
         tc = time.perf_counter()
         try:
-            again = _schedule(traj[tau], t, free, opts, cache)
-            fin = _finish(again.result, t, ~O, opts, cache, deadline)
+            again = _schedule(traj[tau], t, free, opts, cache, cap)
+            fin = _finish(again.result, t, ~O, opts, again.cache, deadline)
         except _BeyondCap:  # no plan from traj[tau] can end in time
             times = _add(times, (time.perf_counter() - tc, 0.0, 0.0, 0.0))
             idle += 1
             continue
         except TimeLimitError:  # this re-plan did not finish; the plan so far stands
             break
-        finally:
-            cache.cap = None
         times = _add(times, _add(again.times, fin.times))
         cand = np.concatenate([traj[: tau + 1], fin.trajectory[1:]], axis=0)
         if fin.status == "done" and _better(cand, traj):
@@ -772,8 +778,7 @@ def plan_transition(
     first = _schedule(s, t, free, opts)
     opts = replace(opts, engine=first.engine)  # the later passes use the engine the first chose
     lb_sum, lb_make = _lower_bounds(first, s, t)
-    cache = first.cache
-    cache.lower_bounds = False  # repairs and re-plans reuse the searches, not the bounds
+    cache = first.cache  # repairs and re-plans reuse its searches
     fin = _finish(first.result, t, ~O, opts, cache, deadline)
     traj, status, waits = fin.trajectory, fin.status, fin.waits
     t_acc = _add(first.times, fin.times)
