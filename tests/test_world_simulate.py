@@ -29,7 +29,7 @@ def _cells(a):
 
 def _restored(run):
     last = run.frames[-1]
-    want = _cells(np.asarray(run.desired) + np.array(run.goal))
+    want = _cells(np.asarray(run.desired_offsets) + np.array(run.goal))
     return last.center == run.goal and _cells(last.agents) == want
 
 

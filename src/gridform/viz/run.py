@@ -128,7 +128,7 @@ class _RunView:
     cols: int
     blocked: np.ndarray  # (R, C) bool
     moves_per_step: int | None
-    desired: np.ndarray | None  # (M, 2) offsets from the center
+    desired_offsets: np.ndarray | None  # (M, 2) offsets from the center
     goal: np.ndarray | None  # (2,)
     t: np.ndarray  # (K,)
     step: np.ndarray  # (K,)
@@ -231,7 +231,7 @@ def _run_view(run: Any) -> _RunView:
         cols=cols,
         blocked=blocked,
         moves_per_step=None if mps is None else int(mps),
-        desired=desired,
+        desired_offsets=desired,
         goal=goal,
         t=t,
         step=step,
@@ -292,7 +292,7 @@ def _formation_errors(v: _RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         off = np.array([p.get("off_desired", np.nan) for p in ps], dtype=float)
         dev = np.array([p.get("deviation", np.nan) for p in ps], dtype=float)
         return steps, off, dev
-    if v.desired is None or len(v.desired) == 0:
+    if v.desired_offsets is None or len(v.desired_offsets) == 0:
         raise InvalidInputError(
             "run has no per-step formation errors (metrics.per_step) and no desired "
             "formation to compute them from"
@@ -300,7 +300,7 @@ def _formation_errors(v: _RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from ..grid import formation_error
 
     steps, ends = _last_frames(v)
-    errors = [formation_error(v.agents[k], v.desired + v.center[k]) for k in ends]
+    errors = [formation_error(v.agents[k], v.desired_offsets + v.center[k]) for k in ends]
     off = np.array([e[0] for e in errors], dtype=float).reshape(-1)
     dev = np.array([e[1] for e in errors], dtype=float).reshape(-1)
     return steps.astype(float), off, dev
@@ -827,8 +827,8 @@ def _index_frame(v: _RunView, k: int, size: tuple[int, int], scale: int) -> np.n
 
     bg = np.full((h, w), _FREE, dtype=np.uint8)
     desired = np.zeros((h, w), dtype=bool)
-    if v.desired is not None and len(v.desired):
-        c = local(_inside(v.desired + v.center[k], rows, cols))
+    if v.desired_offsets is not None and len(v.desired_offsets):
+        c = local(_inside(v.desired_offsets + v.center[k], rows, cols))
         bg[c[:, 0], c[:, 1]] = _DESIRED
         desired[c[:, 0], c[:, 1]] = True
     c = local(v.next_moving[k])

@@ -219,7 +219,7 @@ def _grid_steps(v: Any) -> list[dict[str, Any]]:
                 "O_now": obstacles(k0, c),
                 "O_next": obstacles(nxt, c_next) if nxt != k1 else obstacles(k0, c),
                 "heading": None if (c_next == c).all() else (c_next - c),
-                "desired": None if v.desired is None else v.desired + g,
+                "desired": None if v.desired_offsets is None else v.desired_offsets + g,
             }
         )
     return out

@@ -228,8 +228,10 @@ class Run:
     ----------
     world : BoolGrid
         Static obstacles, ``True`` = blocked.
-    desired : Cells
-        Desired formation as ``(drow, dcol)`` offsets from the grid center.
+    desired_offsets : Cells
+        Desired formation as ``(drow, dcol)`` offsets from the group's center
+        (``simulate(desired=)`` takes cells of the formation grid; the file key is
+        ``desired``).
     grid_shape : (int, int)
     start, goal : (int, int)
         World cells of the center.
@@ -249,7 +251,7 @@ class Run:
     """
 
     world: BoolGrid
-    desired: Cells
+    desired_offsets: Cells
     grid_shape: tuple[int, int]
     start: tuple[int, int]
     goal: tuple[int, int]
@@ -283,7 +285,7 @@ class Run:
             "policy": self.policy,
             "method": self.method,
             "following": False,
-            "desired": self.desired.tolist(),
+            "desired": self.desired_offsets.tolist(),
             "start": list(self.start),
             "goal": list(self.goal),
             "route": self.route.tolist(),
@@ -676,7 +678,7 @@ def simulate(
             st.status = "goal"
     return Run(
         world=cfg.blocked,
-        desired=cfg.desired - np.array(view.g, dtype=np.int64),
+        desired_offsets=cfg.desired - np.array(view.g, dtype=np.int64),
         grid_shape=cfg.grid_shape,
         start=cfg.start,
         goal=cfg.goal,
