@@ -557,7 +557,7 @@ class SparseSearch:
 
         self.free, self.t = free, target
         self.graph = free_graph(free)
-        self.whole = float(len(self.graph.cells))
+        self.n_free = float(len(self.graph.cells))
         self.limit = -1.0
         self.fields: WindowFields | None = None
 
@@ -571,7 +571,7 @@ class SparseSearch:
 
     def search(self, reach: float, run: Callable[[Callable[[Any], Any], list[Any]], Any]) -> None:
         """Search every target up to ``reach`` (at most the number of free cells)."""
-        lim = int(min(np.floor(reach), self.whole))
+        lim = int(min(np.floor(reach), self.n_free))
         self.fields = search_windows(self.free, self.t, lim, self.graph.cells, run=run)
         self.limit = float(lim)
 
@@ -628,13 +628,13 @@ def sparse_bfs_assignment(
         return _finish_sparse(r, c, d, n, b, objective, lower_bounds, bfs, run, float(int(cap)))
     misses = 0
     while True:
-        if bfs.limit < min(np.floor(reach), bfs.whole):
+        if bfs.limit < min(np.floor(reach), bfs.n_free):
             bfs.search(reach, run)
         r, c, d = bfs.pairs(start)
         b = sparse_bottleneck(r, c, d, n, lower=b_low)
         if b is not None:
             break
-        if bfs.limit >= bfs.whole:  # check_components rules this out
+        if bfs.limit >= bfs.n_free:  # check_components rules this out
             raise InfeasibleTransitionError("the targets cannot all be matched to agents")
         low = bfs.limit + 1.0  # no perfect matching within the radius: b > limit
         grown = 2.0 * reach if misses else 0.0

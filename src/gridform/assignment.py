@@ -188,11 +188,11 @@ def bfs_assignment(
             reach = 1.25 * b_low + 4.0
         misses = 0
         while True:
-            short = np.flatnonzero(bfs.limit < min(np.floor(reach), bfs.whole))
+            short = np.flatnonzero(bfs.limit < min(np.floor(reach), bfs.n_free))
             bfs.search(short, np.full(len(short), reach), workers)
             cost = bfs.costs(apart)
             b = bottleneck_assignment(cost, lower=b_low)
-            if b <= reach or reach >= bfs.whole:
+            if b <= reach or reach >= bfs.n_free:
                 break
             # after the first miss b (> reach) says how far at least; after more, double
             grown = 2.0 * reach if misses else 0.0
@@ -217,14 +217,14 @@ def bfs_assignment(
         if not bad.any():
             break
         todo = perm[bad]
-        radius[todo] = bfs.whole  # a target matched beyond its radius: search it in full
+        radius[todo] = bfs.n_free  # a target matched beyond its radius: search it in full
         # each round also costs an assignment, about as much as one searched cell per
         # pair (measured); when many targets miss (the next rounds would find more) or
         # the rounds have cost one full search per target, search every target in full
         bfs.spent += 1.0 * n * n
-        if len(todo) > 0.05 * n or bfs.spent >= n * bfs.whole:
-            todo = np.flatnonzero(bfs.limit < bfs.whole)
-            radius[todo] = bfs.whole
+        if len(todo) > 0.05 * n or bfs.spent >= n * bfs.n_free:
+            todo = np.flatnonzero(bfs.limit < bfs.n_free)
+            radius[todo] = bfs.n_free
     return perm, cost, bfs.result(perm, None)
 
 

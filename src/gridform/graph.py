@@ -265,12 +265,12 @@ def bfs_cost_matrix(
     s = np.asarray(start, dtype=np.int64)
     t = np.asarray(target, dtype=np.int64)
     g = free_graph(free) if graph is None else graph
-    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    s_node, t_node = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
     out = np.full((len(s), len(t)), np.inf)
-    ok = sn >= 0
-    for lo in range(0, len(tn), chunk):
-        d = _node_fields(g, tn[lo : lo + chunk], limit)
-        out[ok, lo : lo + len(d)] = d[:, sn[ok]].T
+    ok = s_node >= 0
+    for lo in range(0, len(t_node), chunk):
+        d = _node_fields(g, t_node[lo : lo + chunk], limit)
+        out[ok, lo : lo + len(d)] = d[:, s_node[ok]].T
     return out
 
 

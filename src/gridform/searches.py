@@ -133,7 +133,7 @@ def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> lis
 class _Searches:
     """BFS fields from the targets on the free-cell graph, each up to its own radius.
 
-    ``exact_t[m, n]`` is the distance from start n to target m where target m's
+    ``exact[m, n]`` is the distance from start n to target m where target m's
     search reached it (``inf`` elsewhere) and ``limit[m]`` the radius searched so far (-1:
     not yet); a pair beyond the radius is at least ``max(L1, limit + 1)`` away
     (:meth:`costs`). The searches are :func:`scipy.sparse.csgraph.dijkstra` with
@@ -156,11 +156,11 @@ class _Searches:
         n_free = len(self.graph.cells)
         self.windows = n_free > WINDOWS_ABOVE
         chunk = max(1, min(chunk, CHUNK_BYTES // (8 * max(n_free, 1))))
-        self.sn = self.graph.node[s[:, 0], s[:, 1]]
-        self.tn = self.graph.node[t[:, 0], t[:, 1]]
-        self.whole = float(n_free)  # no distance reaches the number of free cells
+        self.start_nodes = self.graph.node[s[:, 0], s[:, 1]]
+        self.target_nodes = self.graph.node[t[:, 0], t[:, 1]]
+        self.n_free = float(n_free)  # no distance reaches the number of free cells
         n = len(t)
-        self.exact_t = np.full((n, len(s)), np.inf)  # [m, n]: target-major, rows written whole
+        self.exact = np.full((n, len(s)), np.inf)  # [m, n]: target-major, rows written whole
         self.limit = np.full(n, -1.0)
         self.l1 = l1_cost_matrix(s, t)
         self.chunk = chunk
@@ -180,22 +180,22 @@ class _Searches:
         ):
             return False
         self.s = s
-        self.sn = self.graph.node[s[:, 0], s[:, 1]]
+        self.start_nodes = self.graph.node[s[:, 0], s[:, 1]]
         self.l1 = l1_cost_matrix(s, self.t)
-        d = self.fields[:, self.sn]
-        self.exact_t = np.where(d == self.unreached, np.inf, d.astype(np.float64))
+        d = self.fields[:, self.start_nodes]
+        self.exact = np.where(d == self.unreached, np.inf, d.astype(np.float64))
         return True
 
     def _room(self, lim: float) -> None:
         """Make the kept fields able to hold distances up to ``lim`` (smallest dtype)."""
-        need = self.whole if not np.isfinite(lim) else lim
+        need = self.n_free if not np.isfinite(lim) else lim
         kind: type[np.unsignedinteger] = (
             np.uint8 if need < 255 else np.uint16 if need < 65535 else np.uint32
         )
         dtype = np.dtype(kind)
         if self.fields is not None and dtype.itemsize <= self.fields.dtype.itemsize:
             return
-        n, n_free = len(self.tn), int(self.whole)
+        n, n_free = len(self.target_nodes), int(self.n_free)
         if n * n_free * dtype.itemsize > FIELD_CACHE_BYTES:
             self.keep, self.fields = False, None
             return
@@ -211,7 +211,7 @@ class _Searches:
     def search(
         self, which: NDArray[np.int64], radius: NDArray[np.float64], workers: int = 1
     ) -> None:
-        """Search targets ``which`` up to ``radius`` (each; ``>= whole`` means all).
+        """Search targets ``which`` up to ``radius`` (each; ``>= n_free`` means all).
 
         The chunks on the shared graph run on ``workers`` threads (the searches
         release the GIL; each chunk writes its own rows).
@@ -222,8 +222,8 @@ class _Searches:
         for lo in range(0, len(which), self.chunk):
             idx = which[lo : lo + self.chunk]
             lim = float(radius[lo : lo + self.chunk].max())
-            lim = np.inf if lim >= self.whole else lim
-            if self.windows and (2.0 * lim + 1.0) ** 2 < WINDOW_FRACTION * self.whole:
+            lim = np.inf if lim >= self.n_free else lim
+            if self.windows and (2.0 * lim + 1.0) ** 2 < WINDOW_FRACTION * self.n_free:
                 self._search_windows(idx, lim)
             else:
                 shared.append((idx, lim))
@@ -231,7 +231,9 @@ class _Searches:
             return
         if self.keep:
             self._room(max(lim for _, lim in shared))
-        work = sum(len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole) for idx, lim in shared)
+        work = sum(
+            len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.n_free) for idx, lim in shared
+        )
         numpy_bfs = _numpy_searches(work)
 
         def run(job: tuple[NDArray[np.int64], float]) -> None:
@@ -242,9 +244,11 @@ class _Searches:
                 from scipy.sparse.csgraph import dijkstra
 
                 d = np.atleast_2d(
-                    dijkstra(self.graph.csr, unweighted=True, indices=self.tn[idx], limit=lim)
+                    dijkstra(
+                        self.graph.csr, unweighted=True, indices=self.target_nodes[idx], limit=lim
+                    )
                 )
-            self.exact_t[idx] = d[:, self.sn]
+            self.exact[idx] = d[:, self.start_nodes]
             if self.fields is not None:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
                 self.fields[idx] = d
@@ -257,16 +261,16 @@ class _Searches:
         """The rows dijkstra would give (``inf`` beyond ``lim``), by the numpy BFS."""
         from ._numpy_bfs import level_fields
 
-        kind = np.uint16 if min(lim, self.whole) < 65535 else np.uint32
-        raw = level_fields(self.graph.nbr, self.tn[idx], lim, kind)
+        kind = np.uint16 if min(lim, self.n_free) < 65535 else np.uint32
+        raw = level_fields(self.graph.nbr, self.target_nodes[idx], lim, kind)
         d = raw.astype(np.float64)
         d[raw == np.iinfo(kind).max] = np.inf
         return d
 
     def _searched(self, idx: NDArray[np.int64], lim: float) -> None:
         """Record that targets ``idx`` were searched up to ``lim``, and its cost."""
-        self.limit[idx] = min(np.floor(lim), self.whole)  # distances are integers
-        self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.whole)
+        self.limit[idx] = min(np.floor(lim), self.n_free)  # distances are integers
+        self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.n_free)
 
     def _search_windows(self, idx: NDArray[np.int64], lim: float) -> None:
         self.keep, self.fields = False, None  # windows leave no whole fields to keep
@@ -278,12 +282,12 @@ class _Searches:
             inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
             row = np.full(len(s), np.inf)
             row[inside] = field[rr[inside], cc[inside]]
-            self.exact_t[m] = row
+            self.exact[m] = row
         self._searched(idx, lim)
 
     def costs(self, apart: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Exact distances where known, lower bounds elsewhere, ``inf`` across components."""
-        exact = self.exact_t.T
+        exact = self.exact.T
         cost = np.maximum(self.l1, self.limit[None, :] + 1.0)
         known = np.isfinite(exact)
         cost[known] = exact[known]
@@ -292,7 +296,7 @@ class _Searches:
 
     def exact_pairs(self, perm: NDArray[np.int64]) -> NDArray[np.bool_]:
         n = np.arange(len(perm))
-        return np.isfinite(self.exact_t[perm, n]) | (self.limit[perm] >= self.whole)
+        return np.isfinite(self.exact[perm, n]) | (self.limit[perm] >= self.n_free)
 
     def result(self, minsum: NDArray[np.int64] | None, bottleneck: float | None) -> FieldCache:
         """The :class:`FieldCache` of these searches (reusable only with kept fields)."""

@@ -724,7 +724,7 @@ def _obstacle_step(cfg: _Settings, view: _WorldView, plan: Planner, st: _State, 
     notes: list[str] = []
     t0 = time.perf_counter()
     O_now = view.o_now(step, center)
-    event, traj = _choose(plan, st.positions, O_now, view, step, center, d, cfg.budget, notes)
+    event, traj = _choose_event(plan, st.positions, O_now, view, step, center, d, cfg.budget, notes)
     dt = time.perf_counter() - t0
     if event == "stuck":
         st.records.append(_record(step, event, st.positions, cfg.desired, None, dt, notes))
@@ -789,9 +789,11 @@ def _run_metrics(cfg: _Settings, st: _State) -> RunMetrics:
     )
 
 
-def _try(
+def _plan_checked(
     plan: Planner, positions: Cells, O_now: BoolGrid, O_next: BoolGrid, notes: list[str]
 ) -> Trajectory | None:
+    """The planner's moves, checked and without trailing idle steps; None (and a note)
+    when it fails or its output is rejected."""
     try:
         traj = plan(positions, O_now, O_next)
     except (GridformError, _PlanFailed) as exc:
@@ -812,7 +814,7 @@ def _safe(cells: Cells, O: BoolGrid) -> bool:
     return not O[cells[:, 0], cells[:, 1]].any()
 
 
-def _choose(
+def _choose_event(
     plan: Planner,
     positions: Cells,
     O_now: BoolGrid,
@@ -827,14 +829,14 @@ def _choose(
     forward = None
     if d != (0, 0):
         O_fwd = view.o_next(step, center, d)
-        forward = _try(plan, positions, O_now, O_fwd, notes)
+        forward = _plan_checked(plan, positions, O_now, O_fwd, notes)
         if forward is not None and len(forward) - 1 <= budget and _safe(forward[-1], O_fwd):
             return "advance", forward
     O_hold = view.o_next(step, center, (0, 0))
     label = "hold" if d != (0, 0) else "wait"
     if forward is not None and _safe(forward[min(budget, len(forward) - 1)], O_hold):
         return label, forward[: budget + 1]
-    here = _try(plan, positions, O_now, O_hold, notes)
+    here = _plan_checked(plan, positions, O_now, O_hold, notes)
     if here is not None:
         if len(here) - 1 <= budget:
             if _safe(here[-1], O_hold):
