@@ -270,7 +270,11 @@ class _Searches:
     def _searched(self, idx: NDArray[np.int64], lim: float) -> None:
         """Record that targets ``idx`` were searched up to ``lim``, and its cost."""
         self.limit[idx] = min(np.floor(lim), self.n_free)  # distances are integers
-        self.spent += len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.n_free)
+        self.spent += len(idx) * self._cells_within(lim)
+
+    def _cells_within(self, lim: float) -> float:
+        """At most how many free cells a search of radius ``lim`` visits."""
+        return min(2.0 * lim * (lim + 1.0) + 1.0, self.n_free)
 
     def _search_windows(self, idx: NDArray[np.int64], lim: float) -> None:
         self.keep, self.fields = False, None  # windows leave no whole fields to keep
