@@ -191,7 +191,7 @@ def test_plot_transition_bad_input():
         plot_transition({"format": "x"}, ax=_axes())
     with pytest.raises(FileFormatError, match="no 'grid'"):
         plot_transition({"start": [[0, 0]]}, ax=_axes())
-    with pytest.raises(InvalidInputError, match="plan start must be an"):
+    with pytest.raises(InvalidInputError, match="plan start must be a list of \\[row, col\\] cells"):
         plot_transition({"grid": {"rows": 2, "cols": 2}, "start": [1, 2, 3]}, ax=_axes())
 
 
@@ -584,3 +584,13 @@ def test_import_does_not_load_matplotlib():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout
     assert out.strip() == "False"
+
+
+@pytest.mark.parametrize("bad", [[[0, 1.5]], [[0, float("nan")]], [[1, 2, 3]], "ab", [[2.0**63, 0]]])
+def test_cell_rows_refuse_what_is_not_integer_cells(bad):
+    from gridform.viz._draw import _cell_rows
+
+    with pytest.raises(FileFormatError, match=r"run route must be a list of \[row, col\] cells"):
+        _cell_rows(bad, "run route")
+    assert _cell_rows([[1.0, 2.0]], "x").tolist() == [[1, 2]]
+    assert _cell_rows(None, "x").shape == (0, 2)

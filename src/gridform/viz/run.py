@@ -55,6 +55,7 @@ from . import _style
 from ._draw import (
     AGENT_PALETTE,
     _agent_colors,
+    _cell_rows,
     _cells_image,
     _content_window,
     _discs,
@@ -146,12 +147,7 @@ class _RunView:
 
 
 def _cells(value: Any, name: str) -> np.ndarray:
-    arr = np.asarray(value if value is not None else [])
-    if arr.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if arr.ndim != 2 or arr.shape[1] != 2 or not np.issubdtype(arr.dtype, np.number):
-        raise FileFormatError(f"run {name} must be a list of [row, col] cells, got {value!r}")
-    return arr.astype(np.int64)
+    return _cell_rows(value, f"run {name}")
 
 
 def _run_view(run: Any) -> _RunView:

@@ -38,6 +38,7 @@ from ..io.outputs import atomic_output
 from . import _style
 from ._draw import (
     _agent_colors,
+    _cell_rows,
     _cells_image,
     _content_window,
     _crosses,
@@ -96,12 +97,7 @@ def _wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
 
 
 def _cells_array(value: Any, name: str) -> np.ndarray:
-    arr = np.asarray(value)
-    if arr.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if arr.ndim != 2 or arr.shape[1] != 2 or not np.issubdtype(arr.dtype, np.number):
-        raise InvalidInputError(f"plan {name} must be an (N, 2) array of cells, got {value!r}")
-    return arr.astype(np.int64)
+    return _cell_rows(value, f"plan {name}", InvalidInputError)
 
 
 def _plan_view(plan: Any) -> _PlanView:

@@ -47,6 +47,7 @@ from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FORMAT
 from . import _style
 from ._draw import AGENT_PALETTE, _load_json
+from ._draw import _cell_rows as _cells
 from .transition import _wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
@@ -66,23 +67,6 @@ COLORS = {
 
 
 # --------------------------------------------------------------------------- encoding
-
-
-def _cells(value: Any, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value if value is not None else [], dtype=float)
-    except (TypeError, ValueError):
-        raise FileFormatError(f"{what} must be a list of [row, col] cells") from None
-    if arr.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if (
-        arr.ndim != 2
-        or arr.shape[1] != 2
-        or not np.all(np.isfinite(arr))
-        or np.abs(arr).max() > 2.0**62
-    ):
-        raise FileFormatError(f"{what} must be a list of [row, col] cells, got {value!r}")
-    return np.rint(arr).astype(np.int64)
 
 
 def _trajectory(value: Any, what: str) -> np.ndarray:
