@@ -191,7 +191,7 @@ def test_plot_transition_bad_input():
         plot_transition({"format": "x"}, ax=_axes())
     with pytest.raises(FileFormatError, match="no 'grid'"):
         plot_transition({"start": [[0, 0]]}, ax=_axes())
-    with pytest.raises(InvalidInputError, match="plan start must be a list of \\[row, col\\] cells"):
+    with pytest.raises(InvalidInputError, match=r"plan start must be a list of \[row, col\]"):
         plot_transition({"grid": {"rows": 2, "cols": 2}, "start": [1, 2, 3]}, ax=_axes())
 
 
@@ -586,7 +586,9 @@ def test_import_does_not_load_matplotlib():
     assert out.strip() == "False"
 
 
-@pytest.mark.parametrize("bad", [[[0, 1.5]], [[0, float("nan")]], [[1, 2, 3]], "ab", [[2.0**63, 0]]])
+@pytest.mark.parametrize(
+    "bad", [[[0, 1.5]], [[0, float("nan")]], [[1, 2, 3]], "ab", [[2.0**63, 0]]]
+)
 def test_cell_rows_refuse_what_is_not_integer_cells(bad):
     from gridform.viz._draw import _cell_rows
 
