@@ -754,93 +754,19 @@ def plan_transition(
     policy = as_choice(policy, "policy", ("paper", "safe"))  # type: ignore[assignment]
     use_method = _check_method(method, policy, time_limit)
     deadline = Deadline.after(time_limit)
-    as_choice(engine, "engine", ("auto", "matrix", "fast"))
+    opts, improve = _settings(
+        policy, engine, following, balance, objective, max_repairs, workers, spread, improve
+    )
     as_choice(distance, "distance", ("auto", "l1", "bfs"))
-    following, spread = as_bool(following, "following"), as_bool(spread, "spread")
-    as_bool(balance, "balance")
-    max_repairs = as_int(max_repairs, "max_repairs", minimum=0)
-    improve = as_int(improve, "improve", minimum=0)
-    as_choice(objective, "objective", ("auto", "sum", "bottleneck", "balanced"))
-    if objective == "auto":
-        objective = "sum" if policy == "paper" else "balanced"
-    workers = as_workers(workers)
-    if policy == "paper":
-        improve = 0
-    shape, s, t, O = _check_inputs(start, target, obstacles, shape, distance, objective, max_memory)
+    shape, s, t, O = _check_inputs(
+        start, target, obstacles, shape, distance, opts.objective, max_memory
+    )
     if distance == "l1" and O.any():
         raise InvalidInputError("distance='l1' cannot be used with obstacles; use 'bfs' or 'auto'")
     use_bfs = distance == "bfs" or (distance == "auto" and bool(O.any()))
     free = ~O if use_bfs else None
-
-    opts = _Settings(
-        policy, engine, bool(following), balance, objective, max_repairs, workers, bool(spread)
-    )
-    first = _schedule(s, t, free, opts)
-    opts = replace(opts, engine=first.engine)  # the later passes use the engine the first chose
-    lb_sum, lb_make = _lower_bounds(first, s, t)
-    cache = first.cache  # repairs and re-plans reuse its searches
-    fin = _finish(first.result, t, ~O, opts, cache, deadline)
-    traj, status, waits = fin.trajectory, fin.status, fin.waits
-    t_acc = _add(first.times, fin.times)
-    repairs, rounds, replans = fin.repairs, fin.rounds, 0
-    if status == "done" and improve:
-        again = _replan(traj, t, O, free, opts, cache, deadline, improve, lb_make)
-        traj, replans, t_acc = again.trajectory, again.replans, _add(t_acc, again.times)
-        repairs, rounds = repairs + again.repairs, rounds + again.rounds
-    paths, model, swaps, used = first.paths, first.model, first.swaps, first.engine
-    deadlock = None
-    if status == "deadlock":
-        deadlock = Deadlock(step=len(traj) - 1, waits=waits)
-    executed = bool(repairs or rounds or replans)
-    if executed:
-        # the paper's structure for the plan as it was really walked: its model,
-        # dispatched in its own order, run by the engine (never a longer schedule)
-        from .optimal import model_of_trajectory
-
-        tc = time.perf_counter()
-        model = model_of_trajectory(traj)
-        traj = _run_engine(model, following=opts.following, engine=opts.engine)[0].trajectory
-        t_acc = _add(t_acc, (0.0, 0.0, time.perf_counter() - tc, 0.0))
-    soc, waiting, moves = _arrival_metrics(traj)
-    metrics = TransitionMetrics(
-        makespan=len(traj) - 1,
-        sum_of_costs=soc,
-        waiting_steps=waiting,
-        moves=moves,
-        lb_sum_of_costs=lb_sum,
-        lb_makespan=lb_make,
-        balancing_swaps=swaps,
-        repairs=repairs,
-        completion_rounds=rounds,
-        replans=replans,
-        optimal=len(traj) - 1 <= lb_make and status == "done",
-        t_assign=t_acc[0],
-        t_paths=t_acc[1],
-        t_model=t_acc[2],
-        t_engine=t_acc[3],
-    )
-    targets_final = np.array([p[-1] for p in paths], dtype=np.int64)  # after balancing
-    if executed:
-        # the schedule was repaired or re-planned: report where agents really went and the
-        # paths they really walked (the model's paths)
-        targets_final = traj[-1].copy()
-        paths = list(model.paths)
-    plan = TransitionPlan(
-        shape=shape,
-        obstacles=O,
-        start=s,
-        target=t,
-        targets=targets_final,
-        paths=tuple(paths),
-        model=model,
-        trajectory=traj,
-        status=status,
-        deadlock=deadlock,
-        metrics=metrics,
-        policy=policy,
-        following=bool(following),
-        engine=used,
-    )
+    walked = _walk(s, t, O, free, opts, deadline, improve)
+    plan = _plan_of(walked, shape, O, s, t, opts)
     if use_method == "pipeline" or deadline.expired():
         return plan
     from .optimal.improve import estimate_arcs, improve_plan
@@ -850,6 +776,157 @@ def plan_transition(
         what = f"method='optimal' (a time-expanded model of about {arcs:,} arcs)"
         check_memory(BASE_BYTES + arcs * BYTES_PER_ARC, max_memory, what=what)
     return improve_plan(plan, method=use_method, time_limit=deadline.left())
+
+
+def _settings(
+    policy: str,
+    engine: Any,
+    following: Any,
+    balance: Any,
+    objective: Any,
+    max_repairs: Any,
+    workers: Any,
+    spread: Any,
+    improve: Any,
+) -> tuple[_Settings, int]:
+    """The checked options of :func:`plan_transition`, and its number of re-plans."""
+    as_choice(engine, "engine", ("auto", "matrix", "fast"))
+    following, spread = as_bool(following, "following"), as_bool(spread, "spread")
+    as_bool(balance, "balance")
+    max_repairs = as_int(max_repairs, "max_repairs", minimum=0)
+    improve = as_int(improve, "improve", minimum=0)
+    as_choice(objective, "objective", ("auto", "sum", "bottleneck", "balanced"))
+    if objective == "auto":
+        objective = "sum" if policy == "paper" else "balanced"
+    opts = _Settings(
+        policy,
+        engine,
+        bool(following),
+        balance,
+        objective,
+        max_repairs,
+        as_workers(workers),
+        bool(spread),
+    )
+    return opts, 0 if policy == "paper" else improve
+
+
+@dataclass(frozen=True, eq=False)
+class _Walked:
+    """The pipeline's plan as the agents walk it: first pass, repairs, completion, re-plans."""
+
+    first: _Pass
+    trajectory: Trajectory
+    status: str
+    waits: tuple[Wait, ...]
+    repairs: int
+    rounds: int
+    replans: int
+    times: Times
+    model: DESModel  # the first pass's, or the model of the plan as walked
+    lb_sum: int
+    lb_make: int
+
+    @property
+    def executed(self) -> bool:
+        """Was the first schedule repaired, completed or re-planned?"""
+        return bool(self.repairs or self.rounds or self.replans)
+
+
+def _walk(
+    s: Cells,
+    t: Cells,
+    O: BoolGrid,
+    free: BoolGrid | None,
+    opts: _Settings,
+    deadline: Deadline,
+    improve: int,
+) -> _Walked:
+    """The pipeline from ``s`` to ``t``: one pass, repairs and completion, re-plans."""
+    first = _schedule(s, t, free, opts)
+    opts = replace(opts, engine=first.engine)  # the later passes use the engine the first chose
+    lb_sum, lb_make = _lower_bounds(first, s, t)
+    cache = first.cache  # repairs and re-plans reuse its searches
+    fin = _finish(first.result, t, ~O, opts, cache, deadline)
+    traj, times = fin.trajectory, _add(first.times, fin.times)
+    repairs, rounds, replans = fin.repairs, fin.rounds, 0
+    if fin.status == "done" and improve:
+        again = _replan(traj, t, O, free, opts, cache, deadline, improve, lb_make)
+        traj, replans, times = again.trajectory, again.replans, _add(times, again.times)
+        repairs, rounds = repairs + again.repairs, rounds + again.rounds
+    model = first.model
+    if repairs or rounds or replans:
+        # the paper's structure for the plan as it was really walked: its model,
+        # dispatched in its own order, run by the engine (never a longer schedule)
+        from .optimal import model_of_trajectory
+
+        tc = time.perf_counter()
+        model = model_of_trajectory(traj)
+        traj = _run_engine(model, following=opts.following, engine=opts.engine)[0].trajectory
+        times = _add(times, (0.0, 0.0, time.perf_counter() - tc, 0.0))
+    return _Walked(
+        first,
+        traj,
+        fin.status,
+        fin.waits,
+        repairs,
+        rounds,
+        replans,
+        times,
+        model,
+        lb_sum,
+        lb_make,
+    )
+
+
+def _plan_of(
+    w: _Walked, shape: tuple[int, int], O: BoolGrid, s: Cells, t: Cells, opts: _Settings
+) -> TransitionPlan:
+    """The :class:`TransitionPlan` of a walked pipeline, with its metrics."""
+    traj, status = w.trajectory, w.status
+    soc, waiting, moves = _arrival_metrics(traj)
+    tm = w.times
+    metrics = TransitionMetrics(
+        makespan=len(traj) - 1,
+        sum_of_costs=soc,
+        waiting_steps=waiting,
+        moves=moves,
+        lb_sum_of_costs=w.lb_sum,
+        lb_makespan=w.lb_make,
+        balancing_swaps=w.first.swaps,
+        repairs=w.repairs,
+        completion_rounds=w.rounds,
+        replans=w.replans,
+        optimal=len(traj) - 1 <= w.lb_make and status == "done",
+        t_assign=tm[0],
+        t_paths=tm[1],
+        t_model=tm[2],
+        t_engine=tm[3],
+    )
+    if w.executed:
+        # repaired or re-planned: where agents really went and the paths they really
+        # walked (the model's paths)
+        targets, paths = traj[-1].copy(), list(w.model.paths)
+    else:
+        paths = w.first.paths
+        targets = np.array([p[-1] for p in paths], dtype=np.int64)  # after balancing
+    deadlock = Deadlock(step=len(traj) - 1, waits=w.waits) if status == "deadlock" else None
+    return TransitionPlan(
+        shape=shape,
+        obstacles=O,
+        start=s,
+        target=t,
+        targets=targets,
+        paths=tuple(paths),
+        model=w.model,
+        trajectory=traj,
+        status=status,
+        deadlock=deadlock,
+        metrics=metrics,
+        policy=opts.policy,
+        following=opts.following,
+        engine=w.first.engine,
+    )
 
 
 def _check_method(method: Any, policy: str, time_limit: Any) -> str:
