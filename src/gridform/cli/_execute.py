@@ -139,6 +139,25 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
+def summary_line(ex: Any, *, messages: bool = False) -> str:
+    """One line of an execution's figures (``messages``: a ROS 2 run, which counts
+    pose messages instead of events and has no timing of its own)."""
+    m = ex.metrics
+    sep = "n/a" if m.min_separation is None else f"{m.min_separation:.3f}"
+    head = (
+        f"robots {ex.n_robots}  moves {ex.precedence.n_moves}  status {ex.status}  "
+        f"makespan {m.makespan:.2f} (plan {m.plan_makespan}"
+    )
+    if messages:
+        return f"{head})  waiting {m.total_waiting:.1f}  min separation {sep} cells  " + (
+            f"pose messages {m.events}"
+        )
+    return (
+        f"{head}, x{m.inflation:.2f})  waiting {m.total_waiting:.1f} (max {m.max_waiting:.1f})  "
+        f"min separation {sep} cells  events {m.events}  time {m.t_execute:.3f} s"
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from ..execution import execute, save_execution
 
@@ -149,15 +168,8 @@ def run(args: argparse.Namespace) -> int:
     )
     doc = load_plan_or_run(args.plan)
     ex = execute(doc, delay_from_args(args), rng=args.seed, release=args.release)
-    m = ex.metrics
     if not args.quiet:
-        sep = "n/a" if m.min_separation is None else f"{m.min_separation:.3f}"
-        print(
-            f"robots {ex.n_robots}  moves {ex.precedence.n_moves}  status {ex.status}  "
-            f"makespan {m.makespan:.2f} (plan {m.plan_makespan}, x{m.inflation:.2f})  "
-            f"waiting {m.total_waiting:.1f} (max {m.max_waiting:.1f})  "
-            f"min separation {sep} cells  events {m.events}  time {m.t_execute:.3f} s"
-        )
+        print(summary_line(ex))
     if args.out:
         save_execution(ex.to_dict(source=Path(args.plan).name), args.out, overwrite=args.force)
     if args.png:

@@ -17,7 +17,7 @@ from typing import Any
 
 from ..exceptions import DeadlockError
 from ..io.outputs import check_outputs
-from ._execute import add_delay_options, delay_from_args, load_plan_or_run
+from ._execute import add_delay_options, delay_from_args, load_plan_or_run, summary_line
 
 __all__ = ["register"]
 
@@ -75,15 +75,8 @@ def run(args: argparse.Namespace) -> int:
     except DeadlockError as exc:
         print(f"gridform ros-demo: {exc}", file=sys.stderr)
         return 3
-    m = ex.metrics
     if not args.quiet:
-        sep = "n/a" if m.min_separation is None else f"{m.min_separation:.3f}"
-        print(
-            f"robots {ex.n_robots}  moves {ex.precedence.n_moves}  status {ex.status}  "
-            f"makespan {m.makespan:.2f} (plan {m.plan_makespan})  "
-            f"waiting {m.total_waiting:.1f}  min separation {sep} cells  "
-            f"pose messages {m.events}"
-        )
+        print(summary_line(ex, messages=True))
     if args.out:
         save_execution(ex.to_dict(source=Path(args.plan).name), args.out, overwrite=args.force)
         if not args.quiet:
