@@ -26,22 +26,7 @@ from gridform.io.outputs import (
 DATA = Path(__file__).parent / "data"
 SHAPES = ["--agents", "3", "--from", "line", "--to", "column"]
 
-TINY = """
-name = "tiny"
-agents = 1
-start = [1, 1]
-goal = [1, 4]
-
-[world]
-ascii = '''
-......
-......
-......
-'''
-
-[formation]
-shape = "v"
-"""
+TINY = (Path(__file__).parent / "data" / "tiny-scenario.toml").read_text()
 
 
 def _exit_2(argv: list[str], capsys: pytest.CaptureFixture[str], match: str) -> None:

@@ -4,26 +4,12 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 from gridform.cli import main
 from gridform.validator import validate_run
 
-TINY = """
-name = "tiny"
-agents = 1
-start = [1, 1]
-goal = [1, 4]
-
-[world]
-ascii = '''
-......
-......
-......
-'''
-
-[formation]
-shape = "v"
-"""
+TINY = (Path(__file__).parent / "data" / "tiny-scenario.toml").read_text()
 
 STUCK = """
 agents = 2
