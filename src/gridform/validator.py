@@ -861,54 +861,11 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     if run.get("format") != RUN_FORMAT:
         return [_shape_violation(f"run format must be {RUN_FORMAT!r}, got {run.get('format')!r}")]
     try:
-        world = run.get("world")
-        if not isinstance(world, Mapping):
-            raise _Bad("run has no 'world' object")
-        shape = _grid_shape((world.get("rows"), world.get("cols")))
-        blocked = _obstacle_grid(world.get("blocked"), shape, "world.blocked", cells_only=True)
-        frames = run.get("frames")
-        if not isinstance(frames, Sequence) or isinstance(frames, (str, bytes)) or not frames:
-            raise _Bad("run has no 'frames' list (or it is empty)")
-        parsed = []
-        for f, fr in enumerate(frames):
-            if not isinstance(fr, Mapping):
-                raise _Bad(f"frames[{f}] is not an object")
-            for key in ("t", "step", "center", "agents"):
-                if key not in fr:
-                    raise _Bad(f"frames[{f}] has no '{key}'")
-            t, step = fr["t"], fr["step"]
-            if not all(
-                isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (t, step)
-            ):
-                raise _Bad(f"frames[{f}] 't' and 'step' must be integers, got {t!r}, {step!r}")
-            agents = _cells_or_bad(fr["agents"], f"frames[{f}].agents")
-            center = _pair(fr["center"], f"frames[{f}].center")
-            moving = _int_array(
-                fr.get("moving_obstacles") or [], f"frames[{f}].moving_obstacles", 2
-            )
-            parsed.append((int(t), int(step), center, agents, moving))
-    except _Bad as exc:
-        return [_shape_violation(str(exc))]
-    n = len(parsed[0][3])
-    for f, p in enumerate(parsed):
-        if len(p[3]) != n:
-            return [_shape_violation(f"frames[{f}] has {len(p[3])} agents, frames[0] has {n}")]
-    following = run.get("following", False)
-    if not isinstance(following, (bool, np.bool_)):
-        # "false" (a string) is true for bool(): types are checked as strictly as in plans
-        return [_shape_violation(f"run following must be true or false, got {following!r}")]
-    status = run.get("status")
-    if status not in RUN_STATUSES:
-        return [
-            _shape_violation(
-                f"run status must be one of {', '.join(map(repr, RUN_STATUSES))}, got {status!r}"
-            )
-        ]
-    try:
+        shape, blocked, parsed = _run_frames(run)
+        following, status = _run_flags(run)
         goal = _pair(run.get("goal"), "goal") if status == "goal" else None
     except _Bad as exc:
         return [_shape_violation(str(exc))]
-    following = bool(following)
     positions = np.stack([p[3] for p in parsed])
     codes = _codes(positions)
     out: list[Violation] = []
@@ -925,19 +882,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
                 )
             _run_move(pcenter, center, pagents, agents, codes[f - 1], codes[f], t, following, out)
         _frame(agents, codes[f], t, shape, blocked, "blocked", out)
-        if len(moving):
-            mset = {_cell(c) for c in moving}
-            for i, c in enumerate(map(_cell, agents)):
-                if c in mset:
-                    out.append(
-                        Violation(
-                            "moving_obstacle",
-                            t,
-                            (i,),
-                            (c,),
-                            f"t {t}: agent {i} on the moving obstacle at {c}",
-                        )
-                    )
+        _on_moving(agents, moving, t, out)
     last_t, _, last_center = parsed[-1][0], parsed[-1][1], parsed[-1][2]
     if goal is not None and (last_center != goal).any():
         a, b = _cell(last_center), _cell(goal)
@@ -951,6 +896,72 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
             )
         )
     return out
+
+
+_RunFrame = tuple[int, int, Any, Any, Any]  # t, step, center, agents, moving obstacles
+
+
+def _run_frames(run: Mapping[str, Any]) -> tuple[tuple[int, int], Any, list[_RunFrame]]:
+    """The world's shape and blocked cells and the parsed frames (``_Bad`` if malformed)."""
+    world = run.get("world")
+    if not isinstance(world, Mapping):
+        raise _Bad("run has no 'world' object")
+    shape = _grid_shape((world.get("rows"), world.get("cols")))
+    blocked = _obstacle_grid(world.get("blocked"), shape, "world.blocked", cells_only=True)
+    frames = run.get("frames")
+    if not isinstance(frames, Sequence) or isinstance(frames, (str, bytes)) or not frames:
+        raise _Bad("run has no 'frames' list (or it is empty)")
+    parsed = []
+    for f, fr in enumerate(frames):
+        if not isinstance(fr, Mapping):
+            raise _Bad(f"frames[{f}] is not an object")
+        for key in ("t", "step", "center", "agents"):
+            if key not in fr:
+                raise _Bad(f"frames[{f}] has no '{key}'")
+        t, step = fr["t"], fr["step"]
+        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (t, step)):
+            raise _Bad(f"frames[{f}] 't' and 'step' must be integers, got {t!r}, {step!r}")
+        agents = _cells_or_bad(fr["agents"], f"frames[{f}].agents")
+        center = _pair(fr["center"], f"frames[{f}].center")
+        moving = _int_array(fr.get("moving_obstacles") or [], f"frames[{f}].moving_obstacles", 2)
+        parsed.append((int(t), int(step), center, agents, moving))
+    n = len(parsed[0][3])
+    for f, p in enumerate(parsed):
+        if len(p[3]) != n:
+            raise _Bad(f"frames[{f}] has {len(p[3])} agents, frames[0] has {n}")
+    return shape, blocked, parsed
+
+
+def _run_flags(run: Mapping[str, Any]) -> tuple[bool, str]:
+    """``following`` and ``status`` of a run, checked as strictly as in plans."""
+    following = run.get("following", False)
+    if not isinstance(following, (bool, np.bool_)):
+        # "false" (a string) is true for bool(): types are checked as strictly as in plans
+        raise _Bad(f"run following must be true or false, got {following!r}")
+    status = run.get("status")
+    if status not in RUN_STATUSES:
+        raise _Bad(
+            f"run status must be one of {', '.join(map(repr, RUN_STATUSES))}, got {status!r}"
+        )
+    return bool(following), str(status)
+
+
+def _on_moving(agents: Any, moving: Any, t: int, out: list[Violation]) -> None:
+    """An agent on a moving obstacle of its frame."""
+    if not len(moving):
+        return
+    mset = {_cell(c) for c in moving}
+    for i, c in enumerate(map(_cell, agents)):
+        if c in mset:
+            out.append(
+                Violation(
+                    "moving_obstacle",
+                    t,
+                    (i,),
+                    (c,),
+                    f"t {t}: agent {i} on the moving obstacle at {c}",
+                )
+            )
 
 
 def _run_move(
