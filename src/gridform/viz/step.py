@@ -94,13 +94,49 @@ def plot_step(
     >>> len(ax.lines)  # the heading
     1
     """
+    o_now, o_next, before, traj, want, head = _step_inputs(
+        O_now, O_next, positions_before, trajectory, desired, heading
+    )
+    rows, cols = o_now.shape
+    n = len(before)
+    ax = _new_axes(ax, rows, cols)
+    colors = _agent_colors(n)
+    _cells_image(ax, [(o_next & ~o_now, "0.6"), (o_now, "black")], rows, cols)
+    _setup_grid_axes(ax, rows, cols)
+    if want is not None and len(want):
+        _desired_boxes(ax, want)
+    after = before if traj is None else traj[-1]
+    _discs(ax, before, colors, hollow=True, size=0.75, zorder=2.5)
+    _discs(ax, after, colors, size=0.6, zorder=3)
+    if traj is not None and len(traj) > 1:
+        _move_arrows(ax, traj, colors)
+    if head is not None:
+        center = np.array([(rows - 1) / 2, (cols - 1) / 2])
+        length = max(1.0, min(rows, cols) / 3)
+        tip = center + head / np.linalg.norm(head) * length
+        ax.plot([center[1], tip[1]], [center[0], tip[0]], color="red", linewidth=2.5, zorder=5)
+    ax.set_title(f"{n} agents, {int(o_now.sum())} obstacle cells")
+    if legend:
+        ax.legend(
+            handles=_step_handles(),
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=8,
+            framealpha=1.0,
+        )
+    return ax
+
+
+def _step_inputs(
+    O_now: Any, O_next: Any, positions_before: Any, trajectory: Any, desired: Any, heading: Any
+) -> tuple[Any, Any, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """The checked arguments of :func:`plot_step`."""
     now_arr = np.asarray(O_now)
     if now_arr.ndim != 2:
         raise InvalidInputError(
             f"O_now must be an (R, C) obstacle matrix, got an array of shape {now_arr.shape}"
         )
     shape = (int(now_arr.shape[0]), int(now_arr.shape[1]))
-    rows, cols = shape
     o_now = as_obstacles(now_arr, shape, name="O_now")
     o_next = as_obstacles(O_next, shape, name="O_next")
     before = _positions(positions_before, "positions_before")
@@ -119,62 +155,47 @@ def plot_step(
         head = np.asarray(heading, dtype=float).reshape(-1)
         if head.shape != (2,) or not np.all(np.isfinite(head)) or not head.any():
             raise InvalidInputError(f"heading must be a non-zero (drow, dcol), got {heading!r}")
+    return o_now, o_next, before, traj, want, head
 
-    ax = _new_axes(ax, rows, cols)
-    colors = _agent_colors(n)
-    _cells_image(ax, [(o_next & ~o_now, "0.6"), (o_now, "black")], rows, cols)
-    _setup_grid_axes(ax, rows, cols)
-    if want is not None and len(want):
-        from matplotlib.collections import PatchCollection
-        from matplotlib.patches import Rectangle
 
-        boxes = [Rectangle((c - 0.45, r - 0.45), 0.9, 0.9) for r, c in want]
-        ax.add_collection(
-            PatchCollection(
-                boxes,
-                facecolors="none",
-                edgecolors="tab:green",
-                linewidths=1.5,
-                linestyles="--",
-                zorder=1.5,
-            )
+def _desired_boxes(ax: Axes, want: np.ndarray) -> None:
+    """The desired cells as dashed green outlines."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    boxes = [Rectangle((c - 0.45, r - 0.45), 0.9, 0.9) for r, c in want]
+    ax.add_collection(
+        PatchCollection(
+            boxes,
+            facecolors="none",
+            edgecolors="tab:green",
+            linewidths=1.5,
+            linestyles="--",
+            zorder=1.5,
         )
-    after = before if traj is None else traj[-1]
-    _discs(ax, before, colors, hollow=True, size=0.75, zorder=2.5)
-    _discs(ax, after, colors, size=0.6, zorder=3)
-    if traj is not None and len(traj) > 1:
-        d = np.diff(traj, axis=0)  # (T, N, 2)
-        moved = d.any(axis=2)
-        if moved.any():
-            src = traj[:-1][moved].astype(float)
-            dv = d[moved].astype(float)
-            ax.quiver(
-                src[:, 1],
-                src[:, 0],
-                dv[:, 1],
-                dv[:, 0],
-                color=np.repeat(colors[None], len(d), axis=0)[moved],
-                angles="xy",
-                scale_units="xy",
-                scale=1.0,
-                width=0.006,
-                zorder=4,
-            )
-    if head is not None:
-        center = np.array([(rows - 1) / 2, (cols - 1) / 2])
-        length = max(1.0, min(rows, cols) / 3)
-        tip = center + head / np.linalg.norm(head) * length
-        ax.plot([center[1], tip[1]], [center[0], tip[0]], color="red", linewidth=2.5, zorder=5)
-    ax.set_title(f"{n} agents, {int(o_now.sum())} obstacle cells")
-    if legend:
-        ax.legend(
-            handles=_step_handles(),
-            loc="upper left",
-            bbox_to_anchor=(1.02, 1.0),
-            fontsize=8,
-            framealpha=1.0,
-        )
-    return ax
+    )
+
+
+def _move_arrows(ax: Axes, traj: np.ndarray, colors: np.ndarray) -> None:
+    """One arrow per move of the trajectory, in the agent's colour."""
+    d = np.diff(traj, axis=0)  # (T, N, 2)
+    moved = d.any(axis=2)
+    if not moved.any():
+        return
+    src = traj[:-1][moved].astype(float)
+    dv = d[moved].astype(float)
+    ax.quiver(
+        src[:, 1],
+        src[:, 0],
+        dv[:, 1],
+        dv[:, 0],
+        color=np.repeat(colors[None], len(d), axis=0)[moved],
+        angles="xy",
+        scale_units="xy",
+        scale=1.0,
+        width=0.006,
+        zorder=4,
+    )
 
 
 # --------------------------------------------------------------------------- Figs. 1-2
