@@ -179,29 +179,53 @@ def bfs_assignment(
     reused = bfs is not None and bfs.restart(free, s, t)
     if bfs is None or not reused:
         bfs = _Searches(free, s, t, keep=True)
+    if objective == "sum":
+        return _min_sum_rounds(bfs, reused, apart, s, t, workers)
+    return _bottleneck_rounds(bfs, reused, apart, s, t, objective, lower_bounds, workers)
+
+
+def _bottleneck_rounds(
+    bfs: _Searches,
+    reused: bool,
+    apart: NDArray[np.bool_],
+    s: Cells,
+    t: Cells,
+    objective: str,
+    lower_bounds: bool,
+    workers: int,
+) -> tuple[NDArray[np.int64], NDArray[np.float64], FieldCache]:
+    """:func:`bfs_assignment` for the bottleneck objectives: one radius, grown until
+    the bottleneck of the bounded costs is within it (then it is the true one)."""
+    if reused:  # start from the radius already searched
+        b_low, reach = None, float(bfs.limit.min())
+    else:
+        b_low = bottleneck_assignment(np.where(apart, np.inf, bfs.l1))
+        reach = 1.25 * b_low + 4.0
+    misses = 0
+    while True:
+        short = np.flatnonzero(bfs.limit < min(np.floor(reach), bfs.n_free))
+        bfs.search(short, np.full(len(short), reach), workers)
+        cost = bfs.costs(apart)
+        b = bottleneck_assignment(cost, lower=b_low)
+        if b <= reach or reach >= bfs.n_free:
+            break
+        # after the first miss b (> reach) says how far at least; after more, double
+        grown = 2.0 * reach if misses else 0.0
+        b_low, reach, misses = b, max(grown, 1.25 * b + 4.0), misses + 1
+    jobs = [lambda: _within_bottleneck(cost, b, objective, t, s)]
+    if lower_bounds:  # the min-sum bound, beside it
+        jobs.append(lambda: _plain_assignment(cost))
+    perm, *minsum = _run_all(lambda job: job(), jobs, workers)
+    return perm, cost, bfs.result(minsum[0] if minsum else None, b)
+
+
+def _min_sum_rounds(
+    bfs: _Searches, reused: bool, apart: NDArray[np.bool_], s: Cells, t: Cells, workers: int
+) -> tuple[NDArray[np.int64], NDArray[np.float64], FieldCache]:
+    """:func:`bfs_assignment` for ``objective="sum"``: per-target radii; the targets
+    matched beyond their radius are searched in full until every pair is exact."""
+    n = len(s)
     every = np.arange(n)
-    if objective != "sum":
-        if reused:  # start from the radius already searched
-            b_low, reach = None, float(bfs.limit.min())
-        else:
-            b_low = bottleneck_assignment(np.where(apart, np.inf, bfs.l1))
-            reach = 1.25 * b_low + 4.0
-        misses = 0
-        while True:
-            short = np.flatnonzero(bfs.limit < min(np.floor(reach), bfs.n_free))
-            bfs.search(short, np.full(len(short), reach), workers)
-            cost = bfs.costs(apart)
-            b = bottleneck_assignment(cost, lower=b_low)
-            if b <= reach or reach >= bfs.n_free:
-                break
-            # after the first miss b (> reach) says how far at least; after more, double
-            grown = 2.0 * reach if misses else 0.0
-            b_low, reach, misses = b, max(grown, 1.25 * b + 4.0), misses + 1
-        jobs = [lambda: _within_bottleneck(cost, b, objective, t, s)]
-        if lower_bounds:  # the min-sum bound, beside it
-            jobs.append(lambda: _plain_assignment(cost))
-        perm, *minsum = _run_all(lambda job: job(), jobs, workers)
-        return perm, cost, bfs.result(minsum[0] if minsum else None, b)
     radius = np.empty(n, dtype=np.float64)
     if reused:  # start from the radii already searched
         radius[:], todo = bfs.limit, every[:0]
