@@ -444,28 +444,10 @@ def plot_transition(
     window = _content_window(used, rows, cols) if zoom else (0, 0, rows, cols)
     ax = _new_axes(ax, window[2] - window[0], window[3] - window[1])
     colors = _agent_colors(n)
-    layers: list[tuple[np.ndarray, Any]] = [(v.obstacles, _style.WALL)]
-    if v.moving is not None and len(v.moving):
-        moving = np.zeros((rows, cols), dtype=bool)
-        inside = v.moving[(v.moving >= 0).all(axis=1) & (v.moving < (rows, cols)).all(axis=1)]
-        moving[inside[:, 0], inside[:, 1]] = True
-        layers.append((moving, _style.MOVING))
-    _cells_image(ax, layers, rows, cols)
+    _cells_image(ax, _map_layers(v), rows, cols)
     _setup_grid_axes(ax, rows, cols, show_grid=show_grid, window=window)
     if show_paths:
-        walked = [_walked(traj[:, i]) for i in range(n)] if traj is not None else list(v.paths)
-        if walked:
-            _path_arrows(ax, walked, colors[: len(walked)])
-        if deadlocked and v.paths:  # what the agents still had to do
-            rest = list(v.paths)
-            _polylines(
-                ax,
-                [np.asarray(p, float) + o for p, o in zip(rest, _agent_offsets(n))],
-                colors[: len(rest)],
-                linewidths=1.2,
-                linestyles="--",
-                alpha=0.7,
-            )
+        _draw_paths(ax, v, traj, colors, deadlocked)
     if v.targets is not None and len(v.targets) == n:
         _crosses(ax, v.targets, colors)
     elif len(v.target):
@@ -489,18 +471,7 @@ def plot_transition(
                 zorder=4,
                 clip_on=True,
             )
-    parts = [f"{n} agents"]
-    if deadlocked:
-        step = v.deadlock_step if v.deadlock_step is not None else v.makespan
-        parts.append("deadlock" if step is None else f"deadlock at step {step}")
-        if v.waits:
-            parts.append(f"{len(v.waits)} waiting, {len(on)} on a cycle")
-    else:
-        if v.makespan is not None:
-            parts.append(f"makespan {v.makespan}")
-        if v.status:
-            parts.append(v.status)
-    ax.set_title(", ".join(parts))
+    ax.set_title(_title(v, n, deadlocked, len(on)))
     if legend and n:
         ax.legend(
             handles=_legend_handles(v, deadlocked),
@@ -510,6 +481,54 @@ def plot_transition(
             framealpha=1.0,
         )
     return ax
+
+
+def _map_layers(v: _PlanView) -> list[tuple[np.ndarray, Any]]:
+    """The obstacle cells, and the moving obstacles' cells, as image layers."""
+    rows, cols = v.shape
+    layers: list[tuple[np.ndarray, Any]] = [(v.obstacles, _style.WALL)]
+    if v.moving is not None and len(v.moving):
+        moving = np.zeros((rows, cols), dtype=bool)
+        inside = v.moving[(v.moving >= 0).all(axis=1) & (v.moving < (rows, cols)).all(axis=1)]
+        moving[inside[:, 0], inside[:, 1]] = True
+        layers.append((moving, _style.MOVING))
+    return layers
+
+
+def _draw_paths(
+    ax: Axes, v: _PlanView, traj: np.ndarray | None, colors: np.ndarray, deadlocked: bool
+) -> None:
+    """The walked paths as arrows; after a deadlock, the paths still to go dashed."""
+    n = len(v.start)
+    walked = [_walked(traj[:, i]) for i in range(n)] if traj is not None else list(v.paths)
+    if walked:
+        _path_arrows(ax, walked, colors[: len(walked)])
+    if deadlocked and v.paths:  # what the agents still had to do
+        rest = list(v.paths)
+        _polylines(
+            ax,
+            [np.asarray(p, float) + o for p, o in zip(rest, _agent_offsets(n))],
+            colors[: len(rest)],
+            linewidths=1.2,
+            linestyles="--",
+            alpha=0.7,
+        )
+
+
+def _title(v: _PlanView, n: int, deadlocked: bool, on_cycle: int) -> str:
+    """The title: agents, then the makespan and status, or where it deadlocked."""
+    parts = [f"{n} agents"]
+    if deadlocked:
+        step = v.deadlock_step if v.deadlock_step is not None else v.makespan
+        parts.append("deadlock" if step is None else f"deadlock at step {step}")
+        if v.waits:
+            parts.append(f"{len(v.waits)} waiting, {on_cycle} on a cycle")
+    else:
+        if v.makespan is not None:
+            parts.append(f"makespan {v.makespan}")
+        if v.status:
+            parts.append(v.status)
+    return ", ".join(parts)
 
 
 def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
