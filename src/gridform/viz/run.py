@@ -150,10 +150,8 @@ def _cells(value: Any, name: str) -> np.ndarray:
     return _cell_rows(value, f"run {name}")
 
 
-def _run_view(run: Any) -> _RunView:
-    """Read a run dict, a run object with ``to_dict()`` or a run JSON file."""
-    if isinstance(run, _RunView):
-        return run
+def _run_dict(run: Any) -> Mapping[str, Any]:
+    """A run as its ``gridform/run@1`` dict (from a dict, a ``to_dict()`` object or a file)."""
     if isinstance(run, (str, Path)):
         run = _load_json(run, "run")
     if not isinstance(run, Mapping) and callable(getattr(run, "to_dict", None)):
@@ -166,6 +164,36 @@ def _run_view(run: Any) -> _RunView:
     fmt = run.get("format")
     if fmt is not None and fmt != RUN_FORMAT:
         raise FileFormatError(f"run format must be {RUN_FORMAT!r}, got {fmt!r}")
+    return run
+
+
+def _next_step(
+    step: np.ndarray, moving: tuple[np.ndarray, ...], center: np.ndarray
+) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """Per frame, the moving obstacles and the center at the next obstacle step.
+
+    The moving obstacles of the first later frame of another step (nothing after
+    the last step), and the next center that differs from the frame's.
+    """
+    k_n = len(step)
+    next_moving: list[np.ndarray] = [np.zeros((0, 2), dtype=np.int64)] * k_n
+    nxt = np.zeros((0, 2), dtype=np.int64)
+    for k in range(k_n - 1, -1, -1):
+        next_moving[k] = nxt
+        if k == 0 or step[k - 1] != step[k]:
+            nxt = moving[k]
+    next_center = center.copy()
+    for k in range(k_n - 2, -1, -1):
+        nc = center[k + 1] if (center[k + 1] != center[k]).any() else next_center[k + 1]
+        next_center[k] = nc
+    return tuple(next_moving), next_center
+
+
+def _run_view(run: Any) -> _RunView:
+    """Read a run dict, a run object with ``to_dict()`` or a run JSON file."""
+    if isinstance(run, _RunView):
+        return run
+    run = _run_dict(run)
     world = run.get("world")
     if not isinstance(world, Mapping) or "rows" not in world or "cols" not in world:
         raise FileFormatError("run has no 'world' {'rows', 'cols', 'blocked'} entry")
@@ -195,18 +223,7 @@ def _run_view(run: Any) -> _RunView:
         _cells(f.get("moving_obstacles"), f"frame {k} moving_obstacles")
         for k, f in enumerate(frames)
     )
-    # moving obstacles at the next obstacle step: those of the first later frame of
-    # another step (nothing after the last step)
-    next_moving: list[np.ndarray] = [np.zeros((0, 2), dtype=np.int64)] * k_n
-    nxt = np.zeros((0, 2), dtype=np.int64)
-    for k in range(k_n - 1, -1, -1):
-        next_moving[k] = nxt
-        if k == 0 or step[k - 1] != step[k]:
-            nxt = moving[k]
-    next_center = center.copy()
-    for k in range(k_n - 2, -1, -1):
-        nc = center[k + 1] if (center[k + 1] != center[k]).any() else next_center[k + 1]
-        next_center[k] = nc
+    next_moving, next_center = _next_step(step, moving, center)
     desired = None
     if run.get("desired") is not None:
         desired = _cells(run["desired"], "desired")
@@ -234,7 +251,7 @@ def _run_view(run: Any) -> _RunView:
         center=center,
         agents=agents,
         moving=moving,
-        next_moving=tuple(next_moving),
+        next_moving=next_moving,
         next_center=next_center,
         status=str(run.get("status", "")),
         per_step=tuple(p for p in (per_step or ()) if isinstance(p, Mapping)),
