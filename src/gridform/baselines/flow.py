@@ -284,23 +284,28 @@ def _uncross_swaps(paths: IntArray) -> IntArray:
     return out
 
 
-def _flow_paths(
+@dataclass(frozen=True, eq=False)
+class _Network:
+    """The time-expanded network of makespan ``T``: arcs and the node numbering."""
+
+    tail: IntArray
+    head: IntArray
+    n_nodes: int
+    usable: NDArray[np.bool_]  # (T+1, V): vertex v can be used at step t
+    in_id: IntArray  # (T+1, V): the in-node of (t, v), -1 if unusable
+    is_g1: NDArray[np.bool_]  # the gadgets' first nodes (gadget=True)
+
+
+def _network(
     graph: _Graph,
     ds: IntArray,
     dg: IntArray,
     s_idx: IntArray,
     g_idx: IntArray,
     T: int,
-    *,
-    gadget: bool = False,
-) -> IntArray | None:
-    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan with following, or ``None``.
-
-    ``gadget=True`` builds Yu & LaValle's edge gadget (no swap in any flow);
-    ``gadget=False`` (faster: about a third of the nodes) uses one arc per direction
-    of every grid edge and removes the swaps of the flow afterwards
-    (:func:`_uncross_swaps`). Both give the same feasibility answer.
-    """
+    gadget: bool,
+) -> _Network:
+    """Source 0, sink 1, an in- and out-node per usable (t, v), wait and move arcs."""
     ea, eb = graph.edges[:, 0], graph.edges[:, 1]
     t = np.arange(T + 1)[:, None]
     U = (ds[None, :] <= t) & (dg[None, :] <= T - t)  # (T+1, V)
@@ -348,30 +353,52 @@ def _flow_paths(
             m = U[:-1][:, a] & U[1:][:, b]
             tails.append(out_id[:-1][:, a][m])
             heads.append(in_id[1:][:, b][m])
-    tail = np.concatenate(tails)
-    head = np.concatenate(heads)
-    if (tail < 0).any() or (head < 0).any():  # a start or goal pruned away: T too small
+    return _Network(np.concatenate(tails), np.concatenate(heads), n_nodes, U, in_id, is_g1)
+
+
+def _flow_paths(
+    graph: _Graph,
+    ds: IntArray,
+    dg: IntArray,
+    s_idx: IntArray,
+    g_idx: IntArray,
+    T: int,
+    *,
+    gadget: bool = False,
+) -> IntArray | None:
+    """Vertex paths ``(T+1, N)`` of a makespan-``T`` plan with following, or ``None``.
+
+    ``gadget=True`` builds Yu & LaValle's edge gadget (no swap in any flow);
+    ``gadget=False`` (faster: about a third of the nodes) uses one arc per direction
+    of every grid edge and removes the swaps of the flow afterwards
+    (:func:`_uncross_swaps`). Both give the same feasibility answer.
+    """
+    net = _network(graph, ds, dg, s_idx, g_idx, T, gadget)
+    if (net.tail < 0).any() or (net.head < 0).any():  # a start or goal pruned: T too small
         return None
     cap = csr_array(
-        (np.ones(len(tail), dtype=np.int32), (tail.astype(np.int32), head.astype(np.int32))),
-        shape=(n_nodes, n_nodes),
+        (
+            np.ones(len(net.tail), dtype=np.int32),
+            (net.tail.astype(np.int32), net.head.astype(np.int32)),
+        ),
+        shape=(net.n_nodes, net.n_nodes),
     )
     res = maximum_flow(cap, 0, 1)
     if res.flow_value < len(s_idx):
         return None
     flow = res.flow.tocoo()
     pos = flow.data > 0
-    succ = np.full(n_nodes, -1, dtype=np.int64)
+    succ = np.full(net.n_nodes, -1, dtype=np.int64)
     succ[flow.row[pos]] = flow.col[pos]
-    vertex_of = np.full(n_nodes, -1, dtype=np.int64)
-    vertex_of[in_id[U]] = np.nonzero(U)[1]
+    vertex_of = np.full(net.n_nodes, -1, dtype=np.int64)
+    vertex_of[net.in_id[net.usable]] = np.nonzero(net.usable)[1]
     out = np.empty((T + 1, len(s_idx)), dtype=np.int64)
     out[0] = s_idx
-    cur = in_id[0, s_idx]
+    cur = net.in_id[0, s_idx]
     for k in range(1, T + 1):
         cur = succ[succ[cur]]  # in(t) -> out(t) -> in(t+1), or -> g1 with the gadget
         if gadget:
-            via = is_g1[cur]
+            via = net.is_g1[cur]
             cur[via] = succ[succ[cur[via]]]  # g1 -> g2 -> in(t+1)
         out[k] = vertex_of[cur]
     return out if gadget else _uncross_swaps(out)
