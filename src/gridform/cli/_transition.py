@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
@@ -61,6 +62,41 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _problem(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, bool]:
+    """(start, target, obstacles, shape, following) from an instance file or the shapes."""
+    if args.instance:
+        if args.agents is not None or args.from_shape or args.to_shape:
+            raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
+        from ..io import load_instance
+
+        inst = load_instance(check_input_file(args.instance, "instance"))
+        return inst.start, inst.target, inst.obstacles, inst.shape, args.following or inst.following
+    if args.agents is None or not args.from_shape or not args.to_shape:
+        raise InvalidInputError(
+            "give an instance file, or all of --agents N --from SHAPE --to SHAPE"
+        )
+    as_positive_int(args.agents, "--agents")
+    side = 2 * args.agents + 1  # the (2N+1)-grid; no obstacles, L1 distances
+    need = transition_memory((side, side), args.agents, bfs=False, span=0)
+    check_memory(need, what=f"a transition of {args.agents} agents on a {side}x{side} grid")
+    start = shape_formation(args.from_shape, args.agents)
+    target = shape_formation(args.to_shape, args.agents)
+    return start, target, None, None, args.following
+
+
+def _summary(plan: Any) -> None:
+    m = plan.metrics
+    print(
+        f"agents {plan.n_agents}  grid {plan.shape[0]}x{plan.shape[1]}  "
+        f"status {plan.status}  method {m.method}  makespan {m.makespan} "
+        f"(lower bound {m.lb_makespan}{', optimal' if m.optimal else ''})  "
+        f"sum of costs {m.sum_of_costs} (lower bound {m.lb_sum_of_costs})  "
+        f"waiting {m.waiting_steps}  time {m.t_total:.3f} s"
+    )
+    if plan.deadlock is not None:
+        print(plan.deadlock.describe())
+
+
 def run(args: argparse.Namespace) -> int:
     from ..transition import plan_transition
 
@@ -73,27 +109,7 @@ def run(args: argparse.Namespace) -> int:
         inputs=[args.instance],
         force=args.force,
     )
-    following = args.following
-    if args.instance:
-        if args.agents is not None or args.from_shape or args.to_shape:
-            raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
-        from ..io import load_instance
-
-        inst = load_instance(check_input_file(args.instance, "instance"))
-        start, target, obstacles, shape = inst.start, inst.target, inst.obstacles, inst.shape
-        following = following or inst.following
-    else:
-        if args.agents is None or not args.from_shape or not args.to_shape:
-            raise InvalidInputError(
-                "give an instance file, or all of --agents N --from SHAPE --to SHAPE"
-            )
-        as_positive_int(args.agents, "--agents")
-        side = 2 * args.agents + 1  # the (2N+1)-grid; no obstacles, L1 distances
-        need = transition_memory((side, side), args.agents, bfs=False, span=0)
-        check_memory(need, what=f"a transition of {args.agents} agents on a {side}x{side} grid")
-        start = shape_formation(args.from_shape, args.agents)
-        target = shape_formation(args.to_shape, args.agents)
-        obstacles, shape = None, None
+    start, target, obstacles, shape, following = _problem(args)
     check_planner_options(args)
     plan = plan_transition(
         start,
@@ -109,17 +125,8 @@ def run(args: argparse.Namespace) -> int:
         method=args.method,
         time_limit=args.time_limit,
     )
-    m = plan.metrics
     if not args.quiet:
-        print(
-            f"agents {plan.n_agents}  grid {plan.shape[0]}x{plan.shape[1]}  "
-            f"status {plan.status}  method {m.method}  makespan {m.makespan} "
-            f"(lower bound {m.lb_makespan}{', optimal' if m.optimal else ''})  "
-            f"sum of costs {m.sum_of_costs} (lower bound {m.lb_sum_of_costs})  "
-            f"waiting {m.waiting_steps}  time {m.t_total:.3f} s"
-        )
-        if plan.deadlock is not None:
-            print(plan.deadlock.describe())
+        _summary(plan)
     if args.out:
         from ..io import save_plan
 
