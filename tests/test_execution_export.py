@@ -142,7 +142,7 @@ def test_export_a_plan_executes_it_first(tmp_path):
     d = json.loads(out.read_text())
     from gridform.io import load_plan
 
-    doc = load_plan(plan)  # plan@2 on disk, the plan@1 layout in memory
+    doc = load_plan(plan)
     frame = WorldFrame()
-    for robot, last in zip(d["robots"], doc["trajectory"][-1]):
+    for robot, last in zip(d["robots"], doc.trajectory[-1]):
         assert np.allclose(robot["samples"][-1][1:3], frame.to_world(np.array(last)))

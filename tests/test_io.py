@@ -187,13 +187,16 @@ def test_plan_round_trip_and_validates(tmp_path):
     plan = fake_plan()
     p = tmp_path / "plan.json"
     save_plan(plan, p)
-    d = load_plan(p)
+    loaded = load_plan(p)
+    assert loaded.shape == (2, 3) and loaded.obstacles[0, 2] and loaded.status == plan.status
+    assert np.array_equal(loaded.trajectory, plan.trajectory)
+    d = loaded.to_dict()
     assert d["format"] == "gridform/plan@1"
     assert d["grid"] == {"rows": 2, "cols": 3} and d["obstacles"] == [[0, 2]]
     assert d["metrics"] == {"makespan": 3, "sum_of_costs": 5, "timings": {"t_assign": 0.25}}
     assert d["deadlock"] is None and d["policy"] == "safe" and d["engine"] == "fast"
     assert d == plan_to_dict(plan)
-    assert validate(d) == [] and validate(plan) == []
+    assert validate(d) == [] and validate(plan) == [] and validate(loaded) == []
     # the file is gridform/plan@2; its trajectory is written one step per line
     text = p.read_text()
     assert '"format": "gridform/plan@2"' in text
@@ -204,7 +207,7 @@ def test_plan_with_deadlock_dataclass(tmp_path):
     d = plan_to_dict(fake_plan("deadlock"))
     assert d["status"] == "deadlock" and d["deadlock"] == {"step": 2, "waiting": [0]}
     save_plan(d, tmp_path / "p.json")  # a plan dict is accepted too
-    assert load_plan(tmp_path / "p.json")["deadlock"] == {"step": 2, "waiting": [0]}
+    assert load_plan(tmp_path / "p.json").deadlock == {"step": 2, "waiting": [0]}
 
 
 def test_save_plan_refuses_to_overwrite(tmp_path):
@@ -253,7 +256,9 @@ def test_load_plan_keeps_kinematic_errors_for_the_validator(tmp_path):
 
 
 def test_load_run(tmp_path):
-    assert load_run(DATA / "run-ok.json")["moves_per_step"] == 2
+    run = load_run(DATA / "run-ok.json")
+    assert run.moves_per_step == 2 and run.agents.ndim == 3
+    assert run.to_dict()["frames"] == json.loads((DATA / "run-ok.json").read_text())["frames"]
     p = write(tmp_path, "r.json", {"format": "gridform/plan@1"})
     with pytest.raises(
         FileFormatError, match=r"r\.json: field 'format': expected 'gridform/run@1'"

@@ -55,17 +55,17 @@ def test_round_trip_equals_plan_to_dict(tmp_path_factory, seed, n, following):
     raw = load_json(p)
     assert raw["format"] == "gridform/plan@2"
     assert len(raw["map"]) == plan.shape[0]
-    assert load_plan(p) == plan_to_dict(plan)
+    assert load_plan(p).to_dict() == plan_to_dict(plan)
     assert validate(raw) == [] and validate(load_plan(p)) == []
 
 
 def test_plan1_files_still_read(tmp_path):
     d = load_plan(DATA / "plan-ok.json")  # a gridform/plan@1 file
-    assert d["format"] == "gridform/plan@1"
-    # written again, it is a plan@2 file that reads back to the same dict
+    assert d.to_dict()["format"] == "gridform/plan@1"
+    # written again, it is a plan@2 file that reads back to the same plan
     save_plan(d, tmp_path / "again.json")
     assert load_json(tmp_path / "again.json")["format"] == "gridform/plan@2"
-    assert load_plan(tmp_path / "again.json") == d
+    assert load_plan(tmp_path / "again.json").to_dict() == d.to_dict()
 
 
 def test_map_is_stored_once_as_text():
@@ -84,7 +84,7 @@ def _good() -> dict:
 
 
 def plan_from_compact_dict() -> dict:
-    return load_plan(DATA / "plan-ok.json")
+    return load_plan(DATA / "plan-ok.json").to_dict()
 
 
 @pytest.mark.parametrize(
@@ -122,7 +122,7 @@ def test_write_is_atomic_and_never_overwrites(tmp_path):
         save_plan(plan, p)
     assert p.read_text() == "mine"
     save_plan(plan, p, overwrite=True)
-    assert load_plan(p) == plan
+    assert load_plan(p).to_dict() == plan
     assert sorted(x.name for x in tmp_path.iterdir()) == ["p.json"]  # no temporary left
     # the mode a new file gets (not mkstemp's private 0600)
     import os

@@ -207,7 +207,7 @@ def test_cli_writes_plan_and_mapf_vis(tmp_path: Path, capsys: pytest.CaptureFixt
     plan = load_plan(out)
     assert validate(plan) == []
     traj = read_mapf_vis(vis)
-    assert np.array_equal(traj, np.asarray(plan["trajectory"]))
+    assert np.array_equal(traj, plan.trajectory)
     # mapf-visualizer needs the map: copied next to the solution
     assert (vis.parent / EMPTY_MAP.name).read_bytes() == EMPTY_MAP.read_bytes()
 
@@ -223,8 +223,8 @@ def test_cli_spread_and_workers_options(tmp_path: Path) -> None:
     inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
     blocked, starts, goals = inst.obstacles, inst.start, inst.target
     fixed = solve_unlabeled(blocked, starts, goals, following=True, spread=False)
-    assert np.array_equal(np.asarray(plans["fixed"]["trajectory"]), fixed.trajectory)
-    assert plans["two"]["trajectory"] == plans["default"]["trajectory"]
+    assert np.array_equal(plans["fixed"].trajectory, fixed.trajectory)
+    assert np.array_equal(plans["two"].trajectory, plans["default"].trajectory)
 
 
 def test_cli_refuses_to_overwrite_without_force(

@@ -585,14 +585,3 @@ def test_import_does_not_load_matplotlib():
     ).stdout
     assert out.strip() == "False"
 
-
-@pytest.mark.parametrize(
-    "bad", [[[0, 1.5]], [[0, float("nan")]], [[1, 2, 3]], "ab", [[2.0**63, 0]]]
-)
-def test_cell_rows_refuse_what_is_not_integer_cells(bad):
-    from gridform.viz._draw import _cell_rows
-
-    with pytest.raises(FileFormatError, match=r"run route must be a list of \[row, col\] cells"):
-        _cell_rows(bad, "run route")
-    assert _cell_rows([[1.0, 2.0]], "x").tolist() == [[1, 2]]
-    assert _cell_rows(None, "x").shape == (0, 2)

@@ -832,8 +832,9 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
 
     Parameters
     ----------
-    run : dict
-        The run, as loaded from its JSON file (see ``docs/formats.md``).
+    run : dict or object with ``to_dict()``
+        The run as its JSON file holds it (see ``docs/formats.md``), or a run
+        object (``Run``, ``RunFile``), judged by the dict it writes.
 
     Returns
     -------
@@ -856,6 +857,8 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     >>> [v.kind for v in validate_run(run)]
     ['shift', 'moving_obstacle']
     """
+    if not isinstance(run, Mapping) and callable(getattr(run, "to_dict", None)):
+        run = run.to_dict()  # a Run or a RunFile: judged by the dict it writes
     if not isinstance(run, Mapping):
         return [_shape_violation(f"run must be a JSON object, got {type(run).__name__}")]
     if run.get("format") != RUN_FORMAT:

@@ -17,6 +17,7 @@ from typing import Any
 from ..exceptions import FileFormatError
 from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
+from ..io.records import PlanFile, RunFile
 
 __all__ = ["register"]
 
@@ -97,15 +98,15 @@ def delay_from_args(args: argparse.Namespace) -> Any:
     )
 
 
-def load_plan_or_run(path: str) -> dict[str, Any]:
-    """A plan or run file as a dict (structure checked), or a FileFormatError."""
+def load_plan_or_run(path: str) -> PlanFile | RunFile:
+    """A plan or run file (structure checked), or a FileFormatError."""
     from ..io import PLAN_FORMATS, RUN_FORMAT, load_json, load_plan, load_run
 
     p = check_input_file(path)
     doc = load_json(p)
     fmt = doc.get("format") if isinstance(doc, dict) else None
     if fmt in PLAN_FORMATS:
-        return load_plan(p)  # either version, in the plan@1 layout
+        return load_plan(p)  # either version
     if fmt == RUN_FORMAT:
         return load_run(p)
     wanted = ", ".join(repr(f) for f in (*PLAN_FORMATS, RUN_FORMAT))

@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     if fmt in PLAN_FORMATS:  # gridform/plan@1 or @2
         plan = load_plan(path)
         violations = validate(plan, instance)
-        what = f"{len(plan['trajectory']) - 1} steps, {len(plan['start'])} agents"
+        what = f"{plan.makespan} steps, {plan.n_agents} agents"
     elif fmt == EXECUTION_FORMAT:
         violations = validate_execution(doc)
         robots = doc.get("robots")

@@ -304,10 +304,12 @@ def plan_precedence(plan: Any) -> Precedence:
 
     Parameters
     ----------
-    plan : TransitionPlan, dict
-        A :class:`~gridform.transition.TransitionPlan` (or anything with a
-        ``trajectory``), a ``gridform/plan@1`` dict, or a ``gridform/run@1`` dict
-        (its frames, diagonal group shifts split in two; see ``_run_trajectory``).
+    plan : TransitionPlan, PlanFile, RunFile or dict
+        A :class:`~gridform.transition.TransitionPlan` or
+        :class:`~gridform.io.PlanFile` (anything with a ``trajectory``), a
+        ``gridform/plan@1`` dict, or a run (:class:`~gridform.io.RunFile` or its
+        ``gridform/run@1`` dict: its frames, diagonal group shifts split in two;
+        see ``_run_trajectory``).
 
     Returns
     -------
@@ -320,6 +322,10 @@ def plan_precedence(plan: Any) -> Precedence:
     >>> plan_precedence(plan).n_moves
     2
     """
+    from ..io.records import RunFile
+
+    if isinstance(plan, RunFile):  # a run's frames: the shifts are split as for its dict
+        plan = plan.to_dict()
     if isinstance(plan, Mapping):
         fmt = plan.get("format")
         if fmt == RUN_FORMAT:

@@ -6,8 +6,8 @@ else. See ``docs/formats.md`` for the formats field by field.
 
 =================================  =============================================
 :func:`load_instance` / save       ``gridform/instance@1`` JSON
-:func:`load_plan` / save           ``gridform/plan@2`` JSON (reads ``@1`` too)
-:func:`load_run`                   ``gridform/run@1`` JSON
+:func:`load_plan` / save           ``gridform/plan@2`` JSON (reads ``@1`` too), a :class:`PlanFile`
+:func:`load_run`                   ``gridform/run@1`` JSON, a :class:`RunFile`
 :func:`read_map` / ``write_map``   Moving AI ``.map``
 :func:`read_scen`                  Moving AI ``.scen``
 :func:`read_tswap_instance`        TSWAP instance ``.txt``
@@ -37,8 +37,6 @@ from .jsonfmt import (
     instance_to_dict,
     load_instance,
     load_json,
-    load_plan,
-    load_run,
     plan_from_compact,
     plan_to_compact,
     plan_to_dict,
@@ -47,6 +45,7 @@ from .jsonfmt import (
 )
 from .mapfvis import format_mapf_vis, read_mapf_vis, write_mapf_vis
 from .movingai import load_movingai, read_map, read_scen, write_map
+from .records import PlanFile, RunFile, load_plan, load_run
 from .tswap import TswapInstance, find_tswap_map, load_tswap, read_tswap_instance
 
 __all__ = [
@@ -56,6 +55,8 @@ __all__ = [
     "PLAN_FORMATS",
     "RUN_FORMAT",
     "Instance",
+    "PlanFile",
+    "RunFile",
     "TswapInstance",
     "find_tswap_map",
     "format_mapf_vis",

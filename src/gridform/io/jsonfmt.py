@@ -10,9 +10,9 @@ a plan only structurally, because judging its moves is the job of
 asked (``overwrite=True``) and lay lists of cells out one line per agent list, so a
 trajectory reads one step per line. Plans are written as ``gridform/plan@2``, whose
 size follows what it describes (the map once, as rows of text; paths and
-trajectory as flat integer arrays); :func:`load_plan` reads ``gridform/plan@1``
-files too and returns the same structure for both (``plan_to_dict``'s, the
-``gridform/plan@1`` layout).
+trajectory as flat integer arrays); :func:`gridform.io.load_plan`
+(:mod:`gridform.io.records`) reads ``gridform/plan@1`` files too and returns the
+same typed record for both.
 
 Examples
 --------
@@ -51,8 +51,6 @@ __all__ = [
     "instance_to_dict",
     "load_instance",
     "load_json",
-    "load_plan",
-    "load_run",
     "plan_from_compact",
     "plan_to_compact",
     "plan_to_dict",
@@ -61,11 +59,11 @@ __all__ = [
 ]
 
 INSTANCE_FORMAT = "gridform/instance@1"
-#: the layout of plan dicts in memory (``plan_to_dict``, ``load_plan``) and of old plan files
+#: the layout of plan dicts in memory (``plan_to_dict``) and of old plan files
 PLAN_FORMAT = "gridform/plan@1"
 #: the plan files :func:`save_plan` writes (see ``docs/formats.md``)
 PLAN_FILE_FORMAT = "gridform/plan@2"
-#: every plan file version :func:`load_plan` reads
+#: every plan file version :func:`gridform.io.load_plan` reads
 PLAN_FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT)
 #: the map alphabet of ``gridform/plan@2`` (Moving AI's): free, blocked
 MAP_FREE, MAP_BLOCKED = ".", "@"
@@ -520,44 +518,6 @@ def save_plan(plan: Any, path: str | Path, *, overwrite: bool = False) -> None:
     _write_text(_compact_text(plan_to_compact(plan)), path, overwrite)
 
 
-def load_plan(path: str | Path) -> dict[str, Any]:
-    """Read a ``gridform/plan@2`` or ``gridform/plan@1`` file and check its structure.
-
-    Returns the plan in the ``gridform/plan@1`` layout (:func:`plan_to_dict`'s)
-    whatever the file's version, so callers read both alike. The moves are *not*
-    judged here: pass the dict to :func:`gridform.validator.validate`.
-
-    Parameters
-    ----------
-    path : str or Path
-        The plan file.
-
-    Raises
-    ------
-    FileFormatError
-        Bad JSON, a missing field, a wrong ``format``, a field of the wrong type
-        or length; the message names the file and the field.
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> p = os.path.join(tempfile.mkdtemp(), "p.json")
-    >>> save_plan({"format": "gridform/plan@1", "grid": {"rows": 1, "cols": 2},
-    ...            "start": [[0, 0]], "target": [[0, 1]], "targets": [[0, 1]],
-    ...            "paths": [[[0, 0], [0, 1]]], "trajectory": [[[0, 0]], [[0, 1]]],
-    ...            "status": "done", "following": False, "metrics": {}}, p)
-    >>> load_json(p)["format"], load_json(p)["map"]
-    ('gridform/plan@2', ['..'])
-    >>> d = load_plan(p); d["format"], d["trajectory"]
-    ('gridform/plan@1', [[[0, 0]], [[0, 1]]])
-    """
-    d = load_json(path)
-    if isinstance(d, Mapping) and d.get("format") == PLAN_FILE_FORMAT:
-        return plan_from_compact(d, source=str(path))
-    _check_plan(d, str(path))
-    return dict(d)
-
-
 # ------------------------------------------------------------------ plan@2 layout
 
 
@@ -759,26 +719,6 @@ def _rows_text(value: Mapping[str, Any], key: str) -> str:
 def _write_text(text: str, path: str | Path, overwrite: bool) -> None:
     """Write ``text`` atomically: a temporary file in the same folder, then os.replace."""
     write_text_atomic(path, text, overwrite=overwrite)
-
-
-def load_run(path: str | Path) -> dict[str, Any]:
-    """Read a ``gridform/run@1`` file; only the ``format`` key is checked here.
-
-    Pass the dict to :func:`gridform.validator.validate_run` to check the run.
-
-    Parameters
-    ----------
-    path : str or Path
-        The run file.
-
-    Raises
-    ------
-    FileFormatError
-        Bad JSON, or the ``format`` key is missing or not ``gridform/run@1``.
-    """
-    d = load_json(path)
-    _check_format(d, RUN_FORMAT, str(path))
-    return dict(d)
 
 
 # ------------------------------------------------------------------------ writing

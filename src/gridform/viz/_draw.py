@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import FileFormatError, GridformError, InvalidInputError
+from ..exceptions import FileFormatError, InvalidInputError
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -60,28 +60,6 @@ def _agent_colors(n: int) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- plan view
-
-
-def _cell_rows(value: Any, what: str, error: type[GridformError] = FileFormatError) -> np.ndarray:
-    """``value`` as a ``(K, 2)`` int array of cells (None or empty: no cells).
-
-    Raises ``error`` naming ``what`` unless every entry is a finite integer.
-    """
-    try:
-        arr = np.asarray(value if value is not None else [], dtype=float)
-    except (TypeError, ValueError):
-        raise error(f"{what} must be a list of [row, col] cells, got {value!r}") from None
-    if arr.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if (
-        arr.ndim != 2
-        or arr.shape[1] != 2
-        or not np.all(np.isfinite(arr))
-        or np.abs(arr).max() > 2.0**62
-        or not np.array_equal(arr, np.rint(arr))
-    ):
-        raise error(f"{what} must be a list of [row, col] cells, got {value!r}")
-    return arr.astype(np.int64)
 
 
 def _load_json(path: str | Path, what: str) -> dict[str, Any]:

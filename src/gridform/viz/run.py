@@ -39,7 +39,7 @@ a short red arrow (a short red line in the rasters).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -48,14 +48,13 @@ import numpy as np
 
 from .._checks import as_positive_int, is_integer
 from ..exceptions import FileFormatError, InvalidInputError
-from ..grid import as_obstacles
 from ..io.jsonfmt import RUN_FORMAT
 from ..io.outputs import atomic_output
+from ..io.records import RunFile
 from . import _style
 from ._draw import (
     AGENT_PALETTE,
     _agent_colors,
-    _cell_rows,
     _cells_image,
     _content_window,
     _discs,
@@ -146,10 +145,6 @@ class _RunView:
     n_steps: int  # obstacle steps taken (metrics.steps, else the last l minus the first)
 
 
-def _cells(value: Any, name: str) -> np.ndarray:
-    return _cell_rows(value, f"run {name}")
-
-
 def _run_dict(run: Any) -> Mapping[str, Any]:
     """A run as its ``gridform/run@1`` dict (from a dict, a ``to_dict()`` object or a file)."""
     if isinstance(run, (str, Path)):
@@ -190,86 +185,44 @@ def _next_step(
 
 
 def _run_view(run: Any) -> _RunView:
-    """Read a run dict, a run object with ``to_dict()`` or a run JSON file."""
+    """Read a run dict, a run object with ``to_dict()``, a :class:`RunFile` or a run file."""
     if isinstance(run, _RunView):
         return run
-    run = _run_dict(run)
-    world = run.get("world")
-    if not isinstance(world, Mapping) or "rows" not in world or "cols" not in world:
-        raise FileFormatError("run has no 'world' {'rows', 'cols', 'blocked'} entry")
-    rows, cols = int(world["rows"]), int(world["cols"])
-    blocked = as_obstacles(
-        _cells(world.get("blocked"), "world blocked"), (rows, cols), name="run world blocked"
-    )
-    frames = run.get("frames")
-    if not isinstance(frames, Sequence) or len(frames) == 0:
-        raise FileFormatError("run has no frames (its 'frames' entry is missing or empty)")
-    k_n = len(frames)
-    agents_l = [_cells(f.get("agents"), f"frame {k} agents") for k, f in enumerate(frames)]
-    n = len(agents_l[0])
-    for k, a in enumerate(agents_l):
-        if len(a) != n:
-            raise FileFormatError(f"run frame {k} has {len(a)} agents, frame 0 has {n}")
-    agents = np.stack(agents_l) if n else np.zeros((k_n, 0, 2), dtype=np.int64)
-    center = np.zeros((k_n, 2), dtype=np.int64)
-    for k, f in enumerate(frames):
-        c = f.get("center")
-        if c is None:
-            c = np.rint(agents[k].mean(axis=0)) if n else (rows // 2, cols // 2)
-        center[k] = np.asarray(c, dtype=np.int64).reshape(2)
-    t = np.array([int(f.get("t", k)) for k, f in enumerate(frames)], dtype=np.int64)
-    step = np.array([int(f.get("step", k)) for k, f in enumerate(frames)], dtype=np.int64)
-    moving = tuple(
-        _cells(f.get("moving_obstacles"), f"frame {k} moving_obstacles")
-        for k, f in enumerate(frames)
-    )
-    next_moving, next_center = _next_step(step, moving, center)
-    desired = None
-    if run.get("desired") is not None:
-        desired = _cells(run["desired"], "desired")
-    goal = None
-    if run.get("goal") is not None:
-        goal = np.asarray(run["goal"], dtype=np.int64).reshape(2)
+    rf = run if isinstance(run, RunFile) else RunFile.from_dict(_run_dict(run))
+    rows, cols = rf.world.shape
+    agents, center, step = rf.agents, rf.center, rf.step
+    n = agents.shape[1]
+    next_moving, next_center = _next_step(step, rf.moving_obstacles, center)
+    desired = rf.desired_offsets
     span = int(np.abs(agents - center[:, None, :]).max()) if n else 0
     if desired is not None and len(desired):
         span = max(span, int(np.abs(desired).max()))
-    metrics = run.get("metrics") or {}
-    per_step = metrics.get("per_step") if isinstance(metrics, Mapping) else None
-    mps = run.get("moves_per_step")
-    n_steps = metrics.get("steps") if isinstance(metrics, Mapping) else None
+    metrics = rf.metrics or {}
+    per_step = metrics.get("per_step")
+    n_steps = metrics.get("steps")
     if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)):
         n_steps = int(step[-1] - step[0])  # l counts from its first value: l=0..23 is 23 steps
     return _RunView(
-        rows=rows,
-        cols=cols,
-        blocked=blocked,
-        moves_per_step=None if mps is None else int(mps),
+        rows=int(rows),
+        cols=int(cols),
+        blocked=rf.world,
+        moves_per_step=rf.moves_per_step,
         desired_offsets=desired,
-        goal=goal,
-        t=t,
+        goal=None if rf.goal is None else np.asarray(rf.goal, dtype=np.int64),
+        t=rf.t,
         step=step,
         center=center,
         agents=agents,
-        moving=moving,
+        moving=rf.moving_obstacles,
         next_moving=next_moving,
         next_center=next_center,
-        status=str(run.get("status", "")),
+        status=rf.status,
         per_step=tuple(p for p in (per_step or ()) if isinstance(p, Mapping)),
         span=span,
-        route=_cells(run.get("route"), "route"),
-        grid=_grid_shape(run.get("grid")),
+        route=rf.route,
+        grid=rf.grid_shape,
         n_steps=int(n_steps),
     )
-
-
-def _grid_shape(value: Any) -> tuple[int, int] | None:
-    if isinstance(value, Mapping):
-        value = (value.get("rows"), value.get("cols"))
-    try:
-        rows, cols = (int(x) for x in value)
-    except (TypeError, ValueError):
-        return None
-    return (rows, cols) if rows > 0 and cols > 0 else None
 
 
 def _inside(cells: np.ndarray, rows: int, cols: int) -> np.ndarray:

@@ -35,10 +35,10 @@ from ..exceptions import FileFormatError, InvalidInputError
 from ..grid import as_obstacles
 from ..io.jsonfmt import PLAN_FORMAT
 from ..io.outputs import atomic_output
+from ..io.records import _cell_rows
 from . import _style
 from ._draw import (
     _agent_colors,
-    _cell_rows,
     _cells_image,
     _content_window,
     _crosses,

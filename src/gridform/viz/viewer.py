@@ -45,9 +45,9 @@ import numpy as np
 
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FORMAT
+from ..io.records import _cell_rows as _cells
 from . import _style
 from ._draw import AGENT_PALETTE, _load_json
-from ._draw import _cell_rows as _cells
 from .transition import _wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
