@@ -45,6 +45,7 @@ import numpy as np
 
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FORMAT
+from ..io.records import RunFile
 from ..io.records import _cell_rows as _cells
 from . import _style
 from ._draw import AGENT_PALETTE, _load_json
@@ -177,35 +178,29 @@ def _instance_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
 
 
 def _run_scene(d: Mapping[str, Any], source: str) -> dict[str, Any]:
-    rows, cols = _grid_size(d, "world", source)
-    frames = d.get("frames")
-    if not isinstance(frames, Sequence) or not frames:
-        raise FileFormatError(f"{source}: field 'frames' must be a non-empty list")
-    pos = np.stack(
-        [_cells(f.get("agents"), f"{source}: frame {k} agents") for k, f in enumerate(frames)]
-    )
-    steps = np.array([int(f.get("step", k)) for k, f in enumerate(frames)], dtype=np.int64)
-    center = np.array([f.get("center") or [0, 0] for f in frames], dtype=np.int64).reshape(-1, 2)
-    s = _base(
-        "run", str(d.get("name") or "run"), rows, cols, _cells(d["world"].get("blocked"), source)
-    )
-    s.update(_encode_frames(pos))
-    s["t"] = [int(f.get("t", k)) for k, f in enumerate(frames)]
+    try:
+        run = RunFile.from_dict(d, source=source)
+    except FileFormatError as exc:
+        raise FileFormatError(f"{source}: {str(exc).removeprefix(source + ': ')}") from None
+    rows, cols = (int(v) for v in run.world.shape)
+    steps = run.step
+    s = _base("run", str(run.name or "run"), rows, cols, np.argwhere(run.world))
+    s.update(_encode_frames(run.agents))
+    s["t"] = run.t.tolist()
     s["step"] = _flat(steps)
-    s["center"] = _flat(center)
-    s["desired"] = _flat(_cells(d.get("desired"), f"{source}: field 'desired'"))
-    s["goal"] = _flat(_cells([d["goal"]], source)) if d.get("goal") is not None else []
-    s["route"] = _flat(_cells(d.get("route"), f"{source}: field 'route'"))
+    s["center"] = _flat(run.center)
+    s["desired"] = [] if run.desired_offsets is None else _flat(run.desired_offsets)
+    s["goal"] = [] if run.goal is None else list(run.goal)
+    s["route"] = _flat(run.route)
     # moving obstacles once per obstacle step (they hold still within a step)
     first = np.flatnonzero(np.r_[True, steps[1:] != steps[:-1]])
     s["obstacle_frames"] = [int(k) for k in first]
-    s["moving"] = [
-        _flat(_cells(frames[k].get("moving_obstacles"), source)) for k in s["obstacle_frames"]
-    ]
-    s["status"] = str(d.get("status", ""))
+    s["moving"] = [_flat(run.moving_obstacles[k]) for k in s["obstacle_frames"]]
+    s["status"] = run.status
     n_steps = int(steps[-1] - steps[0])
     s["info"] = (
-        f"{pos.shape[1]} agents, {n_steps} obstacle steps, {len(frames)} frames, {s['status']}"
+        f"{run.agents.shape[1]} agents, {n_steps} obstacle steps, {len(steps)} frames, "
+        f"{s['status']}"
     )
     return s
 
