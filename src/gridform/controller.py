@@ -308,23 +308,7 @@ class FormationController:
                 f"O_now covers agent {k} at cell ({pos[k, 0]}, {pos[k, 1]}); agents must be "
                 f"off O(l) at the start of a step (was O_next of the previous step wrong?)"
             )
-        start_mask = np.zeros(self.shape, dtype=bool)
-        start_mask[pos[:, 0], pos[:, 1]] = True
-        O_union = O_now | O_next
-        # reachability in the free space of the transition: during step l the
-        # obstacles are at O(l)
-        labels = free_labels(~O_now)  # 4-connected regions
-        agent_regions = np.unique(labels[pos[:, 0], pos[:, 1]])
-        blocked = ~np.isin(labels, agent_regions) & ~O_union
-        F_e = evasion_formation(
-            self._desired_matrix, O_now, O_next, epsilon=self.epsilon, blocked=blocked
-        )
-        F_e, rebalanced = _rebalance_regions(F_e, labels, pos, O_union, self._desired_matrix)
-        # prefer the cautious plan that also keeps off O(l+1), except the start cells
-        cautious = O_union & ~start_mask
-        crossed = not _balanced(cautious, pos, F_e)
-        plan_obstacles = O_now if crossed else cautious
-
+        F_e, rebalanced, plan_obstacles, crossed = self._evasion(pos, O_now, O_next)
         plan = plan_transition(
             pos,
             np.argwhere(F_e),
@@ -368,6 +352,28 @@ class FormationController:
         extra = dict(plan.extra)
         extra.update(step_metrics=metrics, evasion_formation=F_e, O_now=O_now, O_next=O_next)
         return dataclasses.replace(plan, extra=extra)
+
+    def _evasion(
+        self, pos: Cells, O_now: BoolGrid, O_next: BoolGrid
+    ) -> tuple[BoolGrid, int, BoolGrid, bool]:
+        """The evasion formation F_e (Algorithm 2, regions rebalanced), the regions
+        rebalanced, the obstacles to plan around and whether the plan may cross O(l+1)."""
+        start_mask = np.zeros(self.shape, dtype=bool)
+        start_mask[pos[:, 0], pos[:, 1]] = True
+        O_union = O_now | O_next
+        # reachability in the free space of the transition: during step l the
+        # obstacles are at O(l)
+        labels = free_labels(~O_now)  # 4-connected regions
+        agent_regions = np.unique(labels[pos[:, 0], pos[:, 1]])
+        blocked = ~np.isin(labels, agent_regions) & ~O_union
+        F_e = evasion_formation(
+            self._desired_matrix, O_now, O_next, epsilon=self.epsilon, blocked=blocked
+        )
+        F_e, rebalanced = _rebalance_regions(F_e, labels, pos, O_union, self._desired_matrix)
+        # prefer the cautious plan that also keeps off O(l+1), except the start cells
+        cautious = O_union & ~start_mask
+        crossed = not _balanced(cautious, pos, F_e)
+        return F_e, rebalanced, O_now if crossed else cautious, crossed
 
     def run(self, obstacles: Sequence[Any]) -> list[TransitionPlan]:
         """Run :meth:`step` over a sequence O(0), ..., O(L): ``L`` steps.
