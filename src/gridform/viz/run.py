@@ -396,23 +396,7 @@ def plot_run_summary(
         if n:
             coll = _discs(ax, v.agents[k], colors, size=0.8, zorder=3 + i * 1e-3)
             coll.set_alpha(alpha)
-        c = v.center[k].astype(float)
-        d = (v.next_center[k] - v.center[k]).astype(float)
-        if d.any():
-            tip = c + d / np.linalg.norm(d) * 1.6
-            ax.annotate(
-                "",
-                xy=(tip[1], tip[0]),
-                xytext=(c[1], c[0]),
-                zorder=4.5,
-                arrowprops={
-                    "arrowstyle": "-|>",
-                    "color": _style.HEADING,
-                    "lw": 2.0,
-                    "shrinkA": 0,
-                    "shrinkB": 0,
-                },
-            )
+        _heading_arrow(ax, v.center[k], v.next_center[k])
         _step_label(ax, v, k, window)
     parts = [f"{n} agents", f"{v.n_steps} obstacle steps"]
     if v.status:
@@ -427,6 +411,28 @@ def plot_run_summary(
             framealpha=1.0,
         )
     return ax
+
+
+def _heading_arrow(ax: Axes, center: np.ndarray, next_center: np.ndarray) -> None:
+    """An arrow from the group's center towards its next one (nothing if it stays)."""
+    c = center.astype(float)
+    d = (next_center - center).astype(float)
+    if not d.any():
+        return
+    tip = c + d / np.linalg.norm(d) * 1.6
+    ax.annotate(
+        "",
+        xy=(tip[1], tip[0]),
+        xytext=(c[1], c[0]),
+        zorder=4.5,
+        arrowprops={
+            "arrowstyle": "-|>",
+            "color": _style.HEADING,
+            "lw": 2.0,
+            "shrinkA": 0,
+            "shrinkB": 0,
+        },
+    )
 
 
 def _separated(v: _RunView, picks: list[int]) -> list[int]:
