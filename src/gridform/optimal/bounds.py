@@ -32,8 +32,9 @@ from .network import cell_distances
 __all__ = ["visit_bound", "visit_bounds"]
 
 
-def _feasible(g: FreeGraph, s, tg, span: NDArray[np.float64], T: int, following: bool) -> bool:
-    """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
+def _static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True):
+    """The static flow of makespan ``T`` (module doc): its value and (``edges``) the
+    flow on each grid edge, ``(V, 4)`` in the order of ``g.nbr`` (agents ``u -> v``)."""
     from scipy.sparse import csr_array
     from scipy.sparse.csgraph import maximum_flow
 
@@ -51,7 +52,18 @@ def _feasible(g: FreeGraph, s, tg, span: NDArray[np.float64], T: int, following:
     vals = np.concatenate([cap, np.full(int(has.sum()), n), np.ones(2 * n)]).astype(np.int32)
     graph = csr_array((vals, (rows, cols)), shape=(2 * V + 2, 2 * V + 2))
     graph.sum_duplicates()
-    return bool(maximum_flow(graph, source, sink, method="dinic").flow_value >= n)
+    res = maximum_flow(graph, source, sink, method="dinic")
+    if not edges:
+        return int(res.flow_value), None
+    edge = np.zeros(len(v), dtype=np.int64)
+    flow = res.flow.tocsr()
+    edge[has] = np.asarray(flow[2 * u[has] + 1, 2 * v[has]]).ravel()
+    return int(res.flow_value), np.maximum(edge, 0).reshape(g.nbr.shape)
+
+
+def _feasible(g: FreeGraph, s, tg, span: NDArray[np.float64], T: int, following: bool) -> bool:
+    """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
+    return _static_flow(g, s, tg, span, T, following, edges=False)[0] >= len(s)
 
 
 def visit_bound(

@@ -25,17 +25,20 @@ from numpy.typing import NDArray
 from ..exceptions import InvalidInputError
 from .network import TimeNetwork
 
-__all__ = ["flow_arcs", "flow_feasible"]
+__all__ = ["arc_flows", "flow_arcs", "flow_feasible"]
 
 IntArray = NDArray[np.int64]
 
 
-def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, int, IntArray, IntArray]:
-    """The flow network's edges ``(rows, cols)``, its size and where the arcs are.
+def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, IntArray, int, int]:
+    """The flow network's edges ``(rows, cols, capacities)``, its size and where the
+    arcs' edges start.
 
-    Node ``(v, t)`` is split into ``2k`` (in) and ``2k + 1`` (out); the source is
-    ``2K`` and the sink ``2K + 1``. ``a_rows, a_cols`` are the edges of the
-    network's arcs, in arc order.
+    Node ``(v, t)`` is split into ``2k`` (in) and ``2k + 1`` (out) of capacity
+    ``net.capacity[v]`` (one agent a cell when it is None); the source is ``2K``
+    and the sink ``2K + 1``. The edges of the network's arcs are ``first ..
+    first + n_arcs``, in arc order; a move carries one agent, a wait as many as its
+    node.
 
     Parameters
     ----------
@@ -57,42 +60,71 @@ def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, int, IntArray, IntArra
 
     # edge list: node in->out, arcs out->in, source->starts, targets->sink
     k = np.arange(K, dtype=np.int64)
-    a_rows, a_cols = 2 * ids(out_key) + 1, 2 * ids(in_key)
-    rows = np.concatenate([2 * k, a_rows, np.full(len(s_key), source), 2 * ids(t_key) + 1])
-    cols = np.concatenate([2 * k + 1, a_cols, 2 * ids(s_key), np.full(len(t_key), sink)])
-    return rows, cols, 2 * K + 2, a_rows, a_cols
+    rows = np.concatenate([2 * k, 2 * ids(out_key) + 1, np.full(len(s_key), source),
+                           2 * ids(t_key) + 1])  # fmt: skip
+    cols = np.concatenate([2 * k + 1, 2 * ids(in_key), 2 * ids(s_key), np.full(len(t_key), sink)])
+    caps = np.ones(len(rows), dtype=np.int64)
+    if net.capacity is not None:  # (starts and targets repeat: their edges add up)
+        cell_cap = np.asarray(net.capacity, dtype=np.int64)
+        caps[:K] = cell_cap[nodes % net.n_cells]
+        waits = net.src == net.dst
+        caps[K : K + net.n_arcs][waits] = cell_cap[net.src[waits]]
+    return rows, cols, caps, 2 * K + 2, K
 
 
 def _ortools_flow(net: TimeNetwork, *, arcs: bool):
-    """OR-Tools' push-relabel max flow: ``(value, arcs used or None)``, or None if absent."""
+    """OR-Tools' push-relabel max flow: ``(value, flow on each arc or None)``, or None
+    if OR-Tools is absent."""
     try:
         from ortools.graph.python import max_flow
     except ImportError:
         return None
-    rows, cols, size, _, _ = _edges(net)
+    rows, cols, caps, size, first = _edges(net)
     solver = max_flow.SimpleMaxFlow()
-    ids = solver.add_arcs_with_capacity(rows, cols, np.ones(len(rows), dtype=np.int64))
+    ids = solver.add_arcs_with_capacity(rows, cols, caps)
     if solver.solve(size - 2, size - 1) != solver.OPTIMAL:  # pragma: no cover
         return None
     if not arcs:
         return solver.optimal_flow(), None
-    first = len(rows) - 2 * len(net.starts) - net.n_arcs  # the node edges come first
-    flows = solver.flows(ids[first : first + net.n_arcs])
-    return solver.optimal_flow(), np.flatnonzero(flows > 0).astype(np.int64)
+    return solver.optimal_flow(), np.asarray(solver.flows(ids[first : first + net.n_arcs]))
 
 
 def _scipy_flow(net: TimeNetwork):
+    """scipy's Edmonds–Karp max flow: ``(value, flow on each arc)``."""
     from scipy.sparse import csr_array
     from scipy.sparse.csgraph import maximum_flow
 
-    rows, cols, size, a_rows, a_cols = _edges(net)
-    graph = csr_array((np.ones(len(rows), dtype=np.int32), (rows, cols)), shape=(size, size))
+    rows, cols, caps, size, first = _edges(net)
+    graph = csr_array((caps.astype(np.int32), (rows, cols)), shape=(size, size))
     graph.sum_duplicates()
     res = maximum_flow(graph, size - 2, size - 1, method="edmonds_karp")
-    if len(a_rows) == 0:
+    if net.n_arcs == 0:
         return res.flow_value, np.zeros(0, np.int64)
-    used = np.asarray(res.flow.tocsr()[a_rows, a_cols]).ravel() > 0
-    return res.flow_value, np.flatnonzero(used).astype(np.int64)
+    a_rows, a_cols = rows[first : first + net.n_arcs], cols[first : first + net.n_arcs]
+    return res.flow_value, np.asarray(res.flow.tocsr()[a_rows, a_cols]).ravel()
+
+
+def arc_flows(net: TimeNetwork, *, backend: str | None = None) -> NDArray[np.int64] | None:
+    """The number of agents on each arc of a plan of makespan ``net.T``, or None.
+
+    As :func:`flow_arcs`, for networks whose nodes may hold more than one agent
+    (``net.capacity``).
+
+    Parameters
+    ----------
+    net : TimeNetwork
+    backend : {'ortools', 'scipy'}, optional
+        See :func:`flow_arcs`.
+    """
+    got = None if backend == "scipy" else _ortools_flow(net, arcs=True)
+    if got is None:
+        if backend == "ortools":
+            raise InvalidInputError("backend 'ortools' needs OR-Tools: pip install gridform[large]")
+        got = _scipy_flow(net)
+    value, flows = got
+    if value < len(net.starts):
+        return None
+    return np.maximum(np.asarray(flows, dtype=np.int64), 0)
 
 
 def flow_arcs(net: TimeNetwork, *, backend: str | None = None) -> IntArray | None:
@@ -118,13 +150,8 @@ def flow_arcs(net: TimeNetwork, *, backend: str | None = None) -> IntArray | Non
     >>> sorted(zip(net.src[arcs].tolist(), net.dst[arcs].tolist()))
     [(0, 1), (1, 2)]
     """
-    got = None if backend == "scipy" else _ortools_flow(net, arcs=True)
-    if got is None:
-        if backend == "ortools":
-            raise InvalidInputError("backend 'ortools' needs OR-Tools: pip install gridform[large]")
-        got = _scipy_flow(net)
-    value, arcs = got
-    return arcs if value >= len(net.starts) else None
+    flows = arc_flows(net, backend=backend)
+    return None if flows is None else np.flatnonzero(flows > 0).astype(np.int64)
 
 
 def flow_feasible(net: TimeNetwork) -> bool:

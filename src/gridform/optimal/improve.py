@@ -49,6 +49,7 @@ __all__ = [
     "AUTO_FLOW_ARCS",
     "AUTO_MAX_ARCS",
     "AUTO_NODES",
+    "AUTO_ROUTED_ARCS",
     "AUTO_SOC_ARCS",
     "estimate_arcs",
     "improve_plan",
@@ -65,6 +66,12 @@ AUTO_FLOW_ARCS = 300_000
 #: the SAT conflicts ``method="auto"`` may spend (a deterministic budget: the same
 #: plan on every machine); the 84 shape changes at N = 20 need at most 1,738
 AUTO_CONFLICTS = 20_000
+
+#: the arcs ``method="auto"`` may spend on the routed max flows (all makespans tried,
+#: :mod:`gridform.optimal.routed`) when the full network is bigger than
+#: :data:`AUTO_FLOW_ARCS`: room-64-64-8 with 400 agents needs one network of 175,000
+#: arcs (0.4 s)
+AUTO_ROUTED_ARCS = 500_000
 
 #: ``method="auto"`` minimises the sum of costs (HiGHS) only up to this many arcs
 #: (about half a second), with at most this many branch-and-bound nodes
@@ -223,12 +230,17 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         return _mark(plan, method, lb, False, time.perf_counter() - t0)
     # auto looks only at makespans whose networks are small enough (estimated)
     big = 1 << 30
-    spans = _spans(free, plan.start, plan.target) if auto else np.zeros(0)
+    spans = _spans(free, plan.start, plan.target)
     t_flow = _largest_at(spans, AUTO_FLOW_ARCS) if auto else big
     t_sat = _largest_at(spans, AUTO_MAX_ARCS) if auto else big
-    if auto and t_flow < lb_f:
-        return _mark(plan, method, lb, False, time.perf_counter() - t0)
     best = plan
+    if _arcs_at(spans, lb) > AUTO_FLOW_ARCS:
+        # too big a network for a quick max flow: first the routed one (optimal/routed.py)
+        best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None)
+        if best.metrics.makespan <= lb:
+            return _mark(best, method, lb, False, time.perf_counter() - t0)
+    if auto and t_flow < lb_f:
+        return _mark(best, method, lb, False, time.perf_counter() - t0)
     if not plan.following:
         best = _phased(plan, free, lb, _left(time_limit, t0), t_flow)
         if best.metrics.makespan > lb:  # the following optimum may raise the bound
@@ -304,6 +316,18 @@ def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None,
     """
     res = _flow_search(best, free, lower, time_limit, top, read_plan=False)
     return lower if res is None else max(lower, res.lower_bound)
+
+
+def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None):
+    """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter."""
+    from .routed import routed_plan
+
+    res = routed_plan(free, best.start, best.target, following=best.following, lower=lower,
+                      upper=best.metrics.makespan, max_arcs=max_arcs)  # fmt: skip
+    if res.trajectory is None:
+        return best
+    cand = _as_plan(best, res.trajectory, best.metrics.method, lower, False, 0.0)
+    return cand if cand.metrics.makespan < best.metrics.makespan else best
 
 
 def _phased(best, free: BoolGrid, lb: int, time_limit: float | None, top: int):

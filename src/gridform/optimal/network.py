@@ -65,7 +65,11 @@ class TimeNetwork:
         Arc ``a`` goes from cell ``src[a]`` at step ``layer[a]`` to cell ``dst[a]``
         at step ``layer[a] + 1``; ``src == dst`` is a wait.
     starts, targets : (N,) int arrays
-        The start and target nodes.
+        The start and target nodes (a node may repeat when its ``capacity`` is
+        more than 1).
+    capacity : (V,) int array or None
+        How many agents a node ``(v, t)`` of cell ``v`` may hold (None: one each);
+        more than one only for the queues of :mod:`gridform.optimal.routed`.
     """
 
     T: int
@@ -75,6 +79,7 @@ class TimeNetwork:
     dst: IntArray
     starts: IntArray
     targets: IntArray
+    capacity: IntArray | None = None
 
     @property
     def n_arcs(self) -> int:
@@ -128,6 +133,7 @@ def time_network(
     graph: FreeGraph | None = None,
     distances: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     phased: bool = False,
+    arc_mask: NDArray[np.bool_] | None = None,
 ) -> TimeNetwork:
     """Build the pruned time-expanded network of makespan ``T``.
 
@@ -145,6 +151,9 @@ def time_network(
         :func:`cell_distances` from the starts and from the targets, if known.
     phased : bool
         Keep only the moves of the chequerboard phase (module docstring).
+    arc_mask : (V, 5) bool, optional
+        Keep only the arcs it marks: column 0 the wait of each node's cell, columns
+        1-4 the moves to its neighbours in the order of ``graph.nbr``.
 
     Returns
     -------
@@ -168,6 +177,8 @@ def time_network(
     u = np.repeat(np.arange(len(g.cells)), 5)
     v = cand.ravel()
     has = v >= 0
+    if arc_mask is not None:
+        has &= np.asarray(arc_mask, dtype=bool).ravel()
     u, v = u[has], v[has]
     parity = g.cells.sum(axis=1)[u] % 2
     layers, srcs, dsts = [], [], []
