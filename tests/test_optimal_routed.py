@@ -1,0 +1,178 @@
+"""The routed max flow (gridform.optimal.routed): valid plans, exact trees, auto's use."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gridform import plan_transition
+from gridform.assignment import free_graph
+from gridform.exceptions import InfeasibleTransitionError
+from gridform.optimal import improve, solve_exact
+from gridform.optimal.bounds import visit_bounds
+from gridform.optimal.flow import arc_flows
+from gridform.optimal.network import cell_distances
+from gridform.optimal.routed import _network, _Trees, _trees, route_mask, routed_plan
+from gridform.validator import validate, validate_trajectory
+
+
+def _blocks(rng, R, C, n, density):
+    """A block of ``n`` cells near the top-left moved to one near the bottom-right
+    (BFS order, the queues the trees are made for), with random obstacles."""
+    from scipy import ndimage
+
+    from gridform.assignment import bfs_distance_field
+
+    blocked = rng.random((R, C)) < density
+    blocked[:2, :2] = blocked[-2:, -2:] = False
+    labels, _ = ndimage.label(~blocked)
+    blocked |= labels != labels[0, 0]
+    free = ~blocked
+
+    def block(centre):
+        d = bfs_distance_field(free, centre)
+        cells = np.argwhere(np.isfinite(d))
+        order = np.lexsort((cells[:, 1], cells[:, 0], d[cells[:, 0], cells[:, 1]]))
+        return cells[order[:n]].astype(np.int64)
+
+    return block((0, 0)), block((R - 1, C - 1)), blocked
+
+
+def _valid(traj, s, t, blocked, following):
+    return validate_trajectory(traj, shape=blocked.shape, obstacles=blocked, start=s, target=t,
+                               following=following)  # fmt: skip
+
+
+def _lower(free, s, t, following):
+    return visit_bounds(free, s, t, rule=not following)[-1]
+
+
+def test_a_corridor_queue_by_hand():
+    """Three agents packed at the left of a 1x8 corridor go to the right end.
+
+    With following they move as a train: 5 steps (the bound). Under the rule each
+    waits for the cell ahead to be free a step: the optimum is 7; the phased
+    network's plans wait for their colour, so the routed plan is at least that.
+    Both ends are queues (a start tree and a target tree of three cells each).
+    """
+    free = np.ones((1, 8), bool)
+    s = np.array([[0, 0], [0, 1], [0, 2]])
+    t = np.array([[0, 5], [0, 6], [0, 7]])
+    g = free_graph(free)
+    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    trees = _trees(g, route_mask(g, sn, tn, 5, following=True), sn, tn)
+    assert trees.start.sum() == 3 and trees.target.sum() == 3
+    fol = routed_plan(free, s, t, following=True, lower=5, upper=20)
+    assert fol.makespan == 5 and _valid(fol.trajectory, s, t, ~free, True) == []
+    rule = routed_plan(free, s, t, following=False, lower=_lower(free, s, t, False), upper=20)
+    assert rule.makespan >= 7 and _valid(rule.trajectory, s, t, ~free, False) == []
+    exact = solve_exact(free, s, t, following=False, lower=1, soc_backend=None)
+    assert exact.makespan == 7
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 12),
+    following=st.booleans(),
+    density=st.sampled_from([0.0, 0.1, 0.2]),
+)
+def test_routed_plans_are_valid_and_never_below_the_optimum(seed, n, following, density):
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _blocks(rng, 8, 9, n, density)
+    if len(s) < n or len(t) < n or {tuple(c) for c in s} & {tuple(c) for c in t}:
+        return
+    free = ~blocked
+    lb = _lower(free, s, t, following)
+    res = routed_plan(free, s, t, following=following, lower=lb, upper=lb + 40)
+    if res.trajectory is None:
+        return  # the routes alone hold no plan below upper: allowed, never wrong
+    assert _valid(res.trajectory, s, t, blocked, following) == []
+    assert len(res.trajectory) - 1 == res.makespan
+    exact = solve_exact(free, s, t, following=following, lower=lb, soc_backend=None)
+    assert res.makespan >= exact.makespan
+
+
+def _no_trees(V):
+    none = np.zeros(V, bool)
+    return _Trees(np.full(V, -1, np.int64), np.full(V, -1, np.int64), none, none)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 14),
+    following=st.booleans(),
+    extra=st.integers(0, 6),
+)
+def test_trees_are_exact_replacements_of_their_cells(seed, n, following, extra):
+    """The network with the trees as queues has a plan exactly when the one with all
+    their cells has (same routes, same makespan)."""
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _blocks(rng, 7, 9, n, 0.1)
+    if len(s) < n or len(t) < n or {tuple(c) for c in s} & {tuple(c) for c in t}:
+        return
+    free = ~blocked
+    g = free_graph(free)
+    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    lb = _lower(free, s, t, following)
+    routes = route_mask(g, sn, tn, lb, following=following)
+    assert routes is not None
+    trees = _trees(g, routes, sn, tn)
+    dist = (cell_distances(g, sn), cell_distances(g, tn))
+    T = lb + extra
+    with_trees = _network(free, g, dist, sn, tn, T, routes, trees, not following)
+    plain = _network(free, g, dist, sn, tn, T, routes, _no_trees(len(g.cells)), not following)
+    assert (arc_flows(with_trees) is None) == (arc_flows(plain) is None)
+    assert with_trees.n_arcs <= plain.n_arcs
+
+
+def test_trees_are_found_in_packed_blocks():
+    """Blocks moved across a free grid: most starts and targets are in trees."""
+    s, t, blocked = _blocks(np.random.default_rng(1), 14, 14, 16, 0.0)
+    free = ~blocked
+    g = free_graph(free)
+    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    routes = route_mask(g, sn, tn, _lower(free, s, t, True), following=True)
+    trees = _trees(g, routes, sn, tn)
+    assert trees.start[sn].sum() >= 8 and trees.target[tn].sum() >= 8
+    assert not (trees.start & trees.target).any()
+
+
+def test_route_mask_refuses_a_refuted_makespan():
+    g = free_graph(np.ones((1, 3), bool))
+    assert route_mask(g, np.array([0]), np.array([2]), 1, following=True) is None
+
+
+def test_the_arc_budget_is_kept():
+    s, t, blocked = _blocks(np.random.default_rng(2), 12, 12, 20, 0.1)
+    free = ~blocked
+    lb = _lower(free, s, t, False)
+    full = routed_plan(free, s, t, following=False, lower=lb, upper=lb + 60)
+    assert full.n_arcs > 0
+    small = routed_plan(free, s, t, following=False, lower=lb, upper=lb + 60,
+                        max_arcs=full.n_arcs // 3)  # fmt: skip
+    assert small.n_arcs <= full.n_arcs // 3 and len(small.tried) < len(full.tried)
+
+
+@pytest.mark.parametrize("following", [False, True])
+def test_auto_uses_the_routed_flow_on_big_networks(monkeypatch, following):
+    """With AUTO_FLOW_ARCS below the network's size, auto takes the routed flow:
+    valid, never worse than the pipeline, the same plan twice."""
+    s, t, blocked = _blocks(np.random.default_rng(3), 16, 16, 40, 0.1)
+    try:
+        pipe = plan_transition(s, t, blocked, following=following, method="pipeline")
+    except InfeasibleTransitionError:  # pragma: no cover - the draw is fixed
+        pytest.fail("the fixed instance must be solvable")
+    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 100)
+    calls = []
+    real = improve._routed
+    monkeypatch.setattr(improve, "_routed", lambda *a: calls.append(a) or real(*a))
+    one = plan_transition(s, t, blocked, following=following)
+    two = plan_transition(s, t, blocked, following=following)
+    assert calls, "the routed flow was not tried"
+    assert validate(one) == [] and one.metrics.makespan <= pipe.metrics.makespan
+    assert one.metrics.makespan < pipe.metrics.makespan  # this instance gains
+    assert np.array_equal(one.trajectory, two.trajectory)
