@@ -17,7 +17,9 @@ Each case is planned with ``method="pipeline"``, ``"auto"`` and ``"optimal"``
 (``--limit`` seconds); the optimum or the best proven lower bound is the largest
 ``lb_makespan`` any method proved. Cases run in ``--jobs`` processes.
 
-Writes the sections ``quality`` of ``--write`` and the picture ``--png``.
+Writes the sections ``quality`` of ``--write`` and the picture ``--png`` (the shape
+changes; ``--groups`` runs only some groups, e.g. ``--groups blocks``, and then
+writes the tables of those groups alone).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import SHARED, add_run_arguments, emit, md_table, random_instance, start_run
 
 METHODS = ("pipeline", "auto", "optimal")
+GROUPS = ("shapes", "random", "blocks")
 
 
 def _shape_obstacles(s, t, side, rng, density=0.1):
@@ -66,7 +69,7 @@ def cases(args) -> list[dict]:
     from gridform.io import read_map
 
     out = []
-    for n in args.sizes:
+    for n in args.sizes if "shapes" in args.groups else ():
         side = 2 * n + 1
         for k, (a, b) in enumerate(itertools.permutations(SHAPES, 2)):
             s, t = shape_formation(a, n), shape_formation(b, n)
@@ -77,14 +80,14 @@ def cases(args) -> list[dict]:
                 for f in (False, True):
                     out.append(dict(group="shapes", name=f"{a}->{b}", n=n, grid=grid,
                                     following=f, s=s, t=t, blocked=blocked))  # fmt: skip
-    for n in args.random_sizes:
+    for n in args.random_sizes if "random" in args.groups else ():
         for seed in range(3):
             blocked, s, t = random_instance(n, 0.1, np.random.default_rng([7, n, seed]))
             for f in (False, True):
                 out.append(dict(group="random", name=f"seed {seed}", n=n, grid="obst10",
                                 following=f, s=s, t=t, blocked=blocked))  # fmt: skip
     maps = SHARED / "movingai" / "maps"
-    for mapname in ("random-32-32-20", "room-64-64-8"):
+    for mapname in ("random-32-32-20", "room-64-64-8") if "blocks" in args.groups else ():
         path = maps / f"{mapname}.map"
         if not path.exists():
             print(f"skipping blocks on {mapname}: {path} not found", file=sys.stderr)
@@ -237,6 +240,8 @@ def main() -> None:
     p.add_argument("--sizes", type=int, nargs="+", default=[5, 8, 12, 20, 30])
     p.add_argument("--random-sizes", type=int, nargs="*", default=[5, 10, 20, 30, 50])
     p.add_argument("--block-sizes", type=int, nargs="*", default=[64, 144, 256, 400])
+    p.add_argument("--groups", nargs="+", choices=GROUPS, default=list(GROUPS),
+                   help="the case groups to run (default: all)")  # fmt: skip
     p.add_argument("--limit", type=float, default=60.0, help="time limit of method='optimal'")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--png", default="docs/quality_ratios.png")
@@ -254,15 +259,17 @@ def main() -> None:
                   + " ".join(f"{m} {row[m]['makespan']} ({row[m]['time']:.2f}s)" for m in METHODS)
                   + f" bound {row['bound']}", file=sys.stderr, flush=True)  # fmt: skip
     total = time.perf_counter() - t0
-    if args.png:
+    if args.png and any(r["group"] == "shapes" for r in rows):
         picture(rows, Path(args.png))
-    md = "\n".join(
-        ["### Exact transitions (`bench_quality.py`)", "", *header.lines(total), "",
-         summarise(rows), "Where `method='optimal'` proves the makespan (time per case, "
-         f"{args.jobs} cases at a time):", "", proof_table(rows), "",
-         f"![ratios]({Path(args.png).name})" if args.png else ""]
-    )  # fmt: skip
-    emit(md, args.write, "quality")
+    title = "### Exact transitions (`bench_quality.py`)"
+    lines = [title, "", *header.lines(total), "", summarise(rows)]
+    if any(r["group"] == "shapes" for r in rows):
+        lines += ["Where `method='optimal'` proves the makespan (time per case, "
+                  f"{args.jobs} cases at a time):", "", proof_table(rows), "",
+                  f"![ratios]({Path(args.png).name})" if args.png else ""]  # fmt: skip
+    # a run of some groups only has a section of its own (the full run's stays)
+    section = "quality" if set(args.groups) == set(GROUPS) else "quality_" + "_".join(args.groups)
+    emit("\n".join(lines), args.write, section)
 
 
 if __name__ == "__main__":
