@@ -11,13 +11,25 @@ grid's static graph from the starts to the targets in which cell ``v`` carries a
 most that many agents. When :func:`scipy.sparse.csgraph.maximum_flow` finds less,
 makespan ``T`` is impossible.
 
+**Packed blocks under the rule** (:func:`holds`): a cell becomes free only when its
+agent moves into a cell that was free the step before, so the free cells spread at
+most one cell a step from those free at the start: an agent whose start is
+``h(v)`` cells from the nearest cell that is no start stays on ``v`` for the first
+``h(v)`` steps at least. Its visit then takes ``h(v)`` of the ``L(v)`` steps, and the
+cell passes at most ``floor((L(v) - h(v)) / 2) + 1`` agents (``h = 1`` gives the
+count above). The rule is the same backwards in time (no cell is left and
+entered in one step), so a target ``h(v)`` cells inside the target set holds its
+last agent for the last ``h(v)`` steps. Cells that are both a start and a target
+keep ``h = 1``. With following a whole column moves at once: no such delay.
+
 The bound sees the throughput of narrow passages — a door passes one agent a
 step with following and one every second step under the rule — which the
 bottleneck distance cannot see: on the formation-like blocks of
 ``benchmarks/bench_quality.py`` it proves that the pipeline's plans on
 room-64-64-8 are optimal under the rule (229 and 375 steps, where the
-relaxations gave 166 and 181). It costs one max flow on the grid (not the time-
-expanded network) per tried makespan.
+relaxations gave 166 and 181), and with the packed blocks it raised the bound of
+random-32-32-20 with 256 agents from 70 to 80 (the best plan known: 81). It costs
+one max flow on the grid (not the time-expanded network) per tried makespan.
 """
 
 from __future__ import annotations
@@ -29,18 +41,56 @@ from .._typing import BoolGrid, Cells
 from ..assignment import FreeGraph, free_graph
 from .network import cell_distances
 
-__all__ = ["visit_bound", "visit_bounds"]
+__all__ = ["holds", "visit_bound", "visit_bounds"]
 
 
-def _static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True):
+def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
+    """``h(v)``: the steps an agent surely holds cell ``v`` under the rule (module doc).
+
+    For a start that is no target, its BFS distance to the nearest free cell that
+    is no start; for a target that is no start, to the nearest that is no target;
+    1 elsewhere (``inf`` where no such cell can be reached).
+
+    Parameters
+    ----------
+    g : FreeGraph
+        The free cells.
+    start, target : (N,) int arrays
+        Start and target nodes.
+
+    Examples
+    --------
+    Three agents packed at the left end of a corridor: the leftmost cannot move
+    before the two in front of it have (it holds its cell for three steps).
+
+    >>> g = free_graph(np.ones((1, 6), bool))
+    >>> holds(g, np.array([0, 1, 2]), np.array([3, 4, 5])).tolist()
+    [3.0, 2.0, 1.0, 1.0, 2.0, 3.0]
+    """
+    V = len(g.cells)
+    h = np.ones(V)
+    is_s, is_t = np.zeros(V, bool), np.zeros(V, bool)
+    is_s[start], is_t[target] = True, True
+    for inside, other in ((is_s & ~is_t, is_s), (is_t & ~is_s, is_t)):
+        if inside.any():
+            d = cell_distances(g, np.flatnonzero(~other)) if (~other).any() else np.full(V, np.inf)
+            h[inside] = d[inside]
+    return h
+
+
+def _static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True,
+                 hold: NDArray[np.float64] | None = None):  # fmt: skip
     """The static flow of makespan ``T`` (module doc): its value and (``edges``) the
-    flow on each grid edge, ``(V, 4)`` in the order of ``g.nbr`` (agents ``u -> v``)."""
+    flow on each grid edge, ``(V, 4)`` in the order of ``g.nbr`` (agents ``u -> v``).
+    ``hold``: :func:`holds`, for the rule (None: 1 everywhere)."""
     from scipy.sparse import csr_array
     from scipy.sparse.csgraph import maximum_flow
 
     n, V = len(s), len(g.cells)
     steps = T - span + 1
-    cap = steps if following else np.floor((steps + 1) / 2)
+    if hold is None:
+        hold = np.ones(V)
+    cap = steps if following else np.floor((steps - hold) / 2) + 1
     cap = np.clip(np.nan_to_num(cap, nan=0.0, neginf=0.0), 0, n).astype(np.int32)
     u = np.repeat(np.arange(V), g.nbr.shape[1])
     v = g.nbr.ravel()
@@ -61,9 +111,9 @@ def _static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool
     return int(res.flow_value), np.maximum(edge, 0).reshape(g.nbr.shape)
 
 
-def _feasible(g: FreeGraph, s, tg, span: NDArray[np.float64], T: int, following: bool) -> bool:
+def _feasible(g: FreeGraph, s, tg, span, T: int, following: bool, hold=None) -> bool:
     """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
-    return _static_flow(g, s, tg, span, T, following, edges=False)[0] >= len(s)
+    return _static_flow(g, s, tg, span, T, following, edges=False, hold=hold)[0] >= len(s)
 
 
 def visit_bound(
@@ -154,16 +204,17 @@ def visit_bounds(
     span = cell_distances(g, s) + cell_distances(g, tg)
     found = [_search(g, s, tg, span, True, lower, upper)]
     if rule:
-        found.append(_search(g, s, tg, span, False, found[0], upper))
+        found.append(_search(g, s, tg, span, False, found[0], upper, holds(g, s, tg)))
     return tuple(found)
 
 
-def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int | None) -> int:
+def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int | None,
+            hold=None) -> int:  # fmt: skip
     """The least ``T >= lower`` the static flow does not refute (gallop, then bisect)."""
     lo = max(int(lower), 1)
     if upper is None:  # gallop: lo, lo + 1, lo + 3, ... until one is not refuted
         step, ceiling = 1, len(g.cells) * len(s) + 1  # no solvable instance needs more
-        while not _feasible(g, s, tg, span, lo + step - 1, following):
+        while not _feasible(g, s, tg, span, lo + step - 1, following, hold):
             lo, step = lo + step, 2 * step
             if lo > ceiling:
                 return lo
@@ -172,5 +223,6 @@ def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int |
         hi = max(int(upper), lo)
     while lo < hi:
         mid = (lo + hi) // 2
-        lo, hi = (lo, mid) if _feasible(g, s, tg, span, mid, following) else (mid + 1, hi)
+        ok = _feasible(g, s, tg, span, mid, following, hold)
+        lo, hi = (lo, mid) if ok else (mid + 1, hi)
     return lo

@@ -236,13 +236,13 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
     best = plan
     if _arcs_at(spans, lb) > AUTO_FLOW_ARCS:
         # too big a network for a quick max flow: first the routed one (optimal/routed.py)
-        best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None)
+        best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None, _left(time_limit, t0))
         if best.metrics.makespan <= lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
     if auto and t_flow < lb_f:
         return _mark(best, method, lb, False, time.perf_counter() - t0)
     if not plan.following:
-        best = _phased(plan, free, lb, _left(time_limit, t0), t_flow)
+        best = _phased(best, free, lb, _left(time_limit, t0), t_flow)
         if best.metrics.makespan > lb:  # the following optimum may raise the bound
             lb = _following_bound(best, free, lb, _left(time_limit, t0), t_flow)
     budget: dict = {}
@@ -318,12 +318,13 @@ def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None,
     return lower if res is None else max(lower, res.lower_bound)
 
 
-def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None):
+def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
     """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter."""
     from .routed import routed_plan
 
     res = routed_plan(free, best.start, best.target, following=best.following, lower=lower,
-                      upper=best.metrics.makespan, max_arcs=max_arcs)  # fmt: skip
+                      upper=best.metrics.makespan, max_arcs=max_arcs,
+                      time_limit=time_limit)  # fmt: skip
     if res.trajectory is None:
         return best
     cand = _as_plan(best, res.trajectory, best.metrics.method, lower, False, 0.0)

@@ -31,6 +31,7 @@ network has a plan, and the result is a plan, optimal only if it meets the bound
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -38,7 +39,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..assignment import FreeGraph, free_graph
-from .bounds import _static_flow
+from .bounds import _static_flow, holds
 from .network import TimeNetwork, cell_distances, time_network
 
 __all__ = ["RoutedPlan", "route_mask", "routed_plan"]
@@ -104,7 +105,8 @@ def route_mask(g: FreeGraph, start: IntArray, target: IntArray, T: int, *, follo
     [[0, 0, 0, 1], [0, 0, 0, 1], [0, 0, 0, 0]]
     """
     span = cell_distances(g, start) + cell_distances(g, target)
-    value, edge = _static_flow(g, start, target, span, T, following)
+    hold = None if following else holds(g, start, target)
+    value, edge = _static_flow(g, start, target, span, T, following, hold=hold)
     return None if value < len(start) else edge > 0
 
 
@@ -262,16 +264,20 @@ def routed_plan(
     lower: int,
     upper: int,
     max_arcs: int | None = None,
+    time_limit: float | None = None,
 ) -> RoutedPlan:
     """The least makespan in ``[lower, upper)`` whose routed network has a plan.
 
     The routes are those of the static flow of makespan ``lower`` (which must
     carry every agent: ``lower`` at least the visit-count bound). A routed
-    network that has a plan at ``T`` has one at every longer makespan, so the
-    search tries ``lower + slack`` (``slack`` about 3 % of ``lower``: a plan near
-    the bound at the cost of one network), then ``lower`` (the optimum, proven, if
-    it has a plan), then bisects between them; without a plan at ``lower + slack``
-    it gallops up (``slack`` doubling) below ``upper``.
+    network that has a plan at ``T`` has one at every longer makespan. With
+    following the search tries ``lower`` first (the visit-count bound was the
+    optimum in every block case of ``benchmarks/bench_quality.py``); under the
+    rule, where it is not as close, it tries ``lower + slack`` first (``slack``
+    about 3 % of ``lower``: a plan near the bound at the cost of one network),
+    then ``lower``. Then it bisects between the longest makespan without a plan
+    and the shortest with one, or, without a plan yet, gallops up (``slack``
+    doubling) below ``upper``.
 
     Parameters
     ----------
@@ -289,6 +295,10 @@ def routed_plan(
     max_arcs : int, optional
         The arcs of all networks solved may add up to this many (a deterministic
         budget: a network that would exceed what is left is not solved).
+    time_limit : float, optional
+        Seconds: a network whose max flow would overrun them (estimated from the
+        last one's time per arc, or :data:`~gridform.optimal.planner.FLOW_SECONDS_PER_ARC`)
+        is not solved.
 
     Examples
     --------
@@ -313,20 +323,41 @@ def routed_plan(
         return RoutedPlan(None, None, (), 0)
     dist = (cell_distances(g, s), cell_distances(g, tg))
     trees = _trees(g, routes, s, tg)
-    return _search(free, g, dist, s, tg, routes, trees, following, lower, upper, max_arcs)
+    budget = _Budget(max_arcs, None if time_limit is None else time.perf_counter() + time_limit)
+    return _search(free, g, dist, s, tg, routes, trees, following, lower, upper, budget)
 
 
-def _search(free, g, dist, s, tg, routes, trees, following, lower, upper, max_arcs):
-    """Try ``lower + slack``, then ``lower``, then bisect (see :func:`routed_plan`)."""
+@dataclass
+class _Budget:
+    """What the search may spend: arcs (deterministic) and a deadline (perf_counter)."""
+
+    arcs: int | None
+    deadline: float | None
+    spent: int = 0
+    per_arc: float = 0.0  # seconds per arc of the last max flow
+
+    def allows(self, n_arcs: int) -> bool:
+        if self.arcs is not None and self.spent + n_arcs > self.arcs:
+            return False
+        if self.deadline is None:
+            return True
+        from .planner import FLOW_SECONDS_PER_ARC
+
+        per_arc = self.per_arc or FLOW_SECONDS_PER_ARC
+        return time.perf_counter() + per_arc * n_arcs < self.deadline
+
+
+def _search(free, g, dist, s, tg, routes, trees, following, lower, upper, budget: _Budget):
+    """Try the makespans in the order of :func:`routed_plan`; solve the best's plan."""
     from .flow import arc_flows
 
     lo, hi = lower, upper
-    slack = -(-lower // 32)  # about 3 %: a plan close to the bound first, if there is one
+    slack = -(-lower // 32)
     tried: list[int] = []
-    spent, best = 0, None
+    best = None
     while lo < hi:
         if not tried:
-            T = min(lo + slack, hi - 1)
+            T = lo if following else min(lo + slack, hi - 1)
         elif best is not None and len(tried) == 1:
             T = lo
         elif best is None:
@@ -334,16 +365,18 @@ def _search(free, g, dist, s, tg, routes, trees, following, lower, upper, max_ar
         else:
             T = (lo + hi) // 2
         net = _network(free, g, dist, s, tg, T, routes, trees, not following)
-        if max_arcs is not None and spent + net.n_arcs > max_arcs:
+        if not budget.allows(net.n_arcs):
             break
-        spent += net.n_arcs
+        budget.spent += net.n_arcs
         tried.append(T)
+        t0 = time.perf_counter()
         flows = arc_flows(net)
+        budget.per_arc = (time.perf_counter() - t0) / max(net.n_arcs, 1)
         if flows is None:
             lo = T + 1
             continue
         best, hi = (net, flows), T
     if best is None:
-        return RoutedPlan(None, None, tuple(tried), spent)
+        return RoutedPlan(None, None, tuple(tried), budget.spent)
     net, flows = best
-    return RoutedPlan(_read_plan(net, flows, trees, s), net.T, tuple(tried), spent)
+    return RoutedPlan(_read_plan(net, flows, trees, s), net.T, tuple(tried), budget.spent)
