@@ -87,7 +87,7 @@ def cases(args) -> list[dict]:
                 out.append(dict(group="random", name=f"seed {seed}", n=n, grid="obst10",
                                 following=f, s=s, t=t, blocked=blocked))  # fmt: skip
     maps = SHARED / "movingai" / "maps"
-    for mapname in ("random-32-32-20", "room-64-64-8") if "blocks" in args.groups else ():
+    for mapname in args.maps if "blocks" in args.groups else ():
         path = maps / f"{mapname}.map"
         if not path.exists():
             print(f"skipping blocks on {mapname}: {path} not found", file=sys.stderr)
@@ -119,10 +119,10 @@ def run_case(job) -> dict:
     from gridform import plan_transition
     from gridform.validator import validate
 
-    case, limit = job
+    case, limit, methods = job
     row = {k: v for k, v in case.items() if k not in ("s", "t", "blocked")}
     lb = 0
-    for method in METHODS:
+    for method in methods:
         t0 = time.perf_counter()
         kw = {"time_limit": limit} if method == "optimal" else {}
         plan = plan_transition(
@@ -137,7 +137,7 @@ def run_case(job) -> dict:
                            t_exact=m.t_exact)  # fmt: skip
         lb = max(lb, m.lb_makespan)
     row["bound"] = lb
-    row["proven"] = any(row[m]["optimal"] for m in METHODS)
+    row["proven"] = any(row[m]["optimal"] for m in methods)
     return row
 
 
@@ -163,13 +163,14 @@ def summarise(rows) -> str:
         rs = [r for r in rows if r["group"] == group]
         if not rs:
             continue
-        head = ["case", "N", "grid", "following", "pipeline", "auto", "optimal", "bound",
-                "proven", "pipeline s", "auto s", "optimal s"]  # fmt: skip
+        ms = [m for m in METHODS if m in rs[0]]
+        head = ["case", "N", "grid", "following", *ms, "bound", "proven",
+                *(f"{m} s" for m in ms)]  # fmt: skip
         body = [
             [r["name"], r["n"], r["grid"], r["following"]]
-            + [r[m]["makespan"] for m in METHODS]
+            + [r[m]["makespan"] for m in ms]
             + [r["bound"], "yes" if r["proven"] else "no"]
-            + [f"{r[m]['time']:.2f}" for m in METHODS]
+            + [f"{r[m]['time']:.2f}" for m in ms]
             for r in rs
         ]
         parts += [f"{title}: makespans.", "", md_table(head, body), ""]
@@ -242,21 +243,27 @@ def main() -> None:
     p.add_argument("--block-sizes", type=int, nargs="*", default=[64, 144, 256, 400])
     p.add_argument("--groups", nargs="+", choices=GROUPS, default=list(GROUPS),
                    help="the case groups to run (default: all)")  # fmt: skip
+    p.add_argument("--maps", nargs="+", default=["random-32-32-20", "room-64-64-8"],
+                   help="the MovingAI maps of the blocks (from ../shared)")  # fmt: skip
+    p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
     p.add_argument("--limit", type=float, default=60.0, help="time limit of method='optimal'")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--png", default="docs/quality_ratios.png")
     add_run_arguments(p)
     args = p.parse_args()
+    if "shapes" in args.groups and set(args.methods) != set(METHODS):
+        p.error("the shape changes need all three --methods (their table compares them)")
     header = start_run(args.warm_up)
     t0 = time.perf_counter()
-    jobs = [(c, args.limit) for c in cases(args)]
+    jobs = [(c, args.limit, tuple(args.methods)) for c in cases(args)]
     with Pool(args.jobs) as pool:
         rows = []
         for k, row in enumerate(pool.imap(run_case, jobs)):
             rows.append(row)
             print(f"{k + 1}/{len(jobs)} {row['group']} {row['name']} N={row['n']} "
                   f"{row['grid']} f={row['following']}: "
-                  + " ".join(f"{m} {row[m]['makespan']} ({row[m]['time']:.2f}s)" for m in METHODS)
+                  + " ".join(f"{m} {row[m]['makespan']} ({row[m]['time']:.2f}s)"
+                             for m in args.methods)
                   + f" bound {row['bound']}", file=sys.stderr, flush=True)  # fmt: skip
     total = time.perf_counter() - t0
     if args.png and any(r["group"] == "shapes" for r in rows):
@@ -269,6 +276,8 @@ def main() -> None:
                   f"![ratios]({Path(args.png).name})" if args.png else ""]  # fmt: skip
     # a run of some groups only has a section of its own (the full run's stays)
     section = "quality" if set(args.groups) == set(GROUPS) else "quality_" + "_".join(args.groups)
+    if args.maps != p.get_default("maps") or set(args.methods) != set(METHODS):
+        section += "_other"
     emit("\n".join(lines), args.write, section)
 
 
