@@ -19,6 +19,11 @@ bottleneck distance. Then:
    makespans from ``L`` below the best plan.
 3. at the optimal makespan, the least sum of costs (HiGHS).
 
+When the full network at the bound is bigger than :data:`AUTO_FLOW_ARCS`, both
+first solve the *routed* max flow (:mod:`gridform.optimal.routed`: the moves of
+the visit-count bound's static flow, the packed blocks as queues), ``auto`` up to
+:data:`AUTO_ROUTED_ARCS` arcs; a plan at the bound ends the search.
+
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
 cheap and deterministic: it tries only the makespans whose networks have at
 most :data:`AUTO_MAX_ARCS` (SAT) or :data:`AUTO_FLOW_ARCS` (flow) arcs by a
