@@ -268,16 +268,18 @@ def main() -> None:
     total = time.perf_counter() - t0
     if args.png and any(r["group"] == "shapes" for r in rows):
         picture(rows, Path(args.png))
-    title = "### Exact transitions (`bench_quality.py`)"
+    # a run of some groups only has a section of its own (the full run's stays)
+    section, title = "quality", "### Exact transitions (`bench_quality.py`)"
+    other = args.maps != p.get_default("maps") or set(args.methods) != set(METHODS)
+    if set(args.groups) != set(GROUPS) or other:
+        what = " and ".join(args.groups) + (" on other maps" if other else "")
+        section = "quality_" + "_".join(args.groups) + ("_other" if other else "")
+        title = f"### Exact transitions, {what} (`bench_quality.py`)"
     lines = [title, "", *header.lines(total), "", summarise(rows)]
     if any(r["group"] == "shapes" for r in rows):
         lines += ["Where `method='optimal'` proves the makespan (time per case, "
                   f"{args.jobs} cases at a time):", "", proof_table(rows), "",
                   f"![ratios]({Path(args.png).name})" if args.png else ""]  # fmt: skip
-    # a run of some groups only has a section of its own (the full run's stays)
-    section = "quality" if set(args.groups) == set(GROUPS) else "quality_" + "_".join(args.groups)
-    if args.maps != p.get_default("maps") or set(args.methods) != set(METHODS):
-        section += "_other"
     emit("\n".join(lines), args.write, section)
 
 
