@@ -75,8 +75,9 @@ AUTO_CONFLICTS = 20_000
 #: the arcs ``method="auto"`` may spend on the routed max flows (all makespans tried,
 #: :mod:`gridform.optimal.routed`) when the full network is bigger than
 #: :data:`AUTO_FLOW_ARCS`: room-64-64-8 with 400 agents needs one network of 175,000
-#: arcs (0.4 s)
-AUTO_ROUTED_ARCS = 500_000
+#: arcs with following (0.4 s) and 273,000 under the rule (0.6-0.8 s); 500,000 took
+#: den312d's 256-agent block to 2.5 s on the shared 2-core machine (three networks)
+AUTO_ROUTED_ARCS = 350_000
 
 #: ``method="auto"`` minimises the sum of costs (HiGHS) only up to this many arcs
 #: (about half a second), with at most this many branch-and-bound nodes
