@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gridform.assignment import free_graph
+from gridform.graph import free_graph
 from gridform.optimal import solve_exact
 from gridform.optimal.bounds import _search, holds, visit_bound, visit_bounds
 from gridform.optimal.network import cell_distances

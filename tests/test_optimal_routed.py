@@ -8,8 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gridform import plan_transition
-from gridform.assignment import free_graph
 from gridform.exceptions import InfeasibleTransitionError
+from gridform.graph import free_graph
 from gridform.optimal import improve, solve_exact
 from gridform.optimal.bounds import visit_bounds
 from gridform.optimal.flow import arc_flows
@@ -23,7 +23,7 @@ def _blocks(rng, R, C, n, density):
     (BFS order, the queues the trees are made for), with random obstacles."""
     from scipy import ndimage
 
-    from gridform.assignment import bfs_distance_field
+    from gridform.graph import bfs_distance_field
 
     blocked = rng.random((R, C)) < density
     blocked[:2, :2] = blocked[-2:, -2:] = False

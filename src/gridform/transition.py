@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 from numpy.typing import NDArray
@@ -337,7 +337,21 @@ def _sparse(bfs: bool, objective: str, n: int) -> bool:
     return bfs and objective != "sum" and n > SPARSE_ABOVE
 
 
+class _Counts(TypedDict):
+    makespan: int
+    sum_of_costs: int
+    waiting_steps: int
+    moves: int
+
+
+def _counts(traj: Trajectory) -> _Counts:
+    """The metrics a trajectory alone fixes: makespan, sum of costs, waiting steps, moves."""
+    soc, waiting, moves = _arrival_metrics(traj)
+    return _Counts(makespan=len(traj) - 1, sum_of_costs=soc, waiting_steps=waiting, moves=moves)
+
+
 def _arrival_metrics(traj: Trajectory) -> tuple[int, int, int]:
+    """Sum of costs (every agent's last arrival), waiting steps and moves."""
     T = len(traj) - 1
     if T == 0:
         return 0, 0, 0
@@ -884,13 +898,9 @@ def _plan_of(
 ) -> TransitionPlan:
     """The :class:`TransitionPlan` of a walked pipeline, with its metrics."""
     traj, status = w.trajectory, w.status
-    soc, waiting, moves = _arrival_metrics(traj)
     tm = w.times
     metrics = TransitionMetrics(
-        makespan=len(traj) - 1,
-        sum_of_costs=soc,
-        waiting_steps=waiting,
-        moves=moves,
+        **_counts(traj),
         lb_sum_of_costs=w.lb_sum,
         lb_makespan=w.lb_make,
         balancing_swaps=w.first.swaps,

@@ -160,20 +160,16 @@ def largest_makespan(free: BoolGrid, start: Cells, target: Cells, max_arcs: int)
 
 def _as_plan(plan, traj: Trajectory, method: str, lb: int, soc_opt: bool, seconds: float):
     """A :class:`TransitionPlan` from a trajectory: its model, run by the engine."""
-    from ..transition import _arrival_metrics, _run_engine
+    from ..transition import _counts, _run_engine
 
     model = model_of_trajectory(traj)
     run, used = _run_engine(model, following=plan.following, engine=plan.engine)
     if run.status != "done":  # pragma: no cover - see gridform.optimal.flow
         raise GridformError("internal error: the engine stopped on an exact plan's model")
     new = run.trajectory
-    soc, waiting, moves = _arrival_metrics(new)
     metrics = replace(
         plan.metrics,
-        makespan=len(new) - 1,
-        sum_of_costs=soc,
-        waiting_steps=waiting,
-        moves=moves,
+        **_counts(new),
         lb_makespan=lb,
         method=method,
         optimal=len(new) - 1 <= lb,
@@ -271,7 +267,7 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
         time_limit=left,
         **budget,
     )
-    return _choose(best, res, method, max(lb, res.lower_bound), time.perf_counter() - t0)
+    return _better_of(best, res, method, max(lb, res.lower_bound), time.perf_counter() - t0)
 
 
 def _left(time_limit: float | None, t0: float) -> float | None:
@@ -279,7 +275,7 @@ def _left(time_limit: float | None, t0: float) -> float | None:
     return None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
 
 
-def _choose(best, res: ExactResult, method: str, lb: int, seconds: float):
+def _better_of(best, res: ExactResult, method: str, lb: int, seconds: float):
     """The exact result if it is better than ``best`` (makespan, then SoC), else ``best``."""
     m = best.metrics
     no_better = res.trajectory is None or (

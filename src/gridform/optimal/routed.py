@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
-from ..assignment import FreeGraph, free_graph
+from ..graph import FreeGraph, free_graph
 from .bounds import _static_flow, holds
 from .network import TimeNetwork, cell_distances, time_network
 
