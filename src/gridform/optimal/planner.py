@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -265,8 +266,6 @@ def solve_exact(
     >>> solve_exact(free, start, target, following=True, lower=1).makespan
     1
     """
-    from .flow import flow_arcs, flow_feasible
-
     t0 = time.perf_counter()
     if backend is None:
         backend = "flow" if following else "sat"
@@ -307,20 +306,10 @@ def solve_exact(
         t_try = time.perf_counter()
         net = time_network(free, start, target, T, graph=g, distances=dist, phased=phased)
         largest = max(largest, net.n_arcs)
-        c = None
-        if backend == "flow" and _too_big(net, lim, FLOW_SECONDS_PER_ARC):
-            break
-        if backend == "flow":  # decided here, the arcs are read off once at the end
-            arcs = np.zeros(0, np.int64)
-            status = "sat" if flow_feasible(net) else "unsat"
+        status, c, arcs, spent = _decide(net, lim, backend, following)
+        used += spent
+        if backend == "flow":
             per_layer = max(per_layer, (time.perf_counter() - t_try) / T)
-        else:
-            if _too_big(net, lim):
-                break
-            c = build_constraints(net, following=following)
-            ans = solve_model(c, backend=backend, limits=lim)
-            used += ans.conflicts
-            status, arcs = ans.status, ans.arcs
         if status == "unknown":
             break
         if status == "unsat":
@@ -334,6 +323,45 @@ def solve_exact(
     if not read_plan:
         seconds = time.perf_counter() - t0
         return ExactResult(None, T, lo, lo >= T, None, False, largest, seconds, used)
+    traj, soc, soc_opt = _plan_at(net, c, arcs, backend, following, soc_backend, limits(nodes))
+    seconds = time.perf_counter() - t0
+    return ExactResult(traj, T, lo, lo >= T, soc, soc_opt, largest, seconds, used)
+
+
+def _decide(
+    net: TimeNetwork, lim: Limits, backend: str, following: bool
+) -> tuple[str, Any, NDArray[np.int64], int]:
+    """Whether ``net``'s makespan has a plan: (status, constraints or None, arcs,
+    SAT conflicts spent); ``unknown`` when the model would not fit the limits.
+
+    The max flow decides without reading its arcs (read once, at the end).
+    """
+    from .flow import flow_feasible
+
+    if backend == "flow":
+        if _too_big(net, lim, FLOW_SECONDS_PER_ARC):
+            return "unknown", None, np.zeros(0, np.int64), 0
+        return ("sat" if flow_feasible(net) else "unsat"), None, np.zeros(0, np.int64), 0
+    if _too_big(net, lim):
+        return "unknown", None, np.zeros(0, np.int64), 0
+    c = build_constraints(net, following=following)
+    ans = solve_model(c, backend=backend, limits=lim)
+    return ans.status, c, ans.arcs, ans.conflicts
+
+
+def _plan_at(
+    net: TimeNetwork,
+    c: Any,
+    arcs: NDArray[np.int64],
+    backend: str,
+    following: bool,
+    soc_backend: str | None,
+    lim: Limits,
+) -> tuple[Trajectory, int, bool]:
+    """The plan of the best makespan found, and its sum of costs: the least one when
+    ``soc_backend`` proves it within ``lim`` (then True), else the decision's."""
+    from .flow import flow_arcs
+
     if backend == "flow":
         read = flow_arcs(net)
         assert read is not None  # the same max flow value as the decision's
@@ -343,11 +371,8 @@ def solve_exact(
     if c is None:
         c = build_constraints(net, following=following)
     soc, soc_opt = soc_of_arcs(c, chosen), False
-    lim = limits(nodes)
     if soc_backend is not None and not _too_big(net, lim):
         better = solve_model(c, backend=soc_backend, limits=lim, soc=True)
         if better.status == "sat" and better.soc is not None and better.soc <= soc:
             arcs, soc, soc_opt = better.arcs, better.soc, better.soc_optimal
-    traj = extract(net, arcs, following=following)
-    seconds = time.perf_counter() - t0
-    return ExactResult(traj, T, lo, lo >= T, soc, soc_opt, largest, seconds, used)
+    return extract(net, arcs, following=following), soc, soc_opt
