@@ -61,7 +61,7 @@ def test_precedence_hand_computed():
             [[[0, 0], [0, 1], [1, 1], [1, 0]], [[0, 1], [1, 1], [1, 0], [0, 0]]],
             r"agents \[0, 1, 2, 3\] swap or rotate",
         ),
-        ([[0, 0]], r"shape \(T\+1, N, 2\), got \(1, 2\)"),
+        ([[0, 0]], r"shape \(T\+1, N, 2\), got an array of shape \(1, 2\)"),
         ([[[0.5, 0]]], "integer cells"),
         (np.zeros((2, 0, 2), dtype=int), "trajectory has no agents"),
     ],
@@ -110,7 +110,7 @@ def test_cell_order_is_the_des_token_order(following, n):
 def test_delay_model_checks():
     with pytest.raises(InvalidInputError, match="p_stall must be in"):
         DelayModel(p_stall=-0.1)
-    with pytest.raises(InvalidInputError, match="stall_mean must be positive"):
+    with pytest.raises(InvalidInputError, match="stall_mean must be a positive number, got 0"):
         DelayModel(stall_mean=0)
     with pytest.raises(InvalidInputError, match="speed_min <= speed_max"):
         DelayModel(speed_min=2, speed_max=1)
@@ -223,7 +223,7 @@ def test_execute_refuses_bad_arguments():
     with pytest.raises(InvalidInputError, match="delay must be a DelayModel or a Delays"):
         execute(plan, 0.3)  # type: ignore[arg-type]
     bad = Delays(np.ones(1), np.zeros(1), np.zeros(1), np.ones(1))
-    with pytest.raises(InvalidInputError, match=r"delays.speed must be 3 finite values"):
+    with pytest.raises(InvalidInputError, match=r"delays.speed must have shape \(3,\), got shape"):
         execute(plan, bad)
     with pytest.raises(InvalidInputError, match="format must be"):
         execute({"format": "gridform/instance@1"})

@@ -391,7 +391,7 @@ def test_malformed_scen(tmp_path, text, match):
 
 @pytest.mark.parametrize(
     ("n", "match"),
-    [(3, r"n=3 but .*tiny-3x5\.scen has only 2 agents"), (0, r"n must be a positive integer")],
+    [(3, r"n=3 but .*tiny-3x5\.scen has only 2 agents"), (0, r"n must be an integer >= 1 or None, got 0")],
 )
 def test_read_scen_bad_n(n, match):
     with pytest.raises(InvalidInputError, match=match):
@@ -468,7 +468,8 @@ def test_read_mapf_vis_skips_solver_headers():
     [
         ([[0, 0]], r"trajectory must have shape \(T\+1, N, 2\), got an array of shape \(1, 2\)"),
         (np.zeros((0, 1, 2)), r"trajectory must have shape"),
-        ([[[0.5, 0]]], r"trajectory cells must be integers"),
+        ([[[0.5, 0]]], r"trajectory must hold integer cells, got 0\.5"),
+        ([[[True, False]]], r"trajectory must hold integer cells, got booleans"),
     ],
 )
 def test_format_mapf_vis_bad_trajectory(traj, match):

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -34,28 +35,43 @@ from numpy.typing import NDArray
 from .exceptions import InvalidInputError
 
 __all__ = [
+    "INT_LIMIT",
     "as_bool",
+    "as_cell_pair",
+    "as_cell_pairs",
     "as_choice",
     "as_cost_matrix",
+    "as_finite_array",
     "as_int",
     "as_int_cells",
     "as_optional_int",
     "as_positive_int",
+    "as_real",
     "as_real_array",
     "as_shape",
+    "as_string",
     "as_time_limit",
+    "as_trajectory",
     "as_workers",
+    "first_duplicate",
     "is_integer",
 ]
 
+#: integers read from files must lie in ``[-INT_LIMIT, INT_LIMIT]`` (int64 with room for sums)
+INT_LIMIT = 2**62
 
-def is_integer(value: Any) -> bool:
-    """Is ``value`` a Python or numpy integer (not a bool)?
+
+def is_integer(value: Any, *, limit: int | None = None) -> bool:
+    """Is ``value`` a Python or numpy integer (not a bool), ``|value| <= limit`` if given?
 
     >>> is_integer(3), is_integer(True), is_integer(3.0), is_integer(np.int8(3))
     (True, False, False, True)
+    >>> is_integer(10**30), is_integer(10**30, limit=INT_LIMIT)
+    (True, False)
     """
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not isinstance(value, (int, np.integer)) or isinstance(value, (bool, np.bool_)):
+        return False
+    return limit is None or -limit <= int(value) <= limit
 
 
 def as_int(
@@ -63,15 +79,23 @@ def as_int(
     name: str,
     *,
     minimum: int | None = None,
+    limit: int | None = None,
     error: type[InvalidInputError] = InvalidInputError,
 ) -> int:
-    """``value`` as an ``int`` (``>= minimum`` if given); floats and bools are refused.
+    """``value`` as an ``int`` (``>= minimum``, ``|value| <= limit`` if given); no floats, bools.
 
     >>> as_int(2.0, "trials")
     Traceback (most recent call last):
     ...
     gridform.exceptions.InvalidInputError: trials must be an integer, got 2.0
+    >>> as_int(10**30, "seed", limit=INT_LIMIT)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: seed must be an integer within +-2**62, got 1000...
     """
+    if limit is not None and is_integer(value) and not is_integer(value, limit=limit):
+        limit_text = "2**62" if limit == INT_LIMIT else str(limit)
+        raise error(f"{name} must be an integer within +-{limit_text}, got {_short(value, 7)}")
     if not is_integer(value):
         what = "an integer" if minimum is None else f"an integer >= {minimum}"
         raise error(f"{name} must be {what}, got {value!r}")
@@ -109,7 +133,7 @@ def as_optional_int(value: Any, name: str, *, minimum: int | None = None) -> int
     return int(value)
 
 
-def as_bool(value: Any, name: str) -> bool:
+def as_bool(value: Any, name: str, *, error: type[InvalidInputError] = InvalidInputError) -> bool:
     """``value`` as a ``bool``; only ``True``/``False`` (numpy's too) are accepted.
 
     >>> as_bool("false", "following")
@@ -118,11 +142,17 @@ def as_bool(value: Any, name: str) -> bool:
     gridform.exceptions.InvalidInputError: following must be True or False, got 'false'
     """
     if not isinstance(value, (bool, np.bool_)):
-        raise InvalidInputError(f"{name} must be True or False, got {value!r}")
+        raise error(f"{name} must be True or False, got {_short(value)}")
     return bool(value)
 
 
-def as_choice(value: Any, name: str, choices: Sequence[str]) -> str:
+def as_choice(
+    value: Any,
+    name: str,
+    choices: Sequence[str],
+    *,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> str:
     """``value`` if it is one of ``choices`` (strings), else a message listing them.
 
     >>> as_choice("slow", "engine", ("auto", "fast"))
@@ -133,7 +163,7 @@ def as_choice(value: Any, name: str, choices: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in choices:
         quoted = [repr(c) for c in choices]
         listed = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
-        raise InvalidInputError(f"{name} must be {listed}, got {value!r}")
+        raise error(f"{name} must be {listed}, got {_short(value)}")
     return value
 
 
@@ -168,7 +198,9 @@ def as_shape(
     return rows, cols
 
 
-def as_time_limit(value: Any, name: str = "time_limit") -> float | None:
+def as_time_limit(
+    value: Any, name: str = "time_limit", *, error: type[InvalidInputError] = InvalidInputError
+) -> float | None:
     """``None`` (no limit) or a finite number of seconds ``> 0``.
 
     >>> as_time_limit(0, "--time-limit")
@@ -182,7 +214,7 @@ def as_time_limit(value: Any, name: str = "time_limit") -> float | None:
         value, (bool, np.bool_)
     )
     if not ok or not (value > 0) or not math.isfinite(value):
-        raise InvalidInputError(f"{name} must be a number of seconds > 0, got {value!r}")
+        raise error(f"{name} must be a number of seconds > 0, got {_short(value)}")
     return float(value)
 
 
@@ -277,6 +309,256 @@ def as_cost_matrix(value: Any, name: str = "cost", *, square: bool = True) -> ND
             value_txt = "" if what == "NaN" else f" {float(arr[r, c])!r}"
             raise InvalidInputError(f"{name} has {what}{value_txt} at ({r}, {c})")
     return arr
+
+
+def _range_text(low: float | None, high: float | None, low_open: bool) -> str:
+    """What ``[low, high]`` asks for, in the words of the messages."""
+    if high is not None:
+        return f"in {'(' if low_open else '['}{low}, {high}]"
+    if low is None:
+        return "a finite number"
+    if low == 0 and low_open:
+        return "a positive number"
+    return f"{'>' if low_open else '>='} {low}"
+
+
+def as_real(
+    value: Any,
+    name: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> float:
+    """A finite real number (not a bool, string or complex) in ``[low, high]``, as ``float``.
+
+    ``low_open=True`` excludes ``low`` itself (``low=0, low_open=True``: positive).
+
+    >>> as_real(0.5, "p_stall", low=0, high=1)
+    0.5
+    >>> as_real(2.0, "p_stall", low=0, high=1)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: p_stall must be in [0, 1], got 2.0
+    >>> as_real(0, "cell_size", low=0, low_open=True)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: cell_size must be a positive number, got 0
+    >>> as_real("1", "heading")
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: heading must be a finite number, got '1'
+    """
+    real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+    if not real or not math.isfinite(value):
+        raise error(f"{name} must be a finite number, got {_short(value)}")
+    v = float(value)
+    below = low is not None and (v <= low if low_open else v < low)
+    if below or (high is not None and v > high):
+        raise error(f"{name} must be {_range_text(low, high, low_open)}, got {value!r}")
+    return v
+
+
+def as_finite_array(
+    value: Any,
+    name: str,
+    *,
+    shape: tuple[int, ...] | None = None,
+    low: float | None = None,
+    low_open: bool = False,
+) -> NDArray[np.float64]:
+    """A float64 array of finite values ``>= low`` (``> low``), of ``shape`` if given.
+
+    The message names the first offending value and its index.
+
+    >>> as_finite_array([1.0, 2], "delays.speed", shape=(2,), low=0).tolist()
+    [1.0, 2.0]
+    >>> as_finite_array([1.0, -2], "delays.speed", low=0)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: delays.speed must be >= 0, got -2.0 at index 1
+    >>> as_finite_array([1.0], "delays.speed", shape=(3,))
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: delays.speed must have shape (3,), got shape (1,)
+    """
+    arr = as_real_array(value, name).astype(np.float64)
+    if shape is not None and arr.shape != tuple(shape):
+        raise InvalidInputError(f"{name} must have shape {tuple(shape)}, got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    what = "finite"
+    if low is not None and not bad.any():
+        bad = arr <= low if low_open else arr < low
+        what = _range_text(low, None, low_open)
+    if bad.any():
+        k = tuple(int(i) for i in np.argwhere(bad)[0])
+        at = k[0] if len(k) == 1 else k
+        raise InvalidInputError(f"{name} must be {what}, got {float(arr[k])!r} at index {at}")
+    return arr
+
+
+def as_string(
+    value: Any,
+    name: str,
+    *,
+    empty: bool = True,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> str:
+    """``value`` if it is a ``str`` (non-empty unless ``empty``).
+
+    >>> as_string("cart", "name")
+    'cart'
+    >>> as_string(3, "name", empty=False)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: name must be a non-empty string, got 3
+    """
+    if not isinstance(value, str) or (not empty and not value):
+        what = "a string" if empty else "a non-empty string"
+        raise error(f"{name} must be {what}, got {_short(value)}")
+    return value
+
+
+def as_cell_pair(
+    value: Any, name: str, *, error: type[InvalidInputError] = InvalidInputError
+) -> tuple[int, int]:
+    """One ``[row, col]`` pair (list or tuple) of integers within :data:`INT_LIMIT`.
+
+    >>> as_cell_pair([2, 3], "goal")
+    (2, 3)
+    >>> as_cell_pair([2, "x"], "goal")
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: goal must be a [row, col] pair of integers, got [2, 'x']
+    """
+    if not _is_pair(value):
+        raise error(f"{name} must be a [row, col] pair of integers, got {_short(value)}")
+    return int(value[0]), int(value[1])
+
+
+def _is_pair(value: Any) -> bool:
+    return (
+        isinstance(value, (list, tuple))
+        and len(value) == 2
+        and all(is_integer(v, limit=INT_LIMIT) for v in value)
+    )
+
+
+def as_cell_pairs(
+    value: Any,
+    name: str,
+    *,
+    allow_empty: bool = False,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> NDArray[np.int64]:
+    """A list of ``[row, col]`` integer pairs, as a file parser gives them, as ``(N, 2)`` int64.
+
+    The value must be a list of 2-item lists of integers (bools are not; tuples do) within
+    :data:`INT_LIMIT`; the grid is not checked. Design: a file may hold millions of
+    cells, so the common case is checked in a few C-level passes (the types and
+    lengths of all items, one ``numpy.fromiter``) and only a list that fails them
+    is searched item by item for the first bad one, which the message names.
+
+    >>> as_cell_pairs([[0, 1], [2, 3]], "start").tolist()
+    [[0, 1], [2, 3]]
+    >>> as_cell_pairs([[0, 1], [2, True]], "instance: field 'start'")
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: instance: field 'start': item 1 must be a \
+[row, col] pair of integers, got [2, True]
+    >>> as_cell_pairs([], "obstacles", allow_empty=True).shape
+    (0, 2)
+    """
+    if not isinstance(value, (list, tuple)):
+        raise error(f"{name}: expected a list of [row, col] cells, got {type(value).__name__}")
+    arr = _int_pairs(value)
+    if arr is None:
+        for i, cell in enumerate(value):
+            if not _is_pair(cell):
+                raise error(
+                    f"{name}: item {i} must be a [row, col] pair of integers, got {_short(cell)}"
+                )
+        arr = np.array(value, dtype=np.int64).reshape(-1, 2)  # e.g. numpy integers
+    if len(arr) == 0 and not allow_empty:
+        raise error(f"{name}: has no cells")
+    return arr
+
+
+def _int_pairs(value: Sequence[Any]) -> NDArray[np.int64] | None:
+    """The fast path of :func:`as_cell_pairs`: the array, or None to search item by item."""
+    if not value:
+        return np.zeros((0, 2), dtype=np.int64)
+    if set(map(type, value)) != {list} or set(map(len, value)) != {2}:
+        return None
+    flat = list(chain.from_iterable(value))
+    if set(map(type, flat)) != {int}:  # bool, float, str, None, numpy integers ...
+        return None
+    try:
+        arr = np.fromiter(flat, dtype=np.int64, count=len(flat))
+    except OverflowError:
+        return None
+    if max(-int(arr.min()), int(arr.max())) > INT_LIMIT:
+        return None
+    return arr.reshape(-1, 2)
+
+
+def first_duplicate(cells: NDArray[np.integer]) -> tuple[int, int] | None:
+    """``(j, i)``: the first row ``i`` equal to an earlier row, and that row's first index ``j``.
+
+    ``None`` when all rows of the ``(N, 2)`` array differ. One stable sort
+    (vectorised), not a dictionary of N cells.
+
+    >>> first_duplicate(np.array([[0, 0], [1, 2], [0, 1], [1, 2], [0, 0]]))
+    (1, 3)
+    >>> first_duplicate(np.array([[0, 0], [0, 1]])) is None
+    True
+    """
+    cells = np.asarray(cells)
+    if len(cells) < 2:
+        return None
+    order = np.lexsort((cells[:, 1], cells[:, 0]))  # stable: equal rows keep index order
+    s = cells[order]
+    repeat = np.concatenate([[False], (s[1:] == s[:-1]).all(axis=1)])
+    if not repeat.any():
+        return None
+    first_of_group = order[np.maximum.accumulate(np.where(~repeat, np.arange(len(s)), 0))]
+    k = int(np.flatnonzero(repeat)[np.argmin(order[repeat])])
+    return int(first_of_group[k]), int(order[k])
+
+
+def as_trajectory(value: Any, name: str = "trajectory") -> NDArray[np.int64]:
+    """A ``(T+1, N, 2)`` int64 array of cells (``T+1 >= 1``; floats must be whole numbers).
+
+    >>> as_trajectory([[[0, 0]], [[0, 1]]]).shape
+    (2, 1, 2)
+    >>> as_trajectory([[0, 0]])
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: trajectory must have shape (T+1, N, 2), got \
+an array of shape (1, 2)
+    >>> as_trajectory([[[0.5, 0]]])
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: trajectory must hold integer cells, got 0.5
+    """
+    arr = as_real_array(value, name)
+    if arr.ndim != 3 or arr.shape[2] != 2 or arr.shape[0] == 0:
+        raise InvalidInputError(
+            f"{name} must have shape (T+1, N, 2), got an array of shape {arr.shape}"
+        )
+    if arr.dtype.kind == "b":
+        raise InvalidInputError(f"{name} must hold integer cells, got booleans")
+    if arr.dtype.kind == "f":
+        bad = ~np.isfinite(arr) | (arr != np.round(arr)) | (np.abs(arr) > INT_LIMIT)
+        if bad.any():
+            k = tuple(np.argwhere(bad)[0])
+            raise InvalidInputError(f"{name} must hold integer cells, got {float(arr[k])!r}")
+    elif arr.dtype.kind == "u" and arr.size and int(arr.max()) > INT_LIMIT:
+        raise InvalidInputError(f"{name} must hold integer cells, got {int(arr.max())}")
+    return np.ascontiguousarray(arr, dtype=np.int64)
 
 
 def _short(value: Any, limit: int = 60) -> str:

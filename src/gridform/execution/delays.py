@@ -21,17 +21,20 @@ np.True_
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._checks import as_choice, as_real
 from .._typing import RngLike
 from ..exceptions import InvalidInputError
 
 __all__ = ["NO_DELAY", "DelayModel", "Delays", "delay_model", "sample_delays"]
+
+
+_DISTRIBUTIONS = ("exponential", "uniform", "fixed")
 
 
 @dataclass(frozen=True)
@@ -74,25 +77,18 @@ class DelayModel:
     late_start: float = 0.0
 
     def __post_init__(self) -> None:
-        def finite(name: str) -> float:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InvalidInputError(f"{name} must be a finite number, got {v!r}")
-            return float(v)
-
-        if not 0.0 <= finite("p_stall") <= 1.0:
-            raise InvalidInputError(f"p_stall must be in [0, 1], got {self.p_stall}")
-        if finite("stall_mean") <= 0:
-            raise InvalidInputError(f"stall_mean must be positive, got {self.stall_mean}")
-        if self.stall_distribution not in ("exponential", "uniform", "fixed"):
-            raise InvalidInputError(
-                "stall_distribution must be 'exponential', 'uniform' or 'fixed', "
-                f"got {self.stall_distribution!r}"
-            )
-        for name in ("jitter", "late_start"):
-            if finite(name) < 0:
-                raise InvalidInputError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if not 0 < finite("speed_min") <= finite("speed_max"):
+        checked = {
+            "p_stall": as_real(self.p_stall, "p_stall", low=0, high=1),
+            "stall_mean": as_real(self.stall_mean, "stall_mean", low=0, low_open=True),
+            "jitter": as_real(self.jitter, "jitter", low=0),
+            "late_start": as_real(self.late_start, "late_start", low=0),
+            "speed_min": as_real(self.speed_min, "speed_min", low=0, low_open=True),
+            "speed_max": as_real(self.speed_max, "speed_max"),
+        }
+        as_choice(self.stall_distribution, "stall_distribution", _DISTRIBUTIONS)
+        for name, value in checked.items():  # plain floats (numpy's too): JSON-ready
+            object.__setattr__(self, name, value)
+        if self.speed_max < self.speed_min:
             raise InvalidInputError(
                 f"speeds must satisfy 0 < speed_min <= speed_max, got {self.speed_min}, "
                 f"{self.speed_max}"

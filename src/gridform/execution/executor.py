@@ -44,6 +44,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from .._checks import as_bool, as_choice, as_finite_array, is_integer
 from .._typing import RngLike
 from ..exceptions import DeadlockError, InvalidInputError
 from .delays import NO_DELAY, DelayModel, Delays, sample_delays
@@ -250,16 +251,12 @@ def _check_delays(d: Delays, prec: Precedence) -> Delays:
     """A given realisation, checked against the plan's robots and moves."""
     want = {"speed": prec.n_agents, "late": prec.n_agents}
     want.update(stall=prec.n_moves, duration=prec.n_moves)
-    arrays = {}
-    for name, n in want.items():
-        a = np.asarray(getattr(d, name), dtype=np.float64)
-        if a.shape != (n,) or not np.isfinite(a).all() or (a < 0).any():
-            raise InvalidInputError(
-                f"delays.{name} must be {n} finite values >= 0, got shape {a.shape}"
-            )
-        arrays[name] = a
-    if (arrays["duration"] <= 0).any():
-        raise InvalidInputError("delays.duration must be positive")
+    arrays = {
+        name: as_finite_array(
+            getattr(d, name), f"delays.{name}", shape=(n,), low=0, low_open=name == "duration"
+        )
+        for name, n in want.items()
+    }
     return Delays(**arrays)
 
 
@@ -288,8 +285,8 @@ def execute_precedence(
     separation : bool
         Measure the exact minimum separation.
     """
-    if release not in ("asap", "plan"):
-        raise InvalidInputError(f"release must be 'asap' or 'plan', got {release!r}")
+    as_choice(release, "release", ("asap", "plan"))
+    separation = as_bool(separation, "separation")
     seed = rng
     if isinstance(delay, Delays):
         d, model = _check_delays(delay, prec), None
@@ -365,7 +362,7 @@ def assemble_execution(
         t_execute=t_exec,
         t_separation=0.0,
     )
-    seed = int(seed) if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) else None
+    seed = int(seed) if is_integer(seed) else None
     ex = Execution(prec, model, seed, release, d, start, arrive, waiting, metrics)
     if not separation:
         return ex

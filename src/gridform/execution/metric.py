@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InvalidInputError
+from .._checks import as_finite_array, as_real, as_string
 
 __all__ = [
     "MetricTrajectories",
@@ -75,12 +75,12 @@ class WorldFrame:
     frame_id: str = "map"
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.cell_size) and self.cell_size > 0):
-            raise InvalidInputError(f"cell_size must be a positive number, got {self.cell_size}")
-        if len(self.origin) != 2 or not all(math.isfinite(v) for v in self.origin):
-            raise InvalidInputError(f"origin must be two finite numbers, got {self.origin!r}")
-        if not math.isfinite(self.heading):
-            raise InvalidInputError(f"heading must be finite, got {self.heading}")
+        cell_size = as_real(self.cell_size, "cell_size", low=0, low_open=True)
+        x, y = as_finite_array(self.origin, "origin", shape=(2,)).tolist()
+        for name, value in (("cell_size", cell_size), ("origin", (x, y))):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "heading", as_real(self.heading, "heading"))
+        as_string(self.frame_id, "frame_id", empty=False)
 
     def to_world(self, rc: NDArray[Any]) -> NDArray[np.float64]:
         """World ``(x, y)`` of ``(row, col)`` points (cells or fractions), shape ``(..., 2)``.
@@ -306,8 +306,7 @@ def metric_trajectories(
     """
     frame = WorldFrame() if frame is None else frame
     for name, v in (("max_speed", max_speed), ("max_accel", max_accel), ("dt", dt)):
-        if not (math.isfinite(v) and v > 0):
-            raise InvalidInputError(f"{name} must be a positive number, got {v}")
+        as_real(v, name, low=0, low_open=True)
     arrays = [np.asarray(s, dtype=np.float64).reshape(-1, 3) for s in samples]
     need = move_time(frame.cell_size, max_speed=max_speed, max_accel=max_accel)
     shortest = min(

@@ -49,8 +49,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._checks import as_bool, as_shape, as_trajectory
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import InvalidInputError
+from ..limits import check_memory
 
 __all__ = ["Precedence", "cell_orders", "plan_precedence", "precedence_from_trajectory"]
 
@@ -116,19 +118,6 @@ class Precedence:
         has = self.move_offset[1:] > self.move_offset[:-1]
         out[has] = self.dst[last[has]]
         return out
-
-
-def _as_trajectory(trajectory: Any) -> Trajectory:
-    try:
-        traj = np.asarray(trajectory)
-    except (TypeError, ValueError):
-        raise InvalidInputError("trajectory must be a rectangular (T+1, N, 2) array") from None
-    if traj.ndim != 3 or traj.shape[2] != 2 or traj.shape[0] == 0:
-        raise InvalidInputError(f"trajectory must have shape (T+1, N, 2), got {traj.shape}")
-    if not np.issubdtype(traj.dtype, np.integer):
-        if not np.issubdtype(traj.dtype, np.floating) or not np.all(traj == np.round(traj)):
-            raise InvalidInputError(f"trajectory must hold integer cells, got dtype {traj.dtype}")
-    return traj.astype(np.int64)
 
 
 def _moves(traj: Trajectory) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -243,7 +232,9 @@ def precedence_from_trajectory(
     gridform.exceptions.InvalidInputError: trajectory: agents [0, 1] swap or rotate cells at \
 step 1; a swap or rotation cannot be executed in continuous time
     """
-    traj = _as_trajectory(trajectory)
+    traj = as_trajectory(trajectory)
+    following = as_bool(following, "following")
+    shape = None if shape is None else as_shape(shape)
     n = traj.shape[1]
     if n == 0:
         raise InvalidInputError("trajectory has no agents")
@@ -260,8 +251,8 @@ step 1; a swap or rotation cannot be executed in continuous time
         after=after,
         move_offset=offset,
         makespan=int(traj.shape[0] - 1),
-        following=bool(following),
-        shape=None if shape is None else (int(shape[0]), int(shape[1])),
+        following=following,
+        shape=shape,
         obstacles=None if obstacles is None else np.asarray(obstacles, dtype=bool),
     )
 
@@ -276,12 +267,14 @@ def _run_trajectory(run: Mapping[str, Any]) -> tuple[Trajectory, BoolGrid]:
     """
     world = run.get("world") or {}
     try:
-        shape = (int(world["rows"]), int(world["cols"]))
+        shape = _grid_shape(world, "run: world")
         blocked = np.zeros(shape, dtype=bool)
         cells = np.asarray(world.get("blocked") or [], dtype=np.int64).reshape(-1, 2)
         blocked[cells[:, 0], cells[:, 1]] = True
         frames = [np.asarray(f["agents"], dtype=np.int64).reshape(-1, 2) for f in run["frames"]]
-    except (KeyError, TypeError, ValueError, IndexError):
+    except InvalidInputError:  # a ValueError too: the shape's or the memory's own message
+        raise
+    except (KeyError, TypeError, ValueError, IndexError, OverflowError):
         raise InvalidInputError("run: malformed 'world' or 'frames'") from None
     if not frames:
         raise InvalidInputError("run: 'frames' is empty")
@@ -297,6 +290,16 @@ def _run_trajectory(run: Mapping[str, Any]) -> tuple[Trajectory, BoolGrid]:
             out.append(first)
         out.append(cur)
     return np.stack(out), blocked
+
+
+def _grid_shape(grid: Any, name: str) -> tuple[int, int]:
+    """A plan's or run's ``{rows, cols}`` as a shape whose blocked-cell grid fits in memory.
+
+    Raises ``KeyError``/``TypeError`` when the keys are missing (the caller's message).
+    """
+    shape = as_shape((grid["rows"], grid["cols"]), f"{name} (rows, cols)")
+    check_memory(shape[0] * shape[1], what=f"{name} of {shape[0]}x{shape[1]} cells")
+    return shape
 
 
 def plan_precedence(plan: Any) -> Precedence:
@@ -326,7 +329,7 @@ def plan_precedence(plan: Any) -> Precedence:
             traj, world = _run_trajectory(plan)
             return precedence_from_trajectory(
                 traj,
-                following=bool(plan.get("following", False)),
+                following=as_bool(plan.get("following", False), "run: following"),
                 shape=(int(world.shape[0]), int(world.shape[1])),
                 obstacles=world,
             )
@@ -335,7 +338,7 @@ def plan_precedence(plan: Any) -> Precedence:
                 f"plan: format must be {PLAN_FORMAT!r} or {RUN_FORMAT!r}, got {fmt!r}"
             )
         grid = plan.get("grid") or {}
-        shape = (int(grid["rows"]), int(grid["cols"])) if "rows" in grid else None
+        shape = _grid_shape(grid, "plan: grid") if "rows" in grid else None
         blocked: BoolGrid | None = None
         if shape is not None:
             blocked = np.zeros(shape, dtype=bool)
@@ -343,7 +346,7 @@ def plan_precedence(plan: Any) -> Precedence:
             blocked[cells[:, 0], cells[:, 1]] = True
         return precedence_from_trajectory(
             plan["trajectory"],
-            following=bool(plan.get("following", False)),
+            following=as_bool(plan.get("following", False), "plan: following"),
             shape=shape,
             obstacles=blocked,
         )

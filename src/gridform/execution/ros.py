@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_real
 from .._typing import RngLike
 from ..exceptions import DeadlockError, InvalidInputError
 from .delays import NO_DELAY, DelayModel, Delays, sample_delays
@@ -322,8 +323,8 @@ def ros_demo(
         raise InvalidInputError(
             f"ros-demo needs the ROS 2 extra (pip install 'gridform[ros]'): {why}"
         )
-    if not (math.isfinite(time_scale) and time_scale > 0):
-        raise InvalidInputError(f"time_scale must be a positive number, got {time_scale}")
+    time_scale = as_real(time_scale, "time_scale", low=0, low_open=True)
+    timeout = as_real(timeout, "timeout", low=0, low_open=True)
     prec = plan_precedence(plan)
     frame = WorldFrame() if frame is None else frame
     d = sample_delays(

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import INT_LIMIT, is_integer
 from ..exceptions import FileFormatError
 
 __all__ = [
@@ -49,15 +50,14 @@ __all__ = [
 MAX_DEPTH = 64
 #: the first bytes of every ``.npy`` file
 NPY_MAGIC = b"\x93NUMPY"
-#: integers in files must lie in ``[-INT_LIMIT, INT_LIMIT]`` (int64 with room for sums)
-INT_LIMIT = 2**62
 
 
 def is_int(value: Any) -> bool:
-    """Whether ``value`` is an integer (not a bool) that an int64 array holds safely."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        return False
-    return -INT_LIMIT <= int(value) <= INT_LIMIT
+    """Whether ``value`` is an integer (not a bool) that an int64 array holds safely.
+
+    :func:`gridform._checks.is_integer` with the files' bound :data:`INT_LIMIT`.
+    """
+    return is_integer(value, limit=INT_LIMIT)
 
 
 def check_input_file(path: str | Path, what: str | None = None) -> Path:

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_cell_pairs, first_duplicate
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError
 from ._decode import is_int, load_json_file
@@ -183,19 +184,9 @@ def _grid(d: Mapping[str, Any], source: str) -> tuple[int, int]:
 
 
 def _cells(value: Any, key: str, source: str, *, allow_empty: bool = False) -> np.ndarray:
-    """``value`` as an (N, 2) int64 array of ``[row, col]`` pairs (structure only)."""
-    if not isinstance(value, list):
-        raise _fail(source, key, f"expected a list of [row, col] cells, got {type(value).__name__}")
-    for i, cell in enumerate(value):
-        if not (isinstance(cell, list) and len(cell) == 2 and all(is_int(v) for v in cell)):
-            raise _fail(
-                source,
-                key,
-                f"item {i} must be a [row, col] pair of integers, got {cell!r}",
-            )
-    if not value and not allow_empty:
-        raise _fail(source, key, "has no cells")
-    return np.asarray(value, dtype=np.int64).reshape(-1, 2)
+    """``value`` as an (N, 2) int64 array of ``[row, col]`` pairs (structure only, vectorised)."""
+    name = f"{source}: field '{key}'"
+    return as_cell_pairs(value, name, allow_empty=allow_empty, error=FileFormatError)
 
 
 def _on_grid(cells: np.ndarray, shape: tuple[int, int], key: str, source: str) -> None:
@@ -208,11 +199,11 @@ def _on_grid(cells: np.ndarray, shape: tuple[int, int], key: str, source: str) -
 
 
 def _distinct(cells: np.ndarray, key: str, source: str) -> None:
-    seen: dict[tuple[int, int], int] = {}
-    for i, (r, c) in enumerate(cells.tolist()):
-        if (r, c) in seen:
-            raise _fail(source, key, f"cells {seen[(r, c)]} and {i} are both [{r}, {c}]")
-        seen[(r, c)] = i
+    pair = first_duplicate(cells)
+    if pair is not None:
+        j, i = pair
+        r, c = cells[i].tolist()
+        raise _fail(source, key, f"cells {j} and {i} are both [{r}, {c}]")
 
 
 def _bool_field(d: Mapping[str, Any], key: str, source: str, default: bool) -> bool:

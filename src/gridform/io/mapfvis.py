@@ -27,8 +27,9 @@ from typing import IO, Any
 
 import numpy as np
 
+from .._checks import as_trajectory
 from .._typing import Trajectory
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import FileFormatError
 from ._decode import is_int, read_input_text
 from .outputs import write_text_atomic
 
@@ -36,18 +37,6 @@ __all__ = ["format_mapf_vis", "read_mapf_vis", "write_mapf_vis"]
 
 _LINE = re.compile(r"^\s*(\d+)\s*:\s*((?:\(\s*-?\d+\s*,\s*-?\d+\s*\)\s*,?\s*)*)$")
 _PAIR = re.compile(r"\(\s*(-?\d+)\s*,\s*(-?\d+)\s*\)")
-
-
-def _trajectory(trajectory: Any) -> np.ndarray:
-    arr = np.asarray(trajectory)
-    if arr.ndim != 3 or arr.shape[-1] != 2 or arr.shape[0] == 0:
-        raise InvalidInputError(
-            f"trajectory must have shape (T+1, N, 2), got an array of shape {arr.shape}"
-        )
-    if not np.issubdtype(arr.dtype, np.integer) or arr.dtype == np.bool_:
-        if not np.issubdtype(arr.dtype, np.floating) or not np.all(arr == np.round(arr)):
-            raise InvalidInputError(f"trajectory cells must be integers, got dtype {arr.dtype}")
-    return arr.astype(np.int64)
 
 
 def format_mapf_vis(trajectory: Any) -> str:
@@ -68,7 +57,7 @@ def format_mapf_vis(trajectory: Any) -> str:
     >>> format_mapf_vis([[[3, 7]]])
     '0:(7,3),\\n'
     """
-    arr = _trajectory(trajectory)
+    arr = as_trajectory(trajectory)
     lines = []
     for t, step in enumerate(arr):
         lines.append(f"{t}:" + "".join(f"({c},{r})," for r, c in step.tolist()))

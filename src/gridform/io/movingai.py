@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_optional_int
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
 from ._decode import INT_LIMIT, read_input_text
@@ -255,8 +256,7 @@ class _Scen:
 
 
 def _read_scen(path: str | Path, n: int | None) -> _Scen:
-    if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
-        raise InvalidInputError(f"n must be a positive integer or None, got {n!r}")
+    n = as_optional_int(n, "n", minimum=1)
     path = Path(path)
     lines = _lines(path)
     first = next((i for i, ln in enumerate(lines) if ln.strip()), None)

@@ -62,10 +62,21 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import (
+    INT_LIMIT,
+    as_bool,
+    as_cell_pair,
+    as_cell_pairs,
+    as_choice,
+    as_int,
+    as_shape,
+    as_string,
+    as_time_limit,
+)
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, GridformError
 from ..grid import SHAPES, as_cells, default_grid_shape, shape_formation
-from ..io._decode import is_int, read_input_text
+from ..io._decode import read_input_text
 from .maps import load_world, parse_world_ascii
 from .moving import MovingObstacle
 from .simulation import Run, simulate
@@ -225,7 +236,11 @@ class _Fields:
         self.label = label
 
     def fail(self, key: str, msg: str) -> FileFormatError:
-        return FileFormatError(f"scenario {self.label}: {key} {msg}")
+        return FileFormatError(f"{self.name(key)} {msg}")
+
+    def name(self, key: str) -> str:
+        """``key`` as the checks of :mod:`gridform._checks` name it: file and key."""
+        return f"scenario {self.label}: {key}"
 
     def table(self, data: Any, key: str, allowed: set[str]) -> Mapping[str, Any]:
         if not isinstance(data, Mapping):
@@ -240,27 +255,24 @@ class _Fields:
         return data
 
     def integer(self, value: Any, key: str, low: int | None = None) -> int:
-        if not is_int(value):
-            raise self.fail(key, f"must be an integer, got {_clip(value)}")
-        if low is not None and value < low:
-            raise self.fail(key, f"must be at least {low}, got {value}")
-        return value
+        return as_int(value, self.name(key), minimum=low, limit=INT_LIMIT, error=FileFormatError)
 
     def cell(self, value: Any, key: str) -> tuple[int, int]:
-        if (
-            not isinstance(value, (list, tuple))
-            or len(value) != 2
-            or not all(is_int(v) for v in value)
-        ):
-            raise self.fail(key, f"must be a [row, col] pair of integers, got {_clip(value)}")
-        return int(value[0]), int(value[1])
+        return as_cell_pair(value, self.name(key), error=FileFormatError)
 
     def cells(self, value: Any, key: str) -> list[tuple[int, int]]:
         if not isinstance(value, (list, tuple)) or not value:
             raise self.fail(
                 key, f"must be a non-empty list of [row, col] pairs, got {_clip(value)}"
             )
-        return [self.cell(v, f"{key}[{k}]") for k, v in enumerate(value)]
+        arr = as_cell_pairs(value, self.name(key), error=FileFormatError)
+        return [(int(r), int(c)) for r, c in arr.tolist()]
+
+    def string(self, value: Any, key: str, *, empty: bool = True) -> str:
+        return as_string(value, self.name(key), empty=empty, error=FileFormatError)
+
+    def choice(self, value: Any, key: str, choices: tuple[str, ...]) -> str:
+        return as_choice(value, self.name(key), choices, error=FileFormatError)
 
 
 def scenario_from_dict(
@@ -294,12 +306,10 @@ def scenario_from_dict(
     label = Path(source).name if source else "<dict>"
     f = _Fields(label)
     data = f.table(data, "scenario", _TOP)
-    name = data.get("name", Path(source).stem if source else "scenario")
-    if not isinstance(name, str) or not name:
-        raise f.fail("name", f"must be a non-empty string, got {name!r}")
-    description = data.get("description", "")
-    if not isinstance(description, str):
-        raise f.fail("description", f"must be a string, got {description!r}")
+    name = f.string(
+        data.get("name", Path(source).stem if source else "scenario"), "name", empty=False
+    )
+    description = f.string(data.get("description", ""), "description")
     base = Path(base_dir) if base_dir is not None else Path.cwd()
 
     for key in ("world", "start", "goal", "formation"):
@@ -318,20 +328,13 @@ def scenario_from_dict(
 
     moves = data.get("moves_per_step")
     moves = None if moves is None else f.integer(moves, "moves_per_step", 1)
-    policy = data.get("policy", "safe")
-    if policy not in ("safe", "paper"):
-        raise f.fail("policy", f"must be 'safe' or 'paper', got {policy!r}")
+    policy = f.choice(data.get("policy", "safe"), "policy", ("safe", "paper"))
     method = data.get("method")
-    if method is not None and method not in ("auto", "pipeline", "optimal"):
-        raise f.fail("method", f"must be 'auto', 'pipeline' or 'optimal', got {method!r}")
+    if method is not None:
+        method = f.choice(method, "method", ("auto", "pipeline", "optimal"))
     if policy == "paper" and method not in (None, "pipeline"):
         raise f.fail("method", f"must be 'pipeline' with policy 'paper', got {method!r}")
-    time_limit = data.get("time_limit")
-    if time_limit is not None:
-        ok = isinstance(time_limit, (int, float)) and not isinstance(time_limit, bool)
-        if not ok or not time_limit > 0:
-            raise f.fail("time_limit", f"must be a number of seconds > 0, got {time_limit!r}")
-        time_limit = float(time_limit)
+    time_limit = as_time_limit(data.get("time_limit"), f.name("time_limit"), error=FileFormatError)
     seed = data.get("seed")
     seed = None if seed is None else f.integer(seed, "seed", 0)
     max_steps = data.get("max_steps")
@@ -367,17 +370,15 @@ def _world(f: _Fields, spec: Any, base: Path) -> BoolGrid:
     has = [k for k in ("map", "ascii") if k in spec]
     if len(has) != 1:
         raise f.fail("world", f"needs exactly one of 'map' or 'ascii', got {has or 'neither'}")
-    water = spec.get("water_blocked", True)
-    if not isinstance(water, bool):
-        raise f.fail("world.water_blocked", f"must be true or false, got {water!r}")
+    water = as_bool(
+        spec.get("water_blocked", True), f.name("world.water_blocked"), error=FileFormatError
+    )
     threshold = f.integer(spec.get("threshold", 128), "world.threshold", 0)
     try:
         if "ascii" in spec:
-            if not isinstance(spec["ascii"], str):
-                raise f.fail("world.ascii", f"must be a string, got {spec['ascii']!r}")
-            return parse_world_ascii(spec["ascii"], name="world.ascii")
+            return parse_world_ascii(f.string(spec["ascii"], "world.ascii"), name="world.ascii")
         if not isinstance(spec["map"], str):
-            raise f.fail("world.map", f"must be a file path string, got {spec['map']!r}")
+            raise f.fail("world.map", f"must be a file path string, got {_clip(spec['map'])}")
         path = _map_path(base, spec["map"])
         if path is None:
             raise f.fail(
@@ -433,10 +434,9 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
             )
         n = agents
     if "grid" in spec:
-        r, c = f.cell(spec["grid"], "formation.grid")
-        if r < 1 or c < 1:
-            raise f.fail("formation.grid", f"must be positive, got {[r, c]}")
-        grid = (r, c)
+        grid = as_shape(
+            f.cell(spec["grid"], "formation.grid"), f.name("formation.grid"), error=FileFormatError
+        )
     else:
         grid = default_grid_shape(n)
     try:
@@ -455,9 +455,7 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
 def _mover(f: _Fields, spec: Any, k: int) -> MovingObstacle:
     key = f"moving_obstacles[{k}]"
     spec = f.table(spec, key, _MOVER)
-    name = spec.get("name", f"obstacle {k}")
-    if not isinstance(name, str):
-        raise f.fail(f"{key}.name", f"must be a string, got {name!r}")
+    name = f.string(spec.get("name", f"obstacle {k}"), f"{key}.name")
     shape = None if "shape" not in spec else f.cells(spec["shape"], f"{key}.shape")
     start_step = f.integer(spec.get("start_step", 0), f"{key}.start_step", 0)
     try:
