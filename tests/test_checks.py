@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from gridform import _checks as C
 from gridform.assignment import assign_targets, bottleneck_assignment, constrained_assignment
-from gridform.exceptions import InvalidFormationError, InvalidInputError
+from gridform.exceptions import FileFormatError, InvalidFormationError, InvalidInputError
 from gridform.graph import l1_cost_matrix
 from gridform.grid import as_cells
 from gridform.transition import plan_transition
@@ -266,3 +266,158 @@ def test_plan_transition_on_near_valid_input(start, target, obstacles, shape):
     except GridformError:
         return
     assert validate(plan) == []
+
+
+# ------------------------------------------------- numbers, strings, cells from files
+
+
+@pytest.mark.parametrize(
+    ("value", "kwargs", "match"),
+    [
+        (1.5, {"low": 0, "high": 1}, r"p must be in \[0, 1\], got 1\.5"),
+        (-0.1, {"low": 0, "high": 1}, r"p must be in \[0, 1\], got -0\.1"),
+        (0, {"low": 0, "low_open": True}, "p must be a positive number, got 0"),
+        (-1, {"low": 0}, "p must be >= 0, got -1"),
+        (math.nan, {}, "p must be a finite number, got nan"),
+        (math.inf, {"low": 0}, "p must be a finite number, got inf"),
+        ("1", {}, "p must be a finite number, got '1'"),
+        (True, {}, "p must be a finite number, got True"),
+        (1j, {}, r"p must be a finite number, got 1j"),
+        (None, {}, "p must be a finite number, got None"),
+    ],
+)
+def test_as_real_refuses(value, kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        C.as_real(value, "p", **kwargs)
+
+
+def test_as_real_accepts_numpy_and_returns_float():
+    v = C.as_real(np.float32(0.25), "p", low=0, high=1)
+    assert v == 0.25 and type(v) is float
+    assert C.as_real(1, "p", low=1) == 1.0  # a closed bound holds its end
+
+
+@pytest.mark.parametrize(
+    ("value", "kwargs", "match"),
+    [
+        ([1.0, np.nan], {}, r"d must be finite, got nan at index 1"),
+        ([[1.0, 2.0], [3.0, -1.0]], {"low": 0}, r"d must be >= 0, got -1\.0 at index \(1, 1\)"),
+        ([1.0, 0.0], {"low": 0, "low_open": True}, r"d must be a positive number, got 0\.0 at"),
+        ([1.0], {"shape": (2,)}, r"d must have shape \(2,\), got shape \(1,\)"),
+        (["a"], {}, "d must be a numeric array"),
+    ],
+)
+def test_as_finite_array_refuses(value, kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        C.as_finite_array(value, "d", **kwargs)
+
+
+def test_as_string_and_the_error_class():
+    assert C.as_string("", "name") == ""
+    with pytest.raises(FileFormatError, match="name must be a non-empty string, got ''"):
+        C.as_string("", "name", empty=False, error=FileFormatError)
+    with pytest.raises(InvalidInputError, match="name must be a string, got None"):
+        C.as_string(None, "name")
+    for check in (C.as_bool, lambda v, n, error: C.as_choice(v, n, ("a",), error=error)):
+        with pytest.raises(FileFormatError):
+            check("x", "k", error=FileFormatError)
+    with pytest.raises(FileFormatError, match="t must be a number of seconds > 0, got -1"):
+        C.as_time_limit(-1, "t", error=FileFormatError)
+
+
+def test_as_int_limit():
+    assert C.as_int(2**62, "n", limit=C.INT_LIMIT) == 2**62
+    with pytest.raises(InvalidInputError, match=r"n must be an integer within \+-2\*\*62"):
+        C.as_int(-(2**62) - 1, "n", limit=C.INT_LIMIT)
+
+
+@pytest.mark.parametrize(
+    ("value", "match"),
+    [
+        ({"a": 1}, "f: expected a list of \\[row, col\\] cells, got dict"),
+        ([[0, 0], [1]], r"f: item 1 must be a \[row, col\] pair of integers, got \[1\]"),
+        ([[0, 0], [1, True]], r"f: item 1 must be .*, got \[1, True\]"),
+        ([[0, 0], [1, 2.0]], r"f: item 1 must be .*, got \[1, 2\.0\]"),
+        ([[0, 0], [1, 2**62 + 1]], r"f: item 1 must be"),
+        ([[0, 0], [1, 10**30]], r"f: item 1 must be"),
+        ([[0, 0], "ab"], r"f: item 1 must be .*, got 'ab'"),
+        ([[0, 0], [1, 2, 3]], r"f: item 1 must be"),
+        ([], "f: has no cells"),
+    ],
+)
+def test_as_cell_pairs_names_the_first_bad_item(value, match):
+    with pytest.raises(FileFormatError, match=match):
+        C.as_cell_pairs(value, "f", error=FileFormatError)
+
+
+def _slow_cell_pairs(value):
+    """The item-by-item reference of as_cell_pairs: the array, or the first bad index."""
+    for i, cell in enumerate(value):
+        ok = isinstance(cell, (list, tuple)) and len(cell) == 2
+        if not (ok and all(C.is_integer(v, limit=C.INT_LIMIT) for v in cell)):
+            return i
+    return np.array(value, dtype=np.int64).reshape(-1, 2)
+
+
+_atoms = st.one_of(
+    st.integers(-(2**63), 2**63), st.booleans(), st.floats(allow_nan=False), st.none(), st.text()
+)
+_cell_items = st.one_of(
+    st.lists(st.integers(-5, 5), min_size=2, max_size=2),
+    st.lists(_atoms, max_size=3),
+    st.tuples(st.integers(-5, 5), st.integers(-5, 5)),
+    _atoms,
+)
+
+
+@given(st.lists(_cell_items, min_size=1, max_size=8))
+def test_as_cell_pairs_is_the_item_by_item_check(value):
+    want = _slow_cell_pairs(value)
+    if isinstance(want, int):
+        with pytest.raises(FileFormatError, match=f"f: item {want} must be"):
+            C.as_cell_pairs(value, "f", error=FileFormatError)
+    else:
+        got = C.as_cell_pairs(value, "f", error=FileFormatError)
+        assert got.dtype == np.int64 and got.tolist() == want.tolist()
+
+
+def test_as_cell_pair():
+    assert C.as_cell_pair((1, np.int64(2)), "goal") == (1, 2)
+    with pytest.raises(InvalidInputError, match=r"goal must be a \[row, col\] pair"):
+        C.as_cell_pair([1, True], "goal")
+
+
+@given(st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)), max_size=30))
+def test_first_duplicate_is_the_first_repeat_in_order(cells):
+    seen: dict = {}
+    want = None
+    for i, c in enumerate(cells):
+        if c in seen:
+            want = (seen[c], i)
+            break
+        seen[c] = i
+    arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
+    assert C.first_duplicate(arr) == want
+
+
+def test_first_duplicate_of_cells_too_far_apart_for_one_key():
+    cells = np.array([[-(2**61), 0], [2**61, 2**61], [0, 5], [2**61, 2**61]])
+    assert C.first_duplicate(cells) == (1, 3)
+
+
+@pytest.mark.parametrize(
+    ("value", "match"),
+    [
+        ([[0, 0]], r"got an array of shape \(1, 2\)"),
+        (np.zeros((0, 1, 2)), r"got an array of shape \(0, 1, 2\)"),
+        ([[[0.5, 0]]], r"must hold integer cells, got 0\.5"),
+        ([[[np.inf, 0]]], r"must hold integer cells, got inf"),
+        ([[[True, False]]], "must hold integer cells, got booleans"),
+        ([[["a", "b"]]], "must be a numeric array"),
+        (np.array([[[2**63, 0]]], dtype=np.uint64), "must hold integer cells"),
+    ],
+)
+def test_as_trajectory_refuses(value, match):
+    with pytest.raises(InvalidInputError, match=match):
+        C.as_trajectory(value)
+    assert C.as_trajectory([[[1.0, 2.0]]]).tolist() == [[[1, 2]]]

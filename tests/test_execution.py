@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
 
 from gridform import plan_transition
 from gridform.cli import main
-from gridform.exceptions import InvalidInputError
+from gridform.exceptions import InvalidInputError, ResourceLimitError
 from gridform.execution import (
     DelayModel,
     Delays,
@@ -24,6 +25,7 @@ from gridform.execution import (
     save_execution,
 )
 from gridform.grid import SHAPES, shape_formation
+from gridform.io import plan_to_dict
 from gridform.validator import validate_execution
 
 # ------------------------------------------------------------------- precedence
@@ -316,3 +318,80 @@ def test_min_separation_above_one_cell():
     assert validate_execution(d) == []
     d["metrics"]["min_separation"] = 2.5
     assert [v.kind for v in validate_execution(d)] == ["metrics"]
+
+
+# ------------------------------------------- the argument checks (gridform._checks)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"p_stall": "0.1"}, "p_stall must be a finite number, got '0.1'"),
+        ({"p_stall": 1.5}, r"p_stall must be in \[0, 1\], got 1\.5"),
+        ({"stall_mean": -1}, "stall_mean must be a positive number, got -1"),
+        ({"late_start": math.inf}, "late_start must be a finite number, got inf"),
+        ({"jitter": True}, "jitter must be a finite number, got True"),
+        ({"speed_min": 0}, "speed_min must be a positive number, got 0"),
+        ({"speed_max": None}, "speed_max must be a finite number, got None"),
+        ({"stall_distribution": 3}, "stall_distribution must be 'exponential', 'uniform'"),
+    ],
+)
+def test_delay_model_names_the_bad_parameter(kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        DelayModel(**kwargs)
+
+
+def test_delay_model_keeps_plain_floats():
+    model = DelayModel(p_stall=np.float32(0.25), stall_mean=2)
+    assert type(model.p_stall) is float and type(model.stall_mean) is float
+    assert json.dumps(model.to_dict())  # numpy scalars would not serialise
+
+
+def test_execute_refuses_bad_delays_and_flags():
+    plan = _plan(3)
+    prec = plan_precedence(plan)
+    n, m = prec.n_agents, prec.n_moves
+    durations = np.ones(m)
+    durations[1] = 0.0
+    bad = Delays(np.ones(n), np.zeros(n), np.zeros(m), durations)
+    with pytest.raises(InvalidInputError, match=r"delays\.duration must be a positive number"):
+        execute(plan, bad)
+    stall = np.zeros(m)
+    stall[0] = np.nan
+    msg = r"delays\.stall must be finite, got nan at index 0$"
+    with pytest.raises(InvalidInputError, match=msg):
+        execute(plan, Delays(np.ones(n), np.zeros(n), stall, np.ones(m)))
+    with pytest.raises(InvalidInputError, match="separation must be True or False, got 'no'"):
+        execute(plan, separation="no")  # type: ignore[arg-type]
+
+
+def test_plan_precedence_checks_the_dict_fields():
+    d = plan_to_dict(_plan(3))
+    with pytest.raises(InvalidInputError, match="plan: following must be True or False, got 'fal"):
+        plan_precedence({**d, "following": "false"})
+    with pytest.raises(InvalidInputError, match=r"plan: grid \(rows, cols\) must be a pair"):
+        plan_precedence({**d, "grid": {"rows": 1.5, "cols": 3}})
+    huge = {**d, "grid": {"rows": 10**9, "cols": 10**9}}
+    with pytest.raises(ResourceLimitError, match="plan: grid of 1000000000x1000000000 cells"):
+        plan_precedence(huge)
+    run = {"format": "gridform/run@1", "world": {"rows": 1e18, "cols": 4}, "frames": [{}]}
+    with pytest.raises(ResourceLimitError, match=r"run: world of 10{18}x4 cells needs about"):
+        plan_precedence(run)
+    run["world"] = {"rows": 0, "cols": 4}
+    with pytest.raises(InvalidInputError, match=r"run: world \(rows, cols\) must be positive"):
+        plan_precedence(run)
+    run["world"] = {"rows": 2, "cols": 2}
+    run["frames"] = [{"agents": [[0, 10**30]]}]
+    with pytest.raises(InvalidInputError, match="run: malformed 'world' or 'frames'"):
+        plan_precedence(run)
+    run["frames"] = [{"agents": [[0, 0]]}]
+    with pytest.raises(InvalidInputError, match="run: following must be True or False, got 1"):
+        plan_precedence({**run, "following": 1})
+
+
+def test_precedence_from_trajectory_checks_its_flags():
+    traj = [[[0, 0]], [[0, 1]]]
+    with pytest.raises(InvalidInputError, match="following must be True or False, got 0"):
+        precedence_from_trajectory(traj, following=0)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match=r"shape must be positive, got \(0, 2\)"):
+        precedence_from_trajectory(traj, shape=(0, 2))

@@ -146,3 +146,38 @@ def test_export_a_plan_executes_it_first(tmp_path):
     frame = WorldFrame()
     for robot, last in zip(d["robots"], doc["trajectory"][-1]):
         assert np.allclose(robot["samples"][-1][1:3], frame.to_world(np.array(last)))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"cell_size": "1"}, "cell_size must be a finite number, got '1'"),
+        ({"cell_size": math.nan}, "cell_size must be a finite number, got nan"),
+        ({"origin": (0.0, 1.0, 2.0)}, r"origin must have shape \(2,\), got shape \(3,\)"),
+        ({"origin": (0.0, math.inf)}, "origin must be finite, got inf at index 1"),
+        ({"origin": "xy"}, "origin must be a numeric array"),
+        ({"heading": None}, "heading must be a finite number, got None"),
+        ({"frame_id": ""}, "frame_id must be a non-empty string, got ''"),
+    ],
+)
+def test_world_frame_names_the_bad_field(kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        WorldFrame(**kwargs)
+
+
+def test_world_frame_keeps_plain_floats():
+    f = WorldFrame(cell_size=np.float64(0.5), origin=np.array([1, 2]), heading=np.float32(0))
+    assert f.origin == (1.0, 2.0) and type(f.cell_size) is float and type(f.heading) is float
+
+
+def test_metric_and_ros_arguments_are_checked_before_anything_runs():
+    with pytest.raises(InvalidInputError, match=r"dt must be a finite number, got '0\.1'"):
+        metric_trajectories([np.array([[0.0, 0, 0]])], dt="0.1")
+    from gridform.execution.ros import ros_demo
+
+    plan = plan_transition(shape_formation("line", 3), shape_formation("column", 3))
+    # refused whether or not ROS 2 is installed: the arguments come first
+    with pytest.raises(InvalidInputError, match="time_scale must be a positive number, got 0"):
+        ros_demo(plan, time_scale=0)
+    with pytest.raises(InvalidInputError, match="timeout must be a finite number, got inf"):
+        ros_demo(plan, timeout=math.inf)

@@ -111,6 +111,16 @@ def test_save_never_overwrites_unless_asked(tmp_path):
         (lambda d: d.update(start=[], target=[]), r"field 'start': has no cells"),
         (lambda d: d.update(following="no"), r"field 'following': expected true or false"),
         (lambda d: d.update(name=3), r"field 'name': expected a string"),
+        (lambda d: d["start"].__setitem__(1, [1, True]), r"field 'start': item 1 must be a \["),
+        (lambda d: d["target"].__setitem__(2, [2, 10**30]), r"field 'target': item 2 must be"),
+        (lambda d: d["obstacles"].append("x"), r"field 'obstacles': item 1 must be .*, got 'x'"),
+        # the first cell that repeats an earlier one, and that one's first index
+        (
+            lambda d: d.update(
+                target=[[2, 3], [0, 3], [2, 3], [0, 3]], start=[*d["start"], [2, 0]]
+            ),
+            r"field 'target': cells 0 and 2 are both \[2, 3\]",
+        ),
     ],
 )
 def test_malformed_instance(tmp_path, change, match):
@@ -391,7 +401,10 @@ def test_malformed_scen(tmp_path, text, match):
 
 @pytest.mark.parametrize(
     ("n", "match"),
-    [(3, r"n=3 but .*tiny-3x5\.scen has only 2 agents"), (0, r"n must be an integer >= 1 or None, got 0")],
+    [
+        (3, r"n=3 but .*tiny-3x5\.scen has only 2 agents"),
+        (0, r"n must be an integer >= 1 or None, got 0"),
+    ],
 )
 def test_read_scen_bad_n(n, match):
     with pytest.raises(InvalidInputError, match=match):

@@ -172,6 +172,23 @@ BAD = [
     ),
     (_with(moving_obstacles={"path": [[0, 0]]}), r"moving_obstacles must be a list of tables"),
     (_with(random_obstacles={"count": 1}), r"random_obstacles needs the key 'velocity'"),
+    # the checks of gridform._checks, named by file and key
+    (_with(name=""), r"scenario <dict>: name must be a non-empty string, got ''"),
+    (_with(description=3), r"description must be a string, got 3"),
+    (_with(agents=10**30), r"agents must be an integer within \+-2\*\*62, got 1000"),
+    (_with(seed=-1), r"seed must be an integer >= 0, got -1"),
+    (_with(start=[1, True]), r"start must be a \[row, col\] pair of integers, got \[1, True\]"),
+    (_with(method="best"), r"method must be 'auto', 'pipeline' or 'optimal', got 'best'"),
+    (_with(time_limit=0), r"time_limit must be a number of seconds > 0, got 0"),
+    (_with(time_limit="1"), r"time_limit must be a number of seconds > 0, got '1'"),
+    (_with(world={"ascii": 3}), r"world.ascii must be a string, got 3"),
+    (_with(world={"ascii": "..", "water_blocked": "no"}), r"water_blocked must be True or False"),
+    (_with(formation={"offsets": [[0, 0], [0]]}), r"formation.offsets: item 1 must be a \[row"),
+    (_with(formation={"offsets": [[0, 0]], "grid": [2.5, 3]}), r"formation.grid must be a \["),
+    (
+        _with(moving_obstacles=[{"name": 7, "path": [[0, 0]]}]),
+        r"moving_obstacles\[0\].name must be a string, got 7",
+    ),
 ]
 
 

@@ -493,11 +493,10 @@ def _int_pairs(value: Sequence[Any]) -> NDArray[np.int64] | None:
         return np.zeros((0, 2), dtype=np.int64)
     if set(map(type, value)) != {list} or set(map(len, value)) != {2}:
         return None
-    flat = list(chain.from_iterable(value))
-    if set(map(type, flat)) != {int}:  # bool, float, str, None, numpy integers ...
+    if set(map(type, chain.from_iterable(value))) != {int}:  # bool, float, str, numpy ints ...
         return None
     try:
-        arr = np.fromiter(flat, dtype=np.int64, count=len(flat))
+        arr = np.fromiter(chain.from_iterable(value), dtype=np.int64, count=2 * len(value))
     except OverflowError:
         return None
     if max(-int(arr.min()), int(arr.max())) > INT_LIMIT:
@@ -516,15 +515,23 @@ def first_duplicate(cells: NDArray[np.integer]) -> tuple[int, int] | None:
     >>> first_duplicate(np.array([[0, 0], [0, 1]])) is None
     True
     """
-    cells = np.asarray(cells)
+    cells = np.asarray(cells, dtype=np.int64)
     if len(cells) < 2:
         return None
-    order = np.lexsort((cells[:, 1], cells[:, 0]))  # stable: equal rows keep index order
-    s = cells[order]
-    repeat = np.concatenate([[False], (s[1:] == s[:-1]).all(axis=1)])
+    lo, hi = cells.min(axis=0), cells.max(axis=0)
+    width = int(hi[1]) - int(lo[1]) + 1
+    if (int(hi[0]) - int(lo[0]) + 1) * width < 2**62:  # one key: a faster sort than two
+        code = (cells[:, 0] - lo[0]) * width + (cells[:, 1] - lo[1])
+        order = np.argsort(code, kind="stable")  # stable: equal cells keep index order
+        s = code[order]
+        repeat = np.concatenate([[False], s[1:] == s[:-1]])
+    else:
+        order = np.lexsort((cells[:, 1], cells[:, 0]))
+        s2 = cells[order]
+        repeat = np.concatenate([[False], (s2[1:] == s2[:-1]).all(axis=1)])
     if not repeat.any():
         return None
-    first_of_group = order[np.maximum.accumulate(np.where(~repeat, np.arange(len(s)), 0))]
+    first_of_group = order[np.maximum.accumulate(np.where(~repeat, np.arange(len(cells)), 0))]
     k = int(np.flatnonzero(repeat)[np.argmin(order[repeat])])
     return int(first_of_group[k]), int(order[k])
 

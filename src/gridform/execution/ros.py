@@ -318,13 +318,13 @@ def ros_demo(
     DeadlockError
         Not every robot arrived within ``timeout`` (e.g. the map blocks a cell).
     """
+    time_scale = as_real(time_scale, "time_scale", low=0, low_open=True)
+    timeout = as_real(timeout, "timeout", low=0, low_open=True)
     why = ros_available()
     if why is not None:
         raise InvalidInputError(
             f"ros-demo needs the ROS 2 extra (pip install 'gridform[ros]'): {why}"
         )
-    time_scale = as_real(time_scale, "time_scale", low=0, low_open=True)
-    timeout = as_real(timeout, "timeout", low=0, low_open=True)
     prec = plan_precedence(plan)
     frame = WorldFrame() if frame is None else frame
     d = sample_delays(
