@@ -39,6 +39,7 @@ COLS = 2000
 
 _WORKER = r"""
 import json, sys, time
+import gridform
 from gridform.exceptions import FileFormatError
 from gridform.io import load_instance, load_json
 from gridform.io.jsonfmt import instance_from_dict
@@ -51,7 +52,8 @@ try:
 except FileFormatError as exc:
     t3 = time.perf_counter()
     assert "are both" in str(exc), exc
-print(json.dumps({"parse": t1 - t0, "check": t2 - t1, "duplicate": t3 - t2}))
+print(json.dumps({"parse": t1 - t0, "check": t2 - t1, "duplicate": t3 - t2,
+                  "from": gridform.__file__}))
 """
 
 
@@ -87,7 +89,10 @@ def _measure(src: Path, ok: Path, dup: Path, repeat: int) -> dict[str, float]:
             [sys.executable, "-c", _WORKER, str(ok), str(dup)],
             env=_env(src), capture_output=True, text=True, check=True,
         )  # fmt: skip
-        for key, value in json.loads(out.stdout.strip().splitlines()[-1]).items():
+        times = json.loads(out.stdout.strip().splitlines()[-1])
+        if not Path(times.pop("from")).is_relative_to(src):
+            raise SystemExit(f"gridform was not imported from {src}")
+        for key, value in times.items():
             best[key] = min(best.get(key, float("inf")), value)
         code = "import sys; from gridform.cli import main; sys.exit(main())"
         t0 = time.perf_counter()

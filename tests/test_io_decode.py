@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 
 from gridform.cli import main
-from gridform.exceptions import FileFormatError
+from gridform.exceptions import FileFormatError, ResourceLimitError
 from gridform.grid import load_formation
 from gridform.io import load_instance, load_plan, read_map, read_tswap_instance
 from gridform.io._decode import json_depth, load_npy_bytes, loads_json
+from gridform.limits import memory_limit
 from gridform.solve import find_tswap_map, from_tswap_instance
 from gridform.world import load_scenario
 
@@ -218,3 +219,23 @@ def test_a_file_that_is_not_a_map_is_never_echoed(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match=r"not a Moving AI \.map file") as exc:
         from_tswap_instance(inst)
     assert "root:" not in str(exc.value) and "/bin/bash" not in str(exc.value)
+
+
+def test_a_json_file_too_large_to_parse_is_refused_before_it_is_read(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    d = _doc("instance-ok.json")
+    d["name"] = "x" * 100_000  # a 100 kB file: about 2.4 MB to parse
+    path = _write(tmp_path / "big.json", d)
+    with (
+        memory_limit(1 << 20),
+        pytest.raises(
+            ResourceLimitError, match=r"big\.json: parsing 9.\.. KiB of JSON needs about 2\.. MiB"
+        ),
+    ):
+        load_instance(path)
+    assert load_instance(path).name == d["name"]  # within the default limit
+    err = _one_line_exit_2(
+        ["transition", str(path), "--max-memory", "1M"], capsys, "over the memory limit of 1.0 MiB"
+    )
+    assert "parsing" in err

@@ -34,6 +34,7 @@ from ..exceptions import FileFormatError
 
 __all__ = [
     "INT_LIMIT",
+    "JSON_BYTES_PER_BYTE",
     "MAX_DEPTH",
     "NPY_MAGIC",
     "check_input_file",
@@ -48,6 +49,10 @@ __all__ = [
 
 #: the deepest nesting of lists and objects any gridform JSON file needs (plan@1: 4)
 MAX_DEPTH = 64
+#: peak bytes of parsing JSON, per byte of the file (its bytes, its text and the
+#: Python objects): measured 6.5 for flat integer lists, 14.7 for an instance of 10^6
+#: agents, 22.1 for lists of empty lists or objects (the worst case), rounded up
+JSON_BYTES_PER_BYTE = 24
 #: the first bytes of every ``.npy`` file
 NPY_MAGIC = b"\x93NUMPY"
 
@@ -192,14 +197,26 @@ def loads_json(text: str | bytes, source: str) -> Any:
 def load_json_file(path: str | Path) -> Any:
     """Read and parse a JSON input file (see :func:`loads_json`).
 
+    A file whose parsing would need more memory than the limit (its size times
+    :data:`JSON_BYTES_PER_BYTE`) is refused before it is read.
+
     Raises
     ------
     FileFormatError
         A directory, not UTF-8, not JSON, too deep.
+    ResourceLimitError
+        The file is too large to parse within the memory limit.
     OSError
         The file cannot be read.
     """
-    return loads_json(read_input_bytes(path), str(path))
+    p = Path(path)
+    if p.is_file():
+        from ..limits import check_memory, format_size
+
+        size = p.stat().st_size
+        what = f"{path}: parsing {format_size(size)} of JSON"
+        check_memory(JSON_BYTES_PER_BYTE * size, what=what)
+    return loads_json(read_input_bytes(p), str(path))
 
 
 def load_npy_bytes(data: bytes, source: str) -> np.ndarray:
