@@ -421,3 +421,16 @@ def test_as_trajectory_refuses(value, match):
     with pytest.raises(InvalidInputError, match=match):
         C.as_trajectory(value)
     assert C.as_trajectory([[[1.0, 2.0]]]).tolist() == [[[1, 2]]]
+
+
+@given(st.lists(st.one_of(st.integers(-(2**63), 2**63), _atoms), max_size=8))
+def test_as_int_list_is_the_item_by_item_check(value):
+    bad = [i for i, v in enumerate(value) if not C.is_integer(v, limit=C.INT_LIMIT)]
+    if bad:
+        with pytest.raises(FileFormatError, match=f"f: item {bad[0]} must be an integer"):
+            C.as_int_list(value, "f", error=FileFormatError)
+    else:
+        got = C.as_int_list(value, "f", length=len(value), error=FileFormatError)
+        assert got.dtype == np.int64 and got.tolist() == value
+        with pytest.raises(FileFormatError, match=f"f: has {len(value)} integers, expected"):
+            C.as_int_list(value, "f", length=len(value) + 1, error=FileFormatError)

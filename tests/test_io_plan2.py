@@ -98,7 +98,8 @@ def plan_from_compact_dict() -> dict:
         (lambda d: d["trajectory"].update(agents=7), r"field 'trajectory': steps must be >= 1"),
         (lambda d: d.update(trajectory=[]), r"field 'trajectory': expected an object"),
         (lambda d: d["paths"]["lengths"].pop(), r"field 'paths.lengths': has 1 integers"),
-        (lambda d: d["paths"]["cells"].append(1.5), r"field 'paths.cells': expected a flat list"),
+        (lambda d: d["paths"]["cells"].append(1.5), r"'paths.cells': item \d+ must be an .*1\.5"),
+        (lambda d: d["paths"].update(cells={}), r"field 'paths.cells': expected a flat list"),
         (lambda d: d["paths"].update(lengths=[0, 0]), r"every path has at least one cell"),
     ],
 )
@@ -112,6 +113,15 @@ def test_malformed_plan2(tmp_path, change, match):
     # the validator reads it on its own and reports a shape violation, no exception
     kinds = {v.kind for v in validate(d)}
     assert kinds == {"shape"}
+
+
+def test_a_bool_among_the_flat_integers_is_refused(tmp_path):
+    d = _good()
+    d["trajectory"]["cells"][0] = True  # json writes true; an int64 array would hold 1
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(FileFormatError, match=r"'trajectory.cells': item 0 must be an integer"):
+        load_plan(p)
 
 
 def test_write_is_atomic_and_never_overwrites(tmp_path):

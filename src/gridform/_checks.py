@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
 from itertools import chain
 from typing import Any
 
@@ -44,6 +44,7 @@ __all__ = [
     "as_finite_array",
     "as_int",
     "as_int_cells",
+    "as_int_list",
     "as_optional_int",
     "as_positive_int",
     "as_real",
@@ -493,15 +494,62 @@ def _int_pairs(value: Sequence[Any]) -> NDArray[np.int64] | None:
         return np.zeros((0, 2), dtype=np.int64)
     if set(map(type, value)) != {list} or set(map(len, value)) != {2}:
         return None
-    if set(map(type, chain.from_iterable(value))) != {int}:  # bool, float, str, numpy ints ...
+    flat = _flat_ints(lambda: chain.from_iterable(value), 2 * len(value))
+    return None if flat is None else flat.reshape(-1, 2)
+
+
+def _flat_ints(items: Callable[[], Iterable[Any]], count: int) -> NDArray[np.int64] | None:
+    """The ``count`` Python ints of ``items()`` as int64 within :data:`INT_LIMIT`, or None.
+
+    C-level passes only: the set of the items' types, one ``numpy.fromiter``
+    (``items`` is called once for each, so an iterator can be given).
+    """
+    if count == 0:
+        return np.zeros(0, dtype=np.int64)
+    if set(map(type, items())) != {int}:  # bool, float, str, numpy integers ...
         return None
     try:
-        arr = np.fromiter(chain.from_iterable(value), dtype=np.int64, count=2 * len(value))
+        arr = np.fromiter(items(), np.int64, count)
     except OverflowError:
         return None
     if max(-int(arr.min()), int(arr.max())) > INT_LIMIT:
         return None
-    return arr.reshape(-1, 2)
+    return arr
+
+
+def as_int_list(
+    value: Any,
+    name: str,
+    *,
+    length: int | None = None,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> NDArray[np.int64]:
+    """A flat list of integers within :data:`INT_LIMIT` (``length`` of them if given), as int64.
+
+    Checked like :func:`as_cell_pairs`: vectorised, then item by item for the message.
+
+    >>> as_int_list([3, 1, 2], "lengths", length=3).tolist()
+    [3, 1, 2]
+    >>> as_int_list([3, None], "lengths")
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: lengths: item 1 must be an integer, got None
+    >>> as_int_list([3], "lengths", length=2)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: lengths: has 1 integers, expected 2
+    """
+    if not isinstance(value, (list, tuple)):
+        raise error(f"{name}: expected a flat list of integers, got {type(value).__name__}")
+    arr = _flat_ints(lambda: value, len(value))
+    if arr is None:
+        for i, v in enumerate(value):
+            if not is_integer(v, limit=INT_LIMIT):
+                raise error(f"{name}: item {i} must be an integer, got {_short(v)}")
+        arr = np.array(value, dtype=np.int64)
+    if length is not None and len(arr) != length:
+        raise error(f"{name}: has {len(arr)} integers, expected {length}")
+    return arr
 
 
 def first_duplicate(cells: NDArray[np.integer]) -> tuple[int, int] | None:

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_cell_pairs, first_duplicate
+from .._checks import as_cell_pairs, as_int_list, first_duplicate
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError
 from ._decode import is_int, load_json_file
@@ -636,11 +636,9 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
 
 
 def _int_list(value: Any, key: str, source: str, length: int) -> np.ndarray:
-    if not isinstance(value, list) or not all(is_int(v) for v in value):
-        raise _fail(source, key, "expected a flat list of integers")
-    if len(value) != length:
-        raise _fail(source, key, f"has {len(value)} integers, expected {length}")
-    return np.asarray(value, dtype=np.int64)
+    """``value`` as int64, ``length`` integers (vectorised; the message names the field)."""
+    name = f"{source}: field '{key}'"
+    return as_int_list(value, name, length=length, error=FileFormatError)
 
 
 def _map_grid(rows_text: Any, shape: tuple[int, int], source: str) -> np.ndarray:
