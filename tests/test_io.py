@@ -511,3 +511,14 @@ def test_instance_obstacles_on_a_two_column_grid_are_cells():
     matrix = np.zeros((3, 2), bool)
     matrix[2, 0] = True
     assert np.argwhere(Instance((3, 2), [[0, 0]], [[2, 1]], matrix).obstacles).tolist() == [[2, 0]]
+
+
+def test_map_reader_and_writer_arguments_are_checked(tmp_path):
+    with pytest.raises(InvalidInputError, match="passable must be a string, got None"):
+        read_map(DATA / "tiny-3x5.map", passable=None)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="w_blocked must be True or False, got 'yes'"):
+        read_map(DATA / "tiny-3x5.map", w_blocked="yes")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="blocked must be a numeric array, got"):
+        write_map([["@", "."]], tmp_path / "m.map")
+    with pytest.raises(InvalidInputError, match="blocked must hold real numbers, got complex"):
+        write_map([[1j, 0]], tmp_path / "m.map")

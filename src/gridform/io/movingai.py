@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_optional_int
+from .._checks import as_bool, as_optional_int, as_real_array, as_string
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
 from ._decode import INT_LIMIT, read_input_text
@@ -85,6 +85,8 @@ def read_map(
     >>> read_map(path).astype(int).tolist()
     [[0, 0, 1], [1, 0, 0]]
     """
+    passable, blocked = as_string(passable, "passable"), as_string(blocked, "blocked")
+    w_blocked = as_bool(w_blocked, "w_blocked")
     both = set(passable) & set(blocked)
     if both:
         raise InvalidInputError(
@@ -189,7 +191,7 @@ def write_map(blocked: Any, path: str | Path, *, overwrite: bool = False) -> Non
     map
     .@.
     """
-    grid = np.asarray(blocked)
+    grid = as_real_array(blocked, "blocked")
     if grid.ndim != 2 or grid.size == 0:
         raise InvalidInputError(f"blocked must be a non-empty 2-D matrix, got shape {grid.shape}")
     if grid.dtype != np.bool_ and not np.isin(grid, (0, 1)).all():
