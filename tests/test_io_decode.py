@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 
 from gridform.cli import main
-from gridform.exceptions import FileFormatError, ResourceLimitError
+from gridform.exceptions import FileFormatError
 from gridform.grid import load_formation
 from gridform.io import load_instance, load_plan, read_map, read_tswap_instance
 from gridform.io._decode import json_depth, load_npy_bytes, loads_json
-from gridform.limits import memory_limit
 from gridform.solve import find_tswap_map, from_tswap_instance
 from gridform.world import load_scenario
 
@@ -224,6 +223,9 @@ def test_a_file_that_is_not_a_map_is_never_echoed(tmp_path: Path) -> None:
 def test_a_json_file_too_large_to_parse_is_refused_before_it_is_read(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    from gridform.exceptions import ResourceLimitError
+    from gridform.limits import memory_limit
+
     d = _doc("instance-ok.json")
     d["name"] = "x" * 100_000  # a 100 kB file: about 2.4 MB to parse
     path = _write(tmp_path / "big.json", d)
