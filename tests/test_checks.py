@@ -284,11 +284,19 @@ def test_plan_transition_on_near_valid_input(start, target, obstacles, shape):
         (True, {}, "p must be a finite number, got True"),
         (1j, {}, r"p must be a finite number, got 1j"),
         (None, {}, "p must be a finite number, got None"),
+        (10**400, {}, "p must be a finite number, got 1000"),
     ],
 )
 def test_as_real_refuses(value, kwargs, match):
     with pytest.raises(InvalidInputError, match=match):
         C.as_real(value, "p", **kwargs)
+
+
+def test_as_real_shows_numpy_values_as_numbers():
+    with pytest.raises(InvalidInputError, match=r"p must be in \[0, 1\], got 1\.5$"):
+        C.as_real(np.float64(1.5), "p", low=0, high=1)
+    with pytest.raises(InvalidInputError, match=r"p must be a finite number, got nan$"):
+        C.as_real(np.float32("nan"), "p")
 
 
 def test_as_real_accepts_numpy_and_returns_float():

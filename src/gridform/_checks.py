@@ -350,16 +350,24 @@ def as_real(
     Traceback (most recent call last):
     ...
     gridform.exceptions.InvalidInputError: heading must be a finite number, got '1'
+    >>> as_real(10**400, "heading")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidInputError: heading must be a finite number, got 1000...
     """
     real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
         value, (bool, np.bool_)
     )
-    if not real or not math.isfinite(value):
-        raise error(f"{name} must be a finite number, got {_short(value)}")
-    v = float(value)
+    try:
+        v = float(value) if real else math.nan
+    except OverflowError:  # an int beyond any float
+        v = math.inf
+    shown = _short(value if not real or type(value) in (int, float) else v)  # not np.float64(..)
+    if not math.isfinite(v):
+        raise error(f"{name} must be a finite number, got {shown}")
     below = low is not None and (v <= low if low_open else v < low)
     if below or (high is not None and v > high):
-        raise error(f"{name} must be {_range_text(low, high, low_open)}, got {value!r}")
+        raise error(f"{name} must be {_range_text(low, high, low_open)}, got {shown}")
     return v
 
 
