@@ -181,3 +181,31 @@ def test_metric_and_ros_arguments_are_checked_before_anything_runs():
         ros_demo(plan, time_scale=0)
     with pytest.raises(InvalidInputError, match="timeout must be a finite number, got inf"):
         ros_demo(plan, timeout=math.inf)
+
+
+def test_move_time_and_the_writers_check_their_arguments(tmp_path):
+    with pytest.raises(InvalidInputError, match="length must be >= 0, got -1"):
+        move_time(-1, max_speed=1, max_accel=1)
+    with pytest.raises(InvalidInputError, match="max_accel must be a positive number, got 0"):
+        move_time(1, max_speed=1, max_accel=0)
+    plan = plan_transition(shape_formation("line", 3), shape_formation("column", 3))
+    ex = execute(plan)
+    from gridform.execution.plot import save_execution_png
+
+    with pytest.raises(InvalidInputError, match="dpi must be a positive integer, got 0"):
+        save_execution_png(ex, tmp_path / "x.png", dpi=0)
+    assert not (tmp_path / "x.png").exists()
+    from gridform.execution.mcap import write_mcap
+
+    traj = metric_trajectories([ex.samples(i) for i in range(3)])
+    with pytest.raises(InvalidInputError, match="start_ns must be an integer >= 0, got -5"):
+        write_mcap(traj, tmp_path / "x.mcap", start_ns=-5)
+
+
+def test_sample_delays_checks_its_counts():
+    from gridform.execution.delays import sample_delays
+
+    with pytest.raises(InvalidInputError, match=r"n_moves must be an integer >= 0, got 2\.5"):
+        sample_delays(DelayModel(), n_agents=1, n_moves=2.5)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="model must be a DelayModel, got float"):
+        sample_delays(0.3, n_agents=1, n_moves=1)  # type: ignore[arg-type]

@@ -27,7 +27,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .._checks import as_choice, as_real
+from .._checks import as_choice, as_int, as_real
 from .._typing import RngLike
 from ..exceptions import InvalidInputError
 
@@ -165,6 +165,10 @@ def sample_delays(
     >>> sample_delays(m, n_agents=1, n_moves=2, move_agent=np.array([0, 0]), rng=1).duration
     array([2., 2.])
     """
+    if not isinstance(model, DelayModel):
+        raise InvalidInputError(f"model must be a DelayModel, got {type(model).__name__}")
+    n_agents = as_int(n_agents, "n_agents", minimum=0)
+    n_moves = as_int(n_moves, "n_moves", minimum=0)
     gen = np.random.default_rng(rng)
     speed = gen.uniform(model.speed_min, model.speed_max, n_agents)
     if model.speed_min == model.speed_max:

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_int
 from ..exceptions import InvalidInputError
 from .metric import MetricTrajectories
 
@@ -111,6 +112,7 @@ def write_mcap(
     InvalidInputError
         ``path`` exists and ``overwrite`` is false, or the ``mcap`` extra is missing.
     """
+    start_ns = as_int(start_ns, "start_ns", minimum=0)
     writer_cls = _require()
     from ..io.outputs import atomic_output
 

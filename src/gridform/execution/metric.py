@@ -139,6 +139,9 @@ def move_time(length: float, *, max_speed: float, max_accel: float) -> float:
     max_accel : float
         Acceleration limit, m/s².
     """
+    length = as_real(length, "length", low=0)
+    max_speed = as_real(max_speed, "max_speed", low=0, low_open=True)
+    max_accel = as_real(max_accel, "max_accel", low=0, low_open=True)
     if length * max_accel >= max_speed**2:
         return length / max_speed + max_speed / max_accel
     return 2.0 * math.sqrt(length / max_accel)

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_positive_int
+
 __all__ = ["plot_execution", "plot_progress", "save_execution_png"]
 
 
@@ -139,6 +141,7 @@ def save_execution_png(ex: Any, path: Any, *, dpi: int = 110) -> None:
     dpi : int
         Resolution of the picture.
     """
+    dpi = as_positive_int(dpi, "dpi")
     import matplotlib.pyplot as plt
 
     fig = plt.figure(figsize=(13, 5.5))
