@@ -465,8 +465,9 @@ def as_cell_pairs(
 ) -> NDArray[np.int64]:
     """A list of ``[row, col]`` integer pairs, as a file parser gives them, as ``(N, 2)`` int64.
 
-    The value must be a list of 2-item lists of integers (bools are not; tuples do) within
-    :data:`INT_LIMIT`; the grid is not checked. Design: a file may hold millions of
+    The value must be a list (or tuple) of 2-item lists (or tuples) of integers within
+    :data:`INT_LIMIT`, bools not counted as integers; the grid is not checked.
+    Design: a file may hold millions of
     cells, so the common case is checked in a few C-level passes (the types and
     lengths of all items, one ``numpy.fromiter``) and only a list that fails them
     is searched item by item for the first bad one, which the message names.
