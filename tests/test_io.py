@@ -111,6 +111,16 @@ def test_save_never_overwrites_unless_asked(tmp_path):
         (lambda d: d.update(start=[], target=[]), r"field 'start': has no cells"),
         (lambda d: d.update(following="no"), r"field 'following': expected true or false"),
         (lambda d: d.update(name=3), r"field 'name': expected a string"),
+        (lambda d: d["start"].__setitem__(1, [1, True]), r"field 'start': item 1 must be a \["),
+        (lambda d: d["target"].__setitem__(2, [2, 10**30]), r"field 'target': item 2 must be"),
+        (lambda d: d["obstacles"].append("x"), r"field 'obstacles': item 1 must be .*, got 'x'"),
+        # the first cell that repeats an earlier one, and that one's first index
+        (
+            lambda d: d.update(
+                target=[[2, 3], [0, 3], [2, 3], [0, 3]], start=[*d["start"], [2, 0]]
+            ),
+            r"field 'target': cells 0 and 2 are both \[2, 3\]",
+        ),
     ],
 )
 def test_malformed_instance(tmp_path, change, match):
@@ -396,7 +406,10 @@ def test_malformed_scen(tmp_path, text, match):
 
 @pytest.mark.parametrize(
     ("n", "match"),
-    [(3, r"n=3 but .*tiny-3x5\.scen has only 2 agents"), (0, r"n must be a positive integer")],
+    [
+        (3, r"n=3 but .*tiny-3x5\.scen has only 2 agents"),
+        (0, r"n must be an integer >= 1 or None, got 0"),
+    ],
 )
 def test_read_scen_bad_n(n, match):
     with pytest.raises(InvalidInputError, match=match):
@@ -473,7 +486,8 @@ def test_read_mapf_vis_skips_solver_headers():
     [
         ([[0, 0]], r"trajectory must have shape \(T\+1, N, 2\), got an array of shape \(1, 2\)"),
         (np.zeros((0, 1, 2)), r"trajectory must have shape"),
-        ([[[0.5, 0]]], r"trajectory cells must be integers"),
+        ([[[0.5, 0]]], r"trajectory must hold integer cells, got 0\.5"),
+        ([[[True, False]]], r"trajectory must hold integer cells, got booleans"),
     ],
 )
 def test_format_mapf_vis_bad_trajectory(traj, match):
@@ -502,3 +516,14 @@ def test_instance_obstacles_on_a_two_column_grid_are_cells():
     matrix = np.zeros((3, 2), bool)
     matrix[2, 0] = True
     assert np.argwhere(Instance((3, 2), [[0, 0]], [[2, 1]], matrix).obstacles).tolist() == [[2, 0]]
+
+
+def test_map_reader_and_writer_arguments_are_checked(tmp_path):
+    with pytest.raises(InvalidInputError, match="passable must be a string, got None"):
+        read_map(DATA / "tiny-3x5.map", passable=None)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="w_blocked must be True or False, got 'yes'"):
+        read_map(DATA / "tiny-3x5.map", w_blocked="yes")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="blocked must be a numeric array, got"):
+        write_map([["@", "."]], tmp_path / "m.map")
+    with pytest.raises(InvalidInputError, match="blocked must hold real numbers, got complex"):
+        write_map([[1j, 0]], tmp_path / "m.map")

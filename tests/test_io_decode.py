@@ -224,3 +224,26 @@ def test_a_file_that_is_not_a_map_is_never_echoed(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match=r"not a Moving AI \.map file") as exc:
         load_tswap(inst)
     assert "root:" not in str(exc.value) and "/bin/bash" not in str(exc.value)
+
+
+def test_a_json_file_too_large_to_parse_is_refused_before_it_is_read(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from gridform.exceptions import ResourceLimitError
+    from gridform.limits import memory_limit
+
+    d = _doc("instance-ok.json")
+    d["name"] = "x" * 100_000  # a 100 kB file: about 2.4 MB to parse
+    path = _write(tmp_path / "big.json", d)
+    with (
+        memory_limit(1 << 20),
+        pytest.raises(
+            ResourceLimitError, match=r"big\.json: parsing 9.\.. KiB of JSON needs about 2\.. MiB"
+        ),
+    ):
+        load_instance(path)
+    assert load_instance(path).name == d["name"]  # within the default limit
+    err = _one_line_exit_2(
+        ["transition", str(path), "--max-memory", "1M"], capsys, "over the memory limit of 1.0 MiB"
+    )
+    assert "parsing" in err

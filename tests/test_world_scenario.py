@@ -141,11 +141,11 @@ BAD = [
     (_with(goal=[1]), r"goal must be a \[row, col\] pair of integers, got \[1\]"),
     (_with(goal=[1, 9]), r"goal \(1, 9\) is off the 3x4 world"),
     (_with(start=[1, 1], world={"ascii": "....\n.#..\n...."}), r"start \(1, 1\) is a blocked cell"),
-    (_with(agents=0), r"agents must be at least 1, got 0"),
-    (_with(agents="5"), r"agents must be an integer, got '5'"),
+    (_with(agents=0), r"agents must be an integer >= 1, got 0"),
+    (_with(agents="5"), r"agents must be an integer >= 1, got '5'"),
     (_with(speed=3), r"unknown key 'speed' at the top level"),
     (_with(policy="fast"), r"policy must be 'safe' or 'paper', got 'fast'"),
-    (_with(moves_per_step=0), r"moves_per_step must be at least 1"),
+    (_with(moves_per_step=0), r"moves_per_step must be an integer >= 1, got 0"),
     (_with(world={"ascii": "..", "map": "x.map"}), r"world needs exactly one of 'map' or 'ascii'"),
     (_with(world={"ascii": "..x"}), r"world: world.ascii row 0 col 2 has unknown character 'x'"),
     (_with(world={"map": "missing.map"}), r"world.map file .*missing.map.* does not exist"),
@@ -172,6 +172,23 @@ BAD = [
     ),
     (_with(moving_obstacles={"path": [[0, 0]]}), r"moving_obstacles must be a list of tables"),
     (_with(random_obstacles={"count": 1}), r"random_obstacles needs the key 'velocity'"),
+    # the checks of gridform._checks, named by file and key
+    (_with(name=""), r"scenario <dict>: name must be a non-empty string, got ''"),
+    (_with(description=3), r"description must be a string, got 3"),
+    (_with(agents=10**30), r"agents must be an integer within \+-2\*\*62, got 1000"),
+    (_with(seed=-1), r"seed must be an integer >= 0, got -1"),
+    (_with(start=[1, True]), r"start must be a \[row, col\] pair of integers, got \[1, True\]"),
+    (_with(method="best"), r"method must be 'auto', 'pipeline' or 'optimal', got 'best'"),
+    (_with(time_limit=0), r"time_limit must be a number of seconds > 0, got 0"),
+    (_with(time_limit="1"), r"time_limit must be a number of seconds > 0, got '1'"),
+    (_with(world={"ascii": 3}), r"world.ascii must be a string, got 3"),
+    (_with(world={"ascii": "..", "water_blocked": "no"}), r"water_blocked must be True or False"),
+    (_with(formation={"offsets": [[0, 0], [0]]}), r"formation.offsets: item 1 must be a \[row"),
+    (_with(formation={"offsets": [[0, 0]], "grid": [2.5, 3]}), r"formation.grid must be a \["),
+    (
+        _with(moving_obstacles=[{"name": 7, "path": [[0, 0]]}]),
+        r"moving_obstacles\[0\].name must be a string, got 7",
+    ),
 ]
 
 
