@@ -49,7 +49,7 @@ from gridform.execution import (
     min_separation,
     plan_precedence,
 )
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.io import load_tswap
 from gridform.mapf import solve_unlabeled
 from gridform.validator import validate_execution
@@ -70,8 +70,8 @@ def _plans(quick: bool) -> list[tuple[str, str, Any]]:
         grid = (2 * n + 1, 2 * n + 1)
         for following in (False, True):
             plan = plan_transition(
-                shape_formation("line", n, grid),
-                shape_formation("box", n, grid),
+                named_formation("line", n, grid),
+                named_formation("box", n, grid),
                 following=following,
             )
             out.append(("transition", f"line->box N={n}", plan))

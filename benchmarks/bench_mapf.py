@@ -85,7 +85,7 @@ _NAME = re.compile(r"^(?P<map>.+)_(?P<n>\d+)agents_(?P<i>\d+)\.txt$")
 
 def generated_instance(kind: str, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(blocked, starts, goals)`` of a formation-like instance on an open grid."""
-    from gridform.grid import shape_formation
+    from gridform.grid import named_formation
 
     if kind == "block-block":
         side = math.ceil(math.sqrt(n))
@@ -98,8 +98,8 @@ def generated_instance(kind: str, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     shape = (n // 2 + 4, n + 4)
     return (
         np.zeros(shape, dtype=bool),
-        shape_formation(first, n, shape),
-        shape_formation(second, n, shape),
+        named_formation(first, n, shape),
+        named_formation(second, n, shape),
     )
 
 

@@ -39,12 +39,12 @@ QUICK = CASES[:2] + CASES[3:4]
 def _case(kind: str, n: int, side: int) -> dict:
     import numpy as np
 
-    from gridform.grid import shape_formation
+    from gridform.grid import named_formation
     from gridform.limits import transition_memory
     from gridform.transition import plan_transition
 
     if kind == "open":
-        s, t, O = shape_formation("v", n), shape_formation("line", n), None
+        s, t, O = named_formation("v", n), named_formation("line", n), None
         shape = (2 * n + 1, 2 * n + 1)
     else:
         rng = np.random.default_rng(0)

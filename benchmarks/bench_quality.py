@@ -2,7 +2,7 @@
 
 Cases (all seeded):
 
-* **shapes** — the 42 ordered pairs of the named shapes (``gridform.grid.SHAPES``)
+* **shapes** — the 42 ordered pairs of the named shapes (``gridform.grid.FORMATION_NAMES``)
   for each N of ``--sizes`` on the free ``(2N+1)``-grid and with 10 % random
   obstacles (start and target cells kept free, one connected region), both
   semantics;
@@ -65,14 +65,14 @@ def _block(free, center, n):
 
 
 def cases(args) -> list[dict]:
-    from gridform.grid import SHAPES, shape_formation
+    from gridform.grid import FORMATION_NAMES, named_formation
     from gridform.io import read_map
 
     out = []
     for n in args.sizes if "shapes" in args.groups else ():
         side = 2 * n + 1
-        for k, (a, b) in enumerate(itertools.permutations(SHAPES, 2)):
-            s, t = shape_formation(a, n), shape_formation(b, n)
+        for k, (a, b) in enumerate(itertools.permutations(FORMATION_NAMES, 2)):
+            s, t = named_formation(a, n), named_formation(b, n)
             for grid in ("free", "obst10"):
                 blocked = np.zeros((side, side), bool)
                 if grid == "obst10":

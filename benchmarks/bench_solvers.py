@@ -30,7 +30,7 @@ PAIRS = [("column", "line"), ("v", "box"), ("wedge", "line"), ("diamond", "line"
 
 def main() -> None:
     from gridform.baselines import bottleneck_lower_bound
-    from gridform.grid import shape_formation
+    from gridform.grid import named_formation
     from gridform.optimal import solve_exact
     from gridform.optimal.constraints import build_constraints
     from gridform.optimal.network import time_network
@@ -54,7 +54,7 @@ def main() -> None:
             soc_times: dict[str, list[float]] = {}
             soc_proven: dict[str, int] = {}
             for a, b in PAIRS:
-                s, t = shape_formation(a, n), shape_formation(b, n)
+                s, t = named_formation(a, n), named_formation(b, n)
                 lb = bottleneck_lower_bound(~free, s, t)
                 opt = None
                 for be in backends + (["flow"] if f else []):

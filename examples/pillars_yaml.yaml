@@ -11,10 +11,10 @@ policy: safe
 world:
   map: random-32-32-10.map   # a map bundled with gridform (found wherever it is installed)
 formation:
-  shape: diamond
+  name: diamond
 moving_obstacles:
   - name: boulder
     start: [2, 2]
     velocity: [1, 1]
     steps: 25
-    shape: [[0, 0], [0, 1], [1, 0], [1, 1]]
+    footprint: [[0, 0], [0, 1], [1, 0], [1, 1]]

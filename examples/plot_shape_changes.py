@@ -16,12 +16,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import gridform
-from gridform.grid import SHAPES, shape_formation
+from gridform.grid import FORMATION_NAMES, named_formation
 
 N = 12
 rows = []
-for a, b in itertools.permutations(SHAPES, 2):
-    start, target = shape_formation(a, N), shape_formation(b, N)
+for a, b in itertools.permutations(FORMATION_NAMES, 2):
+    start, target = named_formation(a, N), named_formation(b, N)
     pipe = gridform.plan_transition(start, target, method="pipeline")
     auto = gridform.plan_transition(start, target)
     assert gridform.validate(pipe) == [] and gridform.validate(auto) == []
@@ -35,13 +35,13 @@ ratio = np.array([p / q for _, _, p, q, _, _ in rows])
 print(f"pipeline / auto: mean {ratio.mean():.2f}, max {ratio.max():.2f}; "
       f"proven optimal: {sum(r[5] for r in rows)} of {len(rows)}")  # fmt: skip
 
-excess = np.zeros((len(SHAPES), len(SHAPES)))
+excess = np.zeros((len(FORMATION_NAMES), len(FORMATION_NAMES)))
 for a, b, p, q, _, _ in rows:
-    excess[SHAPES.index(a), SHAPES.index(b)] = p / q
+    excess[FORMATION_NAMES.index(a), FORMATION_NAMES.index(b)] = p / q
 fig, ax = plt.subplots(figsize=(6, 5))
 im = ax.imshow(np.where(excess > 0, excess, np.nan), cmap="viridis")
-ax.set_xticks(range(len(SHAPES)), SHAPES, rotation=45)
-ax.set_yticks(range(len(SHAPES)), SHAPES)
+ax.set_xticks(range(len(FORMATION_NAMES)), FORMATION_NAMES, rotation=45)
+ax.set_yticks(range(len(FORMATION_NAMES)), FORMATION_NAMES)
 ax.set_xlabel("to")
 ax.set_ylabel("from")
 ax.set_title(f"pipeline makespan / auto makespan, N = {N}")

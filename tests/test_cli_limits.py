@@ -47,7 +47,7 @@ def _scenario(path: Path, *, agents: int = 5, grid: str = "", world: str = "") -
     world = world or 'ascii = """\n' + "\n".join(["." * 22] * 20) + '\n"""'
     path.write_text(
         f'name = "s"\nagents = {agents}\nstart = [15, 10]\ngoal = [2, 10]\n'
-        f'[formation]\nshape = "v"\n{grid}\n[world]\n{world}\n',
+        f'[formation]\nname = "v"\n{grid}\n[world]\n{world}\n',
         encoding="utf-8",
     )
     return path

@@ -61,7 +61,7 @@ def test_deadlock_exit_code(capsys):
 @pytest.mark.parametrize(
     ("args", "match"),
     [
-        (["transition"], "give an instance file, or all of --agents N --from SHAPE --to SHAPE"),
+        (["transition"], "give an instance file, or all of --agents N --from NAME --to NAME"),
         (["transition", "--agents", "0", "--from", "v", "--to", "box"], "--agents must be"),
         (["transition", "nope.json"], "nope.json"),
         (

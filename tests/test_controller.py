@@ -19,12 +19,12 @@ from gridform.exceptions import (
     InvalidObstaclesError,
     NoFreeCellError,
 )
-from gridform.grid import shape_formation, to_matrix
+from gridform.grid import named_formation, to_matrix
 from gridform.transition import TransitionPlan
 from gridform.validator import validate_trajectory
 
 SHAPE = (11, 11)
-V5 = to_matrix(shape_formation("v", 5), SHAPE)
+V5 = to_matrix(named_formation("v", 5), SHAPE)
 
 
 def empty(shape: tuple[int, int] = SHAPE) -> np.ndarray:

@@ -18,7 +18,7 @@ from gridform.exceptions import (
     InvalidInputError,
     NoFreeCellError,
 )
-from gridform.grid import shape_formation, to_matrix
+from gridform.grid import named_formation, to_matrix
 
 
 def cells(M: np.ndarray) -> list[tuple[int, int]]:
@@ -170,7 +170,7 @@ def test_find_free_bad_inputs() -> None:
 
 
 def test_untouched_formation_is_kept() -> None:
-    F = to_matrix(shape_formation("v", 5), (11, 11))
+    F = to_matrix(named_formation("v", 5), (11, 11))
     O = mat((11, 11), (0, 0))
     assert (evasion_formation(F, O, O) == F).all()
 
@@ -254,7 +254,7 @@ def test_evasion_bad_inputs() -> None:
 def test_fig2_diagonal_obstacle_evasion_formation_step() -> None:
     # the paper's Fig. 2 setting: a 2x2 obstacle approaches the V diagonally from the
     # upper left. Desired cells it threatens move perpendicular to its motion.
-    F = to_matrix(shape_formation("v", 5), (11, 11))
+    F = to_matrix(named_formation("v", 5), (11, 11))
     O_now = np.zeros((11, 11), dtype=bool)
     O_now[4:6, 2:4] = True  # covers (5, 3)... and next (5..6, 3..4) covers (5, 4), (6, 3)
     O_next = np.zeros((11, 11), dtype=bool)

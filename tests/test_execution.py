@@ -24,7 +24,7 @@ from gridform.execution import (
     precedence_from_trajectory,
     save_execution,
 )
-from gridform.grid import SHAPES, shape_formation
+from gridform.grid import FORMATION_NAMES, named_formation
 from gridform.io import plan_to_dict
 from gridform.validator import validate_execution
 
@@ -88,12 +88,12 @@ def test_cell_order_is_the_des_token_order(following, n):
     """The order read off the trajectory is the order of Algorithm 1's tokens."""
     checked = 0
     grid = (2 * n + 1, 2 * n + 1)
-    for a in SHAPES:
-        for b in SHAPES:
+    for a in FORMATION_NAMES:
+        for b in FORMATION_NAMES:
             if a == b:
                 continue
             plan = plan_transition(
-                shape_formation(a, n, grid), shape_formation(b, n, grid), following=following
+                named_formation(a, n, grid), named_formation(b, n, grid), following=following
             )
             if plan.metrics.repairs or plan.metrics.replans or plan.model is None:
                 continue  # the model is that of the first schedule only
@@ -127,7 +127,7 @@ def test_delay_model_checks():
 def _plan(n=8, following=False, a="line", b="circle"):
     grid = (2 * n + 1, 2 * n + 1)
     return plan_transition(
-        shape_formation(a, n, grid), shape_formation(b, n, grid), following=following
+        named_formation(a, n, grid), named_formation(b, n, grid), following=following
     )
 
 
@@ -210,7 +210,7 @@ def test_execute_a_world_run():
 
     world = np.zeros((9, 14), dtype=bool)
     world[4, 6] = True
-    run = simulate(world, shape_formation("line", 3, (7, 7)), (2, 3), (6, 10), grid_shape=(7, 7))
+    run = simulate(world, named_formation("line", 3, (7, 7)), (2, 3), (6, 10), grid_shape=(7, 7))
     doc = json.loads(json.dumps(run.to_dict()))
     ex = execute(doc, delay_model(0.3, jitter=0.3), rng=5)
     out = ex.to_dict()
@@ -256,7 +256,7 @@ def test_validator_catches_broken_executions():
     broken["robots"][1]["samples"] = broken["robots"][0]["samples"]
     kinds = {v.kind for v in validate_execution(broken)}
     assert {"separation", "target"} <= kinds
-    assert validate_execution({"format": "gridform/execution@1"})[0].kind == "shape"
+    assert validate_execution({"format": "gridform/execution@1"})[0].kind == "malformed"
 
 
 def test_save_and_load_execution(tmp_path):

@@ -14,13 +14,13 @@ from gridform.cli import main
 from gridform.exceptions import InvalidInputError
 from gridform.execution import DelayModel, execute
 from gridform.execution.metric import WorldFrame, metric_trajectories, move_time
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 
 
 def _execution(n=6, seed=0):
     grid = (2 * n + 1, 2 * n + 1)
     plan = plan_transition(
-        shape_formation("line", n, grid), shape_formation("box", n, grid), following=True
+        named_formation("line", n, grid), named_formation("box", n, grid), following=True
     )
     return execute(plan, DelayModel(p_stall=0.3, jitter=0.5), rng=seed)
 
@@ -175,7 +175,7 @@ def test_metric_and_ros_arguments_are_checked_before_anything_runs():
         metric_trajectories([np.array([[0.0, 0, 0]])], dt="0.1")
     from gridform.execution.ros import ros_demo
 
-    plan = plan_transition(shape_formation("line", 3), shape_formation("column", 3))
+    plan = plan_transition(named_formation("line", 3), named_formation("column", 3))
     # refused whether or not ROS 2 is installed: the arguments come first
     with pytest.raises(InvalidInputError, match="time_scale must be a positive number, got 0"):
         ros_demo(plan, time_scale=0)
@@ -188,7 +188,7 @@ def test_move_time_and_the_writers_check_their_arguments(tmp_path):
         move_time(-1, max_speed=1, max_accel=1)
     with pytest.raises(InvalidInputError, match="max_accel must be a positive number, got 0"):
         move_time(1, max_speed=1, max_accel=0)
-    plan = plan_transition(shape_formation("line", 3), shape_formation("column", 3))
+    plan = plan_transition(named_formation("line", 3), named_formation("column", 3))
     ex = execute(plan)
     from gridform.execution.plot import save_execution_png
 

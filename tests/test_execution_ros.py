@@ -12,7 +12,7 @@ from gridform.cli import main
 from gridform.exceptions import DeadlockError
 from gridform.execution import delay_model, plan_precedence
 from gridform.execution.ros import ros_available
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.validator import validate_execution
 
 _WHY = ros_available()
@@ -28,8 +28,8 @@ pytestmark = [
 def _plan(n=6, following=True, obstacles=None):
     grid = (2 * n + 1, 2 * n + 1)
     return plan_transition(
-        shape_formation("line", n, grid),
-        shape_formation("circle", n, grid),
+        named_formation("line", n, grid),
+        named_formation("circle", n, grid),
         obstacles,
         shape=grid,
         following=following,

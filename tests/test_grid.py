@@ -7,22 +7,22 @@ import pytest
 
 from gridform import FileFormatError, InvalidFormationError, InvalidObstaclesError
 from gridform.grid import (
-    SHAPES,
+    FORMATION_NAMES,
     as_cells,
     as_obstacles,
     default_grid_shape,
     format_ascii,
     load_formation,
+    named_formation,
     parse_ascii,
-    shape_formation,
     to_matrix,
 )
 
 
-@pytest.mark.parametrize("name", SHAPES)
+@pytest.mark.parametrize("name", FORMATION_NAMES)
 @pytest.mark.parametrize("n", [1, 2, 5, 12, 50])
 def test_shapes_fit_the_default_grid_and_are_distinct(name, n):
-    cells = shape_formation(name, n)
+    cells = named_formation(name, n)
     assert cells.shape == (n, 2)
     side = 2 * n + 1
     assert (cells >= 0).all() and (cells < side).all()
@@ -34,15 +34,15 @@ def test_shapes_fit_the_default_grid_and_are_distinct(name, n):
 
 def test_paper_v_by_hand():
     # apex in front (row 4), arms one row and one column further out each
-    assert shape_formation("v", 5).tolist() == [[4, 5], [5, 4], [5, 6], [6, 3], [6, 7]]
+    assert named_formation("v", 5).tolist() == [[4, 5], [5, 4], [5, 6], [6, 3], [6, 7]]
 
 
 def test_shapes_on_a_given_grid_and_errors():
-    assert shape_formation("column", 3, shape=(5, 3)).tolist() == [[1, 1], [2, 1], [3, 1]]
-    with pytest.raises(InvalidFormationError, match="unknown shape 'star'"):
-        shape_formation("star", 3)
+    assert named_formation("column", 3, shape=(5, 3)).tolist() == [[1, 1], [2, 1], [3, 1]]
+    with pytest.raises(InvalidFormationError, match="unknown formation name 'star'"):
+        named_formation("star", 3)
     with pytest.raises(InvalidFormationError, match="does not fit the 2x2 grid"):
-        shape_formation("line", 5, shape=(2, 2))
+        named_formation("line", 5, shape=(2, 2))
     with pytest.raises(InvalidFormationError, match="n_agents must be an integer >= 1, got 0"):
         default_grid_shape(0)
 

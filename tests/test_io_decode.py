@@ -196,7 +196,7 @@ def test_a_map_file_beside_the_scenario_wins_over_a_bundled_one(tmp_path: Path) 
     )
     doc = {"name": "m", "agents": 1, "start": [0, 5], "goal": [0, 30]}
     lines = [f"{k} = {json.dumps(v)}" for k, v in doc.items()]
-    lines += ["[world]", 'map = "random-32-32-10.map"', "[formation]", 'shape = "line"']
+    lines += ["[world]", 'map = "random-32-32-10.map"', "[formation]", 'name = "line"']
     (tmp_path / "s.toml").write_text("\n".join(lines) + "\n")
     assert load_scenario(tmp_path / "s.toml").world.shape == (1, 40)
 

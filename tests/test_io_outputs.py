@@ -24,7 +24,7 @@ from gridform.io.outputs import (
 )
 
 DATA = Path(__file__).parent / "data"
-SHAPES = ["--agents", "3", "--from", "line", "--to", "column"]
+CHANGE = ["--agents", "3", "--from", "line", "--to", "column"]
 
 TINY = (Path(__file__).parent / "data" / "tiny-scenario.toml").read_text()
 
@@ -111,25 +111,32 @@ def test_check_output_folder(tmp_path: Path) -> None:
 
 def test_transition_out_and_png_the_same_file(tmp_path: Path, capsys) -> None:
     x = tmp_path / "x.png"
-    _exit_2(["transition", *SHAPES, "--out", str(x), "--png", str(x)], capsys, "same file")
+    _exit_2(["transition", *CHANGE, "--out", str(x), "--png", str(x)], capsys, "same file")
     assert _names(tmp_path) == []
 
 
 def test_transition_png_into_a_missing_folder_leaves_no_plan(tmp_path: Path, capsys) -> None:
     a = tmp_path / "a.json"
-    argv = ["transition", *SHAPES, "--out", str(a), "--png", str(tmp_path / "nodir" / "a.png")]
+    argv = [
+        "transition",
+        *CHANGE,
+        "--out",
+        str(a),
+        "--png",
+        str(tmp_path / "nodir" / "a.png"),
+    ]
     _exit_2(argv, capsys, "does not exist")
     assert _names(tmp_path) == []
 
 
 def test_transition_out_and_mapf_vis_the_same_file(tmp_path: Path, capsys) -> None:
     s = tmp_path / "s"
-    _exit_2(["transition", *SHAPES, "--out", str(s), "--mapf-vis", str(s)], capsys, "same file")
+    _exit_2(["transition", *CHANGE, "--out", str(s), "--mapf-vis", str(s)], capsys, "same file")
     assert _names(tmp_path) == []
 
 
 def test_png_with_another_suffix_is_refused(tmp_path: Path, capsys) -> None:
-    _exit_2(["transition", *SHAPES, "--png", str(tmp_path / "b.svg")], capsys, "'.svg' is not")
+    _exit_2(["transition", *CHANGE, "--png", str(tmp_path / "b.svg")], capsys, "'.svg' is not")
     assert _names(tmp_path) == []
 
 
@@ -148,7 +155,7 @@ def test_transition_png_is_complete_or_absent(tmp_path: Path, monkeypatch, capsy
         raise KeyboardInterrupt
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", interrupted)
-    assert main(["transition", *SHAPES, "--png", str(tmp_path / "t.png"), "--quiet"]) == 130
+    assert main(["transition", *CHANGE, "--png", str(tmp_path / "t.png"), "--quiet"]) == 130
     assert "interrupted" in capsys.readouterr().err
     assert _names(tmp_path) == []
 

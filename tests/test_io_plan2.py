@@ -112,7 +112,7 @@ def test_malformed_plan2(tmp_path, change, match):
         load_plan(p)
     # the validator reads it on its own and reports a shape violation, no exception
     kinds = {v.kind for v in validate(d)}
-    assert kinds == {"shape"}
+    assert kinds == {"malformed"}
 
 
 def test_a_bool_among_the_flat_integers_is_refused(tmp_path):

@@ -97,9 +97,9 @@ def test_max_memory_inf_and_small_limits():
 
 
 def test_optimal_method_checks_its_time_expanded_model():
-    from gridform.grid import shape_formation
+    from gridform.grid import named_formation
 
-    s, t = shape_formation("column", 12), shape_formation("line", 12)
+    s, t = named_formation("column", 12), named_formation("line", 12)
     pipeline = plan_transition(s, t, method="pipeline")
     need = limits.transition_memory(pipeline.shape, 12, bfs=False)
     # room for the pipeline, not for the exact model

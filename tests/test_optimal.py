@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gridform import plan_transition, shape_formation
+from gridform import named_formation, plan_transition
 from gridform.baselines import bottleneck_lower_bound, optimal_makespan
 from gridform.des import run_fast_engine, run_matrix_engine
 from gridform.exceptions import InfeasibleTransitionError, InvalidInputError
@@ -203,7 +203,7 @@ def test_auto_is_never_worse_than_the_pipeline(seed, n, following, density):
 
 
 def test_auto_is_deterministic():
-    s, t = shape_formation("column", 12), shape_formation("line", 12)
+    s, t = named_formation("column", 12), named_formation("line", 12)
     a, b = plan_transition(s, t), plan_transition(s, t)
     assert np.array_equal(a.trajectory, b.trajectory)
 
@@ -212,7 +212,7 @@ def test_auto_is_deterministic():
 @pytest.mark.parametrize(("a", "b"), [("column", "line"), ("wedge", "line"), ("v", "box")])
 def test_shape_changes_reach_the_proven_optimum(a, b, following):
     """The issue's cases: column->line N = 15 took 28 steps under the pipeline, 8 suffice."""
-    s, t = shape_formation(a, 15), shape_formation(b, 15)
+    s, t = named_formation(a, 15), named_formation(b, 15)
     pipe = plan_transition(s, t, following=following, method="pipeline")
     for method in ("auto", "optimal"):
         plan = plan_transition(s, t, following=following, method=method)
@@ -236,7 +236,7 @@ def test_sum_of_costs_stage_is_proven_on_a_small_case():
 
 @pytest.mark.parametrize("backend", ["sat", "highs"])
 def test_backends_agree_on_feasibility_and_soc(backend):
-    s, t = shape_formation("wedge", 8), shape_formation("line", 8)
+    s, t = named_formation("wedge", 8), named_formation("line", 8)
     free = np.ones((17, 17), bool)
     for T, want in ((2, "unsat"), (3, "sat")):
         net = time_network(free, s, t, T)
@@ -251,7 +251,7 @@ def test_backends_agree_on_feasibility_and_soc(backend):
 
 def test_cpsat_backend_when_installed():
     pytest.importorskip("ortools", reason="OR-Tools (the cpsat extra) is not installed")
-    s, t = shape_formation("wedge", 8), shape_formation("line", 8)
+    s, t = named_formation("wedge", 8), named_formation("line", 8)
     c = build_constraints(time_network(np.ones((17, 17), bool), s, t, 3), following=False)
     ans = solve_model(c, backend="cpsat", soc=True)
     assert (ans.status, ans.soc, ans.soc_optimal) == ("sat", 17, True)
@@ -305,7 +305,7 @@ def test_solve_unlabeled_takes_method():
 )
 def test_bad_method_arguments(kwargs, match):
     with pytest.raises(InvalidInputError, match=match):
-        plan_transition(shape_formation("v", 3), shape_formation("line", 3), **kwargs)
+        plan_transition(named_formation("v", 3), named_formation("line", 3), **kwargs)
 
 
 def test_paper_policy_stays_the_papers_pipeline():
@@ -323,7 +323,7 @@ def test_model_of_trajectory_orders_shared_cells_as_the_plan():
 
 
 def test_deterministic_budget_gives_unknown_not_a_wrong_answer():
-    s, t = shape_formation("column", 20), shape_formation("line", 20)
+    s, t = named_formation("column", 20), named_formation("line", 20)
     c = build_constraints(time_network(np.ones((41, 41), bool), s, t, 10), following=False)
     ans = solve_model(c, limits=Limits(conflicts=1))
     assert ans.status in ("unknown", "unsat")  # T = 10 is below the optimum 11
@@ -400,7 +400,7 @@ def test_controller_and_scenarios_take_method():
     assert FormationController(F, policy="paper").method == "pipeline"
     with pytest.raises(InvalidInputError, match="method must be 'pipeline'"):
         FormationController(F, policy="paper", method="optimal")
-    spec = {"agents": 1, "start": [1, 1], "goal": [1, 3], "formation": {"shape": "v"},
+    spec = {"agents": 1, "start": [1, 1], "goal": [1, 3], "formation": {"name": "v"},
             "world": {"ascii": "....\n....\n...."}}  # fmt: skip
     sc = scenario_from_dict({**spec, "method": "optimal", "time_limit": 0.5})
     assert (sc.method, sc.time_limit) == ("optimal", 0.5)

@@ -13,8 +13,8 @@ from gridform import (
     InvalidFormationError,
     InvalidInputError,
     InvalidObstaclesError,
+    named_formation,
     plan_transition,
-    shape_formation,
     validate,
 )
 from gridform.grid import parse_ascii
@@ -83,7 +83,7 @@ def test_bfs_paths_equal_l1_paths_on_open_grid():
 
 
 def test_paper_v_to_line_five_agents():
-    plan = plan_transition(shape_formation("v", 5), shape_formation("line", 5))
+    plan = plan_transition(named_formation("v", 5), named_formation("line", 5))
     assert plan.status == "done" and validate(plan) == []
     # V apex (4,5) -> line row 5: arms at rows 5, 6 -> lower bound 1 step
     assert plan.metrics.lb_makespan == 1
@@ -214,7 +214,7 @@ def _maze_instance():
 def test_engines_give_same_plan(case, options):
     """The matrix engine and the fast engine schedule the same paths the same way."""
     if case == "wedge-circle":
-        s, t, O = shape_formation("wedge", 12), shape_formation("circle", 12), None
+        s, t, O = named_formation("wedge", 12), named_formation("circle", 12), None
     elif case == "maze":
         s, t, O = _maze_instance()
     else:

@@ -161,7 +161,7 @@ def test_every_violation_is_reported_not_only_the_first():
 def test_malformed_input_is_a_shape_violation(kwargs, match):
     args: dict[str, Any] = {"trajectory": [[[0, 0]]], "shape": (2, 2), **kwargs}
     out = validate_trajectory(args.pop("trajectory"), **args)
-    assert kinds(out) == ["shape"]
+    assert kinds(out) == ["malformed"]
     assert re.search(match, out[0].message), out[0].message
 
 
@@ -336,7 +336,7 @@ def test_plan_checked_against_an_instance():
 def test_malformed_plan_is_a_shape_violation(change, match):
     d = {**plan_dict(), **change}
     out = validate(d)
-    assert kinds(out) == ["shape"]
+    assert kinds(out) == ["malformed"]
     assert match in out[0].message
 
 
@@ -463,12 +463,12 @@ def test_malformed_run_is_a_shape_violation(change, match):
     run = copy.deepcopy(run_dict())
     change(run)
     out = validate_run(run)
-    assert kinds(out) == ["shape"]
+    assert kinds(out) == ["malformed"]
     assert re.search(match, out[0].message), out[0].message
 
 
 def test_run_must_be_a_dict():
-    assert kinds(validate_run([1, 2])) == ["shape"]  # type: ignore[arg-type]
+    assert kinds(validate_run([1, 2])) == ["malformed"]  # type: ignore[arg-type]
 
 
 # -------------------------------------------------------------- dataclass details
@@ -506,7 +506,7 @@ def test_planned_transitions_validate_and_survive_a_file_round_trip(tmp_path, a,
     from gridform.io import load_plan, save_plan
 
     plan = gridform.plan_transition(
-        gridform.shape_formation(a, 7), gridform.shape_formation(b, 7), following=following
+        gridform.named_formation(a, 7), gridform.named_formation(b, 7), following=following
     )
     assert validate(plan) == []
     save_plan(plan, tmp_path / "plan.json")
@@ -553,7 +553,7 @@ def test_tampered_plan_is_caught():
     import gridform
 
     plan = gridform.plan_transition(
-        gridform.shape_formation("line", 5), gridform.shape_formation("column", 5)
+        gridform.named_formation("line", 5), gridform.named_formation("column", 5)
     )
     traj = np.delete(plan.trajectory, 1, axis=0)  # drop a step: somebody jumps
     assert "jump" in kinds(
@@ -601,7 +601,7 @@ def test_run_following_must_be_a_bool_not_a_string():
     run["following"] = "false"  # bool("false") is True: it switched the check off
     assert [
         (v.kind, "following must be true or false" in v.message) for v in validate_run(run)
-    ] == [("shape", True)]
+    ] == [("malformed", True)]
     run["following"] = False
     assert kinds(validate_run(run)) == ["following"]
 
@@ -619,7 +619,7 @@ def test_run_that_claims_goal_is_checked_against_its_goal():
 @pytest.mark.parametrize("status", ["done", "arrived", None, 1])
 def test_run_status_must_be_known(status):
     run = {**run_dict(), "status": status}
-    assert kinds(validate_run(run)) == ["shape"]
+    assert kinds(validate_run(run)) == ["malformed"]
 
 
 def test_plan_paths_are_compared_with_the_trajectory():
@@ -653,10 +653,10 @@ def test_plan_metrics_are_recomputed():
 def test_grid_size_must_be_an_integer():
     d = plan_dict()
     d["grid"]["rows"] = 2.0
-    assert kinds(validate(d)) == ["shape"]
+    assert kinds(validate(d)) == ["malformed"]
     run = run_dict()
     run["world"]["rows"] = 1e18
-    assert "shape must be a pair of integers" in only(validate_run(run), "shape").message
+    assert "shape must be a pair of integers" in only(validate_run(run), "malformed").message
 
 
 def only_kinds(out, kind):

@@ -21,7 +21,7 @@ import pytest
 
 from gridform.cli import main
 from gridform.exceptions import FileFormatError, InvalidInputError
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.transition import plan_transition
 from gridform.validator import validate, validate_run
 from gridform.viz._draw import AGENT_PALETTE
@@ -48,8 +48,8 @@ CHROMIUM_ARGS = [
 
 @pytest.fixture(scope="module")
 def plan_file(tmp_path_factory) -> Path:
-    start = shape_formation("line", 8, (13, 13))
-    target = shape_formation("v", 8, (13, 13))
+    start = named_formation("line", 8, (13, 13))
+    target = named_formation("v", 8, (13, 13))
     plan = plan_transition(start, target)
     assert plan.status == "done" and validate(plan) == []
     path = tmp_path_factory.mktemp("plan") / "plan.json"

@@ -219,10 +219,10 @@ def test_save_transition_png(tmp_path):
 
 def test_plot_transition_real_plan():
     transition = pytest.importorskip("gridform.transition")
-    from gridform.grid import shape_formation
+    from gridform.grid import named_formation
 
-    start = shape_formation("line", 3, (7, 7))
-    target = shape_formation("v", 3, (7, 7))
+    start = named_formation("line", 3, (7, 7))
+    target = named_formation("v", 3, (7, 7))
     plan = transition.plan_transition(start, target)
     ax = plot_transition(plan, ax=_axes())
     assert ax.get_title().startswith("3 agents, makespan ")

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from gridform.cli import main
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.io import load_instance
 from gridform.transition import plan_transition
 from gridform.validator import validate, validate_run
@@ -84,8 +84,8 @@ def two_gates():
 def test_transition_picture_pixels():
     obstacles = np.zeros((41, 41), dtype=bool)
     obstacles[22:25, 19:23] = True  # inside the V, below the line
-    start = shape_formation("line", 20, (41, 41))
-    target = shape_formation("v", 20, (41, 41))
+    start = named_formation("line", 20, (41, 41))
+    target = named_formation("v", 20, (41, 41))
     plan = plan_transition(start, target, obstacles=obstacles)
     assert plan.status == "done" and validate(plan) == []
     fig = Figure(figsize=(9, 6), dpi=100, layout="constrained")

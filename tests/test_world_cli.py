@@ -72,9 +72,9 @@ def test_simulate_not_reached_and_bad_input(tmp_path, capsys):
     assert main(["simulate", str(sc), "--out", str(tmp_path / "o"), "-q", "--no-animation"]) == 1
     assert main(["simulate", str(tmp_path / "none.toml"), "-q"]) == 2
     bad = tmp_path / "bad.toml"
-    bad.write_text(TINY.replace('shape = "v"', 'shape = "star"'))
+    bad.write_text(TINY.replace('name = "v"', 'name = "star"'))
     assert main(["simulate", str(bad), "--out", str(tmp_path / "b"), "-q"]) == 2
-    assert "formation.shape must be one of" in capsys.readouterr().err
+    assert "formation.name must be one of" in capsys.readouterr().err
 
 
 def test_world_tour_example(capsys):

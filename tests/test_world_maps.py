@@ -123,7 +123,7 @@ def test_moving_path_stay_vanish_loop():
 
 
 def test_moving_shape_velocity_and_clipping():
-    ob = MovingObstacle.from_velocity((0, -1), (1, 1), shape=[(0, 0), (0, 1), (1, 0)])
+    ob = MovingObstacle.from_velocity((0, -1), (1, 1), footprint=[(0, 0), (0, 1), (1, 0)])
     assert sorted(ob.cells_at(0, (3, 3)).tolist()) == [[0, 0]]  # (0,-1), (1,-1) off the world
     assert sorted(ob.cells_at(1, (3, 3)).tolist()) == [[1, 0], [1, 1], [2, 0]]
     occ = moving_occupancy([ob], 1, (3, 3))
@@ -144,7 +144,7 @@ def test_moving_errors_name_obstacle_and_step():
         MovingObstacle.from_velocity((0, 0), (2, 0), name="fast")
     with pytest.raises(InvalidInputError, match="after of moving obstacle"):
         MovingObstacle.from_path([(0, 0)], after="bounce")
-    with pytest.raises(InvalidInputError, match="shape of moving obstacle 'x' repeats a cell"):
-        MovingObstacle.from_path([(0, 0)], shape=[(0, 0), (0, 0)], name="x")
+    with pytest.raises(InvalidInputError, match="footprint of moving obstacle 'x' repeats a cell"):
+        MovingObstacle.from_path([(0, 0)], footprint=[(0, 0), (0, 0)], name="x")
     with pytest.raises(InvalidInputError, match="steps of moving obstacle"):
         MovingObstacle.from_velocity((0, 0), (0, 1), steps=-1)

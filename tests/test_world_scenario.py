@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gridform.exceptions import FileFormatError, InvalidInputError
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.world import (
     BUILTIN_SCENARIOS,
     builtin_scenario,
@@ -31,12 +31,12 @@ ascii = '''
 '''
 
 [formation]
-shape = "v"
+name = "v"
 
 [[moving_obstacles]]
 name = "cart"
 path = [[5, 0], [5, 1], [6, 2]]
-shape = [[0, 0], [0, 1]]
+footprint = [[0, 0], [0, 1]]
 after = "vanish"
 
 [[moving_obstacles]]
@@ -58,7 +58,7 @@ def test_good_toml(tmp_path):
     assert sc.world.shape == (13, 11) and not sc.world.any()
     assert sc.start == (10, 5) and sc.goal == (2, 5)
     assert sc.moves_per_step == 4 and sc.policy == "paper" and sc.seed == 3
-    assert (sc.desired == shape_formation("v", 5)).all()
+    assert (sc.desired == named_formation("v", 5)).all()
     cart, other = sc.moving_obstacles
     assert cart.name == "cart" and cart.cells_at(2).tolist() == [[6, 2], [6, 3]]
     assert cart.cells_at(3).shape == (0, 2)
@@ -97,7 +97,7 @@ def test_map_path_relative_to_the_file(tmp_path):
 def test_random_obstacles_are_seeded():
     base = {
         "agents": 1, "start": [0, 0], "goal": [0, 5], "seed": 4,
-        "world": {"ascii": "\n".join(["......"] * 6)}, "formation": {"shape": "v"},
+        "world": {"ascii": "\n".join(["......"] * 6)}, "formation": {"name": "v"},
         "random_obstacles": {"count": 3, "velocity": [1, 0], "rows": [0, 1], "cols": [0, 5]},
     }  # fmt: skip
     a = scenario_from_dict(base).moving_obstacles
@@ -122,7 +122,7 @@ def _base():
         "start": [1, 1],
         "goal": [1, 3],
         "world": {"ascii": "....\n....\n...."},
-        "formation": {"shape": "v"},
+        "formation": {"name": "v"},
     }
 
 
@@ -150,10 +150,10 @@ BAD = [
     (_with(world={"ascii": "..x"}), r"world: world.ascii row 0 col 2 has unknown character 'x'"),
     (_with(world={"map": "missing.map"}), r"world.map file .*missing.map.* does not exist"),
     (_with(world={"ascii": "..", "colour": 1}), r"unknown key 'colour' in world"),
-    (_with(formation={"shape": "star"}), r"formation.shape must be one of v, line"),
+    (_with(formation={"name": "star"}), r"formation.name must be one of v, line"),
     (_with(formation={"offsets": [[0, 0], [0, 1]]}), r"agents is 1 but formation.offsets has 2"),
     (_with(formation={"offsets": [[0, 0]], "grid": [0, 3]}), r"formation.grid must be positive"),
-    (_with(agents=None), r"formation.shape needs the key 'agents'"),
+    (_with(agents=None), r"formation.name needs the key 'agents'"),
     (
         _with(moving_obstacles=[{"name": "cart", "path": [[0, 0], [0, 2]]}]),
         r"moving obstacle 'cart' jumps from \(0, 0\) at step 0 to \(0, 2\) at step 1",
@@ -217,6 +217,18 @@ def test_dict_scenario_desired_cells():
     assert sc.desired.tolist() == [[0, 4]]
     with pytest.raises(FileFormatError, match=r"formation.cells cell \(3, 0\) of agent 0 is off"):
         scenario_from_dict(_with(formation={"cells": [[3, 0]], "grid": [3, 5]}))
-    with pytest.raises(FileFormatError, match="needs exactly one of 'shape', 'offsets' or 'cells'"):
-        scenario_from_dict(_with(formation={"cells": [[0, 0]], "shape": "v"}))
+    with pytest.raises(FileFormatError, match="needs exactly one of 'name', 'offsets' or 'cells'"):
+        scenario_from_dict(_with(formation={"cells": [[0, 0]], "name": "v"}))
     assert isinstance(sc.world, np.ndarray)
+
+
+@pytest.mark.parametrize(
+    ("table", "new"),
+    [
+        ({"formation": {"shape": "v"}}, "name"),
+        ({"random_obstacles": {"shape": [[0, 0]]}}, "footprint"),
+    ],
+)
+def test_a_key_renamed_in_0_2_gets_a_hint(table, new):
+    with pytest.raises(FileFormatError, match=rf"unknown key 'shape' .*it is called '{new}'"):
+        scenario_from_dict(_with(**table))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gridform.exceptions import InvalidInputError
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.validator import validate_run
 from gridform.world import (
     MovingObstacle,
@@ -70,7 +70,7 @@ def test_diagonal_shift_never_cuts_a_corner():
 
 def test_open_straight_route_steps_equal_route_length():
     world = np.zeros((20, 11), dtype=bool)
-    run = simulate(world, shape_formation("v", 5), (15, 5), (5, 5))
+    run = simulate(world, named_formation("v", 5), (15, 5), (5, 5))
     m = run.metrics
     assert run.status == "goal"
     assert m.route_length == 10 and m.steps_to_goal == 10 and m.steps == 10
@@ -174,7 +174,7 @@ def test_forced_move_recorded():
     # A two-cell obstacle moves onto the agent's cell and the cell below; the (fake)
     # planner needs two moves to get out, the budget is one: the truncated plan
     # would end under the obstacle, so the whole plan is made (forced).
-    ob = MovingObstacle.from_path([(1, 0), (1, 1)], shape=[(0, 0), (1, 0)], name="door")
+    ob = MovingObstacle.from_path([(1, 0), (1, 1)], footprint=[(0, 0), (1, 0)], name="door")
 
     def planner(pos, O_now, O_next):
         if tuple(pos[0]) == (1, 1):

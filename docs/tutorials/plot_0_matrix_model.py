@@ -66,7 +66,7 @@ documentation build runs this page.
 import numpy as np
 
 import gridform
-from gridform.grid import format_ascii, shape_formation, to_matrix
+from gridform.grid import format_ascii, named_formation, to_matrix
 
 
 def show(name, matrix, rows, cols):
@@ -86,7 +86,7 @@ def show(name, matrix, rows, cols):
 
 N = 5
 shape = (2 * N + 1, 2 * N + 1)
-F = to_matrix(shape_formation("v", N), shape)
+F = to_matrix(named_formation("v", N), shape)
 print(format_ascii(shape, None, np.argwhere(F)))
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import gridform
-from gridform.grid import SHAPES, format_ascii, shape_formation
+from gridform.grid import FORMATION_NAMES, format_ascii, named_formation
 from gridform.io import load_instance
 
 
@@ -29,12 +29,12 @@ def repo_root() -> Path:
 # Shapes
 # ------
 # A formation is a set of cells ``(row, col)`` on the formation grid, zero-based
-# from the top-left corner. :func:`gridform.grid.shape_formation` gives the named
+# from the top-left corner. :func:`gridform.grid.named_formation` gives the named
 # shapes, centered on the paper's ``(2N+1) x (2N+1)`` grid:
 
-print("named shapes:", SHAPES)
-start = shape_formation("v", 5)
-target = shape_formation("line", 5)
+print("named formations:", FORMATION_NAMES)
+start = named_formation("v", 5)
+target = named_formation("line", 5)
 print(start.tolist())
 print(format_ascii((11, 11), None, start))
 
@@ -79,7 +79,7 @@ ax = plan.plot(annotate=True)
 
 O = np.zeros((11, 11), dtype=bool)
 O[7, 1:10] = True  # a wall between the V (rows 4-6) and a line on row 9
-below = shape_formation("line", 5) + np.array([4, 0])
+below = named_formation("line", 5) + np.array([4, 0])
 print(format_ascii((11, 11), O, start))
 plan_o = gridform.plan_transition(start, below, O)
 print(plan_o.status, plan_o.metrics.makespan, gridform.validate(plan_o))
@@ -117,7 +117,7 @@ print(safe.status, safe.metrics.makespan, "=", safe.metrics.lb_makespan, gridfor
 # ``"auto"`` (the default of ``safe``) does the same within a deterministic budget.
 # A column of 15 agents turning into a line:
 
-column, line = shape_formation("column", 15), shape_formation("line", 15)
+column, line = named_formation("column", 15), named_formation("line", 15)
 for method in ("pipeline", "auto", "optimal"):
     p = gridform.plan_transition(column, line, method=method)
     m = p.metrics

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import gridform
-from gridform.grid import format_ascii, shape_formation, to_matrix
+from gridform.grid import format_ascii, named_formation, to_matrix
 
 # %%
 # The desired formation and an obstacle
@@ -25,7 +25,7 @@ from gridform.grid import format_ascii, shape_formation, to_matrix
 # 4, onto the V's left arm (``Δi = +1, Δj = 0``).
 
 shape = (11, 11)
-F = to_matrix(shape_formation("v", 5), shape)
+F = to_matrix(named_formation("v", 5), shape)
 
 
 def obstacle(l):

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from PIL import Image
 
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.io import load_run
 from gridform.validator import validate_run
 from gridform.viz import animate_run, plot_formation_error, plot_run_summary, render_frame
@@ -109,10 +109,10 @@ for ax, k in zip(axes, picks):
 pillars = Path(builtin_scenario_path("pillars")).with_name("random-32-32-10.map")
 world = load_world(pillars)
 print(pillars.name, world.shape, f"{world.mean():.0%} blocked")
-cart = MovingObstacle.from_velocity((16, 0), (0, 1), shape=[[0, 0], [0, 1]])
+cart = MovingObstacle.from_velocity((16, 0), (0, 1), footprint=[[0, 0], [0, 1]])
 start, goal = builtin_scenario("pillars").start, builtin_scenario("pillars").goal  # room there
 print("start", start, "goal", goal)
-run2 = simulate(world, shape_formation("wedge", 7), start, goal, moving_obstacles=[cart],
+run2 = simulate(world, named_formation("wedge", 7), start, goal, moving_obstacles=[cart],
                 name="pillars-wedge")  # fmt: skip
 print(run2.status, run2.metrics.steps, "steps; violations:", validate_run(run2.to_dict()))
 ax = plot_run_summary(run2)

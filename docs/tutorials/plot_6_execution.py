@@ -21,7 +21,7 @@ import gridform
 from gridform.execution import delay_model, execute, plot_progress
 from gridform.execution.metric import WorldFrame, metric_trajectories
 from gridform.execution.ros import ros_available
-from gridform.grid import shape_formation
+from gridform.grid import named_formation
 from gridform.validator import validate_execution
 
 # %%
@@ -30,7 +30,7 @@ from gridform.validator import validate_execution
 # A box of nine agents turns into a line; each move stalls with probability 0.3
 # (seed 1, so the page is the same on every build).
 
-plan = gridform.plan_transition(shape_formation("box", 9), shape_formation("line", 9))
+plan = gridform.plan_transition(named_formation("box", 9), named_formation("line", 9))
 ex = execute(plan, delay_model(0.3), rng=1)
 m = ex.metrics
 print(f"plan makespan {m.plan_makespan}, executed {m.makespan:.2f} (x{m.inflation:.2f}),")

@@ -10,8 +10,8 @@ independently.
 Examples
 --------
 >>> import gridform
->>> plan = gridform.plan_transition(gridform.shape_formation("v", 5),
-...                                 gridform.shape_formation("line", 5))
+>>> plan = gridform.plan_transition(gridform.named_formation("v", 5),
+...                                 gridform.named_formation("line", 5))
 >>> plan.status, gridform.validate(plan)
 ('done', [])
 """
@@ -35,7 +35,7 @@ from .exceptions import (
     ResourceLimitError,
     TimeLimitError,
 )
-from .grid import as_cells, as_obstacles, parse_ascii, shape_formation, to_matrix
+from .grid import as_cells, as_obstacles, named_formation, parse_ascii, to_matrix
 from .mapf import solve_unlabeled
 from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transition
 from .validator import Violation, validate, validate_run, validate_trajectory
@@ -74,11 +74,11 @@ __all__ = [
     "as_obstacles",
     "build_model",
     "evasion_formation",
+    "named_formation",
     "parse_ascii",
     "plan_transition",
     "plot_step",
     "plot_transition",
-    "shape_formation",
     "simulate",
     "solve_unlabeled",
     "to_matrix",

@@ -65,8 +65,8 @@ desired cells.
 Examples
 --------
 >>> import numpy as np
->>> from gridform.grid import shape_formation, to_matrix
->>> ctrl = FormationController(to_matrix(shape_formation("v", 5), (11, 11)))
+>>> from gridform.grid import named_formation, to_matrix
+>>> ctrl = FormationController(to_matrix(named_formation("v", 5), (11, 11)))
 >>> O = [np.zeros((11, 11), dtype=bool) for _ in range(4)]
 >>> O[0][4, 3] = O[1][5, 4] = O[2][6, 5] = True   # one cell crossing the left arm
 >>> plan = ctrl.step(O[0], O[1])     # (5, 4) is threatened: its agent evades

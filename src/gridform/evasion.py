@@ -332,8 +332,8 @@ def evasion_formation(
     perpendicular to the motion, towards the center, to ``(5, 5)``:
 
     >>> import numpy as np
-    >>> from gridform.grid import shape_formation, to_matrix
-    >>> F = to_matrix(shape_formation("v", 5), (11, 11))
+    >>> from gridform.grid import named_formation, to_matrix
+    >>> F = to_matrix(named_formation("v", 5), (11, 11))
     >>> O_now = np.zeros((11, 11), dtype=bool); O_now[4, 4] = True
     >>> O_next = np.zeros((11, 11), dtype=bool); O_next[5, 4] = True
     >>> np.argwhere(evasion_formation(F, O_now, O_next)).tolist()

@@ -11,7 +11,7 @@ array of cells, one row per agent. The obstacle matrix O is a binary ``(R, C)``
 matrix. Agents are numbered in row-major order when a formation comes as a
 matrix, and in the given order when it comes as cells.
 
-Named shapes (:func:`shape_formation`) are laid out with the group heading
+Named shapes (:func:`named_formation`) are laid out with the group heading
 towards row 0 (up) and centered on the grid::
 
     v        line       column    wedge      diamond    box       circle
@@ -40,19 +40,19 @@ if TYPE_CHECKING:
     from pathlib import Path
 
 __all__ = [
-    "SHAPES",
+    "FORMATION_NAMES",
     "as_cells",
     "as_obstacles",
     "default_grid_shape",
     "format_ascii",
     "formation_error",
     "load_formation",
+    "named_formation",
     "parse_ascii",
-    "shape_formation",
     "to_matrix",
 ]
 
-SHAPES = ("v", "line", "column", "wedge", "diamond", "box", "circle")
+FORMATION_NAMES = ("v", "line", "column", "wedge", "diamond", "box", "circle")
 
 
 def default_grid_shape(n_agents: int) -> tuple[int, int]:
@@ -281,10 +281,12 @@ def _offsets(name: str, n: int) -> list[tuple[int, int]]:
         ring.sort(key=lambda p: math.atan2(p[1], -p[0]) % (2 * math.pi))
         pick = [ring[(k * len(ring)) // n] for k in range(n)]
         return pick
-    raise InvalidFormationError(f"unknown shape {name!r}; known shapes: {', '.join(SHAPES)}")
+    raise InvalidFormationError(
+        f"unknown formation name {name!r}; known names: {', '.join(FORMATION_NAMES)}"
+    )
 
 
-def shape_formation(name: str, n_agents: int, shape: tuple[int, int] | None = None) -> Cells:
+def named_formation(name: str, n_agents: int, shape: tuple[int, int] | None = None) -> Cells:
     """Cells of a named formation of ``n_agents`` agents centered on the grid.
 
     Parameters
@@ -308,9 +310,9 @@ def shape_formation(name: str, n_agents: int, shape: tuple[int, int] | None = No
 
     Examples
     --------
-    >>> shape_formation("v", 5).tolist()
+    >>> named_formation("v", 5).tolist()
     [[4, 5], [5, 4], [5, 6], [6, 3], [6, 7]]
-    >>> shape_formation("line", 3).tolist()
+    >>> named_formation("line", 3).tolist()
     [[3, 2], [3, 3], [3, 4]]
     """
     if not isinstance(name, str):

@@ -760,8 +760,8 @@ def plan_transition(
     --------
     Five agents from the paper's V to a line:
 
-    >>> from gridform.grid import shape_formation
-    >>> plan = plan_transition(shape_formation("v", 5), shape_formation("line", 5))
+    >>> from gridform.grid import named_formation
+    >>> plan = plan_transition(named_formation("v", 5), named_formation("line", 5))
     >>> plan.status, plan.metrics.makespan >= plan.metrics.lb_makespan
     ('done', True)
     """

@@ -5,7 +5,7 @@ Design. This module re-derives every rule of the semantics in
 (nothing of gridform at all, only numpy), so a bug in the planner cannot hide
 itself here. Each checker reads plain arrays or JSON-like dicts, never stops at the
 first problem, and returns a list of :class:`Violation` (empty means valid). Bad
-*data* (ragged arrays, missing keys) is reported as a ``"shape"`` violation rather
+*data* (ragged arrays, missing keys) is reported as a ``"malformed"`` violation rather
 than raised, so a broken file still gets a readable report.
 
 Time is discrete, ``k = 0..T``; a *move violation at step k* concerns the move from
@@ -116,11 +116,11 @@ class Violation:
 
 
 class _Bad(Exception):
-    """Internal: malformed data, turned into a ``"shape"`` violation."""
+    """Internal: malformed data, turned into a ``"malformed"`` violation."""
 
 
-def _shape_violation(message: str) -> Violation:
-    return Violation("shape", None, (), (), message)
+def _malformed(message: str) -> Violation:
+    return Violation("malformed", None, (), (), message)
 
 
 _INT_LIMIT = 2**62  # cells beyond it cannot be told apart in int64 arithmetic
@@ -359,7 +359,7 @@ def validate_trajectory(
     -------
     list of Violation
         Empty if the trajectory is valid; otherwise every violation, ordered by
-        step (malformed input gives a single ``"shape"`` violation).
+        step (malformed input gives a single ``"malformed"`` violation).
 
     Examples
     --------
@@ -381,13 +381,13 @@ def validate_trajectory(
         start_arr = None if start is None else _int_array(start, "start", 2)
         target_arr = None if target is None else _int_array(target, "target", 2)
     except _Bad as exc:
-        return [_shape_violation(str(exc))]
+        return [_malformed(str(exc))]
     if traj.shape[0] == 0:
-        return [_shape_violation("trajectory has no steps")]
+        return [_malformed("trajectory has no steps")]
     n = traj.shape[1]
     for name, arr in (("start", start_arr), ("target", target_arr)):
         if arr is not None and len(arr) != n:
-            return [_shape_violation(f"{name} has {len(arr)} agents, the trajectory has {n}")]
+            return [_malformed(f"{name} has {len(arr)} agents, the trajectory has {n}")]
     return _check_trajectory(traj, grid, blocked, start_arr, target_arr, bool(following))
 
 
@@ -419,7 +419,7 @@ def _check_trajectory(
 def _target(final: np.ndarray, target: np.ndarray, k: int) -> list[Violation]:
     want = {_cell(p) for p in target}
     if len(want) != len(target):
-        return [_shape_violation("target has duplicate cells")]
+        return [_malformed("target has duplicate cells")]
     have = [_cell(p) for p in final]
     out = [
         Violation(
@@ -567,22 +567,22 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
                 raise _Bad("paths must be a list of (L, 2) arrays, one per agent")
             paths = [_int_array(p, f"paths[{i}]", 2) for i, p in enumerate(paths_raw)]
     except _Bad as exc:
-        return [_shape_violation(str(exc))]
+        return [_malformed(str(exc))]
     status = _get(plan, "status", "done")
     if status not in ("done", "deadlock"):
-        return [_shape_violation(f"status must be 'done' or 'deadlock', got {status!r}")]
+        return [_malformed(f"status must be 'done' or 'deadlock', got {status!r}")]
     following = prob["following"] if instance is not None else _get(plan, "following", False)
     if not isinstance(following, (bool, np.bool_)):
-        return [_shape_violation(f"following must be true or false, got {following!r}")]
+        return [_malformed(f"following must be true or false, got {following!r}")]
     start, target = prob["start"], prob["target"]
     n = len(start)
     if traj.shape[0] == 0:
-        return [_shape_violation("trajectory has no steps")]
+        return [_malformed("trajectory has no steps")]
     for name, arr in (("target", target), ("targets", targets), ("trajectory", traj[0])):
         if arr is not None and len(arr) != n:
-            return [_shape_violation(f"{name} has {len(arr)} agents, start has {n}")]
+            return [_malformed(f"{name} has {len(arr)} agents, start has {n}")]
     if paths is not None and len(paths) != n:
-        return [_shape_violation(f"paths has {len(paths)} agents, start has {n}")]
+        return [_malformed(f"paths has {len(paths)} agents, start has {n}")]
     done = status == "done"
     out = _check_trajectory(
         traj, prob["shape"], prob["obstacles"], start, target if done else None, bool(following)
@@ -661,7 +661,7 @@ def _check_plan_metrics(metrics: Any, traj: np.ndarray, done: bool) -> list[Viol
         return []
     if not isinstance(metrics, Mapping):
         if not hasattr(metrics, "makespan"):
-            return [_shape_violation(f"metrics must be an object, got {metrics!r}")]
+            return [_malformed(f"metrics must be an object, got {metrics!r}")]
         metrics = {k: getattr(metrics, k, None) for k in _PLAN_METRICS}
     out: list[Violation] = []
     real = _walk_metrics(traj)
@@ -826,7 +826,7 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     (``"blocked"``), on a moving obstacle of that frame (``"moving_obstacle"``) or
     on another agent (``"vertex"``). Frame times ``t`` must increase by exactly 1
     and ``step`` must never decrease (``"time"``). ``status`` must be one of
-    ``RUN_STATUSES`` and ``following``, when given, a bool (else ``"shape"``);
+    ``RUN_STATUSES`` and ``following``, when given, a bool (else ``"malformed"``);
     a run that claims ``"goal"`` must end with its center on ``goal``
     (``"status"``). ``step`` of a violation is the frame's ``t``.
 
@@ -860,15 +860,15 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
     if not isinstance(run, Mapping) and callable(getattr(run, "to_dict", None)):
         run = run.to_dict()  # a Run or a RunFile: judged by the dict it writes
     if not isinstance(run, Mapping):
-        return [_shape_violation(f"run must be a JSON object, got {type(run).__name__}")]
+        return [_malformed(f"run must be a JSON object, got {type(run).__name__}")]
     if run.get("format") != RUN_FORMAT:
-        return [_shape_violation(f"run format must be {RUN_FORMAT!r}, got {run.get('format')!r}")]
+        return [_malformed(f"run format must be {RUN_FORMAT!r}, got {run.get('format')!r}")]
     try:
         shape, blocked, parsed = _run_frames(run)
         following, status = _run_flags(run)
         goal = _pair(run.get("goal"), "goal") if status == "goal" else None
     except _Bad as exc:
-        return [_shape_violation(str(exc))]
+        return [_malformed(str(exc))]
     positions = np.stack([p[3] for p in parsed])
     codes = _codes(positions)
     out: list[Violation] = []
@@ -1172,10 +1172,10 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     []
     """
     if not isinstance(execution, Mapping):
-        return [_shape_violation(f"execution must be a JSON object, got {type(execution)}")]
+        return [_malformed(f"execution must be a JSON object, got {type(execution)}")]
     fmt = execution.get("format")
     if fmt != EXECUTION_FORMAT:
-        return [_shape_violation(f"execution format must be {EXECUTION_FORMAT!r}, got {fmt!r}")]
+        return [_malformed(f"execution format must be {EXECUTION_FORMAT!r}, got {fmt!r}")]
     try:
         grid = execution.get("grid")
         if grid is not None and not isinstance(grid, Mapping):
@@ -1188,7 +1188,7 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
         target = execution.get("target")
         target_arr = None if target is None else _int_array(target, "target", 2)
     except _Bad as exc:
-        return [_shape_violation(str(exc))]
+        return [_malformed(str(exc))]
     out = _sample_rules(samples, shape, blocked)
     if out:
         return out
@@ -1209,9 +1209,7 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     final = np.array([s[-1, 1:] for s in samples], dtype=np.int64)
     if target_arr is not None and execution.get("status", "done") == "done":
         if len(target_arr) != len(samples):
-            out.append(
-                _shape_violation(f"target has {len(target_arr)} cells, {len(samples)} robots")
-            )
+            out.append(_malformed(f"target has {len(target_arr)} cells, {len(samples)} robots"))
         else:
             out.extend(_target(final, target_arr, -1))
     if min((d for d, _ in best.values()), default=2.0) > 1:
@@ -1233,10 +1231,10 @@ def _execution_metrics(
     makespan = max(float(s[-1, 0]) for s in samples)
     claimed = metrics.get("makespan")
     if claimed is not None and not _is_number(claimed):
-        return [_shape_violation(f"metrics.makespan must be a number, got {claimed!r}")]
+        return [_malformed(f"metrics.makespan must be a number, got {claimed!r}")]
     sep = metrics.get("min_separation", "absent")
     if sep not in (None, "absent") and not _is_number(sep):
-        return [_shape_violation(f"metrics.min_separation must be a number, got {sep!r}")]
+        return [_malformed(f"metrics.min_separation must be a number, got {sep!r}")]
     if claimed is not None and abs(float(claimed) - makespan) > 1e-9:
         out.append(
             Violation(

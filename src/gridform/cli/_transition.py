@@ -1,7 +1,7 @@
 """``gridform transition``: plan one formation transition and report it.
 
 Either an instance file (``gridform/instance@1``) or the shorthand
-``--agents N --from SHAPE --to SHAPE`` on the (2N+1)-grid. Exit codes: 0 done,
+``--agents N --from NAME --to NAME`` (named formations) on the (2N+1)-grid. Exit codes: 0 done,
 3 deadlock (only possible with ``--policy paper``), 2 bad input (or a job over
 ``--max-memory``), 4 ``--time-limit`` reached before a complete plan.
 """
@@ -14,7 +14,7 @@ from typing import Any
 
 from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
-from ..grid import SHAPES, shape_formation
+from ..grid import FORMATION_NAMES, named_formation
 from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
 from ..limits import check_memory, transition_memory
@@ -31,8 +31,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("instance", nargs="?", help="instance JSON file (gridform/instance@1)")
     p.add_argument("--agents", type=int, help="number of agents N (shorthand mode)")
-    p.add_argument("--from", dest="from_shape", choices=SHAPES, help="start shape")
-    p.add_argument("--to", dest="to_shape", choices=SHAPES, help="target shape")
+    p.add_argument(
+        "--from",
+        dest="from_name",
+        choices=FORMATION_NAMES,
+        metavar="NAME",
+        help="start formation: %(choices)s",
+    )
+    p.add_argument(
+        "--to",
+        dest="to_name",
+        choices=FORMATION_NAMES,
+        metavar="NAME",
+        help="target formation: %(choices)s",
+    )
     p.add_argument(
         "--policy",
         choices=("safe", "paper"),
@@ -65,22 +77,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _problem(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, bool]:
     """(start, target, obstacles, shape, following) from an instance file or the shapes."""
     if args.instance:
-        if args.agents is not None or args.from_shape or args.to_shape:
+        if args.agents is not None or args.from_name or args.to_name:
             raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
         from ..io import load_instance
 
         inst = load_instance(check_input_file(args.instance, "instance"))
         return inst.start, inst.target, inst.obstacles, inst.shape, args.following or inst.following
-    if args.agents is None or not args.from_shape or not args.to_shape:
-        raise InvalidInputError(
-            "give an instance file, or all of --agents N --from SHAPE --to SHAPE"
-        )
+    if args.agents is None or not args.from_name or not args.to_name:
+        raise InvalidInputError("give an instance file, or all of --agents N --from NAME --to NAME")
     as_positive_int(args.agents, "--agents")
     side = 2 * args.agents + 1  # the (2N+1)-grid; no obstacles, L1 distances
     need = transition_memory((side, side), args.agents, bfs=False, span=0)
     check_memory(need, what=f"a transition of {args.agents} agents on a {side}x{side} grid")
-    start = shape_formation(args.from_shape, args.agents)
-    target = shape_formation(args.to_shape, args.agents)
+    start = named_formation(args.from_name, args.agents)
+    target = named_formation(args.to_name, args.agents)
     return start, target, None, None, args.following
 
 

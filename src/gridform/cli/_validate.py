@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
             f"{path}: field 'format' must be one of {PLAN_FORMATS[1]!r}, {PLAN_FORMAT!r}, "
             f"{RUN_FORMAT!r}, {INSTANCE_FORMAT!r}, {EXECUTION_FORMAT!r}, got {fmt!r}"
         )
-    malformed = [v for v in violations if v.kind == "shape"]
+    malformed = [v for v in violations if v.kind == "malformed"]
     if malformed:  # docs/formats.md: a structurally malformed file is exit 2, one line
         raise FileFormatError(f"{path}: malformed {fmt}: {malformed[0].message}")
     if not args.quiet:

@@ -1,9 +1,9 @@
-"""Moving obstacles: scripted cells (or shapes) that move through the world.
+"""Moving obstacles: scripted cells (or footprints) that move through the world.
 
 Design. A :class:`MovingObstacle` is an *anchor* path over obstacle steps
-``l = 0, 1, ...`` plus a *shape*, a set of ``(drow, dcol)`` offsets from the anchor
+``l = 0, 1, ...`` plus a *footprint*, a set of ``(drow, dcol)`` offsets from the anchor
 (default the single cell ``(0, 0)``). At step ``l`` it occupies the world cells
-``anchor(l) + shape`` that lie inside the world (cells off the map are simply not
+``anchor(l) + footprint`` that lie inside the world (cells off the map are simply not
 there: an obstacle may enter and leave the world). The anchor comes either
 
 * from a scripted path, one cell per step (:meth:`MovingObstacle.from_path`);
@@ -59,7 +59,7 @@ def _int_cells(value: Any, what: str) -> Cells:
 
 @dataclass(frozen=True, eq=False)
 class MovingObstacle:
-    """One moving obstacle: an anchor path over obstacle steps and a shape.
+    """One moving obstacle: an anchor path over obstacle steps and a footprint.
 
     Build it with :meth:`from_path` or :meth:`from_velocity`; they validate.
 
@@ -70,7 +70,7 @@ class MovingObstacle:
     anchors : Cells
         ``(L, 2)`` anchor cell at steps ``0..L-1`` (scripted) or ``(1, 2)`` start
         cell (velocity).
-    shape : Cells
+    footprint : Cells
         ``(K, 2)`` offsets from the anchor occupied by the obstacle.
     velocity : (int, int) or None
         Constant velocity per step, or ``None`` for a scripted path.
@@ -83,7 +83,7 @@ class MovingObstacle:
 
     Examples
     --------
-    >>> ob = MovingObstacle.from_velocity((0, 0), (1, 1), shape=[(0, 0), (0, 1)])
+    >>> ob = MovingObstacle.from_velocity((0, 0), (1, 1), footprint=[(0, 0), (0, 1)])
     >>> ob.cells_at(2).tolist()
     [[2, 2], [2, 3]]
     >>> MovingObstacle.from_path([(0, 0), (0, 1), (0, 3)], name="cart")  # doctest: +ELLIPSIS
@@ -94,7 +94,7 @@ class MovingObstacle:
 
     name: str
     anchors: Cells
-    shape: Cells = field(default_factory=lambda: np.zeros((1, 2), dtype=np.int64))
+    footprint: Cells = field(default_factory=lambda: np.zeros((1, 2), dtype=np.int64))
     velocity: tuple[int, int] | None = None
     steps: int | None = None
     after: Literal["stay", "vanish", "loop"] = "stay"
@@ -105,7 +105,7 @@ class MovingObstacle:
         cls,
         path: Any,
         *,
-        shape: Any = None,
+        footprint: Any = None,
         name: str = "obstacle",
         after: str = "stay",
         start_step: int = 0,
@@ -117,7 +117,7 @@ class MovingObstacle:
         path : sequence of (int, int)
             World anchor cells, one per obstacle step; each an 8-neighbour of the one
             before (or the same cell).
-        shape : sequence of (int, int), optional
+        footprint : sequence of (int, int), optional
             Offsets from the anchor that the obstacle occupies (default: the anchor only).
         name : str
             Used in error messages and run files.
@@ -130,7 +130,7 @@ class MovingObstacle:
         ------
         InvalidInputError
             A path entry more than one 8-neighbour from the one before (the message
-            names the obstacle and the step), a bad ``after`` or ``shape``.
+            names the obstacle and the step), a bad ``after`` or ``footprint``.
 
         Examples
         --------
@@ -157,7 +157,7 @@ class MovingObstacle:
         return cls(
             name=name,
             anchors=cells,
-            shape=_shape(shape, name),
+            footprint=_footprint(footprint, name),
             after=after,  # type: ignore[arg-type]
             start_step=_start(start_step, name),
         )
@@ -169,7 +169,7 @@ class MovingObstacle:
         velocity: Any,
         *,
         steps: int | None = None,
-        shape: Any = None,
+        footprint: Any = None,
         name: str = "obstacle",
         start_step: int = 0,
     ) -> MovingObstacle:
@@ -183,7 +183,7 @@ class MovingObstacle:
             ``(drow, dcol)`` per obstacle step, each component -1, 0 or 1.
         steps : int, optional
             Move for this many steps and then stay (default: forever).
-        shape : sequence of (int, int), optional
+        footprint : sequence of (int, int), optional
             Offsets from the anchor that the obstacle occupies (default: the anchor only).
         name : str
             Used in error messages and run files.
@@ -223,7 +223,7 @@ class MovingObstacle:
         return cls(
             name=name,
             anchors=s,
-            shape=_shape(shape, name),
+            footprint=_footprint(footprint, name),
             velocity=(int(v[0, 0]), int(v[0, 1])),
             steps=steps,
             start_step=_start(start_step, name),
@@ -265,7 +265,7 @@ class MovingObstacle:
         a = self.anchor_at(step)
         if a is None:
             return np.zeros((0, 2), dtype=np.int64)
-        cells = self.shape + np.array(a, dtype=np.int64)
+        cells = self.footprint + np.array(a, dtype=np.int64)
         if world_shape is not None:
             h, w = world_shape
             inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
@@ -283,18 +283,18 @@ class MovingObstacle:
         else:
             out["path"] = self.anchors.tolist()
             out["after"] = self.after
-        out["shape"] = self.shape.tolist()
+        out["footprint"] = self.footprint.tolist()
         if self.start_step:
             out["start_step"] = self.start_step
         return out
 
 
-def _shape(shape: Any, name: str) -> Cells:
-    if shape is None:
+def _footprint(footprint: Any, name: str) -> Cells:
+    if footprint is None:
         return np.zeros((1, 2), dtype=np.int64)
-    cells = _int_cells(shape, f"shape of moving obstacle {name!r}")
+    cells = _int_cells(footprint, f"footprint of moving obstacle {name!r}")
     if len(np.unique(cells, axis=0)) != len(cells):
-        raise InvalidInputError(f"shape of moving obstacle {name!r} repeats a cell")
+        raise InvalidInputError(f"footprint of moving obstacle {name!r} repeats a cell")
     return cells
 
 

@@ -8,7 +8,7 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
 
     name = "corridor"                 # optional, default the file name
     description = "..."               # optional
-    agents = 5                        # N (needed with a formation shape)
+    agents = 5                        # N (needed with a formation name)
     start = [24, 7]                   # world cell (row, col) of the grid center
     goal = [3, 7]
     moves_per_step = 6                # optional, default N + 1
@@ -29,8 +29,8 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
     water_blocked = true              # optional, MovingAI 'W'
     threshold = 128                   # optional, image grey level
 
-    [formation]                       # exactly one of shape / offsets / cells
-    shape = "v"                       # gridform.grid.SHAPES
+    [formation]                       # exactly one of name / offsets / cells
+    name = "v"                        # gridform.grid.FORMATION_NAMES
     offsets = [[-1, 0], [0, -1]]      # (drow, dcol) from the grid center
     cells = [[4, 5], [5, 4]]          # (row, col) cells of the formation grid
     grid = [11, 11]                   # optional, default (2N+1, 2N+1)
@@ -41,7 +41,7 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
     start = [5, 0]                    #   start cell and
     velocity = [0, 1]                 #   velocity (components -1, 0, 1)
     steps = 10                        #   optional: stop after 10 steps
-    shape = [[0, 0], [0, 1]]          # optional offsets from the anchor
+    footprint = [[0, 0], [0, 1]]      # optional offsets from the anchor
     after = "stay"                    # path only: "stay" | "vanish" | "loop"
     start_step = 0                    # optional
 
@@ -50,7 +50,7 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
     velocity = [0, 1]
     rows = [5, 20]                    # start row range (inclusive)
     cols = [0, 3]                     # start column range (inclusive)
-    shape = [[0, 0]]                  # optional
+    footprint = [[0, 0]]              # optional
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ from .._checks import (
 )
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, GridformError
-from ..grid import SHAPES, as_cells, default_grid_shape, shape_formation
+from ..grid import FORMATION_NAMES, as_cells, default_grid_shape, named_formation
 from ..io._decode import read_input_text
 from .maps import load_world, parse_world_ascii
 from .moving import MovingObstacle
@@ -89,9 +89,12 @@ _TOP = {
     "random_obstacles",
 }  # fmt: skip
 _WORLD = {"map", "ascii", "water_blocked", "threshold"}
-_FORMATION = {"shape", "offsets", "cells", "grid"}
-_MOVER = {"name", "path", "start", "velocity", "steps", "shape", "after", "start_step"}
-_RANDOM = {"count", "velocity", "rows", "cols", "shape"}
+_FORMATION = {"name", "offsets", "cells", "grid"}
+_MOVER = {"name", "path", "start", "velocity", "steps", "footprint", "after", "start_step"}
+_RANDOM = {"count", "velocity", "rows", "cols", "footprint"}
+#: keys renamed in gridform 0.2 (issue 13; formation.shape is formation.name, a moving
+#: obstacle's shape its footprint): an old file gets a hint, not an alias
+_RENAMED = {"shape": ("name", "footprint")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +160,7 @@ def run_scenario(scenario: Scenario, *, on_step: Callable[[int, int], None] | No
     Examples
     --------
     >>> sc = scenario_from_dict({"agents": 1, "start": [1, 1], "goal": [1, 3],
-    ...     "world": {"ascii": "....\\n....\\n...."}, "formation": {"shape": "v"}})
+    ...     "world": {"ascii": "....\\n....\\n...."}, "formation": {"name": "v"}})
     >>> run_scenario(sc).metrics.steps_to_goal
     2
     """
@@ -248,9 +251,11 @@ class _Fields:
         unknown = sorted(set(data) - allowed)
         if unknown:
             where = "at the top level" if key == "scenario" else f"in {key}"
+            new = [k for k in _RENAMED.get(unknown[0], ()) if k in allowed and key != "scenario"]
+            hint = f"; it is called {new[0]!r} since gridform 0.2" if new else ""
             raise FileFormatError(
                 f"scenario {self.label}: unknown key {unknown[0]!r} {where} "
-                f"(known: {', '.join(sorted(allowed))})"
+                f"(known: {', '.join(sorted(allowed))}){hint}"
             )
         return data
 
@@ -294,11 +299,11 @@ def scenario_from_dict(
     Examples
     --------
     >>> sc = scenario_from_dict({"agents": 5, "start": [10, 5], "goal": [2, 5],
-    ...     "world": {"ascii": "\\n".join(["." * 11] * 14)}, "formation": {"shape": "v"}})
+    ...     "world": {"ascii": "\\n".join(["." * 11] * 14)}, "formation": {"name": "v"}})
     >>> sc.n_agents, sc.grid_shape, sc.desired[0].tolist()
     (5, (11, 11), [4, 5])
     >>> scenario_from_dict({"agents": 5, "start": [1, 1], "goal": [2, "x"],
-    ...     "world": {"ascii": "..."}, "formation": {"shape": "v"}})  # doctest: +ELLIPSIS
+    ...     "world": {"ascii": "..."}, "formation": {"name": "v"}})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     gridform.exceptions.FileFormatError: scenario <dict>: goal must be a [row, col] pair ...
@@ -413,11 +418,11 @@ def _map_path(base: Path, name: str) -> Path | None:
 
 def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[int, int]]:
     spec = f.table(spec, "formation", _FORMATION)
-    has = [k for k in ("shape", "offsets", "cells") if k in spec]
+    has = [k for k in ("name", "offsets", "cells") if k in spec]
     if len(has) != 1:
         raise f.fail(
             "formation",
-            f"needs exactly one of 'shape', 'offsets' or 'cells', got {has or 'none'}",
+            f"needs exactly one of 'name', 'offsets' or 'cells', got {has or 'none'}",
         )
     listed = next((k for k in ("offsets", "cells") if k in spec), None)
     if listed is not None:
@@ -427,10 +432,11 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
         n = len(offs)
     else:
         if agents is None:
-            raise FileFormatError(f"scenario {f.label}: formation.shape needs the key 'agents'")
-        if spec["shape"] not in SHAPES:
+            raise FileFormatError(f"scenario {f.label}: formation.name needs the key 'agents'")
+        if spec["name"] not in FORMATION_NAMES:
             raise f.fail(
-                "formation.shape", f"must be one of {', '.join(SHAPES)}, got {spec['shape']!r}"
+                "formation.name",
+                f"must be one of {', '.join(FORMATION_NAMES)}, got {spec['name']!r}",
             )
         n = agents
     if "grid" in spec:
@@ -446,7 +452,7 @@ def _formation(f: _Fields, spec: Any, agents: int | None) -> tuple[Cells, tuple[
         elif listed == "cells":
             cells = as_cells(offs, grid, name="formation.cells")
         else:
-            cells = shape_formation(spec["shape"], n, grid)
+            cells = named_formation(spec["name"], n, grid)
     except GridformError as exc:
         raise FileFormatError(f"scenario {f.label}: formation: {exc}") from None
     return cells, grid
@@ -456,7 +462,7 @@ def _mover(f: _Fields, spec: Any, k: int) -> MovingObstacle:
     key = f"moving_obstacles[{k}]"
     spec = f.table(spec, key, _MOVER)
     name = f.string(spec.get("name", f"obstacle {k}"), f"{key}.name")
-    shape = None if "shape" not in spec else f.cells(spec["shape"], f"{key}.shape")
+    footprint = None if "footprint" not in spec else f.cells(spec["footprint"], f"{key}.footprint")
     start_step = f.integer(spec.get("start_step", 0), f"{key}.start_step", 0)
     try:
         if "path" in spec:
@@ -464,7 +470,7 @@ def _mover(f: _Fields, spec: Any, k: int) -> MovingObstacle:
                 raise f.fail(key, "has both 'path' and 'start'/'velocity'; give one")
             return MovingObstacle.from_path(
                 f.cells(spec["path"], f"{key}.path"),
-                shape=shape,
+                footprint=footprint,
                 name=name,
                 after=spec.get("after", "stay"),
                 start_step=start_step,
@@ -478,7 +484,7 @@ def _mover(f: _Fields, spec: Any, k: int) -> MovingObstacle:
             f.cell(spec["start"], f"{key}.start"),
             f.cell(spec["velocity"], f"{key}.velocity"),
             steps=None if steps is None else f.integer(steps, f"{key}.steps", 0),
-            shape=shape,
+            footprint=footprint,
             name=name,
             start_step=start_step,
         )
@@ -500,7 +506,11 @@ def _random(f: _Fields, spec: Any, seed: int | None, first: int) -> list[MovingO
         if hi < lo:
             raise f.fail(f"random_obstacles.{key}", f"range [{lo}, {hi}] is empty")
     velocity = f.cell(spec["velocity"], "random_obstacles.velocity")
-    shape = None if "shape" not in spec else f.cells(spec["shape"], "random_obstacles.shape")
+    footprint = (
+        None
+        if "footprint" not in spec
+        else f.cells(spec["footprint"], "random_obstacles.footprint")
+    )
     rng = np.random.default_rng(seed)
     cells = [(r, c) for r in range(rows[0], rows[1] + 1) for c in range(cols[0], cols[1] + 1)]
     if count > len(cells):
@@ -511,7 +521,7 @@ def _random(f: _Fields, spec: Any, seed: int | None, first: int) -> list[MovingO
     try:
         return [
             MovingObstacle.from_velocity(
-                cells[int(i)], velocity, shape=shape, name=f"random {first + k}"
+                cells[int(i)], velocity, footprint=footprint, name=f"random {first + k}"
             )
             for k, i in enumerate(sorted(pick.tolist()))
         ]

@@ -590,7 +590,7 @@ def simulate(
         Static obstacles (anything :func:`~gridform.world.load_world` reads).
     desired : array_like
         Desired formation as ``(N, 2)`` cells on the formation grid (e.g.
-        :func:`gridform.grid.shape_formation`).
+        :func:`gridform.grid.named_formation`).
     start, goal : (int, int)
         World cells of the grid center.
     moving_obstacles : sequence of MovingObstacle
