@@ -64,7 +64,7 @@ else:
         cells = plan.trajectory[:, n]
         ax.plot(cells[:, 1], cells[:, 0], lw=1)
     ax.scatter(starts[:, 1], starts[:, 0], s=4, c="tab:blue", label="starts")
-    ax.scatter(plan.targets[:, 1], plan.targets[:, 0], s=4, c="tab:red", label="goals")
+    ax.scatter(plan.assigned[:, 1], plan.assigned[:, 0], s=4, c="tab:red", label="goals")
     ax.set_title(f"Berlin_1_256, {N} agents, following=True: makespan {plan.metrics.makespan}")
     ax.legend(loc="lower right")
     ax.set_axis_off()

@@ -25,7 +25,7 @@ def test_a_plan_file_reads_as_the_plan_it_was(tmp_path):
     save_plan(plan, path)
     got = load_plan(path)
     assert isinstance(got, PlanFile)
-    for name in ("start", "target", "targets", "trajectory", "obstacles"):
+    for name in ("start", "target", "assigned", "trajectory", "obstacles"):
         assert np.array_equal(getattr(got, name), getattr(plan, name)), name
     assert got.shape == plan.shape and got.status == plan.status and got.done
     assert got.makespan == plan.metrics.makespan and got.n_agents == 2

@@ -246,7 +246,7 @@ def test_plan_object_duck_typed():
         obstacles=obstacles,
         start=np.array(d["start"]),
         target=np.array(d["target"]),
-        targets=np.array(d["targets"]),
+        assigned=np.array(d["targets"]),
         paths=tuple(np.array(p) for p in d["paths"]),
         trajectory=np.array(d["trajectory"]),
         status="done",

@@ -79,7 +79,7 @@ def _plan_ns(**kw):
         obstacles=obs,
         start=traj[0],
         target=traj[-1][::-1],
-        targets=traj[-1],
+        assigned=traj[-1],
         paths=tuple(traj[:, i] for i in range(3)),
         trajectory=traj,
         status="done",

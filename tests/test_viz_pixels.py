@@ -98,7 +98,7 @@ def test_transition_picture_pixels():
     legend = _legend_box(ax, img)
     assert (legend.max(axis=2) < 120).sum() > 200
     # each agent's colour at its assigned target (the cross's center)
-    for i, (r, c) in enumerate(plan.targets):
+    for i, (r, c) in enumerate(plan.assigned):
         assert _close(_px(ax, img, r, c), AGENT_PALETTE[i % 20], tol=40), i
     # obstacle cells in the wall colour
     for r, c in np.argwhere(obstacles):

@@ -195,8 +195,9 @@ class TransitionPlan:
         Start cells, in agent order.
     target : (N, 2) int ndarray
         The target formation as given (a set: its order has no meaning).
-    targets : (N, 2) int ndarray
-        Where each agent ends (its assigned target), in start order.
+    assigned : (N, 2) int ndarray
+        Where each agent ends: its assigned cell of ``target``, in start order
+        (the key ``targets`` of plan files).
     paths : tuple of (L_n, 2) int ndarrays
         The cells each agent walks, from its start to its target.
     model : DESModel or None
@@ -231,7 +232,7 @@ class TransitionPlan:
     obstacles: BoolGrid
     start: Cells
     target: Cells
-    targets: Cells
+    assigned: Cells
     paths: tuple[Cells, ...]
     model: DESModel | None
     trajectory: Trajectory
@@ -926,7 +927,7 @@ def _plan_of(
         obstacles=O,
         start=s,
         target=t,
-        targets=targets,
+        assigned=targets,
         paths=tuple(paths),
         model=w.model,
         trajectory=traj,

@@ -527,7 +527,7 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
     ----------
     plan : TransitionPlan-like or dict
         Anything with the attributes ``shape``, ``obstacles``, ``start``, ``target``,
-        ``trajectory``, ``following``, ``status`` (and optionally ``targets``,
+        ``trajectory``, ``following``, ``status`` (and optionally ``assigned``,
         ``paths``), or a plan dict: as loaded from a ``gridform/plan@1`` file, or
         the raw JSON object of a ``gridform/plan@2`` file (map rows, flat arrays).
     instance : Instance-like or dict, optional
@@ -558,7 +558,8 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
             if _get(plan, key) is None:
                 raise _Bad(f"plan has no '{key}'")
         traj = _int_array(_get(plan, "trajectory"), "trajectory", 3)
-        targets_raw = _get(plan, "targets")
+        # the file's "targets" is the plan object's "assigned" (gridform 0.2)
+        targets_raw = _get(plan, "targets" if isinstance(plan, Mapping) else "assigned")
         targets = None if targets_raw is None else _int_array(targets_raw, "targets", 2)
         paths_raw = _get(plan, "paths")
         paths = None

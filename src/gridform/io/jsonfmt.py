@@ -69,6 +69,8 @@ PLAN_FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT)
 #: the map alphabet of ``gridform/plan@2`` (Moving AI's): free, blocked
 MAP_FREE, MAP_BLOCKED = ".", "@"
 RUN_FORMAT = "gridform/run@1"
+#: plan-file keys whose plan attribute is named otherwise (``TransitionPlan.assigned``)
+_ATTRIBUTE = {"targets": "assigned"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -385,7 +387,7 @@ def plan_to_dict(plan: Any) -> dict[str, Any]:
     --------
     >>> from types import SimpleNamespace
     >>> plan = SimpleNamespace(shape=(1, 2), obstacles=np.zeros((1, 2), bool),
-    ...     start=np.array([[0, 0]]), target=np.array([[0, 1]]), targets=np.array([[0, 1]]),
+    ...     start=np.array([[0, 0]]), target=np.array([[0, 1]]), assigned=np.array([[0, 1]]),
     ...     paths=(np.array([[0, 0], [0, 1]]),), trajectory=np.array([[[0, 0]], [[0, 1]]]),
     ...     status="done", following=False, metrics={"makespan": 1}, policy="safe",
     ...     engine="fast", deadlock=None)
@@ -399,7 +401,7 @@ def plan_to_dict(plan: Any) -> dict[str, Any]:
     rows, cols = (int(v) for v in plan.shape)
     d: dict[str, Any] = {"format": PLAN_FORMAT}
     d.update(_problem_fields(plan, (rows, cols)))
-    d["targets"] = np.asarray(plan.targets, dtype=np.int64).reshape(-1, 2).tolist()
+    d["targets"] = np.asarray(plan.assigned, dtype=np.int64).reshape(-1, 2).tolist()
     d["paths"] = [np.asarray(p, dtype=np.int64).reshape(-1, 2).tolist() for p in plan.paths]
     traj = np.asarray(plan.trajectory, dtype=np.int64)
     d["trajectory"] = traj.reshape(traj.shape[0], -1, 2).tolist()
@@ -546,7 +548,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
     --------
     >>> from types import SimpleNamespace
     >>> plan = SimpleNamespace(shape=(1, 3), obstacles=np.array([[False, False, True]]),
-    ...     start=np.array([[0, 0]]), target=np.array([[0, 1]]), targets=np.array([[0, 1]]),
+    ...     start=np.array([[0, 0]]), target=np.array([[0, 1]]), assigned=np.array([[0, 1]]),
     ...     paths=(np.array([[0, 0], [0, 1]]),), trajectory=np.array([[[0, 0]], [[0, 1]]]),
     ...     status="done", following=False, metrics={"makespan": 1})
     >>> d = plan_to_compact(plan)
@@ -563,7 +565,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
         shape = (int(plan.shape[0]), int(plan.shape[1]))
 
         def get(key: str, default: Any = None) -> Any:
-            return getattr(plan, key, default)
+            return getattr(plan, _ATTRIBUTE.get(key, key), default)
 
     traj = np.asarray(get("trajectory"), dtype=np.int64)
     traj = traj.reshape(traj.shape[0], -1, 2)

@@ -93,8 +93,9 @@ class PlanFile:
         The agents' start cells.
     target : (N, 2) int ndarray
         The target formation as given (a set).
-    targets : (N, 2) int ndarray
-        Where each agent ends (its assigned target), in start order.
+    assigned : (N, 2) int ndarray
+        Where each agent ends (its assigned target), in start order (the file's
+        ``targets``).
     paths : tuple of (L_i, 2) int ndarray
         The cells each agent walks.
     trajectory : (T+1, N, 2) int ndarray
@@ -113,7 +114,7 @@ class PlanFile:
     obstacles: BoolGrid
     start: Cells
     target: Cells
-    targets: Cells
+    assigned: Cells
     paths: tuple[Cells, ...]
     trajectory: Trajectory
     status: str
@@ -164,7 +165,7 @@ class PlanFile:
             obstacles=obstacles,
             start=np.asarray(d["start"], dtype=np.int64).reshape(n, 2),
             target=np.asarray(d["target"], dtype=np.int64).reshape(n, 2),
-            targets=np.asarray(d["targets"], dtype=np.int64).reshape(n, 2),
+            assigned=np.asarray(d["targets"], dtype=np.int64).reshape(n, 2),
             paths=tuple(np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in d["paths"]),
             trajectory=np.asarray(d["trajectory"], dtype=np.int64).reshape(-1, n, 2),
             status=str(d["status"]),

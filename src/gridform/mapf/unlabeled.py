@@ -129,7 +129,7 @@ def solve_unlabeled(
 
     >>> import numpy as np
     >>> plan = solve_unlabeled(np.zeros((1, 4), bool), [[0, 0], [0, 3]], [[0, 1], [0, 2]])
-    >>> plan.targets.tolist(), plan.metrics.makespan
+    >>> plan.assigned.tolist(), plan.metrics.makespan
     ([[0, 1], [0, 2]], 1)
     """
     grid = _as_map(obstacles)

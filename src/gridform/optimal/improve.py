@@ -178,7 +178,7 @@ def _as_plan(plan, traj: Trajectory, method: str, lb: int, soc_opt: bool, second
     )
     return replace(
         plan,
-        targets=new[-1].copy(),
+        assigned=new[-1].copy(),
         paths=model.paths,
         model=model,
         trajectory=new,

@@ -130,8 +130,8 @@ def _plan_view(plan: Any) -> _PlanView:
         target=_cells_array(getattr(plan, "target", np.zeros((0, 2))), "target"),
         targets=(
             None
-            if getattr(plan, "targets", None) is None
-            else _cells_array(plan.targets, "targets")
+            if getattr(plan, "assigned", None) is None
+            else _cells_array(plan.assigned, "assigned")
         ),
         paths=tuple(_cells_array(p, "path") for p in (getattr(plan, "paths", None) or ())),
         trajectory=None if traj is None else np.asarray(traj, dtype=np.int64),
