@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from .._checks import _short, as_choice, as_real_array
 from ..exceptions import InvalidInputError
+from ._pattern import BoolPattern
 
 if TYPE_CHECKING:
     from scipy import sparse
@@ -147,16 +148,57 @@ def control_matrices(
     ...
     gridform.exceptions.InvalidInputError: path_lengths [3, 3] give 4 rules ..., Fr has 3 rows
     """
-    from scipy import sparse
-
     Fr, path_lengths, rule_time = _check_arguments(Fr, path_lengths, policy, rule_time)
     n_rules, n_res = Fr.shape
-    counts = np.diff(Fr.indptr)
-    res_of_nz = np.repeat(np.arange(n_res), counts)
-    rule_of_nz = Fr.indices.astype(np.int64)
-    shared = counts[res_of_nz] > 1
-    res = res_of_nz[shared].astype(np.int64)
-    rule = rule_of_nz[shared]
+    res_of_nz = np.repeat(np.arange(n_res, dtype=np.int64), np.diff(Fr.indptr))
+    res, rule, nxt = _dispatch_order(
+        res_of_nz, Fr.indices.astype(np.int64), path_lengths, policy=policy, rule_time=rule_time
+    )
+    Fd, Sd = _dispatch_patterns(rule, nxt, n_rules)
+    return Fd.tocsr(), Sd.tocsr(), _group_starts(res), res, rule
+
+
+def _dispatch_order(
+    pair_resource: NDArray[np.int64],
+    pair_rule: NDArray[np.int64],
+    path_lengths: NDArray[np.int64],
+    *,
+    policy: str,
+    rule_time: NDArray[np.int64] | None,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The kernel of Algorithm 1 on the ones of ``Fr``, given as (resource, rule) pairs.
+
+    Returns the dispatch variables' resources and rules, grouped by resource
+    (ascending) and in the policy's order inside a group, and the variable each
+    passes the token to (the next of its group, the last to the first: ``Sd``).
+    The arguments are trusted (checked by :func:`control_matrices` or
+    :func:`~gridform.des.build_model`); the order does not depend on the order of
+    the pairs (the rule is the last sort key).
+
+    Parameters
+    ----------
+    pair_resource, pair_rule : ndarray of int
+        The column (resource) and row (rule) of each one of ``Fr``.
+    path_lengths : ndarray of int
+        ``|P_n|`` of every agent's path.
+    policy : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching policy.
+    rule_time : ndarray of int or None
+        With ``policy="plan"``: the step at which each rule fires in the plan.
+
+    Examples
+    --------
+    Rules 0 and 2 need resource 0 (as in :func:`control_matrices`):
+
+    >>> res, rule, nxt = _dispatch_order(np.array([0, 1, 0]), np.array([0, 1, 2]),
+    ...                                 np.array([3, 2]), policy="lbfs", rule_time=None)
+    >>> res.tolist(), rule.tolist(), nxt.tolist()
+    ([0, 0], [0, 2], [1, 0])
+    """
+    n_res = int(pair_resource.max()) + 1 if len(pair_resource) else 0
+    shared = np.bincount(pair_resource, minlength=n_res)[pair_resource] > 1
+    res = pair_resource[shared].astype(np.int64)
+    rule = pair_rule[shared].astype(np.int64)
     d = lbfs_distances(np.asarray(path_lengths, dtype=np.int64))[rule] if len(rule) else rule
     if policy == "plan":
         order = np.lexsort((rule, np.asarray(rule_time)[rule], res))
@@ -170,19 +212,45 @@ def control_matrices(
     else:
         order = np.lexsort((rule, -d, res))  # by resource, longest remaining, rule
     res, rule = res[order], rule[order]
-    n_var = len(rule)
-    var = np.arange(n_var, dtype=np.int64)
-    first = np.ones(n_var, dtype=bool)
-    first[1:] = res[1:] != res[:-1]
+    var = np.arange(len(rule), dtype=np.int64)
+    first = _group_starts(res)
     # next variable in the same group, cyclic
     group_start = np.maximum.accumulate(np.where(first, var, 0))
-    last = np.ones(n_var, dtype=bool)
+    last = np.ones(len(rule), dtype=bool)
     last[:-1] = res[:-1] != res[1:]
-    nxt = np.where(last, group_start, var + 1)
-    ones = np.ones(n_var, dtype=bool)
-    Fd = sparse.csr_matrix((ones, (rule, var)), shape=(n_rules, n_var))
-    Sd = sparse.csr_matrix((ones, (nxt, rule)), shape=(n_var, n_rules))
-    return Fd, Sd, first.copy(), res, rule
+    return res, rule, np.where(last, group_start, var + 1).astype(np.int64)
+
+
+def _group_starts(res: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """``u_d(0)``: the first dispatch variable of each resource's group holds the token.
+
+    Parameters
+    ----------
+    res : ndarray of int
+        The resource of each dispatch variable, grouped (as ``_dispatch_order``).
+    """
+    first = np.ones(len(res), dtype=bool)
+    first[1:] = res[1:] != res[:-1]
+    return first
+
+
+def _dispatch_patterns(
+    rule: NDArray[np.int64], nxt: NDArray[np.int64], n_rules: int
+) -> tuple[BoolPattern, BoolPattern]:
+    """``Fd`` (rules x variables) and ``Sd`` (variables x rules) as their ones.
+
+    Parameters
+    ----------
+    rule, nxt : ndarray of int
+        The rule of each dispatch variable and the variable it passes the token
+        to, from ``_dispatch_order``.
+    n_rules : int
+        The number of rules of the model.
+    """
+    var = np.arange(len(rule), dtype=np.int64)
+    Fd = BoolPattern(rule, var, (n_rules, len(rule)))
+    Sd = BoolPattern(nxt, rule, (len(rule), n_rules))
+    return Fd, Sd
 
 
 def _check_arguments(
@@ -192,13 +260,7 @@ def _check_arguments(
     lengths and the rule times as int64 arrays."""
     from scipy import sparse
 
-    as_choice(policy, "policy", ("lbfs", "lbfs-arrival", "plan"))
-    if (policy == "plan") != (rule_time is not None):
-        given = "None" if rule_time is None else "an array"
-        raise InvalidInputError(
-            f"rule_time must be given with policy='plan' and only then, got policy={policy!r} "
-            f"and rule_time {given}"
-        )
+    _check_policy(policy, rule_time)
     try:
         csc = sparse.csc_matrix(Fr)
     except (TypeError, ValueError):
@@ -212,14 +274,47 @@ def _check_arguments(
             f"path_lengths {_short(lengths.tolist())} give {n_rules} rules (sum of |P_n| - 1), "
             f"Fr has {csc.shape[0]} rows"
         )
-    times = None
-    if rule_time is not None:
-        times = _as_int_vector(rule_time, "rule_time", minimum=None)
-        if len(times) != n_rules:
-            raise InvalidInputError(
-                f"rule_time must hold one step per rule ({n_rules}), got {len(times)}"
-            )
-    return csc, lengths, times
+    return csc, lengths, _check_rule_time(rule_time, n_rules)
+
+
+def _check_policy(policy: Any, rule_time: Any) -> None:
+    """Refuse an unknown ``policy``, and ``rule_time`` without ``policy="plan"`` or
+    the other way round (:class:`~gridform.exceptions.InvalidInputError`).
+
+    Parameters
+    ----------
+    policy : str
+        The dispatching policy.
+    rule_time : array_like or None
+        The plan's step of each rule.
+    """
+    as_choice(policy, "policy", ("lbfs", "lbfs-arrival", "plan"))
+    if (policy == "plan") != (rule_time is not None):
+        given = "None" if rule_time is None else "an array"
+        raise InvalidInputError(
+            f"rule_time must be given with policy='plan' and only then, got policy={policy!r} "
+            f"and rule_time {given}"
+        )
+
+
+def _check_rule_time(rule_time: Any, n_rules: int) -> NDArray[np.int64] | None:
+    """``rule_time`` as int64, one integer per rule (``None`` stays ``None``).
+
+    Parameters
+    ----------
+    rule_time : array_like or None
+        The plan's step of each rule.
+    n_rules : int
+        The number of rules of the model.
+    """
+    if rule_time is None:
+        return None
+    times = _as_int_vector(rule_time, "rule_time", minimum=None)
+    if len(times) != n_rules:
+        raise InvalidInputError(
+            f"rule_time must hold one step per rule ({n_rules}), got {len(times)}"
+        )
+    return times
 
 
 def _as_int_vector(value: Any, name: str, *, minimum: int | None) -> NDArray[np.int64]:

@@ -7,7 +7,9 @@ of random instances pins it.
   ``x(k)`` from eq. (3) in and/or algebra over the whole sparse model, then
   ``m(k) = m(k-1) + [S - F^T] x(k)`` (4) and ``u_d(k) = u_d(k-1) + [S_d - F_d^T] x(k)``
   (5), and the agents' cells read from ``v^c`` in ``m(k)``. Each step costs
-  ``O(nnz)``.
+  ``O(nnz)`` (the sparse products are ``numpy.bincount`` over the ones of each
+  matrix, :mod:`gridform.des._pattern`; ``dense=True`` runs on the model's
+  ``scipy.sparse`` matrices made dense).
 * :func:`run_fast_engine` — event-driven over the same rules, resources and tokens:
   only rules whose preconditions may have changed (the agent moved, the cell it
   waits for was released, its token arrived) are re-evaluated. The cost grows with
@@ -135,13 +137,31 @@ def _trajectory(model: DESModel, idx_over_time: NDArray[np.int64]) -> Trajectory
     return allcells[jobs]
 
 
+def _operators(model: DESModel, dense: bool) -> tuple:
+    """``F, F^T, S, Fd, Fd^T, Sd, Sr`` for the matrix engine.
+
+    Sparse: the model's numpy patterns (:mod:`gridform.des._pattern`: products by
+    ``bincount`` over the ones, no scipy). Dense: the model's ``scipy.sparse``
+    matrices as dense int64 arrays, so the dense run also checks the matrices the
+    model shows its users. Every product with a boolean vector gives int64 counts.
+    """
+    names = ("F", "S", "Fd", "Sd", "Sr")
+    if not dense:
+        F, S, Fd, Sd, rel = (model.pattern(k) for k in names)
+        return F, F.T, S, Fd, Fd.T, Sd, rel
+    F, S, Fd, Sd, rel = (getattr(model, k).toarray().astype(np.int64) for k in names)
+    return F, F.T.copy(), S, Fd, Fd.T.copy(), Sd, rel
+
+
 def run_matrix_engine(
     model: DESModel, *, following: bool = False, dense: bool = False
 ) -> EngineResult:
     """Run eqs. (3)–(5) in and/or algebra until the target state or a deadlock.
 
-    ``dense=True`` runs the same updates on dense numpy matrices (for teaching and
-    as a differential check of the sparse path; only for small models).
+    The sparse products run on the model's numpy patterns (``DESModel.pattern``);
+    ``dense=True`` runs the same updates on the model's ``scipy.sparse`` matrices
+    made dense (for teaching and as a differential check of the sparse path and of
+    the matrices themselves; only for small models).
 
     Parameters
     ----------
@@ -160,16 +180,7 @@ def run_matrix_engine(
     >>> r.status, r.trajectory[:, 1].tolist()
     ('done', [[1, 1], [1, 1], [1, 1], [0, 1]])
     """
-    F = model.F
-    S = model.S
-    FT = F.T.tocsr().astype(np.int64)
-    Sint = S.astype(np.int64)
-    Fd = model.Fd
-    FdT = Fd.T.tocsr().astype(np.int64)
-    Sd = model.Sd.astype(np.int64)
-    rel = model.Sr.astype(np.int64)  # resources released by each rule
-    if dense:
-        F, FT, Sint, Fd, FdT, Sd, rel = (a.toarray() for a in (F, FT, Sint, Fd, FdT, Sd, rel))
+    F, FT, S, Fd, FdT, Sd, rel = _operators(model, dense)
     nj = model.n_jobs
     m = model.initial_state()
     u = model.ud0.astype(np.int64)
@@ -182,7 +193,7 @@ def run_matrix_engine(
         x = not_(or_(or_and(F, not_(m > 0)), blocked_token))
         if following and x.any():
             while True:  # least fixpoint: cells released by rules firing now count as idle
-                freed = np.asarray(rel @ x.astype(np.int64)).ravel() > 0
+                freed = rel @ x > 0
                 m_eff = m.copy()
                 m_eff[nj:] = np.maximum(m_eff[nj:], freed.astype(np.int64))
                 x_new = not_(or_(or_and(F, not_(m_eff > 0)), blocked_token))
@@ -192,9 +203,8 @@ def run_matrix_engine(
         if not x.any():
             status = "deadlock"
             break
-        xi = x.astype(np.int64)
-        m = m + Sint @ xi - FT @ xi
-        u = u + Sd @ xi - FdT @ xi
+        m = m + S @ x - FT @ x
+        u = u + Sd @ x - FdT @ x
         steps += 1
         # one job in progress per agent, and jobs are numbered agent by agent
         idx = np.flatnonzero(m[:nj] > 0) - model.job_offset
@@ -224,12 +234,7 @@ def _dispatch_links(model: DESModel) -> tuple[list[int], list[int]]:
     rule_var = [-1] * model.n_rules
     for v, r in enumerate(model.dispatch_rule.tolist()):
         rule_var[r] = v
-    nxt_var = [0] * len(model.dispatch_rule)
-    # Sd[next, rule_of(v)] = 1  ->  next variable of v
-    sd_coo = model.Sd.tocoo()
-    for nv, r in zip(sd_coo.row.tolist(), sd_coo.col.tolist()):
-        nxt_var[rule_var[r]] = nv
-    return rule_var, nxt_var
+    return rule_var, model.dispatch_next.tolist()
 
 
 def run_fast_engine(model: DESModel, *, following: bool = False) -> EngineResult:

@@ -23,13 +23,17 @@ dispatching matrices ``Fd``, ``Sd`` and ``u_d(0)`` come from Algorithm 1
 (:mod:`gridform.des.dispatching`).
 
 Every matrix has ``O(total path length)`` non-zeros; nothing of size
-rules x (jobs + resources) is ever stored densely.
+rules x (jobs + resources) is ever stored densely. The model keeps the index
+arrays the matrices are made of (``rule_job``, ``rule_resource``, ...); each
+matrix is built from them as a ``scipy.sparse`` CSR matrix the first time it is
+read, and the engines run on numpy patterns of the same ones
+(:mod:`gridform.des._pattern`), so planning does not import ``scipy.sparse``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,15 +42,10 @@ if TYPE_CHECKING:
     from scipy import sparse
 
 from .._typing import Cells
+from ..exceptions import InvalidInputError
+from ._pattern import BoolPattern, hstack, vstack
 
 __all__ = ["DESModel", "build_model"]
-
-
-def _bool_csr(rows: NDArray[np.int64], cols: NDArray[np.int64], shape: tuple[int, int]):
-    from scipy import sparse
-
-    data = np.ones(len(rows), dtype=bool)
-    return sparse.csr_matrix((data, (rows, cols)), shape=shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,10 +57,12 @@ class DESModel:
     paths : tuple of (L_n, 2) arrays
         The allocated paths; they define jobs, rules and resources.
     Fv, Fr, Sv, Sr : scipy.sparse.csr_matrix (bool)
-        Job-sequencing, resource-requirements, job-start, resource-release.
+        Job-sequencing, resource-requirements, job-start, resource-release
+        (properties, built from the index arrays below when first read).
     Fd, Sd : scipy.sparse.csr_matrix (bool)
         Dispatching matrix (rules x dispatch variables) and dispatching release
-        matrix (dispatch variables x rules) of the p-invariant LBFS policy.
+        matrix (dispatch variables x rules) of the p-invariant LBFS policy
+        (properties, as ``Fv``).
     ud0 : ndarray of bool
         Initial dispatching vector ``u_d(0)``.
     resource_cells : (n_resources, 2) array
@@ -72,6 +73,9 @@ class DESModel:
         Resource index of each dispatch variable.
     dispatch_rule : array
         Rule index of each dispatch variable (``Fd[dispatch_rule[c], c] = 1``).
+    dispatch_next : array
+        The dispatch variable each variable passes its cell's token to
+        (``Sd[dispatch_next[c], dispatch_rule[c]] = 1``).
     rule_job : ndarray of int
         Job index ``v^n_{k-1}`` each rule needs done (the non-zero of its row of Fv).
     rule_resource : ndarray of int
@@ -93,12 +97,6 @@ class DESModel:
     """
 
     paths: tuple[Cells, ...]
-    Fv: sparse.csr_matrix
-    Fr: sparse.csr_matrix
-    Sv: sparse.csr_matrix
-    Sr: sparse.csr_matrix
-    Fd: sparse.csr_matrix
-    Sd: sparse.csr_matrix
     ud0: NDArray[np.bool_]
     resource_cells: Cells
     job_offset: NDArray[np.int64]
@@ -109,6 +107,7 @@ class DESModel:
     rule_agent: NDArray[np.int64]
     dispatch_resource: NDArray[np.int64]
     dispatch_rule: NDArray[np.int64]
+    dispatch_next: NDArray[np.int64]
     policy: str = "lbfs"
     _cache: dict = field(default_factory=dict, repr=False)
 
@@ -118,15 +117,97 @@ class DESModel:
 
     @property
     def n_jobs(self) -> int:
-        return int(self.Fv.shape[1])
+        return self.n_rules + self.n_agents  # |P_n| jobs and |P_n| - 1 rules a path
 
     @property
     def n_rules(self) -> int:
-        return int(self.Fv.shape[0])
+        return len(self.rule_job)
 
     @property
     def n_resources(self) -> int:
-        return int(self.Fr.shape[1])
+        return len(self.resource_cells)
+
+    def pattern(self, name: str) -> BoolPattern:
+        """One of the model's matrices as the positions of its ones (numpy only).
+
+        Parameters
+        ----------
+        name : {'Fv', 'Fr', 'Sv', 'Sr', 'Fd', 'Sd', 'F', 'S'}
+            The matrix.
+
+        Examples
+        --------
+        >>> m = build_model([np.array([[0, 0], [0, 1]]), np.array([[1, 1]])])
+        >>> p = m.pattern("Fr")
+        >>> p.shape, p.rows.tolist(), p.cols.tolist()
+        ((1, 3), [0], [1])
+        """
+        got = self._cache.get(("pattern", name))
+        if got is None:
+            got = self._build_pattern(name)
+            self._cache[("pattern", name)] = got
+        return got
+
+    def _build_pattern(self, name: str) -> BoolPattern:
+        nj, nr, nres, nv = self.n_jobs, self.n_rules, self.n_resources, len(self.dispatch_rule)
+        rules = np.arange(nr, dtype=np.int64)
+        if name == "Fv":
+            return BoolPattern(rules, self.rule_job, (nr, nj))
+        if name == "Fr":
+            return BoolPattern(rules, self.rule_resource, (nr, nres))
+        if name == "Sv":  # rule x^n_k starts job v^n_k, the one after the job it needs
+            return BoolPattern(self.rule_job + 1, rules, (nj, nr))
+        if name == "Sr":
+            return BoolPattern(self.rule_release, rules, (nres, nr))
+        if name == "Fd":
+            return BoolPattern(self.dispatch_rule, np.arange(nv, dtype=np.int64), (nr, nv))
+        if name == "Sd":
+            return BoolPattern(self.dispatch_next, self.dispatch_rule, (nv, nr))
+        if name == "F":
+            return hstack(self.pattern("Fv"), self.pattern("Fr"))
+        if name == "S":
+            return vstack(self.pattern("Sv"), self.pattern("Sr"))
+        raise InvalidInputError(
+            f"name must be one of 'Fv', 'Fr', 'Sv', 'Sr', 'Fd', 'Sd', 'F', 'S', got {name!r}"
+        )
+
+    def _matrix(self, name: str) -> sparse.csr_matrix:
+        """The matrix ``name`` as a boolean CSR matrix, built once (imports scipy)."""
+        got = self._cache.get(("csr", name))
+        if got is None:
+            got = self.pattern(name).tocsr()
+            self._cache[("csr", name)] = got
+        return got
+
+    @property
+    def Fv(self) -> sparse.csr_matrix:
+        """Job-sequencing matrix ``Fv`` (rules x jobs): ``Fv[x^n_k, v^n_{k-1}] = 1``."""
+        return self._matrix("Fv")
+
+    @property
+    def Fr(self) -> sparse.csr_matrix:
+        """Resource-requirements matrix ``Fr`` (rules x resources)."""
+        return self._matrix("Fr")
+
+    @property
+    def Sv(self) -> sparse.csr_matrix:
+        """Job-start matrix ``Sv`` (jobs x rules): ``Sv[v^n_k, x^n_k] = 1``."""
+        return self._matrix("Sv")
+
+    @property
+    def Sr(self) -> sparse.csr_matrix:
+        """Resource-release matrix ``Sr`` (resources x rules)."""
+        return self._matrix("Sr")
+
+    @property
+    def Fd(self) -> sparse.csr_matrix:
+        """Dispatching matrix ``Fd`` (rules x dispatch variables), Algorithm 1."""
+        return self._matrix("Fd")
+
+    @property
+    def Sd(self) -> sparse.csr_matrix:
+        """Dispatching release matrix ``Sd`` (dispatch variables x rules), Algorithm 1."""
+        return self._matrix("Sd")
 
     @property
     def F(self) -> sparse.csr_matrix:
@@ -222,6 +303,12 @@ def build_model(
         ``policy="plan"`` only: the step at which each rule ``x^n_k`` fires in the
         plan (agent 0's rules first); the agents pass each shared cell in this order.
 
+    Raises
+    ------
+    InvalidInputError
+        No path, an empty path, an unknown ``policy``, or ``rule_time`` not given
+        with ``policy="plan"`` and only then, or not one integer per rule.
+
     Examples
     --------
     Two agents whose paths share the cell (0, 1):
@@ -232,19 +319,23 @@ def build_model(
     >>> m.ud0.astype(int).tolist()  # the token of (0, 1) goes first to agent 0's rule
     [1, 0]
     """
-    from .dispatching import control_matrices
+    from .dispatching import _check_policy, _check_rule_time, _dispatch_order, _group_starts
 
-    paths = tuple(np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in paths)
+    _check_policy(policy, rule_time)
+    paths = _as_paths(paths)
     lengths = np.array([len(p) for p in paths], dtype=np.int64)
     n_jobs = int(lengths.sum())
     n_rules = int((lengths - 1).sum())
+    times = _check_rule_time(rule_time, n_rules)
     job_offset = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
     rule_offset = np.concatenate([[0], np.cumsum(lengths - 1)[:-1]]).astype(np.int64)
     allcells = np.concatenate(paths, axis=0)
-    resource_cells = np.unique(allcells, axis=0).astype(np.int64)
-    key = resource_cells[:, 0] * (1 << 31) + resource_cells[:, 1]
-    res_of_job = np.searchsorted(key, allcells[:, 0] * (1 << 31) + allcells[:, 1])
-    n_res = len(resource_cells)
+    # resources: the distinct cells by (row, col) (one key per cell: np.unique over
+    # axis 0 would import numpy.ma)
+    job_key = allcells[:, 0] * (1 << 31) + allcells[:, 1]
+    key, first_job = np.unique(job_key, return_index=True)
+    resource_cells = allcells[first_job].astype(np.int64)
+    res_of_job = np.searchsorted(key, job_key)
 
     # rule x^n_k (k >= 1) <-> job v^n_k; build index arrays over all rules
     is_rule_job = np.ones(n_jobs, dtype=bool)
@@ -252,24 +343,15 @@ def build_model(
     entered_job = np.flatnonzero(is_rule_job).astype(np.int64)  # job started by each rule
     prev_job = entered_job - 1  # job that must be complete
     rule_agent = np.repeat(np.arange(len(paths)), lengths - 1).astype(np.int64)
-    rules = np.arange(n_rules, dtype=np.int64)
     rule_resource = res_of_job[entered_job].astype(np.int64)
     rule_release = res_of_job[prev_job].astype(np.int64)
-
-    Fv = _bool_csr(rules, prev_job, (n_rules, n_jobs))
-    Fr = _bool_csr(rules, rule_resource, (n_rules, n_res))
-    Sv = _bool_csr(entered_job, rules, (n_jobs, n_rules))
-    Sr = _bool_csr(rule_release, rules, (n_res, n_rules))
-    Fd, Sd, ud0, d_res, d_rule = control_matrices(Fr, lengths, policy=policy, rule_time=rule_time)
+    # Algorithm 1 on the ones of Fr: (rule_resource[x], x) for every rule x
+    d_res, d_rule, d_next = _dispatch_order(
+        rule_resource, np.arange(n_rules, dtype=np.int64), lengths, policy=policy, rule_time=times
+    )
     return DESModel(
         paths=paths,
-        Fv=Fv,
-        Fr=Fr,
-        Sv=Sv,
-        Sr=Sr,
-        Fd=Fd,
-        Sd=Sd,
-        ud0=ud0,
+        ud0=_group_starts(d_res),
         resource_cells=resource_cells,
         job_offset=job_offset,
         rule_offset=rule_offset,
@@ -279,5 +361,22 @@ def build_model(
         rule_agent=rule_agent,
         dispatch_resource=d_res,
         dispatch_rule=d_rule,
+        dispatch_next=d_next,
         policy=policy,
     )
+
+
+def _as_paths(paths: Any) -> tuple[Cells, ...]:
+    """``paths`` as a tuple of ``(L_n, 2)`` int64 arrays, ``L_n >= 1``; at least one path."""
+    given = list(paths)
+    if not given:
+        raise InvalidInputError("paths must hold at least one path, got none")
+    out = []
+    for n, p in enumerate(given):
+        arr = np.asarray(p, dtype=np.int64)
+        if arr.size == 0 or arr.size % 2:
+            raise InvalidInputError(
+                f"paths[{n}] must be a non-empty (L, 2) array of cells, got shape {arr.shape}"
+            )
+        out.append(arr.reshape(-1, 2))
+    return tuple(out)
