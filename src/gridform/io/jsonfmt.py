@@ -379,8 +379,9 @@ def save_instance(instance: Any, path: str | Path, *, overwrite: bool = False) -
 def plan_to_dict(plan: Any) -> dict[str, Any]:
     """The ``gridform/plan@1`` dict of a ``TransitionPlan`` (duck-typed), or a checked plan dict.
 
-    ``metrics`` and ``deadlock`` may be dataclasses (turned into dicts with
-    :func:`dataclasses.asdict`), dicts or ``None``; numpy values become JSON numbers.
+    ``metrics`` and ``deadlock`` may be dataclasses (turned into dicts of their
+    fields, as :func:`dataclasses.asdict` does), dicts or ``None``; numpy values
+    become JSON numbers.
 
     Parameters
     ----------
@@ -429,19 +430,40 @@ def _as_dict(obj: Any) -> Any:
     if obj is None:
         return None
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return dataclasses.asdict(obj)
+        return _fields(obj)
     if isinstance(obj, Mapping):
         return dict(obj)
     return {"value": obj}
 
 
+def _fields(obj: Any) -> dict[str, Any]:
+    """A dataclass instance's fields, shallow (:func:`_jsonable` converts the values;
+    ``dataclasses.asdict`` deep-copies every value first, most of a small plan's
+    writing time)."""
+    return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+
+
+#: the types JSON writes as they are (exact types: numpy's float64 is a float
+#: subclass and becomes a float below)
+_PLAIN = frozenset({str, int, float, bool, type(None)})
+
+
 def _jsonable(obj: Any) -> Any:
+    """``obj`` with numpy arrays and numbers, dataclasses, tuples and sets made JSON
+    values (the common exact types first: this runs over every value written)."""
+    kind = type(obj)
+    if kind in _PLAIN:
+        return obj
+    if kind is dict:
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if kind is list or kind is tuple:
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
     if isinstance(obj, Mapping):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return _jsonable(dataclasses.asdict(obj))
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
+        return _jsonable(_fields(obj))
     if isinstance(obj, (list, tuple, set, frozenset)):
         items = sorted(obj) if isinstance(obj, (set, frozenset)) else obj
         return [_jsonable(v) for v in items]
@@ -728,32 +750,45 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
 
 
 def _compact_text(d: Mapping[str, Any]) -> str:
-    """One key per line; the map one row per line, the trajectory one step per line."""
+    """One key per line; the map one row per line, the trajectory one step per line.
+
+    The keys are the format's own names and the map rows hold only ``.`` and ``@``,
+    so both are quoted as they are (one ``json.dumps`` a row cost a 256-row map
+    about 0.5 ms).
+    """
     lines = []
     for key, value in d.items():
         if key == "map":
-            body = "[\n" + ",\n".join(f"    {json.dumps(r)}" for r in value) + "\n  ]"
+            body = "[\n" + ",\n".join(f'    "{r}"' for r in value) + "\n  ]"
         elif isinstance(value, dict) and key in ("paths", "trajectory"):
             body = _rows_text(value, key)
         else:
             body = json.dumps(value)
-        lines.append(f"  {json.dumps(key)}: {body}")
+        lines.append(f'  "{key}": {body}')
     return "{\n" + ",\n".join(lines) + "\n}\n"
 
 
+#: integers without spaces (one encoder: ``json.dumps`` with ``separators`` builds one a call)
+_COMPACT_JSON = json.JSONEncoder(separators=(",", ":"))
+
+
 def _rows_text(value: Mapping[str, Any], key: str) -> str:
-    """``paths`` / ``trajectory`` with their flat ``cells`` one path / one step per line."""
+    """``paths`` / ``trajectory`` with their flat ``cells`` one path / one step per line.
+
+    The rows are written by one ``json.dumps`` of the list of rows (integers only,
+    so ``],[`` occurs only between two rows and becomes the line break): about 10x
+    faster than joining each row's numbers in Python.
+    """
     cells = value["cells"]
     if key == "trajectory":
         width = 2 * int(value["agents"])
-        cuts = list(range(0, len(cells), max(width, 1)))
-        ends = [*cuts[1:], len(cells)]
+        rows = [cells[a : a + width] for a in range(0, len(cells), width)] if width else []
     else:
         ends = np.cumsum(2 * np.asarray(value["lengths"], dtype=np.int64)).tolist()
-        cuts = [0, *ends[:-1]]
-    rows = [",".join(map(str, cells[a:b])) for a, b in zip(cuts, ends)]
+        rows = [cells[a:b] for a, b in zip([0, *ends[:-1]], ends)]
+    text = _COMPACT_JSON.encode(rows)[2:-2].replace("],[", ",\n    ")
     head = ", ".join(f"{json.dumps(k)}: {json.dumps(v)}" for k, v in value.items() if k != "cells")
-    return "{" + head + ', "cells": [\n    ' + ",\n    ".join(rows) + "\n  ]}"
+    return "{" + head + ', "cells": [\n    ' + text + "\n  ]}"
 
 
 def _write_text(text: str, path: str | Path, overwrite: bool) -> None:

@@ -33,7 +33,6 @@ gridform.exceptions.InvalidInputError: --out ...a.txt already exists; pass --for
 from __future__ import annotations
 
 import os
-import secrets
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -110,7 +109,9 @@ def atomic_output(path: str | Path, *, overwrite: bool = False) -> Iterator[Path
     folder = path.parent
     if not folder.is_dir():
         raise InvalidInputError(f"{path}: the folder {str(folder)!r} does not exist")
-    tmp = folder / f".{path.name}.{secrets.token_hex(6)}.tmp{path.suffix}"
+    # os.urandom, as secrets.token_hex uses (importing secrets, with hashlib and
+    # random, took 3-5 ms of ``import gridform``)
+    tmp = folder / f".{path.name}.{os.urandom(6).hex()}.tmp{path.suffix}"
     try:
         yield tmp
         if not tmp.exists():
