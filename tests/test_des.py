@@ -239,3 +239,71 @@ def test_fast_engine_equals_matrix_engine_on_thousands_of_instances():
             checked += 1
     assert checked > 2000
     assert deadlocks > 0  # the comparison covers deadlocked runs too
+
+
+# ------------------------------------------- the model's matrices: numpy and scipy
+MATRICES = ("Fv", "Fr", "Sv", "Sr", "Fd", "Sd", "F", "S")
+
+
+def _random_model(rng):
+    """A model of random non-self-crossing walks (shared cells, all three policies)."""
+    side = int(rng.integers(2, 7))
+    paths = []
+    for _ in range(int(rng.integers(1, 7))):
+        walk = [(int(rng.integers(side)), int(rng.integers(side)))]
+        for _ in range(int(rng.integers(0, 7))):
+            dr, dc = [(0, 1), (1, 0), (0, -1), (-1, 0)][int(rng.integers(4))]
+            nxt = (walk[-1][0] + dr, walk[-1][1] + dc)
+            if nxt not in walk:
+                walk.append(nxt)
+        paths.append(np.array(walk))
+    policy = str(rng.choice(["lbfs", "lbfs-arrival", "plan"]))
+    n_rules = sum(len(p) - 1 for p in paths)
+    times = rng.integers(0, 9, size=n_rules) if policy == "plan" else None
+    return build_model(paths, policy=policy, rule_time=times)
+
+
+def test_numpy_patterns_are_the_scipy_matrices_and_multiply_alike():
+    """The matrix engine runs on the patterns, users read the scipy matrices: the
+    same ones, and the same products (boolean and integer vectors, both sides)."""
+    from scipy import sparse
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        m = _random_model(rng)
+        for name in MATRICES:
+            pat, csr = m.pattern(name), getattr(m, name)
+            assert isinstance(csr, sparse.csr_matrix) and csr.dtype == bool
+            assert pat.shape == csr.shape and pat.nnz == csr.nnz, name
+            np.testing.assert_array_equal(pat.toarray(), csr.toarray())
+            b = rng.random(csr.shape[1]) < 0.5
+            np.testing.assert_array_equal(pat @ b, csr.astype(np.int64) @ b.astype(np.int64))
+            v = rng.integers(-3, 4, size=csr.shape[0])
+            np.testing.assert_array_equal(pat.T @ v, csr.T.astype(np.int64) @ v)
+        assert m.n_jobs == m.Fv.shape[1] and m.n_rules == m.Fv.shape[0]
+        assert m.n_resources == m.Fr.shape[1]
+
+
+def test_scipy_matrices_are_built_once_when_read():
+    m = build_model(TWO)
+    assert not any(k[0] == "csr" for k in m._cache if isinstance(k, tuple))
+    assert m.Fv is m.Fv  # built on the first read, then kept
+    assert m.pattern("Sd") is m.pattern("Sd")
+
+
+@pytest.mark.parametrize(
+    ("paths", "msg"),
+    [
+        ([], "paths must hold at least one path, got none"),
+        ([np.array([[0, 0]]), np.zeros((0, 2), int)], r"paths\[1\] must be a non-empty"),
+        ([np.array([0, 0, 1])], r"paths\[0\] must be a non-empty \(L, 2\) array"),
+    ],
+)
+def test_build_model_bad_paths(paths, msg):
+    with pytest.raises(InvalidInputError, match=msg):
+        build_model(paths)
+
+
+def test_pattern_of_an_unknown_matrix():
+    with pytest.raises(InvalidInputError, match=r"name must be one of 'Fv'.*got 'Fx'"):
+        build_model(TWO).pattern("Fx")

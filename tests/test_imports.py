@@ -23,6 +23,12 @@ HEAVY = (
 )
 
 
+#: standard-library modules ``import gridform`` must not import either: the temporary
+#: file names of the atomic writes used ``secrets``, which imports ``hashlib`` (OpenSSL)
+#: and ``random``, 3-5 ms
+DEFERRED_STDLIB = ("secrets", "hashlib", "random", "shutil")
+
+
 def _modules_after(code: str) -> list[str]:
     """The modules loaded in a fresh interpreter after running ``code``."""
     out = subprocess.run(
@@ -42,6 +48,7 @@ def test_import_gridform_loads_no_heavy_third_party_package() -> None:
     mods = _modules_after("import gridform")
     assert "gridform.validator" in mods and "gridform.viz" in mods  # imported eagerly
     assert _heavy(mods) == []
+    assert [m for m in DEFERRED_STDLIB if m in mods] == []
 
 
 def test_the_heavy_check_can_fail() -> None:
@@ -65,16 +72,33 @@ def test_solve_unlabeled_and_violation_are_exported() -> None:
     assert {"solve_unlabeled", "Violation"} <= set(gridform.__all__)
 
 
-def test_a_small_solve_imports_neither_scipy_optimize_nor_csgraph() -> None:
+def test_a_small_solve_imports_no_scipy_at_all() -> None:
     # small instances: numpy BFS, components and assignment (the same answers as
-    # scipy's, tests/test_numpy_bfs.py, tests/test_lsap.py); scipy.sparse holds the
-    # DES model's matrices
+    # scipy's, tests/test_numpy_bfs.py, tests/test_lsap.py), and the matrix engine on
+    # the model's numpy patterns (tests/test_des.py); scipy.sparse only when a
+    # matrix of the model is read
     code = (
-        "import numpy as np, gridform; b = np.zeros((40, 40), bool); b[5:30, 20] = True; "
+        "import numpy as np, gridform, sys; b = np.zeros((40, 40), bool); b[5:30, 20] = True; "
         "p = gridform.solve_unlabeled(b, [[0, 0], [39, 39], [10, 10]], "
         "[[39, 0], [0, 39], [20, 30]], following=True); "
-        "assert p.status == 'done' and gridform.validate(p) == []"
+        "assert p.status == 'done' and gridform.validate(p) == []; "
+        "assert p.engine == 'matrix', p.engine; "
+        "assert 'scipy' not in sys.modules and 'numpy.ma' not in sys.modules; "
+        "from gridform.io import save_plan; import tempfile, os; "
+        "save_plan(p, os.path.join(tempfile.mkdtemp(), 'p.json')); "
+        "assert 'scipy' not in sys.modules; "
+        "assert type(p.model.Fv).__module__.startswith('scipy.sparse')"
     )
-    heavy = [m for m in _heavy(_modules_after(code)) if not m.startswith("scipy.sparse._")]
-    assert [m for m in heavy if m != "scipy.sparse" and not m.startswith("scipy.sparse.")] == []
-    assert not any(m.startswith("scipy.sparse.csgraph") for m in heavy)
+    mods = _modules_after(code)
+    assert "scipy.sparse" in mods  # read at the end, by p.model.Fv
+    assert not any(m.startswith(("scipy.optimize", "scipy.sparse.csgraph")) for m in mods)
+
+
+def test_the_scipy_check_of_a_small_solve_can_fail() -> None:
+    # the same kind of check sees scipy when the matrix engine reads the scipy matrices
+    code = (
+        "import numpy as np, sys; from gridform.des import build_model, run_matrix_engine; "
+        "m = build_model([np.array([[0, 0], [0, 1]])]); run_matrix_engine(m, dense=True); "
+        "assert 'scipy' in sys.modules"
+    )
+    assert "scipy.sparse" in _modules_after(code)

@@ -1,5 +1,5 @@
 """``python -m gridform`` runs the command line."""
 
-from gridform.cli import main
+from gridform.cli import entry
 
-raise SystemExit(main())
+raise SystemExit(entry())

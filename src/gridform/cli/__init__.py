@@ -15,6 +15,7 @@ any result; 130 interrupted (Ctrl-C).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 from collections.abc import Sequence
@@ -30,6 +31,7 @@ __all__ = [
     "EXIT_INVALID",
     "EXIT_OK",
     "EXIT_TIME_LIMIT",
+    "entry",
     "main",
 ]
 
@@ -64,13 +66,38 @@ _COMMANDS = (
 )
 
 
+#: the module of each subcommand: ``main`` imports only the module of the command it
+#: is given (the others cost about 5 ms of every start); a command missing here
+#: still works, through the whole parser (a test checks that this table is complete)
+_MODULE_OF = {
+    "transition": "_transition",
+    "validate": "_validate",
+    "verify": "_verify",
+    "simulate": "_simulate",
+    "demo": "_simulate",
+    "solve": "_solve",
+    "view": "_view",
+    "execute": "_execute",
+    "export": "_export",
+    "ros-demo": "_ros_demo",
+}
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``gridform`` argument parser with every subcommand available."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``gridform`` argument parser.
+
+    Parameters
+    ----------
+    command : str, optional
+        Register only this subcommand, importing its module alone (what
+        :func:`main` does when its arguments start with a known command); default
+        (or a command it does not know) every subcommand.
+    """
     parser = _Parser(
         prog="gridform",
         description="Formation control on a discrete grid (transitions, evasion, navigation).",
@@ -81,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"gridform {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in _COMMANDS:
+    modules = (_MODULE_OF[command],) if command in _MODULE_OF else _COMMANDS
+    for name in modules:
         try:
             mod = importlib.import_module(f"{__name__}.{name}")
         except ModuleNotFoundError as exc:
@@ -105,12 +133,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["transition", "--agents", "3", "--from", "line", "--to", "column", "--quiet"])
     0
     """
+    args_list = sys.argv[1:] if argv is None else list(argv)
     try:
-        parser = build_parser()  # imports the subcommands' modules
+        # imports the subcommand's module (every module for --help, --version, ...)
+        parser = build_parser(args_list[0] if args_list else None)
     except KeyboardInterrupt:
         sys.stderr.write("gridform: error: interrupted\n")
         return EXIT_INTERRUPTED
-    args = parser.parse_args(argv)
+    args = parser.parse_args(args_list)
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_BAD_INPUT
@@ -130,6 +160,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(args, msg, EXIT_BAD_INPUT)
     except KeyboardInterrupt:
         return _fail(args, "interrupted", EXIT_INTERRUPTED)
+
+
+def entry() -> int:
+    """The ``gridform`` program (console script, ``python -m gridform``):
+    :func:`gridform.cli.main` on ``sys.argv``, then ``gc.freeze()``.
+
+    The process ends next, and the interpreter's shutdown runs one cyclic garbage
+    collection over every object still alive: 15-40 ms of every command
+    (``benchmarks/bench_startup.py``, *exit*), about 5 ms once they are frozen.
+    Nothing is left to write by then (every output file is closed by its writer;
+    ``atexit`` handlers still run). Tests call ``main``, which does not freeze.
+    """
+    code = main()
+    gc.freeze()
+    return code
 
 
 def _fail(args: argparse.Namespace, exc: BaseException | str, code: int) -> int:

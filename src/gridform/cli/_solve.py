@@ -18,7 +18,6 @@ as one line).
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -167,6 +166,8 @@ def _map_beside(map_path: Path, vis_path: Path, force: bool, *, copy: bool) -> P
                 "pass --force to replace it"
             )
     if copy:
+        import shutil  # here: with bz2 and lzma, about 3 ms of every start
+
         with atomic_output(dest, overwrite=True) as tmp:
             shutil.copyfile(map_path, tmp)
     return dest
