@@ -232,36 +232,54 @@ class _Sat:
 
         python-sat releases the GIL while it solves, but a Ctrl-C (KeyboardInterrupt)
         reaches Python only in the main thread, between bytecodes: waiting for the
-        solver in short joins lets it arrive at once, and the solver is then
+        solver in short waits lets it arrive at once, and the solver is then
         interrupted. The time limit interrupts it the same way.
         """
         solver = self.solver
         out: list[Any] = []
+        # the worker's own "finished" flag: after a Ctrl-C inside Thread.join(),
+        # Python 3.11 marks a still running thread as stopped (bpo-45274), so a
+        # second join() returned at once and the solver was deleted while it ran
+        # (SIGSEGV, seen in the SIGINT campaign test)
+        finished = threading.Event()
 
         def work() -> None:
             try:
                 out.append(solver.solve_limited(assumptions=assumptions, expect_interrupt=True))
             except BaseException as exc:  # pragma: no cover - handed to the caller
                 out.append(exc)
+            finally:
+                finished.set()
 
         end = None if seconds is None else time.perf_counter() + seconds
         worker = threading.Thread(target=work, name="gridform-sat", daemon=True)
-        worker.start()
         try:
-            while worker.is_alive():
-                worker.join(0.05)
+            worker.start()  # inside: a Ctrl-C while start() waits must stop the solver too
+            while not finished.wait(0.05):
                 if end is not None and time.perf_counter() >= end:
                     solver.interrupt()
                     end = None
         except BaseException:
-            solver.interrupt()
-            worker.join()
+            if worker.ident is not None:  # started: stop it and wait until it has
+                _stop_solver(solver, finished)
             raise
         finally:
             solver.clear_interrupt()
         if out and isinstance(out[0], BaseException):  # pragma: no cover
             raise out[0]
         return out[0] if out else None
+
+
+def _stop_solver(solver: Any, finished: threading.Event) -> None:
+    """Interrupt ``solver`` and wait until its thread has left it, through further
+    Ctrl-Cs (the solver must not be deleted while it runs)."""
+    while True:
+        solver.interrupt()
+        try:
+            finished.wait()
+            return
+        except KeyboardInterrupt:
+            continue
 
 
 def _solve_sat(
