@@ -17,7 +17,10 @@ Design. Two families of instances:
   1000, 2000, 5000 and 10,000), ``--large`` to run them; the min-sum bound there
   is the planner's own (the exact one needs the N x N matrix).
 
-Each run also writes its plan (``save_plan``, ``gridform/plan@2``; *write s*) and,
+Each run also writes its plan (``save_plan``, ``gridform/plan@2``, the first write of
+its process; *write s*, and in brackets the largest share of the planning time over
+the group's instances, of the wall time and of the CPU time: a write of a millisecond
+on a shared machine is mostly the other jobs' noise in wall time) and,
 for the TSWAP and large instances, runs ``gridform solve --tswap-instance FILE
 --out PLAN`` as a new process: *end-to-end s* is that process's wall time, from
 its start to the plan written (import, reading, planning, validating, writing),
@@ -137,7 +140,7 @@ def _worker(payload: dict[str, Any]) -> None:
     import scipy.optimize
     import scipy.sparse.csgraph  # noqa: F401
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if payload["spec"]["family"] in ("tswap", "large"):
         from gridform.solve import solve_unlabeled
 
@@ -151,8 +154,8 @@ def _worker(payload: dict[str, Any]) -> None:
             starts, goals, shape=blocked.shape, following=following, improve=IMPROVE,
             workers=workers,
         )  # fmt: skip
-    wall = time.perf_counter() - t0
-    write_s, plan_bytes = _time_write(plan)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    write_s, write_cpu, plan_bytes = _time_write(plan)
     # the exact min-sum bound, outside the timed part: on large maps the plan's own
     # bound comes from bounded searches and may be lower than this
     lb_soc = int(plan.metrics.lb_sum_of_costs)
@@ -196,23 +199,26 @@ def _worker(payload: dict[str, Any]) -> None:
             "free_cells": int((~blocked).sum()),
             "grid": list(blocked.shape),
             "write_s": write_s,
+            "cpu": cpu,
+            "write_cpu": write_cpu,
             "plan_bytes": plan_bytes,
             **_end_to_end(payload["spec"], following, workers),
         }
     )
 
 
-def _time_write(plan: Any) -> tuple[float, int]:
-    """Seconds to write the plan file (``save_plan``), and its size in bytes."""
+def _time_write(plan: Any) -> tuple[float, float, int]:
+    """Seconds to write the plan file (``save_plan``), wall and CPU, and its size in bytes."""
     import tempfile
 
     from gridform.io import save_plan
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "plan.json"
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         save_plan(plan, path)
-        return time.perf_counter() - t0, path.stat().st_size
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return wall, cpu, path.stat().st_size
 
 
 def _end_to_end(spec: dict[str, Any], following: bool, workers: int) -> dict[str, Any]:
@@ -355,6 +361,9 @@ def run_group(
         "rss": max((r["peak_rss_mb"] for r in done), default=None),
         "write": _median([r["write_s"] for r in done]),
         "write_share": max((r["write_s"] / max(r["wall"], 1e-9) for r in done), default=None),
+        "write_cpu_share": max(
+            (r["write_cpu"] / max(r["cpu"], 1e-9) for r in done if "cpu" in r), default=None
+        ),
         "e2e": _median([r["e2e_s"] for r in done if "e2e_s" in r]),
         "e2e_rss": max((r["e2e_rss_mb"] or 0 for r in done if "e2e_rss_mb" in r), default=None),
         "e2e_errors": [r["e2e_error"] for r in done if "e2e_error" in r],
@@ -368,6 +377,7 @@ def _not_run(name: str, n: int, following: bool, runs: int, budget: bool) -> dic
         "errors": [], "grid": None, "wall": None, "makespan": None, "mk_lb": None,
         "mk_opt": None, "opt": None, "soc": None, "soc_lb": None, "repairs": None,
         "replans": None, "plan_valid": 0, "rss": None, "write": None, "write_share": None,
+        "write_cpu_share": None,
         "e2e": None, "e2e_rss": None, "e2e_errors": [],
     }  # fmt: skip
 
@@ -400,10 +410,18 @@ def _row(g: dict[str, Any]) -> list[Any]:
         _fmt(g["replans"], 0),
         f"{g['plan_valid']}/{g['runs']}" if not g.get("skipped") else "-",
         _fmt(g["rss"], 0),
-        _fmt(g["write"], 3) + ("" if g["write_share"] is None else f" ({g['write_share']:.0%})"),
+        _fmt(g["write"], 3) + _shares(g),
         ("error: " + g["e2e_errors"][0][:40]) if g["e2e_errors"] else _fmt(g["e2e"]),
         _fmt(g["e2e_rss"], 0),
     ]
+
+
+def _shares(g: dict[str, Any]) -> str:
+    """`` (wall%; CPU%)``: the largest write shares of the group, or nothing."""
+    if g["write_share"] is None:
+        return ""
+    cpu = "" if g.get("write_cpu_share") is None else f"; {g['write_cpu_share']:.0%}"
+    return f" ({g['write_share']:.0%}{cpu})"
 
 
 HEADERS = [
@@ -422,7 +440,7 @@ HEADERS = [
     "re-plans",
     "plan valid",
     "peak RSS MiB",
-    "write s (max share)",
+    "write s (max share: wall; CPU)",
     "end-to-end s",
     "e2e RSS MiB",
 ]

@@ -10,7 +10,7 @@ the other jobs of a shared machine disturb less than the wall time. Rows:
 PLAN`` (read, plan, validate, write the plan) on small TSWAP instances.
 
 The second table says where the time of each ``gridform solve`` goes: the same
-command run through a small driver (``DRIVER``: ``gridform.cli.main`` with timers
+command run through a small driver (``DRIVER``: ``gridform.cli.entry`` with timers
 around the CLI's steps, under ``python -X importtime``), medians over the repeats.
 *start-up*: from the parent's ``Popen`` to the driver's first line (interpreter and
 ``site``; ``time.perf_counter`` is the system's monotonic clock on Linux, the same
@@ -53,8 +53,9 @@ from _common import SHARED, add_run_arguments, emit, md_table, start_run
 SECTION = "bench_startup"
 INSTANCES = ("random-32-32-20_30agents_1", "den520d_100agents_1", "brc202d_100agents_1")
 
-#: ``python -c DRIVER solve ...``: ``gridform solve`` with timers around its steps;
-#: prints one JSON line (the times, and the modules the planning imported)
+#: ``python -c DRIVER solve ...``: ``gridform solve`` (``gridform.cli.entry``, as the
+#: program runs it) with timers around its steps; prints one JSON line (the times,
+#: and the modules the planning imported)
 DRIVER = """
 import time
 T0 = time.perf_counter()
@@ -82,7 +83,7 @@ timed(solve, "_instance", "read")
 timed(solve, "solve_unlabeled", "plan", record=True)
 timed(solve, "validate", "validate")
 timed(solve, "save_plan", "write")
-code = cli.main(sys.argv[1:])
+code = cli.entry()  # what the gridform program runs
 print(json.dumps({"t0": T0, "end": time.perf_counter(), "times": times, "new": new,
                   "code": code}))
 """
