@@ -8,7 +8,7 @@ of random instances pins it.
   ``m(k) = m(k-1) + [S - F^T] x(k)`` (4) and ``u_d(k) = u_d(k-1) + [S_d - F_d^T] x(k)``
   (5), and the agents' cells read from ``v^c`` in ``m(k)``. Each step costs
   ``O(nnz)`` (the sparse products are ``numpy.bincount`` over the ones of each
-  matrix, :mod:`gridform.des._pattern`; ``dense=True`` runs on the model's
+  matrix, ``gridform.des._pattern``; ``dense=True`` runs on the model's
   ``scipy.sparse`` matrices made dense).
 * :func:`run_fast_engine` — event-driven over the same rules, resources and tokens:
   only rules whose preconditions may have changed (the agent moved, the cell it
@@ -140,7 +140,7 @@ def _trajectory(model: DESModel, idx_over_time: NDArray[np.int64]) -> Trajectory
 def _operators(model: DESModel, dense: bool) -> tuple:
     """``F, F^T, S, Fd, Fd^T, Sd, Sr`` for the matrix engine.
 
-    Sparse: the model's numpy patterns (:mod:`gridform.des._pattern`: products by
+    Sparse: the model's numpy patterns (``gridform.des._pattern``: products by
     ``bincount`` over the ones, no scipy). Dense: the model's ``scipy.sparse``
     matrices as dense int64 arrays, so the dense run also checks the matrices the
     model shows its users. Every product with a boolean vector gives int64 counts.

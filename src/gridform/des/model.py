@@ -27,7 +27,7 @@ rules x (jobs + resources) is ever stored densely. The model keeps the index
 arrays the matrices are made of (``rule_job``, ``rule_resource``, ...); each
 matrix is built from them as a ``scipy.sparse`` CSR matrix the first time it is
 read, and the engines run on numpy patterns of the same ones
-(:mod:`gridform.des._pattern`), so planning does not import ``scipy.sparse``.
+(``gridform.des._pattern``), so planning does not import ``scipy.sparse``.
 """
 
 from __future__ import annotations
