@@ -43,7 +43,8 @@ class _Noted:
 
 
 def main() -> int:
-    """Run ``gridform.cli.main`` on ``sys.argv[1:]``; Ctrl-C at any point is exit 130.
+    """Run ``gridform.cli.entry`` (``main`` on ``sys.argv[1:]``, then a frozen heap for a
+    short exit); Ctrl-C at any point is exit 130.
 
     Returns
     -------
@@ -57,7 +58,7 @@ def main() -> int:
         try:
             if ours:
                 signal.signal(signal.SIGINT, noted)
-            from gridform.cli import main as cli_main
+            from gridform.cli import entry as cli_main
         except Exception:
             if noted.seen:  # e.g. numpy's ImportError for an interrupted import
                 raise KeyboardInterrupt from None
