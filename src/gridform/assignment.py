@@ -48,7 +48,7 @@ __all__ = [
 
 
 #: above this many agents, the bottleneck objectives run on pairs, not N x N matrices
-#: (:mod:`gridform._sparse_assignment`; memory O(N k), see docs/architecture.md). At
+#: (``gridform._sparse_assignment``; memory O(N k), see docs/architecture.md). At
 #: 2000 agents the dense path was as fast or faster on brc202d (4.0 s against 4.7-5.8 s)
 #: with makespans up to 3 % shorter; at 3000 the sparse one was 2-4x faster, same makespans
 #: (measured, benchmarks/bench_mapf.py)
@@ -68,7 +68,7 @@ def bfs_assignment(
 ) -> tuple[NDArray[np.int64], Any, FieldCache]:
     """The optimal assignment on BFS distances, searching only as far as needed.
 
-    Every target's BFS (on the free-cell graph, :class:`FreeGraph`) stops at a
+    Every target's BFS (on the free-cell graph, :class:`~gridform.graph.FreeGraph`) stops at a
     radius ``L_m``; a pair farther than that gets the lower bound
     ``max(L_m + 1, L1 distance)`` instead of its true distance. An assignment that
     is optimal on these costs and uses only exact pairs is optimal for the true

@@ -15,8 +15,8 @@ Every search of the pipeline runs on this graph: the assignment's distances
   as targets). The baselines and :func:`gridform.verify.feasible` keep their own
   copies on purpose: they check the planner.
 
-Small searches run in numpy (:mod:`gridform._numpy_bfs`) while
-:mod:`scipy.sparse.csgraph` is not imported yet (:data:`NUMPY_SEARCH_WORK`).
+Small searches run in numpy (``gridform._numpy_bfs``) while
+:mod:`scipy.sparse.csgraph` is not imported yet (``NUMPY_SEARCH_WORK``).
 """
 
 from __future__ import annotations
