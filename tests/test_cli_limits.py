@@ -257,3 +257,25 @@ def test_every_planning_command_has_the_limit_options() -> None:
     for name in ("transition", "solve", "simulate", "demo", "verify"):
         opts = {s for a in sub.choices[name]._actions for s in a.option_strings}
         assert {"--time-limit", "--max-memory"} <= opts, name
+
+
+def test_transition_refuses_a_huge_instance_before_checking_its_cells(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """10^5 agents (every start the same cell): the memory refusal comes first, not
+    the duplicate the cell checks would find after reading every cell."""
+    doc = {
+        "format": "gridform/instance@1",
+        "grid": {"rows": 1000, "cols": 1000},
+        "start": [[0, 0]] * 100_000,
+        "target": [[1, 1]] * 100_000,
+    }
+    path = tmp_path / "huge.json"
+    path.write_text(json.dumps(doc))
+    assert main(["transition", str(path), "--max-memory", "1G", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "100000 agents on a 1000x1000 grid" in err and "needs about" in err
+    assert "are both" not in err
+    # under a limit it fits, the reader finds the duplicate, as before
+    assert main(["transition", str(path), "--max-memory", "none", "--quiet"]) == 2
+    assert "cells 0 and 1 are both [0, 0]" in capsys.readouterr().err

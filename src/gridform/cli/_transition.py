@@ -79,9 +79,12 @@ def _problem(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, bool]:
     if args.instance:
         if args.agents is not None or args.from_name or args.to_name:
             raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
-        from ..io import load_instance
+        from ..io import instance_from_dict, load_json
 
-        inst = load_instance(check_input_file(args.instance, "instance"))
+        path = check_input_file(args.instance, "instance")
+        doc = load_json(path)
+        _refuse_early(doc, str(path))
+        inst = instance_from_dict(doc, source=str(path))
         return inst.start, inst.target, inst.obstacles, inst.shape, args.following or inst.following
     if args.agents is None or not args.from_name or not args.to_name:
         raise InvalidInputError("give an instance file, or all of --agents N --from NAME --to NAME")
@@ -92,6 +95,23 @@ def _problem(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, bool]:
     start = named_formation(args.from_name, args.agents)
     target = named_formation(args.to_name, args.agents)
     return start, target, None, None, args.following
+
+
+def _refuse_early(doc: Any, source: str) -> None:
+    """Refuse an instance too big for the memory limit before its cells are checked.
+
+    The estimate is the smallest any plan of that many agents on that grid needs
+    (no dense pairs, no span), so no job the planner would accept is refused here;
+    a malformed file is left to the reader, which names the field.
+    """
+    try:
+        n, rows, cols = len(doc["start"]), doc["grid"]["rows"], doc["grid"]["cols"]
+    except (TypeError, KeyError):
+        return
+    if not all(type(v) is int and v > 0 for v in (rows, cols)):
+        return
+    need = transition_memory((rows, cols), n, bfs=False, dense_pairs=False, span=0)
+    check_memory(need, what=f"{source}: a transition of {n} agents on a {rows}x{cols} grid")
 
 
 def _summary(plan: Any) -> None:
