@@ -80,3 +80,19 @@ def test_bfs_assignment_and_labels_the_same_with_either_search(seed, objective):
     assert len(out[0]) == len(out[1])
     for a, b in zip(out[0], out[1]):
         assert np.array_equal(a, b)
+
+
+def test_numpy_searches_until_the_process_budget_is_spent(monkeypatch):
+    """The numpy BFS serves searches until their pairs add up to NUMPY_SEARCH_WORK;
+    after that (or once scipy's csgraph is imported) scipy does."""
+    import sys
+
+    monkeypatch.delitem(sys.modules, "scipy.sparse.csgraph", raising=False)
+    monkeypatch.setattr(graph, "NUMPY_SEARCH_WORK", 100)
+    monkeypatch.setattr(graph, "_numpy_work", 0.0)
+    assert graph._numpy_searches(60) and graph._numpy_searches(40)
+    assert not graph._numpy_searches(1)  # 100 spent
+    monkeypatch.setattr(graph, "_numpy_work", 0.0)
+    assert not graph._numpy_searches(101)  # one search over the budget
+    monkeypatch.setitem(sys.modules, "scipy.sparse.csgraph", object())
+    assert not graph._numpy_searches(1)  # imported anyway: use it

@@ -17,7 +17,7 @@ searches these kernels give the same results without scipy:
   edge joins two roots. Each node's root is the smallest node of its component.
 
 This module is private: :mod:`gridform.assignment` chooses between it and scipy
-by the size of the search (:data:`gridform.graph.NUMPY_SEARCH_WORK`); the
+by the pairs searched so far (``gridform.graph.NUMPY_SEARCH_WORK``); the
 results are the same (tests/test_numpy_bfs.py compares them).
 """
 

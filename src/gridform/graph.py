@@ -282,7 +282,7 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     :func:`scipy.sparse.csgraph.connected_components` on :class:`FreeGraph`, which
     the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import),
     or on small maps before csgraph is imported by the numpy union-find of
-    ``gridform._numpy_bfs`` (``NUMPY_SEARCH_WORK`` free cells at most).
+    ``gridform._numpy_bfs`` (within the process's ``NUMPY_SEARCH_WORK``).
 
     Parameters
     ----------
@@ -318,17 +318,25 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     return out
 
 
-#: searches of at most this many (source, cell) pairs run in numpy
-#: (``gridform._numpy_bfs``, the same distances) while ``scipy.sparse.csgraph`` is
-#: not imported yet: its import costs ~0.07 s over ``scipy.sparse``'s; the numpy BFS
-#: runs at about half dijkstra's speed (den520d, 100 targets, radius 94: 0.46 s
-#: against 0.24 s on a loaded machine), so it pays for small searches only
-NUMPY_SEARCH_WORK = 500_000
+#: searches run in numpy (``gridform._numpy_bfs``, the same distances) while
+#: ``scipy.sparse.csgraph`` is not imported yet and the process has not spent more
+#: than this many (source, cell) pairs on them: importing csgraph costs ~0.15 s
+#: (scipy.sparse with it), the numpy BFS ~11 ns a pair more than dijkstra (measured
+#: with ``gridform solve --following`` on TSWAP instances: brc202d, 100 agents, 8.1 M
+#: pairs, 0.68 -> 0.56 s in numpy; 1000 agents, 36 M pairs, 1.85 s with scipy against
+#: 2.24 s in numpy), so a command that needs fewer pairs in all never imports csgraph
+NUMPY_SEARCH_WORK = 10_000_000
+
+_numpy_work = 0.0  # (source, cell) pairs searched in numpy in this process
 
 
 def _numpy_searches(work: float) -> bool:
     """Run a search of ``work`` (source, cell) pairs in numpy rather than scipy?"""
-    return work <= NUMPY_SEARCH_WORK and "scipy.sparse.csgraph" not in sys.modules
+    global _numpy_work
+    if "scipy.sparse.csgraph" in sys.modules or _numpy_work + work > NUMPY_SEARCH_WORK:
+        return False
+    _numpy_work += work
+    return True
 
 
 def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:
