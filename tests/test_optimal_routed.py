@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gridform import plan_transition
+from gridform import named_formation, plan_transition
 from gridform.exceptions import InfeasibleTransitionError
 from gridform.graph import free_graph
 from gridform.optimal import improve, solve_exact
@@ -176,3 +176,24 @@ def test_auto_uses_the_routed_flow_on_big_networks(monkeypatch, following):
     assert validate(one) == [] and one.metrics.makespan <= pipe.metrics.makespan
     assert one.metrics.makespan < pipe.metrics.makespan  # this instance gains
     assert np.array_equal(one.trajectory, two.trajectory)
+
+
+def test_auto_flow_cap_grows_with_the_agents(monkeypatch):
+    """auto decides with the full max flow up to AUTO_FLOW_ARCS arcs, or
+    AUTO_FLOW_ARCS_PER_AGENT per agent when that is more: with both caps too small
+    for any network the pipeline's plan stays; with a per-agent cap that admits it,
+    auto reaches the optimum (column -> line, N = 8: 7 steps, optimum 4)."""
+    start, target = named_formation("column", 8), named_formation("line", 8)
+    plan = plan_transition(start, target, following=True, method="pipeline")
+    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 10)  # too small for any network
+    monkeypatch.setattr(improve, "AUTO_ROUTED_ARCS", 10)
+    monkeypatch.setattr(improve, "AUTO_MAX_ARCS", 10)
+    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 0)
+    stuck = improve.improve_plan(plan, method="auto", time_limit=None)
+    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 10**6)  # 8 agents: 8e6 arcs
+    freed = improve.improve_plan(plan, method="auto", time_limit=None)
+    assert validate(freed) == [] and validate(stuck) == []
+    free = np.ones(plan.shape, dtype=bool)
+    exact = solve_exact(free, start, target, following=True, lower=1)
+    assert stuck.metrics.makespan == plan.metrics.makespan > exact.makespan
+    assert freed.metrics.makespan == exact.makespan

@@ -19,14 +19,15 @@ bottleneck distance. Then:
    makespans from ``L`` below the best plan.
 3. at the optimal makespan, the least sum of costs (HiGHS).
 
-When the full network at the bound is bigger than :data:`AUTO_FLOW_ARCS`, both
-first solve the *routed* max flow (:mod:`gridform.optimal.routed`: the moves of
+When the full network at the bound is bigger than the flow cap (``auto``:
+:data:`AUTO_FLOW_ARCS`, or :data:`AUTO_FLOW_ARCS_PER_AGENT` per agent when that is
+more; ``optimal``: :data:`AUTO_FLOW_ARCS`), both first solve the *routed* max flow (:mod:`gridform.optimal.routed`: the moves of
 the visit-count bound's static flow, the packed blocks as queues), ``auto`` up to
 :data:`AUTO_ROUTED_ARCS` arcs; a plan at the bound ends the search.
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
 cheap and deterministic: it tries only the makespans whose networks have at
-most :data:`AUTO_MAX_ARCS` (SAT) or :data:`AUTO_FLOW_ARCS` (flow) arcs by a
+most :data:`AUTO_MAX_ARCS` (SAT) or the flow cap (flow) arcs by a
 size estimate (:func:`largest_makespan`), gives the SAT search :data:`AUTO_CONFLICTS`
 conflicts, returns a plan already at the lower bound as it is, and minimises
 the sum of costs only for models up to :data:`AUTO_SOC_ARCS` arcs, with
@@ -52,6 +53,7 @@ from .planner import ExactResult, model_of_trajectory, solve_exact
 __all__ = [
     "AUTO_CONFLICTS",
     "AUTO_FLOW_ARCS",
+    "AUTO_FLOW_ARCS_PER_AGENT",
     "AUTO_MAX_ARCS",
     "AUTO_NODES",
     "AUTO_ROUTED_ARCS",
@@ -65,8 +67,14 @@ __all__ = [
 AUTO_MAX_ARCS = 60_000
 
 #: ``method="auto"`` runs the max flow up to this many (estimated) arcs (about 0.5 s
-#: a network)
+#: a network) ...
 AUTO_FLOW_ARCS = 300_000
+
+#: ... or this many per agent, when that is more: the pipeline's own time grows about
+#: linearly in N (10,000 agents: 4-9 s), and auto's stays in proportion
+#: (warehouse-large, 10,000 agents: one network of about 0.9 M arcs, 9 -> 7 steps, the
+#: optimum, 4.5 -> 6.4 s on the shared machine)
+AUTO_FLOW_ARCS_PER_AGENT = 100
 
 #: the SAT conflicts ``method="auto"`` may spend (a deterministic budget: the same
 #: plan on every machine); the 84 shape changes at N = 20 need at most 1,738
@@ -233,10 +241,11 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
     # auto looks only at makespans whose networks are small enough (estimated)
     big = 1 << 30
     spans = _spans(free, plan.start, plan.target)
-    t_flow = _largest_at(spans, AUTO_FLOW_ARCS) if auto else big
+    flow_cap = max(AUTO_FLOW_ARCS, AUTO_FLOW_ARCS_PER_AGENT * len(plan.start))
+    t_flow = _largest_at(spans, flow_cap) if auto else big
     t_sat = _largest_at(spans, AUTO_MAX_ARCS) if auto else big
     best = plan
-    if _arcs_at(spans, lb) > AUTO_FLOW_ARCS:
+    if _arcs_at(spans, lb) > (flow_cap if auto else AUTO_FLOW_ARCS):
         # too big a network for a quick max flow: first the routed one (optimal/routed.py)
         best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None, _left(time_limit, t0))
         if best.metrics.makespan <= lb:
