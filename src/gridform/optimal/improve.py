@@ -22,8 +22,9 @@ bottleneck distance. Then:
 When the full network at the bound is bigger than the flow cap (``auto``:
 :data:`AUTO_FLOW_ARCS`, or :data:`AUTO_FLOW_ARCS_PER_AGENT` per agent when that is
 more; ``optimal``: :data:`AUTO_FLOW_ARCS`), both first solve the *routed* max flow
-(:mod:`gridform.optimal.routed`: the moves of the visit-count bound's static flow, the packed blocks as queues), ``auto`` up to
-:data:`AUTO_ROUTED_ARCS` arcs; a plan at the bound ends the search.
+(:mod:`gridform.optimal.routed`: the moves of the visit-count bound's static flow,
+the packed blocks as queues), ``auto`` up to :data:`AUTO_ROUTED_ARCS` arcs; a plan
+at the bound ends the search.
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
 cheap and deterministic: it tries only the makespans whose networks have at
