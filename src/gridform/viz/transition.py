@@ -104,13 +104,19 @@ def _plan_view(plan: Any) -> _PlanView:
     """Read a plan object, a ``gridform/plan@1`` dict or the path of a plan file."""
     if isinstance(plan, _PlanView):
         return plan
-    if isinstance(plan, (str, Path)):
-        plan = _load_json(plan, "plan")
-    if isinstance(plan, Mapping) and plan.get("format") == "gridform/plan@2":
-        from ..io import plan_from_compact  # the compact file layout -> plan@1 dict
+    if isinstance(plan, (str, Path)):  # a file: the typed reader of plan files
+        from ..io import PLAN_FORMATS, PlanFile
 
-        plan = plan_from_compact(plan)
-    if isinstance(plan, Mapping):
+        doc = _load_json(plan, "plan")
+        if doc.get("format") in PLAN_FORMATS:
+            plan = PlanFile.from_dict(doc, source=str(plan))
+        else:
+            plan = doc  # refused below, naming the format
+    if isinstance(plan, Mapping) and plan.get("format") == "gridform/plan@2":
+        from ..io import PlanFile
+
+        plan = PlanFile.from_dict(plan)
+    if isinstance(plan, Mapping):  # a plan@1 dict, drawn as far as it goes
         return _plan_view_from_dict(plan)
     missing = [a for a in ("shape", "obstacles", "start") if not hasattr(plan, a)]
     if missing:
@@ -119,8 +125,11 @@ def _plan_view(plan: Any) -> _PlanView:
             f"got {type(plan).__name__} (no attribute {missing[0]!r})"
         )
     rows, cols = (int(v) for v in plan.shape)
-    metrics = getattr(plan, "metrics", None)
-    makespan = getattr(metrics, "makespan", None)
+    metrics = getattr(plan, "metrics", None)  # TransitionMetrics, or a PlanFile's dict
+    if isinstance(metrics, Mapping):
+        makespan = metrics.get("makespan")
+    else:
+        makespan = getattr(metrics, "makespan", None)
     traj = getattr(plan, "trajectory", None)
     waits, dl_step = _wait_rows(getattr(plan, "deadlock", None))
     return _PlanView(
