@@ -9,9 +9,10 @@ Cases (all seeded):
 * **random** — random start and target sets (``_common.random_instance``, 10 %
   obstacles), N from ``--random-sizes``, three seeds, both semantics;
 * **blocks** — formation-like MAPF: a compact block of N agents (the N free cells
-  nearest a point) moved to the block of N free cells nearest a far point, on
-  ``random-32-32-20`` and ``room-64-64-8`` (from ``../shared/benchmarks``), both
-  semantics.
+  nearest a point) moved to the block of N free cells nearest a far point, and the
+  same block turned into a line (the N free cells of the bottom rows, filled row by
+  row: a line one or a few rows thick), on ``random-32-32-20`` and ``room-64-64-8``
+  (from ``../shared/benchmarks``), both semantics.
 
 Each case is planned with ``method="pipeline"``, ``"auto"`` and ``"optimal"``
 (``--limit`` seconds); the optimum or the best proven lower bound is the largest
@@ -64,6 +65,13 @@ def _block(free, center, n):
     return cells[order[:n]].astype(np.int64)
 
 
+def _line(free, n):
+    """The n free cells of the bottom rows, row by row from the bottom, left to right."""
+    cells = np.argwhere(free)
+    order = np.lexsort((cells[:, 1], -cells[:, 0]))
+    return cells[order[:n]].astype(np.int64)
+
+
 def cases(args) -> list[dict]:
     from gridform.grid import FORMATION_NAMES, named_formation
     from gridform.io import read_map
@@ -106,12 +114,14 @@ def cases(args) -> list[dict]:
             cells = np.argwhere(free)
             a = cells[np.argmin(cells.sum(axis=1))]
             b = cells[np.argmax(cells.sum(axis=1))]
-            s, t = _block(free, a, n), _block(free, b, n)
-            if len(s) < n or len(t) < n or len({tuple(c) for c in s} & {tuple(c) for c in t}):
-                continue
-            for f in (False, True):
-                out.append(dict(group="blocks", name=mapname, n=n, grid=f"{R}x{C}",
-                                following=f, s=s, t=t, blocked=blocked))  # fmt: skip
+            s = _block(free, a, n)
+            for kind, t in (("block", _block(free, b, n)), ("line", _line(free, n))):
+                if len(s) < n or len(t) < n or {tuple(c) for c in s} & {tuple(c) for c in t}:
+                    continue
+                name = mapname if kind == "block" else f"{mapname}, block -> line"
+                for f in (False, True):
+                    out.append(dict(group="blocks", name=name, n=n, grid=f"{R}x{C}",
+                                    following=f, s=s, t=t, blocked=blocked))  # fmt: skip
     return out
 
 
