@@ -65,7 +65,7 @@ def _block(free, center, n):
     return cells[order[:n]].astype(np.int64)
 
 
-def _line(free, n):
+def _bottom_line(free, n):
     """The n free cells of the bottom rows, row by row from the bottom, left to right."""
     cells = np.argwhere(free)
     order = np.lexsort((cells[:, 1], -cells[:, 0]))
@@ -115,7 +115,7 @@ def cases(args) -> list[dict]:
             a = cells[np.argmin(cells.sum(axis=1))]
             b = cells[np.argmax(cells.sum(axis=1))]
             s = _block(free, a, n)
-            for kind, t in (("block", _block(free, b, n)), ("line", _line(free, n))):
+            for kind, t in (("block", _block(free, b, n)), ("line", _bottom_line(free, n))):
                 if len(s) < n or len(t) < n or {tuple(c) for c in s} & {tuple(c) for c in t}:
                     continue
                 name = mapname if kind == "block" else f"{mapname}, block -> line"
