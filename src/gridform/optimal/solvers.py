@@ -48,6 +48,9 @@ BACKENDS = ("sat", "cpsat", "highs")
 #: another); it must support interrupts, for the time limit
 SAT_SOLVER = "glucose4"
 
+#: the share of the time left that HiGHS is given as its own limit (see _solve_highs)
+HIGHS_TIME_SHARE = 0.5
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -425,7 +428,10 @@ def _solve_highs(c: Constraints, limits: Limits, soc: bool, relax: bool = False)
     )
     opts: dict = {"disp": False}
     if limits.seconds is not None:
-        opts["time_limit"] = max(limits.seconds, 1e-3)
+        # HiGHS checks its limit between phases, not inside one: on room-64-64-8 (64
+        # agents, block -> line, 28 k binaries) it ran 24.7 s for a limit of 19 s. Half
+        # the time left keeps such an overrun within the caller's limit
+        opts["time_limit"] = max(HIGHS_TIME_SHARE * limits.seconds, 1e-3)
     if limits.nodes is not None:
         opts["node_limit"] = int(limits.nodes)
     res = milp(
