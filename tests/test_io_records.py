@@ -45,6 +45,8 @@ def test_a_run_file_reads_as_its_frames():
     assert run.t.tolist() == [f["t"] for f in raw["frames"]]
     assert run.to_dict()["frames"] == raw["frames"]
     assert validate_run(run) == validate_run(raw) == []
+    a, b = plan_precedence(run), plan_precedence(raw)  # the executor reads either
+    assert a.n_moves == b.n_moves and a.after.tolist() == b.after.tolist()
 
 
 def test_a_simulated_run_round_trips():

@@ -42,7 +42,7 @@ arrival in (0, 2).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -278,6 +278,12 @@ def _run_trajectory(run: Mapping[str, Any]) -> tuple[Trajectory, BoolGrid]:
         raise InvalidInputError("run: malformed 'world' or 'frames'") from None
     if not frames:
         raise InvalidInputError("run: 'frames' is empty")
+    return _split_diagonals(frames, blocked), blocked
+
+
+def _split_diagonals(frames: Sequence[Cells], blocked: BoolGrid) -> Trajectory:
+    """The frames, each diagonal group shift split in two 4-neighbour steps."""
+    shape = blocked.shape
     out = [frames[0]]
     for cur in frames[1:]:
         prev = out[-1]
@@ -289,7 +295,7 @@ def _run_trajectory(run: Mapping[str, Any]) -> tuple[Trajectory, BoolGrid]:
                 first = prev + d * np.array([0, 1])
             out.append(first)
         out.append(cur)
-    return np.stack(out), blocked
+    return np.stack(out)
 
 
 def _grid_shape(grid: Any, name: str) -> tuple[int, int]:
@@ -327,8 +333,13 @@ def plan_precedence(plan: Any) -> Precedence:
     """
     from ..io.records import RunFile
 
-    if isinstance(plan, RunFile):  # a run's frames: the shifts are split as for its dict
-        plan = plan.to_dict()
+    if isinstance(plan, RunFile):  # a run's frames, the shifts split as for its dict
+        return precedence_from_trajectory(
+            _split_diagonals(list(plan.agents), plan.world),
+            following=plan.following,
+            shape=(int(plan.world.shape[0]), int(plan.world.shape[1])),
+            obstacles=plan.world,
+        )
     if isinstance(plan, Mapping):
         fmt = plan.get("format")
         if fmt == RUN_FORMAT:

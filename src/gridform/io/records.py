@@ -41,9 +41,9 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import INT_LIMIT, as_int, as_string
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import FileFormatError, GridformError
-from ._decode import is_int
 from .jsonfmt import (
     PLAN_FILE_FORMAT,
     RUN_FORMAT,
@@ -403,15 +403,11 @@ def _frame_agents(frames: Sequence[Mapping[str, Any]]) -> np.ndarray:
 
 def _int(value: Any, what: str) -> int:
     """An integer field (not a bool, a float or a string), or a FileFormatError."""
-    if isinstance(value, bool) or not is_int(value):
-        raise FileFormatError(f"{what} must be an integer, got {value!r}")
-    return int(value)
+    return as_int(value, what, limit=INT_LIMIT, error=FileFormatError)
 
 
 def _text(value: Any, what: str) -> str | None:
-    if value is not None and not isinstance(value, str):
-        raise FileFormatError(f"{what} must be a string, got {value!r}")
-    return value
+    return None if value is None else as_string(value, what, error=FileFormatError)
 
 
 def _pair(value: Any, what: str) -> tuple[int, int]:
