@@ -178,7 +178,7 @@ def bfs_assignment(
         bfs = None
     reused = bfs is not None and bfs.restart(free, s, t)
     if bfs is None or not reused:
-        bfs = _Searches(free, s, t, keep=True)
+        bfs = _Searches(free, s, t)
     if objective == "sum":
         return _min_sum_rounds(bfs, reused, apart, s, t, workers)
     return _bottleneck_rounds(bfs, reused, apart, s, t, objective, lower_bounds, workers)

@@ -150,7 +150,7 @@ class _Searches:
     fields are then not kept (path allocation searches again, per agent).
     """
 
-    def __init__(self, free: BoolGrid, s: Cells, t: Cells, keep: bool, chunk: int = 64):
+    def __init__(self, free: BoolGrid, s: Cells, t: Cells, chunk: int = 64):
         self.free, self.s, self.t = free, s, t
         self.graph = free_graph(free)
         n_free = len(self.graph.cells)
@@ -165,7 +165,7 @@ class _Searches:
         self.l1 = l1_cost_matrix(s, t)
         self.chunk = chunk
         self.spent = 0.0  # cells the searches could have visited (a cost measure)
-        self.keep = keep
+        self.keep = True  # False once the fields outgrow FIELD_CACHE_BYTES or use windows
         self.fields: NDArray[np.unsignedinteger] | None = None
         self.unreached = 0
 
