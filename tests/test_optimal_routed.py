@@ -159,14 +159,16 @@ def test_the_arc_budget_is_kept():
 
 @pytest.mark.parametrize("following", [False, True])
 def test_auto_uses_the_routed_flow_on_big_networks(monkeypatch, following):
-    """With AUTO_FLOW_ARCS below the network's size, auto takes the routed flow:
-    valid, never worse than the pipeline, the same plan twice."""
+    """With AUTO_FLOW_ARCS below the network's size (and no windowed repair, which
+    comes first under following=True), auto takes the routed flow: valid, never
+    worse than the pipeline, the same plan twice."""
     s, t, blocked = _blocks(np.random.default_rng(3), 16, 16, 40, 0.1)
     try:
         pipe = plan_transition(s, t, blocked, following=following, method="pipeline")
     except InfeasibleTransitionError:  # pragma: no cover - the draw is fixed
         pytest.fail("the fixed instance must be solvable")
     monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 100)
+    monkeypatch.setattr(improve, "AUTO_WINDOW_ARCS", 0)
     calls = []
     real = improve._routed
     monkeypatch.setattr(improve, "_routed", lambda *a: calls.append(a) or real(*a))
@@ -187,6 +189,7 @@ def test_auto_flow_cap_grows_with_the_agents(monkeypatch):
     plan = plan_transition(start, target, following=True, method="pipeline")
     monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 10)  # too small for any network
     monkeypatch.setattr(improve, "AUTO_ROUTED_ARCS", 10)
+    monkeypatch.setattr(improve, "AUTO_WINDOW_ARCS", 10)
     monkeypatch.setattr(improve, "AUTO_MAX_ARCS", 10)
     monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 0)
     stuck = improve.improve_plan(plan, method="auto", time_limit=None)

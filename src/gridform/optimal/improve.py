@@ -23,8 +23,11 @@ When the full network at the bound is bigger than the flow cap (``auto``:
 :data:`AUTO_FLOW_ARCS`, or :data:`AUTO_FLOW_ARCS_PER_AGENT` per agent when that is
 more; ``optimal``: :data:`AUTO_FLOW_ARCS`), both first solve the *routed* max flow
 (:mod:`gridform.optimal.routed`: the moves of the visit-count bound's static flow,
-the packed blocks as queues), ``auto`` up to :data:`AUTO_ROUTED_ARCS` arcs; a plan
-at the bound ends the search.
+the packed blocks as queues), ``auto`` up to :data:`AUTO_ROUTED_ARCS` arcs, and
+then, under ``following=True``, repair windows of the best plan exactly
+(:mod:`gridform.optimal.window`: the late agents and those around them, re-planned
+by a max flow among the others' reserved cells), ``auto`` up to
+:data:`AUTO_WINDOW_ARCS` arcs; a plan at the bound ends the search.
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
 cheap and deterministic: it tries only the makespans whose networks have at
@@ -59,6 +62,7 @@ __all__ = [
     "AUTO_NODES",
     "AUTO_ROUTED_ARCS",
     "AUTO_SOC_ARCS",
+    "AUTO_WINDOW_ARCS",
     "estimate_arcs",
     "improve_plan",
     "largest_makespan",
@@ -87,6 +91,12 @@ AUTO_CONFLICTS = 20_000
 #: arcs with following (0.4 s) and 273,000 under the rule (0.6-0.8 s); 500,000 took
 #: den312d's 256-agent block to 2.5 s on the shared 2-core machine (three networks)
 AUTO_ROUTED_ARCS = 350_000
+
+#: the arcs ``method="auto"`` may spend on windowed repairs (``following=True``,
+#: :mod:`gridform.optimal.window`) when the full network is bigger than the flow cap:
+#: warehouse-large with 5000 agents spends about 630,000 (0.5 s) on 10 -> 9 steps, the
+#: optimum; den520d with 5000 agents 829 on 18 -> 17, the optimum
+AUTO_WINDOW_ARCS = 1_000_000
 
 #: ``method="auto"`` minimises the sum of costs (HiGHS) only up to this many arcs
 #: (about half a second), with at most this many branch-and-bound nodes
@@ -248,7 +258,12 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
     best = plan
     if _arcs_at(spans, lb) > (flow_cap if auto else AUTO_FLOW_ARCS):
         # too big a network for a quick max flow: first the routed one (optimal/routed.py)
-        best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None, _left(time_limit, t0))
+        if plan.following:  # windows of the plan, re-planned exactly
+            best, lb = _windowed(best, free, lb, AUTO_WINDOW_ARCS if auto else None,
+                                 _left(time_limit, t0))  # fmt: skip
+        if best.metrics.makespan > lb:
+            best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None,
+                           _left(time_limit, t0))  # fmt: skip
         if best.metrics.makespan <= lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
     if auto and t_flow < lb_f:
@@ -341,6 +356,18 @@ def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: 
         return best
     cand = _as_plan(best, res.trajectory, best.metrics.method, lower, False, 0.0)
     return cand if cand.metrics.makespan < best.metrics.makespan else best
+
+
+def _windowed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
+    """The windowed repair of ``best`` (:mod:`gridform.optimal.window`) if shorter, and
+    the lower bound (raised when a window was the whole instance)."""
+    from .window import window_repair
+
+    rep = window_repair(free, best.trajectory, lower=lower, max_arcs=max_arcs,
+                        time_limit=time_limit)  # fmt: skip
+    if rep.makespan >= best.metrics.makespan:
+        return best, rep.lower_bound
+    return _as_plan(best, rep.trajectory, best.metrics.method, lower, False, 0.0), rep.lower_bound
 
 
 def _phased(best, free: BoolGrid, lb: int, time_limit: float | None, top: int):

@@ -134,6 +134,7 @@ def time_network(
     distances: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     phased: bool = False,
     arc_mask: NDArray[np.bool_] | None = None,
+    reserved: NDArray[np.bool_] | None = None,
 ) -> TimeNetwork:
     """Build the pruned time-expanded network of makespan ``T``.
 
@@ -154,6 +155,11 @@ def time_network(
     arc_mask : (V, 5) bool, optional
         Keep only the arcs it marks: column 0 the wait of each node's cell, columns
         1-4 the moves to its neighbours in the order of ``graph.nbr``.
+    reserved : (T + 1, V) bool, optional
+        Nodes ``(v, t)`` held by agents outside the network (the fixed agents of
+        :mod:`gridform.optimal.window`): no arc enters or leaves them, and no move
+        enters a cell at a step it is reserved (the network's agents follow no
+        outside agent, so no swap or cycle of moves mixes the two).
 
     Returns
     -------
@@ -187,6 +193,8 @@ def time_network(
         m = (ds[u] <= t) & (dg[u] <= T - t) & (ds[v] <= t + 1) & (dg[v] <= T - t - 1)
         if phased:  # moves leave a cell only at the steps of its colour
             m &= (u == v) | (parity == t % 2)
+        if reserved is not None:
+            m &= ~reserved[t, u] & ~reserved[t + 1, v] & ((u == v) | ~reserved[t, v])
         k = int(m.sum())
         layers.append(np.full(k, t, dtype=np.int64))
         srcs.append(u[m])

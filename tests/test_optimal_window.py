@@ -1,0 +1,150 @@
+"""The windowed repair (gridform.optimal.window): valid, never longer, exact without a budget."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gridform import plan_transition
+from gridform.optimal import improve, solve_exact
+from gridform.optimal.flow import flow_arcs
+from gridform.optimal.network import time_network
+from gridform.optimal.window import late_agents, window_repair
+from gridform.validator import validate, validate_trajectory
+
+
+def _random_transition(rng, R, C, n, density):
+    blocked = rng.random((R, C)) < density
+    cells = np.argwhere(~blocked)
+    pick = rng.choice(len(cells), size=2 * n, replace=False)
+    return cells[pick[:n]], cells[pick[n:]], blocked
+
+
+def _valid(traj, s, t, blocked):
+    return validate_trajectory(traj, shape=blocked.shape, obstacles=blocked, start=s, target=t,
+                               following=True)  # fmt: skip
+
+
+def test_a_corridor_by_hand():
+    """Agents at 0 and 1 of a 1x6 corridor go to 4 and 5. A plan where the front
+    agent waits two steps (makespan 6) is late by two: the first window (4 steps
+    back) already holds the bound, 4, reached in two repairs of one step each."""
+    free = np.ones((1, 6), bool)
+    cols = [[0, 1], [0, 1], [0, 1], [1, 2], [2, 3], [3, 4], [4, 5]]
+    traj = np.stack([np.zeros((7, 2), int), np.array(cols)], axis=2)
+    assert _valid(traj, traj[0], traj[-1], ~free) == []
+    rep = window_repair(free, traj, lower=4)
+    assert rep.makespan == 4 and rep.lower_bound == 4
+    assert [w[0] for w in rep.windows] == [5, 4]  # the makespans tried, one step each
+    assert _valid(rep.trajectory, traj[0], traj[-1], ~free) == []
+
+
+def test_a_makespan_below_the_optimum_is_proven_impossible():
+    """Three agents go to the three cells of the top right, which are entered from
+    cell (1, 2) only: one agent a step passes it, the last at step 3 at the
+    earliest, so the optimum is 4 against a bottleneck bound of 3. Without a
+    budget the window grows to the whole instance and proves it."""
+    free = np.array([[0, 0, 1, 1], [1, 1, 1, 1], [1, 1, 1, 0]], bool)
+    s = np.array([[2, 1], [2, 2], [1, 0]])
+    t = np.array([[1, 3], [0, 2], [0, 3]])
+    plan = plan_transition(s, t, ~free, following=True, method="pipeline")
+    assert plan.metrics.lb_makespan == 3 and plan.metrics.makespan == 4
+    rep = window_repair(free, plan.trajectory, lower=3)
+    assert rep.makespan == 4 and rep.lower_bound == 4
+    assert rep.windows[-1][-1] is False  # the last window: no plan of makespan 3
+
+
+def test_late_agents():
+    traj = np.array([[[0, 0], [1, 1]], [[0, 1], [1, 1]], [[0, 1], [1, 2]]])
+    assert late_agents(traj, 1).tolist() == [False, True]
+    assert late_agents(traj, 2).tolist() == [False, False]
+
+
+def test_reserved_nodes_are_neither_entered_nor_followed():
+    """A 1x3 corridor, one agent from 0 to 2 in two steps. Reserving cell 1 at
+    step 0 forbids the move into it at layer 0 (it would follow the holder), so
+    the makespan 2 has no plan; reserving it at step 1 forbids entering it then."""
+    free = np.ones((1, 3), bool)
+    s, t = np.array([[0, 0]]), np.array([[0, 2]])
+    plain = time_network(free, s, t, 2)
+    assert (0, 0, 1) in set(zip(plain.layer.tolist(), plain.src.tolist(), plain.dst.tolist()))
+    reserved = np.zeros((3, 3), bool)
+    reserved[0, 1] = True
+    net = time_network(free, s, t, 2, reserved=reserved)
+    arcs = set(zip(net.layer.tolist(), net.src.tolist(), net.dst.tolist()))
+    assert (0, 0, 1) not in arcs and flow_arcs(net) is None
+    reserved[:] = False
+    reserved[1, 1] = True
+    net = time_network(free, s, t, 2, reserved=reserved)
+    assert flow_arcs(net) is None and flow_arcs(plain) is not None
+
+
+def _stretched(traj, rng, k):
+    """``traj`` with ``k`` random steps in which every agent waits (still valid)."""
+    for _ in range(k):
+        at = int(rng.integers(0, len(traj)))
+        traj = np.concatenate([traj[: at + 1], traj[at:]])
+    return traj
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 40),
+    density=st.sampled_from([0.0, 0.15, 0.3]),
+    budget=st.sampled_from([None, 2_000, 20_000]),
+    waits=st.integers(0, 3),
+)
+def test_repairs_are_valid_never_longer_and_exact_without_a_budget(
+    seed, n, density, budget, waits
+):
+    """On random instances the pipeline's plan (no exact stage), made slower by
+    ``waits`` steps in which all agents wait, is repaired: the result passes the
+    validator, is never longer, never below the optimum, and with no budget it is
+    the optimum (the last window decides it exactly)."""
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 12, 12, n, density)
+    try:
+        pipe = plan_transition(s, t, blocked, following=True, method="pipeline")
+    except Exception:
+        return  # an unreachable target
+    free = ~blocked
+    lb = pipe.metrics.lb_makespan
+    traj = _stretched(pipe.trajectory, rng, waits)
+    assert _valid(traj, s, t, blocked) == []
+    rep = window_repair(free, traj, lower=lb, max_arcs=budget)
+    assert _valid(rep.trajectory, s, t, blocked) == []
+    assert rep.makespan <= len(traj) - 1
+    assert rep.n_arcs <= (budget if budget is not None else rep.n_arcs)
+    opt = solve_exact(free, s, t, following=True, lower=lb, soc_backend=None).makespan
+    assert opt <= rep.makespan and rep.lower_bound <= opt
+    if budget is None:
+        assert rep.makespan == opt == rep.lower_bound
+
+
+def test_auto_repairs_windows_when_the_network_is_too_big(monkeypatch):
+    """With the full network's cap at zero, ``auto`` reaches what the windows give
+    (the routed flow switched off), and the plan is its DES model's run."""
+    rng = np.random.default_rng(3)
+    s, t, blocked = _random_transition(rng, 16, 16, 60, 0.1)
+    pipe = plan_transition(s, t, blocked, following=True, method="pipeline")
+    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 0)
+    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 0)
+    monkeypatch.setattr(improve, "AUTO_ROUTED_ARCS", 0)
+    auto = plan_transition(s, t, blocked, following=True)
+    rep = window_repair(~blocked, pipe.trajectory, lower=auto.metrics.lb_makespan,
+                        max_arcs=improve.AUTO_WINDOW_ARCS)  # fmt: skip
+    assert validate(auto) == []
+    assert auto.metrics.makespan == min(rep.makespan, pipe.metrics.makespan)
+
+
+@pytest.mark.parametrize("max_arcs", [0, 10])
+def test_a_budget_too_small_leaves_the_plan(max_arcs):
+    free = np.ones((1, 6), bool)
+    cols = [[0, 1], [0, 1], [0, 1], [1, 2], [2, 3], [3, 4], [4, 5]]
+    traj = np.stack([np.zeros((7, 2), int), np.array(cols)], axis=2)
+    rep = window_repair(free, traj, lower=4, max_arcs=max_arcs)
+    assert rep.makespan == 6 and rep.n_arcs <= max_arcs
+    assert np.array_equal(rep.trajectory, traj)
