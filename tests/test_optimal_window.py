@@ -134,17 +134,33 @@ def test_auto_repairs_windows_when_the_network_is_too_big(monkeypatch):
     monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 0)
     monkeypatch.setattr(improve, "AUTO_ROUTED_ARCS", 0)
     auto = plan_transition(s, t, blocked, following=True)
-    rep = window_repair(~blocked, pipe.trajectory, lower=auto.metrics.lb_makespan,
-                        max_arcs=improve.AUTO_WINDOW_ARCS)  # fmt: skip
+    rep = window_repair(~blocked, pipe.trajectory, lower=pipe.metrics.lb_makespan,
+                        max_arcs=improve.AUTO_WINDOW_ARCS,
+                        window_arcs=improve.AUTO_WINDOW_EACH)  # fmt: skip
     assert validate(auto) == []
     assert auto.metrics.makespan == min(rep.makespan, pipe.metrics.makespan)
 
 
-@pytest.mark.parametrize("max_arcs", [0, 10])
-def test_a_budget_too_small_leaves_the_plan(max_arcs):
+@pytest.mark.parametrize("caps", [(0, None), (10, None), (None, 10), (1000, 0)])
+def test_a_budget_too_small_leaves_the_plan(caps):
     free = np.ones((1, 6), bool)
     cols = [[0, 1], [0, 1], [0, 1], [1, 2], [2, 3], [3, 4], [4, 5]]
     traj = np.stack([np.zeros((7, 2), int), np.array(cols)], axis=2)
-    rep = window_repair(free, traj, lower=4, max_arcs=max_arcs)
-    assert rep.makespan == 6 and rep.n_arcs <= max_arcs
+    rep = window_repair(free, traj, lower=4, max_arcs=caps[0], window_arcs=caps[1])
+    assert rep.makespan == 6 and rep.n_arcs <= min(c for c in caps if c is not None)
     assert np.array_equal(rep.trajectory, traj)
+
+
+def test_the_window_cap_stops_the_growth_not_the_total():
+    """A cap on one window below a window the repair needs leaves the plan; the
+    same total without that cap repairs it (the windows of the stretched corridor
+    plan grow from 4 steps back)."""
+    free = np.ones((1, 12), bool)
+    cols = [[0, 1]] * 7 + [[c, c + 1] for c in range(1, 11)]
+    traj = np.stack([np.zeros((len(cols), 2), int), np.array(cols)], axis=2)
+    full = window_repair(free, traj, lower=10)
+    assert full.makespan == 10
+    biggest = max(w[4] for w in full.windows)
+    capped = window_repair(free, traj, lower=10, window_arcs=biggest - 1)
+    assert capped.makespan > full.makespan
+    assert max(w[4] for w in capped.windows) < biggest

@@ -27,7 +27,8 @@ the packed blocks as queues), ``auto`` up to :data:`AUTO_ROUTED_ARCS` arcs, and
 then, under ``following=True``, repair windows of the best plan exactly
 (:mod:`gridform.optimal.window`: the late agents and those around them, re-planned
 by a max flow among the others' reserved cells), ``auto`` up to
-:data:`AUTO_WINDOW_ARCS` arcs; a plan at the bound ends the search.
+:data:`AUTO_WINDOW_ARCS` arcs (:data:`AUTO_WINDOW_EACH` a window); a plan at the
+bound ends the search.
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
 cheap and deterministic: it tries only the makespans whose networks have at
@@ -63,6 +64,7 @@ __all__ = [
     "AUTO_ROUTED_ARCS",
     "AUTO_SOC_ARCS",
     "AUTO_WINDOW_ARCS",
+    "AUTO_WINDOW_EACH",
     "estimate_arcs",
     "improve_plan",
     "largest_makespan",
@@ -93,10 +95,14 @@ AUTO_CONFLICTS = 20_000
 AUTO_ROUTED_ARCS = 350_000
 
 #: the arcs ``method="auto"`` may spend on windowed repairs (``following=True``,
-#: :mod:`gridform.optimal.window`) when the full network is bigger than the flow cap:
-#: warehouse-large with 5000 agents spends about 630,000 (0.5 s) on 10 -> 9 steps, the
-#: optimum; den520d with 5000 agents 829 on 18 -> 17, the optimum
-AUTO_WINDOW_ARCS = 1_000_000
+#: :mod:`gridform.optimal.window`) when the full network is bigger than the flow cap, in
+#: all and on one window (about 1 s): warehouse-large with 5000 agents spends about
+#: 630,000 on 10 -> 9 steps, the optimum; den520d with 5000 agents 829 on 18 -> 17, the
+#: optimum; den520d_1000agents_3 1.25 M on 45 -> 44, the optimum, its largest window
+#: 926,000; den520d with 10,000 agents 630,000 in 0.4 s on nothing (its optimum, 18, is
+#: the pipeline's: the next window would have 1.4 M arcs)
+AUTO_WINDOW_ARCS = 3_000_000
+AUTO_WINDOW_EACH = 1_000_000
 
 #: ``method="auto"`` minimises the sum of costs (HiGHS) only up to this many arcs
 #: (about half a second), with at most this many branch-and-bound nodes
@@ -259,8 +265,7 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
     if _arcs_at(spans, lb) > (flow_cap if auto else AUTO_FLOW_ARCS):
         # too big a network for a quick max flow: first the routed one (optimal/routed.py)
         if plan.following:  # windows of the plan, re-planned exactly
-            best, lb = _windowed(best, free, lb, AUTO_WINDOW_ARCS if auto else None,
-                                 _left(time_limit, t0))  # fmt: skip
+            best, lb = _windowed(best, free, lb, auto, _left(time_limit, t0))
         if best.metrics.makespan > lb:
             best = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None,
                            _left(time_limit, t0))  # fmt: skip
@@ -358,13 +363,15 @@ def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: 
     return cand if cand.metrics.makespan < best.metrics.makespan else best
 
 
-def _windowed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
+def _windowed(best, free: BoolGrid, lower: int, auto: bool, time_limit: float | None):
     """The windowed repair of ``best`` (:mod:`gridform.optimal.window`) if shorter, and
-    the lower bound (raised when a window was the whole instance)."""
+    the lower bound (raised when a window was the whole instance); ``auto``: within
+    :data:`AUTO_WINDOW_ARCS` and :data:`AUTO_WINDOW_EACH`."""
     from .window import window_repair
 
-    rep = window_repair(free, best.trajectory, lower=lower, max_arcs=max_arcs,
-                        time_limit=time_limit)  # fmt: skip
+    caps = (AUTO_WINDOW_ARCS, AUTO_WINDOW_EACH) if auto else (None, None)
+    rep = window_repair(free, best.trajectory, lower=lower, max_arcs=caps[0],
+                        window_arcs=caps[1], time_limit=time_limit)  # fmt: skip
     if rep.makespan >= best.metrics.makespan:
         return best, rep.lower_bound
     return _as_plan(best, rep.trajectory, best.metrics.method, lower, False, 0.0), rep.lower_bound

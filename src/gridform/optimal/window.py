@@ -17,7 +17,8 @@ makespan ``U`` to ``T < U`` (``following=True``):
    of their final cells at ``T``, gives a plan of makespan ``T`` (the fixed
    agents' trajectories cut at ``T``, the free agents' new ones) or proves that
    this window has none; then a window twice as long and wide is tried, until
-   the budget of arcs is spent.
+   a window is bigger than the budget of one window or than what is left of the
+   budget of all.
 
 Each success is one step shorter, and the repair goes on from the new plan down
 to the lower bound. The plans are valid under ``following=True`` by
@@ -105,6 +106,7 @@ def window_repair(
     *,
     lower: int,
     max_arcs: int | None = None,
+    window_arcs: int | None = None,
     time_limit: float | None = None,
 ) -> WindowRepair:
     """Shorten a ``following=True`` plan by exact re-plans of windows (module doc).
@@ -119,6 +121,9 @@ def window_repair(
         A lower bound of the makespan: the repair stops there.
     max_arcs : int, optional
         The arcs the windows' networks may have in all (None: no limit).
+    window_arcs : int, optional
+        The arcs one window's network may have (None: no limit); the growth
+        of the windows for a makespan stops at the first window above it.
     time_limit : float, optional
         Seconds; no new window is started after them.
 
@@ -149,7 +154,8 @@ def window_repair(
             if time_limit is not None and time.perf_counter() - t0 > time_limit:
                 break
             h = min(k, T)
-            win = _window(g, nodes, T, h, k, None if max_arcs is None else max_arcs - spent)
+            left = None if max_arcs is None else max_arcs - spent
+            win = _window(g, nodes, T, h, k, _least(left, window_arcs))
             if win is None:  # over the budget
                 break
             found, n_agents, arcs, whole = win
@@ -198,6 +204,11 @@ def _window(
     moved = extract(net, arcs, following=True)  # (h + 1, free agents, 2) cells
     new[start:, free_agents] = g.node[moved[..., 0], moved[..., 1]]
     return new, int(free_agents.sum()), net.n_arcs, complete and start == 0
+
+
+def _least(a: int | None, b: int | None) -> int | None:
+    """The smaller of two limits (None: no limit)."""
+    return b if a is None else a if b is None else min(a, b)
 
 
 def _near(g: FreeGraph, sources: NDArray[np.int64], r: int) -> tuple[BoolArray, bool]:
