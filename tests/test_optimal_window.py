@@ -97,9 +97,7 @@ def _stretched(traj, rng, k):
     budget=st.sampled_from([None, 2_000, 20_000]),
     waits=st.integers(0, 3),
 )
-def test_repairs_are_valid_never_longer_and_exact_without_a_budget(
-    seed, n, density, budget, waits
-):
+def test_repairs_are_valid_never_longer_and_exact_without_a_budget(seed, n, density, budget, waits):
     """On random instances the pipeline's plan (no exact stage), made slower by
     ``waits`` steps in which all agents wait, is repaired: the result passes the
     validator, is never longer, never below the optimum, and with no budget it is

@@ -171,9 +171,7 @@ def window_repair(
     return WindowRepair(g.cells[nodes], len(nodes) - 1, max(proven, lower), tuple(windows), spent)
 
 
-def _window(
-    g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budget: int | None
-):
+def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budget: int | None):
     """Solve the window of the steps ``T - h .. T`` and the cells within ``r`` steps of
     the late agents: ``(new nodes or None, free agents, arcs, whole)``, or None if its
     network would have more than ``budget`` arcs. ``whole``: the window is step 0 on
