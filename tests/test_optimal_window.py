@@ -9,8 +9,9 @@ from hypothesis import strategies as st
 
 from gridform import plan_transition
 from gridform.optimal import improve, solve_exact
-from gridform.optimal.flow import flow_arcs
+from gridform.optimal.flow import augmented_arcs, flow_arcs
 from gridform.optimal.network import time_network
+from gridform.optimal.planner import extract
 from gridform.optimal.window import late_agents, window_repair
 from gridform.validator import validate, validate_trajectory
 
@@ -162,3 +163,48 @@ def test_the_window_cap_stops_the_growth_not_the_total():
     capped = window_repair(free, traj, lower=10, window_arcs=biggest - 1)
     assert capped.makespan > full.makespan
     assert max(w[4] for w in capped.windows) < biggest
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 12), extra=st.integers(-2, 2),
+       share=st.floats(0, 1))  # fmt: skip
+def test_augmented_flow_decides_like_the_max_flow(seed, n, extra, share):
+    """Starting from the paths of a plan for some of the agents, the augmented flow
+    has a plan exactly when the max flow has one, and it is a valid plan; started
+    from every agent's path it changes nothing."""
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 7, 7, n, 0.15)
+    free = ~blocked
+    try:
+        pipe = plan_transition(s, t, blocked, following=True, method="pipeline")
+    except Exception:
+        return  # an unreachable target
+    up = pipe.metrics.makespan + 1
+    opt = solve_exact(free, s, t, following=True, lower=1, upper=up, soc_backend=None)
+    plan_net = time_network(free, s, t, opt.makespan)
+    plan_arcs = flow_arcs(plan_net)
+    key = {(int(a), int(b), int(c)): i for i, (a, b, c) in
+           enumerate(zip(plan_net.layer, plan_net.src, plan_net.dst))}  # fmt: skip
+    paths = extract(plan_net, plan_arcs, following=False)  # (T + 1, n, 2), one path an agent
+    node = plan_net.graph.node[paths[..., 0], paths[..., 1]]
+    every = np.array([key[(k, int(node[k, i]), int(node[k + 1, i]))]
+                      for i in range(n) for k in range(opt.makespan)], dtype=np.int64)  # fmt: skip
+    same = augmented_arcs(plan_net, np.arange(n), every)
+    assert same is not None and sorted(same.tolist()) == sorted(every.tolist())
+    T = max(opt.makespan + extra, 0)
+    net = time_network(free, s, t, T)
+    some = np.flatnonzero(rng.random(n) < share) if T >= opt.makespan else np.zeros(0, int)
+    if T > opt.makespan:  # the plan, each agent waiting at its target for the extra steps
+        ext = np.concatenate([node, np.repeat(node[-1:], T - opt.makespan, axis=0)])
+        keys = {(int(a), int(b), int(c)): i for i, (a, b, c) in
+                enumerate(zip(net.layer, net.src, net.dst))}  # fmt: skip
+        arcs = [keys[(k, int(ext[k, i]), int(ext[k + 1, i]))] for i in some for k in range(T)]
+    elif T == opt.makespan:
+        arcs = [key[(k, int(node[k, i]), int(node[k + 1, i]))] for i in some for k in range(T)]
+    else:
+        arcs = []
+    got = augmented_arcs(net, some, np.array(arcs, dtype=np.int64))
+    assert (got is None) == (flow_arcs(net) is None) == (T < opt.makespan)
+    if got is not None:
+        traj = extract(net, got, following=True)
+        assert _valid(traj, s, t, blocked) == []

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from ..exceptions import InvalidInputError
 from .network import TimeNetwork
 
-__all__ = ["arc_flows", "flow_arcs", "flow_feasible"]
+__all__ = ["arc_flows", "augmented_arcs", "flow_arcs", "flow_feasible"]
 
 IntArray = NDArray[np.int64]
 
@@ -173,3 +173,82 @@ def flow_feasible(net: TimeNetwork) -> bool:
     got = _ortools_flow(net, arcs=False)
     value = got[0] if got is not None else _scipy_flow(net)[0]
     return bool(value >= len(net.starts))
+
+
+def augmented_arcs(net: TimeNetwork, routed: IntArray, routed_arcs: IntArray) -> IntArray | None:
+    """The arcs of a plan of makespan ``net.T`` that keeps the given paths where it can.
+
+    ``routed`` agents (indices into ``net.starts``) already have paths to distinct
+    targets, made of the arcs ``routed_arcs`` (one an agent and layer). Their flow is
+    the start of Ford–Fulkerson: a max flow on the residual network (the unused
+    capacity forward, the used one backward) adds the other agents, rerouting the
+    routed ones only along its augmenting paths. A max flow from nothing routes every
+    agent anew (and wanders); this one keeps most paths as they were. None when no
+    plan exists.
+
+    Parameters
+    ----------
+    net : TimeNetwork
+    routed : (M,) int array
+        Agents whose paths are given.
+    routed_arcs : (M * T,) int array
+        Indices of the arcs of those paths.
+
+    Examples
+    --------
+    One cell row of three, agents at 0 and 1 going to 1 and 2 in one step. Agent 1
+    kept waiting on cell 1 blocks agent 0 until the augmenting path moves it on:
+
+    >>> from gridform.optimal.network import time_network
+    >>> net = time_network(np.ones((1, 3), bool), np.array([[0, 0], [0, 1]]),
+    ...                    np.array([[0, 1], [0, 2]]), 1)
+    >>> wait = np.flatnonzero((net.src == 1) & (net.dst == 1))
+    >>> arcs = augmented_arcs(net, np.array([1]), wait)
+    >>> sorted(zip(net.src[arcs].tolist(), net.dst[arcs].tolist()))
+    [(0, 1), (1, 2)]
+    """
+    rows, cols, caps, size, first = _edges(net)
+    n_arcs, n = net.n_arcs, len(net.starts)
+    used = np.zeros(len(rows), dtype=np.int64)
+    used[first + routed_arcs] = 1
+    start_edges = first + n_arcs + np.asarray(routed, dtype=np.int64)
+    used[start_edges] = 1
+    nodes = np.concatenate([cols[first + routed_arcs], cols[start_edges]]) // 2
+    used[: size // 2 - 1] += np.bincount(nodes, minlength=size // 2 - 1)  # in -> out
+    ends = cols[first + routed_arcs[net.layer[routed_arcs] == net.T - 1]] // 2
+    ends = ends if net.T else cols[start_edges] // 2
+    target_edge = np.full(size // 2 - 1, -1, dtype=np.int64)
+    target_edges = first + n_arcs + n + np.arange(len(net.targets))
+    target_edge[rows[target_edges] // 2] = target_edges
+    used[target_edge[ends]] = 1
+    fwd, bwd = caps - used > 0, used > 0
+    r_rows = np.concatenate([rows[fwd], cols[bwd]])
+    r_cols = np.concatenate([cols[fwd], rows[bwd]])
+    r_caps = np.concatenate([(caps - used)[fwd], used[bwd]])
+    value, r_flow = _edge_flows(r_rows, r_cols, r_caps, size)
+    if value + len(routed) < n:
+        return None
+    new = used.copy()
+    new[np.flatnonzero(fwd)] += r_flow[: int(fwd.sum())]
+    new[np.flatnonzero(bwd)] -= r_flow[int(fwd.sum()) :]
+    return np.flatnonzero(new[first : first + n_arcs] > 0).astype(np.int64)
+
+
+def _edge_flows(rows: IntArray, cols: IntArray, caps: IntArray, size: int):
+    """A max flow from node ``size - 2`` to ``size - 1``: ``(value, flow on each edge)``
+    (OR-Tools if installed, else scipy; no two edges join the same two nodes)."""
+    try:
+        from ortools.graph.python import max_flow
+    except ImportError:
+        from scipy.sparse import csr_array
+        from scipy.sparse.csgraph import maximum_flow
+
+        graph = csr_array((caps.astype(np.int32), (rows, cols)), shape=(size, size))
+        res = maximum_flow(graph, size - 2, size - 1, method="edmonds_karp")
+        flow = np.asarray(res.flow.tocsr()[rows, cols]).ravel() if len(rows) else rows
+        return res.flow_value, np.maximum(flow, 0).astype(np.int64)
+    solver = max_flow.SimpleMaxFlow()
+    ids = solver.add_arcs_with_capacity(rows, cols, caps)
+    if solver.solve(size - 2, size - 1) != solver.OPTIMAL:  # pragma: no cover
+        return 0, np.zeros(len(rows), np.int64)
+    return solver.optimal_flow(), np.asarray(solver.flows(ids), dtype=np.int64)

@@ -16,8 +16,13 @@ makespan ``U`` to ``T < U`` (``following=True``):
 4. a max flow on that network, from the free agents' cells at ``t0`` to the set
    of their final cells at ``T``, gives a plan of makespan ``T`` (the fixed
    agents' trajectories cut at ``T``, the free agents' new ones) or proves that
-   this window has none; then a window twice as long and wide is tried, until
-   a window is bigger than the budget of one window or than what is left of the
+   this window has none. The flow starts from the old paths of the free agents
+   that are not late (:func:`~gridform.optimal.flow.augmented_arcs`), so it
+   reroutes only what its augmenting paths need (a flow from nothing routes the
+   thousands of free agents of a large window anew, and they wander:
+   warehouse-large with 5000 agents got a sum of costs 26 % above the
+   pipeline's). Without a plan, a window twice as long and wide is tried, until a
+   window is bigger than the budget of one window or than what is left of the
    budget of all.
 
 Each success is one step shorter, and the repair goes on from the new plan down
@@ -40,7 +45,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Trajectory
 from ..graph import FreeGraph, free_graph
-from .flow import flow_arcs
+from .flow import augmented_arcs
 from .network import time_network
 from .planner import extract
 
@@ -195,13 +200,30 @@ def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budg
     net = time_network(sub, a, b, h, graph=sg, reserved=reserved)
     if budget is not None and net.n_arcs > budget:
         return None
-    arcs = flow_arcs(net)
+    routed, routed_arcs = _kept(
+        net, sg, local[nodes[start : T + 1, free_agents]], ~late[free_agents]
+    )
+    arcs = augmented_arcs(net, routed, routed_arcs)
     if arcs is None:
         return None, int(free_agents.sum()), net.n_arcs, complete and start == 0
     new = nodes[: T + 1].copy()
     moved = extract(net, arcs, following=True)  # (h + 1, free agents, 2) cells
     new[start:, free_agents] = g.node[moved[..., 0], moved[..., 1]]
     return new, int(free_agents.sum()), net.n_arcs, complete and start == 0
+
+
+def _kept(net, sg: FreeGraph, path: NDArray[np.int64], on_time: BoolArray):
+    """The free agents whose old paths (``path``: (h + 1, M) window nodes) the network
+    holds, and the indices of those paths' arcs: the flow the repair starts from."""
+    V = len(sg.cells)
+    keys = (net.layer * V + net.src) * V + net.dst
+    order = np.argsort(keys)
+    t = np.arange(len(path) - 1)[:, None]
+    want = (t * V + path[:-1]) * V + path[1:]  # (h, M) keys of the old arcs
+    at = np.minimum(np.searchsorted(keys, want, sorter=order), len(keys) - 1)
+    found = keys[order[at]] == want if len(keys) else np.zeros(want.shape, bool)
+    keep = on_time & found.all(axis=0)
+    return np.flatnonzero(keep), order[at[:, keep]].ravel()
 
 
 def _least(a: int | None, b: int | None) -> int | None:
