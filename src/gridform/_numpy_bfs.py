@@ -8,9 +8,11 @@ searches these kernels give the same results without scipy:
 * :func:`level_fields` — BFS from many sources at once, one level at a time: the
   frontier of every source is one flat array of ``source * V + node`` keys, its
   neighbours are read off the neighbour table of
-  :class:`~gridform.graph.FreeGraph` (``nbr``, ``-1`` where there is none),
-  and the nodes not reached before get the level. Work: about four array
-  elements per reached (source, node) pair, plus ~10 numpy calls per level.
+  :class:`~gridform.graph.FreeGraph` (``nbr``, ``-1`` where there is none, read
+  as a sentinel node that counts as reached, so no mask is needed), and the
+  nodes not reached before get the level. Keys are 32-bit integers when they fit.
+  Work: about four array elements per reached (source, node) pair, plus ~10
+  numpy calls per level.
 * :func:`component_labels` — connected components by hooking and pointer
   jumping (a vectorised union-find): every edge hooks the larger of its two
   roots under the smaller, then every node jumps to its root; repeated until no
@@ -64,31 +66,33 @@ def level_fields(
     >>> level_fields(nbr, np.array([0]), 1, np.uint8).tolist()
     [[0, 1, 255, 255]]
     """
-    n_nodes = len(nbr)
-    k = len(sources)
+    n_nodes, k = len(nbr), len(sources)
+    width = n_nodes + 1  # one more column a source: the sentinel of missing neighbours
+    kind: type[np.signedinteger] = np.int32 if k * width < np.iinfo(np.int32).max else np.int64
+    pad = np.full((n_nodes + 1, nbr.shape[1]), n_nodes, dtype=kind)
+    pad[:n_nodes] = np.where(nbr >= 0, nbr, n_nodes)
     unreached = np.iinfo(dtype).max
-    dist = np.full(k * n_nodes, unreached, dtype=dtype)
-    owner = np.empty(k * n_nodes, dtype=np.int64)
-    base = np.arange(k, dtype=np.int64) * n_nodes
-    front_src, front_node = base, np.asarray(sources, dtype=np.int64)
+    dist = np.full(k * width, unreached, dtype=dtype)
+    dist[n_nodes::width] = 0  # the sentinels count as reached: never a frontier
+    owner = np.empty(k * width, dtype=kind)
+    front_src: NDArray[np.signedinteger] = np.arange(k, dtype=kind) * width  # fits in kind
+    front_node: NDArray[np.signedinteger] = np.asarray(sources).astype(kind)
     dist[front_src + front_node] = 0
     level = 0
     top = min(float(limit), float(n_nodes))
     while len(front_node) and level < top:  # one pass per level (a hot loop)
         level += 1
-        cand = nbr[front_node]
-        keep = cand >= 0
-        node = cand[keep]
-        src = np.broadcast_to(front_src[:, None], cand.shape)[keep]
+        node = pad[front_node].ravel()
+        src = np.repeat(front_src, pad.shape[1])
         key = src + node
         new = dist[key] == unreached
         key, src, node = key[new], src[new], node[new]
-        pos = np.arange(len(key))
+        pos = np.arange(len(key), dtype=kind)
         owner[key] = pos  # one entry per key (the last written): no sort
         first = owner[key] == pos
         key, front_src, front_node = key[first], src[first], node[first]
         dist[key] = level
-    return dist.reshape(k, n_nodes)
+    return dist.reshape(k, width)[:, :n_nodes]
 
 
 def component_labels(nbr: NDArray[np.int64]) -> NDArray[np.int64]:

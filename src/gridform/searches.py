@@ -238,16 +238,18 @@ class _Searches:
 
         def run(job: tuple[NDArray[np.int64], float]) -> None:
             idx, lim = job
-            if numpy_bfs:
-                d = self._numpy_fields(idx, lim)
-            else:
-                from scipy.sparse.csgraph import dijkstra
+            if numpy_bfs:  # integers all the way: no float64 copy of the fields
+                raw = self._numpy_fields(idx, lim)
+                at = raw[:, self.start_nodes]
+                self.exact[idx] = np.where(at == np.iinfo(raw.dtype).max, np.inf, at)
+                if self.fields is not None:  # the same dtype and unreached value
+                    self.fields[idx] = raw
+                return
+            from scipy.sparse.csgraph import dijkstra
 
-                d = np.atleast_2d(
-                    dijkstra(
-                        self.graph.csr, unweighted=True, indices=self.target_nodes[idx], limit=lim
-                    )
-                )
+            d = np.atleast_2d(
+                dijkstra(self.graph.csr, unweighted=True, indices=self.target_nodes[idx], limit=lim)
+            )
             self.exact[idx] = d[:, self.start_nodes]
             if self.fields is not None:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
@@ -257,15 +259,16 @@ class _Searches:
         for idx, lim in shared:
             self._searched(idx, lim)
 
-    def _numpy_fields(self, idx: NDArray[np.int64], lim: float) -> NDArray[np.float64]:
-        """The rows dijkstra would give (``inf`` beyond ``lim``), by the numpy BFS."""
+    def _numpy_fields(self, idx: NDArray[np.int64], lim: float) -> NDArray[np.unsignedinteger]:
+        """The fields of targets ``idx`` up to ``lim`` by the numpy BFS, in the kept
+        fields' dtype (its largest value beyond ``lim``) when they are kept."""
         from ._numpy_bfs import level_fields
 
-        kind = np.uint16 if min(lim, self.n_free) < 65535 else np.uint32
-        raw = level_fields(self.graph.nbr, self.target_nodes[idx], lim, kind)
-        d = raw.astype(np.float64)
-        d[raw == np.iinfo(kind).max] = np.inf
-        return d
+        if self.fields is not None:
+            kind = self.fields.dtype.type
+        else:
+            kind = np.uint16 if min(lim, self.n_free) < 65535 else np.uint32
+        return level_fields(self.graph.nbr, self.target_nodes[idx], lim, kind)
 
     def _searched(self, idx: NDArray[np.int64], lim: float) -> None:
         """Record that targets ``idx`` were searched up to ``lim``, and its cost."""
