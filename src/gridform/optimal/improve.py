@@ -21,14 +21,14 @@ bottleneck distance. Then:
 
 When the full network at the bound is bigger than the flow cap (``auto``:
 :data:`AUTO_FLOW_ARCS`, or :data:`AUTO_FLOW_ARCS_PER_AGENT` per agent when that is
-more; ``optimal``: :data:`AUTO_FLOW_ARCS`), both first solve the *routed* max flow
-(:mod:`gridform.optimal.routed`: the moves of the visit-count bound's static flow,
-the packed blocks as queues), ``auto`` up to :data:`AUTO_ROUTED_ARCS` arcs, and
-then, under ``following=True``, repair windows of the best plan exactly
-(:mod:`gridform.optimal.window`: the late agents and those around them, re-planned
-by a max flow among the others' reserved cells), ``auto`` up to
-:data:`AUTO_WINDOW_ARCS` arcs (:data:`AUTO_WINDOW_EACH` a window); a plan at the
-bound ends the search.
+more; ``optimal``: :data:`AUTO_FLOW_ARCS`), both first, under ``following=True``,
+repair windows of the pipeline's plan exactly (:mod:`gridform.optimal.window`: the
+late agents and those around them, re-planned by a max flow among the others'
+reserved cells), ``auto`` up to :data:`AUTO_WINDOW_ARCS` arcs
+(:data:`AUTO_WINDOW_EACH` a window); then, if the plan is still above the bound,
+they solve the *routed* max flow (:mod:`gridform.optimal.routed`: the moves of the
+visit-count bound's static flow, the packed blocks as queues), ``auto`` up to
+:data:`AUTO_ROUTED_ARCS` arcs. A plan at the bound ends the search.
 
 ``"optimal"`` does all of it, limited only by ``time_limit``. ``"auto"`` stays
 cheap and deterministic: it tries only the makespans whose networks have at
@@ -263,7 +263,8 @@ def improve_plan(plan, *, method: str, time_limit: float | None):
     t_sat = _largest_at(spans, AUTO_MAX_ARCS) if auto else big
     best = plan
     if _arcs_at(spans, lb) > (flow_cap if auto else AUTO_FLOW_ARCS):
-        # too big a network for a quick max flow: first the routed one (optimal/routed.py)
+        # too big a network for a quick max flow: windows (optimal/window.py), then
+        # the routed flow (optimal/routed.py)
         if plan.following:  # windows of the plan, re-planned exactly
             best, lb = _windowed(best, free, lb, auto, _left(time_limit, t0))
         if best.metrics.makespan > lb:

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 from .._typing import BoolGrid, Trajectory
 from ..graph import FreeGraph, free_graph
 from .flow import augmented_arcs
-from .network import time_network
+from .network import TimeNetwork, time_network
 from .planner import extract
 
 __all__ = ["WindowRepair", "late_agents", "window_repair"]
@@ -212,7 +212,7 @@ def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budg
     return new, int(free_agents.sum()), net.n_arcs, complete and start == 0
 
 
-def _kept(net, sg: FreeGraph, path: NDArray[np.int64], on_time: BoolArray):
+def _kept(net: TimeNetwork, sg: FreeGraph, path: NDArray[np.int64], on_time: BoolArray):
     """The free agents whose old paths (``path``: (h + 1, M) window nodes) the network
     holds, and the indices of those paths' arcs: the flow the repair starts from."""
     V = len(sg.cells)
