@@ -12,14 +12,17 @@ re-plans the pipeline's plan exactly from its state at the given steps
 ``--tail-makespans``). Each row: the network's estimated arcs
 (:func:`gridform.optimal.improve.estimate_arcs`'s count), the answer, the wall time.
 ``--variants`` also plans the instance with the pipeline without spreading, with
-the ``bottleneck`` objective and without balancing (``improve=0`` each). For each
+the ``bottleneck`` objective and without balancing (``improve=0`` each).
+``--optimal`` also solves it with ``solve_unlabeled(method="optimal")`` (all of
+it: pipeline, re-plans, windowed repair without a budget, max flows), two threads,
+and reports its makespan, its proven lower bound and its wall time. For each
 pipeline plan: its makespan, the agents whose path is as long as the bound, and
 the agents that arrive after the bound.
 
 Usage::
 
     python benchmarks/bench_large_optimum.py --map warehouse-large -N 10000 [--steps 1]
-        [--tails 5,4,3] [--tail-makespans 8] [--variants]
+        [--tails 5,4,3] [--tail-makespans 8] [--variants] [--optimal]
 """
 
 from __future__ import annotations
@@ -64,6 +67,18 @@ def _pipeline_row(label: str, plan, seconds: float) -> list[str]:
     return [label, "0", "-", what, f"{seconds:.1f}"]
 
 
+def _optimal_row(blocked, start, target) -> list[str]:
+    """``solve_unlabeled(method="optimal")`` on the instance: what it proves, its time."""
+    from gridform.mapf import solve_unlabeled
+
+    t0 = time.perf_counter()
+    plan = solve_unlabeled(blocked, start, target, following=True, workers=2, method="optimal")
+    m = plan.metrics
+    what = f"makespan {m.makespan}, proven lower bound {m.lb_makespan}"
+    what += " (optimal)" if m.optimal else ""
+    return ['method="optimal" (all of it)', "0", "-", what, f"{time.perf_counter() - t0:.1f}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--map", default="warehouse-large")
@@ -72,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tails", default="", help="steps tau to re-plan exactly from")
     p.add_argument("--tail-makespans", default="", help="makespans for the tail re-plans")
     p.add_argument("--variants", action="store_true", help="also three pipeline variants")
+    p.add_argument("--optimal", action="store_true", help='also method="optimal", whole')
     add_run_arguments(p)
     args = p.parse_args(argv)
     run = start_run(args.warm_up)
@@ -106,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(
                 [f"tail max flow, makespan {T}", str(tau), f"{arcs:,}", answer, f"{sec:.1f}"]
             )
+    if args.optimal:
+        rows.append(_optimal_row(blocked, start, target))
     text = [
         f"## Reachability of the bound, {args.map}, {args.N} agents "
         "(`benchmarks/bench_large_optimum.py`)",
