@@ -227,3 +227,27 @@ def test_augmented_flow_without_ortools(monkeypatch, seed):
     without = window_repair(~blocked, traj, lower=pipe.metrics.lb_makespan)
     assert without.makespan == with_ortools.makespan
     assert _valid(without.trajectory, s, t, blocked) == []
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"free": np.ones(5, bool)}, "free must be a 2-D bool array"),
+        ({"free": np.ones((1, 5))}, "free must be a 2-D bool array"),
+        ({"traj": np.zeros((2, 2))}, "traj must have shape"),
+        ({"traj": np.array([[[0, 0], [0, 1]], [[0, 1], [0, 0]]])}, "traj is not a valid plan"),
+        ({"traj": np.array([[[0, 0]], [[1, 0]]])}, "traj is not a valid plan"),
+        ({"lower": -1}, "lower"),
+        ({"lower": 1.5}, "lower"),
+        ({"max_arcs": -5}, "max_arcs"),
+        ({"window_arcs": "many"}, "window_arcs"),
+    ],
+)
+def test_bad_arguments_are_refused(kwargs, match):
+    from gridform.exceptions import InvalidInputError
+
+    args = {"free": np.ones((1, 5), bool), "traj": np.array([[[0, 0]], [[0, 1]]]), "lower": 1}
+    args.update(kwargs)
+    free, traj = args.pop("free"), args.pop("traj")
+    with pytest.raises(InvalidInputError, match=match):
+        window_repair(free, traj, **args)

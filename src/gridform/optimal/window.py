@@ -43,7 +43,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .._checks import as_int, as_optional_int, as_real_array, as_trajectory
 from .._typing import BoolGrid, Trajectory
+from ..exceptions import InvalidInputError
 from ..graph import FreeGraph, free_graph
 from .flow import augmented_arcs
 from .network import TimeNetwork, time_network
@@ -136,6 +138,12 @@ def window_repair(
     -------
     WindowRepair
 
+    Raises
+    ------
+    InvalidInputError
+        ``free`` is not a 2-D bool grid, ``traj`` not a ``following=True`` plan on
+        its free cells, or a limit negative.
+
     Examples
     --------
     One corridor, agents at 0 and 1 going to 3 and 4: a plan that waits a step
@@ -148,6 +156,10 @@ def window_repair(
     (3, [[0, 1], [1, 2], [2, 3], [3, 4]])
     """
     t0 = time.perf_counter()
+    free, traj = _checked(free, traj)
+    lower = as_int(lower, "lower", minimum=0)
+    max_arcs = as_optional_int(max_arcs, "max_arcs", minimum=0)
+    window_arcs = as_optional_int(window_arcs, "window_arcs", minimum=0)
     g = free_graph(free)
     nodes = g.node[traj[..., 0], traj[..., 1]]  # (U + 1, N)
     windows: list[tuple[int, int, int, int, int, bool]] = []
@@ -174,6 +186,20 @@ def window_repair(
             break
         nodes = found
     return WindowRepair(g.cells[nodes], len(nodes) - 1, max(proven, lower), tuple(windows), spent)
+
+
+def _checked(free, traj) -> tuple[BoolGrid, Trajectory]:
+    """``free`` as a bool grid and ``traj`` as a valid ``following=True`` plan on it."""
+    from ..validator import validate_trajectory
+
+    grid = as_real_array(free, "free")
+    if grid.ndim != 2 or grid.dtype.kind != "b":
+        raise InvalidInputError(f"free must be a 2-D bool array, got {grid.dtype} {grid.shape}")
+    cells = as_trajectory(traj, "traj")
+    found = validate_trajectory(cells, shape=grid.shape, obstacles=~grid, following=True)
+    if found:
+        raise InvalidInputError(f"traj is not a valid plan under following=True: {found[0]}")
+    return grid, cells
 
 
 def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budget: int | None):
