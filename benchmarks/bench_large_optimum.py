@@ -15,7 +15,11 @@ re-plans the pipeline's plan exactly from its state at the given steps
 the ``bottleneck`` objective and without balancing (``improve=0`` each).
 ``--optimal`` also solves it with ``solve_unlabeled(method="optimal")`` (all of
 it: pipeline, re-plans, windowed repair without a budget, max flows), two threads,
-and reports its makespan, its proven lower bound and its wall time. For each
+and reports its makespan, its proven lower bound and its wall time.
+``--rule-window`` plans the instance under the paper's rule (``following=False``,
+``method="pipeline"``) and repairs it with phased windows
+(``window_repair(following=False)`` with ``auto``'s window budgets, which ``auto``
+does not run yet), and reports both makespans and the repair's time. For each
 pipeline plan: its makespan, the agents whose path is as long as the bound, and
 the agents that arrive after the bound.
 
@@ -79,6 +83,22 @@ def _optimal_row(blocked, start, target) -> list[str]:
     return ['method="optimal" (all of it)', "0", "-", what, f"{time.perf_counter() - t0:.1f}"]
 
 
+def _rule_window_row(blocked, start, target) -> list[str]:
+    """The paper's rule: the pipeline's plan, then the phased window repair."""
+    from gridform.optimal.improve import AUTO_WINDOW_ARCS, AUTO_WINDOW_EACH
+    from gridform.optimal.window import window_repair
+
+    plan = plan_transition(start, target, obstacles=blocked, distance="bfs", following=False,
+                           method="pipeline", spread=True)  # fmt: skip
+    t0 = time.perf_counter()
+    rep = window_repair(~blocked, plan.trajectory, lower=plan.metrics.lb_makespan,
+                        max_arcs=AUTO_WINDOW_ARCS, window_arcs=AUTO_WINDOW_EACH,
+                        following=False)  # fmt: skip
+    what = (f"the rule: pipeline {plan.metrics.makespan} (bound {plan.metrics.lb_makespan}), "
+            f"after phased windows {rep.makespan} ({rep.n_arcs:,} arcs)")  # fmt: skip
+    return ["phased window repair", "0", "-", what, f"{time.perf_counter() - t0:.1f}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--map", default="warehouse-large")
@@ -88,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tail-makespans", default="", help="makespans for the tail re-plans")
     p.add_argument("--variants", action="store_true", help="also three pipeline variants")
     p.add_argument("--optimal", action="store_true", help='also method="optimal", whole')
+    p.add_argument("--rule-window", action="store_true", help="the rule: phased window repair")
     add_run_arguments(p)
     args = p.parse_args(argv)
     run = start_run(args.warm_up)
@@ -124,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
             )
     if args.optimal:
         rows.append(_optimal_row(blocked, start, target))
+    if args.rule_window:
+        rows.append(_rule_window_row(blocked, start, target))
     text = [
         f"## Reachability of the bound, {args.map}, {args.N} agents "
         "(`benchmarks/bench_large_optimum.py`)",

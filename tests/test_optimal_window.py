@@ -251,3 +251,47 @@ def test_bad_arguments_are_refused(kwargs, match):
     free, traj = args.pop("free"), args.pop("traj")
     with pytest.raises(InvalidInputError, match=match):
         window_repair(free, traj, **args)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 40),
+    density=st.sampled_from([0.0, 0.15, 0.3]),
+    budget=st.sampled_from([None, 2_000, 20_000]),
+    waits=st.integers(0, 3),
+)
+def test_repairs_under_the_rule_are_valid_and_never_longer(seed, n, density, budget, waits):
+    """The paper's rule: the pipeline's plans (slowed by ``waits`` all-wait steps)
+    repaired by phased windows pass the rule's validator, are never longer and
+    never below the rule's bound; no window raises the lower bound."""
+    rng = np.random.default_rng(seed)
+    s, t, blocked = _random_transition(rng, 12, 12, n, density)
+    try:
+        pipe = plan_transition(s, t, blocked, following=False, method="pipeline")
+    except Exception:
+        return  # an unreachable target
+    traj = _stretched(pipe.trajectory, rng, waits)
+    lb = pipe.metrics.lb_makespan
+    rep = window_repair(~blocked, traj, lower=lb, max_arcs=budget, following=False)
+    found = validate_trajectory(rep.trajectory, shape=blocked.shape, obstacles=blocked,
+                                start=s, target=t, following=False)  # fmt: skip
+    assert found == []
+    assert lb <= rep.makespan <= len(traj) - 1 and rep.lower_bound == lb
+
+
+def test_a_rule_plan_is_shortened_by_a_phased_window():
+    """A 1x6 corridor, agents at 0 and 2 going to 3 and 5 under the rule: a plan
+    that waits three steps at the start (makespan 6) is shortened (the phased
+    window holds the plan moving at once, 3 steps, a step apart)."""
+    free = np.ones((1, 6), bool)
+    cols = [[0, 2]] * 4 + [[1, 3], [2, 4], [3, 5]]
+    traj = np.stack([np.zeros((7, 2), int), np.array(cols)], axis=2)
+    ok = validate_trajectory(traj, shape=(1, 6), following=False)
+    assert ok == []
+    rep = window_repair(free, traj, lower=3, following=False)
+    assert rep.makespan < 6
+    assert validate_trajectory(rep.trajectory, shape=(1, 6), following=False) == []
+    with pytest.raises(Exception, match="following=False"):  # a swap is no plan of the rule
+        window_repair(free, np.array([[[0, 0], [0, 1]], [[0, 1], [0, 2]]]), lower=1,
+                      following=False)  # fmt: skip

@@ -33,6 +33,17 @@ agents; cycles among free agents are turned into waits when the plan is read off
 (:func:`gridform.optimal.planner.extract`). A window without a plan proves
 nothing about the whole instance: the result is optimal only if it meets the
 bound. The budget is counted in arcs, so the result is the same on every machine.
+
+Under the paper's rule (``following=False``) the windows are *phased* networks
+(:func:`~gridform.optimal.network.time_network`: a move leaves a cell only at the
+steps of its chequerboard colour, so no free agent enters a cell in the step
+another leaves it), and a fixed agent that enters a cell at step ``t + 1`` also
+reserves it at ``t`` (the rule wants it empty then). Every window's plan is then
+a plan of the rule; but a phased window without a plan proves nothing (the
+phases are a restriction), so ``lower_bound`` stays ``lower``. ``method="auto"``
+does not use this yet (``docs/benchmarks.md``, issue 14: with ``auto``'s window
+budgets, Paris_1_256 with 10,000 agents 29 -> 24 steps in 0.9 s, warehouse-large
+with 5000 agents 16 -> 14 in 3.6 s).
 """
 
 from __future__ import annotations
@@ -115,15 +126,16 @@ def window_repair(
     max_arcs: int | None = None,
     window_arcs: int | None = None,
     time_limit: float | None = None,
+    following: bool = True,
 ) -> WindowRepair:
-    """Shorten a ``following=True`` plan by exact re-plans of windows (module doc).
+    """Shorten a plan by exact re-plans of windows (module doc).
 
     Parameters
     ----------
     free : (R, C) bool
         True on free cells.
     traj : (U+1, N, 2) int array
-        A valid plan under ``following=True``.
+        A valid plan under ``following``.
     lower : int
         A lower bound of the makespan: the repair stops there.
     max_arcs : int, optional
@@ -133,6 +145,9 @@ def window_repair(
         of the windows for a makespan stops at the first window above it.
     time_limit : float, optional
         Seconds; no new window is started after them.
+    following : bool
+        The semantics of the plan: True (standard MAPF), or False for the paper's
+        rule (phased windows, module doc).
 
     Returns
     -------
@@ -141,8 +156,8 @@ def window_repair(
     Raises
     ------
     InvalidInputError
-        ``free`` is not a 2-D bool grid, ``traj`` not a ``following=True`` plan on
-        its free cells, or a limit negative.
+        ``free`` is not a 2-D bool grid, ``traj`` not a valid plan of ``following``
+        on its free cells, or a limit negative.
 
     Examples
     --------
@@ -156,7 +171,7 @@ def window_repair(
     (3, [[0, 1], [1, 2], [2, 3], [3, 4]])
     """
     t0 = time.perf_counter()
-    free, traj = _checked(free, traj)
+    free, traj = _checked(free, traj, bool(following))
     lower = as_int(lower, "lower", minimum=0)
     max_arcs = as_optional_int(max_arcs, "max_arcs", minimum=0)
     window_arcs = as_optional_int(window_arcs, "window_arcs", minimum=0)
@@ -172,14 +187,15 @@ def window_repair(
                 break
             h = min(k, T)
             left = None if max_arcs is None else max_arcs - spent
-            win = _window(g, nodes, T, h, k, _least(left, window_arcs))
+            win = _window(g, nodes, T, h, k, _least(left, window_arcs), following)
             if win is None:  # over the budget
                 break
             found, n_agents, arcs, whole = win
             spent += arcs
             windows.append((T, h, k, n_agents, arcs, found is not None))
-            if found is None and whole:
-                proven = T + 1  # the window was the whole instance: no plan of makespan T
+            if found is None and whole:  # no larger window to try
+                if following:  # the window was the whole instance: no plan of makespan T
+                    proven = T + 1
                 break
             k *= 2
         if found is None:
@@ -188,25 +204,34 @@ def window_repair(
     return WindowRepair(g.cells[nodes], len(nodes) - 1, max(proven, lower), tuple(windows), spent)
 
 
-def _checked(free, traj) -> tuple[BoolGrid, Trajectory]:
-    """``free`` as a bool grid and ``traj`` as a valid ``following=True`` plan on it."""
+def _checked(free, traj, following: bool) -> tuple[BoolGrid, Trajectory]:
+    """``free`` as a bool grid and ``traj`` as a valid plan of ``following`` on it."""
     from ..validator import validate_trajectory
 
     grid = as_real_array(free, "free")
     if grid.ndim != 2 or grid.dtype.kind != "b":
         raise InvalidInputError(f"free must be a 2-D bool array, got {grid.dtype} {grid.shape}")
     cells = as_trajectory(traj, "traj")
-    found = validate_trajectory(cells, shape=grid.shape, obstacles=~grid, following=True)
+    found = validate_trajectory(cells, shape=grid.shape, obstacles=~grid, following=following)
     if found:
-        raise InvalidInputError(f"traj is not a valid plan under following=True: {found[0]}")
+        raise InvalidInputError(f"traj is not a valid plan under following={following}: {found[0]}")
     return grid, cells
 
 
-def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budget: int | None):
+def _window(
+    g: FreeGraph,
+    nodes: NDArray[np.int64],
+    T: int,
+    h: int,
+    r: int,
+    budget: int | None,
+    following: bool = True,
+):
     """Solve the window of the steps ``T - h .. T`` and the cells within ``r`` steps of
     the late agents: ``(new nodes or None, free agents, arcs, whole)``, or None if its
     network would have more than ``budget`` arcs. ``whole``: the window is step 0 on
-    and the whole component of the late agents, so it decides makespan ``T``."""
+    and the whole component of the late agents, so (with following) it decides
+    makespan ``T``; under the rule (``following=False``) the window is phased."""
     start = T - h
     late = np.any(nodes[T:] != nodes[-1][None], axis=0)
     if not late.any():  # the plan already ends at step T
@@ -222,8 +247,10 @@ def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budg
     inside = local[fixed] >= 0
     rows = np.broadcast_to(np.arange(h + 1)[:, None], fixed.shape)
     reserved[rows[inside], local[fixed][inside]] = True
+    if not following:  # the rule: a fixed agent entering a cell at t + 1 wants it empty at t
+        reserved[:-1] |= reserved[1:]
     a, b = g.cells[nodes[start, free_agents]], g.cells[nodes[-1, free_agents]]
-    net = time_network(sub, a, b, h, graph=sg, reserved=reserved)
+    net = time_network(sub, a, b, h, graph=sg, reserved=reserved, phased=not following)
     if budget is not None and net.n_arcs > budget:
         return None
     routed, routed_arcs = _kept(
@@ -233,7 +260,7 @@ def _window(g: FreeGraph, nodes: NDArray[np.int64], T: int, h: int, r: int, budg
     if arcs is None:
         return None, int(free_agents.sum()), net.n_arcs, complete and start == 0
     new = nodes[: T + 1].copy()
-    moved = extract(net, arcs, following=True)  # (h + 1, free agents, 2) cells
+    moved = extract(net, arcs, following=following)  # (h + 1, free agents, 2) cells
     new[start:, free_agents] = g.node[moved[..., 0], moved[..., 1]]
     return new, int(free_agents.sum()), net.n_arcs, complete and start == 0
 
