@@ -92,33 +92,42 @@ def _stretched(traj, rng, k):
     return traj
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 10_000),
     n=st.integers(2, 40),
     density=st.sampled_from([0.0, 0.15, 0.3]),
     budget=st.sampled_from([None, 2_000, 20_000]),
     waits=st.integers(0, 3),
+    following=st.booleans(),
 )
-def test_repairs_are_valid_never_longer_and_exact_without_a_budget(seed, n, density, budget, waits):
+def test_repairs_are_valid_never_longer_and_exact_without_a_budget(
+    seed, n, density, budget, waits, following
+):
     """On random instances the pipeline's plan (no exact stage), made slower by
     ``waits`` steps in which all agents wait, is repaired: the result passes the
-    validator, is never longer, never below the optimum, and with no budget it is
-    the optimum (the last window decides it exactly)."""
+    validator of its semantics, is never longer, never below the bound. With
+    following it is never below the optimum, and with no budget it is the optimum
+    (the last window decides it exactly); under the rule (phased windows) no
+    window raises the lower bound."""
     rng = np.random.default_rng(seed)
     s, t, blocked = _random_transition(rng, 12, 12, n, density)
     try:
-        pipe = plan_transition(s, t, blocked, following=True, method="pipeline")
+        pipe = plan_transition(s, t, blocked, following=following, method="pipeline")
     except Exception:
         return  # an unreachable target
     free = ~blocked
     lb = pipe.metrics.lb_makespan
     traj = _stretched(pipe.trajectory, rng, waits)
-    assert _valid(traj, s, t, blocked) == []
-    rep = window_repair(free, traj, lower=lb, max_arcs=budget)
-    assert _valid(rep.trajectory, s, t, blocked) == []
-    assert rep.makespan <= len(traj) - 1
+    rep = window_repair(free, traj, lower=lb, max_arcs=budget, following=following)
+    found = validate_trajectory(rep.trajectory, shape=blocked.shape, obstacles=blocked,
+                                start=s, target=t, following=following)  # fmt: skip
+    assert found == []
+    assert lb <= rep.makespan <= len(traj) - 1
     assert rep.n_arcs <= (budget if budget is not None else rep.n_arcs)
+    if not following:
+        assert rep.lower_bound == lb
+        return
     opt = solve_exact(free, s, t, following=True, lower=lb, soc_backend=None).makespan
     assert opt <= rep.makespan and rep.lower_bound <= opt
     if budget is None:
@@ -251,33 +260,6 @@ def test_bad_arguments_are_refused(kwargs, match):
     free, traj = args.pop("free"), args.pop("traj")
     with pytest.raises(InvalidInputError, match=match):
         window_repair(free, traj, **args)
-
-
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    seed=st.integers(0, 10_000),
-    n=st.integers(2, 40),
-    density=st.sampled_from([0.0, 0.15, 0.3]),
-    budget=st.sampled_from([None, 2_000, 20_000]),
-    waits=st.integers(0, 3),
-)
-def test_repairs_under_the_rule_are_valid_and_never_longer(seed, n, density, budget, waits):
-    """The paper's rule: the pipeline's plans (slowed by ``waits`` all-wait steps)
-    repaired by phased windows pass the rule's validator, are never longer and
-    never below the rule's bound; no window raises the lower bound."""
-    rng = np.random.default_rng(seed)
-    s, t, blocked = _random_transition(rng, 12, 12, n, density)
-    try:
-        pipe = plan_transition(s, t, blocked, following=False, method="pipeline")
-    except Exception:
-        return  # an unreachable target
-    traj = _stretched(pipe.trajectory, rng, waits)
-    lb = pipe.metrics.lb_makespan
-    rep = window_repair(~blocked, traj, lower=lb, max_arcs=budget, following=False)
-    found = validate_trajectory(rep.trajectory, shape=blocked.shape, obstacles=blocked,
-                                start=s, target=t, following=False)  # fmt: skip
-    assert found == []
-    assert lb <= rep.makespan <= len(traj) - 1 and rep.lower_bound == lb
 
 
 def test_a_rule_plan_is_shortened_by_a_phased_window():
