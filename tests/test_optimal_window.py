@@ -16,18 +16,8 @@ from gridform.optimal.network import time_network
 from gridform.optimal.planner import extract
 from gridform.optimal.window import late_agents, window_repair
 from gridform.validator import validate, validate_trajectory
-
-
-def _random_transition(rng, R, C, n, density):
-    blocked = rng.random((R, C)) < density
-    cells = np.argwhere(~blocked)
-    pick = rng.choice(len(cells), size=2 * n, replace=False)
-    return cells[pick[:n]], cells[pick[n:]], blocked
-
-
-def _valid(traj, s, t, blocked):
-    return validate_trajectory(traj, shape=blocked.shape, obstacles=blocked, start=s, target=t,
-                               following=True)  # fmt: skip
+from test_optimal import _random_transition
+from test_optimal_routed import _valid
 
 
 def test_a_corridor_by_hand():
@@ -37,11 +27,11 @@ def test_a_corridor_by_hand():
     free = np.ones((1, 6), bool)
     cols = [[0, 1], [0, 1], [0, 1], [1, 2], [2, 3], [3, 4], [4, 5]]
     traj = np.stack([np.zeros((7, 2), int), np.array(cols)], axis=2)
-    assert _valid(traj, traj[0], traj[-1], ~free) == []
+    assert _valid(traj, traj[0], traj[-1], ~free, True) == []
     rep = window_repair(free, traj, lower=4)
     assert rep.makespan == 4 and rep.lower_bound == 4
     assert [w[0] for w in rep.windows] == [5, 4]  # the makespans tried, one step each
-    assert _valid(rep.trajectory, traj[0], traj[-1], ~free) == []
+    assert _valid(rep.trajectory, traj[0], traj[-1], ~free, True) == []
 
 
 def test_a_makespan_below_the_optimum_is_proven_impossible():
@@ -218,7 +208,7 @@ def test_augmented_flow_decides_like_the_max_flow(seed, n, extra, share):
     assert (got is None) == (flow_arcs(net) is None) == (T < opt.makespan)
     if got is not None:
         traj = extract(net, got, following=True)
-        assert _valid(traj, s, t, blocked) == []
+        assert _valid(traj, s, t, blocked, True) == []
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -235,7 +225,7 @@ def test_augmented_flow_without_ortools(monkeypatch, seed):
     monkeypatch.setitem(sys.modules, "ortools.graph.python", None)
     without = window_repair(~blocked, traj, lower=pipe.metrics.lb_makespan)
     assert without.makespan == with_ortools.makespan
-    assert _valid(without.trajectory, s, t, blocked) == []
+    assert _valid(without.trajectory, s, t, blocked, True) == []
 
 
 @pytest.mark.parametrize(

@@ -73,35 +73,50 @@ def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, IntArray, int, int]:
 
 
 def _ortools_flow(net: TimeNetwork, *, arcs: bool):
-    """OR-Tools' push-relabel max flow: ``(value, flow on each arc or None)``, or None
-    if OR-Tools is absent."""
+    """OR-Tools' max flow on the network: ``(value, flow on each arc or None)``, or None."""
+    rows, cols, caps, size, first = _edges(net)
+    return _ortools_max_flow(
+        rows, cols, caps, size, slice(first, first + net.n_arcs) if arcs else None
+    )
+
+
+def _scipy_flow(net: TimeNetwork):
+    """scipy's max flow on the network: ``(value, flow on each arc)``."""
+    rows, cols, caps, size, first = _edges(net)
+    return _scipy_max_flow(rows, cols, caps, size, slice(first, first + net.n_arcs))
+
+
+def _ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read):
+    """OR-Tools' push-relabel max flow from node ``size - 2`` to ``size - 1`` over the
+    edges ``rows -> cols``: ``(value, flow on the edges[read] or None)``, or None if
+    OR-Tools is absent."""
     try:
         from ortools.graph.python import max_flow
     except ImportError:
         return None
-    rows, cols, caps, size, first = _edges(net)
     solver = max_flow.SimpleMaxFlow()
     ids = solver.add_arcs_with_capacity(rows, cols, caps)
     if solver.solve(size - 2, size - 1) != solver.OPTIMAL:  # pragma: no cover
         return None
-    if not arcs:
+    if read is None:
         return solver.optimal_flow(), None
-    return solver.optimal_flow(), np.asarray(solver.flows(ids[first : first + net.n_arcs]))
+    return solver.optimal_flow(), np.asarray(solver.flows(ids[read]), dtype=np.int64)
 
 
-def _scipy_flow(net: TimeNetwork):
-    """scipy's Edmonds–Karp max flow: ``(value, flow on each arc)``."""
+def _scipy_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read: slice):
+    """scipy's Edmonds–Karp max flow, as :func:`_ortools_max_flow`. Parallel edges add
+    up; the edges read must each join two nodes no other edge joins."""
     from scipy.sparse import csr_array
     from scipy.sparse.csgraph import maximum_flow
 
-    rows, cols, caps, size, first = _edges(net)
     graph = csr_array((caps.astype(np.int32), (rows, cols)), shape=(size, size))
     graph.sum_duplicates()
     res = maximum_flow(graph, size - 2, size - 1, method="edmonds_karp")
-    if net.n_arcs == 0:
+    r_rows, r_cols = rows[read], cols[read]
+    if not len(r_rows):
         return res.flow_value, np.zeros(0, np.int64)
-    a_rows, a_cols = rows[first : first + net.n_arcs], cols[first : first + net.n_arcs]
-    return res.flow_value, np.asarray(res.flow.tocsr()[a_rows, a_cols]).ravel()
+    flow = np.asarray(res.flow.tocsr()[r_rows, r_cols]).ravel()
+    return res.flow_value, np.maximum(flow, 0).astype(np.int64)
 
 
 def arc_flows(net: TimeNetwork, *, backend: str | None = None) -> NDArray[np.int64] | None:
@@ -237,18 +252,6 @@ def augmented_arcs(net: TimeNetwork, routed: IntArray, routed_arcs: IntArray) ->
 def _edge_flows(rows: IntArray, cols: IntArray, caps: IntArray, size: int):
     """A max flow from node ``size - 2`` to ``size - 1``: ``(value, flow on each edge)``
     (OR-Tools if installed, else scipy; no two edges join the same two nodes)."""
-    try:
-        from ortools.graph.python import max_flow
-    except ImportError:
-        from scipy.sparse import csr_array
-        from scipy.sparse.csgraph import maximum_flow
-
-        graph = csr_array((caps.astype(np.int32), (rows, cols)), shape=(size, size))
-        res = maximum_flow(graph, size - 2, size - 1, method="edmonds_karp")
-        flow = np.asarray(res.flow.tocsr()[rows, cols]).ravel() if len(rows) else rows
-        return res.flow_value, np.maximum(flow, 0).astype(np.int64)
-    solver = max_flow.SimpleMaxFlow()
-    ids = solver.add_arcs_with_capacity(rows, cols, caps)
-    if solver.solve(size - 2, size - 1) != solver.OPTIMAL:  # pragma: no cover
-        return 0, np.zeros(len(rows), np.int64)
-    return solver.optimal_flow(), np.asarray(solver.flows(ids), dtype=np.int64)
+    every = slice(None)
+    got = _ortools_max_flow(rows, cols, caps, size, every)
+    return got if got is not None else _scipy_max_flow(rows, cols, caps, size, every)

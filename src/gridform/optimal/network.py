@@ -102,7 +102,9 @@ class TimeNetwork:
         return np.asarray(t, dtype=np.int64) * self.n_cells + np.asarray(cell, dtype=np.int64)
 
 
-def cell_distances(graph: FreeGraph, sources: IntArray) -> NDArray[np.float64]:
+def cell_distances(
+    graph: FreeGraph, sources: IntArray, limit: float = np.inf
+) -> NDArray[np.float64]:
     """BFS distance from the nearest of ``sources`` to every node (``inf``: unreachable).
 
     Parameters
@@ -111,6 +113,8 @@ def cell_distances(graph: FreeGraph, sources: IntArray) -> NDArray[np.float64]:
         The free-cell graph.
     sources : ndarray of int
         Source nodes.
+    limit : float
+        Search no farther (``inf`` beyond it).
 
     Examples
     --------
@@ -120,7 +124,8 @@ def cell_distances(graph: FreeGraph, sources: IntArray) -> NDArray[np.float64]:
     """
     from scipy.sparse.csgraph import dijkstra  # here, not at import (issue 13)
 
-    d = dijkstra(graph.csr, unweighted=True, indices=np.asarray(sources), min_only=True)
+    d = dijkstra(graph.csr, unweighted=True, indices=np.asarray(sources), min_only=True,
+                 limit=limit)  # fmt: skip
     return np.asarray(d, dtype=np.float64)
 
 

@@ -59,7 +59,7 @@ from .._typing import BoolGrid, Trajectory
 from ..exceptions import InvalidInputError
 from ..graph import FreeGraph, free_graph
 from .flow import augmented_arcs
-from .network import TimeNetwork, time_network
+from .network import TimeNetwork, cell_distances, time_network
 from .planner import extract
 
 __all__ = ["WindowRepair", "late_agents", "window_repair"]
@@ -285,19 +285,7 @@ def _least(a: int | None, b: int | None) -> int | None:
 
 
 def _near(g: FreeGraph, sources: NDArray[np.int64], r: int) -> tuple[BoolArray, bool]:
-    """The nodes within ``r`` steps of ``sources`` (a BFS from all of them), and
-    whether they are the whole components of ``sources``."""
-    near = np.zeros(len(g.cells), dtype=bool)
-    near[sources] = True
-    front = np.asarray(sources, dtype=np.int64)
-    level = 0
-    while True:  # up to level r + 1: is anything left beyond r?
-        cand = g.nbr[front].ravel()
-        cand = np.unique(cand[cand >= 0])
-        front = cand[~near[cand]]
-        if not len(front):
-            return near, True
-        if level == r:
-            return near, False
-        near[front] = True
-        level += 1
+    """The nodes within ``r`` steps of ``sources``, and whether they are the whole
+    components of ``sources`` (no node is ``r + 1`` steps away)."""
+    d = cell_distances(g, sources, limit=r + 1)
+    return d <= r, not bool((d == r + 1).any())
