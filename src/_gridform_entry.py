@@ -58,6 +58,7 @@ def main() -> int:
         try:
             if ours:
                 signal.signal(signal.SIGINT, noted)
+            # here, not above: an interrupt during the package's import must be caught
             from gridform.cli import entry as cli_main
         except Exception:
             if noted.seen:  # e.g. numpy's ImportError for an interrupted import

@@ -259,13 +259,13 @@ def test_cpsat_backend_when_installed():
 
 def test_following_cycles_become_waits():
     # a 2x2 rotation in one layer leaves the occupied cells as they were
-    from gridform.optimal.planner import _without_cycles
+    from gridform.optimal.planner import without_cycles
 
     pos = np.array([0, 1, 3, 2])  # nodes of a 2x2 block, around
     step = np.array([1, 3, 2, 0])
-    assert _without_cycles(pos, step).tolist() == pos.tolist()
+    assert without_cycles(pos, step).tolist() == pos.tolist()
     # a chain into a free cell is kept
-    assert _without_cycles(np.array([0, 1]), np.array([1, 2])).tolist() == [1, 2]
+    assert without_cycles(np.array([0, 1]), np.array([1, 2])).tolist() == [1, 2]
 
 
 def test_time_limit_is_respected():

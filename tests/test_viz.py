@@ -40,7 +40,7 @@ from gridform.viz import (
 )
 from gridform.viz._draw import AGENT_PALETTE
 from gridform.viz._style import WALL, rgb
-from gridform.viz.run import _BASE_COLORS, _MARGIN, _run_view, _snapshot_frames
+from gridform.viz.run import _BASE_COLORS, _MARGIN, _snapshot_frames, run_view
 
 
 @pytest.fixture(autouse=True)
@@ -336,7 +336,7 @@ def _run(n_frames: int = 12, rows: int = 8, cols: int = 20, per_step: bool = Tru
 
 
 def test_run_view_next_obstacles_and_heading():
-    v = _run_view(_run())
+    v = run_view(_run())
     # frames 0, 1 are step 0: the next step's moving obstacles are those of frame 2
     np.testing.assert_array_equal(v.next_moving[0], [[6, 15]])
     np.testing.assert_array_equal(v.next_moving[1], [[6, 15]])
@@ -348,17 +348,17 @@ def test_run_view_next_obstacles_and_heading():
 
 def test_run_view_bad_input():
     with pytest.raises(InvalidInputError, match=r"run must be a gridform/run@1 dict.*got list"):
-        _run_view([])
+        run_view([])
     with pytest.raises(FileFormatError, match="run format must be 'gridform/run@1', got 'y'"):
-        _run_view({"format": "y"})
+        run_view({"format": "y"})
     with pytest.raises(FileFormatError, match="no 'world'"):
-        _run_view({"frames": []})
+        run_view({"frames": []})
     with pytest.raises(FileFormatError, match="no frames"):
-        _run_view({"world": {"rows": 2, "cols": 2}, "frames": []})
+        run_view({"world": {"rows": 2, "cols": 2}, "frames": []})
     run = _run()
     run["frames"][3]["agents"] = run["frames"][3]["agents"][:2]
     with pytest.raises(FileFormatError, match="run frame 3 has 2 agents, frame 0 has 3"):
-        _run_view(run)
+        run_view(run)
 
 
 def test_run_object_with_to_dict_and_file(tmp_path):
@@ -371,7 +371,7 @@ def test_run_object_with_to_dict_and_file(tmp_path):
 
 
 def test_snapshots_include_the_error_peak():
-    v = _run_view(_run(n_frames=40, cols=50))
+    v = run_view(_run(n_frames=40, cols=50))
     picks = _snapshot_frames(v, 3)
     steps = v.step[picks].tolist()
     assert 3 in steps  # the peak of the formation error

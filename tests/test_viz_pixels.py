@@ -36,7 +36,7 @@ from gridform.viz import (
     plot_transition,
 )
 from gridform.viz._draw import AGENT_PALETTE
-from gridform.viz.run import _MARGIN, _run_view, _separated, _snapshot_frames
+from gridform.viz.run import _MARGIN, _separated, _snapshot_frames, run_view
 from gridform.world import builtin_scenario, load_scenario, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -131,7 +131,7 @@ def test_summary_pixels(two_gates):
     fig = Figure(figsize=(9, 8), dpi=100, layout="constrained")
     ax = plot_run_summary(two_gates, ax=fig.add_subplot())
     img = _render(fig)
-    v = _run_view(two_gates)
+    v = run_view(two_gates)
     assert ax.get_title() == f"5 agents, {two_gates['metrics']['steps']} obstacle steps, goal"
     picks = _separated(v, _snapshot_frames(v, 6))
     last = picks[-1]  # drawn last and not faded
@@ -167,7 +167,7 @@ def test_summary_does_not_merge_moving_obstacles(two_gates):
     fig = Figure(figsize=(9, 8), dpi=100)
     ax = plot_run_summary(two_gates, ax=fig.add_subplot())
     img = _render(fig)
-    v = _run_view(two_gates)
+    v = run_view(two_gates)
     picks = _separated(v, _snapshot_frames(v, 6))
     shown = {(r, c) for k in picks for r, c in v.moving[k].tolist()}
     every = {(r, c) for m in v.moving for r, c in m.tolist()}
@@ -196,7 +196,7 @@ def test_formation_error_axes():
 
 
 def test_gif_colours_match_the_pngs(tmp_path, two_gates):
-    v = _run_view(two_gates)
+    v = run_view(two_gates)
     k = next(k for k in range(len(v.t)) if len(v.moving[k]) and len(v.next_moving[k]))
     out = animate_run(two_gates, tmp_path / "run.gif", dpi=100)
     with Image.open(out) as im:

@@ -96,7 +96,7 @@ def as_int(
     """
     if limit is not None and is_integer(value) and not is_integer(value, limit=limit):
         limit_text = "2**62" if limit == INT_LIMIT else str(limit)
-        raise error(f"{name} must be an integer within +-{limit_text}, got {_short(value, 7)}")
+        raise error(f"{name} must be an integer within +-{limit_text}, got {short_repr(value, 7)}")
     if not is_integer(value):
         what = "an integer" if minimum is None else f"an integer >= {minimum}"
         raise error(f"{name} must be {what}, got {value!r}")
@@ -143,7 +143,7 @@ def as_bool(value: Any, name: str, *, error: type[InvalidInputError] = InvalidIn
     gridform.exceptions.InvalidInputError: following must be True or False, got 'false'
     """
     if not isinstance(value, (bool, np.bool_)):
-        raise error(f"{name} must be True or False, got {_short(value)}")
+        raise error(f"{name} must be True or False, got {short_repr(value)}")
     return bool(value)
 
 
@@ -164,7 +164,7 @@ def as_choice(
     if not isinstance(value, str) or value not in choices:
         quoted = [repr(c) for c in choices]
         listed = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
-        raise error(f"{name} must be {listed}, got {_short(value)}")
+        raise error(f"{name} must be {listed}, got {short_repr(value)}")
     return value
 
 
@@ -215,7 +215,7 @@ def as_time_limit(
         value, (bool, np.bool_)
     )
     if not ok or not (value > 0) or not math.isfinite(value):
-        raise error(f"{name} must be a number of seconds > 0, got {_short(value)}")
+        raise error(f"{name} must be a number of seconds > 0, got {short_repr(value)}")
     return float(value)
 
 
@@ -254,12 +254,12 @@ def as_real_array(
     try:
         arr = np.asarray(value)
     except (TypeError, ValueError, OverflowError):
-        raise error(f"{name} must be a numeric array, got {_short(value)}") from None
+        raise error(f"{name} must be a numeric array, got {short_repr(value)}") from None
     kind = arr.dtype.kind
     if kind == "c":
         raise error(f"{name} must hold real numbers, got complex values")
     if kind not in "biuf":
-        raise error(f"{name} must be a numeric array, got {_short(value)}")
+        raise error(f"{name} must be a numeric array, got {short_repr(value)}")
     return arr
 
 
@@ -362,7 +362,9 @@ def as_real(
         v = float(value) if real else math.nan
     except OverflowError:  # an int beyond any float
         v = math.inf
-    shown = _short(value if not real or type(value) in (int, float) else v)  # not np.float64(..)
+    shown = short_repr(
+        value if not real or type(value) in (int, float) else v
+    )  # not np.float64(..)
     if not math.isfinite(v):
         raise error(f"{name} must be a finite number, got {shown}")
     below = low is not None and (v <= low if low_open else v < low)
@@ -427,7 +429,7 @@ def as_string(
     """
     if not isinstance(value, str) or (not empty and not value):
         what = "a string" if empty else "a non-empty string"
-        raise error(f"{name} must be {what}, got {_short(value)}")
+        raise error(f"{name} must be {what}, got {short_repr(value)}")
     return value
 
 
@@ -444,7 +446,7 @@ def as_cell_pair(
     gridform.exceptions.InvalidInputError: goal must be a [row, col] pair of integers, got [2, 'x']
     """
     if not _is_pair(value):
-        raise error(f"{name} must be a [row, col] pair of integers, got {_short(value)}")
+        raise error(f"{name} must be a [row, col] pair of integers, got {short_repr(value)}")
     return int(value[0]), int(value[1])
 
 
@@ -489,7 +491,8 @@ def as_cell_pairs(
         for i, cell in enumerate(value):
             if not _is_pair(cell):
                 raise error(
-                    f"{name}: item {i} must be a [row, col] pair of integers, got {_short(cell)}"
+                    f"{name}: item {i} must be a [row, col] pair of integers, "
+                    f"got {short_repr(cell)}"
                 )
         arr = np.array(value, dtype=np.int64).reshape(-1, 2)  # e.g. numpy integers
     if len(arr) == 0 and not allow_empty:
@@ -554,7 +557,7 @@ def as_int_list(
     if arr is None:
         for i, v in enumerate(value):
             if not is_integer(v, limit=INT_LIMIT):
-                raise error(f"{name}: item {i} must be an integer, got {_short(v)}")
+                raise error(f"{name}: item {i} must be an integer, got {short_repr(v)}")
         arr = np.array(value, dtype=np.int64)
     if length is not None and len(arr) != length:
         raise error(f"{name}: has {len(arr)} integers, expected {length}")
@@ -625,7 +628,29 @@ an array of shape (1, 2)
     return np.ascontiguousarray(arr, dtype=np.int64)
 
 
-def _short(value: Any, limit: int = 60) -> str:
+def short_repr(value: Any, limit: int = 60) -> str:
     """``repr(value)``, cut to ``limit`` characters (a huge list stays one line)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def as_method(method: Any, policy: str, time_limit: Any) -> str:
+    """The planning method to use for ``policy`` (``None``: by policy); refuse bad values.
+
+    ``policy="paper"`` is the paper's pipeline and admits only ``"pipeline"``;
+    ``time_limit`` is checked too, since ``optimal`` and ``auto`` spend it.
+
+    Examples
+    --------
+    >>> as_method(None, "safe", None), as_method(None, "paper", 2.0)
+    ('auto', 'pipeline')
+    """
+    if method is None:
+        method = "pipeline" if policy == "paper" else "auto"
+    as_choice(method, "method", ("auto", "pipeline", "optimal"))
+    if policy == "paper" and method != "pipeline":
+        raise InvalidInputError(
+            f"policy 'paper' is the paper's pipeline; method must be 'pipeline', got {method!r}"
+        )
+    as_time_limit(time_limit, "time_limit")
+    return str(method)

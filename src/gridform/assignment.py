@@ -416,10 +416,10 @@ def constrained_assignment(
     [1.0, 2.0, 3.0]
     """
     _check_objective(objective)
-    return _constrained(as_cost_matrix(cost, "cost"), target, objective, start)[0]
+    return constrained_with_bounds(as_cost_matrix(cost, "cost"), target, objective, start)[0]
 
 
-def _constrained(
+def constrained_with_bounds(
     cost: NDArray[np.float64], target: Cells | None, objective: str, start: Cells | None
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], float | None]:
     """:func:`constrained_assignment`, with the min-sum assignment and the

@@ -90,7 +90,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ._checks import as_choice, as_positive_int
+from ._checks import as_choice, as_method, as_positive_int
 from ._typing import BoolGrid, Cells
 from .evasion import evasion_formation
 from .exceptions import (
@@ -103,8 +103,8 @@ from .exceptions import (
 )
 from .graph import check_components, free_labels
 from .grid import as_cells, as_obstacles, formation_error
-from .obstacles import EPSILON, _check_epsilon
-from .transition import TransitionPlan, _check_method, plan_transition
+from .obstacles import EPSILON, check_epsilon
+from .transition import TransitionPlan, plan_transition
 
 __all__ = ["BudgetWarning", "FormationController", "StepMetrics"]
 
@@ -233,9 +233,9 @@ class FormationController:
         as_choice(policy, "policy", ("safe", "paper"))
         self.moves_per_step = int(moves_per_step)
         self.policy = policy
-        self.method = _check_method(method, policy, time_limit)
+        self.method = as_method(method, policy, time_limit)
         self.time_limit = time_limit
-        self.epsilon = _check_epsilon(epsilon)
+        self.epsilon = check_epsilon(epsilon)
         self._desired_matrix = np.zeros(self.shape, dtype=bool)
         self._desired_matrix[self.desired[:, 0], self.desired[:, 1]] = True
         self._positions = self.desired.copy()

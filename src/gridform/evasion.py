@@ -79,7 +79,7 @@ import numpy as np
 from ._checks import as_int
 from ._typing import BoolGrid, Coord
 from .exceptions import InvalidFormationError, InvalidInputError, NoFreeCellError
-from .obstacles import EPSILON, _check_epsilon, _segment, match_obstacles
+from .obstacles import EPSILON, check_epsilon, match_obstacles, segment_masks
 
 __all__ = [
     "evasion_formation",
@@ -361,7 +361,7 @@ def evasion_formation(
     extra = (
         np.zeros(shape, dtype=bool) if blocked is None else _as_matrix(blocked, "blocked", shape)
     )
-    eps = _check_epsilon(epsilon)
+    eps = check_epsilon(epsilon)
     return _evasion_formation(F_b, O_now, O_next, extra, eps)
 
 
@@ -369,7 +369,7 @@ def _evasion_formation(
     F: BoolGrid, O_now: BoolGrid, O_next: BoolGrid, blocked: BoolGrid, epsilon: float
 ) -> BoolGrid:
     O_all = O_now | O_next | blocked  # the union; the paper's line 2 says '&'
-    seg_now, seg_next = _segment(O_now), _segment(O_next)
+    seg_now, seg_next = segment_masks(O_now), segment_masks(O_next)
     match = match_obstacles(seg_now, seg_next, epsilon)
     threats: list[tuple[BoolGrid, int, int]] = []
     for q, O_q in enumerate(seg_next):

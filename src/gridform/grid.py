@@ -35,6 +35,7 @@ import numpy as np
 from ._checks import as_int, as_real_array, as_shape
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidFormationError, InvalidObstaclesError
+from .limits import check_memory
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -73,7 +74,7 @@ def default_grid_shape(n_agents: int) -> tuple[int, int]:
     return (side, side)
 
 
-def _check_shape(shape: Any, name: str = "shape") -> tuple[int, int]:
+def check_shape(shape: Any, name: str = "shape") -> tuple[int, int]:
     return as_shape(shape, name, error=InvalidFormationError)
 
 
@@ -110,7 +111,7 @@ def as_cells(
     """
     arr = as_real_array(formation, name, error=InvalidFormationError)
     if shape is not None:
-        shape = _check_shape(shape)
+        shape = check_shape(shape)
     # a boolean array, or a 2-D array that is not (N, 2), is a formation matrix;
     # an integer (N, 2) array is a list of cells (pass a boolean matrix for a
     # formation matrix on a grid with two columns)
@@ -178,7 +179,7 @@ def as_obstacles(obstacles: Any, shape: tuple[int, int], *, name: str = "obstacl
     >>> as_obstacles(None, (1, 2)).tolist()
     [[False, False]]
     """
-    shape = _check_shape(shape)
+    shape = check_shape(shape)
     if obstacles is None:
         return np.zeros(shape, dtype=bool)
     arr = np.asarray(obstacles)
@@ -221,7 +222,7 @@ def to_matrix(cells: Any, shape: tuple[int, int]) -> BoolGrid:
     [[1, 0, 0], [0, 0, 1]]
     """
     c = as_cells(cells, shape)
-    out = np.zeros(_check_shape(shape), dtype=bool)
+    out = np.zeros(check_shape(shape), dtype=bool)
     out[c[:, 0], c[:, 1]] = True
     return out
 
@@ -317,8 +318,7 @@ def named_formation(name: str, n_agents: int, shape: tuple[int, int] | None = No
     """
     if not isinstance(name, str):
         raise InvalidFormationError(f"shape name must be a string, got {name!r}")
-    grid = default_grid_shape(n_agents) if shape is None else _check_shape(shape)
-    from .limits import check_memory
+    grid = default_grid_shape(n_agents) if shape is None else check_shape(shape)
 
     # the offsets are built agent by agent: refuse absurd counts before the loop
     check_memory(64 * int(n_agents), what=f"a {name!r} formation of {n_agents} agents")
@@ -404,7 +404,7 @@ def format_ascii(
     o.#
     .o.
     """
-    shape = _check_shape(shape)
+    shape = check_shape(shape)
     chars = np.full(shape, ".")
     chars[as_obstacles(obstacles, shape)] = "#"
     a = np.asarray(agents, dtype=np.int64).reshape(-1, 2)

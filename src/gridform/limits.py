@@ -79,8 +79,10 @@ BYTES_PER_AGENT_STEP = 64
 #: bytes per arc of the exact time-expanded model (network, linear model, solver;
 #: measured 420-500 on column -> line, N = 15..40, both rules)
 BYTES_PER_ARC = 600
-#: the kept BFS fields are capped (``searches.FIELD_CACHE_BYTES``); searches run
-#: in chunks of this many targets, one float64 row of the free cells each
+#: the targets' BFS fields are kept for path allocation when they fit in this many
+#: bytes (:mod:`gridform.searches`)
+FIELD_CACHE_BYTES = 1 << 30
+#: searches run in chunks of this many targets, one float64 row of the free cells each
 SEARCH_CHUNK = 64
 
 _limit: ContextVar[float | None] = ContextVar("gridform_max_memory", default=None)
@@ -233,8 +235,6 @@ def transition_memory(
     total = BASE_BYTES + cells * (BYTES_PER_CELL_BFS if bfs else BYTES_PER_CELL_L1)
     total += n * (n if dense_pairs else SPARSE_PAIRS_PER_AGENT) * BYTES_PER_PAIR
     if bfs:
-        from .searches import FIELD_CACHE_BYTES
-
         # one chunk of searches (float64 rows), and the kept fields (uint16, capped)
         total += min(n, SEARCH_CHUNK) * cells * 8 + min(n * cells * 2, FIELD_CACHE_BYTES)
     steps = rows + cols if span is None else int(span)  # the makespan, roughly

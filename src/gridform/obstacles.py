@@ -101,7 +101,7 @@ def _as_obstacle_matrix(O: Any, name: str) -> BoolGrid:
     return arr.astype(bool)
 
 
-def _check_epsilon(epsilon: Any) -> float:
+def check_epsilon(epsilon: Any) -> float:
     try:
         eps = float(epsilon)
     except (TypeError, ValueError):
@@ -142,10 +142,10 @@ def segment_obstacles(O: Any) -> list[BoolGrid]:
     [[[1, 0, 0, 0], [0, 1, 0, 0]], [[0, 0, 0, 1], [0, 0, 0, 0]]]
     """
     grid = _as_obstacle_matrix(O, "O")
-    return _segment(grid)
+    return segment_masks(grid)
 
 
-def _segment(grid: BoolGrid) -> list[BoolGrid]:
+def segment_masks(grid: BoolGrid) -> list[BoolGrid]:
     from scipy import ndimage
 
     labels, count = ndimage.label(grid, structure=_EIGHT)
@@ -362,7 +362,7 @@ def match_obstacles(
     >>> m.pairs, m.gradients.tolist(), m.new, m.left
     (((1, 0),), [[0, -1]], (), (0,))
     """
-    eps = _check_epsilon(epsilon)
+    eps = check_epsilon(epsilon)
     grids_now = [_as_obstacle_matrix(s, f"seg_now[{p}]") for p, s in enumerate(seg_now)]
     grids_next = [_as_obstacle_matrix(s, f"seg_next[{q}]") for q, s in enumerate(seg_next)]
     shapes = {g.shape for g in grids_now + grids_next}

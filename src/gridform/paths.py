@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._checks import _short, as_bool, as_choice, as_int, as_int_cells, as_real_array
+from ._checks import as_bool, as_choice, as_int, as_int_cells, as_real_array, short_repr
 from ._typing import BoolGrid, Cells
 from .exceptions import (
     InfeasibleTransitionError,
@@ -71,7 +71,7 @@ def _as_cell(value: Any, name: str) -> Cells:
     )
     if arr.shape != (2,) or not exact or np.abs(arr).max() >= 2**62:
         raise InvalidInputError(
-            f"{name} must be a cell (row, col) of two integers, got {_short(value)}"
+            f"{name} must be a cell (row, col) of two integers, got {short_repr(value)}"
         )
     return arr.astype(np.int64)
 
@@ -146,7 +146,7 @@ def _l1_path(a: Cells, b: Cells) -> Cells:
     return np.array(rows + cols, dtype=np.int64).reshape(-1, 2)
 
 
-def _descend(dist: np.ndarray, a: Cells, load: np.ndarray | None = None, turn: int = 0) -> Cells:
+def descend(dist: np.ndarray, a: Cells, load: np.ndarray | None = None, turn: int = 0) -> Cells:
     """Greedy descent on ``dist`` from ``a``: the first neighbour one step closer (up,
     down, left, right), or with ``load`` (same shape) the least loaded of them (ties:
     that order rotated by ``turn``)."""
@@ -391,7 +391,7 @@ def _allocate(
         window = None
         if load is not None:
             window = load[r0 : r0 + field.shape[0], c0 : c0 + field.shape[1]]
-        out[n] = _descend(field, np.array([rr, cc]), window, k) + np.array([r0, c0])
+        out[n] = descend(field, np.array([rr, cc]), window, k) + np.array([r0, c0])
         if load is not None:
             np.add.at(load, (out[n][1:, 0], out[n][1:, 1]), 1.0)
     return out
@@ -554,7 +554,7 @@ def _as_paths(paths: Any) -> list[Cells]:
         items = list(paths)
     except TypeError:
         raise InvalidInputError(
-            f"paths must be a list of (L, 2) arrays, got {_short(paths)}"
+            f"paths must be a list of (L, 2) arrays, got {short_repr(paths)}"
         ) from None
     if all(_is_cells(p) for p in items):  # the common case, 10x faster than the loop
         out = [p.astype(np.int64) for p in items]

@@ -23,6 +23,7 @@ from ._checks import as_workers
 from ._typing import BoolGrid, Cells
 from .exceptions import GridformError
 from .graph import FreeGraph, _numpy_searches, bounded_distance_field, free_graph, l1_cost_matrix
+from .limits import FIELD_CACHE_BYTES
 
 if TYPE_CHECKING:
     from ._sparse_assignment import SparseSearch, WindowFields
@@ -83,9 +84,6 @@ class _BeyondCap(GridformError):
     """The bottleneck of an assignment exceeds its ``cap`` (a re-plan that cannot end
     before the plan it was to improve)."""
 
-
-#: keep the targets' BFS fields for path allocation when they fit in this many bytes
-FIELD_CACHE_BYTES = 1 << 30
 
 #: above this many free cells, small searches run on windows around their targets
 #: (a search on the shared graph writes a dense row of all free cells per target)

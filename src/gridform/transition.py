@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal, TypedDict
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,19 +53,20 @@ from ._checks import (
     as_bool,
     as_choice,
     as_int,
+    as_method,
     as_real_array,
-    as_time_limit,
     as_workers,
 )
 from ._typing import BoolGrid, Cells, Trajectory
 from .assignment import (
     SPARSE_ABOVE,
-    _constrained,
     assign_targets,
     bfs_assignment,
     bottleneck_assignment,
+    constrained_with_bounds,
 )
-from .des import DESModel, Wait, build_model, run_fast_engine, run_matrix_engine
+from .costs import arrival_costs, trajectory_costs
+from .des import DESModel, Wait, build_model, run_engine
 from .exceptions import (
     InvalidFormationError,
     InvalidInputError,
@@ -73,19 +74,18 @@ from .exceptions import (
     TimeLimitError,
 )
 from .graph import bfs_distance_field, free_graph, l1_cost_matrix
-from .grid import _check_shape, as_cells, as_obstacles, default_grid_shape
+from .grid import as_cells, as_obstacles, check_shape, default_grid_shape
+from .io import plan_to_dict
 from .limits import BASE_BYTES, BYTES_PER_ARC, Deadline, check_memory, transition_memory
-from .paths import _descend, allocate_paths, balance_paths
+from .paths import allocate_paths, balance_paths, descend
 from .searches import FieldCache, _BeyondCap
+from .viz import plot_transition
 
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
 
 Policy = Literal["paper", "safe"]
 Method = Literal["auto", "pipeline", "optimal"]
 Engine = Literal["auto", "matrix", "fast"]
-
-#: the fast engine is the default for models with more rules than this
-FAST_ENGINE_ABOVE = 400
 
 #: re-planning (``improve``) stops after this many re-plans in a row kept nothing
 REPLAN_PATIENCE = 4
@@ -254,7 +254,6 @@ class TransitionPlan:
 
     def to_dict(self) -> dict[str, Any]:
         """The plan as a ``gridform/plan@1`` dict (see ``docs/formats.md``)."""
-        from .io import plan_to_dict
 
         return plan_to_dict(self)
 
@@ -268,7 +267,6 @@ class TransitionPlan:
         **kwargs
             Passed on to :func:`gridform.viz.plot_transition`.
         """
-        from .viz import plot_transition
 
         return plot_transition(self, ax=ax, **kwargs)
 
@@ -282,6 +280,7 @@ class TransitionPlan:
         overwrite : bool
             Replace an existing file at ``path``.
         """
+        # lazy: the viewer (its page template) is not part of `import gridform`
         from .viz.viewer import view
 
         return view(self, path, overwrite=overwrite)
@@ -289,7 +288,7 @@ class TransitionPlan:
 
 def _resolve_shape(start: Any, target: Any, obstacles: Any, shape: Any) -> tuple[int, int]:
     if shape is not None:
-        return _check_shape(shape)
+        return check_shape(shape)
     for arr in (start, target, obstacles):
         a = np.asarray(arr) if arr is not None else None
         if a is not None and a.ndim == 2 and (a.dtype == np.bool_ or a.shape[1] != 2):
@@ -336,34 +335,6 @@ def _check_inputs(
 def _sparse(bfs: bool, objective: str, n: int) -> bool:
     """Does the assignment run on pairs instead of ``N x N`` matrices (``assignment``)?"""
     return bfs and objective != "sum" and n > SPARSE_ABOVE
-
-
-class _Counts(TypedDict):
-    makespan: int
-    sum_of_costs: int
-    waiting_steps: int
-    moves: int
-
-
-def _counts(traj: Trajectory) -> _Counts:
-    """The metrics a trajectory alone fixes: makespan, sum of costs, waiting steps, moves."""
-    soc, waiting, moves = _arrival_metrics(traj)
-    return _Counts(makespan=len(traj) - 1, sum_of_costs=soc, waiting_steps=waiting, moves=moves)
-
-
-def _arrival_metrics(traj: Trajectory) -> tuple[int, int, int]:
-    """Sum of costs (every agent's last arrival), waiting steps and moves."""
-    T = len(traj) - 1
-    if T == 0:
-        return 0, 0, 0
-    changed = np.any(traj[1:] != traj[:-1], axis=2)  # (T, N)
-    moves = int(changed.sum())
-    any_move = changed.any(axis=0)
-    last = T - np.argmax(changed[::-1], axis=0)  # last step with a change
-    arrival = np.where(any_move, last, 0)
-    soc = int(arrival.sum())
-    waiting = int((arrival - changed.sum(axis=0)).sum())
-    return soc, waiting, moves
 
 
 @dataclass(frozen=True)
@@ -434,7 +405,7 @@ def _schedule(
     t0 = time.perf_counter()
     if free is None:
         cost = l1_cost_matrix(s, t)
-        perm, minsum, b = _constrained(cost, t, objective, s)
+        perm, minsum, b = constrained_with_bounds(cost, t, objective, s)
         cache = FieldCache(minsum=minsum, bottleneck=b)
     else:
         perm, cost, cache = bfs_assignment(
@@ -456,7 +427,7 @@ def _schedule(
     t2 = time.perf_counter()
     model = build_model(paths, policy="lbfs-arrival" if policy == "safe" else "lbfs")
     t3 = time.perf_counter()
-    result, use = _run_engine(model, following=opts.following, engine=opts.engine)
+    result, use = run_engine(model, following=opts.following, engine=opts.engine)
     t4 = time.perf_counter()
     times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
     return _Pass(cost, perm, paths, swaps, model, result, use, times, cache)
@@ -489,7 +460,7 @@ def _complete_by_shifts(
         ]
         _, a = min(cand)
         # the path from the agent down the distance field to the goal, goal first
-        path = [(int(r), int(c)) for r, c in _descend(dist, pos[a])[::-1]]
+        path = [(int(r), int(c)) for r, c in descend(dist, pos[a])[::-1]]
         on_path = [(i, occupied[cell]) for i, cell in enumerate(path) if cell in occupied]
         # agent j (j-th on the path from the goal) moves to slot i_{j-1}; the first to 0
         slots = {n: (on_path[j - 1][0] if j else 0) for j, (_, n) in enumerate(on_path)}
@@ -554,7 +525,7 @@ def _better(a: Trajectory, b: Trajectory) -> bool:
     """Is trajectory ``a`` better than ``b``: shorter makespan, then smaller SoC?"""
     if len(a) != len(b):
         return len(a) < len(b)
-    return _arrival_metrics(a)[0] < _arrival_metrics(b)[0]
+    return arrival_costs(a)[0] < arrival_costs(b)[0]
 
 
 def _lower_bounds(first: _Pass, s: Cells, t: Cells) -> tuple[int, int]:
@@ -673,7 +644,7 @@ def plan_transition(
         framework with start-cell balancing, repair and completion; always done.
     engine : {'auto', 'matrix', 'fast'}
         Which engine runs the model; both give identical trajectories. ``auto``
-        uses the matrix engine up to ``FAST_ENGINE_ABOVE`` rules.
+        uses the matrix engine up to ``des.engine.FAST_ENGINE_ABOVE`` rules.
     following : bool
         ``False`` (the paper's rule): enter only cells free at the previous step.
         ``True``: standard MAPF semantics (following allowed, swaps not).
@@ -767,7 +738,7 @@ def plan_transition(
     ('done', True)
     """
     policy = as_choice(policy, "policy", ("paper", "safe"))  # type: ignore[assignment]
-    use_method = _check_method(method, policy, time_limit)
+    use_method = as_method(method, policy, time_limit)
     deadline = Deadline.after(time_limit)
     opts, improve = _settings(
         policy, engine, following, balance, objective, max_repairs, workers, spread, improve
@@ -784,6 +755,7 @@ def plan_transition(
     plan = _plan_of(walked, shape, O, s, t, opts)
     if use_method == "pipeline" or deadline.expired():
         return plan
+    # lazy: gridform.optimal is not part of `import gridform` (about 70 ms)
     from .optimal.improve import estimate_arcs, improve_plan
 
     if use_method == "optimal" and plan.done:
@@ -873,11 +845,12 @@ def _walk(
     if repairs or rounds or replans:
         # the paper's structure for the plan as it was really walked: its model,
         # dispatched in its own order, run by the engine (never a longer schedule)
+        # lazy: gridform.optimal is not part of `import gridform` (about 70 ms)
         from .optimal import model_of_trajectory
 
         tc = time.perf_counter()
         model = model_of_trajectory(traj)
-        traj = _run_engine(model, following=opts.following, engine=opts.engine)[0].trajectory
+        traj = run_engine(model, following=opts.following, engine=opts.engine)[0].trajectory
         times = _add(times, (0.0, 0.0, time.perf_counter() - tc, 0.0))
     return _Walked(
         first,
@@ -901,7 +874,7 @@ def _plan_of(
     traj, status = w.trajectory, w.status
     tm = w.times
     metrics = TransitionMetrics(
-        **_counts(traj),
+        **trajectory_costs(traj),
         lb_sum_of_costs=w.lb_sum,
         lb_makespan=w.lb_make,
         balancing_swaps=w.first.swaps,
@@ -938,24 +911,3 @@ def _plan_of(
         following=opts.following,
         engine=w.first.engine,
     )
-
-
-def _check_method(method: Any, policy: str, time_limit: Any) -> str:
-    """The method to use (``None``: by policy); refuse bad values."""
-    if method is None:
-        method = "pipeline" if policy == "paper" else "auto"
-    as_choice(method, "method", ("auto", "pipeline", "optimal"))
-    if policy == "paper" and method != "pipeline":
-        raise InvalidInputError(
-            f"policy 'paper' is the paper's pipeline; method must be 'pipeline', got {method!r}"
-        )
-    as_time_limit(time_limit, "time_limit")
-    return str(method)
-
-
-def _run_engine(model: DESModel, *, following: bool, engine: str) -> tuple[Any, str]:
-    """Run ``model`` with ``engine`` (``auto``: by size); the result and the engine used."""
-    if engine == "auto":
-        engine = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
-    run = run_fast_engine if engine == "fast" else run_matrix_engine
-    return run(model, following=following), engine

@@ -20,6 +20,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from .. import __version__
 from ..exceptions import GridformError, TimeLimitError
 from ..limits import memory_limit, parse_size
 
@@ -104,7 +105,6 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"gridform {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

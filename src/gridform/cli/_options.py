@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .._checks import as_int, as_time_limit, as_workers
+from .._checks import as_int, as_method, as_time_limit, as_workers
 
 
 def add_planner_options(group: Any, *, improve: int) -> None:
@@ -80,10 +80,8 @@ def add_memory_option(group: Any) -> None:
 
 def check_method_options(args: argparse.Namespace, policy: str = "safe") -> None:
     """Refuse ``--method`` other than pipeline with ``--policy paper``, a bad time limit."""
-    from ..transition import _check_method
-
     as_time_limit(args.time_limit, "--time-limit")
-    _check_method(args.method, policy, args.time_limit)
+    as_method(args.method, policy, args.time_limit)
 
 
 def check_planner_options(args: argparse.Namespace) -> None:

@@ -16,6 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import DeadlockError
+from ..execution import save_execution
+from ..execution.metric import WorldFrame
+from ..execution.ros import ros_demo
 from ..io.outputs import check_outputs
 from ._execute import add_delay_options, delay_from_args, load_plan_or_run, summary_line
 
@@ -57,9 +60,6 @@ def register(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..execution import save_execution
-    from ..execution.metric import WorldFrame
-    from ..execution.ros import ros_demo
 
     check_outputs([("--out", args.out, ())], inputs=[args.plan], force=args.force)
     doc = load_plan_or_run(args.plan)

@@ -40,9 +40,12 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import GridformError
+from ..io import RUN_FORMAT, load_json
 from ..io._decode import check_input_file
 from ..io.outputs import atomic_output, check_output_folder
 from ..limits import check_memory, simulation_memory
+from ..viz import animate_run, plot_formation_error, save_run_summary, save_transition_png
+from ..viz.step import save_paper_figure
 from ..world import (
     BUILTIN_SCENARIOS,
     Run,
@@ -151,7 +154,6 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
 def _own_demo_folder(out: Path) -> bool:
     """Whether ``out`` holds the outputs of an earlier demo (its run.json is a built-in's)."""
-    from ..io import RUN_FORMAT, load_json
 
     try:
         run = load_json(out / "run.json")
@@ -180,7 +182,6 @@ def _remove_stale(out: Path, written: list[Path]) -> None:
 
 
 def _paper_figure(run: Run, out: Path) -> Path:
-    from ..viz.step import save_paper_figure
 
     return save_paper_figure(run.to_dict(), out / "paper_figure.png")
 
@@ -282,7 +283,6 @@ def busiest_transition(run: Run) -> dict[str, Any]:
 
 def write_outputs(run: Run, out: Path, *, animation: bool = True) -> list[Path]:
     """Write every output file of a run into ``out`` (overwriting); return the paths."""
-    from ..viz import animate_run, plot_formation_error, save_run_summary, save_transition_png
 
     written = [save_run(run, out / "run.json"), write_metrics_csv(run, out / "metrics.csv")]
     data = run.to_dict()

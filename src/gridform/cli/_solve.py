@@ -25,7 +25,15 @@ from typing import Any
 
 from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
-from ..io import Instance, find_tswap_map, load_movingai, load_tswap, save_plan, write_mapf_vis
+from ..io import (
+    Instance,
+    find_tswap_map,
+    load_movingai,
+    load_tswap,
+    read_tswap_instance,
+    save_plan,
+    write_mapf_vis,
+)
 from ..io.outputs import atomic_output, check_outputs
 from ..mapf import solve_unlabeled
 from ..validator import validate
@@ -131,7 +139,6 @@ def _instance(args: argparse.Namespace) -> tuple[Instance, Path, str]:
                 f"got -N {args.agents}"
             )
         inst = load_tswap(args.tswap_instance, args.map_dir)
-        from ..io import read_tswap_instance
 
         name = read_tswap_instance(args.tswap_instance).map_file
         map_path = find_tswap_map(args.tswap_instance, name, args.map_dir)

@@ -15,9 +15,12 @@ from typing import Any
 from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
 from ..grid import FORMATION_NAMES, named_formation
+from ..io import instance_from_dict, load_json, save_plan, write_mapf_vis
 from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
 from ..limits import check_memory, transition_memory
+from ..transition import plan_transition
+from ..viz import save_transition_png
 from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register"]
@@ -79,7 +82,6 @@ def _problem(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, bool]:
     if args.instance:
         if args.agents is not None or args.from_name or args.to_name:
             raise InvalidInputError("give an instance file or --agents/--from/--to, not both")
-        from ..io import instance_from_dict, load_json
 
         path = check_input_file(args.instance, "instance")
         doc = load_json(path)
@@ -128,7 +130,6 @@ def _summary(plan: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..transition import plan_transition
 
     check_outputs(
         [
@@ -158,16 +159,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         _summary(plan)
     if args.out:
-        from ..io import save_plan
-
         save_plan(plan, args.out, overwrite=args.force)
     if args.mapf_vis:
-        from ..io import write_mapf_vis
-
         write_mapf_vis(plan.trajectory, args.mapf_vis, overwrite=args.force)
     if args.png:
-        from ..viz import save_transition_png
-
         save_transition_png(plan, args.png)
     for path in (args.out, args.mapf_vis, args.png):
         if path and not args.quiet:

@@ -17,6 +17,7 @@ from typing import Any
 from ..exceptions import FileFormatError
 from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
+from ..viz.viewer import write_viewer
 
 __all__ = ["register"]
 
@@ -37,11 +38,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="PAGE.html", default=None, help="the page (FILE.html)")
     p.add_argument("--open", action="store_true", help="open the page in a browser")
     p.add_argument("--force", action="store_true", help="overwrite an existing page")
-    p.set_defaults(func=_run_view)
+    p.set_defaults(func=run_view)
 
 
-def _run_view(args: argparse.Namespace) -> int:
-    from ..viz.viewer import write_viewer
+def run_view(args: argparse.Namespace) -> int:
 
     path = check_input_file(args.file)
     out = Path(args.out) if args.out else path.with_suffix(".html")

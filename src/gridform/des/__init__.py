@@ -9,7 +9,7 @@
 from __future__ import annotations
 
 from .dispatching import control_matrices, lbfs_distances, rule_distance_matrix
-from .engine import EngineResult, Wait, run_fast_engine, run_matrix_engine
+from .engine import EngineResult, Wait, run_engine, run_fast_engine, run_matrix_engine
 from .model import DESModel, build_model
 
 __all__ = [
@@ -20,6 +20,7 @@ __all__ = [
     "control_matrices",
     "lbfs_distances",
     "rule_distance_matrix",
+    "run_engine",
     "run_fast_engine",
     "run_matrix_engine",
 ]

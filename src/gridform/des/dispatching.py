@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._checks import _short, as_choice, as_real_array
+from .._checks import as_choice, as_real_array, short_repr
 from ..exceptions import InvalidInputError
 from ._pattern import BoolPattern
 
@@ -151,14 +151,14 @@ def control_matrices(
     Fr, path_lengths, rule_time = _check_arguments(Fr, path_lengths, policy, rule_time)
     n_rules, n_res = Fr.shape
     res_of_nz = np.repeat(np.arange(n_res, dtype=np.int64), np.diff(Fr.indptr))
-    res, rule, nxt = _dispatch_order(
+    res, rule, nxt = dispatch_order(
         res_of_nz, Fr.indices.astype(np.int64), path_lengths, policy=policy, rule_time=rule_time
     )
     Fd, Sd = _dispatch_patterns(rule, nxt, n_rules)
-    return Fd.tocsr(), Sd.tocsr(), _group_starts(res), res, rule
+    return Fd.tocsr(), Sd.tocsr(), group_starts(res), res, rule
 
 
-def _dispatch_order(
+def dispatch_order(
     pair_resource: NDArray[np.int64],
     pair_rule: NDArray[np.int64],
     path_lengths: NDArray[np.int64],
@@ -190,7 +190,7 @@ def _dispatch_order(
     --------
     Rules 0 and 2 need resource 0 (as in :func:`control_matrices`):
 
-    >>> res, rule, nxt = _dispatch_order(np.array([0, 1, 0]), np.array([0, 1, 2]),
+    >>> res, rule, nxt = dispatch_order(np.array([0, 1, 0]), np.array([0, 1, 2]),
     ...                                 np.array([3, 2]), policy="lbfs", rule_time=None)
     >>> res.tolist(), rule.tolist(), nxt.tolist()
     ([0, 0], [0, 2], [1, 0])
@@ -213,7 +213,7 @@ def _dispatch_order(
         order = np.lexsort((rule, -d, res))  # by resource, longest remaining, rule
     res, rule = res[order], rule[order]
     var = np.arange(len(rule), dtype=np.int64)
-    first = _group_starts(res)
+    first = group_starts(res)
     # next variable in the same group, cyclic
     group_start = np.maximum.accumulate(np.where(first, var, 0))
     last = np.ones(len(rule), dtype=bool)
@@ -221,13 +221,13 @@ def _dispatch_order(
     return res, rule, np.where(last, group_start, var + 1).astype(np.int64)
 
 
-def _group_starts(res: NDArray[np.int64]) -> NDArray[np.bool_]:
+def group_starts(res: NDArray[np.int64]) -> NDArray[np.bool_]:
     """``u_d(0)``: the first dispatch variable of each resource's group holds the token.
 
     Parameters
     ----------
     res : ndarray of int
-        The resource of each dispatch variable, grouped (as ``_dispatch_order``).
+        The resource of each dispatch variable, grouped (as ``dispatch_order``).
     """
     first = np.ones(len(res), dtype=bool)
     first[1:] = res[1:] != res[:-1]
@@ -243,7 +243,7 @@ def _dispatch_patterns(
     ----------
     rule, nxt : ndarray of int
         The rule of each dispatch variable and the variable it passes the token
-        to, from ``_dispatch_order``.
+        to, from ``dispatch_order``.
     n_rules : int
         The number of rules of the model.
     """
@@ -260,24 +260,24 @@ def _check_arguments(
     lengths and the rule times as int64 arrays."""
     from scipy import sparse
 
-    _check_policy(policy, rule_time)
+    check_policy(policy, rule_time)
     try:
         csc = sparse.csc_matrix(Fr)
     except (TypeError, ValueError):
         raise InvalidInputError(
-            f"Fr must be a 2-D (rules x resources) matrix, got {_short(Fr)}"
+            f"Fr must be a 2-D (rules x resources) matrix, got {short_repr(Fr)}"
         ) from None
     lengths = _as_int_vector(path_lengths, "path_lengths", minimum=1)
     n_rules = int((lengths - 1).sum())
     if n_rules != csc.shape[0]:
         raise InvalidInputError(
-            f"path_lengths {_short(lengths.tolist())} give {n_rules} rules (sum of |P_n| - 1), "
+            f"path_lengths {short_repr(lengths.tolist())} give {n_rules} rules (sum of |P_n| - 1), "
             f"Fr has {csc.shape[0]} rows"
         )
-    return csc, lengths, _check_rule_time(rule_time, n_rules)
+    return csc, lengths, check_rule_time(rule_time, n_rules)
 
 
-def _check_policy(policy: Any, rule_time: Any) -> None:
+def check_policy(policy: Any, rule_time: Any) -> None:
     """Refuse an unknown ``policy``, and ``rule_time`` without ``policy="plan"`` or
     the other way round (:class:`~gridform.exceptions.InvalidInputError`).
 
@@ -297,7 +297,7 @@ def _check_policy(policy: Any, rule_time: Any) -> None:
         )
 
 
-def _check_rule_time(rule_time: Any, n_rules: int) -> NDArray[np.int64] | None:
+def check_rule_time(rule_time: Any, n_rules: int) -> NDArray[np.int64] | None:
     """``rule_time`` as int64, one integer per rule (``None`` stays ``None``).
 
     Parameters
@@ -320,7 +320,7 @@ def _check_rule_time(rule_time: Any, n_rules: int) -> NDArray[np.int64] | None:
 def _as_int_vector(value: Any, name: str, *, minimum: int | None) -> NDArray[np.int64]:
     arr = as_real_array(value, name)
     if arr.ndim != 1 or arr.dtype.kind not in "iu":
-        raise InvalidInputError(f"{name} must be a 1-D array of integers, got {_short(value)}")
+        raise InvalidInputError(f"{name} must be a 1-D array of integers, got {short_repr(value)}")
     if minimum is not None and (arr < minimum).any():
         k = int(np.flatnonzero(arr < minimum)[0])
         raise InvalidInputError(f"{name}[{k}] must be >= {minimum}, got {arr[k]}")

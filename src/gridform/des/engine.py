@@ -45,7 +45,17 @@ from .._typing import Trajectory
 from .algebra import not_, or_, or_and
 from .model import DESModel
 
-__all__ = ["EngineResult", "Wait", "run_fast_engine", "run_matrix_engine"]
+__all__ = [
+    "FAST_ENGINE_ABOVE",
+    "EngineResult",
+    "Wait",
+    "run_engine",
+    "run_fast_engine",
+    "run_matrix_engine",
+]
+
+#: ``engine="auto"`` runs the fast engine on models with more rules than this
+FAST_ENGINE_ABOVE = 400
 
 
 @dataclass(frozen=True)
@@ -382,3 +392,15 @@ def _result(st: _FastState, status: str, T: int) -> EngineResult:
 
         waits = _waits(model, idx_t[-1], occupant, holder_rule)
     return EngineResult(_trajectory(model, idx_t), status, T, waits, idx_t[-1])
+
+
+def run_engine(model: DESModel, *, following: bool, engine: str) -> tuple[EngineResult, str]:
+    """Run ``model`` with ``engine`` (``"auto"``: by size); the result and the engine used.
+
+    Both engines give the same trajectory; ``"auto"`` takes the matrix engine up to
+    :data:`FAST_ENGINE_ABOVE` rules and the fast one above.
+    """
+    if engine == "auto":
+        engine = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
+    run = run_fast_engine if engine == "fast" else run_matrix_engine
+    return run(model, following=following), engine

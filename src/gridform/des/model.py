@@ -44,6 +44,13 @@ if TYPE_CHECKING:
 from .._typing import Cells
 from ..exceptions import InvalidInputError
 from ._pattern import BoolPattern, hstack, vstack
+from .dispatching import (
+    check_policy,
+    check_rule_time,
+    dispatch_order,
+    group_starts,
+    rule_distance_matrix,
+)
 
 __all__ = ["DESModel", "build_model"]
 
@@ -230,7 +237,6 @@ class DESModel:
         ``Dx[i, j] = i - j`` (the number of rules from ``x_j`` to ``x_i``) when both
         rules are on the same path and ``i >= j``, else ``-1``.
         """
-        from .dispatching import rule_distance_matrix
 
         return rule_distance_matrix([len(p) for p in self.paths])
 
@@ -319,14 +325,13 @@ def build_model(
     >>> m.ud0.astype(int).tolist()  # the token of (0, 1) goes first to agent 0's rule
     [1, 0]
     """
-    from .dispatching import _check_policy, _check_rule_time, _dispatch_order, _group_starts
 
-    _check_policy(policy, rule_time)
+    check_policy(policy, rule_time)
     paths = _as_paths(paths)
     lengths = np.array([len(p) for p in paths], dtype=np.int64)
     n_jobs = int(lengths.sum())
     n_rules = int((lengths - 1).sum())
-    times = _check_rule_time(rule_time, n_rules)
+    times = check_rule_time(rule_time, n_rules)
     job_offset = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
     rule_offset = np.concatenate([[0], np.cumsum(lengths - 1)[:-1]]).astype(np.int64)
     allcells = np.concatenate(paths, axis=0)
@@ -346,12 +351,12 @@ def build_model(
     rule_resource = res_of_job[entered_job].astype(np.int64)
     rule_release = res_of_job[prev_job].astype(np.int64)
     # Algorithm 1 on the ones of Fr: (rule_resource[x], x) for every rule x
-    d_res, d_rule, d_next = _dispatch_order(
+    d_res, d_rule, d_next = dispatch_order(
         rule_resource, np.arange(n_rules, dtype=np.int64), lengths, policy=policy, rule_time=times
     )
     return DESModel(
         paths=paths,
-        ud0=_group_starts(d_res),
+        ud0=group_starts(d_res),
         resource_cells=resource_cells,
         job_offset=job_offset,
         rule_offset=rule_offset,

@@ -48,6 +48,8 @@ from .._checks import as_bool, as_choice, as_finite_array, is_integer
 from .._typing import RngLike
 from ..exceptions import DeadlockError, InvalidInputError
 from .delays import NO_DELAY, DelayModel, Delays, sample_delays
+from .fileio import execution_to_dict
+from .plot import plot_execution
 from .precedence import Precedence, plan_precedence
 from .separation import min_separation
 
@@ -158,7 +160,6 @@ class Execution:
         source : str, optional
             The plan or run file the execution came from, recorded in the dict.
         """
-        from .fileio import execution_to_dict
 
         return execution_to_dict(self, source=source)
 
@@ -172,7 +173,6 @@ class Execution:
         **kwargs
             Passed on to :func:`gridform.execution.plot_execution`.
         """
-        from .plot import plot_execution
 
         return plot_execution(self, ax=ax, **kwargs)
 

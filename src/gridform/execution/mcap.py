@@ -33,6 +33,7 @@ import numpy as np
 
 from .._checks import as_int
 from ..exceptions import InvalidInputError
+from ..io.outputs import atomic_output
 from .metric import MetricTrajectories
 
 __all__ = ["read_mcap", "write_mcap"]
@@ -114,7 +115,6 @@ def write_mcap(
     """
     start_ns = as_int(start_ns, "start_ns", minimum=0)
     writer_cls = _require()
-    from ..io.outputs import atomic_output
 
     fid = traj.frame.frame_id
     count = 0

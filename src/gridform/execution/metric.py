@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._checks import as_finite_array, as_real, as_string
+from ..io.outputs import atomic_output
 
 __all__ = [
     "MetricTrajectories",
@@ -237,7 +238,6 @@ class MetricTrajectories:
 
 
 def _atomic(path: str | Path, write: Any, overwrite: bool) -> Path:
-    from ..io.outputs import atomic_output
 
     with atomic_output(path, overwrite=overwrite) as tmp:
         with tmp.open("x", encoding="utf-8", newline="") as fh:

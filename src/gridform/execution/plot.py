@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_positive_int
+from ..io.outputs import atomic_output
 
 __all__ = ["plot_execution", "plot_progress", "save_execution_png"]
 
@@ -148,7 +149,6 @@ def save_execution_png(ex: Any, path: Any, *, dpi: int = 110) -> None:
     plot_execution(ex, fig.add_subplot(1, 2, 1, projection="3d"))
     plot_progress(ex, fig.add_subplot(1, 2, 2))
     fig.tight_layout()
-    from ..io.outputs import atomic_output
 
     with atomic_output(path, overwrite=True) as tmp:
         fig.savefig(tmp, dpi=dpi)

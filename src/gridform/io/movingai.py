@@ -319,7 +319,7 @@ def _read_scen(path: str | Path, n: int | None) -> _Scen:
     )
 
 
-def _check_on_map(blocked: BoolGrid, cells: Cells, what: str, source: str) -> None:
+def check_on_map(blocked: BoolGrid, cells: Cells, what: str, source: str) -> None:
     rows, cols = blocked.shape
     off = (cells[:, 0] >= rows) | (cells[:, 1] >= cols)
     if off.any():
@@ -387,6 +387,6 @@ def load_movingai(map_path: str | Path, scen_path: str | Path, n: int | None = N
                 f"{scen_path}: line {lineno}: map_width x map_height {width}x{height} differs "
                 f"from the map {map_path} (width {cols}, height {rows})"
             )
-    _check_on_map(blocked, starts, "start", str(scen_path))
-    _check_on_map(blocked, goals, "goal", str(scen_path))
+    check_on_map(blocked, starts, "start", str(scen_path))
+    check_on_map(blocked, goals, "goal", str(scen_path))
     return Instance(blocked.shape, starts, goals, blocked, name=Path(scen_path).stem)

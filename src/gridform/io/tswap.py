@@ -30,7 +30,7 @@ from .._typing import Cells
 from ..exceptions import FileFormatError
 from ._decode import check_input_file, is_int, read_input_text
 from .jsonfmt import Instance
-from .movingai import _check_on_map, read_map
+from .movingai import check_on_map, read_map
 
 __all__ = ["TswapInstance", "find_tswap_map", "load_tswap", "read_tswap_instance"]
 
@@ -232,6 +232,6 @@ def load_tswap(path: str | Path, map_dir: str | Path | None = None) -> Instance:
     inst = read_tswap_instance(path)
     map_path = find_tswap_map(path, inst.map_file, map_dir)
     blocked = read_map(map_path)
-    _check_on_map(blocked, inst.starts, "start", str(path))
-    _check_on_map(blocked, inst.goals, "goal", str(path))
+    check_on_map(blocked, inst.starts, "start", str(path))
+    check_on_map(blocked, inst.goals, "goal", str(path))
     return Instance(blocked.shape, inst.starts, inst.goals, blocked, name=Path(path).stem)

@@ -78,7 +78,7 @@ def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
     return h
 
 
-def _static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True,
+def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True,
                  hold: NDArray[np.float64] | None = None):  # fmt: skip
     """The static flow of makespan ``T`` (module doc): its value and (``edges``) the
     flow on each grid edge, ``(V, 4)`` in the order of ``g.nbr`` (agents ``u -> v``).
@@ -113,7 +113,7 @@ def _static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool
 
 def _feasible(g: FreeGraph, s, tg, span, T: int, following: bool, hold=None) -> bool:
     """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
-    return _static_flow(g, s, tg, span, T, following, edges=False, hold=hold)[0] >= len(s)
+    return static_flow(g, s, tg, span, T, following, edges=False, hold=hold)[0] >= len(s)
 
 
 def visit_bound(

@@ -51,9 +51,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
+from ..costs import trajectory_costs
+from ..des import run_engine
 from ..exceptions import GridformError
+from ..graph import free_graph
 from .bounds import visit_bounds
+from .network import cell_distances
 from .planner import ExactResult, model_of_trajectory, solve_exact
+from .routed import routed_plan
+from .window import window_repair
 
 __all__ = [
     "AUTO_CONFLICTS",
@@ -112,8 +118,6 @@ AUTO_NODES = 200
 
 def _spans(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.float64]:
     """``ds(v) + dg(v)`` of every free cell a start and a target can reach."""
-    from ..graph import free_graph
-    from .network import cell_distances
 
     g = free_graph(free)
     ds = cell_distances(g, g.node[start[:, 0], start[:, 1]])
@@ -185,16 +189,14 @@ def largest_makespan(free: BoolGrid, start: Cells, target: Cells, max_arcs: int)
 
 def _as_plan(plan, traj: Trajectory, method: str, lb: int, soc_opt: bool, seconds: float):
     """A :class:`TransitionPlan` from a trajectory: its model, run by the engine."""
-    from ..transition import _counts, _run_engine
-
     model = model_of_trajectory(traj)
-    run, used = _run_engine(model, following=plan.following, engine=plan.engine)
+    run, used = run_engine(model, following=plan.following, engine=plan.engine)
     if run.status != "done":  # pragma: no cover - see gridform.optimal.flow
         raise GridformError("internal error: the engine stopped on an exact plan's model")
     new = run.trajectory
     metrics = replace(
         plan.metrics,
-        **_counts(new),
+        **trajectory_costs(new),
         lb_makespan=lb,
         method=method,
         optimal=len(new) - 1 <= lb,
@@ -353,7 +355,6 @@ def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None,
 
 def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
     """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter."""
-    from .routed import routed_plan
 
     res = routed_plan(free, best.start, best.target, following=best.following, lower=lower,
                       upper=best.metrics.makespan, max_arcs=max_arcs,
@@ -368,7 +369,6 @@ def _windowed(best, free: BoolGrid, lower: int, auto: bool, time_limit: float | 
     """The windowed repair of ``best`` (:mod:`gridform.optimal.window`) if shorter, and
     the lower bound (raised when a window was the whole instance); ``auto``: within
     :data:`AUTO_WINDOW_ARCS` and :data:`AUTO_WINDOW_EACH`."""
-    from .window import window_repair
 
     caps = (AUTO_WINDOW_ARCS, AUTO_WINDOW_EACH) if auto else (None, None)
     rep = window_repair(free, best.trajectory, lower=lower, max_arcs=caps[0],

@@ -107,14 +107,14 @@ def extract(net: TimeNetwork, arcs: IntArray, *, following: bool) -> Trajectory:
     for t in range(T):
         step = nxt[t, pos]
         if following:
-            step = _without_cycles(pos, step)
+            step = without_cycles(pos, step)
         pos = step
         out.append(pos.copy())
     nodes = np.array(out, dtype=np.int64)
     return cells[nodes]
 
 
-def _without_cycles(pos: IntArray, step: IntArray) -> IntArray:
+def without_cycles(pos: IntArray, step: IntArray) -> IntArray:
     """Replace the cycles of moves ``pos[i] -> step[i]`` of one layer by waits.
 
     Every cell is entered by at most one agent, so a cycle is only reached from

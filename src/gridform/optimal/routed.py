@@ -39,8 +39,10 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..graph import FreeGraph, free_graph
-from .bounds import _static_flow, holds
+from .bounds import holds, static_flow
+from .flow import arc_flows
 from .network import TimeNetwork, cell_distances, time_network
+from .planner import FLOW_SECONDS_PER_ARC, without_cycles
 
 __all__ = ["RoutedPlan", "route_mask", "routed_plan"]
 
@@ -106,7 +108,7 @@ def route_mask(g: FreeGraph, start: IntArray, target: IntArray, T: int, *, follo
     """
     span = cell_distances(g, start) + cell_distances(g, target)
     hold = None if following else holds(g, start, target)
-    value, edge = _static_flow(g, start, target, span, T, following, hold=hold)
+    value, edge = static_flow(g, start, target, span, T, following, hold=hold)
     return None if value < len(start) else edge > 0
 
 
@@ -209,7 +211,6 @@ def _read_plan(net: TimeNetwork, flows: IntArray, trees: _Trees, start: IntArray
     phased network, so no cell is entered before it is free (the rule: free the
     step before).
     """
-    from .planner import _without_cycles
 
     T, V, N = net.T, net.n_cells, len(start)
     used = flows > 0
@@ -241,7 +242,7 @@ def _read_plan(net: TimeNetwork, flows: IntArray, trees: _Trees, start: IntArray
         step = out[t + 1].copy()
         move = ~done & (free_from <= t)
         step[move] = nxt[t, out[t, move]]
-        step[move] = _without_cycles(out[t, move], step[move])
+        step[move] = without_cycles(out[t, move], step[move])
         out[t + 1] = step
         for a in np.flatnonzero(move & trees.target[np.maximum(step, 0)]):
             q = int(step[a])
@@ -341,7 +342,6 @@ class _Budget:
             return False
         if self.deadline is None:
             return True
-        from .planner import FLOW_SECONDS_PER_ARC
 
         per_arc = self.per_arc or FLOW_SECONDS_PER_ARC
         return time.perf_counter() + per_arc * n_arcs < self.deadline
@@ -349,7 +349,6 @@ class _Budget:
 
 def _search(free, g, dist, s, tg, routes, trees, following, lower, upper, budget: _Budget):
     """Try the makespans in the order of :func:`routed_plan`; solve the best's plan."""
-    from .flow import arc_flows
 
     lo, hi = lower, upper
     slack = -(-lower // 32)

@@ -58,6 +58,7 @@ from .._checks import as_int, as_optional_int, as_real_array, as_trajectory
 from .._typing import BoolGrid, Trajectory
 from ..exceptions import InvalidInputError
 from ..graph import FreeGraph, free_graph
+from ..validator import validate_trajectory
 from .flow import augmented_arcs
 from .network import TimeNetwork, cell_distances, time_network
 from .planner import extract
@@ -206,7 +207,6 @@ def window_repair(
 
 def _checked(free, traj, following: bool) -> tuple[BoolGrid, Trajectory]:
     """``free`` as a bool grid and ``traj`` as a valid plan of ``following`` on it."""
-    from ..validator import validate_trajectory
 
     grid = as_real_array(free, "free")
     if grid.ndim != 2 or grid.dtype.kind != "b":

@@ -39,7 +39,7 @@ from ..io import Instance, save_instance
 from ..limits import check_memory, default_max_memory, resolve_max_memory, transition_memory
 from ..transition import plan_transition
 from ..validator import validate
-from .instances import _check_density_range, _check_int_range, _generate
+from .instances import check_density_range, check_int_range, generate_one
 
 __all__ = [
     "OUTCOMES",
@@ -201,7 +201,7 @@ def _run_chunk(
         left = None if end is None else end - time.time()
         if left is not None and left <= 0:
             break
-        inst = _generate(seed, int(i), agents, obstacles, following)
+        inst = generate_one(seed, int(i), agents, obstacles, following)
         try:
             r = run_trial(inst, policy=policy, index=int(i),  # type: ignore[arg-type]
                           time_limit=left, max_memory=max_memory)  # fmt: skip
@@ -274,8 +274,8 @@ class CampaignConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "trials", as_int(self.trials, "trials", minimum=0))
-        object.__setattr__(self, "agents", _check_int_range(self.agents, "agents"))
-        object.__setattr__(self, "obstacles", _check_density_range(self.obstacles, "obstacles"))
+        object.__setattr__(self, "agents", check_int_range(self.agents, "agents"))
+        object.__setattr__(self, "obstacles", check_density_range(self.obstacles, "obstacles"))
         as_choice(self.policy, "policy", ("paper", "safe"))
         object.__setattr__(self, "seed", as_int(self.seed, "seed", minimum=0))
         if self.workers is not None:  # -1: every CPU, as for plan_transition
@@ -704,7 +704,7 @@ def _report(
         if cfg.failures_dir is not None:
             Path(cfg.failures_dir).mkdir(parents=True, exist_ok=True)
             path = _failure_file(cfg, r.index)
-            inst = _generate(cfg.seed, r.index, cfg.agents, cfg.obstacles, cfg.following)
+            inst = generate_one(cfg.seed, r.index, cfg.agents, cfg.obstacles, cfg.following)
             save_instance(inst, path, overwrite=True)
         failures.append((r.index, r.outcome, path, r.message))
     pt = np.array([r.plan_time for r in results], dtype=np.float64)

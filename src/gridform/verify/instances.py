@@ -31,7 +31,7 @@ from ..io import Instance
 __all__ = ["enumerate_instances", "feasible", "generate_instance"]
 
 
-def _check_int_range(value: Any, name: str) -> tuple[int, int]:
+def check_int_range(value: Any, name: str) -> tuple[int, int]:
     try:
         lo, hi = value
     except (TypeError, ValueError):
@@ -43,7 +43,7 @@ def _check_int_range(value: Any, name: str) -> tuple[int, int]:
     return int(lo), int(hi)
 
 
-def _check_density_range(value: Any, name: str) -> tuple[float, float]:
+def check_density_range(value: Any, name: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
@@ -93,12 +93,12 @@ def generate_instance(
     """
     for name, v in (("seed", seed), ("i", i)):
         as_int(v, name, minimum=0)
-    lo, hi = _check_int_range(agents, "agents")
-    dlo, dhi = _check_density_range(obstacles, "obstacles")
-    return _generate(int(seed), int(i), (lo, hi), (dlo, dhi), bool(following))
+    lo, hi = check_int_range(agents, "agents")
+    dlo, dhi = check_density_range(obstacles, "obstacles")
+    return generate_one(int(seed), int(i), (lo, hi), (dlo, dhi), bool(following))
 
 
-def _generate(
+def generate_one(
     seed: int, i: int, agents: tuple[int, int], obstacles: tuple[float, float], following: bool
 ) -> Instance:
     from scipy import ndimage

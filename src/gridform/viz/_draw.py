@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..exceptions import FileFormatError, InvalidInputError
+from ..io._decode import load_json_file
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -53,7 +54,7 @@ _TAB20_LIGHT = (
 AGENT_PALETTE: tuple[tuple[int, int, int], ...] = _TAB10 + _TAB20_LIGHT
 
 
-def _agent_colors(n: int) -> np.ndarray:
+def agent_colors(n: int) -> np.ndarray:
     """``(n, 3)`` RGB colours in ``[0, 1]``, one per agent (20 colours, cycled)."""
     pal = np.asarray(AGENT_PALETTE, dtype=float) / 255.0
     return pal[np.arange(n) % len(pal)]
@@ -62,8 +63,7 @@ def _agent_colors(n: int) -> np.ndarray:
 # --------------------------------------------------------------------------- plan view
 
 
-def _load_json(path: str | Path, what: str) -> dict[str, Any]:
-    from ..io._decode import load_json_file
+def read_json_file(path: str | Path, what: str) -> dict[str, Any]:
 
     p = Path(path)
     try:
@@ -78,24 +78,24 @@ def _load_json(path: str | Path, what: str) -> dict[str, Any]:
     return data
 
 
-def _new_axes(ax: Axes | None, rows: int, cols: int) -> Axes:
+def new_axes(ax: Axes | None, rows: int, cols: int) -> Axes:
     """``ax``, or the axes of a new pyplot figure sized to a ``rows x cols`` grid."""
     if ax is not None:
         return ax
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=_figsize(rows, cols))
+    fig = plt.figure(figsize=figure_size(rows, cols))
     return fig.add_subplot()
 
 
-def _figsize(rows: int, cols: int, base: float = 6.0) -> tuple[float, float]:
+def figure_size(rows: int, cols: int, base: float = 6.0) -> tuple[float, float]:
     aspect = rows / max(cols, 1)
     if aspect >= 1:
         return (max(3.0, base / aspect) + 0.8, base + 0.6)
     return (base + 0.8, max(2.5, base * aspect) + 0.6)
 
 
-def _setup_grid_axes(
+def setup_grid_axes(
     ax: Axes, rows: int, cols: int, *, show_grid: bool = True, window: tuple[int, ...] = ()
 ) -> None:
     """Limits, inverted y axis, equal aspect and grid lines on the cell borders."""
@@ -117,7 +117,7 @@ def _setup_grid_axes(
         ax.set_axisbelow(False)
 
 
-def _cells_image(
+def cells_image(
     ax: Axes, layers: Sequence[tuple[np.ndarray, Any]], rows: int, cols: int, zorder: float = 0.5
 ) -> Any:
     """One RGBA raster of ``(mask, colour)`` layers (later layers on top)."""
@@ -136,7 +136,7 @@ def _cells_image(
     )
 
 
-def _discs(
+def draw_discs(
     ax: Axes,
     cells: np.ndarray,
     colors: Any,
@@ -167,7 +167,7 @@ def _discs(
     return coll
 
 
-def _crosses(
+def draw_crosses(
     ax: Axes, cells: np.ndarray, colors: Any, *, size: float = 0.6, zorder: float = 3
 ) -> Any:
     """Crosses ``x`` of ``size`` cells on ``cells`` ((row, col))."""
@@ -187,7 +187,7 @@ def _crosses(
     return coll
 
 
-def _polylines(
+def draw_polylines(
     ax: Axes, lines: Sequence[np.ndarray], colors: Any, *, zorder: float = 2, **kw: Any
 ) -> Any:
     """One polyline per agent through its cells ((L, 2) arrays of (row, col))."""
@@ -199,7 +199,7 @@ def _polylines(
     return coll
 
 
-def _content_window(
+def content_window(
     cells: Sequence[np.ndarray], rows: int, cols: int, *, margin: float = 0.1, min_margin: int = 2
 ) -> tuple[int, int, int, int]:
     """``(r0, c0, r1, c1)`` (ends exclusive): the cells' bounding box plus a margin.

@@ -15,7 +15,7 @@ dict format (``gridform/run@1``) is::
     status, metrics {..., per_step: [{step, off_desired, deviation, moves, holds,
                                       planning_time}, ...]}
 
-``_run_view`` reads such a dict (or a run object with ``to_dict()``, or the
+``run_view`` reads such a dict (or a run object with ``to_dict()``, or the
 path of a run JSON file) once into numpy arrays; everything else works on that
 view. Two kinds of picture are made from it:
 
@@ -48,20 +48,21 @@ import numpy as np
 
 from .._checks import as_positive_int, is_integer
 from ..exceptions import FileFormatError, InvalidInputError
+from ..grid import formation_error
 from ..io.jsonfmt import RUN_FORMAT
 from ..io.outputs import atomic_output
 from ..io.records import RunFile
 from . import _style
 from ._draw import (
     AGENT_PALETTE,
-    _agent_colors,
-    _cells_image,
-    _content_window,
-    _discs,
-    _figsize,
-    _load_json,
-    _new_axes,
-    _setup_grid_axes,
+    agent_colors,
+    cells_image,
+    content_window,
+    draw_discs,
+    figure_size,
+    new_axes,
+    read_json_file,
+    setup_grid_axes,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -148,7 +149,7 @@ class _RunView:
 def _run_dict(run: Any) -> Mapping[str, Any]:
     """A run as its ``gridform/run@1`` dict (from a dict, a ``to_dict()`` object or a file)."""
     if isinstance(run, (str, Path)):
-        run = _load_json(run, "run")
+        run = read_json_file(run, "run")
     if not isinstance(run, Mapping) and callable(getattr(run, "to_dict", None)):
         run = run.to_dict()
     if not isinstance(run, Mapping):
@@ -184,7 +185,7 @@ def _next_step(
     return tuple(next_moving), next_center
 
 
-def _run_view(run: Any) -> _RunView:
+def run_view(run: Any) -> _RunView:
     """Read a run dict, a run object with ``to_dict()``, a :class:`RunFile` or a run file."""
     if isinstance(run, _RunView):
         return run
@@ -238,7 +239,7 @@ def _mask(cells: np.ndarray, rows: int, cols: int) -> np.ndarray:
     return m
 
 
-def _last_frames(v: _RunView) -> tuple[np.ndarray, np.ndarray]:
+def last_frames(v: _RunView) -> tuple[np.ndarray, np.ndarray]:
     """The obstacle steps in order and the last frame index of each."""
     ends = np.flatnonzero(np.r_[v.step[1:] != v.step[:-1], True])
     return v.step[ends], ends
@@ -263,9 +264,8 @@ def _formation_errors(v: _RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             "run has no per-step formation errors (metrics.per_step) and no desired "
             "formation to compute them from"
         )
-    from ..grid import formation_error
 
-    steps, ends = _last_frames(v)
+    steps, ends = last_frames(v)
     errors = [formation_error(v.agents[k], v.desired_offsets + v.center[k]) for k in ends]
     off = np.array([e[0] for e in errors], dtype=float).reshape(-1)
     dev = np.array([e[1] for e in errors], dtype=float).reshape(-1)
@@ -282,7 +282,7 @@ def _snapshot_frames(v: _RunView, snapshots: int) -> list[int]:
     """
     if snapshots == 0:
         return []
-    steps, ends = _last_frames(v)
+    steps, ends = last_frames(v)
     n_steps = len(ends)
     gap = max(1, n_steps // (2 * snapshots))
     peaks: list[int] = []
@@ -367,16 +367,16 @@ def plot_run_summary(
         raise InvalidInputError(f"snapshots must be an integer, got {snapshots!r}")
     if snapshots < 0:
         raise InvalidInputError(f"snapshots must be >= 0, got {snapshots}")
-    v = _run_view(run)
+    v = run_view(run)
     rows, cols = v.rows, v.cols
     used = [v.center, v.agents.reshape(-1, 2), v.route]
     if v.goal is not None:
         used.append(v.goal.reshape(1, 2))
-    window = _content_window(used, rows, cols, min_margin=3)
-    ax = _new_axes(ax, window[2] - window[0], window[3] - window[1])
+    window = content_window(used, rows, cols, min_margin=3)
+    ax = new_axes(ax, window[2] - window[0], window[3] - window[1])
     picks = _separated(v, _snapshot_frames(v, int(snapshots)))
-    _cells_image(ax, [(v.blocked, _style.WALL)], rows, cols)
-    _setup_grid_axes(ax, rows, cols, show_grid=max(rows, cols) <= 100, window=window)
+    cells_image(ax, [(v.blocked, _style.WALL)], rows, cols)
+    setup_grid_axes(ax, rows, cols, show_grid=max(rows, cols) <= 100, window=window)
     ax.plot(v.center[:, 1], v.center[:, 0], color=_style.ROUTE, linewidth=1.2, zorder=1.8)
     ax.plot(
         [v.center[0, 1]],
@@ -389,12 +389,12 @@ def plot_run_summary(
     if v.goal is not None:
         _goal_star(ax, v.goal)
     n = v.agents.shape[1]
-    colors = _agent_colors(n)
+    colors = agent_colors(n)
     _snapshot_obstacles(ax, v, picks)
     for i, k in enumerate(picks):
         alpha = 1.0 if len(picks) == 1 else 0.35 + 0.65 * i / (len(picks) - 1)
         if n:
-            coll = _discs(ax, v.agents[k], colors, size=0.8, zorder=3 + i * 1e-3)
+            coll = draw_discs(ax, v.agents[k], colors, size=0.8, zorder=3 + i * 1e-3)
             coll.set_alpha(alpha)
         _heading_arrow(ax, v.center[k], v.next_center[k])
         _step_label(ax, v, k, window)
@@ -632,7 +632,7 @@ def plot_formation_error(run: Any, ax: Axes | None = None) -> Axes:
     >>> ax.get_xlabel()
     'obstacle step l'
     """
-    v = _run_view(run)
+    v = run_view(run)
     steps, off, dev = _formation_errors(v)
     if ax is None:
         import matplotlib.pyplot as plt
@@ -709,7 +709,7 @@ def save_run_summary(run: Any, path: str | Path, *, snapshots: int = 6, dpi: int
     from matplotlib.figure import Figure
 
     as_positive_int(dpi, "dpi")
-    v = _run_view(run)
+    v = run_view(run)
     try:
         _formation_errors(v)
         with_error = True
@@ -718,8 +718,8 @@ def save_run_summary(run: Any, path: str | Path, *, snapshots: int = 6, dpi: int
     used = [v.center, v.agents.reshape(-1, 2), v.route]
     if v.goal is not None:
         used.append(v.goal.reshape(1, 2))
-    r0, c0, r1, c1 = _content_window(used, v.rows, v.cols, min_margin=3)
-    w, h = _figsize(r1 - r0, c1 - c0, base=7.0)
+    r0, c0, r1, c1 = content_window(used, v.rows, v.cols, min_margin=3)
+    w, h = figure_size(r1 - r0, c1 - c0, base=7.0)
     w += 2.8  # the legend, right of the map
     if with_error:
         fig = Figure(figsize=(w, h + 2.4), dpi=dpi, layout="constrained")
@@ -914,7 +914,7 @@ def render_frame(run: Any, k: int, *, window: Any = None, scale: int = 8) -> np.
     >>> img[2, 2].tolist()  # inside the blocked cell (0, 0): a wall
     [77, 88, 102]
     """
-    v = _run_view(run)
+    v = run_view(run)
     k = _check_frame(v, k)
     scale = _check_scale(scale)
     return _PALETTE[_index_frame(v, k, _window_size(v, window), scale)]
@@ -988,7 +988,7 @@ def animate_run(
                 "(pip install 'gridform[video]': imageio and imageio-ffmpeg); "
                 "write a .gif instead"
             ) from None
-    v = _run_view(run)
+    v = run_view(run)
     size = _window_size(v, window)
     scale = max(1, min(int(dpi) // 10, 1024 // max(size)))
     framed = size[1] * scale >= 80

@@ -22,7 +22,8 @@ from .._checks import as_positive_int
 from ..exceptions import InvalidInputError
 from ..grid import as_obstacles
 from ..io.outputs import atomic_output
-from ._draw import _agent_colors, _cells_image, _discs, _new_axes, _setup_grid_axes
+from ._draw import agent_colors, cells_image, draw_discs, new_axes, setup_grid_axes
+from .run import last_frames, run_view
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -99,15 +100,15 @@ def plot_step(
     )
     rows, cols = o_now.shape
     n = len(before)
-    ax = _new_axes(ax, rows, cols)
-    colors = _agent_colors(n)
-    _cells_image(ax, [(o_next & ~o_now, "0.6"), (o_now, "black")], rows, cols)
-    _setup_grid_axes(ax, rows, cols)
+    ax = new_axes(ax, rows, cols)
+    colors = agent_colors(n)
+    cells_image(ax, [(o_next & ~o_now, "0.6"), (o_now, "black")], rows, cols)
+    setup_grid_axes(ax, rows, cols)
     if want is not None and len(want):
         _desired_boxes(ax, want)
     after = before if traj is None else traj[-1]
-    _discs(ax, before, colors, hollow=True, size=0.75, zorder=2.5)
-    _discs(ax, after, colors, size=0.6, zorder=3)
+    draw_discs(ax, before, colors, hollow=True, size=0.75, zorder=2.5)
+    draw_discs(ax, after, colors, size=0.6, zorder=3)
     if traj is not None and len(traj) > 1:
         _move_arrows(ax, traj, colors)
     if head is not None:
@@ -209,12 +210,11 @@ def _grid_steps(v: Any) -> list[dict[str, Any]]:
     grid at ``c``, O(l+1) = those at ``l+1`` with the grid at ``c'`` (cells off
     the world count as blocked), and the heading ``c' - c``.
     """
-    from .run import _last_frames
 
     rows, cols = v.grid if v.grid is not None else (2 * v.span + 1, 2 * v.span + 1)
     g = np.array([(rows - 1) // 2, (cols - 1) // 2])
     pad = max(rows, cols) + 1
-    steps, ends = _last_frames(v)
+    steps, ends = last_frames(v)
     firsts = np.r_[0, ends[:-1] + 1]
 
     def obstacles(k: int, center: np.ndarray) -> np.ndarray:
@@ -294,10 +294,8 @@ def plot_paper_figure(run: Any, *, panels: int = 6, fig: Any = None) -> Any:
     """
     from matplotlib.figure import Figure
 
-    from .run import _run_view
-
     as_positive_int(panels, "panels")
-    v = _run_view(run)
+    v = run_view(run)
     cells = _grid_steps(v)
     picks = _paper_steps(cells, int(panels))
     ncols = min(3, len(picks))

@@ -16,8 +16,8 @@ grid. matplotlib is imported inside the functions only; nothing is shown, the
 caller decides (``plt.show()``, ``fig.savefig``); :func:`save_transition_png`
 uses a figure outside pyplot, so it leaves no figure open.
 
-The private helpers here (``_agent_colors``, ``_setup_grid_axes``,
-``_cells_image``, ``_discs``, ``_crosses``) are shared by the other modules of
+The private helpers here (``agent_colors``, ``setup_grid_axes``,
+``cells_image``, ``draw_discs``, ``draw_crosses``) are shared by the other modules of
 :mod:`gridform.viz`.
 """
 
@@ -38,16 +38,16 @@ from ..io.outputs import atomic_output
 from ..io.records import _cell_rows
 from . import _style
 from ._draw import (
-    _agent_colors,
-    _cells_image,
-    _content_window,
-    _crosses,
-    _discs,
-    _figsize,
-    _load_json,
-    _new_axes,
-    _polylines,
-    _setup_grid_axes,
+    agent_colors,
+    cells_image,
+    content_window,
+    draw_crosses,
+    draw_discs,
+    draw_polylines,
+    figure_size,
+    new_axes,
+    read_json_file,
+    setup_grid_axes,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -72,7 +72,7 @@ class _PlanView:
     moving: np.ndarray | None = None  # (K, 2) cells of moving obstacles among the obstacles
 
 
-def _wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
+def wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
     """A plan's DES waiting relation as rows ``[agent, blocker, token?, next_row, next_col]``.
 
     ``deadlock`` is a :class:`~gridform.transition.Deadlock`, its dict (as in a plan
@@ -107,7 +107,7 @@ def _plan_view(plan: Any) -> _PlanView:
     if isinstance(plan, (str, Path)):  # a file: the typed reader of plan files
         from ..io import PLAN_FORMATS, PlanFile
 
-        doc = _load_json(plan, "plan")
+        doc = read_json_file(plan, "plan")
         if doc.get("format") in PLAN_FORMATS:
             plan = PlanFile.from_dict(doc, source=str(plan))
         else:
@@ -131,7 +131,7 @@ def _plan_view(plan: Any) -> _PlanView:
     else:
         makespan = getattr(metrics, "makespan", None)
     traj = getattr(plan, "trajectory", None)
-    waits, dl_step = _wait_rows(getattr(plan, "deadlock", None))
+    waits, dl_step = wait_rows(getattr(plan, "deadlock", None))
     return _PlanView(
         shape=(rows, cols),
         obstacles=as_obstacles(plan.obstacles, (rows, cols), name="plan obstacles"),
@@ -167,7 +167,7 @@ def _plan_view_from_dict(d: Mapping[str, Any]) -> _PlanView:
     metrics = d.get("metrics") or {}
     makespan = metrics.get("makespan") if isinstance(metrics, Mapping) else None
     traj = d.get("trajectory")
-    waits, dl_step = _wait_rows(d.get("deadlock"))
+    waits, dl_step = wait_rows(d.get("deadlock"))
     return _PlanView(
         shape=(rows, cols),
         obstacles=as_obstacles(d.get("obstacles"), (rows, cols), name="plan obstacles"),
@@ -206,7 +206,7 @@ def _path_arrows(
     """Each agent's route, offset a little, with an arrow head on its last move."""
     offs = _agent_offsets(len(lines))
     shifted = [np.asarray(p, dtype=float) + offs[i] for i, p in enumerate(lines)]
-    coll = _polylines(
+    coll = draw_polylines(
         ax, shifted, colors, zorder=zorder, linewidths=1.8, alpha=0.9, linestyles=linestyle
     )
     ends = [(i, p) for i, p in enumerate(shifted) if len(p) >= 2 and (p[-1] != p[-2]).any()]
@@ -286,7 +286,7 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
         )
     )
     if on:
-        _discs(ax, where[sorted(on)], _style.WAIT, size=0.95, hollow=True, zorder=5.5)
+        draw_discs(ax, where[sorted(on)], _style.WAIT, size=0.95, hollow=True, zorder=5.5)
     # the waiting agents' numbers (colours repeat after 20 agents)
     for a in sorted({w[0] for w in v.waits} | {w[1] for w in v.waits}):
         r, c = where[a]
@@ -450,22 +450,22 @@ def plot_transition(
     used = [v.start, v.target, *v.paths]
     if traj is not None:
         used.append(traj.reshape(-1, 2))
-    window = _content_window(used, rows, cols) if zoom else (0, 0, rows, cols)
-    ax = _new_axes(ax, window[2] - window[0], window[3] - window[1])
-    colors = _agent_colors(n)
-    _cells_image(ax, _map_layers(v), rows, cols)
-    _setup_grid_axes(ax, rows, cols, show_grid=show_grid, window=window)
+    window = content_window(used, rows, cols) if zoom else (0, 0, rows, cols)
+    ax = new_axes(ax, window[2] - window[0], window[3] - window[1])
+    colors = agent_colors(n)
+    cells_image(ax, _map_layers(v), rows, cols)
+    setup_grid_axes(ax, rows, cols, show_grid=show_grid, window=window)
     if show_paths:
         _draw_paths(ax, v, traj, colors, deadlocked)
     if v.targets is not None and len(v.targets) == n:
-        _crosses(ax, v.targets, colors)
+        draw_crosses(ax, v.targets, colors)
     elif len(v.target):
-        _crosses(ax, v.target, "0.3")
+        draw_crosses(ax, v.target, "0.3")
     if n:
-        _discs(ax, v.start, colors, hollow=True)
+        draw_discs(ax, v.start, colors, hollow=True)
     on: set[int] = set()
     if deadlocked and traj is not None:
-        _discs(ax, traj[-1], colors, size=0.6, zorder=4)
+        draw_discs(ax, traj[-1], colors, size=0.6, zorder=4)
         if v.waits:
             on = _draw_waits(ax, v, traj[-1])
     if annotate:
@@ -514,7 +514,7 @@ def _draw_paths(
         _path_arrows(ax, walked, colors[: len(walked)])
     if deadlocked and v.paths:  # what the agents still had to do
         rest = list(v.paths)
-        _polylines(
+        draw_polylines(
             ax,
             [np.asarray(p, float) + o for p, o in zip(rest, _agent_offsets(n))],
             colors[: len(rest)],
@@ -576,8 +576,8 @@ def save_transition_png(plan: Any, path: str | Path, *, dpi: int = 100) -> Path:
     used = [v.start, v.target, *v.paths]
     if v.trajectory is not None:
         used.append(v.trajectory.reshape(-1, 2))
-    r0, c0, r1, c1 = _content_window(used, *v.shape)
-    w, h = _figsize(r1 - r0, c1 - c0)
+    r0, c0, r1, c1 = content_window(used, *v.shape)
+    w, h = figure_size(r1 - r0, c1 - c0)
     fig = Figure(figsize=(w + 2.4, h), dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()

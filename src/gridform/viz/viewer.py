@@ -48,8 +48,8 @@ from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FOR
 from ..io.records import RunFile
 from ..io.records import _cell_rows as _cells
 from . import _style
-from ._draw import AGENT_PALETTE, _load_json
-from .transition import _wait_rows
+from ._draw import AGENT_PALETTE, read_json_file
+from .transition import wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
@@ -160,7 +160,7 @@ def _dedup(cells: np.ndarray) -> np.ndarray:
 def _waits(deadlock: Any, source: str) -> tuple[list[list[int]], int | None]:
     """The DES waiting relation ``[agent, blocker, token?, next_row, next_col]``."""
     try:
-        return _wait_rows(deadlock)
+        return wait_rows(deadlock)
     except InvalidInputError as exc:
         raise FileFormatError(f"{source}: field 'deadlock': {exc}") from None
 
@@ -239,7 +239,7 @@ def _execution_world(
     """Grid, blocked cells and targets of an execution: its own, its source's, or the samples'."""
     src = d.get("source")
     if isinstance(src, str) and folder is not None and (folder / src).is_file():
-        src = _load_json(folder / src, "execution source")
+        src = read_json_file(folder / src, "execution source")
         if isinstance(src, Mapping) and src.get("format") == PLAN_FILE_FORMAT:
             from ..io import plan_from_compact
 
@@ -294,7 +294,7 @@ def scene(source: Any) -> dict[str, Any]:
     name = "scene"
     if isinstance(source, (str, Path)):
         folder, name = Path(source).parent, str(source)
-        source = _load_json(source, "gridform")
+        source = read_json_file(source, "gridform")
     if not isinstance(source, Mapping) and callable(getattr(source, "to_dict", None)):
         source = source.to_dict()
     if not isinstance(source, Mapping):

@@ -34,6 +34,7 @@ from .._checks import is_integer
 from .._typing import BoolGrid
 from ..exceptions import FileFormatError, InvalidInputError
 from ..io._decode import load_npy_bytes, read_input_bytes
+from ..io.movingai import read_map
 
 __all__ = ["load_world", "parse_world_ascii", "world_to_ascii"]
 
@@ -113,7 +114,6 @@ def world_to_ascii(blocked: Any) -> str:
 
 
 def _read_map(path: Path, water_blocked: bool) -> BoolGrid:
-    from ..io.movingai import read_map
 
     return np.asarray(read_map(path, w_blocked=water_blocked), dtype=bool)
 

@@ -65,10 +65,13 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_choice, as_int, as_method, as_positive_int
 from .._typing import BoolGrid, Cells, Trajectory
+from ..controller import BudgetWarning, FormationController
 from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
 from ..grid import as_cells, default_grid_shape, formation_error, to_matrix
 from ..io.jsonfmt import RUN_FORMAT
+from ..io.outputs import write_text_atomic
 from .maps import load_world
 from .moving import MovingObstacle, moving_cells
 from .navigation import plan_route
@@ -305,6 +308,7 @@ class Run:
         overwrite : bool
             Replace an existing file at ``path``.
         """
+        # lazy: the viewer (its page template) is not part of `import gridform`
         from ..viz.viewer import view
 
         return view(self, path, overwrite=overwrite)
@@ -328,7 +332,6 @@ def save_run(run: Run, path: str | Path) -> Path:
     >>> json.loads(p.read_text())["status"]
     'goal'
     """
-    from ..io.outputs import write_text_atomic
 
     text = json.dumps(run.to_dict(), separators=(",", ":")) + "\n"
     return write_text_atomic(path, text, overwrite=True)
@@ -346,7 +349,6 @@ def _controller_planner(
     time_limit: float | None,
 ) -> Planner:
     """Plans one step with a :class:`~gridform.controller.FormationController`."""
-    from ..controller import BudgetWarning, FormationController
 
     matrix = to_matrix(desired, grid_shape)
 
@@ -519,9 +521,6 @@ def _pair(value: Any, name: str) -> tuple[int, int]:
 
 def _settings(world: Any, desired: Any, start: Any, goal: Any, **kw: Any) -> _Settings:
     """Check the arguments of :func:`simulate` (see there) and plan the route."""
-    from .._checks import as_choice, as_int, as_positive_int
-    from ..transition import _check_method
-
     blocked = load_world(world)
     desired_arr = np.asarray(desired)
     n_guess = len(desired_arr) if desired_arr.ndim == 2 else 1
@@ -537,7 +536,7 @@ def _settings(world: Any, desired: Any, start: Any, goal: Any, **kw: Any) -> _Se
     max_holds = as_positive_int(kw["max_holds"], "max_holds")
     settle = as_int(kw["settle_steps"], "settle_steps", minimum=0)
     policy = as_choice(kw["policy"], "policy", ("safe", "paper"))
-    method = _check_method(kw["method"], policy, kw["time_limit"])
+    method = as_method(kw["method"], policy, kw["time_limit"])
     obstacles = tuple(kw["moving_obstacles"])
     for k, ob in enumerate(obstacles):
         if not isinstance(ob, MovingObstacle):
