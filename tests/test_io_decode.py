@@ -1,7 +1,7 @@
 """Malformed input files: FileFormatError in the API, exit 2 and one line on the CLI.
 
 One test per example of issue 12 ("Tracebacks instead of exit 2", "Security and
-smaller items"), through the shared decoding helper ``gridform.io._decode``.
+smaller items"), through the shared decoding helper ``gridform._decode``.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gridform._decode import json_depth, load_npy_bytes, loads_json
 from gridform.cli import main
 from gridform.exceptions import FileFormatError
 from gridform.grid import load_formation
@@ -25,7 +26,6 @@ from gridform.io import (
     read_map,
     read_tswap_instance,
 )
-from gridform.io._decode import json_depth, load_npy_bytes, loads_json
 from gridform.world import load_scenario
 
 DATA = Path(__file__).parent / "data"

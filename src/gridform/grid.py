@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._checks import as_int, as_real_array, as_shape
+from ._decode import NPY_MAGIC, load_npy_bytes, read_input_bytes
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidFormationError, InvalidObstaclesError
 from .limits import check_memory
@@ -442,8 +443,6 @@ def load_formation(path: str | Path, shape: tuple[int, int] | None = None) -> Ce
     [[0, 0], [1, 1]]
     """
     from pathlib import Path
-
-    from .io._decode import NPY_MAGIC, load_npy_bytes, read_input_bytes
 
     p = Path(path)
     data = read_input_bytes(p)

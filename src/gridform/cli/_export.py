@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from .._decode import check_input_file
 from ..exceptions import FileFormatError, InvalidInputError
-from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
 
 __all__ = ["register"]

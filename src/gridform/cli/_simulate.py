@@ -39,9 +39,9 @@ from typing import Any
 
 import numpy as np
 
+from .._decode import check_input_file
 from ..exceptions import GridformError
 from ..io import RUN_FORMAT, load_json
-from ..io._decode import check_input_file
 from ..io.outputs import atomic_output, check_output_folder
 from ..limits import check_memory, simulation_memory
 from ..viz import animate_run, plot_formation_error, save_run_summary, save_transition_png

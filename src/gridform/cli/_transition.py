@@ -13,10 +13,10 @@ import sys
 from typing import Any
 
 from .._checks import as_positive_int
+from .._decode import check_input_file
 from ..exceptions import InvalidInputError
 from ..grid import FORMATION_NAMES, named_formation
 from ..io import instance_from_dict, load_json, save_plan, write_mapf_vis
-from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
 from ..limits import check_memory, transition_memory
 from ..transition import plan_transition

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from .._decode import check_input_file
 from ..exceptions import FileFormatError, InvalidInputError
 from ..io import (
     INSTANCE_FORMAT,
@@ -27,7 +28,6 @@ from ..io import (
     load_json,
     load_plan,
 )
-from ..io._decode import check_input_file
 from ..validator import EXECUTION_FORMAT, validate, validate_execution, validate_run
 
 __all__ = ["register"]

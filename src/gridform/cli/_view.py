@@ -14,8 +14,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from .._decode import check_input_file
 from ..exceptions import FileFormatError
-from ..io._decode import check_input_file
 from ..io.outputs import check_outputs
 from ..viz.viewer import write_viewer
 

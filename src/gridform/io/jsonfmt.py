@@ -36,9 +36,9 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_cell_pairs, as_int_list, first_duplicate
+from .._decode import is_int, load_json_file
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError
-from ._decode import is_int, load_json_file
 from .outputs import write_text_atomic
 
 __all__ = [

@@ -28,9 +28,9 @@ from typing import IO, Any
 import numpy as np
 
 from .._checks import as_trajectory
+from .._decode import is_int, read_input_text
 from .._typing import Trajectory
 from ..exceptions import FileFormatError
-from ._decode import is_int, read_input_text
 from .outputs import write_text_atomic
 
 __all__ = ["format_mapf_vis", "read_mapf_vis", "write_mapf_vis"]

@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_bool, as_optional_int, as_real_array, as_string
+from .._decode import INT_LIMIT, check_input_file, read_input_text
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, InvalidInputError
-from ._decode import INT_LIMIT, check_input_file, read_input_text
 from .jsonfmt import Instance
 from .outputs import write_text_atomic
 

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._decode import check_input_file, is_int, read_input_text
 from .._typing import Cells
 from ..exceptions import FileFormatError
-from ._decode import check_input_file, is_int, read_input_text
 from .jsonfmt import Instance
 from .movingai import check_on_map, read_map
 

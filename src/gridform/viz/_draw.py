@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._decode import load_json_file
 from ..exceptions import FileFormatError, InvalidInputError
-from ..io._decode import load_json_file
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes

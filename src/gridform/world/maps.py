@@ -31,9 +31,9 @@ from typing import Any
 import numpy as np
 
 from .._checks import is_integer
+from .._decode import load_npy_bytes, read_input_bytes
 from .._typing import BoolGrid
 from ..exceptions import FileFormatError, InvalidInputError
-from ..io._decode import load_npy_bytes, read_input_bytes
 from ..io.movingai import read_map
 
 __all__ = ["load_world", "parse_world_ascii", "world_to_ascii"]

@@ -73,10 +73,10 @@ from .._checks import (
     as_string,
     as_time_limit,
 )
+from .._decode import read_input_text
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError, GridformError
 from ..grid import FORMATION_NAMES, as_cells, default_grid_shape, named_formation
-from ..io._decode import read_input_text
 from .maps import load_world, parse_world_ascii
 from .moving import MovingObstacle
 from .simulation import Run, simulate

@@ -29,8 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import INT_LIMIT, is_integer
-from ..exceptions import FileFormatError
+from ._checks import INT_LIMIT, is_integer
+from .exceptions import FileFormatError
+from .limits import check_memory, format_size
 
 __all__ = [
     "INT_LIMIT",
@@ -211,8 +212,6 @@ def load_json_file(path: str | Path) -> Any:
     """
     p = Path(path)
     if p.is_file():
-        from ..limits import check_memory, format_size
-
         size = p.stat().st_size
         what = f"{path}: parsing {format_size(size)} of JSON"
         check_memory(JSON_BYTES_PER_BYTE * size, what=what)
