@@ -48,7 +48,7 @@ def main() -> None:
             row = [f.name]
             for method in ("pipeline", "auto"):
                 t0 = time.perf_counter()
-                plan = solve_unlabeled(blocked, starts, goals, following=following, method=method)
+                plan = solve_unlabeled(starts, goals, blocked, following=following, method=method)
                 wall = time.perf_counter() - t0
                 assert validate(plan) == [], (f.name, method)
                 m = plan.metrics

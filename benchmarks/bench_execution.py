@@ -90,7 +90,7 @@ def _plans(quick: bool) -> list[tuple[str, str, Any]]:
         inst = load_tswap(path)
         blocked, starts, goals = inst.obstacles, inst.start, inst.target
         for following in (True, False):
-            plan = solve_unlabeled(blocked, starts, goals, following=following)
+            plan = solve_unlabeled(starts, goals, blocked, following=following)
             out.append(("solve", name.rsplit("_", 1)[0].replace("agents", " agents"), plan))
     return out
 

@@ -76,7 +76,7 @@ def _optimal_row(blocked, start, target) -> list[str]:
     from gridform.mapf import solve_unlabeled
 
     t0 = time.perf_counter()
-    plan = solve_unlabeled(blocked, start, target, following=True, workers=2, method="optimal")
+    plan = solve_unlabeled(start, target, blocked, following=True, workers=2, method="optimal")
     m = plan.metrics
     what = f"makespan {m.makespan}, proven lower bound {m.lb_makespan}"
     what += " (optimal)" if m.optimal else ""

@@ -146,7 +146,7 @@ def _worker(payload: dict[str, Any]) -> None:
         from gridform.mapf import solve_unlabeled
 
         plan = solve_unlabeled(
-            blocked, starts, goals, following=following, improve=IMPROVE, workers=workers
+            starts, goals, blocked, following=following, improve=IMPROVE, workers=workers
         )
     else:
         from gridform.transition import plan_transition

@@ -52,7 +52,7 @@ else:
     blocked, starts, goals = inst.obstacles, inst.start, inst.target
     print(f"Berlin_1_256: {blocked.shape}, {blocked.mean():.0%} blocked, {N} agents")
     for following in (False, True):
-        plan = solve_unlabeled(blocked, starts, goals, following=following)
+        plan = solve_unlabeled(starts, goals, blocked, following=following)
         m = plan.metrics
         print(f"following={following}: {plan.status}, makespan {m.makespan} "
               f"(lower bound {m.lb_makespan}), sum of costs {m.sum_of_costs} "

@@ -145,7 +145,7 @@ def test_solve_on_the_sparse_path_validates(monkeypatch):
     monkeypatch.setattr(asg, "SPARSE_ABOVE", 5)
     free, s, t = _instance(11, 40, 0.25, side=20)
     for following in (True, False):
-        plan = solve_unlabeled(~free, s, t, following=following)
+        plan = solve_unlabeled(s, t, ~free, following=following)
         assert plan.status == "done"
         assert validate(plan) == []
         assert plan.metrics.makespan >= plan.metrics.lb_makespan

@@ -130,7 +130,7 @@ def test_time_limit_error_exits_4(
     def out_of_time(*args, **kwargs):
         raise TimeLimitError("time limit reached before a complete plan")
 
-    monkeypatch.setattr("gridform.transition.plan_transition", out_of_time)
+    monkeypatch.setattr("gridform.cli._transition.plan_transition", out_of_time)
     argv = ["transition", "--agents", "3", "--from", "v", "--to", "line", "--time-limit", "1"]
     assert main(argv) == EXIT_TIME_LIMIT == 4
     err = capsys.readouterr().err.strip().splitlines()
@@ -190,7 +190,7 @@ def test_keyboard_interrupt_is_one_line_and_130(
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("gridform.transition.plan_transition", interrupted)
+    monkeypatch.setattr("gridform.cli._transition.plan_transition", interrupted)
     argv = ["transition", "--agents", "3", "--from", "v", "--to", "line"]
     assert main(argv) == EXIT_INTERRUPTED == 130
     assert capsys.readouterr().err == "gridform transition: error: interrupted\n"

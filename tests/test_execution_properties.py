@@ -83,7 +83,7 @@ def test_transition_plans_execute_safely(inst, following, model, seed):
 def test_solve_plans_execute_safely(inst, following, model, seed):
     blocked, start, target = inst
     try:
-        plan = solve_unlabeled(blocked, start, target, following=following)
+        plan = solve_unlabeled(start, target, blocked, following=following)
     except InfeasibleError:
         return
     if plan.status == "done":

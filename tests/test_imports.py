@@ -79,8 +79,8 @@ def test_a_small_solve_imports_no_scipy_at_all() -> None:
     # matrix of the model is read
     code = (
         "import numpy as np, gridform, sys; b = np.zeros((40, 40), bool); b[5:30, 20] = True; "
-        "p = gridform.solve_unlabeled(b, [[0, 0], [39, 39], [10, 10]], "
-        "[[39, 0], [0, 39], [20, 30]], following=True); "
+        "p = gridform.solve_unlabeled([[0, 0], [39, 39], [10, 10]], "
+        "[[39, 0], [0, 39], [20, 30]], b, following=True); "
         "assert p.status == 'done' and gridform.validate(p) == []; "
         "assert p.engine == 'matrix', p.engine; "
         "assert 'scipy' not in sys.modules and 'numpy.ma' not in sys.modules; "

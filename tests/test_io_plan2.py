@@ -43,7 +43,7 @@ def _plan(seed: int, n: int, following: bool):
     cells = free[labels[free[:, 0], free[:, 1]] == big]
     pick = rng.permutation(len(cells))
     n = min(n, len(cells))
-    return solve_unlabeled(blocked, cells[pick[:n]], cells[pick[-n:]], following=following)
+    return solve_unlabeled(cells[pick[:n]], cells[pick[-n:]], blocked, following=following)
 
 
 @settings(max_examples=15, deadline=None)
@@ -71,7 +71,7 @@ def test_plan1_files_still_read(tmp_path):
 def test_map_is_stored_once_as_text():
     blocked = np.zeros((3, 4), dtype=bool)
     blocked[1, 1:3] = True
-    plan = solve_unlabeled(blocked, [[0, 0]], [[2, 3]])
+    plan = solve_unlabeled([[0, 0]], [[2, 3]], blocked)
     d = plan_to_compact(plan)
     assert d["map"] == ["....", ".@@.", "...."]
     assert "obstacles" not in d

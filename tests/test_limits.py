@@ -110,9 +110,9 @@ def test_optimal_method_checks_its_time_expanded_model():
 def test_solve_unlabeled_passes_max_memory():
     with pytest.raises(ResourceLimitError, match="10 agents on a 1000x1000 grid"):
         solve_unlabeled(
-            np.zeros((1000, 1000), bool),
             [[0, i] for i in range(10)],
             [[999, i] for i in range(10)],
+            np.zeros((1000, 1000), bool),
             max_memory="64M",
         )
 
@@ -140,7 +140,7 @@ def test_time_limit_reached_returns_the_pipeline_plan(monkeypatch):
     calls = []
     real = transition_module._schedule
     monkeypatch.setattr(transition_module, "_schedule", lambda *a: calls.append(1) or real(*a))
-    plan = solve_unlabeled(blocked, start, goal, improve=50, time_limit=1e-9)
+    plan = solve_unlabeled(start, goal, blocked, improve=50, time_limit=1e-9)
     assert plan.done and validate(plan) == []
     assert len(calls) == 1  # the first pass only: no re-plan started after the limit
     assert plan.metrics.replans == 0 and plan.metrics.method == "pipeline"
@@ -163,7 +163,7 @@ def test_replanning_stops_when_rounds_stop_improving(monkeypatch):
         return real(s, *rest)
 
     monkeypatch.setattr(transition_module, "_schedule", spy)
-    plan = solve_unlabeled(blocked, start, goal, improve=10**6, method="pipeline")
+    plan = solve_unlabeled(start, goal, blocked, improve=10**6, method="pipeline")
     assert plan.done and validate(plan) == []
     replans = len(seen) - 1 - plan.metrics.repairs
     assert replans <= (plan.metrics.replans + 1) * REPLAN_PATIENCE + plan.metrics.replans

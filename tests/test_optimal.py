@@ -285,8 +285,8 @@ def test_solve_unlabeled_takes_method():
     blocked[2, 1:7] = True
     s = [[0, 0], [0, 1], [0, 2], [0, 3]]
     t = [[4, 4], [4, 5], [4, 6], [4, 7]]
-    pipe = solve_unlabeled(blocked, s, t, method="pipeline")
-    best = solve_unlabeled(blocked, s, t, method="optimal")
+    pipe = solve_unlabeled(s, t, blocked, method="pipeline")
+    best = solve_unlabeled(s, t, blocked, method="optimal")
     assert validate(best) == [] and best.metrics.optimal
     assert best.metrics.makespan <= pipe.metrics.makespan
     base = optimal_makespan(blocked, s, t, following=False)

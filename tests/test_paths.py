@@ -78,10 +78,10 @@ def test_spread_sends_agents_through_both_gaps():
 
 def test_solve_unlabeled_spreads_for_safe_only():
     blocked, s, t = _two_gaps()
-    safe = solve_unlabeled(blocked, s, t)
-    assert safe.metrics.makespan == solve_unlabeled(blocked, s, t, spread=True).metrics.makespan
-    paper = solve_unlabeled(blocked, s, t, policy="paper")
-    fixed = solve_unlabeled(blocked, s, t, policy="paper", spread=False)
+    safe = solve_unlabeled(s, t, blocked)
+    assert safe.metrics.makespan == solve_unlabeled(s, t, blocked, spread=True).metrics.makespan
+    paper = solve_unlabeled(s, t, blocked, policy="paper")
+    fixed = solve_unlabeled(s, t, blocked, policy="paper", spread=False)
     assert np.array_equal(paper.trajectory, fixed.trajectory)
     assert validate(safe) == [] and validate(paper) == []
 

@@ -43,7 +43,7 @@ def test_movingai_empty_8x8_ten_agents_valid(following: bool) -> None:
     assert starts.shape == goals.shape == (10, 2)
     # the first scen line is "1 empty-8-8.map 8 8 1 4 4 7": x=1, y=4 -> (row 4, col 1)
     assert starts[0].tolist() == [4, 1] and goals[0].tolist() == [7, 4]
-    plan = solve_unlabeled(blocked, starts, goals, following=following)
+    plan = solve_unlabeled(starts, goals, blocked, following=following)
     assert plan.status == "done"
     assert plan.following is following
     assert validate(plan) == []
@@ -62,7 +62,7 @@ def test_tswap_random_32_32_20_thirty_agents_valid(following: bool) -> None:
     assert len(starts) == len(goals) == 30
     # first agent line "12,21,21,19": start x=12, y=21 -> (21, 12); goal (19, 21)
     assert starts[0].tolist() == [21, 12] and goals[0].tolist() == [19, 21]
-    plan = solve_unlabeled(blocked, starts, goals, following=following)
+    plan = solve_unlabeled(starts, goals, blocked, following=following)
     assert plan.status == "done"
     assert validate(plan) == []
     assert (
@@ -83,8 +83,8 @@ def test_tswap_random_32_32_20_thirty_agents_valid(following: bool) -> None:
 def test_engines_give_the_same_solution(engine: str) -> None:
     inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 12)
     blocked, starts, goals = inst.obstacles, inst.start, inst.target
-    ref = solve_unlabeled(blocked, starts, goals, engine="matrix")
-    plan = solve_unlabeled(blocked, starts, goals, engine=engine)  # type: ignore[arg-type]
+    ref = solve_unlabeled(starts, goals, blocked, engine="matrix")
+    plan = solve_unlabeled(starts, goals, blocked, engine=engine)  # type: ignore[arg-type]
     assert plan.engine == engine
     assert np.array_equal(plan.trajectory, ref.trajectory)
 
@@ -93,25 +93,31 @@ def test_paper_policy_can_deadlock_safe_completes() -> None:
     # the first 21 agents of the scen: found by search to deadlock the paper's method
     inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 21)
     blocked, starts, goals = inst.obstacles, inst.start, inst.target
-    paper = solve_unlabeled(blocked, starts, goals, policy="paper")
+    paper = solve_unlabeled(starts, goals, blocked, policy="paper")
     assert paper.status == "deadlock" and paper.deadlock is not None
     assert validate(paper) == []  # a deadlocked plan is still collision-free
-    safe = solve_unlabeled(blocked, starts, goals, policy="safe")
+    safe = solve_unlabeled(starts, goals, blocked, policy="safe")
     assert safe.status == "done" and validate(safe) == []
 
 
 def test_obstacles_must_be_a_2d_boolean_matrix() -> None:
     with pytest.raises(InvalidObstaclesError, match=r"obstacles must be a non-empty 2-D"):
-        solve_unlabeled(np.zeros(5, dtype=bool), [[0, 0]], [[0, 1]])
+        solve_unlabeled([[0, 0]], [[0, 1]], np.zeros(5, dtype=bool))
     with pytest.raises(InvalidObstaclesError, match=r"obstacles must be a boolean \(0/1\)"):
-        solve_unlabeled(np.full((2, 2), 3), [[0, 0]], [[0, 1]])
+        solve_unlabeled([[0, 0]], [[0, 1]], np.full((2, 2), 3))
+
+
+def test_the_old_argument_order_is_refused_with_a_hint() -> None:
+    blocked = np.zeros((4, 4), dtype=bool)
+    with pytest.raises(InvalidObstaclesError, match=r"takes \(start, target, obstacles\)"):
+        solve_unlabeled(blocked, [[0, 0], [3, 3]], [[3, 0], [0, 3]])  # the map first: 0.1
 
 
 def test_start_on_blocked_cell_is_rejected() -> None:
     blocked = np.zeros((2, 2), dtype=bool)
     blocked[0, 0] = True
     with pytest.raises(InvalidObstaclesError, match=r"start cell \(0, 0\) of agent 0"):
-        solve_unlabeled(blocked, [[0, 0]], [[1, 1]])
+        solve_unlabeled([[0, 0]], [[1, 1]], blocked)
 
 
 def test_movingai_scen_cell_on_a_wall(tmp_path: Path) -> None:
@@ -222,7 +228,7 @@ def test_cli_spread_and_workers_options(tmp_path: Path) -> None:
         assert validate(plans[name]) == []
     inst = load_movingai(EMPTY_MAP, EMPTY_SCEN, 10)
     blocked, starts, goals = inst.obstacles, inst.start, inst.target
-    fixed = solve_unlabeled(blocked, starts, goals, following=True, spread=False)
+    fixed = solve_unlabeled(starts, goals, blocked, following=True, spread=False)
     assert np.array_equal(plans["fixed"].trajectory, fixed.trajectory)
     assert np.array_equal(plans["two"].trajectory, plans["default"].trajectory)
 

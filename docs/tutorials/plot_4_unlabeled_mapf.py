@@ -46,7 +46,7 @@ print(blocked.shape, f"{blocked.mean():.0%} blocked,", len(starts), "agents")
 # Every plan is checked by the independent validator:
 
 for following in (False, True):
-    plan = solve_unlabeled(blocked, starts, goals, following=following)
+    plan = solve_unlabeled(starts, goals, blocked, following=following)
     bad = validate(plan)  # moves, start, targets, obstacles
     print(f"following={following}: {plan.status}, makespan {plan.metrics.makespan}, "
           f"lower bound {plan.metrics.lb_makespan}, violations {len(bad)}")  # fmt: skip
@@ -73,7 +73,7 @@ for n in (50, 100, 200, 300):
     pick = rng.choice(len(free), size=2 * n, replace=False)
     s, g = free[pick[:n]], free[pick[n:]]
     t0 = time.perf_counter()
-    plan = solve_unlabeled(blocked, s, g, following=True)
+    plan = solve_unlabeled(s, g, blocked, following=True)
     seconds = time.perf_counter() - t0
     assert validate(plan) == []
     opt = optimal_makespan(blocked, s, g, following=True).makespan

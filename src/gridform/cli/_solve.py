@@ -194,7 +194,7 @@ def run(args: argparse.Namespace) -> int:
         _map_beside(map_path, Path(args.mapf_vis), args.force, copy=False)
     t0 = time.perf_counter()
     plan = solve_unlabeled(
-        blocked, starts, goals, following=args.following, policy=args.policy,
+        starts, goals, blocked, following=args.following, policy=args.policy,
         engine=args.engine, improve=args.improve, workers=args.workers, spread=args.spread,
         method=args.method, time_limit=args.time_limit,
     )  # fmt: skip

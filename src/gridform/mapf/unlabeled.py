@@ -17,7 +17,7 @@ Examples
 >>> import numpy as np
 >>> obstacles = np.zeros((3, 4), dtype=bool)
 >>> obstacles[1, 1:3] = True
->>> plan = solve_unlabeled(obstacles, [[0, 0], [2, 0]], [[0, 3], [2, 3]])
+>>> plan = solve_unlabeled([[0, 0], [2, 0]], [[0, 3], [2, 3]], obstacles)
 >>> plan.status, plan.metrics.makespan
 ('done', 3)
 """
@@ -44,14 +44,22 @@ def _as_map(obstacles: Any) -> BoolGrid:
             f"got an array of shape {arr.shape}"
         )
     if arr.dtype != np.bool_ and not np.isin(arr, (0, 1)).all():
-        raise InvalidObstaclesError("obstacles must be a boolean (0/1) matrix (True = blocked)")
+        hint = ""
+        if arr.ndim == 2 and arr.shape[1] == 2:  # cells: a call in the old order
+            hint = (
+                "; it looks like cells: solve_unlabeled takes (start, target, obstacles), "
+                "the map last"
+            )
+        raise InvalidObstaclesError(
+            f"obstacles must be a boolean (0/1) matrix (True = blocked){hint}"
+        )
     return arr.astype(bool)
 
 
 def solve_unlabeled(
-    obstacles: BoolGrid,
     start: Any,
     target: Any,
+    obstacles: BoolGrid,
     *,
     following: bool = False,
     policy: Literal["paper", "safe"] = "safe",
@@ -67,12 +75,12 @@ def solve_unlabeled(
 
     Parameters
     ----------
-    obstacles : ndarray of bool, shape (R, C)
-        The map, ``True`` on blocked cells (as :func:`gridform.io.read_map` returns).
     start : array_like of int, shape (N, 2)
         ``(row, col)`` start cells, one per agent, on free cells.
     target : array_like of int, shape (N, 2)
         ``(row, col)`` goal cells, a set: any agent may end on any of them.
+    obstacles : ndarray of bool, shape (R, C)
+        The map, ``True`` on blocked cells (as :func:`gridform.io.read_map` returns).
     following : bool
         ``False`` (the paper's rule): an agent enters only cells that were free at
         the previous step. ``True``: standard MAPF semantics (following allowed,
@@ -128,7 +136,7 @@ def solve_unlabeled(
     takes the goal on its own side):
 
     >>> import numpy as np
-    >>> plan = solve_unlabeled(np.zeros((1, 4), bool), [[0, 0], [0, 3]], [[0, 1], [0, 2]])
+    >>> plan = solve_unlabeled([[0, 0], [0, 3]], [[0, 1], [0, 2]], np.zeros((1, 4), bool))
     >>> plan.assigned.tolist(), plan.metrics.makespan
     ([[0, 1], [0, 2]], 1)
     """
