@@ -119,19 +119,22 @@ def test_lbfs_distances_are_column_maxima_of_Dx():
 @pytest.mark.parametrize(
     ("kwargs", "msg"),
     [
-        ({"policy": "fifo"}, "policy must be 'lbfs', 'lbfs-arrival' or 'plan', got 'fifo'"),
         (
-            {"policy": "plan"},
-            "rule_time must be given with policy='plan' and only then, "
-            "got policy='plan' and rule_time None",
+            {"dispatching": "fifo"},
+            "dispatching must be 'lbfs', 'lbfs-arrival' or 'plan', got 'fifo'",
         ),
-        ({"rule_time": np.array([0, 1, 2])}, "got policy='lbfs' and rule_time an array"),
         (
-            {"policy": "plan", "rule_time": np.array([0, 1])},
+            {"dispatching": "plan"},
+            "rule_time must be given with dispatching='plan' and only then, "
+            "got dispatching='plan' and rule_time None",
+        ),
+        ({"rule_time": np.array([0, 1, 2])}, "got dispatching='lbfs' and rule_time an array"),
+        (
+            {"dispatching": "plan", "rule_time": np.array([0, 1])},
             r"rule_time must hold one step per rule \(3\), got 2",
         ),
         (
-            {"policy": "plan", "rule_time": np.array([0.0, 1.0, 2.0])},
+            {"dispatching": "plan", "rule_time": np.array([0.0, 1.0, 2.0])},
             r"rule_time must be a 1-D array of integers, got array\(\[0\., 1\., 2\.\]\)",
         ),
         (
@@ -157,7 +160,7 @@ def test_control_matrices_plan_policy_follows_rule_time():
     # the plan, so the token starts at agent 1's rule, against LBFS (agent 0 first)
     m = build_model(TWO)
     Fd, _, ud0, _, rule = control_matrices(
-        m.Fr, np.array([3, 2]), policy="plan", rule_time=np.array([2, 3, 1])
+        m.Fr, np.array([3, 2]), dispatching="plan", rule_time=np.array([2, 3, 1])
     )
     assert rule.tolist() == [2, 0] and ud0.tolist() == [True, False]
     assert dense(Fd) == [[0, 1], [0, 0], [1, 0]]
@@ -257,10 +260,10 @@ def _random_model(rng):
             if nxt not in walk:
                 walk.append(nxt)
         paths.append(np.array(walk))
-    policy = str(rng.choice(["lbfs", "lbfs-arrival", "plan"]))
+    dispatching = str(rng.choice(["lbfs", "lbfs-arrival", "plan"]))
     n_rules = sum(len(p) - 1 for p in paths)
-    times = rng.integers(0, 9, size=n_rules) if policy == "plan" else None
-    return build_model(paths, policy=policy, rule_time=times)
+    times = rng.integers(0, 9, size=n_rules) if dispatching == "plan" else None
+    return build_model(paths, dispatching=dispatching, rule_time=times)
 
 
 def test_numpy_patterns_are_the_scipy_matrices_and_multiply_alike():

@@ -425,7 +425,7 @@ def _schedule(
     if opts.balance:
         paths, swaps = balance_paths(paths, mode="safe" if policy == "safe" else "paper")
     t2 = time.perf_counter()
-    model = build_model(paths, policy="lbfs-arrival" if policy == "safe" else "lbfs")
+    model = build_model(paths, dispatching="lbfs-arrival" if policy == "safe" else "lbfs")
     t3 = time.perf_counter()
     result, use = run_engine(model, following=opts.following, engine=opts.engine)
     t4 = time.perf_counter()

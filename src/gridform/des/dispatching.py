@@ -5,10 +5,10 @@ with more than one non-zero — the rules that enter ``j`` share one *token*. Th
 order is last-buffer-first-served as the paper states it: by the distance from
 the rule to the last rule of its path, longest first (``d^x_u = max`` of the
 rule's column of ``D_x``, lines 4–6), ties by rule index. The token starts at the
-first rule of the order (line 7). ``policy="lbfs-arrival"`` (used by the ``safe``
+first rule of the order (line 7). ``dispatching="lbfs-arrival"`` (used by the ``safe``
 transition policy) breaks ties of equal remaining distance by how soon each agent
 reaches the cell along its path, so an agent already in front is not made to
-wait for one behind it. ``policy="plan"`` takes the order from a plan made by
+wait for one behind it. ``dispatching="plan"`` takes the order from a plan made by
 another method (``rule_time``: the step at which each rule fires in that plan),
 so the model dispatches exactly the plan's order of agents through every shared
 cell (:mod:`gridform.optimal` builds its plans' models so). When a rule fires,
@@ -93,7 +93,7 @@ def control_matrices(
     Fr: sparse.spmatrix,
     path_lengths: NDArray[np.int64],
     *,
-    policy: str = "lbfs",
+    dispatching: str = "lbfs",
     rule_time: NDArray[np.int64] | None = None,
 ) -> tuple[
     sparse.csr_matrix,
@@ -110,10 +110,10 @@ def control_matrices(
         The resource-requirements matrix Fr (rules x resources).
     path_lengths : ndarray of int
         ``|P_n|`` of every agent's path.
-    policy : {'lbfs', 'lbfs-arrival', 'plan'}
-        The dispatching policy (see :func:`gridform.des.build_model`).
+    dispatching : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching rule (see :func:`gridform.des.build_model`).
     rule_time : ndarray of int, optional
-        With ``policy="plan"``: the step at which each rule fires in the plan.
+        With ``dispatching="plan"``: the step at which each rule fires in the plan.
 
     Returns
     -------
@@ -126,7 +126,7 @@ def control_matrices(
     Raises
     ------
     InvalidInputError
-        An unknown ``policy``; ``rule_time`` without ``policy="plan"`` (or the
+        An unknown ``dispatching``; ``rule_time`` without ``dispatching="plan"`` (or the
         other way round) or not one integer per rule; ``Fr`` not a 2-D matrix;
         ``path_lengths`` not integers ``>= 1`` whose rules (``sum |P_n| - 1``)
         are the rows of ``Fr``.
@@ -148,11 +148,15 @@ def control_matrices(
     ...
     gridform.exceptions.InvalidInputError: path_lengths [3, 3] give 4 rules ..., Fr has 3 rows
     """
-    Fr, path_lengths, rule_time = _check_arguments(Fr, path_lengths, policy, rule_time)
+    Fr, path_lengths, rule_time = _check_arguments(Fr, path_lengths, dispatching, rule_time)
     n_rules, n_res = Fr.shape
     res_of_nz = np.repeat(np.arange(n_res, dtype=np.int64), np.diff(Fr.indptr))
     res, rule, nxt = dispatch_order(
-        res_of_nz, Fr.indices.astype(np.int64), path_lengths, policy=policy, rule_time=rule_time
+        res_of_nz,
+        Fr.indices.astype(np.int64),
+        path_lengths,
+        dispatching=dispatching,
+        rule_time=rule_time,
     )
     Fd, Sd = _dispatch_patterns(rule, nxt, n_rules)
     return Fd.tocsr(), Sd.tocsr(), group_starts(res), res, rule
@@ -163,13 +167,13 @@ def dispatch_order(
     pair_rule: NDArray[np.int64],
     path_lengths: NDArray[np.int64],
     *,
-    policy: str,
+    dispatching: str,
     rule_time: NDArray[np.int64] | None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """The kernel of Algorithm 1 on the ones of ``Fr``, given as (resource, rule) pairs.
 
     Returns the dispatch variables' resources and rules, grouped by resource
-    (ascending) and in the policy's order inside a group, and the variable each
+    (ascending) and in the dispatching's order inside a group, and the variable each
     passes the token to (the next of its group, the last to the first: ``Sd``).
     The arguments are trusted (checked by :func:`control_matrices` or
     :func:`~gridform.des.build_model`); the order does not depend on the order of
@@ -181,17 +185,17 @@ def dispatch_order(
         The column (resource) and row (rule) of each one of ``Fr``.
     path_lengths : ndarray of int
         ``|P_n|`` of every agent's path.
-    policy : {'lbfs', 'lbfs-arrival', 'plan'}
-        The dispatching policy.
+    dispatching : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching rule.
     rule_time : ndarray of int or None
-        With ``policy="plan"``: the step at which each rule fires in the plan.
+        With ``dispatching="plan"``: the step at which each rule fires in the plan.
 
     Examples
     --------
     Rules 0 and 2 need resource 0 (as in :func:`control_matrices`):
 
     >>> res, rule, nxt = dispatch_order(np.array([0, 1, 0]), np.array([0, 1, 2]),
-    ...                                 np.array([3, 2]), policy="lbfs", rule_time=None)
+    ...                                 np.array([3, 2]), dispatching="lbfs", rule_time=None)
     >>> res.tolist(), rule.tolist(), nxt.tolist()
     ([0, 0], [0, 2], [1, 0])
     """
@@ -200,9 +204,9 @@ def dispatch_order(
     res = pair_resource[shared].astype(np.int64)
     rule = pair_rule[shared].astype(np.int64)
     d = lbfs_distances(np.asarray(path_lengths, dtype=np.int64))[rule] if len(rule) else rule
-    if policy == "plan":
+    if dispatching == "plan":
         order = np.lexsort((rule, np.asarray(rule_time)[rule], res))
-    elif policy == "lbfs-arrival":
+    elif dispatching == "lbfs-arrival":
         # ties broken by how soon the agent reaches the cell along its path
         lengths = np.asarray(path_lengths, dtype=np.int64)
         offsets = np.concatenate([[0], np.cumsum(lengths - 1)[:-1]])
@@ -254,13 +258,13 @@ def _dispatch_patterns(
 
 
 def _check_arguments(
-    Fr: Any, path_lengths: Any, policy: Any, rule_time: Any
+    Fr: Any, path_lengths: Any, dispatching: Any, rule_time: Any
 ) -> tuple[sparse.csc_matrix, NDArray[np.int64], NDArray[np.int64] | None]:
     """The arguments of :func:`control_matrices`, checked: ``Fr`` as CSC, the
     lengths and the rule times as int64 arrays."""
     from scipy import sparse
 
-    check_policy(policy, rule_time)
+    check_dispatching(dispatching, rule_time)
     try:
         csc = sparse.csc_matrix(Fr)
     except (TypeError, ValueError):
@@ -277,22 +281,23 @@ def _check_arguments(
     return csc, lengths, check_rule_time(rule_time, n_rules)
 
 
-def check_policy(policy: Any, rule_time: Any) -> None:
-    """Refuse an unknown ``policy``, and ``rule_time`` without ``policy="plan"`` or
+def check_dispatching(dispatching: Any, rule_time: Any) -> None:
+    """Refuse an unknown ``dispatching``, and ``rule_time`` without ``dispatching="plan"`` or
     the other way round (:class:`~gridform.exceptions.InvalidInputError`).
 
     Parameters
     ----------
-    policy : str
-        The dispatching policy.
+    dispatching : str
+        The dispatching rule.
     rule_time : array_like or None
         The plan's step of each rule.
     """
-    as_choice(policy, "policy", ("lbfs", "lbfs-arrival", "plan"))
-    if (policy == "plan") != (rule_time is not None):
+    as_choice(dispatching, "dispatching", ("lbfs", "lbfs-arrival", "plan"))
+    if (dispatching == "plan") != (rule_time is not None):
         given = "None" if rule_time is None else "an array"
         raise InvalidInputError(
-            f"rule_time must be given with policy='plan' and only then, got policy={policy!r} "
+            "rule_time must be given with dispatching='plan' and only then, "
+            f"got dispatching={dispatching!r} "
             f"and rule_time {given}"
         )
 

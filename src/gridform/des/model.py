@@ -45,7 +45,7 @@ from .._typing import Cells
 from ..exceptions import InvalidInputError
 from ._pattern import BoolPattern, hstack, vstack
 from .dispatching import (
-    check_policy,
+    check_dispatching,
     check_rule_time,
     dispatch_order,
     group_starts,
@@ -68,7 +68,7 @@ class DESModel:
         (properties, built from the index arrays below when first read).
     Fd, Sd : scipy.sparse.csr_matrix (bool)
         Dispatching matrix (rules x dispatch variables) and dispatching release
-        matrix (dispatch variables x rules) of the p-invariant LBFS policy
+        matrix (dispatch variables x rules) of the p-invariant LBFS rule
         (properties, as ``Fv``).
     ud0 : ndarray of bool
         Initial dispatching vector ``u_d(0)``.
@@ -91,8 +91,8 @@ class DESModel:
         Resource index each rule releases (its column of Sr).
     rule_agent : ndarray of int
         The agent of each rule.
-    policy : {'lbfs', 'lbfs-arrival', 'plan'}
-        The dispatching policy the model was built with (see :func:`build_model`).
+    dispatching : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching rule the model was built with (see :func:`build_model`).
 
     Examples
     --------
@@ -115,7 +115,7 @@ class DESModel:
     dispatch_resource: NDArray[np.int64]
     dispatch_rule: NDArray[np.int64]
     dispatch_next: NDArray[np.int64]
-    policy: str = "lbfs"
+    dispatching: str = "lbfs"
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -292,7 +292,7 @@ class DESModel:
 def build_model(
     paths: list[Cells] | tuple[Cells, ...],
     *,
-    policy: str = "lbfs",
+    dispatching: str = "lbfs",
     rule_time: NDArray[np.int64] | None = None,
 ) -> DESModel:
     """Build the matrix model ``Fv, Sv, Fr, Sr`` and, by Algorithm 1, ``Fd, Sd, u_d(0)``.
@@ -301,19 +301,19 @@ def build_model(
     ----------
     paths : list of (L_n, 2) int arrays
         One path per agent, first cell = current cell, last = target.
-    policy : {'lbfs', 'lbfs-arrival', 'plan'}
-        The dispatching policy: the paper's p-invariant LBFS, LBFS with ties
+    dispatching : {'lbfs', 'lbfs-arrival', 'plan'}
+        The dispatching rule: the paper's p-invariant LBFS, LBFS with ties
         broken by arrival order, or the order of a given plan (see
         :mod:`gridform.des.dispatching`).
     rule_time : (n_rules,) int array, optional
-        ``policy="plan"`` only: the step at which each rule ``x^n_k`` fires in the
+        ``dispatching="plan"`` only: the step at which each rule ``x^n_k`` fires in the
         plan (agent 0's rules first); the agents pass each shared cell in this order.
 
     Raises
     ------
     InvalidInputError
-        No path, an empty path, an unknown ``policy``, or ``rule_time`` not given
-        with ``policy="plan"`` and only then, or not one integer per rule.
+        No path, an empty path, an unknown ``dispatching``, or ``rule_time`` not given
+        with ``dispatching="plan"`` and only then, or not one integer per rule.
 
     Examples
     --------
@@ -326,7 +326,7 @@ def build_model(
     [1, 0]
     """
 
-    check_policy(policy, rule_time)
+    check_dispatching(dispatching, rule_time)
     paths = _as_paths(paths)
     lengths = np.array([len(p) for p in paths], dtype=np.int64)
     n_jobs = int(lengths.sum())
@@ -352,7 +352,11 @@ def build_model(
     rule_release = res_of_job[prev_job].astype(np.int64)
     # Algorithm 1 on the ones of Fr: (rule_resource[x], x) for every rule x
     d_res, d_rule, d_next = dispatch_order(
-        rule_resource, np.arange(n_rules, dtype=np.int64), lengths, policy=policy, rule_time=times
+        rule_resource,
+        np.arange(n_rules, dtype=np.int64),
+        lengths,
+        dispatching=dispatching,
+        rule_time=times,
     )
     return DESModel(
         paths=paths,
@@ -367,7 +371,7 @@ def build_model(
         dispatch_resource=d_res,
         dispatch_rule=d_rule,
         dispatch_next=d_next,
-        policy=policy,
+        dispatching=dispatching,
     )
 
 

@@ -10,7 +10,7 @@ says which).
 The plan read off the arcs (:func:`extract`) is turned into the paper's
 structure: the cells each agent walks become the *paths* of a DES model
 (:func:`gridform.des.build_model`) whose dispatching order is the plan's order of
-agents through every shared cell (``policy="plan"``), and the matrix engine runs
+agents through every shared cell (``dispatching="plan"``), and the matrix engine runs
 that model. The engine fires every move as soon as its agent has completed the
 previous job, its cell is idle and the cell's token is there, so every move
 happens no later than in the solver's plan (by induction over the moves in the
@@ -169,7 +169,7 @@ def model_of_trajectory(trajectory: Trajectory) -> DESModel:
     walked = [_walked(traj[:, n]) for n in range(traj.shape[1])]
     paths = [w[0] for w in walked]
     rule_time = np.concatenate([w[1] for w in walked]) if walked else np.zeros(0, np.int64)
-    return build_model(paths, policy="plan", rule_time=rule_time)
+    return build_model(paths, dispatching="plan", rule_time=rule_time)
 
 
 #: seconds per arc to build a solver's model (the CNF clauses are Python lists: 10-15
