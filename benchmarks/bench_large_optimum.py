@@ -10,7 +10,7 @@ with a plan is the optimum, every one without is proven impossible. ``--tails``
 re-plans the pipeline's plan exactly from its state at the given steps
 (``traj[tau]``, a max flow of horizon ``T - tau`` for each makespan ``T`` in
 ``--tail-makespans``). Each row: the network's estimated arcs
-(:func:`gridform.optimal.improve.estimate_arcs`'s count), the answer, the wall time.
+(:func:`gridform.optimal.methods.estimate_arcs`'s count), the answer, the wall time.
 ``--variants`` also plans the instance with the pipeline without spreading, with
 the ``bottleneck`` objective and without balancing (``improve=0`` each).
 ``--optimal`` also solves it with ``solve_unlabeled(method="optimal")`` (all of
@@ -43,7 +43,7 @@ from _common import add_run_arguments, emit, md_table, start_run
 from large_instances import load_large_map, random_on_map
 
 from gridform.optimal import solve_exact
-from gridform.optimal.improve import _arcs_at, _spans
+from gridform.optimal.methods import _arcs_at, _spans
 from gridform.transition import plan_transition
 
 
@@ -85,7 +85,7 @@ def _optimal_row(blocked, start, target) -> list[str]:
 
 def _rule_window_row(blocked, start, target) -> list[str]:
     """The paper's rule: the pipeline's plan, then the phased window repair."""
-    from gridform.optimal.improve import AUTO_WINDOW_ARCS, AUTO_WINDOW_EACH
+    from gridform.optimal.methods import AUTO_WINDOW_ARCS, AUTO_WINDOW_EACH
     from gridform.optimal.window import window_repair
 
     plan = plan_transition(start, target, obstacles=blocked, distance="bfs", following=False,

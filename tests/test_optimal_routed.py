@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from gridform import named_formation, plan_transition
 from gridform.exceptions import InfeasibleTransitionError
 from gridform.graph import free_graph
-from gridform.optimal import improve, solve_exact
+from gridform.optimal import methods, solve_exact
 from gridform.optimal.bounds import visit_bounds
 from gridform.optimal.flow import arc_flows
 from gridform.optimal.network import cell_distances
@@ -167,11 +167,11 @@ def test_auto_uses_the_routed_flow_on_big_networks(monkeypatch, following):
         pipe = plan_transition(s, t, blocked, following=following, method="pipeline")
     except InfeasibleTransitionError:  # pragma: no cover - the draw is fixed
         pytest.fail("the fixed instance must be solvable")
-    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 100)
-    monkeypatch.setattr(improve, "AUTO_WINDOW_ARCS", 0)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS", 100)
+    monkeypatch.setattr(methods, "AUTO_WINDOW_ARCS", 0)
     calls = []
-    real = improve._routed
-    monkeypatch.setattr(improve, "_routed", lambda *a: calls.append(a) or real(*a))
+    real = methods._routed
+    monkeypatch.setattr(methods, "_routed", lambda *a: calls.append(a) or real(*a))
     one = plan_transition(s, t, blocked, following=following)
     two = plan_transition(s, t, blocked, following=following)
     assert calls, "the routed flow was not tried"
@@ -187,14 +187,14 @@ def test_auto_flow_cap_grows_with_the_agents(monkeypatch):
     auto reaches the optimum (column -> line, N = 8: 7 steps, optimum 4)."""
     start, target = named_formation("column", 8), named_formation("line", 8)
     plan = plan_transition(start, target, following=True, method="pipeline")
-    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 10)  # too small for any network
-    monkeypatch.setattr(improve, "AUTO_ROUTED_ARCS", 10)
-    monkeypatch.setattr(improve, "AUTO_WINDOW_ARCS", 10)
-    monkeypatch.setattr(improve, "AUTO_MAX_ARCS", 10)
-    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 0)
-    stuck = improve.improve_plan(plan, method="auto", time_limit=None)
-    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 10**6)  # 8 agents: 8e6 arcs
-    freed = improve.improve_plan(plan, method="auto", time_limit=None)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS", 10)  # too small for any network
+    monkeypatch.setattr(methods, "AUTO_ROUTED_ARCS", 10)
+    monkeypatch.setattr(methods, "AUTO_WINDOW_ARCS", 10)
+    monkeypatch.setattr(methods, "AUTO_MAX_ARCS", 10)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS_PER_AGENT", 0)
+    stuck = methods.apply_method(plan, method="auto", time_limit=None)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS_PER_AGENT", 10**6)  # 8 agents: 8e6 arcs
+    freed = methods.apply_method(plan, method="auto", time_limit=None)
     assert validate(freed) == [] and validate(stuck) == []
     free = np.ones(plan.shape, dtype=bool)
     exact = solve_exact(free, start, target, following=True, lower=1)

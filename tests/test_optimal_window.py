@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gridform import plan_transition
-from gridform.optimal import improve, solve_exact
+from gridform.optimal import methods, solve_exact
 from gridform.optimal.flow import augmented_arcs, flow_arcs
 from gridform.optimal.network import time_network
 from gridform.optimal.planner import extract
@@ -130,13 +130,13 @@ def test_auto_repairs_windows_when_the_network_is_too_big(monkeypatch):
     rng = np.random.default_rng(3)
     s, t, blocked = _random_transition(rng, 16, 16, 60, 0.1)
     pipe = plan_transition(s, t, blocked, following=True, method="pipeline")
-    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS", 0)
-    monkeypatch.setattr(improve, "AUTO_FLOW_ARCS_PER_AGENT", 0)
-    monkeypatch.setattr(improve, "AUTO_ROUTED_ARCS", 0)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS", 0)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS_PER_AGENT", 0)
+    monkeypatch.setattr(methods, "AUTO_ROUTED_ARCS", 0)
     auto = plan_transition(s, t, blocked, following=True)
     rep = window_repair(~blocked, pipe.trajectory, lower=pipe.metrics.lb_makespan,
-                        max_arcs=improve.AUTO_WINDOW_ARCS,
-                        window_arcs=improve.AUTO_WINDOW_EACH)  # fmt: skip
+                        max_arcs=methods.AUTO_WINDOW_ARCS,
+                        window_arcs=methods.AUTO_WINDOW_EACH)  # fmt: skip
     assert validate(auto) == []
     assert auto.metrics.makespan == min(rep.makespan, pipe.metrics.makespan)
 

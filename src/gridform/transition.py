@@ -693,7 +693,7 @@ def plan_transition(
         ``auto`` (the default of ``safe``): the same where the model is small
         enough (a size estimate), within a deterministic budget of solver work,
         so the same plan on every machine; a plan already at the lower bound is
-        returned at once (see :mod:`gridform.optimal.improve`). Neither is ever worse than the
+        returned at once (see :mod:`gridform.optimal.methods`). Neither is ever worse than the
         pipeline's plan; both give plans whose ``model`` is the DES model of
         their paths, dispatched in the plan's order.
     time_limit : float, optional
@@ -756,13 +756,13 @@ def plan_transition(
     if use_method == "pipeline" or deadline.expired():
         return plan
     # lazy: gridform.optimal is not part of `import gridform` (about 70 ms)
-    from .optimal.improve import estimate_arcs, improve_plan
+    from .optimal.methods import apply_method, estimate_arcs
 
     if use_method == "optimal" and plan.done:
         arcs = estimate_arcs(~O, s, t, plan.metrics.makespan)
         what = f"method='optimal' (a time-expanded model of about {arcs:,} arcs)"
         check_memory(BASE_BYTES + arcs * BYTES_PER_ARC, max_memory, what=what)
-    return improve_plan(plan, method=use_method, time_limit=deadline.left())
+    return apply_method(plan, method=use_method, time_limit=deadline.left())
 
 
 def _settings(

@@ -71,8 +71,8 @@ __all__ = [
     "AUTO_SOC_ARCS",
     "AUTO_WINDOW_ARCS",
     "AUTO_WINDOW_EACH",
+    "apply_method",
     "estimate_arcs",
-    "improve_plan",
     "largest_makespan",
 ]
 
@@ -228,7 +228,7 @@ def _mark(plan, method: str, lb: int, soc_opt: bool, seconds: float):
     return replace(plan, metrics=metrics)
 
 
-def improve_plan(plan, *, method: str, time_limit: float | None):
+def apply_method(plan, *, method: str, time_limit: float | None):
     """Improve a complete pipeline ``plan`` with the exact model (see the module doc).
 
     Parameters
