@@ -133,7 +133,7 @@ def _worker(payload: dict[str, Any]) -> None:
         from gridform.baselines import optimal_makespan
 
         t0 = time.perf_counter()
-        opt = optimal_makespan(blocked, starts, goals, following=following)
+        opt = optimal_makespan(starts, goals, blocked, following=following)
         worker_output({"opt": int(opt.makespan), "wall": time.perf_counter() - t0})
         return
     # the planner imports scipy on first use: import it before the clock starts (the

@@ -55,7 +55,7 @@ def main() -> None:
             soc_proven: dict[str, int] = {}
             for a, b in PAIRS:
                 s, t = named_formation(a, n), named_formation(b, n)
-                lb = bottleneck_lower_bound(~free, s, t)
+                lb = bottleneck_lower_bound(s, t, ~free)
                 opt = None
                 for be in backends + (["flow"] if f else []):
                     if n not in args.sizes:

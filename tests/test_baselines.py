@@ -105,21 +105,21 @@ def test_row_shift_following_vs_strict():
     free = np.ones((1, 4), dtype=bool)
     starts = [[0, 0], [0, 1], [0, 2]]
     goals = [[0, 1], [0, 2], [0, 3]]
-    loose = optimal_makespan(~free, starts, goals, following=True)
-    strict = optimal_makespan(~free, starts, goals, following=False)
+    loose = optimal_makespan(starts, goals, ~free, following=True)
+    strict = optimal_makespan(starts, goals, ~free, following=False)
     assert (loose.makespan, strict.makespan) == (1, 3)
     assert loose.following is True and strict.following is False
     assert loose.lower_bound == strict.lower_bound == 1
     _assert_valid(loose, free, starts, goals, True)
     _assert_valid(strict, free, starts, goals, False)
     # the goals are a set: any order gives the same optimum
-    assert optimal_makespan(~free, starts, goals[::-1], following=False).makespan == 3
+    assert optimal_makespan(starts, goals[::-1], ~free, following=False).makespan == 3
 
 
 def test_already_there_is_makespan_zero():
     free = np.ones((2, 2), dtype=bool)
     for following in (True, False):
-        plan = optimal_makespan(~free, [[0, 0], [1, 1]], [[1, 1], [0, 0]], following=following)
+        plan = optimal_makespan([[0, 0], [1, 1]], [[1, 1], [0, 0]], ~free, following=following)
         assert plan.makespan == 0
         assert plan.trajectory.tolist() == [[[0, 0], [1, 1]]]
 
@@ -129,12 +129,12 @@ def test_corridor_cell_costs_more_than_the_bottleneck_bound():
     free = np.array([[1, 0, 1], [1, 1, 1], [1, 0, 1]], dtype=bool)
     starts = [[0, 0], [2, 0]]
     goals = [[0, 2], [2, 2]]
-    assert bottleneck_lower_bound(~free, starts, goals) == 4
-    plan = optimal_makespan(~free, starts, goals)
+    assert bottleneck_lower_bound(starts, goals, ~free) == 4
+    plan = optimal_makespan(starts, goals, ~free)
     assert plan.lower_bound == 4
     assert plan.makespan == brute_makespan(free, starts, goals, True) == 5
     _assert_valid(plan, free, starts, goals, True)
-    strict = optimal_makespan(~free, starts, goals, following=False)
+    strict = optimal_makespan(starts, goals, ~free, following=False)
     assert strict.makespan == brute_makespan(free, starts, goals, False) == 6
     _assert_valid(strict, free, starts, goals, False)
 
@@ -143,12 +143,12 @@ def test_filing_into_a_dead_end():
     free = np.array([[1, 1, 1, 1], [1, 0, 0, 0]], dtype=bool)
     starts = [[1, 0], [0, 0]]
     goals = [[0, 2], [0, 3]]
-    assert optimal_makespan(~free, starts, goals).makespan == 3  # the follower is one behind
-    assert optimal_makespan(~free, starts, goals, following=False).makespan == 4
+    assert optimal_makespan(starts, goals, ~free).makespan == 3  # the follower is one behind
+    assert optimal_makespan(starts, goals, ~free, following=False).makespan == 4
 
 
 def test_obstacles_accept_a_zero_one_matrix():
-    plan = optimal_makespan([[0, 0, 1], [0, 0, 0]], [[0, 0]], [[1, 2]])
+    plan = optimal_makespan([[0, 0]], [[1, 2]], [[0, 0, 1], [0, 0, 0]])
     assert plan.makespan == 3
 
 
@@ -171,10 +171,10 @@ def test_agrees_with_brute_force_on_tiny_instances(following):
             want = brute_makespan(free, starts, goals, following)
             if want is None:
                 with pytest.raises(InfeasibleTransitionError, match="cannot be reached"):
-                    optimal_makespan(~free, starts, goals, following=following)
+                    optimal_makespan(starts, goals, ~free, following=following)
                 infeasible += 1
                 continue
-            plan = optimal_makespan(~free, starts, goals, following=following)
+            plan = optimal_makespan(starts, goals, ~free, following=following)
             assert plan.makespan == want, (free.astype(int).tolist(), starts, goals)
             assert plan.lower_bound <= plan.makespan
             _assert_valid(plan, free, starts, goals, following)
@@ -186,8 +186,8 @@ def test_strict_never_below_following():
     rng = np.random.default_rng(7)
     for _ in range(30):
         free, starts, goals = _random_instance(rng, (3, 4), 4, p_block=0.0)
-        loose = optimal_makespan(~free, starts, goals, following=True)
-        strict = optimal_makespan(~free, starts, goals, following=False)
+        loose = optimal_makespan(starts, goals, ~free, following=True)
+        strict = optimal_makespan(starts, goals, ~free, following=False)
         assert loose.lower_bound <= loose.makespan <= strict.makespan
 
 
@@ -206,10 +206,10 @@ def test_trajectory_is_valid_on_small_grids(seed, rows, cols, n, following):
         return
     free, starts, goals = inst
     try:
-        plan = optimal_makespan(~free, starts, goals, following=following)
+        plan = optimal_makespan(starts, goals, ~free, following=following)
     except InfeasibleTransitionError:
         return
-    assert plan.makespan >= bottleneck_lower_bound(~free, starts, goals)
+    assert plan.makespan >= bottleneck_lower_bound(starts, goals, ~free)
     _assert_valid(plan, free, starts, goals, following)
 
 
@@ -224,7 +224,7 @@ def test_swap_free_network_agrees_with_the_gadget_network():
             continue
         free, starts, goals = inst
         try:
-            plan = optimal_makespan(~free, starts, goals)
+            plan = optimal_makespan(starts, goals, ~free)
         except InfeasibleTransitionError:
             continue
         graph = flow_mod._build_graph(free)
@@ -267,7 +267,7 @@ def test_never_above_plan_transition(following):
             continue
         free, starts, goals = inst
         try:
-            opt = optimal_makespan(~free, starts, goals, following=following)
+            opt = optimal_makespan(starts, goals, ~free, following=following)
         except InfeasibleTransitionError:
             continue
         try:
@@ -287,9 +287,9 @@ def test_never_above_plan_transition(following):
 def test_bottleneck_lower_bound():
     free = np.ones((3, 3), dtype=bool)
     # min-max matching: (0,0)->(0,1) and (2,2)->(2,1) both cost 1
-    assert bottleneck_lower_bound(~free, [[0, 0], [2, 2]], [[2, 1], [0, 1]]) == 1
+    assert bottleneck_lower_bound([[0, 0], [2, 2]], [[2, 1], [0, 1]], ~free) == 1
     free[1, :2] = False  # the wall forces a detour for any agent crossing it
-    assert bottleneck_lower_bound(~free, [[0, 0]], [[2, 0]]) == 6
+    assert bottleneck_lower_bound([[0, 0]], [[2, 0]], ~free) == 6
 
 
 # ----------------------------------------------------------------- bad input
@@ -344,36 +344,36 @@ _OPEN = np.zeros((2, 3), dtype=bool)  # no obstacles
 )
 def test_bad_input(obstacles, start, target, error, match):
     with pytest.raises(error, match=match):
-        optimal_makespan(obstacles, start, target)
+        optimal_makespan(start, target, obstacles)
     with pytest.raises(error, match=match):
-        bottleneck_lower_bound(obstacles, start, target)
+        bottleneck_lower_bound(start, target, obstacles)
 
 
 def test_unreachable_goal_names_the_cell():
     free = np.array([[1, 1, 0, 1]], dtype=bool)
     with pytest.raises(InfeasibleTransitionError, match=r"target cell \(0, 3\) cannot be reached"):
-        optimal_makespan(~free, [[0, 0]], [[0, 3]])
+        optimal_makespan([[0, 0]], [[0, 3]], ~free)
     with pytest.raises(InfeasibleTransitionError, match=r"holds 0 starts and 1 targets"):
-        bottleneck_lower_bound(~free, [[0, 0], [0, 1]], [[0, 0], [0, 3]])
+        bottleneck_lower_bound([[0, 0], [0, 1]], [[0, 0], [0, 3]], ~free)
     with pytest.raises(InfeasibleTransitionError, match=r"target cell \(0, 3\)"):
-        optimal_makespan(~free, [[0, 0], [0, 1]], [[0, 0], [0, 3]], following=False)
+        optimal_makespan([[0, 0], [0, 1]], [[0, 0], [0, 3]], ~free, following=False)
 
 
 @pytest.mark.parametrize("bad", [-1, 2.5, True, "3"])
 def test_bad_max_makespan(bad):
     with pytest.raises(InvalidInputError, match="max_makespan must be"):
-        optimal_makespan(_OPEN, [[0, 0]], [[0, 1]], max_makespan=bad)
+        optimal_makespan([[0, 0]], [[0, 1]], _OPEN, max_makespan=bad)
 
 
 @pytest.mark.parametrize("bad", [1, "yes", None])
 def test_bad_following(bad):
     with pytest.raises(InvalidInputError, match="following must be True or False"):
-        optimal_makespan(_OPEN, [[0, 0]], [[0, 1]], following=bad)
+        optimal_makespan([[0, 0]], [[0, 1]], _OPEN, following=bad)
 
 
 def test_starts_as_formation_matrix():
     starts = np.array([[True, False, False], [True, False, False]])
-    plan = optimal_makespan(_OPEN, starts, [[0, 2], [1, 2]])
+    plan = optimal_makespan(starts, [[0, 2], [1, 2]], _OPEN)
     assert plan.makespan == 2
     assert plan.trajectory[0].tolist() == [[0, 0], [1, 0]]
 
@@ -383,12 +383,12 @@ def test_max_makespan_too_small():
     starts, goals = [[0, 0], [0, 1], [0, 2]], [[0, 1], [0, 2], [0, 3]]
     # below the bottleneck bound
     with pytest.raises(InfeasibleTransitionError, match="max_makespan=0"):
-        optimal_makespan(~free, starts, goals, max_makespan=0)
+        optimal_makespan(starts, goals, ~free, max_makespan=0)
     # above the bound but below the strict optimum (3)
     with pytest.raises(InfeasibleTransitionError, match="max_makespan=2"):
-        optimal_makespan(~free, starts, goals, following=False, max_makespan=2)
-    assert optimal_makespan(~free, starts, goals, following=False, max_makespan=3).makespan == 3
-    assert optimal_makespan(~free, starts, goals, max_makespan=1).makespan == 1
+        optimal_makespan(starts, goals, ~free, following=False, max_makespan=2)
+    assert optimal_makespan(starts, goals, ~free, following=False, max_makespan=3).makespan == 3
+    assert optimal_makespan(starts, goals, ~free, max_makespan=1).makespan == 1
 
 
 def test_milp_size_guard(monkeypatch):
@@ -396,11 +396,11 @@ def test_milp_size_guard(monkeypatch):
     free = np.ones((1, 4), dtype=bool)
     starts, goals = [[0, 0], [0, 1], [0, 2]], [[0, 1], [0, 2], [0, 3]]
     with pytest.raises(InvalidInputError, match="more than MAX_MILP_VARIABLES=5"):
-        optimal_makespan(~free, starts, goals, following=False)
-    assert optimal_makespan(~free, starts, goals, following=True).makespan == 1
+        optimal_makespan(starts, goals, ~free, following=False)
+    assert optimal_makespan(starts, goals, ~free, following=True).makespan == 1
 
 
 def test_plan_is_frozen():
-    plan = optimal_makespan(_OPEN, [[0, 0]], [[1, 2]])
+    plan = optimal_makespan([[0, 0]], [[1, 2]], _OPEN)
     with pytest.raises(AttributeError):
         plan.makespan = 0  # type: ignore[misc]

@@ -95,7 +95,7 @@ def test_feasible_agrees_with_a_hand_bfs() -> None:
         s = free[rng.choice(len(free), n, replace=False)]
         t = free[rng.choice(len(free), n, replace=False)]
         want = _bfs_feasible(O, s, t)
-        assert feasible(O, s, t) == want
+        assert feasible(s, t, O) == want
         seen[want] += 1
     assert min(seen.values()) > 20  # both answers were exercised
 

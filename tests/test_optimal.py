@@ -135,7 +135,7 @@ def test_optimal_method_matches_the_baseline_optimum(seed, n, following, density
 
         assert isinstance(exc, InfeasibleTransitionError)
         return
-    base = optimal_makespan(blocked, s, t, following=following)
+    base = optimal_makespan(s, t, blocked, following=following)
     assert validate(plan) == []
     assert plan.metrics.optimal and plan.metrics.method == "optimal"
     assert plan.metrics.makespan == base.makespan == plan.metrics.lb_makespan
@@ -218,7 +218,7 @@ def test_shape_changes_reach_the_proven_optimum(a, b, following):
         plan = plan_transition(s, t, following=following, method=method)
         assert validate(plan) == [] and plan.metrics.optimal
         assert plan.metrics.makespan <= pipe.metrics.makespan
-        base = optimal_makespan(np.zeros(plan.shape, bool), s, t, following=following)
+        base = optimal_makespan(s, t, np.zeros(plan.shape, bool), following=following)
         assert plan.metrics.makespan == base.makespan
     if (a, b) == ("column", "line") and not following:
         assert (pipe.metrics.makespan, plan.metrics.makespan) == (28, 8)
@@ -289,7 +289,7 @@ def test_solve_unlabeled_takes_method():
     best = solve_unlabeled(s, t, blocked, method="optimal")
     assert validate(best) == [] and best.metrics.optimal
     assert best.metrics.makespan <= pipe.metrics.makespan
-    base = optimal_makespan(blocked, s, t, following=False)
+    base = optimal_makespan(s, t, blocked, following=False)
     assert best.metrics.makespan == base.makespan
 
 
@@ -370,7 +370,7 @@ def test_rule_relaxation_gives_a_valid_shorter_plan():
     auto = plan_transition(s, t, blocked)
     assert validate(auto) == [] and validate(pipe) == []
     assert auto.metrics.makespan < pipe.metrics.makespan
-    flow = optimal_makespan(~free, s, t, following=True).makespan
+    flow = optimal_makespan(s, t, ~free, following=True).makespan
     assert auto.metrics.lb_makespan >= flow  # the following optimum bounds the rule's
 
 
@@ -445,7 +445,7 @@ def test_visit_bound_never_exceeds_the_brute_force_optimum(shape, k, stride, fol
             t = np.array(sorted(states[j]), dtype=np.int64)
             lb = visit_bound(free, s, t, following=following)
             assert lb <= dist[j], (s.tolist(), t.tolist(), lb, dist[j])
-            above += lb > bottleneck_lower_bound(~free, s, t)
+            above += lb > bottleneck_lower_bound(s, t, ~free)
     assert above > 0 or following  # the rule's bound sees what the distances cannot
 
 
@@ -489,7 +489,7 @@ def test_phased_flow_plans_keep_the_papers_rule(seed, n):
     s, t, blocked = _random_transition(rng, 6, 7, n, 0.15)
     free = ~blocked
     try:
-        lb = bottleneck_lower_bound(~free, s, t)
+        lb = bottleneck_lower_bound(s, t, ~free)
     except InfeasibleTransitionError:
         return  # a region with more targets than starts: no plan in either model
     phased = solve_exact(free, s, t, following=True, lower=lb, phased=True, soc_backend=None)

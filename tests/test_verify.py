@@ -40,7 +40,7 @@ def test_generated_instance_is_well_formed_and_feasible(i: int) -> None:
     for cells in (inst.start, inst.target):
         assert len({tuple(c) for c in cells.tolist()}) == n
         assert not inst.obstacles[cells[:, 0], cells[:, 1]].any()
-    assert feasible(inst.obstacles, inst.start, inst.target)
+    assert feasible(inst.start, inst.target, inst.obstacles)
 
 
 def test_generated_instance_depends_only_on_seed_and_index() -> None:
@@ -81,10 +81,10 @@ def test_feasible_counts_starts_and_targets_per_component() -> None:
     O = np.zeros((3, 3), dtype=bool)
     O[:, 1] = True  # two columns walled apart
     left, right = [[0, 0]], [[0, 2]]
-    assert feasible(O, np.array(left), np.array([[2, 0]]))
-    assert not feasible(O, np.array(left), np.array(right))
-    assert feasible(O, np.array(left + right), np.array([[2, 2], [1, 0]]))
-    assert not feasible(O, np.array([*left, [1, 0]]), np.array([[2, 2], [1, 0]]))
+    assert feasible(np.array(left), np.array([[2, 0]]), O)
+    assert not feasible(np.array(left), np.array(right), O)
+    assert feasible(np.array(left + right), np.array([[2, 2], [1, 0]]), O)
+    assert not feasible(np.array([*left, [1, 0]]), np.array([[2, 2], [1, 0]]), O)
 
 
 # ------------------------------------------------------------------ ranges / config

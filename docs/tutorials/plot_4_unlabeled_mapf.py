@@ -56,7 +56,7 @@ for following in (False, True):
 # network gives the least makespan (under the paper's rule it is a 0/1 program
 # solved with HiGHS, seconds to minutes on maps like this one):
 
-best = optimal_makespan(blocked, starts, goals, following=True)
+best = optimal_makespan(starts, goals, blocked, following=True)
 print("optimal makespan (following=True):", best.makespan)
 
 # %%
@@ -76,7 +76,7 @@ for n in (50, 100, 200, 300):
     plan = solve_unlabeled(s, g, blocked, following=True)
     seconds = time.perf_counter() - t0
     assert validate(plan) == []
-    opt = optimal_makespan(blocked, s, g, following=True).makespan
+    opt = optimal_makespan(s, g, blocked, following=True).makespan
     rows.append((n, plan.metrics.makespan, opt, seconds))
     print(f"N={n:3d}: makespan {plan.metrics.makespan:3d}, optimum {opt:3d}, {seconds:.2f} s")
 

@@ -9,7 +9,7 @@ Examples
 --------
 >>> import numpy as np
 >>> from gridform.baselines import optimal_makespan
->>> optimal_makespan(np.zeros((2, 2), dtype=bool), [[0, 0]], [[1, 1]]).makespan
+>>> optimal_makespan([[0, 0]], [[1, 1]], np.zeros((2, 2), dtype=bool)).makespan
 2
 """
 

@@ -130,11 +130,16 @@ def _check_obstacles(obstacles: Any) -> BoolGrid:
         )
     if arr.dtype != np.bool_:
         if not np.isin(arr, (0, 1)).all():
-            raise InvalidObstaclesError("obstacles must be a binary matrix (True/1 = blocked)")
+            hint = ""
+            if arr.shape[1] == 2:  # cells: a call in the old order
+                hint = "; it looks like cells: the order is (start, target, obstacles)"
+            raise InvalidObstaclesError(
+                f"obstacles must be a binary matrix (True/1 = blocked){hint}"
+            )
     return ~arr.astype(bool)
 
 
-def _check_instance(obstacles: Any, start: Any, target: Any) -> tuple[BoolGrid, Cells, Cells]:
+def _check_instance(start: Any, target: Any, obstacles: Any) -> tuple[BoolGrid, Cells, Cells]:
     grid = _check_obstacles(obstacles)
     shape = (int(grid.shape[0]), int(grid.shape[1]))
     s = as_cells(start, shape, name="start")
@@ -229,7 +234,7 @@ def _bottleneck(cost: NDArray[np.float64]) -> int:
     return int(values[lo])
 
 
-def bottleneck_lower_bound(obstacles: Any, start: Any, target: Any) -> int:
+def bottleneck_lower_bound(start: Any, target: Any, obstacles: Any) -> int:
     """The bottleneck lower bound on the makespan: min over matchings of the max distance.
 
     Distances are 4-connected BFS distances through the free cells. No plan (in
@@ -237,10 +242,10 @@ def bottleneck_lower_bound(obstacles: Any, start: Any, target: Any) -> int:
 
     Parameters
     ----------
-    obstacles : array_like of bool, shape (R, C)
-        The obstacle matrix O, ``True`` on blocked cells.
     start, target : array_like of int, shape (N, 2)
         ``(row, col)`` cells; ``target`` is an unordered set.
+    obstacles : array_like of bool, shape (R, C)
+        The obstacle matrix O, ``True`` on blocked cells.
 
     Raises
     ------
@@ -253,10 +258,10 @@ def bottleneck_lower_bound(obstacles: Any, start: Any, target: Any) -> int:
     Examples
     --------
     >>> import numpy as np
-    >>> bottleneck_lower_bound(np.zeros((1, 4), bool), [[0, 0], [0, 1]], [[0, 2], [0, 3]])
+    >>> bottleneck_lower_bound([[0, 0], [0, 1]], [[0, 2], [0, 3]], np.zeros((1, 4), bool))
     2
     """
-    grid, s, g = _check_instance(obstacles, start, target)
+    grid, s, g = _check_instance(start, target, obstacles)
     graph = _build_graph(grid)
     s_idx = graph.index[s[:, 0], s[:, 1]]
     g_idx = graph.index[g[:, 0], g[:, 1]]
@@ -435,9 +440,9 @@ def _gallop(lo: int, hi: int | None, test: Callable[[int], IntArray | None]) -> 
 
 
 def optimal_makespan(
-    obstacles: Any,
     start: Any,
     target: Any,
+    obstacles: Any,
     *,
     following: bool = True,
     max_makespan: int | None = None,
@@ -450,14 +455,14 @@ def optimal_makespan(
 
     Parameters
     ----------
-    obstacles : array_like of bool, shape (R, C)
-        The obstacle matrix O: ``True`` (or 1) on blocked cells.
     start : array_like of int, shape (N, 2)
         ``(row, col)`` start cells, one per agent; the trajectory follows this order.
         (A boolean formation matrix of the grid's shape is also read, agents in
         row-major order, as by :func:`gridform.grid.as_cells`.)
     target : array_like of int, shape (N, 2)
         ``(row, col)`` target cells, a set (order has no meaning).
+    obstacles : array_like of bool, shape (R, C)
+        The obstacle matrix O: ``True`` (or 1) on blocked cells.
     following : bool, default True
         ``True``: standard MAPF, an agent may enter a cell another agent leaves in
         the same step (max flow on the time-expanded network; fast, hundreds of
@@ -503,15 +508,15 @@ def optimal_makespan(
     >>> obstacles = np.zeros((1, 4), dtype=bool)
     >>> start = [[0, 0], [0, 1], [0, 2]]
     >>> target = [[0, 1], [0, 2], [0, 3]]
-    >>> optimal_makespan(obstacles, start, target).makespan
+    >>> optimal_makespan(start, target, obstacles).makespan
     1
-    >>> plan = optimal_makespan(obstacles, start, target, following=False)
+    >>> plan = optimal_makespan(start, target, obstacles, following=False)
     >>> plan.makespan
     3
     >>> plan.trajectory[:, :, 1].tolist()
     [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]
     """
-    grid, s, g = _check_instance(obstacles, start, target)
+    grid, s, g = _check_instance(start, target, obstacles)
     as_bool(following, "following")
     if max_makespan is not None:
         max_makespan = as_int(max_makespan, "max_makespan", minimum=0)

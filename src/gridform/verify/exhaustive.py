@@ -98,7 +98,7 @@ def exhaustive_check(
     rows, cols = (int(v) for v in shape)
     for grid, s, t in instances:
         cases += 1
-        ok = feasible(grid, s, t)
+        ok = feasible(s, t, grid)
         expected += not ok
         inst = Instance((rows, cols), s, t, grid)
         r = run_trial(inst, policy=policy, index=cases - 1)

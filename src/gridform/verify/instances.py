@@ -8,7 +8,7 @@ independently of the planner (its own component count, on purpose: it checks
 Examples
 --------
 >>> inst = generate_instance(1, 0, agents=(3, 3), obstacles=(0.0, 0.0))
->>> inst.shape, len(inst.start), feasible(inst.obstacles, inst.start, inst.target)
+>>> inst.shape, len(inst.start), feasible(inst.start, inst.target, inst.obstacles)
 ((7, 7), 3, True)
 """
 
@@ -138,26 +138,26 @@ def generate_one(
     )
 
 
-def feasible(obstacles: BoolGrid, start: Cells, target: Cells) -> bool:
+def feasible(start: Cells, target: Cells, obstacles: BoolGrid) -> bool:
     """Whether every target can be reached: per 4-connected free component, #starts == #targets.
 
     Independent of the planner (``scipy.ndimage.label`` with the 4-neighbour cross).
 
     Parameters
     ----------
-    obstacles : (R, C) bool ndarray
-        The obstacle matrix O.
     start : (N, 2) int array
         The agents' cells.
     target : (N, 2) int array
         The target cells.
+    obstacles : (R, C) bool ndarray
+        The obstacle matrix O.
 
     Examples
     --------
     >>> O = np.array([[0, 1, 0]], dtype=bool)      # . # .
-    >>> feasible(O, np.array([[0, 0]]), np.array([[0, 2]]))
+    >>> feasible(np.array([[0, 0]]), np.array([[0, 2]]), O)
     False
-    >>> feasible(O, np.array([[0, 0]]), np.array([[0, 0]]))
+    >>> feasible(np.array([[0, 0]]), np.array([[0, 0]]), O)
     True
     """
     from scipy import ndimage
