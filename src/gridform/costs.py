@@ -16,7 +16,19 @@ __all__ = ["TrajectoryCosts", "arrival_costs", "trajectory_costs"]
 
 
 class TrajectoryCosts(TypedDict):
-    """The costs of a trajectory, keyed as :class:`~gridform.transition.TransitionMetrics`."""
+    """The costs of a trajectory, keyed as :class:`~gridform.transition.TransitionMetrics`.
+
+    Attributes
+    ----------
+    makespan : int
+        The last step ``T``.
+    sum_of_costs : int
+        Sum over agents of the step at which each reaches its final cell for good.
+    waiting_steps : int
+        Steps the agents wait before they arrive, summed over agents.
+    moves : int
+        Number of cell changes.
+    """
 
     makespan: int
     sum_of_costs: int
@@ -26,6 +38,15 @@ class TrajectoryCosts(TypedDict):
 
 def trajectory_costs(traj: Trajectory) -> TrajectoryCosts:
     """Makespan, sum of costs, waiting steps and moves of a ``(T+1, N, 2)`` trajectory.
+
+    Parameters
+    ----------
+    traj : (T+1, N, 2) int array
+        The cells of every agent at every step.
+
+    Returns
+    -------
+    TrajectoryCosts
 
     Examples
     --------
@@ -40,7 +61,18 @@ def trajectory_costs(traj: Trajectory) -> TrajectoryCosts:
 
 
 def arrival_costs(traj: Trajectory) -> tuple[int, int, int]:
-    """Sum of costs (every agent's last arrival), waiting steps and moves."""
+    """Sum of costs (every agent's last arrival), waiting steps and moves.
+
+    Parameters
+    ----------
+    traj : (T+1, N, 2) int array
+        The cells of every agent at every step.
+
+    Returns
+    -------
+    (int, int, int)
+        The sum of costs, the waiting steps and the moves.
+    """
     T = len(traj) - 1
     if T == 0:
         return 0, 0, 0

@@ -399,6 +399,20 @@ def run_engine(model: DESModel, *, following: bool, engine: str) -> tuple[Engine
 
     Both engines give the same trajectory; ``"auto"`` takes the matrix engine up to
     :data:`FAST_ENGINE_ABOVE` rules and the fast one above.
+
+    Parameters
+    ----------
+    model : DESModel
+        The model to run.
+    following : bool
+        The semantics (see :func:`run_matrix_engine`).
+    engine : {'auto', 'matrix', 'fast'}
+        Which engine.
+
+    Returns
+    -------
+    (EngineResult, str)
+        The engine's result and the engine that ran (``"matrix"`` or ``"fast"``).
     """
     if engine == "auto":
         engine = "fast" if model.n_rules > FAST_ENGINE_ABOVE else "matrix"
