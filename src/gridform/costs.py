@@ -12,7 +12,7 @@ import numpy as np
 
 from ._typing import Trajectory
 
-__all__ = ["TrajectoryCosts", "arrival_costs", "trajectory_costs"]
+__all__ = ["arrival_costs", "trajectory_costs"]
 
 
 class TrajectoryCosts(TypedDict):
