@@ -10,7 +10,7 @@ import pytest
 
 from gridform import plan_transition
 from gridform.cli import main
-from gridform.exceptions import InvalidInputError, ResourceLimitError
+from gridform.exceptions import FileFormatError, InvalidInputError, ResourceLimitError
 from gridform.execution import (
     DelayModel,
     Delays,
@@ -18,6 +18,7 @@ from gridform.execution import (
     clock_samples,
     delay_model,
     execute,
+    execute_precedence,
     load_execution,
     min_separation,
     plan_precedence,
@@ -124,6 +125,27 @@ def test_delay_model_checks():
         DelayModel(stall_distribution="normal")  # type: ignore[arg-type]
 
 
+def trajectory_plan(traj, shape, following=False):
+    """The whole ``gridform/plan@1`` dict of a trajectory (each agent's path: its cells
+    without waits; its last cell its target)."""
+    t = np.asarray(traj, dtype=np.int64)
+    paths = [
+        t[np.r_[True, (np.diff(t[:, i], axis=0) != 0).any(axis=1)], i] for i in range(t.shape[1])
+    ]
+    return {
+        "format": "gridform/plan@1",
+        "grid": {"rows": shape[0], "cols": shape[1]},
+        "start": t[0].tolist(),
+        "target": t[-1].tolist(),
+        "targets": t[-1].tolist(),
+        "paths": [p.tolist() for p in paths],
+        "trajectory": t.tolist(),
+        "status": "done",
+        "following": following,
+        "metrics": {},
+    }
+
+
 def _plan(n=8, following=False, a="line", b="circle"):
     grid = (2 * n + 1, 2 * n + 1)
     return plan_transition(
@@ -170,7 +192,7 @@ def test_following_plan_executes_with_arrival_precedence():
     # executed on the clock (both moves in [0, 1]) they come 0.707 cells close
     clock = [np.array([[0.0, 0, 2], [1.0, 1, 2]]), np.array([[0.0, 0, 1], [1.0, 0, 2]])]
     assert min_separation(clock) == pytest.approx(np.sqrt(0.5))
-    ex = execute({"format": "gridform/plan@1", "trajectory": traj, "following": True})
+    ex = execute_precedence(p)
     assert ex.start.tolist() == [0.0, 1.0]
     assert ex.metrics.min_separation == 1.0
 
@@ -178,12 +200,7 @@ def test_following_plan_executes_with_arrival_precedence():
 def test_clock_execution_collides_and_the_executor_does_not():
     """A strict plan; robot 0 moves at half speed. On the clock, robot 1 drives into it."""
     traj = [[[0, 1], [0, 0]], [[0, 2], [0, 0]], [[0, 3], [0, 1]], [[0, 3], [0, 2]]]
-    plan = {
-        "format": "gridform/plan@1",
-        "grid": {"rows": 1, "cols": 4},
-        "trajectory": traj,
-        "following": False,
-    }
+    plan = trajectory_plan(traj, (1, 4))
     prec = plan_precedence(plan)
     d = Delays(
         speed=np.array([0.5, 1.0]),
@@ -227,7 +244,7 @@ def test_execute_refuses_bad_arguments():
     bad = Delays(np.ones(1), np.zeros(1), np.zeros(1), np.ones(1))
     with pytest.raises(InvalidInputError, match=r"delays.speed must have shape \(3,\), got shape"):
         execute(plan, bad)
-    with pytest.raises(InvalidInputError, match="format must be"):
+    with pytest.raises(InvalidInputError, match="field 'format' must be one of"):
         execute({"format": "gridform/instance@1"})
 
 
@@ -308,11 +325,10 @@ def test_the_documented_example_is_valid():
 
 def test_min_separation_above_one_cell():
     """Diagonal neighbours (sqrt 2) and a pair never within 2 cells (None)."""
-    diag = {"format": "gridform/plan@1", "trajectory": [[[0, 0], [1, 1]], [[0, 0], [2, 1]]]}
-    ex = execute(diag)
+    ex = execute_precedence(precedence_from_trajectory([[[0, 0], [1, 1]], [[0, 0], [2, 1]]]))
     assert ex.metrics.min_separation == pytest.approx(np.sqrt(2))
     assert validate_execution(ex.to_dict()) == []
-    far = execute({"format": "gridform/plan@1", "trajectory": [[[0, 0], [0, 3]], [[0, 0], [0, 4]]]})
+    far = execute_precedence(precedence_from_trajectory([[[0, 0], [0, 3]], [[0, 0], [0, 4]]]))
     assert far.metrics.min_separation is None
     d = far.to_dict()
     assert validate_execution(d) == []
@@ -367,25 +383,27 @@ def test_execute_refuses_bad_delays_and_flags():
 
 def test_plan_precedence_checks_the_dict_fields():
     d = plan_to_dict(_plan(3))
-    with pytest.raises(InvalidInputError, match="plan: following must be True or False, got 'fal"):
+    with pytest.raises(FileFormatError, match="plan: field 'following': expected true or false"):
         plan_precedence({**d, "following": "false"})
-    with pytest.raises(InvalidInputError, match=r"plan: grid \(rows, cols\) must be a pair"):
+    with pytest.raises(
+        FileFormatError, match=r"plan: field 'grid': rows and cols must be positive"
+    ):
         plan_precedence({**d, "grid": {"rows": 1.5, "cols": 3}})
     huge = {**d, "grid": {"rows": 10**9, "cols": 10**9}}
-    with pytest.raises(ResourceLimitError, match="plan: grid of 1000000000x1000000000 cells"):
+    with pytest.raises(ResourceLimitError, match="plan: a 1000000000x1000000000 grid needs about"):
         plan_precedence(huge)
-    run = {"format": "gridform/run@1", "world": {"rows": 1e18, "cols": 4}, "frames": [{}]}
-    with pytest.raises(ResourceLimitError, match=r"run: world of 10{18}x4 cells needs about"):
+    run = {"format": "gridform/run@1", "world": {"rows": 10**18, "cols": 4}, "frames": [{}]}
+    with pytest.raises(ResourceLimitError, match=r"a run world of 10{18}x4 cells needs about"):
         plan_precedence(run)
     run["world"] = {"rows": 0, "cols": 4}
-    with pytest.raises(InvalidInputError, match=r"run: world \(rows, cols\) must be positive"):
+    with pytest.raises(FileFormatError, match=r"run world rows and cols must be positive"):
         plan_precedence(run)
     run["world"] = {"rows": 2, "cols": 2}
     run["frames"] = [{"agents": [[0, 10**30]]}]
-    with pytest.raises(InvalidInputError, match="run: malformed 'world' or 'frames'"):
+    with pytest.raises(FileFormatError, match="run frame 0 agents must be a list of"):
         plan_precedence(run)
     run["frames"] = [{"agents": [[0, 0]]}]
-    with pytest.raises(InvalidInputError, match="run: following must be True or False, got 1"):
+    with pytest.raises(FileFormatError, match="run following must be true or false, got 1"):
         plan_precedence({**run, "following": 1})
 
 

@@ -492,8 +492,13 @@ def test_validator_imports_no_planner_code():
             imported.add(("." * node.level) + (node.module or ""))
         elif isinstance(node, ast.Import):
             imported.update(a.name for a in node.names)
-    allowed = {"__future__", "collections.abc", "dataclasses", "typing", "numpy", ".exceptions"}
+    # .formats: the format strings only, a module that imports nothing (checked here)
+    allowed = {"__future__", "collections.abc", "dataclasses", "typing", "numpy", ".formats"}
     assert imported <= allowed, imported - allowed
+    formats = ast.parse((src.parent / "formats.py").read_text())
+    assert [n.module for n in ast.walk(formats) if isinstance(n, (ast.Import, ast.ImportFrom))] == [
+        "__future__"
+    ]
 
 
 # ------------------------------------------------------------------ integration
@@ -664,12 +669,10 @@ def only_kinds(out, kind):
     return out
 
 
-def test_the_validators_own_format_names_agree_with_the_package():
-    """The validator repeats the format names on purpose (it imports no package code)."""
-    from gridform import validator
-    from gridform.execution import fileio
-    from gridform.io import jsonfmt
+def test_the_validator_reads_the_package_format_names():
+    """The validator takes its format strings from the constants-only module."""
+    from gridform import formats, validator
 
-    assert validator.RUN_FORMAT == jsonfmt.RUN_FORMAT
-    assert validator.PLAN_FORMAT == jsonfmt.PLAN_FORMAT
-    assert validator.EXECUTION_FORMAT == fileio.EXECUTION_FORMAT
+    assert validator.RUN_V1 is formats.RUN_V1
+    assert validator.PLAN_V2 is formats.PLAN_V2
+    assert validator.EXECUTION_V1 is formats.EXECUTION_V1

@@ -153,10 +153,15 @@ def test_scene_jumps_fall_back_to_cells():
             "format": "gridform/plan@1",
             "grid": {"rows": 1, "cols": 4},
             "start": [[0, 0]],
+            "target": [[0, 3]],
             "targets": [[0, 3]],
+            "paths": [[[0, 0], [0, 3]]],
             "trajectory": traj,
+            "status": "done",
+            "following": False,
+            "metrics": {},
         }
-    )
+    )  # a well-formed file (load_plan checks the structure; the jump is validate's)
     assert "moves" not in s and s["cells"] == [0, 0, 0, 3]
     np.testing.assert_array_equal(_decode(s), traj)
 
@@ -166,12 +171,18 @@ def test_scene_is_compact_for_10000_agents_x_300_frames():
     n, k_n = 10_000, 300
     steps = rng.integers(-1, 2, size=(k_n - 1, n, 2)) * (rng.random((k_n - 1, n, 1)) < 0.5)
     traj = 500 + np.concatenate([np.zeros((1, n, 2), int), np.cumsum(steps, axis=0)])
+    keep = np.concatenate([np.ones((1, n), bool), (np.diff(traj, axis=0) != 0).any(axis=2)])
     d = {
         "format": "gridform/plan@1",
         "grid": {"rows": 1000, "cols": 1000},
         "start": traj[0].tolist(),
+        "target": traj[-1].tolist(),
         "targets": traj[-1].tolist(),
+        "paths": [traj[keep[:, i], i].tolist() for i in range(n)],
         "trajectory": traj.tolist(),
+        "status": "done",
+        "following": False,
+        "metrics": {},
     }
     page = viewer_html(d)
     assert len(page) < 3.5e6  # one byte per agent and frame, plus frame 0 and the targets
@@ -196,10 +207,10 @@ def test_scene_execution_world_from_file_or_samples(execution_file):
             lambda d: d.update(format="gridform/nope@1"),
             r"field 'format' must be one of .*'gridform/nope@1'",
         ),
-        (lambda d: d.update(robots=[]), r"field 'robots' must be a non-empty list"),
-        (lambda d: d["robots"][1].update(samples=[[0, 1]]), r"robot 1: 'samples' must be"),
-        (lambda d: d["robots"][0]["samples"].reverse(), r"robot 0: sample times must not decrease"),
-        (lambda d: d.update(grid={"rows": 0, "cols": 2}), r"field 'grid' must be positive"),
+        (lambda d: d.update(robots=[]), r"malformed: execution has no 'robots' list"),
+        (lambda d: d["robots"][1].update(samples=[[0, 1]]), r"robots\[1\]\.samples must be"),
+        (lambda d: d["robots"][0]["samples"].reverse(), r"time: robot 0: first sample at t=3.5"),
+        (lambda d: d.update(grid={"rows": 0, "cols": 2}), r"malformed: shape must be positive"),
     ],
 )
 def test_scene_bad_input(change, match):

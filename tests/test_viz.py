@@ -160,6 +160,9 @@ def test_plot_transition_obstacle_matrix_in_dict():
     obs = np.zeros((5, 6), dtype=bool)
     obs[1, 1] = True
     d["obstacles"] = obs.tolist()
+    with pytest.raises(FileFormatError, match="field 'obstacles': item 0 must be a"):
+        plot_transition(d, ax=_axes())  # a plan@1 dict lists cells: checked as load_plan does
+    del d["format"]  # a dict without a format is drawn as far as it goes
     img = plot_transition(d, ax=_axes()).get_images()[0].get_array()
     assert img[1, 1, 3] == 1.0 and img[2, 3, 3] == 0.0
 
@@ -187,7 +190,10 @@ def test_plot_transition_new_figure():
 def test_plot_transition_bad_input():
     with pytest.raises(InvalidInputError, match=r"plan must be a TransitionPlan.*got int"):
         plot_transition(3, ax=_axes())
-    with pytest.raises(FileFormatError, match="plan format must be 'gridform/plan@1', got 'x'"):
+    with pytest.raises(
+        FileFormatError,
+        match=r"plan format must be one of \('gridform/plan@1', 'gridform/plan@2'\), got 'x'",
+    ):
         plot_transition({"format": "x"}, ax=_axes())
     with pytest.raises(FileFormatError, match="no 'grid'"):
         plot_transition({"start": [[0, 0]]}, ax=_axes())

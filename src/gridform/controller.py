@@ -104,7 +104,7 @@ from .exceptions import (
 from .graph import check_components, free_labels
 from .grid import as_cells, as_obstacles, formation_error
 from .obstacles import EPSILON, check_epsilon
-from .transition import TransitionPlan, plan_transition
+from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transition
 
 __all__ = ["BudgetWarning", "FormationController", "StepMetrics"]
 
@@ -320,11 +320,15 @@ class FormationController:
             time_limit=self.time_limit,
         )
         if plan.status != "done":
-            detail = plan.deadlock.describe() if plan.deadlock is not None else plan.status
+            detail = (
+                plan.deadlock.describe() if isinstance(plan.deadlock, Deadlock) else plan.status
+            )
             raise DeadlockError(
                 f"step {len(self.history)}: the transition stopped: {detail}", plan=plan
             )
-        makespan = int(plan.metrics.makespan)
+        pm = plan.metrics
+        assert isinstance(pm, TransitionMetrics)  # a planner's plan (a file's may hold a dict)
+        makespan = int(pm.makespan)
         over = makespan > self.moves_per_step
         if over:
             warnings.warn(
@@ -339,7 +343,7 @@ class FormationController:
         metrics = StepMetrics(
             step=len(self.history),
             makespan=makespan,
-            moves=int(plan.metrics.moves),
+            moves=int(pm.moves),
             budget=self.moves_per_step,
             over_budget=over,
             evading=int((self._desired_matrix & ~F_e).sum()),

@@ -43,7 +43,7 @@ complete schedule, so the result is never worse than without it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -75,7 +75,7 @@ from .exceptions import (
 )
 from .graph import bfs_distance_field, free_graph, l1_cost_matrix
 from .grid import as_cells, as_obstacles, check_shape, default_grid_shape
-from .io import plan_to_dict
+from .io.plan import Deadlock, PlanRecord, TransitionMetrics
 from .limits import BASE_BYTES, BYTES_PER_ARC, Deadline, check_memory, transition_memory
 from .paths import allocate_paths, balance_paths, descend
 from .searches import FieldCache, _BeyondCap
@@ -93,169 +93,21 @@ REPLAN_PATIENCE = 4
 NO_DEADLINE = Deadline(None)
 
 
-@dataclass(frozen=True)
-class TransitionMetrics:
-    """How good a transition schedule is, and how far from the lower bounds.
-
-    Attributes
-    ----------
-    makespan : int
-        The last step T of the trajectory.
-    sum_of_costs : int
-        Sum over agents of the step at which each reaches its final cell for good.
-    waiting_steps : int
-        Steps the agents spend waiting before they arrive, summed over agents.
-    moves : int
-        Number of cell changes.
-    lb_sum_of_costs : int
-        The min-sum assignment cost, a lower bound of ``sum_of_costs``.
-    lb_makespan : int
-        The bottleneck assignment distance (raised by the exact model's relaxation
-        where it ran), a lower bound of ``makespan``.
-    balancing_swaps : int
-        Goal exchanges made by path balancing (the paper's step).
-    repairs, completion_rounds : int
-        How much the ``safe`` policy had to do: repairs after a deadlock, rounds
-        of the completion phase.
-    replans : int
-        How many of the ``improve`` re-plans were kept.
-    t_assign, t_paths, t_model, t_engine, t_exact : float
-        Wall-clock seconds (all tries included) in the assignment, the path
-        allocation, building the DES model, the engine, and the exact model
-        (``method="auto"``/``"optimal"``).
-    method : str
-        The method that made the plan: ``"pipeline"``, ``"auto"`` or ``"optimal"``.
-    optimal : bool
-        ``makespan == lb_makespan``: the makespan is proven optimal.
-    soc_optimal : bool
-        The sum of costs is proven least among the plans of this makespan.
-    """
-
-    makespan: int
-    sum_of_costs: int
-    waiting_steps: int
-    moves: int
-    lb_sum_of_costs: int
-    lb_makespan: int
-    balancing_swaps: int = 0
-    repairs: int = 0
-    completion_rounds: int = 0
-    replans: int = 0
-    t_assign: float = 0.0
-    t_paths: float = 0.0
-    t_model: float = 0.0
-    t_engine: float = 0.0
-    method: str = "pipeline"
-    optimal: bool = False
-    soc_optimal: bool = False
-    t_exact: float = 0.0
-
-    @property
-    def t_total(self) -> float:
-        return self.t_assign + self.t_paths + self.t_model + self.t_engine + self.t_exact
-
-    @property
-    def gap(self) -> float:
-        """``makespan / lb_makespan`` (1.0 when both are 0): how far from the bound."""
-        return self.makespan / self.lb_makespan if self.lb_makespan else 1.0
-
-
-@dataclass(frozen=True)
-class Deadlock:
-    """Where a schedule stopped: the step and each waiting agent's reason.
-
-    Attributes
-    ----------
-    step : int
-        The step at which no rule could fire any more.
-    waits : tuple of gridform.des.Wait
-        One record per waiting agent: its cell, its next cell and what blocks it.
-    """
-
-    step: int
-    waits: tuple[Wait, ...]
-
-    def describe(self) -> str:
-        lines = [f"deadlock at step {self.step}:"]
-        lines += ["  " + w.describe() for w in self.waits]
-        return "\n".join(lines)
-
-
 @dataclass(frozen=True, eq=False)
-class TransitionPlan:
-    """A planned formation transition (its place in the pipeline: ``docs/architecture.md``).
+class TransitionPlan(PlanRecord):
+    """A planned formation transition: the plan record the planners return.
 
-    Attributes
-    ----------
-    shape : (int, int)
-        The grid ``(R, C)``.
-    obstacles : (R, C) bool ndarray
-        The obstacle matrix O.
-    start : (N, 2) int ndarray
-        Start cells, in agent order.
-    target : (N, 2) int ndarray
-        The target formation as given (a set: its order has no meaning).
-    assigned : (N, 2) int ndarray
-        Where each agent ends: its assigned cell of ``target``, in start order
-        (the key ``targets`` of plan files).
-    paths : tuple of (L_n, 2) int ndarrays
-        The cells each agent walks, from its start to its target.
-    model : DESModel or None
-        The matrix model of those paths; the matrix engine run on it reproduces
-        ``trajectory``.
-    trajectory : (T+1, N, 2) int ndarray
-        Every agent's cell at every step; ``trajectory[0] == start``.
-    status : {'done', 'deadlock'}
-        Whether every agent reached its target.
-    deadlock : Deadlock or None
-        At a deadlock: the step and what each waiting agent waits for.
-    metrics : TransitionMetrics
-        Makespan, sum of costs, lower bounds, effort and timings.
-    policy : {'safe', 'paper'}
-        The policy the plan was made with.
-    following : bool
-        ``True``: standard MAPF semantics (an agent may follow into a cell vacated in
-        the same step).
-    engine : {'matrix', 'fast'}
-        The engine that ran the DES model.
-    extra : dict
-        Further details of the planner (for diagnostics; not part of the file formats).
+    The fields are those of :class:`gridform.io.PlanRecord` (the record
+    :func:`gridform.io.load_plan` reads a file into, and which every consumer of a
+    plan takes); this class adds the methods that draw it, which need
+    :mod:`gridform.viz` (a layer above the files, ``docs/architecture.md``).
 
     Examples
     --------
     >>> plan = plan_transition([[0, 0], [0, 1]], [[1, 0], [1, 1]], shape=(2, 2))
-    >>> plan.status, plan.metrics.makespan, plan.trajectory.shape
-    ('done', 1, (2, 2, 2))
+    >>> plan.status, plan.metrics.makespan, plan.trajectory.shape, plan.makespan
+    ('done', 1, (2, 2, 2), 1)
     """
-
-    shape: tuple[int, int]
-    obstacles: BoolGrid
-    start: Cells
-    target: Cells
-    assigned: Cells
-    paths: tuple[Cells, ...]
-    model: DESModel | None
-    trajectory: Trajectory
-    status: str
-    deadlock: Deadlock | None
-    metrics: TransitionMetrics
-    policy: str = "safe"
-    following: bool = False
-    engine: str = "fast"
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def done(self) -> bool:
-        return self.status == "done"
-
-    @property
-    def n_agents(self) -> int:
-        return int(len(self.start))
-
-    def to_dict(self) -> dict[str, Any]:
-        """The plan as a ``gridform/plan@1`` dict (see ``docs/formats.md``)."""
-
-        return plan_to_dict(self)
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
         """Draw the plan (:func:`gridform.viz.plot_transition`).
@@ -267,7 +119,6 @@ class TransitionPlan:
         **kwargs
             Passed on to :func:`gridform.viz.plot_transition`.
         """
-
         return plot_transition(self, ax=ax, **kwargs)
 
     def view(self, path: Any = None, *, overwrite: bool = False) -> Any:
@@ -759,7 +610,7 @@ def plan_transition(
     from .optimal.methods import apply_method, estimate_arcs
 
     if use_method == "optimal" and plan.done:
-        arcs = estimate_arcs(~O, s, t, plan.metrics.makespan)
+        arcs = estimate_arcs(~O, s, t, plan.makespan)
         what = f"method='optimal' (a time-expanded model of about {arcs:,} arcs)"
         check_memory(BASE_BYTES + arcs * BYTES_PER_ARC, max_memory, what=what)
     return apply_method(plan, method=use_method, time_limit=deadline.left())

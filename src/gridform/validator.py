@@ -61,17 +61,12 @@ from typing import Any
 
 import numpy as np
 
+# the format strings only (a module without code or imports): every file is read
+# here by the validator's own code, not by gridform.io's planner-side readers
+from .formats import EXECUTION_V1, PLAN_V2, RUN_V1
+
 __all__ = ["Violation", "validate", "validate_execution", "validate_run", "validate_trajectory"]
 
-# the format names again, on purpose: the validator imports no package code (they are
-# defined for the package in gridform.io.jsonfmt; tests/test_validator.py checks both agree)
-RUN_FORMAT = "gridform/run@1"
-PLAN_FORMAT = "gridform/plan@1"
-#: the compact plan files (map as text rows, flat arrays); read here by the
-#: validator's own code, a copy on purpose (gridform.io's reader is planner-side)
-PLAN2_FORMAT = "gridform/plan@2"
-INSTANCE_FORMAT = "gridform/instance@1"
-EXECUTION_FORMAT = "gridform/execution@1"
 
 Cell = tuple[int, int]
 
@@ -548,7 +543,7 @@ def validate(plan: Any, instance: Any = None) -> list[Violation]:
     ['jump']
     """
     try:
-        if isinstance(plan, Mapping) and plan.get("format") == PLAN2_FORMAT:
+        if isinstance(plan, Mapping) and plan.get("format") == PLAN_V2:
             plan = _expand_plan2(plan)
         prob = _problem(
             instance if instance is not None else plan,
@@ -862,8 +857,8 @@ def validate_run(run: Mapping[str, Any]) -> list[Violation]:
         run = run.to_dict()  # a Run or a RunFile: judged by the dict it writes
     if not isinstance(run, Mapping):
         return [_malformed(f"run must be a JSON object, got {type(run).__name__}")]
-    if run.get("format") != RUN_FORMAT:
-        return [_malformed(f"run format must be {RUN_FORMAT!r}, got {run.get('format')!r}")]
+    if run.get("format") != RUN_V1:
+        return [_malformed(f"run format must be {RUN_V1!r}, got {run.get('format')!r}")]
     try:
         shape, blocked, parsed = _run_frames(run)
         following, status = _run_flags(run)
@@ -1175,8 +1170,8 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     if not isinstance(execution, Mapping):
         return [_malformed(f"execution must be a JSON object, got {type(execution)}")]
     fmt = execution.get("format")
-    if fmt != EXECUTION_FORMAT:
-        return [_malformed(f"execution format must be {EXECUTION_FORMAT!r}, got {fmt!r}")]
+    if fmt != EXECUTION_V1:
+        return [_malformed(f"execution format must be {EXECUTION_V1!r}, got {fmt!r}")]
     try:
         grid = execution.get("grid")
         if grid is not None and not isinstance(grid, Mapping):

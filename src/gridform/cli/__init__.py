@@ -5,7 +5,8 @@ in the private modules of this package, one module per subcommand (``_transition
 ``_validate``, ...). Each module defines ``register(subparsers)`` that adds its
 parser and sets ``func`` to a function ``(args) -> int``.
 
-Exit codes (:data:`EPILOG`, printed by ``gridform --help``): 0 success; 1 a
+Exit codes (defined once, in ``cli/_exit.py``; :data:`EPILOG`, printed by
+``gridform --help``): 0 success; 1 a
 validation found violations (or a campaign failures, or a group did not reach its
 goal); 2 bad input, including a job over the memory limit (one readable line on
 stderr, no traceback); 3 a schedule deadlocked; 4 the time limit ran out before
@@ -23,6 +24,15 @@ from collections.abc import Sequence
 from .. import __version__
 from ..exceptions import GridformError, TimeLimitError
 from ..limits import memory_limit, parse_size
+from ._exit import (
+    EPILOG,
+    EXIT_BAD_INPUT,
+    EXIT_DEADLOCK,
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    EXIT_OK,
+    EXIT_TIME_LIMIT,
+)
 
 __all__ = [
     "EPILOG",
@@ -36,22 +46,6 @@ __all__ = [
     "main",
 ]
 
-EXIT_OK = 0
-EXIT_INVALID = 1
-EXIT_BAD_INPUT = 2
-EXIT_DEADLOCK = 3
-EXIT_TIME_LIMIT = 4
-EXIT_INTERRUPTED = 130
-
-EPILOG = """\
-exit codes:
-  0    success
-  1    violations found (validate, solve), failures (verify), goal not reached (simulate)
-  2    bad input, or a job over the memory limit (--max-memory): one line on stderr
-  3    a schedule deadlocked (--policy paper)
-  4    the time limit (--time-limit) ran out before any result
-  130  interrupted (Ctrl-C)
-"""
 
 #: subcommand modules, in the order their commands appear in ``--help``
 _COMMANDS = (

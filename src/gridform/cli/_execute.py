@@ -1,6 +1,7 @@
 """``gridform execute PLAN_OR_RUN.json``: run a plan in continuous time under delays.
 
-Reads a ``gridform/plan@1`` plan or a ``gridform/run@1`` run, executes its moves
+Reads a ``gridform/plan@2`` (or ``@1``) plan or a ``gridform/run@1`` run
+(:func:`gridform.io.as_plan_or_run`), executes its moves
 with :func:`gridform.execution.execute` (the event-driven supervisor) under the
 delay model given by the options, prints the metrics and, with ``--out``, writes
 the ``gridform/execution@1`` file (checked by ``gridform validate``). Exit 0 done,
@@ -14,10 +15,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .._decode import check_input_file
-from ..exceptions import FileFormatError
 from ..io.outputs import check_outputs
-from ..io.records import PlanFile, RunFile
+from ..io.plan import PlanRecord
+from ..io.records import RunFile, as_plan_or_run
+from ._exit import EXIT_OK
 
 __all__ = ["register"]
 
@@ -98,19 +99,9 @@ def delay_from_args(args: argparse.Namespace) -> Any:
     )
 
 
-def load_plan_or_run(path: str) -> PlanFile | RunFile:
+def load_plan_or_run(path: str) -> PlanRecord | RunFile:
     """A plan or run file (structure checked), or a FileFormatError."""
-    from ..io import PLAN_FORMATS, RUN_FORMAT, load_json, load_plan, load_run
-
-    p = check_input_file(path)
-    doc = load_json(p)
-    fmt = doc.get("format") if isinstance(doc, dict) else None
-    if fmt in PLAN_FORMATS:
-        return load_plan(p)  # either version
-    if fmt == RUN_FORMAT:
-        return load_run(p)
-    wanted = ", ".join(repr(f) for f in (*PLAN_FORMATS, RUN_FORMAT))
-    raise FileFormatError(f"{p}: field 'format' must be one of {wanted}, got {fmt!r}")
+    return as_plan_or_run(path, name=str(path))
 
 
 def register(sub: Any) -> None:
@@ -118,7 +109,7 @@ def register(sub: Any) -> None:
         "execute",
         help="execute a plan or run in continuous time under random delays",
         description=(
-            "Execute the moves of a plan (gridform/plan@1) or run (gridform/run@1) with the "
+            "Execute the moves of a plan (gridform/plan@2 or @1) or run (gridform/run@1) with the "
             "event-driven supervisor: a robot enters a cell only after the previous user of "
             "that cell arrived in its next cell. Prints makespan, waiting and minimum "
             "separation; --out writes gridform/execution@1. Exit 0 done, 2 bad input."
@@ -180,4 +171,4 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.out, args.png):
         if path and not args.quiet:
             print(f"wrote {path}", file=sys.stderr)
-    return 0
+    return EXIT_OK

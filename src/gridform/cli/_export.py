@@ -17,8 +17,13 @@ from typing import Any
 import numpy as np
 
 from .._decode import check_input_file
-from ..exceptions import FileFormatError, InvalidInputError
+from ..exceptions import InvalidInputError
+from ..execution import execute
+from ..execution.metric import WorldFrame, metric_trajectories
+from ..formats import EXECUTION_V1
+from ..io import as_execution, as_plan_or_run, load_json
 from ..io.outputs import check_outputs
+from ._exit import EXIT_OK
 
 __all__ = ["register"]
 
@@ -63,24 +68,19 @@ def register(sub: Any) -> None:
 
 
 def _samples(path: str) -> list[np.ndarray]:
-    from ..execution import EXECUTION_FORMAT, execute
-    from ..io import load_json
-    from ._execute import load_plan_or_run
-
-    doc = load_json(check_input_file(path))
-    if isinstance(doc, dict) and doc.get("format") == EXECUTION_FORMAT:
-        robots: Any = doc.get("robots")
-        try:
-            return [np.asarray(r["samples"], dtype=np.float64).reshape(-1, 3) for r in robots]
-        except (TypeError, KeyError, ValueError):
-            raise FileFormatError(f"{path}: field 'robots' is malformed") from None
-    ex = execute(load_plan_or_run(path), separation=False)
+    """The robots' samples of an execution file (checked as ``gridform validate`` checks
+    it: :func:`~gridform.io.as_execution`), or of a plan or run file executed
+    without delays."""
+    p = check_input_file(path)
+    doc = load_json(p)
+    if isinstance(doc, dict) and doc.get("format") == EXECUTION_V1:
+        robots = as_execution(doc, name=str(p))["robots"]
+        return [np.asarray(r["samples"], dtype=np.float64).reshape(-1, 3) for r in robots]
+    ex = execute(as_plan_or_run(doc, name=str(p)), separation=False)
     return [ex.samples(i) for i in range(ex.n_robots)]
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..execution.metric import WorldFrame, metric_trajectories
-
     outs = [(args.mcap, "--mcap"), (args.csv, "--csv"), (args.json, "--json")]
     if not any(p for p, _ in outs):
         raise InvalidInputError("give at least one of --mcap, --csv, --json")
@@ -109,4 +109,4 @@ def run(args: argparse.Namespace) -> int:
         for path, _ in outs:
             if path:
                 print(f"wrote {path}", file=sys.stderr)
-    return 0
+    return EXIT_OK

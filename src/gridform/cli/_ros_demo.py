@@ -21,6 +21,7 @@ from ..execution.metric import WorldFrame
 from ..execution.ros import ros_demo
 from ..io.outputs import check_outputs
 from ._execute import add_delay_options, delay_from_args, load_plan_or_run, summary_line
+from ._exit import EXIT_DEADLOCK, EXIT_OK
 
 __all__ = ["register"]
 
@@ -74,11 +75,11 @@ def run(args: argparse.Namespace) -> int:
         )
     except DeadlockError as exc:
         print(f"gridform ros-demo: {exc}", file=sys.stderr)
-        return 3
+        return EXIT_DEADLOCK
     if not args.quiet:
         print(summary_line(ex, messages=True))
     if args.out:
         save_execution(ex.to_dict(source=Path(args.plan).name), args.out, overwrite=args.force)
         if not args.quiet:
             print(f"wrote {args.out}", file=sys.stderr)
-    return 0
+    return EXIT_OK

@@ -41,7 +41,8 @@ import numpy as np
 
 from .._decode import check_input_file
 from ..exceptions import GridformError
-from ..io import RUN_FORMAT, load_json
+from ..formats import RUN_V1
+from ..io import load_json
 from ..io.outputs import atomic_output, check_output_folder
 from ..limits import check_memory, simulation_memory
 from ..viz import animate_run, plot_formation_error, save_run_summary, save_transition_png
@@ -55,12 +56,10 @@ from ..world import (
     run_scenario,
     save_run,
 )
+from ._exit import EXIT_INVALID, EXIT_OK
 from ._options import add_method_options, check_method_options
 
 __all__ = ["register"]
-
-EXIT_OK = 0
-EXIT_NOT_REACHED = 1
 
 _PER_STEP = (
     "step", "event", "off_desired", "deviation", "moves", "makespan", "holds",
@@ -161,7 +160,7 @@ def _own_demo_folder(out: Path) -> bool:
         return False
     return (
         isinstance(run, dict)
-        and run.get("format") == RUN_FORMAT
+        and run.get("format") == RUN_V1
         and run.get("name") in BUILTIN_SCENARIOS
     )
 
@@ -215,7 +214,7 @@ def _execute(scenario: Scenario, out: Path, args: argparse.Namespace) -> int:
     print(f"pictures written to {out}/: " + ", ".join(p.name for p in pictures))
     if not args.quiet:
         print(f"run written to {out / 'run.json'}, metrics to {out / 'metrics.csv'}")
-    return EXIT_OK if run.status == "goal" else EXIT_NOT_REACHED
+    return EXIT_OK if run.status == "goal" else EXIT_INVALID
 
 
 def _simulate_with_progress(scenario: Scenario, *, quiet: bool) -> Run:

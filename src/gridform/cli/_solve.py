@@ -35,15 +35,13 @@ from ..io import (
     write_mapf_vis,
 )
 from ..io.outputs import atomic_output, check_outputs
+from ..io.plan import Deadlock, TransitionMetrics
 from ..mapf import solve_unlabeled
 from ..validator import validate
+from ._exit import EXIT_DEADLOCK, EXIT_INVALID, EXIT_OK
 from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register", "run"]
-
-EXIT_OK = 0
-EXIT_INVALID = 1
-EXIT_DEADLOCK = 3
 
 #: how many violations the summary lists
 SHOW_VIOLATIONS = 5
@@ -207,6 +205,7 @@ def run(args: argparse.Namespace) -> int:
         write_mapf_vis(plan.trajectory, args.mapf_vis, overwrite=args.force)
         map_copy = _map_beside(map_path, Path(args.mapf_vis), args.force, copy=True)
     m = plan.metrics
+    assert isinstance(m, TransitionMetrics)  # a planner's plan (a file's may hold a dict)
     if not args.quiet:
         print(f"instance: {what} on {map_path.name} ({blocked.shape[0]}x{blocked.shape[1]})")
         print(
@@ -224,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
             f"model {m.t_model:.3f}, engine {m.t_engine:.3f}); repairs {m.repairs}, "
             f"completion rounds {m.completion_rounds}, re-plans kept {m.replans}"
         )
-        if plan.deadlock is not None:
+        if isinstance(plan.deadlock, Deadlock):
             print(plan.deadlock.describe().splitlines()[0])
         if args.out is not None:
             print(f"wrote {args.out}")

@@ -21,6 +21,7 @@ from ..io.outputs import check_outputs
 from ..limits import check_memory, transition_memory
 from ..transition import plan_transition
 from ..viz import save_transition_png
+from ._exit import EXIT_DEADLOCK, EXIT_OK
 from ._options import add_planner_options, check_planner_options
 
 __all__ = ["register"]
@@ -167,4 +168,4 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.out, args.mapf_vis, args.png):
         if path and not args.quiet:
             print(f"wrote {path}", file=sys.stderr)
-    return 0 if plan.done else 3
+    return EXIT_OK if plan.done else EXIT_DEADLOCK

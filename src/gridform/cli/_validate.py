@@ -1,6 +1,6 @@
 """``gridform validate FILE``: check a plan, a run or an instance file.
 
-Design. The file's ``"format"`` key picks the check: a ``gridform/plan@1`` plan goes
+Design. The file's ``"format"`` key picks the check: a ``gridform/plan@2`` (or ``@1``) plan goes
 through :func:`gridform.validator.validate`, a ``gridform/run@1`` run through
 :func:`gridform.validator.validate_run`, a ``gridform/instance@1`` instance through
 :func:`gridform.io.load_instance` (well-formed or an error). Each violation is
@@ -19,21 +19,12 @@ from typing import Any
 
 from .._decode import check_input_file
 from ..exceptions import FileFormatError, InvalidInputError
-from ..io import (
-    INSTANCE_FORMAT,
-    PLAN_FORMAT,
-    PLAN_FORMATS,
-    RUN_FORMAT,
-    load_instance,
-    load_json,
-    load_plan,
-)
-from ..validator import EXECUTION_FORMAT, validate, validate_execution, validate_run
+from ..formats import EXECUTION_V1, INSTANCE_V1, PLAN_FORMATS, PLAN_V1, PLAN_V2, RUN_V1
+from ..io import load_instance, load_json, load_plan
+from ..validator import validate, validate_execution, validate_run
+from ._exit import EXIT_INVALID, EXIT_OK
 
 __all__ = ["register"]
-
-EXIT_OK = 0
-EXIT_INVALID = 1
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -86,11 +77,11 @@ def run(args: argparse.Namespace) -> int:
     fmt = doc.get("format") if isinstance(doc, dict) else None
     if instance is not None and fmt not in PLAN_FORMATS:
         raise InvalidInputError(f"--instance checks plans only; {path} is {fmt!r}")
-    if fmt == INSTANCE_FORMAT:
+    if fmt == INSTANCE_V1:
         inst = load_instance(path)
         rows, cols = inst.shape
         print(
-            f"{path}: well-formed {INSTANCE_FORMAT} ({len(inst.start)} agents, "
+            f"{path}: well-formed {INSTANCE_V1} ({len(inst.start)} agents, "
             f"{rows}x{cols} grid, {int(inst.obstacles.sum())} obstacle cells)"
         )
         return EXIT_OK
@@ -98,18 +89,18 @@ def run(args: argparse.Namespace) -> int:
         plan = load_plan(path)
         violations = validate(plan, instance)
         what = f"{plan.makespan} steps, {plan.n_agents} agents"
-    elif fmt == EXECUTION_FORMAT:
+    elif fmt == EXECUTION_V1:
         violations = validate_execution(doc)
         robots = doc.get("robots")
         what = f"{len(robots) if isinstance(robots, list) else 0} robots, continuous time"
-    elif fmt == RUN_FORMAT:
+    elif fmt == RUN_V1:
         violations = validate_run(doc)
         frames = doc.get("frames")
         what = f"{len(frames) if isinstance(frames, list) else 0} frames"
     else:
         raise FileFormatError(
-            f"{path}: field 'format' must be one of {PLAN_FORMATS[1]!r}, {PLAN_FORMAT!r}, "
-            f"{RUN_FORMAT!r}, {INSTANCE_FORMAT!r}, {EXECUTION_FORMAT!r}, got {fmt!r}"
+            f"{path}: field 'format' must be one of {PLAN_V2!r}, {PLAN_V1!r}, "
+            f"{RUN_V1!r}, {INSTANCE_V1!r}, {EXECUTION_V1!r}, got {fmt!r}"
         )
     malformed = [v for v in violations if v.kind == "malformed"]
     if malformed:  # docs/formats.md: a structurally malformed file is exit 2, one line

@@ -27,12 +27,10 @@ from typing import Any
 from .._checks import as_int, as_optional_int, as_time_limit, as_workers
 from ..exceptions import InvalidInputError
 from ..io.outputs import check_output_folder, check_outputs, write_text_atomic
+from ._exit import EXIT_INVALID, EXIT_OK
 from ._options import add_memory_option
 
 __all__ = ["register"]
-
-EXIT_OK = 0
-EXIT_FAILURES = 1
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -144,5 +142,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"report written to {out}")
     if report.failures:
         print(f"{report.n_failures} failing instance(s) saved under {failures}/")
-        return EXIT_FAILURES
+        return EXIT_INVALID
     return EXIT_OK

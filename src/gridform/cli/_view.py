@@ -18,6 +18,7 @@ from .._decode import check_input_file
 from ..exceptions import FileFormatError
 from ..io.outputs import check_outputs
 from ..viz.viewer import write_viewer
+from ._exit import EXIT_OK
 
 __all__ = ["register"]
 
@@ -54,4 +55,4 @@ def run_view(args: argparse.Namespace) -> int:
         import webbrowser  # here: it imports subprocess and more (~15 ms for every command)
 
         webbrowser.open(page.path.resolve().as_uri())
-    return 0
+    return EXIT_OK

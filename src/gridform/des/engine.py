@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import Trajectory
+from ..io.plan import Wait
 from .algebra import not_, or_, or_and
 from .model import DESModel
 
@@ -56,41 +57,6 @@ __all__ = [
 
 #: ``engine="auto"`` runs the fast engine on models with more rules than this
 FAST_ENGINE_ABOVE = 400
-
-
-@dataclass(frozen=True)
-class Wait:
-    """One agent waiting at a deadlock.
-
-    ``reason`` is ``"occupied"`` (its next cell holds agent ``blocker``) or
-    ``"token"`` (the token of its next cell is held by a rule of agent ``blocker``).
-
-    Attributes
-    ----------
-    agent : int
-        The waiting agent.
-    cell : (int, int)
-        Its cell.
-    next_cell : (int, int)
-        The cell it waits to enter.
-    reason : {'occupied', 'token'}
-        What stops it (see above).
-    blocker : int
-        The agent it waits for.
-    """
-
-    agent: int
-    cell: tuple[int, int]
-    next_cell: tuple[int, int]
-    reason: str
-    blocker: int
-
-    def describe(self) -> str:
-        what = "occupied by" if self.reason == "occupied" else "whose token is held by"
-        return (
-            f"agent {self.agent} at {self.cell} waits for {self.next_cell}, "
-            f"{what} agent {self.blocker}"
-        )
 
 
 @dataclass(frozen=True)

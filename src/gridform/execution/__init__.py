@@ -26,13 +26,12 @@ from __future__ import annotations
 
 from .delays import NO_DELAY, DelayModel, Delays, delay_model, sample_delays
 from .executor import Execution, ExecutionMetrics, clock_samples, execute, execute_precedence
-from .fileio import EXECUTION_FORMAT, execution_to_dict, load_execution, save_execution
+from .fileio import execution_to_dict, load_execution, save_execution
 from .plot import plot_execution, plot_progress
 from .precedence import Precedence, cell_orders, plan_precedence, precedence_from_trajectory
 from .separation import min_separation
 
 __all__ = [
-    "EXECUTION_FORMAT",
     "NO_DELAY",
     "DelayModel",
     "Delays",

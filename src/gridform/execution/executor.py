@@ -386,9 +386,10 @@ def execute(
 
     Parameters
     ----------
-    plan : TransitionPlan, dict
-        A plan (``TransitionPlan`` or ``gridform/plan@1`` dict) or a
-        ``gridform/run@1`` dict (see :func:`~.precedence.plan_precedence`).
+    plan : TransitionPlan, RunFile, Run, str, Path or dict
+        A plan or a run in any form the package produces: the record, a file, a
+        ``gridform/plan@2``, ``gridform/plan@1`` or ``gridform/run@1`` dict (see
+        :func:`~.precedence.plan_precedence`; a malformed one is refused).
     delay : DelayModel or Delays
         The random delays (default: none; every move lasts one time unit), or one
         realisation of them (speeds, late starts, per-move stalls and durations;

@@ -20,11 +20,15 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import FileFormatError
+from ..formats import EXECUTION_V1
+from ..io import as_execution
+from ..io.outputs import write_text_atomic
 
-__all__ = ["EXECUTION_FORMAT", "execution_to_dict", "load_execution", "save_execution"]
-
-EXECUTION_FORMAT = "gridform/execution@1"
+__all__ = [
+    "execution_to_dict",
+    "load_execution",
+    "save_execution",
+]
 
 
 def _sample_rows(s: np.ndarray) -> list[list[float | int]]:
@@ -42,7 +46,7 @@ def execution_to_dict(ex: Any, *, source: str | None = None) -> dict[str, Any]:
         The plan or run file the execution came from, recorded in the dict.
     """
     p = ex.precedence
-    d: dict[str, Any] = {"format": EXECUTION_FORMAT, "source": source}
+    d: dict[str, Any] = {"format": EXECUTION_V1, "source": source}
     if p.shape is not None:
         d["grid"] = {"rows": int(p.shape[0]), "cols": int(p.shape[1])}
         blocked = p.obstacles if p.obstacles is not None else np.zeros(p.shape, dtype=bool)
@@ -88,15 +92,13 @@ def save_execution(d: Mapping[str, Any], path: str | Path, *, overwrite: bool = 
     InvalidInputError
         ``path`` exists and ``overwrite`` is false.
     """
-    from ..io.outputs import write_text_atomic
-
     path = Path(path)
     write_text_atomic(path, _dumps(d), overwrite=overwrite)
     return path
 
 
 def load_execution(path: str | Path) -> dict[str, Any]:
-    """Read an execution file; check its format string and its ``robots`` list.
+    """Read an execution file and check it (:func:`gridform.io.as_execution`).
 
     Parameters
     ----------
@@ -106,14 +108,7 @@ def load_execution(path: str | Path) -> dict[str, Any]:
     Raises
     ------
     FileFormatError
-        Not JSON, another format, or no ``robots`` list.
+        Not JSON, another format, or a malformed execution
+        (:func:`gridform.io.as_execution`).
     """
-    from ..io import load_json
-
-    d = load_json(path)
-    if not isinstance(d, dict) or d.get("format") != EXECUTION_FORMAT:
-        got = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise FileFormatError(f"{path}: field 'format' must be {EXECUTION_FORMAT!r}, got {got!r}")
-    if not isinstance(d.get("robots"), list):
-        raise FileFormatError(f"{path}: field 'robots' must be a list")
-    return d
+    return as_execution(Path(path), name=str(path))

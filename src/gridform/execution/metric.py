@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._checks import as_finite_array, as_real, as_string
+from ..formats import TRAJECTORIES_V1
 from ..io.outputs import atomic_output
 
 __all__ = [
@@ -50,8 +51,6 @@ __all__ = [
     "metric_trajectories",
     "move_time",
 ]
-
-TRAJECTORIES_FORMAT = "gridform/trajectories@1"
 
 
 @dataclass(frozen=True)
@@ -187,7 +186,7 @@ class MetricTrajectories:
         """The ``gridform/trajectories@1`` dict (see ``docs/formats.md``)."""
         f = self.frame
         return {
-            "format": TRAJECTORIES_FORMAT,
+            "format": TRAJECTORIES_V1,
             "frame": {
                 "frame_id": f.frame_id,
                 "cell_size": f.cell_size,

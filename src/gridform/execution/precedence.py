@@ -26,8 +26,9 @@ only join moves of one step: a swap or a rotation, which no continuous motion on
 the lattice can carry out; :func:`precedence_from_trajectory` refuses those.
 
 The order is read off the trajectory, so it works for every plan (transition,
-solve, a world run's frames). Where the plan carries its DES model, the cell order
-is the order of the resource's dispatching token (Algorithm 1); a test pins it.
+solve, a world run's frames), in every form (:func:`gridform.io.as_plan_or_run`).
+Where the plan carries its DES model, the cell order is the order of the
+resource's dispatching token (Algorithm 1); a test pins it.
 
 Examples
 --------
@@ -44,6 +45,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from os import PathLike
 from typing import Any
 
 import numpy as np
@@ -52,12 +54,10 @@ from numpy.typing import NDArray
 from .._checks import as_bool, as_shape, as_trajectory
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import InvalidInputError
-from ..limits import check_memory
+from ..io.plan import PlanRecord
+from ..io.records import RunFile, as_plan_or_run
 
 __all__ = ["Precedence", "cell_orders", "plan_precedence", "precedence_from_trajectory"]
-
-PLAN_FORMAT = "gridform/plan@1"
-RUN_FORMAT = "gridform/run@1"
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,30 +257,6 @@ step 1; a swap or rotation cannot be executed in continuous time
     )
 
 
-def _run_trajectory(run: Mapping[str, Any]) -> tuple[Trajectory, BoolGrid]:
-    """A run's frames as a 4-neighbour trajectory in world cells.
-
-    A diagonal group shift is split into its row and its column part (row first,
-    or column first when the row part crosses a blocked cell), so every step is a
-    stay or a 4-neighbour move. Moving obstacles are not robots of the plan and are
-    not part of its precedence.
-    """
-    world = run.get("world") or {}
-    try:
-        shape = _grid_shape(world, "run: world")
-        blocked = np.zeros(shape, dtype=bool)
-        cells = np.asarray(world.get("blocked") or [], dtype=np.int64).reshape(-1, 2)
-        blocked[cells[:, 0], cells[:, 1]] = True
-        frames = [np.asarray(f["agents"], dtype=np.int64).reshape(-1, 2) for f in run["frames"]]
-    except InvalidInputError:  # a ValueError too: the shape's or the memory's own message
-        raise
-    except (KeyError, TypeError, ValueError, IndexError, OverflowError):
-        raise InvalidInputError("run: malformed 'world' or 'frames'") from None
-    if not frames:
-        raise InvalidInputError("run: 'frames' is empty")
-    return _split_diagonals(frames, blocked), blocked
-
-
 def _split_diagonals(frames: Sequence[Cells], blocked: BoolGrid) -> Trajectory:
     """The frames, each diagonal group shift split in two 4-neighbour steps."""
     shape = blocked.shape
@@ -298,81 +274,58 @@ def _split_diagonals(frames: Sequence[Cells], blocked: BoolGrid) -> Trajectory:
     return np.stack(out)
 
 
-def _grid_shape(grid: Any, name: str) -> tuple[int, int]:
-    """A plan's or run's ``{rows, cols}`` as a shape whose blocked-cell grid fits in memory.
-
-    Raises ``KeyError``/``TypeError`` when the keys are missing (the caller's message).
-    """
-    shape = as_shape((grid["rows"], grid["cols"]), f"{name} (rows, cols)")
-    check_memory(shape[0] * shape[1], what=f"{name} of {shape[0]}x{shape[1]} cells")
-    return shape
-
-
 def plan_precedence(plan: Any) -> Precedence:
-    """The precedence of a plan, a plan dict (``gridform/plan@1``) or a run dict.
+    """The precedence of a plan or a run, in any form the package produces.
 
     Parameters
     ----------
-    plan : TransitionPlan, PlanFile, RunFile or dict
-        A :class:`~gridform.transition.TransitionPlan` or
-        :class:`~gridform.io.PlanFile` (anything with a ``trajectory``), a
-        ``gridform/plan@1`` dict, or a run (:class:`~gridform.io.RunFile` or its
+    plan : TransitionPlan, RunFile, Run, str, Path or dict
+        A plan (the record, a plan file, a ``gridform/plan@2`` or
+        ``gridform/plan@1`` dict), or a run (:class:`~gridform.io.RunFile`, a
+        simulated :class:`~gridform.world.Run`, a run file or its
         ``gridform/run@1`` dict: its frames, diagonal group shifts split in two;
-        see ``_run_trajectory``).
+        see ``_split_diagonals``), read by :func:`gridform.io.as_plan_or_run`, so
+        checked as :func:`gridform.io.load_plan` / :func:`~gridform.io.load_run`
+        check them. Any other object with a ``trajectory`` (and optionally
+        ``shape``, ``obstacles``, ``following``) is read by those attributes.
 
     Returns
     -------
     Precedence
 
+    Raises
+    ------
+    FileFormatError
+        A malformed plan or run (a file or a dict), or one of another format.
+    InvalidInputError
+        No plan or run, or moves that cannot be executed (a jump, two agents on one
+        cell, a swap or rotation).
+
     Examples
     --------
     >>> from gridform import plan_transition
+    >>> from gridform.io import plan_to_compact
     >>> plan = plan_transition([[0, 0], [0, 1]], [[1, 0], [1, 1]], shape=(2, 2))
-    >>> plan_precedence(plan).n_moves
-    2
+    >>> plan_precedence(plan).n_moves, plan_precedence(plan_to_compact(plan)).n_moves
+    (2, 2)
     """
-    from ..io.records import RunFile
-
-    if isinstance(plan, RunFile):  # a run's frames, the shifts split as for its dict
+    if not isinstance(plan, (PlanRecord, RunFile)) and (
+        isinstance(plan, (str, PathLike, Mapping))
+        or not hasattr(plan, "trajectory")
+        or callable(getattr(plan, "to_dict", None))  # a simulated run: read as its file
+    ):
+        plan = as_plan_or_run(plan)
+    if isinstance(plan, RunFile):  # a run's frames, the diagonal shifts split in two
         return precedence_from_trajectory(
             _split_diagonals(list(plan.agents), plan.world),
             following=plan.following,
             shape=(int(plan.world.shape[0]), int(plan.world.shape[1])),
             obstacles=plan.world,
         )
-    if isinstance(plan, Mapping):
-        fmt = plan.get("format")
-        if fmt == RUN_FORMAT:
-            traj, world = _run_trajectory(plan)
-            return precedence_from_trajectory(
-                traj,
-                following=as_bool(plan.get("following", False), "run: following"),
-                shape=(int(world.shape[0]), int(world.shape[1])),
-                obstacles=world,
-            )
-        if fmt not in (PLAN_FORMAT, None) or "trajectory" not in plan:
-            raise InvalidInputError(
-                f"plan: format must be {PLAN_FORMAT!r} or {RUN_FORMAT!r}, got {fmt!r}"
-            )
-        grid = plan.get("grid") or {}
-        shape = _grid_shape(grid, "plan: grid") if "rows" in grid else None
-        blocked: BoolGrid | None = None
-        if shape is not None:
-            blocked = np.zeros(shape, dtype=bool)
-            cells = np.asarray(plan.get("obstacles") or [], dtype=np.int64).reshape(-1, 2)
-            blocked[cells[:, 0], cells[:, 1]] = True
-        return precedence_from_trajectory(
-            plan["trajectory"],
-            following=as_bool(plan.get("following", False), "plan: following"),
-            shape=shape,
-            obstacles=blocked,
-        )
-    if not hasattr(plan, "trajectory"):
-        raise InvalidInputError(f"plan must be a plan or a run, got {type(plan).__name__}")
     shape = getattr(plan, "shape", None)
     return precedence_from_trajectory(
         plan.trajectory,
-        following=bool(getattr(plan, "following", False)),
+        following=as_bool(getattr(plan, "following", False), "plan: following"),
         shape=None if shape is None else tuple(shape),
         obstacles=getattr(plan, "obstacles", None),
     )

@@ -6,7 +6,7 @@ else. See ``docs/formats.md`` for the formats field by field.
 
 =================================  =============================================
 :func:`load_instance` / save       ``gridform/instance@1`` JSON
-:func:`load_plan` / save           ``gridform/plan@2`` JSON (reads ``@1`` too), a :class:`PlanFile`
+:func:`load_plan` / save           ``gridform/plan@2`` JSON (reads ``@1``), a :class:`PlanRecord`
 :func:`load_run`                   ``gridform/run@1`` JSON, a :class:`RunFile`
 :func:`read_map` / ``write_map``   Moving AI ``.map``
 :func:`read_scen`                  Moving AI ``.scen``
@@ -26,12 +26,8 @@ Examples
 
 from __future__ import annotations
 
+from ..formats import INSTANCE_V1, PLAN_FORMATS, PLAN_V1, PLAN_V2, RUN_V1
 from .jsonfmt import (
-    INSTANCE_FORMAT,
-    PLAN_FILE_FORMAT,
-    PLAN_FORMAT,
-    PLAN_FORMATS,
-    RUN_FORMAT,
     Instance,
     instance_from_dict,
     instance_to_dict,
@@ -45,19 +41,36 @@ from .jsonfmt import (
 )
 from .mapfvis import format_mapf_vis, read_mapf_vis, write_mapf_vis
 from .movingai import load_movingai, read_map, read_scen, write_map
-from .records import PlanFile, RunFile, load_plan, load_run
+from .plan import Deadlock, PlanRecord, TransitionMetrics, Wait
+from .records import (
+    RunFile,
+    as_execution,
+    as_plan,
+    as_plan_or_run,
+    as_run,
+    load_plan,
+    load_run,
+    plan_from_dict,
+)
 from .tswap import TswapInstance, find_tswap_map, load_tswap, read_tswap_instance
 
 __all__ = [
-    "INSTANCE_FORMAT",
-    "PLAN_FILE_FORMAT",
-    "PLAN_FORMAT",
+    "INSTANCE_V1",
     "PLAN_FORMATS",
-    "RUN_FORMAT",
+    "PLAN_V1",
+    "PLAN_V2",
+    "RUN_V1",
+    "Deadlock",
     "Instance",
-    "PlanFile",
+    "PlanRecord",
     "RunFile",
+    "TransitionMetrics",
     "TswapInstance",
+    "Wait",
+    "as_execution",
+    "as_plan",
+    "as_plan_or_run",
+    "as_run",
     "find_tswap_map",
     "format_mapf_vis",
     "instance_from_dict",
@@ -69,6 +82,7 @@ __all__ = [
     "load_run",
     "load_tswap",
     "plan_from_compact",
+    "plan_from_dict",
     "plan_to_compact",
     "plan_to_dict",
     "read_map",

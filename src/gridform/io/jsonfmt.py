@@ -39,14 +39,10 @@ from .._checks import as_cell_pairs, as_int_list, first_duplicate
 from .._decode import is_int, load_json_file
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError
+from ..formats import INSTANCE_V1, PLAN_V1, PLAN_V2
 from .outputs import write_text_atomic
 
 __all__ = [
-    "INSTANCE_FORMAT",
-    "PLAN_FILE_FORMAT",
-    "PLAN_FORMAT",
-    "PLAN_FORMATS",
-    "RUN_FORMAT",
     "Instance",
     "instance_from_dict",
     "instance_to_dict",
@@ -59,16 +55,8 @@ __all__ = [
     "save_plan",
 ]
 
-INSTANCE_FORMAT = "gridform/instance@1"
-#: the layout of plan dicts in memory (``plan_to_dict``) and of old plan files
-PLAN_FORMAT = "gridform/plan@1"
-#: the plan files :func:`save_plan` writes (see ``docs/formats.md``)
-PLAN_FILE_FORMAT = "gridform/plan@2"
-#: every plan file version :func:`gridform.io.load_plan` reads
-PLAN_FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT)
 #: the map alphabet of ``gridform/plan@2`` (Moving AI's): free, blocked
 MAP_FREE, MAP_BLOCKED = ".", "@"
-RUN_FORMAT = "gridform/run@1"
 #: plan-file keys whose plan attribute is named otherwise (``TransitionPlan.assigned``)
 _ATTRIBUTE = {"targets": "assigned"}
 
@@ -241,7 +229,7 @@ def instance_from_dict(d: Any, *, source: str = "instance") -> Instance:
     ...
     gridform.exceptions.FileFormatError: instance: field 'target': has 2 cells, 'start' has 1
     """
-    _check_format(d, INSTANCE_FORMAT, source)
+    _check_format(d, INSTANCE_V1, source)
     return _instance_part(d, source)
 
 
@@ -286,7 +274,7 @@ def instance_to_dict(instance: Any) -> dict[str, Any]:
     ({'rows': 2, 'cols': 2}, [[0, 0]], True)
     """
     rows, cols = (int(v) for v in instance.shape)
-    d: dict[str, Any] = {"format": INSTANCE_FORMAT}
+    d: dict[str, Any] = {"format": INSTANCE_V1}
     name = getattr(instance, "name", None)
     if name is not None:
         d["name"] = str(name)
@@ -400,7 +388,7 @@ def plan_to_dict(plan: Any) -> dict[str, Any]:
         _check_plan(plan, "plan")
         return dict(_jsonable(plan))
     rows, cols = (int(v) for v in plan.shape)
-    d: dict[str, Any] = {"format": PLAN_FORMAT}
+    d: dict[str, Any] = {"format": PLAN_V1}
     d.update(_problem_fields(plan, (rows, cols)))
     d["targets"] = np.asarray(plan.assigned, dtype=np.int64).reshape(-1, 2).tolist()
     d["paths"] = [np.asarray(p, dtype=np.int64).reshape(-1, 2).tolist() for p in plan.paths]
@@ -414,6 +402,9 @@ def plan_to_dict(plan: Any) -> dict[str, Any]:
             d[key] = str(value)
     deadlock = getattr(plan, "deadlock", None)
     d["deadlock"] = None if deadlock is None else _as_dict(deadlock)
+    name = getattr(plan, "name", None)
+    if name is not None:
+        d["name"] = str(name)
     return dict(_jsonable(d))
 
 
@@ -469,7 +460,7 @@ def _jsonable(obj: Any) -> Any:
 
 def _check_plan(d: Any, source: str) -> None:
     """Structural check of a plan dict (the validator judges the moves)."""
-    _check_format(d, PLAN_FORMAT, source)
+    _check_format(d, PLAN_V1, source)
     shape = _grid(d, source)
     start = _cells(_require(d, "start", source), "start", source)
     target = _cells(_require(d, "target", source), "target", source)
@@ -592,7 +583,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
     traj = np.asarray(get("trajectory"), dtype=np.int64)
     traj = traj.reshape(traj.shape[0], -1, 2)
     paths = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in get("paths") or ()]
-    d: dict[str, Any] = {"format": PLAN_FILE_FORMAT}
+    d: dict[str, Any] = {"format": PLAN_V2}
     if get("name") is not None:
         d["name"] = str(get("name"))
     d["grid"] = {"rows": shape[0], "cols": shape[1]}
@@ -666,7 +657,7 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     >>> d["obstacles"], d["paths"], d["trajectory"]
     ([[0, 1]], [[[0, 0]]], [[[0, 0]]])
     """
-    _check_format(d, PLAN_FILE_FORMAT, source)
+    _check_format(d, PLAN_V2, source)
     shape = _grid(d, source)
     blocked = _map_grid(_require(d, "map", source), shape, source)
     start = _cells(_require(d, "start", source), "start", source)
@@ -692,7 +683,7 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     pairs = flat.reshape(-1, 2)
     cuts = np.cumsum(lengths)[:-1]
     out: dict[str, Any] = {k: v for k, v in d.items() if k not in ("map", "paths", "trajectory")}
-    out["format"] = PLAN_FORMAT
+    out["format"] = PLAN_V1
     out["obstacles"] = np.argwhere(blocked).tolist()
     out["paths"] = [p.tolist() for p in np.split(pairs, cuts)]
     out["trajectory"] = cells.reshape(int(steps), n, 2).tolist()

@@ -4,21 +4,27 @@ Design. :func:`load_plan` and :func:`load_run` return frozen records of numpy
 arrays, as :func:`~gridform.io.load_instance` returns an
 :class:`~gridform.io.Instance`:
 
-* :class:`PlanFile` -- a ``gridform/plan@2`` (or ``@1``) file: the problem, the
-  assigned targets, the paths, the trajectory, the status and the metrics. It has
-  the attributes of a :class:`~gridform.transition.TransitionPlan` that a file
-  holds (not the DES model: rebuild it with
-  :func:`gridform.optimal.model_of_trajectory` if you need it), so the validator,
-  the pictures, the viewer and the executor take it as they take a plan.
+* a plan file (``gridform/plan@2`` or ``@1``) is read into the plan record,
+  :class:`~gridform.io.plan.PlanRecord` (the planners return its subclass
+  :class:`~gridform.transition.TransitionPlan`, which only adds ``plot()`` and
+  ``view()``), without the DES model (``model=None``; rebuild it with
+  :func:`gridform.optimal.model_of_trajectory` if you need it);
 * :class:`RunFile` -- a ``gridform/run@1`` file: the world, the frames as arrays
   and what the run says about itself.
 
 Both check the structure only (a field of the wrong type or length is a
 :class:`~gridform.exceptions.FileFormatError` naming it); judging the moves is
-the job of :mod:`gridform.validator`. ``to_dict()`` gives the ``plan@1`` /
-``run@1`` dict back. The pictures (:mod:`gridform.viz`) read runs through
-:meth:`RunFile.from_dict` too, so a run is parsed in one place (the validator
-keeps its own reader, on purpose: it checks the others).
+the job of :mod:`gridform.validator`. The plan@1 and plan@2 dicts are the plan
+record's serialisations (:func:`~gridform.io.plan_to_dict`,
+:func:`~gridform.io.plan_to_compact`); ``RunFile.to_dict()`` gives the run@1 dict.
+
+One normalising function per kind, used by every consumer: :func:`as_plan` (a
+record, a path, a plan@1 or plan@2 dict), :func:`as_run` (a :class:`RunFile`, a
+simulated ``Run``, a path, a run@1 dict) and :func:`as_plan_or_run` (either, told
+apart by ``format``); executions: :func:`gridform.execution.as_execution`. The
+pictures (:mod:`gridform.viz`) read runs through :meth:`RunFile.from_dict` too,
+so a run is parsed in one place (the validator keeps its own reader, on purpose:
+it checks the others).
 
 Examples
 --------
@@ -36,25 +42,36 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from os import PathLike, fspath
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
 from .._checks import INT_LIMIT, as_int, as_string
+from .._decode import check_input_file
 from .._typing import BoolGrid, Cells, Trajectory
-from ..exceptions import FileFormatError, GridformError
+from ..exceptions import FileFormatError, GridformError, InvalidInputError
+from ..formats import EXECUTION_V1, PLAN_FORMATS, PLAN_V1, PLAN_V2, RUN_V1
 from .jsonfmt import (
-    PLAN_FILE_FORMAT,
-    RUN_FORMAT,
     _check_format,
     _check_plan,
     load_json,
     plan_from_compact,
-    plan_to_dict,
 )
+from .plan import Deadlock, PlanRecord, TransitionMetrics
 
-__all__ = ["PlanFile", "RunFile", "load_plan", "load_run"]
+__all__ = [
+    "RunFile",
+    "as_execution",
+    "as_plan",
+    "as_plan_or_run",
+    "as_run",
+    "load_plan",
+    "load_run",
+    "plan_from_dict",
+]
 
 
 def _cell_rows(value: Any, what: str, error: type[GridformError] = FileFormatError) -> np.ndarray:
@@ -79,113 +96,76 @@ def _cell_rows(value: Any, what: str, error: type[GridformError] = FileFormatErr
     return arr.astype(np.int64)
 
 
-@dataclass(frozen=True, eq=False)
-class PlanFile:
-    """A plan as a file holds it (:func:`load_plan`).
+def plan_from_dict(d: Any, *, source: str = "plan") -> PlanRecord:
+    """Check a ``gridform/plan@2`` or ``gridform/plan@1`` dict and read it into the record.
 
-    Attributes
+    Parameters
     ----------
-    shape : (int, int)
-        The grid ``(R, C)``.
-    obstacles : (R, C) bool ndarray
-        The obstacle matrix O.
-    start : (N, 2) int ndarray
-        The agents' start cells.
-    target : (N, 2) int ndarray
-        The target formation as given (a set).
-    assigned : (N, 2) int ndarray
-        Where each agent ends (its assigned target), in start order (the file's
-        ``targets``).
-    paths : tuple of (L_i, 2) int ndarray
-        The cells each agent walks.
-    trajectory : (T+1, N, 2) int ndarray
-        Every agent's cell at every step.
-    status : {'done', 'deadlock'}
-    following : bool
-        The semantics the plan was made for.
-    metrics : dict
-        The plan's metrics as written (``TransitionMetrics`` fields).
-    policy, engine, name : str or None
-    deadlock : dict or None
-        Where a ``policy="paper"`` plan stopped.
+    d : dict
+        A parsed plan file (or a :func:`~gridform.io.plan_to_dict` /
+        :func:`~gridform.io.plan_to_compact` dict).
+    source : str
+        What ``d`` is, for the error messages (e.g. the file name).
+
+    Returns
+    -------
+    PlanRecord
+        Without the DES model (``model=None``); ``metrics`` a
+        :class:`~gridform.transition.TransitionMetrics` when the file's object is one
+        (see :meth:`TransitionMetrics.from_mapping`), else the object as written
+        (read-only); ``deadlock`` likewise.
+
+    Raises
+    ------
+    FileFormatError
+        Not a plan dict of a version the package reads, or a field missing or of the
+        wrong type or length (the message names it).
+
+    Examples
+    --------
+    >>> d = {"format": "gridform/plan@1", "grid": {"rows": 1, "cols": 2}, "start": [[0, 0]],
+    ...      "target": [[0, 1]], "targets": [[0, 1]], "paths": [[[0, 0], [0, 1]]],
+    ...      "trajectory": [[[0, 0]], [[0, 1]]], "status": "done", "following": False,
+    ...      "metrics": {"makespan": 1}}
+    >>> plan = plan_from_dict(d)
+    >>> plan.makespan, plan.model is None, dict(plan.metrics)
+    (1, True, {'makespan': 1})
     """
-
-    shape: tuple[int, int]
-    obstacles: BoolGrid
-    start: Cells
-    target: Cells
-    assigned: Cells
-    paths: tuple[Cells, ...]
-    trajectory: Trajectory
-    status: str
-    following: bool
-    metrics: Mapping[str, Any]
-    policy: str | None = None
-    engine: str | None = None
-    name: str | None = None
-    deadlock: Mapping[str, Any] | None = None
-
-    @property
-    def n_agents(self) -> int:
-        """Number of agents."""
-        return int(len(self.start))
-
-    @property
-    def makespan(self) -> int:
-        """Steps of the trajectory."""
-        return int(len(self.trajectory) - 1)
-
-    @property
-    def done(self) -> bool:
-        """Whether the plan says every agent reached its target."""
-        return self.status == "done"
-
-    @classmethod
-    def from_dict(cls, d: Any, *, source: str = "plan") -> PlanFile:
-        """Check a ``gridform/plan@2`` or ``@1`` dict and read it.
-
-        Parameters
-        ----------
-        d : dict
-            A parsed plan file.
-        source : str
-            What ``d`` is, for the error messages (e.g. the file name).
-        """
-        if isinstance(d, Mapping) and d.get("format") == PLAN_FILE_FORMAT:
-            d = plan_from_compact(d, source=source)
-        else:
-            _check_plan(d, source)
-        rows, cols = int(d["grid"]["rows"]), int(d["grid"]["cols"])
-        obstacles = np.zeros((rows, cols), dtype=bool)
-        cells = np.asarray(d.get("obstacles") or [], dtype=np.int64).reshape(-1, 2)
-        obstacles[cells[:, 0], cells[:, 1]] = True
-        n = len(d["start"])
-        return cls(
-            shape=(rows, cols),
-            obstacles=obstacles,
-            start=np.asarray(d["start"], dtype=np.int64).reshape(n, 2),
-            target=np.asarray(d["target"], dtype=np.int64).reshape(n, 2),
-            assigned=np.asarray(d["targets"], dtype=np.int64).reshape(n, 2),
-            paths=tuple(np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in d["paths"]),
-            trajectory=np.asarray(d["trajectory"], dtype=np.int64).reshape(-1, n, 2),
-            status=str(d["status"]),
-            following=bool(d["following"]),
-            metrics=dict(d["metrics"]),
-            policy=d.get("policy"),
-            engine=d.get("engine"),
-            name=d.get("name"),
-            deadlock=None if d.get("deadlock") is None else dict(d["deadlock"]),
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """The ``gridform/plan@1`` dict (:func:`~gridform.io.plan_to_dict`)."""
-        d = plan_to_dict(self)
-        if self.name is not None:
-            d["name"] = self.name
-        return d
+    if isinstance(d, Mapping) and d.get("format") == PLAN_V2:
+        d = plan_from_compact(d, source=source)
+    else:
+        _check_plan(d, source)
+    rows, cols = int(d["grid"]["rows"]), int(d["grid"]["cols"])
+    obstacles = np.zeros((rows, cols), dtype=bool)
+    cells = np.asarray(d.get("obstacles") or [], dtype=np.int64).reshape(-1, 2)
+    obstacles[cells[:, 0], cells[:, 1]] = True
+    n = len(d["start"])
+    raw_metrics = dict(d["metrics"])
+    metrics = TransitionMetrics.from_mapping(raw_metrics)
+    raw_deadlock = d.get("deadlock")
+    deadlock: Deadlock | Mapping[str, Any] | None = None
+    if raw_deadlock is not None:
+        deadlock = Deadlock.from_mapping(raw_deadlock) or MappingProxyType(dict(raw_deadlock))
+    return PlanRecord(
+        shape=(rows, cols),
+        obstacles=obstacles,
+        start=np.asarray(d["start"], dtype=np.int64).reshape(n, 2),
+        target=np.asarray(d["target"], dtype=np.int64).reshape(n, 2),
+        assigned=np.asarray(d["targets"], dtype=np.int64).reshape(n, 2),
+        paths=tuple(np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in d["paths"]),
+        model=None,
+        trajectory=np.asarray(d["trajectory"], dtype=np.int64).reshape(-1, n, 2),
+        status=str(d["status"]),
+        deadlock=deadlock,
+        metrics=MappingProxyType(raw_metrics) if metrics is None else metrics,
+        policy=d.get("policy"),  # None: the file does not say
+        following=bool(d["following"]),
+        engine=d.get("engine"),
+        name=d.get("name"),
+    )
 
 
-def load_plan(path: str | Path) -> PlanFile:
+def load_plan(path: str | Path) -> PlanRecord:
     """Read a ``gridform/plan@2`` or ``gridform/plan@1`` file and check its structure.
 
     The moves are *not* judged here: pass the plan to
@@ -198,7 +178,9 @@ def load_plan(path: str | Path) -> PlanFile:
 
     Returns
     -------
-    PlanFile
+    PlanRecord
+        The record the planners return, without the DES model
+        (:func:`plan_from_dict`).
 
     Raises
     ------
@@ -206,7 +188,50 @@ def load_plan(path: str | Path) -> PlanFile:
         Bad JSON, a missing field, a wrong ``format``, a field of the wrong type
         or length; the message names the file and the field.
     """
-    return PlanFile.from_dict(load_json(path), source=str(path))
+    return plan_from_dict(load_json(path), source=str(path))
+
+
+def as_plan(plan: Any, *, name: str = "plan") -> PlanRecord:
+    """Any form of a plan the package produces, as the checked record.
+
+    The one normalising function of plans: every public consumer of a plan (the
+    executor, the pictures, the viewer, the command line) calls it.
+
+    Parameters
+    ----------
+    plan : PlanRecord (or TransitionPlan), str, Path or dict
+        The record (returned as it is), a plan file (:func:`load_plan`), or a
+        ``gridform/plan@2`` / ``gridform/plan@1`` dict (:func:`plan_from_dict`).
+    name : str
+        What to call the argument in error messages.
+
+    Raises
+    ------
+    FileFormatError
+        A malformed file or dict (the message names the field).
+    InvalidInputError
+        ``plan`` is none of these.
+
+    Examples
+    --------
+    >>> from gridform import plan_transition
+    >>> from gridform.io import plan_to_compact, plan_to_dict
+    >>> plan = plan_transition([[0, 0]], [[0, 2]], shape=(1, 3))
+    >>> as_plan(plan) is plan
+    True
+    >>> [as_plan(f(plan)).trajectory.tolist() for f in (plan_to_dict, plan_to_compact)]
+    [[[[0, 0]], [[0, 1]], [[0, 2]]], [[[0, 0]], [[0, 1]], [[0, 2]]]]
+    """
+    if isinstance(plan, PlanRecord):
+        return plan
+    if isinstance(plan, (str, PathLike)):
+        return load_plan(check_input_file(fspath(plan), name))
+    if isinstance(plan, Mapping):
+        return plan_from_dict(plan, source=name)
+    raise InvalidInputError(
+        f"{name} must be a plan (PlanRecord), a plan file or a {PLAN_V2} / {PLAN_V1} dict, "
+        f"got {type(plan).__name__}"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -285,8 +310,8 @@ class RunFile:
         if not isinstance(run, Mapping):
             raise FileFormatError(f"{source}: a run must be a JSON object")
         fmt = run.get("format")
-        if fmt is not None and fmt != RUN_FORMAT:
-            raise FileFormatError(f"run format must be {RUN_FORMAT!r}, got {fmt!r}")
+        if fmt is not None and fmt != RUN_V1:
+            raise FileFormatError(f"run format must be {RUN_V1!r}, got {fmt!r}")
         world = _world(run)
         frames = run.get("frames")
         if not isinstance(frames, Sequence) or isinstance(frames, str) or len(frames) == 0:
@@ -338,7 +363,7 @@ class RunFile:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``gridform/run@1`` dict."""
-        d: dict[str, Any] = {"format": RUN_FORMAT}
+        d: dict[str, Any] = {"format": RUN_V1}
         for key in ("name", "policy", "method", "moves_per_step", "status"):
             if getattr(self, key) is not None:
                 d[key] = getattr(self, key)
@@ -449,5 +474,193 @@ def load_run(path: str | Path) -> RunFile:
         the wrong type or length.
     """
     d = load_json(path)
-    _check_format(d, RUN_FORMAT, str(path))
+    _check_format(d, RUN_V1, str(path))
     return RunFile.from_dict(d, source=str(path))
+
+
+def as_run(run: Any, *, name: str = "run") -> RunFile:
+    """Any form of a run the package produces, as the checked :class:`RunFile`.
+
+    Parameters
+    ----------
+    run : RunFile, gridform.world.Run, str, Path or dict
+        The record (returned as it is), a simulated run (anything with
+        ``to_dict()`` giving its ``gridform/run@1`` dict), a run file
+        (:func:`load_run`) or a ``gridform/run@1`` dict.
+    name : str
+        What to call the argument in error messages.
+
+    Raises
+    ------
+    FileFormatError
+        A malformed run (the message names the field).
+    InvalidInputError
+        ``run`` is none of these.
+    """
+    if isinstance(run, RunFile):
+        return run
+    if isinstance(run, (str, PathLike)):
+        return load_run(check_input_file(fspath(run), name))
+    if not isinstance(run, Mapping) and callable(getattr(run, "to_dict", None)):
+        run = run.to_dict()
+    if isinstance(run, Mapping):
+        _check_format(run, RUN_V1, name)
+        return RunFile.from_dict(run, source=name)
+    raise InvalidInputError(
+        f"{name} must be a RunFile, a Run, a run file or a {RUN_V1} dict, got {type(run).__name__}"
+    )
+
+
+def as_plan_or_run(obj: Any, *, name: str = "plan") -> PlanRecord | RunFile:
+    """A plan or a run in any form the package produces, checked (:func:`as_plan`,
+    :func:`as_run`); a file or dict is told apart by its ``format``.
+
+    Parameters
+    ----------
+    obj : PlanRecord, RunFile, gridform.world.Run, str, Path or dict
+        A plan or a run.
+    name : str
+        What to call the argument in error messages.
+
+    Raises
+    ------
+    FileFormatError
+        A malformed plan or run, or a file or dict of another format (the message
+        names the formats read).
+    InvalidInputError
+        ``obj`` is none of these.
+
+    Examples
+    --------
+    >>> as_plan_or_run({"format": "gridform/plan@3"})
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.FileFormatError: plan: field 'format' must be one of \
+'gridform/plan@1', 'gridform/plan@2', 'gridform/run@1', got 'gridform/plan@3'
+    """
+    if isinstance(obj, (PlanRecord, RunFile)):
+        return obj
+    if isinstance(obj, (str, PathLike)):
+        path = check_input_file(fspath(obj), name)
+        doc, name = load_json(path), str(path)
+    elif isinstance(obj, Mapping):
+        doc = obj
+    elif callable(getattr(obj, "to_dict", None)):  # a simulated run
+        return as_run(obj, name=name)
+    else:
+        raise InvalidInputError(
+            f"{name} must be a plan or a run (a record, a file or its dict), "
+            f"got {type(obj).__name__}"
+        )
+    fmt = doc.get("format") if isinstance(doc, Mapping) else None
+    if fmt in PLAN_FORMATS:
+        return plan_from_dict(doc, source=name)
+    if fmt == RUN_V1:
+        return RunFile.from_dict(doc, source=name)
+    wanted = ", ".join(repr(f) for f in (*PLAN_FORMATS, RUN_V1))
+    raise FileFormatError(f"{name}: field 'format' must be one of {wanted}, got {fmt!r}")
+
+
+def as_execution(execution: Any, *, name: str = "execution") -> dict[str, Any]:
+    """An execution in any form the package produces, as its checked ``execution@1`` dict.
+
+    The one normalising function of executions: ``gridform export``, ``gridform view``,
+    :func:`gridform.viz.viewer.scene` and :func:`gridform.execution.load_execution`
+    call it, so none of them turns a broken execution into output. It refuses what
+    :func:`gridform.validator.validate_execution` calls ``malformed`` (no robots,
+    samples that are not ``[t, row, col]`` with a finite time and integer cells),
+    ``time`` (times that do not start at 0 and increase) or ``jump`` (two
+    consecutive samples neither one cell nor 4-neighbours). The other kinds
+    (separation, obstacles, target, metrics) judge a well-defined motion, which the
+    viewer and the exporter still show; ``gridform validate`` reports them.
+
+    Parameters
+    ----------
+    execution : Execution, str, Path or dict
+        An :class:`~gridform.execution.Execution` (its ``to_dict()``), an execution
+        file or its dict.
+    name : str
+        What to call the argument in error messages (a file is called by its path).
+
+    Returns
+    -------
+    dict
+        The ``gridform/execution@1`` dict.
+
+    Raises
+    ------
+    FileFormatError
+        Another format, or a broken execution; the message names the robot and the
+        sample.
+    InvalidInputError
+        ``execution`` is none of these.
+
+    Examples
+    --------
+    >>> d = {"format": "gridform/execution@1", "robots": [{"id": 0, "samples": [[0.0, 0, 0],
+    ...      [1.0, 0, 1]]}]}
+    >>> as_execution(d) is d
+    True
+    >>> d["robots"][0]["samples"][1][0] = -1.0
+    >>> as_execution(d)
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.FileFormatError: execution: time: robot 0: t goes from 0.0 to -1.0
+    """
+    if isinstance(execution, (str, PathLike)):
+        path = check_input_file(fspath(execution), name)
+        execution, name = load_json(path), str(path)
+    elif not isinstance(execution, Mapping) and callable(getattr(execution, "to_dict", None)):
+        execution = execution.to_dict()
+    if not isinstance(execution, Mapping):
+        raise InvalidInputError(
+            f"{name} must be an Execution, an execution file or a {EXECUTION_V1} dict, "
+            f"got {type(execution).__name__}"
+        )
+    if execution.get("format") != EXECUTION_V1:
+        got = execution.get("format")
+        raise FileFormatError(f"{name}: field 'format' must be {EXECUTION_V1!r}, got {got!r}")
+    robots = execution.get("robots")
+    if not isinstance(robots, list) or not robots:
+        raise FileFormatError(f"{name}: malformed: execution has no 'robots' list (or it is empty)")
+    for i, robot in enumerate(robots):
+        _check_samples(robot.get("samples") if isinstance(robot, Mapping) else None, i, name)
+    return execution if isinstance(execution, dict) else dict(execution)
+
+
+def _check_samples(samples: Any, i: int, name: str) -> None:
+    """One robot's ``[[t, row, col], ...]``: finite times from 0, increasing; integer cells,
+    each a stay or a 4-neighbour step from the one before."""
+    try:
+        arr = np.asarray(samples, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.zeros((0, 0))
+    if arr.ndim != 2 or arr.shape[1] != 3 or len(arr) == 0:
+        raise FileFormatError(
+            f"{name}: malformed: robots[{i}].samples must be a non-empty list of [t, row, col]"
+        )
+    cells = arr[:, 1:]
+    if (
+        not np.isfinite(arr).all()
+        or not np.array_equal(cells, np.rint(cells))
+        or np.abs(cells).max() > INT_LIMIT
+    ):
+        raise FileFormatError(
+            f"{name}: malformed: robots[{i}].samples need finite times and integer cells "
+            f"(at most 2^62)"
+        )
+    t = arr[:, 0]
+    if t[0] != 0:
+        raise FileFormatError(f"{name}: time: robot {i}: first sample at t={t[0]:g}, not 0")
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        k = int(back[0])
+        raise FileFormatError(f"{name}: time: robot {i}: t goes from {t[k]} to {t[k + 1]}")
+    step = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    far = np.flatnonzero(step > 1)
+    if far.size:
+        k = int(far[0])
+        a, b = cells[k].astype(np.int64).tolist(), cells[k + 1].astype(np.int64).tolist()
+        raise FileFormatError(
+            f"{name}: jump: robot {i}: from {a} to {b} between samples {k} and {k + 1}"
+        )

@@ -35,9 +35,10 @@ from .._checks import (
     as_workers,
 )
 from ..exceptions import InfeasibleTransitionError, InvalidInputError, TimeLimitError
+from ..formats import VERIFY_V1
 from ..io import Instance, save_instance
 from ..limits import check_memory, default_max_memory, resolve_max_memory, transition_memory
-from ..transition import plan_transition
+from ..transition import Deadlock, TransitionMetrics, plan_transition
 from ..validator import validate
 from .instances import check_density_range, check_int_range, generate_one
 
@@ -165,13 +166,14 @@ def run_trial(
         return TrialResult(index, n, "error", plan_time=dt,
                            message=f"validator raised {type(exc).__name__}: {exc}")  # fmt: skip
     m = p.metrics
+    assert isinstance(m, TransitionMetrics)  # a planner's plan (a file's may hold a dict)
     if violations:
         outcome, msg = "invalid", f"{len(violations)} violation(s), first: {violations[0]}"
     elif p.status == "done":
         outcome, msg = "done", ""
     else:
         outcome = "deadlock"
-        msg = p.deadlock.describe() if p.deadlock is not None else "deadlock"
+        msg = p.deadlock.describe() if isinstance(p.deadlock, Deadlock) else "deadlock"
     return TrialResult(
         index, n, outcome,
         makespan=int(m.makespan), sum_of_costs=int(m.sum_of_costs),
@@ -411,7 +413,7 @@ class CampaignReport:
             for key in ("workers", "dask", "chunk_size", "progress"):
                 cfg.pop(key)
         d: dict[str, Any] = {
-            "format": "gridform/verify@1",
+            "format": VERIFY_V1,
             "config": cfg,
             "counts": dict(self.counts),
             "failures_total": self.n_failures,

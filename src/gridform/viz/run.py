@@ -48,8 +48,8 @@ import numpy as np
 
 from .._checks import as_positive_int, is_integer
 from ..exceptions import FileFormatError, InvalidInputError
+from ..formats import RUN_V1
 from ..grid import formation_error
-from ..io.jsonfmt import RUN_FORMAT
 from ..io.outputs import atomic_output
 from ..io.records import RunFile
 from . import _style
@@ -154,12 +154,12 @@ def _run_dict(run: Any) -> Mapping[str, Any]:
         run = run.to_dict()
     if not isinstance(run, Mapping):
         raise InvalidInputError(
-            f"run must be a {RUN_FORMAT} dict, a run object with to_dict() or a run file, "
+            f"run must be a {RUN_V1} dict, a run object with to_dict() or a run file, "
             f"got {type(run).__name__}"
         )
     fmt = run.get("format")
-    if fmt is not None and fmt != RUN_FORMAT:
-        raise FileFormatError(f"run format must be {RUN_FORMAT!r}, got {fmt!r}")
+    if fmt is not None and fmt != RUN_V1:
+        raise FileFormatError(f"run format must be {RUN_V1!r}, got {fmt!r}")
     return run
 
 

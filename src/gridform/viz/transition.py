@@ -2,11 +2,12 @@
 
 Design
 ------
-A plan is read through ``_plan_view``, which accepts either a plan object
-(duck-typed: ``shape``, ``obstacles``, ``start``, ``target``, ``targets``,
-``paths``, ``trajectory``, ``status``, ``metrics.makespan``), a plan dict loaded
-from a ``gridform/plan@1`` JSON file, or the path of such a file, and returns one
-small frozen view with numpy arrays. The drawing then only knows the view.
+A plan is read through ``_plan_view``, which accepts the plan record, a
+``gridform/plan@2`` or ``gridform/plan@1`` dict or the path of a plan file (these
+three read and checked by :func:`gridform.io.as_plan`), another object with the
+plan's attributes (duck-typed: ``shape``, ``obstacles``, ``start``, ...), or a dict
+without a ``format`` (drawn as far as it goes), and returns one small frozen view
+with numpy arrays. The drawing then only knows the view.
 
 Every picture of this package follows the paper's style: cell ``(r, c)`` is
 drawn centered at ``x = c, y = r`` with the y axis inverted (row 0 at the top),
@@ -32,10 +33,10 @@ import numpy as np
 
 from .._checks import as_positive_int
 from ..exceptions import FileFormatError, InvalidInputError
+from ..formats import PLAN_FORMATS, PLAN_V1
 from ..grid import as_obstacles
-from ..io.jsonfmt import PLAN_FORMAT
 from ..io.outputs import atomic_output
-from ..io.records import _cell_rows
+from ..io.records import _cell_rows, as_plan
 from . import _style
 from ._draw import (
     agent_colors,
@@ -101,31 +102,29 @@ def _cells_array(value: Any, name: str) -> np.ndarray:
 
 
 def _plan_view(plan: Any) -> _PlanView:
-    """Read a plan object, a ``gridform/plan@1`` dict or the path of a plan file."""
+    """Read a plan record, a plan@2 / plan@1 dict, the path of a plan file (all three
+    checked by :func:`gridform.io.as_plan`), another object with the plan's
+    attributes, or a dict without a ``format`` (drawn as far as it goes)."""
     if isinstance(plan, _PlanView):
         return plan
-    if isinstance(plan, (str, Path)):  # a file: the typed reader of plan files
-        from ..io import PLAN_FORMATS, PlanFile
-
+    if isinstance(plan, (str, Path)):  # a file: the one reader of plan files
         doc = read_json_file(plan, "plan")
         if doc.get("format") in PLAN_FORMATS:
-            plan = PlanFile.from_dict(doc, source=str(plan))
+            plan = as_plan(doc, name=str(plan))
         else:
             plan = doc  # refused below, naming the format
-    if isinstance(plan, Mapping) and plan.get("format") == "gridform/plan@2":
-        from ..io import PlanFile
-
-        plan = PlanFile.from_dict(plan)
-    if isinstance(plan, Mapping):  # a plan@1 dict, drawn as far as it goes
+    if isinstance(plan, Mapping) and plan.get("format") in PLAN_FORMATS:
+        plan = as_plan(plan)  # a plan@2 or plan@1 dict, checked as load_plan checks it
+    if isinstance(plan, Mapping):  # a dict without a format, drawn as far as it goes
         return _plan_view_from_dict(plan)
     missing = [a for a in ("shape", "obstacles", "start") if not hasattr(plan, a)]
     if missing:
         raise InvalidInputError(
-            f"plan must be a TransitionPlan, a {PLAN_FORMAT} dict or a plan file, "
+            f"plan must be a TransitionPlan, a {PLAN_V1} dict or a plan file, "
             f"got {type(plan).__name__} (no attribute {missing[0]!r})"
         )
     rows, cols = (int(v) for v in plan.shape)
-    metrics = getattr(plan, "metrics", None)  # TransitionMetrics, or a PlanFile's dict
+    metrics = getattr(plan, "metrics", None)  # TransitionMetrics, or a file's own object
     if isinstance(metrics, Mapping):
         makespan = metrics.get("makespan")
     else:
@@ -153,8 +152,8 @@ def _plan_view(plan: Any) -> _PlanView:
 
 def _plan_view_from_dict(d: Mapping[str, Any]) -> _PlanView:
     fmt = d.get("format")
-    if fmt is not None and fmt != PLAN_FORMAT:
-        raise FileFormatError(f"plan format must be {PLAN_FORMAT!r}, got {fmt!r}")
+    if fmt is not None:  # plan@2 / plan@1 dicts were read by as_plan
+        raise FileFormatError(f"plan format must be one of {PLAN_FORMATS}, got {fmt!r}")
     grid = d.get("grid")
     if isinstance(grid, Mapping) and "rows" in grid and "cols" in grid:
         rows, cols = int(grid["rows"]), int(grid["cols"])
@@ -402,10 +401,13 @@ def plot_transition(
     plan : TransitionPlan, dict or path
         A plan object (duck-typed: ``shape``, ``obstacles``, ``start``,
         ``target``, ``targets``, ``paths``, ``trajectory``, ``status``,
-        ``metrics.makespan``, ``deadlock``), a ``gridform/plan@1`` dict, or a
-        plan JSON file. A dict may also list ``moving_obstacles`` (cells among
-        its obstacles that are moving obstacles, drawn black, the other
-        obstacles slate), as the transition picture of a run does.
+        ``metrics.makespan``, ``deadlock``), a ``gridform/plan@2`` or
+        ``gridform/plan@1`` dict, or a plan JSON file (these checked as
+        :func:`gridform.io.load_plan` checks a file: a malformed one is refused).
+        A dict without a ``format`` is drawn as far as it goes; it may also
+        list ``moving_obstacles`` (cells among its obstacles that are moving
+        obstacles, drawn black, the other obstacles slate), as the transition
+        picture of a run does.
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure is made when omitted.
     show_paths : bool

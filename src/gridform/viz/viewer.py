@@ -44,8 +44,10 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
-from ..io.jsonfmt import INSTANCE_FORMAT, PLAN_FILE_FORMAT, PLAN_FORMAT, RUN_FORMAT
-from ..io.records import RunFile
+from ..formats import EXECUTION_V1, INSTANCE_V1, PLAN_FORMATS, PLAN_V1, PLAN_V2, RUN_V1
+from ..io.jsonfmt import instance_from_dict, plan_to_dict
+from ..io.plan import PlanRecord
+from ..io.records import RunFile, as_execution, as_plan
 from ..io.records import _cell_rows as _cells
 from . import _style
 from ._draw import AGENT_PALETTE, read_json_file
@@ -53,8 +55,7 @@ from .transition import wait_rows
 
 __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
-EXECUTION_FORMAT = "gridform/execution@1"
-FORMATS = (PLAN_FORMAT, PLAN_FILE_FORMAT, RUN_FORMAT, INSTANCE_FORMAT, EXECUTION_FORMAT)
+FORMATS = (PLAN_V1, PLAN_V2, RUN_V1, INSTANCE_V1, EXECUTION_V1)
 
 #: colours shared with the static pictures (gridform.viz._style)
 COLORS = {
@@ -240,10 +241,8 @@ def _execution_world(
     src = d.get("source")
     if isinstance(src, str) and folder is not None and (folder / src).is_file():
         src = read_json_file(folder / src, "execution source")
-        if isinstance(src, Mapping) and src.get("format") == PLAN_FILE_FORMAT:
-            from ..io import plan_from_compact
-
-            src = plan_from_compact(src, source="execution source")
+        if isinstance(src, Mapping) and src.get("format") in PLAN_FORMATS:
+            src = plan_to_dict(as_plan(src, name="execution source"))
     targets = np.rint(np.stack([a[-1, 1:] for a in samples])).astype(np.int64)
     for holder in (d, src if isinstance(src, Mapping) else {}):
         for key in ("grid", "world"):
@@ -265,8 +264,12 @@ def scene(source: Any) -> dict[str, Any]:
     ----------
     source : str, Path, dict or object
         A gridform JSON file, its dict (the ``format`` key picks the kind), a
-        plan object (``to_dict()`` giving a ``gridform/plan@1`` dict) or a run
-        object (``to_dict()`` giving ``gridform/run@1``).
+        :class:`~gridform.transition.TransitionPlan`, a run (a
+        :class:`~gridform.io.RunFile` or a simulated ``Run``) or an
+        :class:`~gridform.execution.Execution`. Each is checked as ``gridform
+        validate`` checks it (:func:`gridform.io.as_plan`,
+        :func:`gridform.io.load_instance`'s checks, :class:`~gridform.io.RunFile`,
+        :func:`gridform.execution.as_execution`): a malformed one is refused.
 
     Returns
     -------
@@ -284,9 +287,8 @@ def scene(source: Any) -> dict[str, Any]:
 
     Examples
     --------
-    >>> s = scene({"format": "gridform/plan@1", "grid": {"rows": 2, "cols": 3},
-    ...            "start": [[0, 0]], "targets": [[0, 2]],
-    ...            "trajectory": [[[0, 0]], [[0, 1]], [[0, 2]]]})
+    >>> from gridform import plan_transition
+    >>> s = scene(plan_transition([[0, 0]], [[0, 2]], shape=(2, 3)))
     >>> s["kind"], s["frames"], s["pos0"], s["moves"]
     ('plan', 3, [0, 0], '55')
     """
@@ -295,27 +297,33 @@ def scene(source: Any) -> dict[str, Any]:
     if isinstance(source, (str, Path)):
         folder, name = Path(source).parent, str(source)
         source = read_json_file(source, "gridform")
-    if not isinstance(source, Mapping) and callable(getattr(source, "to_dict", None)):
+    record = isinstance(source, PlanRecord)  # checked when it was made
+    if record:
+        source = plan_to_dict(source)
+    elif not isinstance(source, Mapping) and callable(getattr(source, "to_dict", None)):
         source = source.to_dict()
     if not isinstance(source, Mapping):
         raise InvalidInputError(
             f"source must be a gridform file, dict, plan or run, got {type(source).__name__}"
         )
     fmt = source.get("format")
-    if fmt == PLAN_FILE_FORMAT:  # the compact plan file: read into the plan@1 layout
-        from ..io import plan_from_compact
-
-        source, fmt = plan_from_compact(source, source=name), PLAN_FORMAT
     if fmt not in FORMATS:
         raise FileFormatError(
             f"{name}: field 'format' must be one of {', '.join(FORMATS)}; got {fmt!r}"
         )
+    # every form is checked as gridform validate checks it, by the one reader of its kind
+    if fmt in PLAN_FORMATS and not record:
+        source, fmt = plan_to_dict(as_plan(source, name=name)), PLAN_V1
+    elif fmt == INSTANCE_V1:
+        instance_from_dict(source, source=name)
+    elif fmt == EXECUTION_V1:
+        source = as_execution(source, name=name)
     try:
-        if fmt == PLAN_FORMAT:
+        if fmt == PLAN_V1:
             return _plan_scene(source, name)
-        if fmt == RUN_FORMAT:
+        if fmt == RUN_V1:
             return _run_scene(source, name)
-        if fmt == INSTANCE_FORMAT:
+        if fmt == INSTANCE_V1:
             return _instance_scene(source, name)
         return _execution_scene(source, name, folder)
     except GridformError:

@@ -32,11 +32,10 @@ from .maps import load_world, parse_world_ascii, world_to_ascii
 from .moving import MovingObstacle, moving_cells, moving_occupancy
 from .navigation import plan_route, route_cost_field, wall_distance
 from .scenario import Scenario, load_scenario, run_scenario, scenario_from_dict
-from .simulation import RUN_FORMAT, Frame, Run, RunMetrics, StepRecord, save_run, simulate
+from .simulation import Frame, Run, RunMetrics, StepRecord, save_run, simulate
 
 __all__ = [
     "BUILTIN_SCENARIOS",
-    "RUN_FORMAT",
     "Frame",
     "MovingObstacle",
     "Run",

@@ -69,14 +69,14 @@ from .._checks import as_choice, as_int, as_method, as_positive_int
 from .._typing import BoolGrid, Cells, Trajectory
 from ..controller import BudgetWarning, FormationController
 from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
+from ..formats import RUN_V1
 from ..grid import as_cells, default_grid_shape, formation_error, to_matrix
-from ..io.jsonfmt import RUN_FORMAT
 from ..io.outputs import write_text_atomic
 from .maps import load_world
 from .moving import MovingObstacle, moving_cells
 from .navigation import plan_route
 
-__all__ = ["RUN_FORMAT", "Frame", "Run", "RunMetrics", "StepRecord", "save_run", "simulate"]
+__all__ = ["Frame", "Run", "RunMetrics", "StepRecord", "save_run", "simulate"]
 
 
 #: a planner maps (positions, O(l), O(l+1)) in grid cells to a trajectory (T+1, N, 2)
@@ -276,7 +276,7 @@ class Run:
     def to_dict(self) -> dict[str, Any]:
         """The ``gridform/run@1`` dict (JSON-ready)."""
         return {
-            "format": RUN_FORMAT,
+            "format": RUN_V1,
             "name": self.name,
             "world": {
                 "rows": int(self.world.shape[0]),
