@@ -44,7 +44,8 @@ def test_a_command_imports_no_other_subcommand_module() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     rc, mods = json.loads(out.stdout.strip().splitlines()[-1])
     assert rc == 0
-    assert mods == ["gridform.cli._options", "gridform.cli._transition"]
+    # _exit: the exit codes, _options: the shared options (neither is a subcommand)
+    assert mods == ["gridform.cli._exit", "gridform.cli._options", "gridform.cli._transition"]
 
 
 def test_help_of_a_command_is_the_same_from_its_own_parser(

@@ -210,7 +210,7 @@ def test_scene_execution_world_from_file_or_samples(execution_file):
         (lambda d: d.update(robots=[]), r"malformed: execution has no 'robots' list"),
         (lambda d: d["robots"][1].update(samples=[[0, 1]]), r"robots\[1\]\.samples must be"),
         (lambda d: d["robots"][0]["samples"].reverse(), r"time: robot 0: first sample at t=3.5"),
-        (lambda d: d.update(grid={"rows": 0, "cols": 2}), r"malformed: shape must be positive"),
+        (lambda d: d.update(grid={"rows": 0, "cols": 2}), r"field 'grid' must be positive"),
     ],
 )
 def test_scene_bad_input(change, match):

@@ -102,6 +102,12 @@ class TransitionPlan(PlanRecord):
     plan takes); this class adds the methods that draw it, which need
     :mod:`gridform.viz` (a layer above the files, ``docs/architecture.md``).
 
+    Attributes
+    ----------
+    shape, obstacles, start, target, assigned, paths, model, trajectory : see PlanRecord
+    status, deadlock, metrics, policy, following, engine, extra, name : see PlanRecord
+        The fields of :class:`gridform.io.PlanRecord`, documented there.
+
     Examples
     --------
     >>> plan = plan_transition([[0, 0], [0, 1]], [[1, 0], [1, 1]], shape=(2, 2))

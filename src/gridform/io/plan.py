@@ -139,6 +139,11 @@ class TransitionMetrics:
         a float for a float, a bool for a bool, a string for a string), so that
         writing it again gives the same file.
 
+        Parameters
+        ----------
+        m : mapping
+            A plan file's ``metrics`` object.
+
         Examples
         --------
         >>> TransitionMetrics.from_mapping({"makespan": 2, "sum_of_costs": 3, "waiting_steps": 0,
@@ -184,7 +189,12 @@ class Deadlock:
     def from_mapping(cls, m: Mapping[str, Any]) -> Deadlock | None:
         """A plan file's ``deadlock`` object as a :class:`Deadlock`, or None when it is
         not one (``step`` an int, ``waits`` a list of objects with the fields of
-        :class:`gridform.des.Wait`).
+        :class:`Wait`).
+
+        Parameters
+        ----------
+        m : mapping
+            A plan file's ``deadlock`` object.
 
         Examples
         --------
