@@ -21,7 +21,7 @@ from gridform.io import (
     plan_to_dict,
     save_plan,
 )
-from gridform.io.records import _cell_rows
+from gridform.io.records import cell_rows
 from gridform.validator import validate, validate_run
 from gridform.world import load_scenario, run_scenario
 
@@ -102,9 +102,9 @@ def test_a_huge_world_is_refused_before_it_is_allocated():
 )
 def test_cell_rows_refuse_what_is_not_integer_cells(bad):
     with pytest.raises(FileFormatError, match=r"run route must be a list of \[row, col\] cells"):
-        _cell_rows(bad, "run route")
-    assert _cell_rows([[1.0, 2.0]], "x").tolist() == [[1, 2]]
-    assert _cell_rows(None, "x").shape == (0, 2)
+        cell_rows(bad, "run route")
+    assert cell_rows([[1.0, 2.0]], "x").tolist() == [[1, 2]]
+    assert cell_rows(None, "x").shape == (0, 2)
 
 
 # ------------------------------------- every consumer takes every form, refuses the rest

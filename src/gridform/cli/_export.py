@@ -19,6 +19,7 @@ import numpy as np
 from .._decode import check_input_file
 from ..exceptions import InvalidInputError
 from ..execution import execute
+from ..execution.mcap import write_mcap
 from ..execution.metric import WorldFrame, metric_trajectories
 from ..formats import EXECUTION_V1
 from ..io import as_execution, as_plan_or_run, load_json
@@ -97,8 +98,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         traj.write_json(args.json, overwrite=args.force)
     if args.mcap:
-        from ..execution.mcap import write_mcap
-
         write_mcap(traj, args.mcap, overwrite=args.force)
     if not args.quiet:
         end = max(float(r[-1, 0]) for r in traj.robots)

@@ -40,6 +40,7 @@ from .._decode import is_int, load_json_file
 from .._typing import BoolGrid, Cells
 from ..exceptions import FileFormatError
 from ..formats import INSTANCE_V1, PLAN_V1, PLAN_V2
+from ..limits import check_memory
 from .outputs import write_text_atomic
 
 __all__ = [
@@ -147,7 +148,7 @@ def _require(d: Mapping[str, Any], key: str, source: str) -> Any:
     return d[key]
 
 
-def _check_format(d: Any, want: str, source: str) -> None:
+def check_format(d: Any, want: str, source: str) -> None:
     if not isinstance(d, Mapping):
         raise FileFormatError(f"{source}: expected a JSON object, got {type(d).__name__}")
     fmt = _require(d, "format", source)
@@ -164,7 +165,6 @@ def _grid(d: Mapping[str, Any], source: str) -> tuple[int, int]:
         raise _fail(
             source, "grid", f"rows and cols must be positive integers, got {rows!r}, {cols!r}"
         )
-    from ..limits import check_memory
 
     # a valid but huge grid: refused before its matrix is allocated (two bytes a cell)
     check_memory(2 * int(rows) * int(cols), what=f"{source}: a {rows}x{cols} grid")
@@ -229,7 +229,7 @@ def instance_from_dict(d: Any, *, source: str = "instance") -> Instance:
     ...
     gridform.exceptions.FileFormatError: instance: field 'target': has 2 cells, 'start' has 1
     """
-    _check_format(d, INSTANCE_V1, source)
+    check_format(d, INSTANCE_V1, source)
     return _instance_part(d, source)
 
 
@@ -385,7 +385,7 @@ def plan_to_dict(plan: Any) -> dict[str, Any]:
     ('gridform/plan@1', [[[0, 0]], [[0, 1]]], {'makespan': 1})
     """
     if isinstance(plan, Mapping):
-        _check_plan(plan, "plan")
+        check_plan(plan, "plan")
         return dict(_jsonable(plan))
     rows, cols = (int(v) for v in plan.shape)
     d: dict[str, Any] = {"format": PLAN_V1}
@@ -458,9 +458,9 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
-def _check_plan(d: Any, source: str) -> None:
+def check_plan(d: Any, source: str) -> None:
     """Structural check of a plan dict (the validator judges the moves)."""
-    _check_format(d, PLAN_V1, source)
+    check_format(d, PLAN_V1, source)
     shape = _grid(d, source)
     start = _cells(_require(d, "start", source), "start", source)
     target = _cells(_require(d, "target", source), "target", source)
@@ -571,7 +571,7 @@ def plan_to_compact(plan: Any) -> dict[str, Any]:
     {'steps': 2, 'agents': 1, 'cells': [0, 0, 0, 1]}
     """
     if isinstance(plan, Mapping):
-        _check_plan(plan, "plan")
+        check_plan(plan, "plan")
         shape = (int(plan["grid"]["rows"]), int(plan["grid"]["cols"]))
         get = plan.get
     else:
@@ -657,7 +657,7 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     >>> d["obstacles"], d["paths"], d["trajectory"]
     ([[0, 1]], [[[0, 0]]], [[[0, 0]]])
     """
-    _check_format(d, PLAN_V2, source)
+    check_format(d, PLAN_V2, source)
     shape = _grid(d, source)
     blocked = _map_grid(_require(d, "map", source), shape, source)
     start = _cells(_require(d, "start", source), "start", source)
@@ -687,7 +687,7 @@ def plan_from_compact(d: Any, *, source: str = "plan") -> dict[str, Any]:
     out["obstacles"] = np.argwhere(blocked).tolist()
     out["paths"] = [p.tolist() for p in np.split(pairs, cuts)]
     out["trajectory"] = cells.reshape(int(steps), n, 2).tolist()
-    _check_plan(out, source)
+    check_plan(out, source)
     return out
 
 

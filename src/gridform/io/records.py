@@ -54,9 +54,11 @@ from .._decode import check_input_file
 from .._typing import BoolGrid, Cells, Trajectory
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from ..formats import EXECUTION_V1, PLAN_FORMATS, PLAN_V1, PLAN_V2, RUN_V1
+from ..grid import as_obstacles
+from ..limits import check_memory
 from .jsonfmt import (
-    _check_format,
-    _check_plan,
+    check_format,
+    check_plan,
     load_json,
     plan_from_compact,
 )
@@ -74,7 +76,7 @@ __all__ = [
 ]
 
 
-def _cell_rows(value: Any, what: str, error: type[GridformError] = FileFormatError) -> np.ndarray:
+def cell_rows(value: Any, what: str, error: type[GridformError] = FileFormatError) -> np.ndarray:
     """``value`` as a ``(K, 2)`` int array of cells (None or empty: no cells).
 
     Raises ``error`` naming ``what`` unless every entry is a finite integer.
@@ -134,7 +136,7 @@ def plan_from_dict(d: Any, *, source: str = "plan") -> PlanRecord:
     if isinstance(d, Mapping) and d.get("format") == PLAN_V2:
         d = plan_from_compact(d, source=source)
     else:
-        _check_plan(d, source)
+        check_plan(d, source)
     rows, cols = int(d["grid"]["rows"]), int(d["grid"]["cols"])
     obstacles = np.zeros((rows, cols), dtype=bool)
     cells = np.asarray(d.get("obstacles") or [], dtype=np.int64).reshape(-1, 2)
@@ -343,15 +345,15 @@ class RunFile:
             center=center,
             agents=agents,
             moving_obstacles=tuple(
-                _cell_rows(f.get("moving_obstacles"), f"run frame {k} moving_obstacles")
+                cell_rows(f.get("moving_obstacles"), f"run frame {k} moving_obstacles")
                 for k, f in enumerate(frames)
             ),
             status=str(run.get("status", "")),
             following=following,
-            desired_offsets=None if desired is None else _cell_rows(desired, "run desired"),
+            desired_offsets=None if desired is None else cell_rows(desired, "run desired"),
             start=None if run.get("start") is None else _pair(run["start"], "run start"),
             goal=None if run.get("goal") is None else _pair(run["goal"], "run goal"),
-            route=_cell_rows(run.get("route"), "run route"),
+            route=cell_rows(run.get("route"), "run route"),
             grid_shape=_grid_shape(run.get("grid")),
             moves_per_step=None if mps is None else _int(mps, "run moves_per_step"),
             metrics=dict(metrics),
@@ -403,14 +405,12 @@ def _world(run: Mapping[str, Any]) -> BoolGrid:
     rows, cols = _int(world["rows"], "run world rows"), _int(world["cols"], "run world cols")
     if rows < 1 or cols < 1:
         raise FileFormatError(f"run world rows and cols must be positive, got {rows}, {cols}")
-    from ..grid import as_obstacles
-    from ..limits import check_memory
 
     # a valid but huge world: refused before its matrix is allocated (two bytes a cell)
     check_memory(2 * rows * cols, what=f"a run world of {rows}x{cols} cells")
 
     return as_obstacles(
-        _cell_rows(world.get("blocked"), "run world blocked"),
+        cell_rows(world.get("blocked"), "run world blocked"),
         (rows, cols),
         name="run world blocked",
     )
@@ -418,7 +418,7 @@ def _world(run: Mapping[str, Any]) -> BoolGrid:
 
 def _frame_agents(frames: Sequence[Mapping[str, Any]]) -> np.ndarray:
     """The agents of every frame, ``(F, N, 2)``; every frame must hold the same N."""
-    agents = [_cell_rows(f.get("agents"), f"run frame {k} agents") for k, f in enumerate(frames)]
+    agents = [cell_rows(f.get("agents"), f"run frame {k} agents") for k, f in enumerate(frames)]
     n = len(agents[0])
     for k, a in enumerate(agents):
         if len(a) != n:
@@ -436,7 +436,7 @@ def _text(value: Any, what: str) -> str | None:
 
 
 def _pair(value: Any, what: str) -> tuple[int, int]:
-    cells = _cell_rows([value] if value is not None else None, what)
+    cells = cell_rows([value] if value is not None else None, what)
     if len(cells) != 1:
         raise FileFormatError(f"{what} must be one [row, col] cell, got {value!r}")
     return int(cells[0, 0]), int(cells[0, 1])
@@ -474,7 +474,7 @@ def load_run(path: str | Path) -> RunFile:
         the wrong type or length.
     """
     d = load_json(path)
-    _check_format(d, RUN_V1, str(path))
+    check_format(d, RUN_V1, str(path))
     return RunFile.from_dict(d, source=str(path))
 
 
@@ -504,7 +504,7 @@ def as_run(run: Any, *, name: str = "run") -> RunFile:
     if not isinstance(run, Mapping) and callable(getattr(run, "to_dict", None)):
         run = run.to_dict()
     if isinstance(run, Mapping):
-        _check_format(run, RUN_V1, name)
+        check_format(run, RUN_V1, name)
         return RunFile.from_dict(run, source=name)
     raise InvalidInputError(
         f"{name} must be a RunFile, a Run, a run file or a {RUN_V1} dict, got {type(run).__name__}"

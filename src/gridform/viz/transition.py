@@ -36,7 +36,7 @@ from ..exceptions import FileFormatError, InvalidInputError
 from ..formats import PLAN_FORMATS, PLAN_V1
 from ..grid import as_obstacles
 from ..io.outputs import atomic_output
-from ..io.records import _cell_rows, as_plan
+from ..io.records import as_plan, cell_rows
 from . import _style
 from ._draw import (
     agent_colors,
@@ -98,7 +98,7 @@ def wait_rows(deadlock: Any) -> tuple[list[list[int]], int | None]:
 
 
 def _cells_array(value: Any, name: str) -> np.ndarray:
-    return _cell_rows(value, f"plan {name}", InvalidInputError)
+    return cell_rows(value, f"plan {name}", InvalidInputError)
 
 
 def _plan_view(plan: Any) -> _PlanView:

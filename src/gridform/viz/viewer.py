@@ -46,9 +46,10 @@ import numpy as np
 from ..exceptions import FileFormatError, GridformError, InvalidInputError
 from ..formats import EXECUTION_V1, INSTANCE_V1, PLAN_FORMATS, PLAN_V1, PLAN_V2, RUN_V1
 from ..io.jsonfmt import instance_from_dict, plan_to_dict
+from ..io.outputs import write_text_atomic
 from ..io.plan import PlanRecord
 from ..io.records import RunFile, as_execution, as_plan
-from ..io.records import _cell_rows as _cells
+from ..io.records import cell_rows as _cells
 from . import _style
 from ._draw import AGENT_PALETTE, read_json_file
 from .transition import wait_rows
@@ -362,7 +363,6 @@ def viewer_html(source: Any) -> str:
 
 
 def _write_atomic(text: str, path: Path, overwrite: bool) -> None:
-    from ..io.outputs import write_text_atomic
 
     if path.exists() and not overwrite:
         raise InvalidInputError(
