@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -144,14 +145,26 @@ def test_bad_time_limit(bad: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert "--time-limit must be a number of seconds > 0" in capsys.readouterr().err
 
 
-def test_solve_improve_a_million_stops(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_solve_improve_a_million_stops(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--improve 1000000 ends by itself: the clock of the time limit is frozen (a fake
+    one), so only the re-plans' own stopping rules can end them (here the first plan
+    is at the bound already; test_limits' test_replanning_stops_when_rounds_stop_improving
+    counts the re-plans of an instance that needs them)."""
+    import gridform.limits
+    import gridform.transition as transition_module
+
+    monkeypatch.setattr(gridform.limits, "time", SimpleNamespace(perf_counter=lambda: 0.0))
+    schedules: list[int] = []
+    real = transition_module._schedule
+    monkeypatch.setattr(transition_module, "_schedule", lambda *a: schedules.append(1) or real(*a))
     data = Path(__file__).parent / "data"
-    t0 = time.perf_counter()
     argv = ["solve", "--tswap-instance", str(data / "random-32-32-20_30agents_1.txt"),
             "--improve", "1000000", "--time-limit", "20", "-q"]  # fmt: skip
     assert main(argv) == 0
     assert "valid: yes" in capsys.readouterr().out
-    assert time.perf_counter() - t0 < 20 + 10
+    assert len(schedules) < 200  # the first pass and a bounded number of re-plans
 
 
 def test_verify_time_limit_reports_what_finished(capsys: pytest.CaptureFixture[str]) -> None:

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 import time
+import tracemalloc
 
 import numpy as np
 import pytest
 
 import gridform.transition as transition_module
+import gridform.verify.campaign as campaign_module
 from gridform import limits
 from gridform.exceptions import InvalidInputError, ResourceLimitError, TimeLimitError
 from gridform.mapf import solve_unlabeled
@@ -74,12 +76,16 @@ def test_estimate_grows_with_cells_agents_and_bfs():
     ],
 )
 def test_plan_transition_refuses_huge_grids_before_allocating(kwargs, match):
-    t0 = time.perf_counter()
-    with pytest.raises(ResourceLimitError, match=match):
-        plan_transition(
-            [[0, 0], [0, 1], [0, 2]], [[5, 0], [5, 1], [5, 2]], max_memory=8 << 30, **kwargs
-        )
-    assert time.perf_counter() - t0 < 5  # nothing was allocated
+    tracemalloc.start()  # numpy reports its buffers to tracemalloc too
+    try:
+        with pytest.raises(ResourceLimitError, match=match):
+            plan_transition(
+                [[0, 0], [0, 1], [0, 2]], [[5, 0], [5, 1], [5, 2]], max_memory=8 << 30, **kwargs
+            )
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1 << 20  # nothing grid-sized was allocated (one row would be 100 kB+)
 
 
 def test_plan_transition_refuses_a_million_agents_before_checking_cells():
@@ -171,24 +177,45 @@ def test_replanning_stops_when_rounds_stop_improving(monkeypatch):
     assert len(seen) < 200
 
 
-def test_campaign_time_limit_reports_what_finished():
-    t0 = time.perf_counter()
+class _TickingWallClock:
+    """A fake ``time`` module for the campaign: ``time()`` advances ``tick`` seconds
+    each time it is read (the campaign reads it once before each trial), so a time
+    limit of ``L`` leaves room for a known number of trials on any machine."""
+
+    perf_counter = staticmethod(time.perf_counter)
+
+    def __init__(self, tick: float) -> None:
+        self.now, self.tick = 0.0, tick
+
+    def time(self) -> float:
+        self.now += self.tick
+        return self.now
+
+
+def test_campaign_time_limit_reports_what_finished(monkeypatch):
+    # reads: 0.25 (end = 1.25), then 0.5, 0.75, 1.0 before trials 0-2, 1.25: stop
+    monkeypatch.setattr(campaign_module, "time", _TickingWallClock(0.25))
     cfg = CampaignConfig(trials=10**6, agents=(5, 10), seed=2, workers=1, time_limit=1.0)
     report = run_campaign(cfg)
-    wall = time.perf_counter() - t0
-    assert report.stopped and 0 < report.finished < 10**6
+    assert report.stopped and report.finished == 3
     assert sum(report.counts.values()) == report.finished
     assert report.to_dict()["stopped_at_time_limit"] is True
     assert "stopped at the time limit (1 s)" in report.summary()
-    assert wall < 10
 
 
-def test_campaign_time_limit_on_processes():
+def test_campaign_time_limit_on_processes(monkeypatch):
+    import multiprocessing
+
+    if multiprocessing.get_start_method() != "fork":  # pragma: no cover
+        pytest.skip("the fake clock reaches the workers only when they are forked")
+    # each worker starts from the parent's first read (0.3, end = 1.8) and reads
+    # 0.6, 0.9, 1.2, 1.5 before its first four trials, then 1.8: it stops
+    monkeypatch.setattr(campaign_module, "time", _TickingWallClock(0.3))
     cfg = CampaignConfig(trials=10**5, agents=(5, 8), seed=2, workers=2, time_limit=1.5)
-    t0 = time.perf_counter()
     report = run_campaign(cfg)
-    assert report.stopped and report.finished > 0
-    assert time.perf_counter() - t0 < 1.5 + 10
+    assert report.stopped and 0 < report.finished <= 2 * 4
+    assert sum(report.counts.values()) == report.finished
+    assert not multiprocessing.active_children()  # no worker left running
 
 
 def test_campaign_without_a_limit_is_not_stopped():

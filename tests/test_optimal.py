@@ -268,15 +268,36 @@ def test_following_cycles_become_waits():
     assert without_cycles(np.array([0, 1]), np.array([1, 2])).tolist() == [1, 2]
 
 
-def test_time_limit_is_respected():
-    """A generous bound: 40 agents on a crowded map, optimal with a 0.5 s limit."""
+def test_time_limit_is_respected(monkeypatch):
+    """40 agents on a crowded map, optimal with a 0.5 s limit that runs out during the
+    first exact decision: nothing is solved after it, and the pipeline's plan stands.
+
+    The clock is a fake one (the real one plus an offset that jumps by an hour during
+    the first decision), so what is checked is the work done after the limit (no
+    model decided), not how fast this machine is. Without the limit the same
+    instance decides four makespans (4, 4, 4, 5).
+    """
+    import gridform.optimal.planner as planner
+
     rng = np.random.default_rng(3)
     s, t, blocked = _random_transition(rng, 16, 16, 60, 0.2)
-    t0 = time.perf_counter()
+    real_clock, real_decide = time.perf_counter, planner._decide
+    offset = [0.0]
+    decided: list[tuple[int, str]] = []
+
+    def decide(net, *args):
+        out = real_decide(net, *args)
+        decided.append((net.T, out[0]))
+        offset[0] = 3600.0  # the limit runs out during this decision
+        return out
+
+    monkeypatch.setattr(time, "perf_counter", lambda: real_clock() + offset[0])
+    monkeypatch.setattr(planner, "_decide", decide)
     plan = plan_transition(s, t, blocked, method="optimal", time_limit=0.5)
-    wall = time.perf_counter() - t0
+    assert decided[0][1] != "unknown"  # the one decision started before the limit
+    # after it, a model may be built but is not decided (it would not fit the time)
+    assert all(status == "unknown" for _, status in decided[1:]), decided
     assert validate(plan) == []
-    assert wall < 0.5 + 5.0  # the pipeline plus the limit, with room for a busy machine
     assert plan.metrics.lb_makespan <= plan.metrics.makespan
 
 
@@ -521,11 +542,13 @@ def test_ctrl_c_interrupts_a_sat_call_at_once():
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     try:
-        t0 = time.perf_counter()
         timer.start()
         with pytest.raises(KeyboardInterrupt):
             sat.run([])
-        assert time.perf_counter() - t0 < 10.0
+        # stopped long before its budget (it would spend all of it: PHP(11) is
+        # unsatisfiable and far harder), and the solver's thread has left it
+        assert 0 < sat.conflicts() < 2_000_000
+        assert not [th for th in threading.enumerate() if th.name == "gridform-sat"]
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, previous)

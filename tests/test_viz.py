@@ -224,7 +224,7 @@ def test_save_transition_png(tmp_path):
 
 
 def test_plot_transition_real_plan():
-    transition = pytest.importorskip("gridform.transition")
+    from gridform import transition
     from gridform.grid import named_formation
 
     start = named_formation("line", 3, (7, 7))
@@ -444,8 +444,14 @@ def test_plot_formation_error_needs_data():
 
 
 def test_plot_formation_error_new_figure():
+    before = set(plt.get_fignums())
     ax = plot_formation_error(_run())
+    # drawn on a new pyplot figure of its own, with the same lines as on a given axes
+    assert ax.figure.number not in before
+    assert ax.figure in [plt.figure(n) for n in plt.get_fignums()]
+    np.testing.assert_array_equal(ax.lines[0].get_ydata(), [0, 0, 0, 2, 0, 0])
     plt.close(ax.figure)
+    assert ax.figure.number not in plt.get_fignums()
 
 
 def test_save_run_summary(tmp_path):
