@@ -30,7 +30,9 @@ from gridform.world import load_scenario, run_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
-CHROMIUM = "/usr/bin/chromium"
+#: the browser on PATH (Debian's ``chromium``, or another Chromium build), or None
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+CHROMIUM = next(filter(None, map(shutil.which, CHROMIUM_NAMES)), None)
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",
@@ -319,8 +321,11 @@ def test_cli_view(tmp_path, plan_file, capsys):
 
 @pytest.fixture(scope="module")
 def browser():
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"browser tests skipped: {CHROMIUM} is missing (apt-get install chromium)")
+    if CHROMIUM is None:
+        pytest.skip(
+            f"browser tests skipped: none of {', '.join(CHROMIUM_NAMES)} is on PATH "
+            "(apt-get install chromium)"
+        )
     sync_api = pytest.importorskip(
         "playwright.sync_api", reason="browser tests skipped: playwright is not installed"
     )
