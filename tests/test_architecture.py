@@ -8,8 +8,12 @@ from pathlib import Path
 
 import pytest
 
+from gridform.execution.ros import ros_available
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "gridform"
+#: modules that import only with the extra gridform[ros] (their classes derive from rclpy's)
+NEEDS_ROS = {"execution._ros_nodes"}
 
 
 def _modules(items: list[str]) -> list[str]:
@@ -55,7 +59,9 @@ def test_the_names_of_a_row_exist(row):
         folder = PACKAGE / m.replace(".", "/")
         if folder.is_dir():
             found += [
-                importlib.import_module(f"gridform.{m}.{p.stem}") for p in folder.glob("*.py")
+                importlib.import_module(f"gridform.{m}.{p.stem}")
+                for p in folder.glob("*.py")
+                if f"{m}.{p.stem}" not in NEEDS_ROS or ros_available() is None
             ]
     for name in names:
         if name != "...":

@@ -1,4 +1,8 @@
-"""The ROS 2 supervisor and simulated robots (optional extra gridform[ros]; make test-ros)."""
+"""The ROS 2 supervisor and simulated robots (optional extra gridform[ros]; make test-ros).
+
+The supervisor's waiting relation (``stalled``: when is it a deadlock) is tested on
+hand-made states without ROS 2; the rest needs the extra.
+"""
 
 from __future__ import annotations
 
@@ -9,17 +13,18 @@ import pytest
 
 from gridform import plan_transition
 from gridform.cli import main
-from gridform.exceptions import DeadlockError
+from gridform.exceptions import DeadlockError, TimeLimitError
 from gridform.execution import delay_model, plan_precedence
-from gridform.execution.ros import ros_available
+from gridform.execution.precedence import Precedence
+from gridform.execution.ros import ros_available, stalled
 from gridform.grid import named_formation
 from gridform.validator import validate_execution
 
 _WHY = ros_available()
+needs_ros = pytest.mark.skipif(
+    _WHY is not None, reason=f"ROS 2 (gridform[ros], make test-ros) not available: {_WHY}"
+)
 pytestmark = [
-    pytest.mark.skipif(
-        _WHY is not None, reason=f"ROS 2 (gridform[ros], make test-ros) not available: {_WHY}"
-    ),
     # the ROS 2 wheels pull lark-parser 0.12, which imports the deprecated sre_parse
     pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning"),
 ]
@@ -36,6 +41,7 @@ def _plan(n=6, following=True, obstacles=None):
     )
 
 
+@needs_ros
 @pytest.mark.parametrize(("following", "p", "seed"), [(True, 0.3, 1), (False, 0.5, 2)])
 def test_ros_demo_is_safe_and_complete(following, p, seed):
     from gridform.execution.ros import ros_demo
@@ -50,18 +56,88 @@ def test_ros_demo_is_safe_and_complete(following, p, seed):
     assert ex.metrics.events >= 2 * ex.precedence.n_moves  # a start and an arrival pose each
 
 
+@needs_ros
 def test_ros_demo_waits_for_the_map():
-    """A map that blocks a cell of the plan holds the robot that must enter it."""
+    """A map that blocks a cell of the plan holds the robot that must enter it: a
+    deadlock, found from the waiting relation long before the (generous) timeout."""
     from gridform.execution.ros import ros_demo
 
     plan = _plan(4)
     blocked = np.zeros(plan.shape, dtype=bool)
     cell = plan_precedence(plan).dst[0]  # a cell some robot must enter
     blocked[cell[0], cell[1]] = True
-    with pytest.raises(DeadlockError, match=rf"waits to enter \[{cell[0]}, {cell[1]}\]"):
-        ros_demo(plan, time_scale=0.01, timeout=3, obstacles=blocked)
+    match = rf"no robot can move: .*waits to enter \[{cell[0]}, {cell[1]}\] \(occupied on the map\)"
+    with pytest.raises(DeadlockError, match=match):
+        ros_demo(plan, time_scale=0.01, timeout=600, obstacles=blocked)
 
 
+@needs_ros
+def test_ros_demo_timeout_is_a_time_limit():
+    """Robots still moving when the timeout runs out: a TimeLimitError, not a deadlock."""
+    from gridform.execution.ros import ros_demo
+
+    with pytest.raises(
+        TimeLimitError, match=r"moves not done after 0\.5 s \(robots still moving\)"
+    ):
+        ros_demo(_plan(4), time_scale=10.0, timeout=0.5)
+
+
+# --------------------------------------------------------------- the waiting relation
+
+
+def _corridor() -> Precedence:
+    """Robots 0, 1, 2 in a row on a 1x4 corridor, each moving one cell right: robot 2
+    first (into the free cell 3), then 1 into 2's cell, then 0 into 1's."""
+    start = np.array([[0, 0], [0, 1], [0, 2]])
+    return Precedence(
+        start=start, agent=np.array([0, 1, 2]), step=np.array([3, 2, 1]),
+        src=start, dst=start + np.array([0, 1]), after=np.array([1, 2, -1]),
+        move_offset=np.array([0, 1, 2, 3]), makespan=3, following=False,
+    )  # fmt: skip
+
+
+def test_stalled_while_a_robot_moves_or_may_start():
+    prec, idle, none = _corridor(), np.zeros(3, bool), np.zeros(3, bool)
+    nxt = np.array([0, 1, 2])
+    assert stalled(prec, nxt, idle, none, set()) is None  # robot 2 may start
+    assert stalled(prec, nxt, np.array([False, False, True]), none, set()) is None  # it moves
+    # robot 2 arrived: robot 1 may start
+    done2 = np.array([False, False, True])
+    assert stalled(prec, np.array([0, 1, 3]), idle, done2, set()) is None
+    # all arrived: nothing waits
+    assert stalled(prec, np.array([1, 2, 3]), idle, np.ones(3, bool), set()) is None
+
+
+def test_stalled_on_the_map_names_the_cell_and_the_chain():
+    prec, idle, none = _corridor(), np.zeros(3, bool), np.zeros(3, bool)
+    why = stalled(prec, np.array([0, 1, 2]), idle, none, {(0, 3)})
+    assert why == (
+        "robot 2 waits to enter [0, 3] (occupied on the map); "
+        "robot 0 waits to enter [0, 1] (robot 1 must leave it first); "
+        "robot 1 waits to enter [0, 2] (robot 2 must leave it first)"
+    )
+    # the map holds a cell nobody enters next: robot 2 may start
+    assert stalled(prec, np.array([0, 1, 2]), idle, none, {(0, 0)}) is None
+
+
+def test_stalled_finds_a_cycle_of_robots():
+    """Three robots around a 2x2 block with one free cell, each told to wait for the
+    next one's move (a precedence no plan gives): a cycle, reported first."""
+    start = np.array([[0, 0], [0, 1], [1, 1]])
+    dst = np.array([[0, 1], [1, 1], [1, 0]])
+    prec = Precedence(
+        start=start, agent=np.array([0, 1, 2]), step=np.array([1, 1, 1]), src=start, dst=dst,
+        after=np.array([1, 2, 0]), move_offset=np.array([0, 1, 2, 3]), makespan=1,
+    )  # fmt: skip
+    idle = np.zeros(3, bool)
+    why = stalled(prec, np.array([0, 1, 2]), idle, idle, set())
+    assert why is not None and why.startswith("robots 0 -> 1 -> 2 -> 0 wait for each other: ")
+    assert "robot 2 waits to enter [1, 0] (robot 0 must leave it first)" in why
+    # robot 1 done with its move: the others wait on it no more, and robot 0 may start
+    assert stalled(prec, np.array([0, 2, 2]), idle, np.array([False, True, False]), set()) is None
+
+
+@needs_ros
 def test_cli_ros_demo(tmp_path, capsys):
     plan = tmp_path / "plan.json"
     plan.write_text(json.dumps(_plan(5).to_dict()))
@@ -72,6 +148,7 @@ def test_cli_ros_demo(tmp_path, capsys):
     assert main(["validate", str(out)]) == 0
 
 
+@needs_ros
 def test_mcap_messages_are_ros2_messages(tmp_path):
     """The MCAP bytes deserialize with rclpy into the real ROS 2 message types."""
     pytest.importorskip("mcap_ros2", reason="the mcap extra (gridform[mcap]) is not installed")

@@ -5,7 +5,8 @@ supervisor node and one simulated robot node per agent in this process, on the
 loopback interface only, executes the plan under the delay model and, with
 ``--out``, writes the ``gridform/execution@1`` file built from the poses the
 robots published (see :mod:`gridform.execution.ros`). Exit 0 done, 2 bad input
-(or ROS 2 missing), 3 not every robot arrived before ``--timeout``.
+(or ROS 2 missing), 3 deadlock (no robot can move: each one left waits for another
+or for a cell the map holds), 4 not every robot arrived before ``--timeout``.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def register(sub: Any) -> None:
             "Run the discrete-event supervisor as a ROS 2 node (nav_msgs/Path plans, "
             "geometry_msgs/PoseStamped goals and poses, nav_msgs/OccupancyGrid map) with one "
             "simulated robot node per agent, over loopback only. Exit 0 done, 2 bad input or "
-            "ROS 2 missing, 3 timeout."
+            "ROS 2 missing, 3 deadlock (no robot can move), 4 timeout."
         ),
     )
     p.add_argument("plan", metavar="PLAN.json", help="plan or run JSON file")

@@ -1,7 +1,9 @@
 """ROS 2: the discrete-event supervisor online, and simulated robots (optional extra ``ros``).
 
-Design. ``Supervisor`` is the executor of :mod:`.executor` driven by
-messages instead of an event heap. For each robot ``robot_<i>`` it
+Design. ``Supervisor`` (in :mod:`._ros_nodes`, with ``SimRobot``: the node
+classes need ``rclpy`` to be defined, so that module is imported only once ROS 2 is
+known to be there) is the executor of :mod:`.executor` driven by messages instead
+of an event heap. For each robot ``robot_<i>`` it
 
 * publishes the robot's plan once, ``nav_msgs/Path`` on ``/robot_<i>/plan`` in the
   ``map`` frame (transient local, so late subscribers get it);
@@ -27,7 +29,11 @@ before the supervisor released its next goal.
 the loopback interface only (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``,
 ``ROS_LOCALHOST_ONLY=1``, a ROS domain id from the process id), in wall-clock
 time with ``time_scale`` seconds per move-time unit, and returns the
-:class:`~.executor.Execution` built from the poses the robots published.
+:class:`~.executor.Execution` built from the poses the robots published. After
+each message it checks the supervisor's waiting relation (:func:`stalled`): when
+no robot moves and every robot left waits for another or for the map, that is a
+deadlock (:class:`~gridform.exceptions.DeadlockError`, at once); running out of
+``timeout`` while robots still move is a :class:`~gridform.exceptions.TimeLimitError`.
 """
 
 from __future__ import annotations
@@ -35,21 +41,21 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Collection
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._checks import as_real
 from .._typing import RngLike
-from ..exceptions import DeadlockError, InvalidInputError
-from .delays import NO_DELAY, DelayModel, Delays, sample_delays
+from ..exceptions import DeadlockError, InvalidInputError, TimeLimitError
+from .delays import NO_DELAY, DelayModel, sample_delays
 from .executor import Execution, assemble_execution
 from .metric import WorldFrame
 from .precedence import Precedence, plan_precedence
 
-__all__ = ["ros_available", "ros_demo"]
-
-_TOL = 1e-6  # metres: a pose on the goal
+__all__ = ["ros_available", "ros_demo", "stalled"]
 
 
 def _loopback_env() -> None:
@@ -71,190 +77,105 @@ def ros_available() -> str | None:
     return None
 
 
-def _pose_msg(xy: np.ndarray, yaw: float, stamp: Any, frame_id: str) -> Any:
-    from geometry_msgs.msg import PoseStamped
+def stalled(
+    prec: Precedence,
+    next_move: NDArray[np.int64],
+    in_flight: NDArray[np.bool_],
+    arrived: NDArray[np.bool_],
+    occupied: Collection[tuple[int, int]],
+) -> str | None:
+    """Why no robot can ever move again (a deadlock), or None while one can.
 
-    msg = PoseStamped()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = stamp
-    msg.pose.position.x, msg.pose.position.y = float(xy[0]), float(xy[1])
-    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    return msg
+    The supervisor's waiting relation: a robot that is not moving waits either for
+    another robot (the previous user of the cell its next move enters has not
+    arrived in its next cell yet) or for the map (the cell is occupied on it).
+    The supervisor is stalled when no robot is moving and every robot left waits:
+    then no pose will come, so nothing will change until a new map. In
+    :func:`ros_demo` the map is published once, so a stall is a deadlock.
+
+    Parameters
+    ----------
+    prec : Precedence
+    next_move : (N,) int array
+        Each robot's next move (``prec.move_offset[i + 1]`` when it is done).
+    in_flight : (N,) bool array
+        The robots sent a goal they have not reached yet.
+    arrived : (M,) bool array
+        The moves that have arrived.
+    occupied : set of (row, col)
+        The cells the latest map marks occupied.
+
+    Returns
+    -------
+    str or None
+        The waits, one ``robot i waits to enter [r, c] ...`` each (the cycle of
+        robots waiting for each other first, if there is one); None when a robot is
+        moving, may start a move, or all are done.
+
+    Examples
+    --------
+    Two robots on a 1x2 grid that should swap cells, and a precedence in which
+    each must wait for the other (no plan makes one):
+
+    >>> from gridform.execution.precedence import Precedence
+    >>> cells = np.array([[0, 1], [0, 0]])
+    >>> prec = Precedence(start=np.array([[0, 0], [0, 1]]), agent=np.array([0, 1]),
+    ...                   step=np.array([1, 1]), src=cells[::-1], dst=cells,
+    ...                   after=np.array([1, 0]), move_offset=np.array([0, 1, 2]),
+    ...                   makespan=1, following=True)
+    >>> idle = np.zeros(2, bool)
+    >>> why = stalled(prec, np.array([0, 1]), idle, idle, set())
+    >>> print(why.replace(": ", ":\\n").replace("; ", ";\\n"))
+    robots 0 -> 1 -> 0 wait for each other:
+    robot 0 waits to enter [0, 1] (robot 1 must leave it first);
+    robot 1 waits to enter [0, 0] (robot 0 must leave it first)
+    >>> stalled(prec, np.array([0, 1]), np.array([True, False]), idle, set()) is None
+    True
+    """
+    if in_flight.any():
+        return None
+    on: dict[int, int | None] = {}  # robot -> the robot it waits for (None: the map)
+    for i in range(prec.n_agents):
+        m = int(next_move[i])
+        if m >= prec.move_offset[i + 1]:
+            continue  # done
+        a = int(prec.after[m])
+        if a >= 0 and not arrived[a]:
+            on[i] = int(prec.agent[a])
+        elif tuple(prec.dst[m].tolist()) in occupied:
+            on[i] = None
+        else:
+            return None  # robot i may start its move
+    if not on:
+        return None
+
+    def why(i: int) -> str:
+        cell = prec.dst[int(next_move[i])].tolist()
+        who = "occupied on the map" if on[i] is None else f"robot {on[i]} must leave it first"
+        return f"robot {i} waits to enter {cell} ({who})"
+
+    cycle = _cycle(on)
+    if cycle:
+        loop = " -> ".join(map(str, [*cycle, cycle[0]]))
+        return f"robots {loop} wait for each other: " + "; ".join(map(why, cycle))
+    held = [i for i, j in on.items() if j is None]
+    rest = [i for i in on if on[i] is not None]
+    return "; ".join(why(i) for i in (held + rest)[:5]) + ("; ..." if len(on) > 5 else "")
 
 
-def _ns(stamp: Any) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
-def _qos(latched: bool) -> Any:
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        depth=1 if latched else 1000,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
-
-
-def _make_nodes(prec: Precedence, d: Delays, frame: WorldFrame, scale: float, ctx: Any):
-    """The supervisor and robot node classes (defined here: rclpy is imported lazily)."""
-    from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import OccupancyGrid, Path
-    from rclpy.node import Node
-
-    class SimRobot(Node):
-        def __init__(self, i: int) -> None:
-            super().__init__(f"robot_{i}", context=ctx)
-            self.i = i
-            lo, hi = int(prec.move_offset[i]), int(prec.move_offset[i + 1])
-            self.moves = list(range(lo, hi))
-            self.k = 0
-            self.xy = frame.to_world(prec.start[i].astype(float))
-            self.pub = self.create_publisher(PoseStamped, f"/robot_{i}/pose", _qos(False))
-            self.create_subscription(
-                PoseStamped, f"/robot_{i}/goal_pose", self.on_goal, _qos(False)
-            )
-            self.timer: Any = None
-
-        def on_goal(self, msg: Any) -> None:
-            m = self.moves[self.k]
-            goal = np.array([msg.pose.position.x, msg.pose.position.y])
-            wait = d.stall[m] + (d.late[self.i] if self.k == 0 else 0.0)
-            begin = time.monotonic() + wait * scale
-            self.plan = (m, self.xy.copy(), goal, begin, float(d.duration[m]) * scale)
-            self.started = False
-            if self.timer is not None:
-                self.destroy_timer(self.timer)
-            self.timer = self.create_timer(min(0.01, d.duration[m] * scale / 4), self.tick)
-
-        def tick(self) -> None:
-            _, a, b, begin, dur = self.plan
-            now = time.monotonic()
-            if now < begin:
-                return
-            yaw = math.atan2(b[1] - a[1], b[0] - a[0])
-            stamp = self.get_clock().now().to_msg()
-            if not self.started:
-                self.started, self.t_start = True, now
-                self.pub.publish(_pose_msg(a, yaw, stamp, frame.frame_id))
-                return
-            f = (now - self.t_start) / dur
-            if f < 1:
-                self.pub.publish(_pose_msg(a + (b - a) * f, yaw, stamp, frame.frame_id))
-                return
-            self.timer.cancel()  # destroyed when the next goal comes
-            self.xy, self.k = b, self.k + 1
-            self.pub.publish(_pose_msg(b, yaw, stamp, frame.frame_id))
-
-    class Supervisor(Node):
-        def __init__(self) -> None:
-            super().__init__("gridform_supervisor", context=ctx)
-            n, m = prec.n_agents, prec.n_moves
-            self.next = prec.move_offset[:-1].copy()  # each robot's next move
-            self.sent = np.full(m, -1, dtype=np.int64)  # goal time (ns)
-            self.start_ns = np.full(m, -1, dtype=np.int64)
-            self.arrive_ns = np.full(m, -1, dtype=np.int64)
-            self.ready_ns = np.zeros(m, dtype=np.int64)
-            self.in_flight = np.zeros(n, dtype=bool)
-            self.waiter = np.full(m, -1, dtype=np.int64)
-            has = prec.after >= 0
-            self.waiter[prec.after[has]] = np.flatnonzero(has)
-            self.occupied: set[tuple[int, int]] = set()
-            self.events = 0
-            self.goal_pub = [
-                self.create_publisher(PoseStamped, f"/robot_{i}/goal_pose", _qos(False))
-                for i in range(n)
-            ]
-            self.plan_pub = [
-                self.create_publisher(Path, f"/robot_{i}/plan", _qos(True)) for i in range(n)
-            ]
-            self.pose_sub = [
-                self.create_subscription(
-                    PoseStamped,
-                    f"/robot_{i}/pose",
-                    lambda msg, i=i: self.on_pose(i, msg),
-                    _qos(False),
-                )
-                for i in range(n)
-            ]
-            self.create_subscription(OccupancyGrid, "/map", self.on_map, _qos(True))
-
-        def matched(self) -> bool:
-            return all(p.get_subscription_count() > 0 for p in self.goal_pub) and all(
-                s.get_publisher_count() > 0 for s in self.pose_sub
-            )
-
-        def begin(self, t0_ns: int) -> None:
-            self.t0 = t0_ns
-            self.ready_ns[:] = t0_ns
-            stamp = self.get_clock().now().to_msg()
-            for i in range(prec.n_agents):
-                self.plan_pub[i].publish(self.path_msg(i, stamp))
-                self.dispatch(i)
-
-        def path_msg(self, i: int, stamp: Any) -> Any:
-            lo, hi = prec.move_offset[i], prec.move_offset[i + 1]
-            cells = np.vstack([prec.start[i : i + 1], prec.dst[lo:hi]])
-            msg = Path()
-            msg.header.frame_id, msg.header.stamp = frame.frame_id, stamp
-            xy = frame.to_world(cells.astype(float))
-            msg.poses = [_pose_msg(p, frame.heading, stamp, frame.frame_id) for p in xy]
-            return msg
-
-        def dispatch(self, i: int) -> None:
-            m = int(self.next[i])
-            if self.in_flight[i] or m >= prec.move_offset[i + 1]:
-                return
-            a = int(prec.after[m])
-            if a >= 0 and self.arrive_ns[a] < 0:
-                return  # the previous user of the cell has not arrived yet
-            if tuple(prec.dst[m].tolist()) in self.occupied:
-                return  # the map says the cell is occupied
-            stamp = self.get_clock().now().to_msg()
-            self.sent[m] = _ns(stamp)
-            self.in_flight[i] = True
-            goal = frame.to_world(prec.dst[m].astype(float))
-            self.goal_pub[i].publish(_pose_msg(goal, frame.heading, stamp, frame.frame_id))
-
-        def on_pose(self, i: int, msg: Any) -> None:
-            self.events += 1
-            m = int(self.next[i])
-            if not self.in_flight[i]:
-                return
-            if self.start_ns[m] < 0:
-                self.start_ns[m] = _ns(msg.header.stamp)
-            goal = frame.to_world(prec.dst[m].astype(float))
-            p = msg.pose.position
-            if math.hypot(p.x - goal[0], p.y - goal[1]) > _TOL:
-                return
-            self.arrive_ns[m] = _ns(msg.header.stamp)
-            self.in_flight[i] = False
-            self.next[i] = m + 1
-            if m + 1 < prec.move_offset[i + 1]:
-                self.ready_ns[m + 1] = self.arrive_ns[m]
-            self.dispatch(i)
-            w = int(self.waiter[m])
-            if w >= 0:
-                self.dispatch(int(prec.agent[w]))
-
-        def on_map(self, msg: Any) -> None:
-            info = msg.info
-            data = np.asarray(msg.data, dtype=np.int16).reshape(info.height, info.width)
-            my, mx = np.nonzero(data >= 50)
-            q = info.origin.orientation
-            yaw = 2 * math.atan2(q.z, q.w)
-            u, v = (mx + 0.5) * info.resolution, (my + 0.5) * info.resolution
-            x = info.origin.position.x + math.cos(yaw) * u - math.sin(yaw) * v
-            y = info.origin.position.y + math.sin(yaw) * u + math.cos(yaw) * v
-            cells = frame.to_grid(np.column_stack([x, y]))
-            self.occupied = {(int(r), int(c)) for r, c in np.rint(cells).astype(int).tolist()}
-            for i in range(prec.n_agents):
-                self.dispatch(i)
-
-        def done(self) -> bool:
-            return bool((self.arrive_ns >= 0).all())
-
-    return Supervisor, SimRobot
+def _cycle(on: dict[int, int | None]) -> list[int]:
+    """A cycle of the relation ``i -> on[i]`` (each robot waits for at most one), or []."""
+    state: dict[int, int] = {}  # 1: on the current walk, 2: done
+    for first in on:
+        walk, i = [], first
+        while i is not None and i in on and i not in state:
+            state[i] = 1
+            walk.append(i)
+            i = on[i]
+        if i is not None and state.get(i) == 1:
+            return walk[walk.index(i) :]
+        state.update(dict.fromkeys(walk, 2))
+    return []
 
 
 def occupancy_grid(obstacles: np.ndarray, frame: WorldFrame, stamp: Any = None) -> Any:
@@ -298,7 +219,7 @@ def ros_demo(
     time_scale : float
         Wall-clock seconds per move-time unit (> 0).
     timeout : float
-        Wall-clock seconds before giving up.
+        Wall-clock seconds before giving up (:class:`TimeLimitError`).
     frame : WorldFrame, optional
         Where the grid lies in the ``map`` frame (default 1 m cells at the origin).
     obstacles : (R, C) bool array, optional
@@ -316,7 +237,11 @@ def ros_demo(
     InvalidInputError
         ROS 2 is not available (``pip install 'gridform[ros]'``), or bad arguments.
     DeadlockError
-        Not every robot arrived within ``timeout`` (e.g. the map blocks a cell).
+        No robot can move any more: every robot left waits for another or for a
+        cell the map holds (detected from the supervisor's waiting relation, see
+        :func:`stalled`, as soon as it happens).
+    TimeLimitError
+        Not every robot arrived within ``timeout`` while some were still moving.
     """
     time_scale = as_real(time_scale, "time_scale", low=0, low_open=True)
     timeout = as_real(timeout, "timeout", low=0, low_open=True)
@@ -345,37 +270,43 @@ def _spin(prec, d, frame, scale, timeout, blocked) -> Any:
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
+    # the node classes derive from rclpy's Node: their module needs ROS 2 (checked)
+    from ._ros_nodes import SimRobot, Supervisor, qos, stamp_ns
+
     ctx = Context()
     rclpy.init(context=ctx)
     nodes: list[Any] = []
     try:
-        supervisor_cls, robot_cls = _make_nodes(prec, d, frame, scale, ctx)
-        sup = supervisor_cls()
-        nodes = [sup] + [robot_cls(i) for i in range(prec.n_agents)]
+        sup = Supervisor(prec, frame, ctx)
+        nodes = [sup] + [SimRobot(i, prec, d, frame, scale, ctx) for i in range(prec.n_agents)]
         ex = SingleThreadedExecutor(context=ctx)
         for n in nodes:
             ex.add_node(n)
         deadline = time.monotonic() + timeout
         while not sup.matched():
             if time.monotonic() > deadline:
-                raise DeadlockError("ros-demo: the robots' topics were not discovered in time")
+                raise TimeLimitError(
+                    f"ros-demo: the robots' topics were not discovered in {timeout:g} s; "
+                    "raise timeout= (command line: --timeout S)"
+                )
             ex.spin_once(timeout_sec=0.01)
         if blocked is not None:
             grid_msg = occupancy_grid(np.asarray(blocked, dtype=bool), frame)
-            map_pub = sup.create_publisher(OccupancyGrid, "/map", _qos(True))
+            map_pub = sup.create_publisher(OccupancyGrid, "/map", qos(True))
             map_pub.publish(grid_msg)
             sup.on_map(grid_msg)  # the supervisor's own copy, before the first dispatch
-        sup.begin(_ns(sup.get_clock().now().to_msg()))
+        sup.begin(stamp_ns(sup.get_clock().now().to_msg()))
         while not sup.done():
+            # the map is published once: a stall (no robot moving, every one left
+            # waiting) is final
+            why = stalled(prec, sup.next, sup.in_flight, sup.arrive_ns >= 0, sup.occupied)
+            if why is not None:
+                raise DeadlockError(f"ros-demo: no robot can move: {why}")
             if time.monotonic() > deadline:
-                left = np.flatnonzero(sup.arrive_ns < 0)
-                robots = sorted({int(prec.agent[k]) for k in left})
-                waits = [
-                    f"robot {i} waits to enter {prec.dst[int(sup.next[i])].tolist()}"
-                    for i in robots[:5]
-                ]
-                raise DeadlockError(
-                    f"ros-demo: {len(left)} moves not done after {timeout} s; " + "; ".join(waits)
+                left = int((sup.arrive_ns < 0).sum())
+                raise TimeLimitError(
+                    f"ros-demo: {left} moves not done after {timeout:g} s (robots still "
+                    "moving); raise timeout= (command line: --timeout S)"
                 )
             ex.spin_once(timeout_sec=0.005)
         ex.shutdown()
