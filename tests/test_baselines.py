@@ -19,10 +19,13 @@ import gridform.baselines.flow as flow_mod
 import gridform.baselines.milp as milp_mod
 from gridform.baselines import OptimalPlan, bottleneck_lower_bound, optimal_makespan
 from gridform.exceptions import (
+    GridformError,
     InfeasibleTransitionError,
     InvalidFormationError,
     InvalidInputError,
     InvalidObstaclesError,
+    SolverError,
+    TimeLimitError,
 )
 from gridform.validator import validate_trajectory
 
@@ -404,3 +407,20 @@ def test_plan_is_frozen():
     plan = optimal_makespan([[0, 0]], [[1, 2]], _OPEN)
     with pytest.raises(AttributeError):
         plan.makespan = 0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    ("status", "error"), [(1, TimeLimitError), (4, SolverError)], ids=["limit", "other"]
+)
+def test_milp_without_an_answer_raises_an_error_of_the_tree(monkeypatch, status, error):
+    """HiGHS stopping without a solution is a gridform error (not a bare RuntimeError)."""
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(
+        milp_mod, "milp", lambda **kw: SimpleNamespace(status=status, x=None, message="stop")
+    )
+    edges = np.array([[0, 1], [1, 2]])
+    ds, dg = np.array([0, 0, 1]), np.array([1, 0, 0])
+    with pytest.raises(error, match="HiGHS stopped without a solution for makespan 2: stop"):
+        milp_mod.rule_paths_milp(3, edges, ds, dg, np.array([0, 1]), 2)
+    assert issubclass(error, GridformError)

@@ -30,3 +30,13 @@ def test_deadlock_error_keeps_its_plan_through_pickle() -> None:
 def test_deadlock_error_plan_is_keyword_only() -> None:
     with pytest.raises(TypeError):
         DeadlockError("stopped", None)
+
+
+def test_budget_warning_is_defined_in_exceptions_and_exported() -> None:
+    import gridform
+    import gridform.controller
+    from gridform.exceptions import BudgetWarning
+
+    assert BudgetWarning.__module__ == "gridform.exceptions"
+    assert gridform.BudgetWarning is BudgetWarning is gridform.controller.BudgetWarning
+    assert issubclass(BudgetWarning, UserWarning)

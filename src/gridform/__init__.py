@@ -18,10 +18,11 @@ Examples
 
 from __future__ import annotations
 
-from .controller import BudgetWarning, FormationController, StepMetrics
+from .controller import FormationController, StepMetrics
 from .des import DESModel, build_model
 from .evasion import evasion_formation
 from .exceptions import (
+    BudgetWarning,
     DeadlockError,
     FileFormatError,
     GridformError,

@@ -93,7 +93,8 @@ import numpy as np
 from ._checks import as_choice, as_method, as_positive_int
 from ._typing import BoolGrid, Cells
 from .evasion import evasion_formation
-from .exceptions import (
+from .exceptions import (  # BudgetWarning: defined there, re-exported here
+    BudgetWarning,
     DeadlockError,
     InfeasibleTransitionError,
     InvalidFormationError,
@@ -107,10 +108,6 @@ from .obstacles import EPSILON, check_epsilon
 from .transition import Deadlock, TransitionMetrics, TransitionPlan, plan_transition
 
 __all__ = ["BudgetWarning", "FormationController", "StepMetrics"]
-
-
-class BudgetWarning(UserWarning):
-    """A step's transition needs more moves than the per-step budget ``moves_per_step``."""
 
 
 @dataclass(frozen=True)

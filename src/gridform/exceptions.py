@@ -14,7 +14,11 @@ class is also the builtin that fits it, so ``except ValueError`` keeps working::
     │   ├── NoFreeCellError                      no cell left for an evading agent
     │   └── NoRouteError                         the group cannot reach its goal
     ├── DeadlockError(RuntimeError)              a schedule stopped before the target
-    └── TimeLimitError(RuntimeError)             the time limit ran out before any result
+    ├── TimeLimitError(RuntimeError)             the time limit ran out before any result
+    └── SolverError(RuntimeError)                an external solver gave no answer
+
+and one warning, :class:`BudgetWarning` (``UserWarning``): a step's transition
+needs more moves than the controller's per-step budget.
 
 Examples
 --------
@@ -33,6 +37,7 @@ if TYPE_CHECKING:  # for the annotation only: importing the planner here would b
     from .transition import TransitionPlan
 
 __all__ = [
+    "BudgetWarning",
     "DeadlockError",
     "FileFormatError",
     "GridformError",
@@ -44,6 +49,7 @@ __all__ = [
     "NoFreeCellError",
     "NoRouteError",
     "ResourceLimitError",
+    "SolverError",
     "TimeLimitError",
 ]
 
@@ -128,3 +134,12 @@ class TimeLimitError(GridformError, RuntimeError):
     When a complete result (a plan, finished trials) exists at the limit, it is
     returned instead of raising.
     """
+
+
+class SolverError(GridformError, RuntimeError):
+    """An external solver (HiGHS, a SAT solver) stopped without an answer for a
+    reason other than the time limit (numerical trouble, an internal limit)."""
+
+
+class BudgetWarning(UserWarning):
+    """A step's transition needs more moves than the per-step budget ``moves_per_step``."""

@@ -397,10 +397,6 @@ def _allocate(
     return out
 
 
-def _index(path: Cells) -> dict[tuple[int, int], int]:
-    return {(int(r), int(c)): k for k, (r, c) in enumerate(path)}
-
-
 def remove_loops(path: Cells) -> Cells:
     """Cut every loop out of a path (keep the first visit, jump to the last).
 

@@ -38,6 +38,8 @@ from numpy.typing import NDArray
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import csr_array
 
+from ..exceptions import SolverError, TimeLimitError
+
 __all__ = ["MAX_MILP_VARIABLES", "milp_arcs", "rule_paths_milp"]
 
 #: The largest number of binary arc variables :func:`gridform.baselines.optimal_makespan`
@@ -112,8 +114,9 @@ def rule_paths_milp(
 
     ``start_idx`` gives the start vertex of each agent (the rows of the result follow
     it); the goals are the vertices with ``dg == 0``. Returns ``None`` when no plan of
-    makespan ``T`` exists. Raises :class:`RuntimeError` if HiGHS stops without an
-    answer (time limit).
+    makespan ``T`` exists. Raises :class:`~gridform.exceptions.TimeLimitError` if
+    HiGHS reaches ``time_limit`` (or its iteration limit) without an answer, and
+    :class:`~gridform.exceptions.SolverError` if it stops for another reason.
 
     Parameters
     ----------
@@ -191,7 +194,10 @@ def rule_paths_milp(
     if res.status == 2:  # infeasible
         return None
     if res.x is None:
-        raise RuntimeError(f"HiGHS stopped without a solution for makespan {T}: {res.message}")
+        stopped = f"HiGHS stopped without a solution for makespan {T}: {res.message}"
+        if res.status == 1:  # a time or iteration limit
+            raise TimeLimitError(f"{stopped}; raise time_limit=")
+        raise SolverError(stopped)
     chosen = res.x > 0.5
     nxt = np.full((T, V), -1, dtype=np.int64)
     nxt[arc_t[chosen], arc_from[chosen]] = arc_to[chosen]

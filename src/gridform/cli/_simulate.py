@@ -117,15 +117,6 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-animation", action="store_true", help="skip run.gif / run.mp4")
 
 
-def _outputs(animation: bool) -> list[str]:
-    names = ["run.json", "metrics.csv", "summary.png", "formation_error.png", "transition.png"]
-    if animation:
-        names.append("run.gif")
-        if _has_ffmpeg():
-            names.append("run.mp4")
-    return names
-
-
 def _has_ffmpeg() -> bool:
     try:
         import imageio.v2  # noqa: F401

@@ -232,13 +232,6 @@ def _inside(cells: np.ndarray, rows: int, cols: int) -> np.ndarray:
     return cells[ok]
 
 
-def _mask(cells: np.ndarray, rows: int, cols: int) -> np.ndarray:
-    m = np.zeros((rows, cols), dtype=bool)
-    c = _inside(cells, rows, cols)
-    m[c[:, 0], c[:, 1]] = True
-    return m
-
-
 def last_frames(v: _RunView) -> tuple[np.ndarray, np.ndarray]:
     """The obstacle steps in order and the last frame index of each."""
     ends = np.flatnonzero(np.r_[v.step[1:] != v.step[:-1], True])

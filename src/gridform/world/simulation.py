@@ -67,8 +67,8 @@ import numpy as np
 
 from .._checks import as_choice, as_int, as_method, as_positive_int
 from .._typing import BoolGrid, Cells, Trajectory
-from ..controller import BudgetWarning, FormationController
-from ..exceptions import GridformError, InvalidFormationError, InvalidInputError
+from ..controller import FormationController
+from ..exceptions import BudgetWarning, GridformError, InvalidFormationError, InvalidInputError
 from ..formats import RUN_V1
 from ..grid import as_cells, default_grid_shape, formation_error, to_matrix
 from ..io.outputs import write_text_atomic
