@@ -12,10 +12,17 @@ from hypothesis import strategies as st
 
 from gridform import _checks as C
 from gridform.assignment import assign_targets, bottleneck_assignment, constrained_assignment
-from gridform.exceptions import FileFormatError, InvalidFormationError, InvalidInputError
-from gridform.graph import l1_cost_matrix
+from gridform.exceptions import (
+    FileFormatError,
+    InvalidFormationError,
+    InvalidInputError,
+    InvalidObstaclesError,
+)
+from gridform.graph import bfs_distance_field, free_graph, free_labels, l1_cost_matrix
 from gridform.grid import as_cells
 from gridform.transition import plan_transition
+from gridform.verify.instances import feasible
+from gridform.world.navigation import plan_route, route_cost_field, wall_distance
 
 
 @pytest.mark.parametrize(
@@ -442,3 +449,52 @@ def test_as_int_list_is_the_item_by_item_check(value):
         assert got.dtype == np.int64 and got.tolist() == value
         with pytest.raises(FileFormatError, match=f"f: has {len(value)} integers, expected"):
             C.as_int_list(value, "f", length=len(value) + 1, error=FileFormatError)
+
+
+@pytest.mark.parametrize(
+    ("value", "match"),
+    [
+        ([[0, 0.5]], r"blocked must be 0/1 or bool, got 0\.5 at \[0, 1\]"),
+        ([[1, 2], [0, 1]], r"blocked must be 0/1 or bool, got 2 at \[0, 1\]"),
+        ([[0, np.nan]], r"blocked must be 0/1 or bool, got nan at \[0, 1\]"),
+        ([["x", "."]], r"blocked must be a numeric array, got \[\['x', '\.'\]\]"),
+        ([1, 0], r"blocked must be a binary \(R, C\) matrix, got an array of shape \(2,\)"),
+    ],
+)
+def test_as_bool_grid_refuses_what_is_not_0_or_1(value, match):
+    with pytest.raises(InvalidObstaclesError, match=match):
+        C.as_bool_grid(value, "blocked")
+
+
+def test_as_bool_grid_keeps_bools_and_reads_0_1():
+    mask = np.array([[True, False]])
+    assert C.as_bool_grid(mask, "free") is mask
+    assert C.as_bool_grid([[0.0, 1.0]], "free").tolist() == [[False, True]]
+
+
+@pytest.mark.parametrize("bad", [[[0, 0.5, 0]], [["x", ".", "."]]], ids=["half", "string"])
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda m: plan_route(m, (0, 0), (0, 2)), "blocked"),
+        (wall_distance, "blocked"),
+        (lambda m: route_cost_field(m, 2.0, 1.0), "blocked"),
+        (free_graph, "free"),
+        (free_labels, "free"),
+        (lambda m: bfs_distance_field(m, (0, 0)), "free"),
+        (lambda m: feasible(m, np.array([[0, 0]]), np.array([[0, 2]])), "obstacles"),
+    ],
+    ids=[
+        "plan_route",
+        "wall_distance",
+        "route_cost_field",
+        "free_graph",
+        "free_labels",
+        "bfs_distance_field",
+        "feasible",
+    ],
+)
+def test_masks_are_never_read_with_dtype_bool(call, name, bad):
+    """0.5 or "x" is refused, naming the argument, instead of becoming a True cell."""
+    with pytest.raises(InvalidObstaclesError, match=rf"^{name} must be "):
+        call(bad)

@@ -32,11 +32,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, InvalidObstaclesError
 
 __all__ = [
     "INT_LIMIT",
     "as_bool",
+    "as_bool_grid",
     "as_cell_pair",
     "as_cell_pairs",
     "as_choice",
@@ -261,6 +262,35 @@ def as_real_array(
     if kind not in "biuf":
         raise error(f"{name} must be a numeric array, got {short_repr(value)}")
     return arr
+
+
+def as_bool_grid(
+    value: Any, name: str, *, error: type[InvalidInputError] = InvalidObstaclesError
+) -> NDArray[np.bool_]:
+    """An ``(R, C)`` mask of cells: bools, or numbers that are all 0 or 1.
+
+    Any other value (``0.5``, ``2``, ``nan``, a string) is refused, naming the
+    first such cell, never read as True: ``np.asarray(x, dtype=bool)`` would turn
+    ``0.5`` or ``"x"`` into a blocked (or free) cell. A bool array is returned as
+    it is (no copy).
+
+    >>> as_bool_grid([[0, 1]], "blocked").tolist()
+    [[False, True]]
+    >>> as_bool_grid([[0, 0.5]], "blocked")
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.InvalidObstaclesError: blocked must be 0/1 or bool, got 0.5 at [0, 1]
+    """
+    arr = as_real_array(value, name, error=error)
+    if arr.ndim != 2:
+        raise error(f"{name} must be a binary (R, C) matrix, got an array of shape {arr.shape}")
+    if arr.dtype == np.bool_:
+        return arr
+    bad = (arr != 0) & (arr != 1)
+    if bad.any():
+        r, c = np.argwhere(bad)[0].tolist()
+        raise error(f"{name} must be 0/1 or bool, got {arr[r, c].item()!r} at [{r}, {c}]")
+    return arr.astype(bool)
 
 
 def as_int_cells(value: Any, name: str) -> NDArray[np.int64]:

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._checks import as_int_cells
+from ._checks import as_bool_grid, as_int_cells
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
 
@@ -125,7 +125,7 @@ def free_graph(free: BoolGrid) -> FreeGraph:
     >>> g.csr.nnz
     4
     """
-    free = np.asarray(free, dtype=bool)
+    free = as_bool_grid(free, "free")
     rows, cols = free.shape
     cells = np.argwhere(free).astype(np.int64)
     node = np.full(free.shape, -1, dtype=np.int64)
@@ -157,7 +157,7 @@ def bfs_distance_field(
     >>> bfs_distance_field(free, (1, 0)).tolist()
     [[1.0, 2.0, 3.0], [0.0, inf, 4.0]]
     """
-    free = np.asarray(free, dtype=bool)
+    free = as_bool_grid(free, "free")
     g = free_graph(free) if graph is None else graph
     return _on_grid(g, free.shape, _node_fields(g, [g.node[int(source[0]), int(source[1])]])[0])
 
@@ -261,7 +261,7 @@ def bfs_cost_matrix(
     >>> bfs_cost_matrix(free, np.array([[0, 1]]), np.array([[2, 1], [0, 2]])).tolist()
     [[4.0, 1.0]]
     """
-    free = np.asarray(free, dtype=bool)
+    free = as_bool_grid(free, "free")
     s = np.asarray(start, dtype=np.int64)
     t = np.asarray(target, dtype=np.int64)
     g = free_graph(free) if graph is None else graph
@@ -294,7 +294,7 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     >>> free_labels(np.array([[True, False, True], [True, False, False]])).tolist()
     [[1, 0, 2], [1, 0, 0]]
     """
-    free = np.asarray(free, dtype=bool)
+    free = as_bool_grid(free, "free")
     out = np.zeros(free.shape, dtype=np.int64)
     if not free.any():
         return out

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._checks import as_real
+from .._checks import as_bool_grid, as_real
 from .._typing import RngLike
 from ..exceptions import DeadlockError, InvalidInputError, TimeLimitError
 from .delays import NO_DELAY, DelayModel, sample_delays
@@ -255,7 +255,7 @@ def ros_demo(
     d = sample_delays(
         delay, n_agents=prec.n_agents, n_moves=prec.n_moves, move_agent=prec.agent, rng=rng
     )
-    blocked = obstacles if obstacles is not None else prec.obstacles
+    blocked = prec.obstacles if obstacles is None else as_bool_grid(obstacles, "obstacles")
     sup = _spin(prec, d, frame, time_scale, timeout, blocked)
     t0 = sup.t0
     start = (sup.start_ns - t0) / 1e9 / time_scale
@@ -291,7 +291,7 @@ def _spin(prec, d, frame, scale, timeout, blocked) -> Any:
                 )
             ex.spin_once(timeout_sec=0.01)
         if blocked is not None:
-            grid_msg = occupancy_grid(np.asarray(blocked, dtype=bool), frame)
+            grid_msg = occupancy_grid(blocked, frame)
             map_pub = sup.create_publisher(OccupancyGrid, "/map", qos(True))
             map_pub.publish(grid_msg)
             sup.on_map(grid_msg)  # the supervisor's own copy, before the first dispatch

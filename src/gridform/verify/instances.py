@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import (
+    as_bool_grid,
     as_int,
     is_integer,
 )
@@ -162,7 +163,7 @@ def feasible(start: Cells, target: Cells, obstacles: BoolGrid) -> bool:
     """
     from scipy import ndimage
 
-    labels, _ = ndimage.label(~np.asarray(obstacles, dtype=bool))
+    labels, _ = ndimage.label(~as_bool_grid(obstacles, "obstacles"))
     s = np.sort(labels[start[:, 0], start[:, 1]])
     t = np.sort(labels[target[:, 0], target[:, 1]])
     return bool(len(s) == len(t) and (s == t).all() and (s > 0).all())

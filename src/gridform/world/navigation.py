@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_bool_grid
 from .._typing import BoolGrid, Cells
 from ..exceptions import InvalidInputError, NoRouteError
 
@@ -62,7 +63,7 @@ def wall_distance(blocked: BoolGrid) -> np.ndarray:
     """
     from scipy import ndimage
 
-    padded = np.pad(~np.asarray(blocked, dtype=bool), 1, constant_values=False)
+    padded = np.pad(~as_bool_grid(blocked, "blocked"), 1, constant_values=False)
     return np.asarray(ndimage.distance_transform_edt(padded))[1:-1, 1:-1]
 
 
@@ -85,9 +86,10 @@ def route_cost_field(blocked: BoolGrid, clearance: float, weight: float) -> np.n
     >>> route_cost_field(np.array([[0, 0, 1]], dtype=bool), 2.0, 1.0).tolist()
     [[1.5, 1.5, inf]]
     """
+    blocked = as_bool_grid(blocked, "blocked")
     d = wall_distance(blocked)
     field = 1.0 + weight * np.maximum(0.0, clearance - d) / clearance
-    field[np.asarray(blocked, dtype=bool)] = np.inf
+    field[blocked] = np.inf
     return field
 
 
@@ -152,8 +154,8 @@ def plan_route(
     ...
     gridform.exceptions.NoRouteError: goal (0, 2) cannot be reached from start (0, 0): ...
     """
-    world = np.asarray(blocked, dtype=bool)
-    if world.ndim != 2 or world.size == 0:
+    world = as_bool_grid(blocked, "blocked")
+    if world.size == 0:
         raise InvalidInputError(f"blocked must be a non-empty 2-D matrix, got shape {world.shape}")
     shape = (int(world.shape[0]), int(world.shape[1]))
     s = _cell(start, "start", shape)
