@@ -3,7 +3,10 @@
 Counts the lines of each function's body without its docstring, blank lines and
 comment-only lines. Run from the repository: ``python benchmarks/longest_functions.py``
 (``--top N``, ``--root DIR`` for another checkout, e.g. an older commit's
-``git worktree``).
+``git worktree``). A function over :data:`LIMIT` code lines needs a reason: a
+comment ``# long: why`` on its ``def`` line or on the line before it (before its
+decorators); :func:`too_long` lists those without one (tests/test_function_length.py
+keeps the list empty).
 """
 
 from __future__ import annotations
@@ -11,10 +14,16 @@ from __future__ import annotations
 import argparse
 import ast
 import io
+import re
 import tokenize
 from pathlib import Path
 
-__all__ = ["function_lengths", "main"]
+__all__ = ["LIMIT", "function_lengths", "main", "too_long"]
+
+#: code lines a function may have without a ``# long: why`` comment
+LIMIT = 80
+
+_REASON = re.compile(r"#\s*long:\s*\S")
 
 
 def _code_lines(source: str) -> set[int]:
@@ -34,8 +43,8 @@ def _code_lines(source: str) -> set[int]:
     return lines
 
 
-def function_lengths(root: Path) -> list[tuple[int, str]]:
-    """``(code lines, "module:function")`` of every function under ``root``, longest first."""
+def _functions(root: Path) -> list[tuple[int, Path, ast.FunctionDef | ast.AsyncFunctionDef]]:
+    """``(code lines, file, node)`` of every function under ``root``."""
     out = []
     for path in sorted(root.rglob("*.py")):
         source = path.read_text()
@@ -51,8 +60,29 @@ def function_lengths(root: Path) -> list[tuple[int, str]]:
                     skip = set(range(first.lineno, (first.end_lineno or first.lineno) + 1))
             span = range(node.lineno, (node.end_lineno or node.lineno) + 1)
             n = sum(1 for k in span if k in code and k not in skip)
-            out.append((n, f"{path.relative_to(root)}:{node.name}"))
+            out.append((n, path, node))
+    return out
+
+
+def function_lengths(root: Path) -> list[tuple[int, str]]:
+    """``(code lines, "module:function")`` of every function under ``root``, longest first."""
+    out = [(n, f"{path.relative_to(root)}:{node.name}") for n, path, node in _functions(root)]
     return sorted(out, reverse=True)
+
+
+def too_long(root: Path, limit: int = LIMIT) -> list[str]:
+    """``"file:line function (n code lines)"`` of each function over ``limit`` code lines
+    without a ``# long: why`` comment on its ``def`` line or the line before it."""
+    out = []
+    for n, path, node in _functions(root):
+        if n <= limit:
+            continue
+        lines = path.read_text().splitlines()
+        first = min([node.lineno] + [d.lineno for d in node.decorator_list])
+        near = [lines[node.lineno - 1]] + ([lines[first - 2]] if first >= 2 else [])
+        if not any(_REASON.search(line) for line in near):
+            out.append(f"{path.relative_to(root)}:{node.lineno} {node.name} ({n} code lines)")
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -65,6 +95,8 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{n:5d}  {name}")
     over = sum(1 for n, _ in lengths if n > 60)
     print(f"{len(lengths)} functions, {over} over 60 code lines")
+    for line in too_long(args.root):
+        print(f"over {LIMIT} code lines without a '# long: why' comment: {line}")
 
 
 if __name__ == "__main__":
