@@ -86,6 +86,16 @@ def read_map(
     >>> read_map(path).astype(int).tolist()
     [[0, 0, 1], [1, 0, 0]]
     """
+    passable, blocked = _characters(passable, blocked, w_blocked)
+    path = Path(path)
+    lines = _lines(path)
+    body, height, width = _header(path, lines)
+    rows = _rows(path, lines, body, height, width)
+    return _cells(path, rows, body, passable, blocked)
+
+
+def _characters(passable: Any, blocked: Any, w_blocked: Any) -> tuple[str, str]:
+    """The checked ``passable`` and ``blocked`` characters, water ``W`` added to one."""
     passable, blocked = as_string(passable, "passable"), as_string(blocked, "blocked")
     w_blocked = as_bool(w_blocked, "w_blocked")
     both = set(passable) & set(blocked)
@@ -99,8 +109,11 @@ def read_map(
             blocked += "W"
         else:
             passable += "W"
-    path = Path(path)
-    lines = _lines(path)
+    return passable, blocked
+
+
+def _header(path: Path, lines: list[str]) -> tuple[int, int, int]:
+    """``(number of the 'map' line, height, width)`` of a map file's header."""
     header: dict[str, str] = {}
     body = None
     for lineno, line in enumerate(lines, 1):
@@ -132,7 +145,11 @@ def read_map(
             ) from None
         if size[-1] < 1:
             raise FileFormatError(f"{path}: header '{key}' must be positive, got {size[-1]}")
-    height, width = size
+    return body, size[0], size[1]
+
+
+def _rows(path: Path, lines: list[str], body: int, height: int, width: int) -> list[str]:
+    """The ``height`` rows of ``width`` characters after the 'map' line (nothing after)."""
     rows = lines[body : body + height]
     if len(rows) < height:
         raise FileFormatError(f"{path}: header says height {height}, the map has {len(rows)} rows")
@@ -146,6 +163,12 @@ def read_map(
             raise FileFormatError(
                 f"{path}: line {body + r + 1}: row {r} has {len(row)} characters, width is {width}"
             )
+    return rows
+
+
+def _cells(path: Path, rows: list[str], body: int, passable: str, blocked: str) -> BoolGrid:
+    """The blocked cells of the map's rows (every character one of the two sets)."""
+    height, width = len(rows), len(rows[0])
     table = np.full(256, 2, dtype=np.uint8)
     table[[ord(ch) for ch in passable if ord(ch) < 256]] = 0
     table[[ord(ch) for ch in blocked if ord(ch) < 256]] = 1
