@@ -22,7 +22,9 @@ That trajectory is the one returned: the plan *is* the engine's run of its model
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -273,59 +275,130 @@ def solve_exact(
         raise InvalidInputError("backend 'flow' decides following=True only")
     if phased and backend != "flow":
         raise InvalidInputError("phased networks are decided by backend 'flow' only")
-    used = 0  # SAT conflicts so far
-
-    def limits(stage_nodes: int | None = None) -> Limits:
-        left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
-        rest = None if conflicts is None else conflicts - used
-        return Limits(left, rest, stage_nodes)
-
     g = free_graph(free)
     s = g.node[start[:, 0], start[:, 1]]
     tg = g.node[target[:, 0], target[:, 1]]
     if np.array_equal(np.sort(s), np.sort(tg)):
         return ExactResult(start[None].copy(), 0, 0, True, 0, True, 0, 0.0)
     dist = (cell_distances(g, s), cell_distances(g, tg))
-    lo, hi = max(lower, 1), (upper if upper is not None else 1 << 30)
-    largest, tries, step = 0, 0, 1
-    best: tuple | None = None  # (T, net, constraints or None, arcs)
-    per_layer = 0.0  # seconds a layer of the flow's network took (it cannot be interrupted)
-    while lo < hi:
-        lim = limits()
-        if any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts)):
-            break
-        if tries == 0 or hi >= 1 << 30:
-            T = lo
-        elif backend == "flow":  # gallop up from the bound, then bisect
-            T = min(lo + step - 1, hi - 1) if best is None else (lo + hi) // 2
-        else:
-            T = max(lo, hi - step)
-        if backend == "flow" and lim.seconds is not None and per_layer * T > lim.seconds:
-            break  # the next max flow would overrun the time limit (its cost grows ~T)
-        tries += 1
-        t_try = time.perf_counter()
-        net = time_network(free, start, target, T, graph=g, distances=dist, phased=phased)
-        largest = max(largest, net.n_arcs)
-        status, c, arcs, spent = _decide(net, lim, backend, following)
-        used += spent
-        if backend == "flow":
-            per_layer = max(per_layer, (time.perf_counter() - t_try) / T)
-        if status == "unknown":
-            break
-        if status == "unsat":
-            lo, step = T + 1, (2 * step if backend == "flow" else 1)
-            continue
-        best, hi, step = (T, net, c, arcs), T, 2 * step
-    if best is None:
+    build = partial(time_network, free, start, target, graph=g, distances=dist, phased=phased)
+    upper = _NO_UPPER if upper is None else upper
+    st = _Search(max(lower, 1), upper, t0, time_limit, conflicts)
+    if backend == "flow":
+        _flow_search(st, build)
+    else:
+        _solver_search(st, build, backend, following)
+    lo, largest, used = st.lo, st.largest, st.used
+    if st.best is None:
         seconds = time.perf_counter() - t0
         return ExactResult(None, None, lo, False, None, False, largest, seconds, used)
-    T, net, c, arcs = best
+    T, net, c, arcs = st.best
     if not read_plan:
         seconds = time.perf_counter() - t0
         return ExactResult(None, T, lo, lo >= T, None, False, largest, seconds, used)
-    traj, soc, soc_opt = _plan_at(net, c, arcs, backend, following, soc_backend, limits(nodes))
+    traj, soc, soc_opt = _plan_at(net, c, arcs, backend, following, soc_backend, st.limits(nodes))
     seconds = time.perf_counter() - t0
     return ExactResult(traj, T, lo, lo >= T, soc, soc_opt, largest, seconds, used)
+
+
+#: ``upper`` when none is given: the makespans are tried upwards from ``lower``
+_NO_UPPER = 1 << 30
+
+
+@dataclass
+class _Search:
+    """The state of one makespan search of :func:`solve_exact`.
+
+    ``[lo, hi)`` are the makespans still open (every one below ``lo`` was proven to
+    have no plan, ``hi`` has one, or is ``_NO_UPPER``); ``step`` the search's
+    stride; ``best`` the last plan found, ``(T, net, constraints or None, arcs)``;
+    ``tries``, ``largest`` (arcs) and ``used`` (SAT conflicts) what was spent.
+    """
+
+    lo: int
+    hi: int
+    t0: float
+    time_limit: float | None
+    conflicts: int | None
+    step: int = 1
+    tries: int = 0
+    largest: int = 0
+    used: int = 0
+    best: tuple[int, TimeNetwork, Any, NDArray[np.int64]] | None = None
+
+    def limits(self, nodes: int | None = None) -> Limits:
+        """What is left of the time limit and of the conflicts (and ``nodes``)."""
+        t = self.time_limit
+        left = None if t is None else t - (time.perf_counter() - self.t0)
+        rest = None if self.conflicts is None else self.conflicts - self.used
+        return Limits(left, rest, nodes)
+
+    def first_try(self) -> bool:
+        """The next makespan is ``lo`` itself: the first, or no upper bound known."""
+        return self.tries == 0 or self.hi >= _NO_UPPER
+
+    def decide(
+        self, build: Callable[[int], TimeNetwork], T: int, lim: Limits, backend: str,
+        following: bool, unsat_step: int,
+    ) -> str:  # fmt: skip
+        """Build and decide makespan ``T``; narrow ``[lo, hi)`` by the answer.
+
+        ``unsat_step``: the stride after a proof that ``T`` has no plan (after a
+        plan it doubles). Returns the status (``unknown``: nothing changes).
+        """
+        self.tries += 1
+        net = build(T)
+        self.largest = max(self.largest, net.n_arcs)
+        status, c, arcs, spent = _decide(net, lim, backend, following)
+        self.used += spent
+        if status == "unsat":
+            self.lo, self.step = T + 1, unsat_step
+        elif status != "unknown":
+            self.best, self.hi, self.step = (T, net, c, arcs), T, 2 * self.step
+        return status
+
+
+def _out_of_budget(lim: Limits) -> bool:
+    return any(x is not None and x <= 0 for x in (lim.seconds, lim.conflicts))
+
+
+def _flow_search(st: _Search, build: Callable[[int], TimeNetwork]) -> None:
+    """The max flow's search: ``lo`` first, then gallop up from it (``+1, +3, +7,
+    ...``) while no plan is known, then bisect; stops before a max flow that would
+    overrun the time left (a flow cannot be interrupted: its cost grows ~ ``T``)."""
+    per_layer = 0.0  # seconds a layer of the flow's network took
+    while st.lo < st.hi:
+        lim = st.limits()
+        if _out_of_budget(lim):
+            break
+        if st.first_try():
+            T = st.lo
+        elif st.best is None:
+            T = min(st.lo + st.step - 1, st.hi - 1)
+        else:
+            T = (st.lo + st.hi) // 2
+        if lim.seconds is not None and per_layer * T > lim.seconds:
+            break
+        t_try = time.perf_counter()
+        status = st.decide(build, T, lim, "flow", True, unsat_step=2 * st.step)
+        per_layer = max(per_layer, (time.perf_counter() - t_try) / T)
+        if status == "unknown":
+            break
+
+
+def _solver_search(
+    st: _Search, build: Callable[[int], TimeNetwork], backend: str, following: bool
+) -> None:
+    """A solver's search: ``lo`` first (often the optimum), then downwards from
+    ``hi``: ``hi - 1``, a step twice as long after each plan, one step after each
+    proof that none exists."""
+    while st.lo < st.hi:
+        lim = st.limits()
+        if _out_of_budget(lim):
+            break
+        T = st.lo if st.first_try() else max(st.lo, st.hi - st.step)
+        if st.decide(build, T, lim, backend, following, unsat_step=1) == "unknown":
+            break
 
 
 def _decide(
