@@ -167,7 +167,8 @@ def _cycle(on: dict[int, int | None]) -> list[int]:
     """A cycle of the relation ``i -> on[i]`` (each robot waits for at most one), or []."""
     state: dict[int, int] = {}  # 1: on the current walk, 2: done
     for first in on:
-        walk, i = [], first
+        walk: list[int] = []
+        i: int | None = first
         while i is not None and i in on and i not in state:
             state[i] = 1
             walk.append(i)
