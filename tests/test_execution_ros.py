@@ -82,6 +82,34 @@ def test_ros_demo_timeout_is_a_time_limit():
         ros_demo(_plan(4), time_scale=10.0, timeout=0.5)
 
 
+@needs_ros
+def test_supervisor_node_alone():
+    """The supervisor node without robots: it sends a goal only when the precedence
+    allows it, and an arrival pose releases the robot waiting for that cell."""
+    import rclpy
+    from rclpy.context import Context
+
+    from gridform.execution._ros_nodes import Supervisor, pose_msg
+    from gridform.execution.metric import WorldFrame
+
+    prec, frame = _corridor(), WorldFrame()
+    ctx = Context()
+    rclpy.init(context=ctx)
+    sup = Supervisor(prec, frame, ctx)
+    try:
+        sup.begin(0)
+        assert sup.in_flight.tolist() == [False, False, True]  # robot 2 first (cell 3 free)
+        stamp = sup.get_clock().now().to_msg()
+        arrived = pose_msg(frame.to_world(np.array([0.0, 3.0])), 0.0, stamp, frame.frame_id)
+        sup.on_pose(2, arrived)
+        assert sup.arrive_ns[2] >= 0 and sup.next.tolist() == [0, 1, 3]
+        assert sup.in_flight.tolist() == [False, True, False]  # robot 1 may enter 2's cell
+        assert not sup.done()
+    finally:
+        sup.destroy_node()
+        ctx.try_shutdown()
+
+
 # --------------------------------------------------------------- the waiting relation
 
 
