@@ -180,7 +180,8 @@ def test_replanning_stops_when_rounds_stop_improving(monkeypatch):
 class _TickingWallClock:
     """A fake ``time`` module for the campaign: ``time()`` advances ``tick`` seconds
     each time it is read (the campaign reads it once before each trial), so a time
-    limit of ``L`` leaves room for a known number of trials on any machine."""
+    limit of ``L`` leaves room for a known number of trials on any machine (the
+    ticks are long: each trial's own limit, what is left, is real seconds)."""
 
     perf_counter = staticmethod(time.perf_counter)
 
@@ -193,14 +194,15 @@ class _TickingWallClock:
 
 
 def test_campaign_time_limit_reports_what_finished(monkeypatch):
-    # reads: 0.25 (end = 1.25), then 0.5, 0.75, 1.0 before trials 0-2, 1.25: stop
-    monkeypatch.setattr(campaign_module, "time", _TickingWallClock(0.25))
-    cfg = CampaignConfig(trials=10**6, agents=(5, 10), seed=2, workers=1, time_limit=1.0)
+    # reads: 100 (end = 400), then 200, 300 before trials 0-1 (each trial gets what
+    # is left, 200 and 100 s: far more than it needs on any machine), 400: stop
+    monkeypatch.setattr(campaign_module, "time", _TickingWallClock(100.0))
+    cfg = CampaignConfig(trials=10**6, agents=(5, 10), seed=2, workers=1, time_limit=300)
     report = run_campaign(cfg)
-    assert report.stopped and report.finished == 3
+    assert report.stopped and report.finished == 2
     assert sum(report.counts.values()) == report.finished
     assert report.to_dict()["stopped_at_time_limit"] is True
-    assert "stopped at the time limit (1 s)" in report.summary()
+    assert "stopped at the time limit (300 s)" in report.summary()
 
 
 def test_campaign_time_limit_on_processes(monkeypatch):
@@ -208,10 +210,11 @@ def test_campaign_time_limit_on_processes(monkeypatch):
 
     if multiprocessing.get_start_method() != "fork":  # pragma: no cover
         pytest.skip("the fake clock reaches the workers only when they are forked")
-    # each worker starts from the parent's first read (0.3, end = 1.8) and reads
-    # 0.6, 0.9, 1.2, 1.5 before its first four trials, then 1.8: it stops
-    monkeypatch.setattr(campaign_module, "time", _TickingWallClock(0.3))
-    cfg = CampaignConfig(trials=10**5, agents=(5, 8), seed=2, workers=2, time_limit=1.5)
+    # each worker starts from the parent's first read (100, end = 550) and reads
+    # 200, 300, 400, 500 before its first four trials (left: 350 ... 50 s), then
+    # 600: it stops
+    monkeypatch.setattr(campaign_module, "time", _TickingWallClock(100.0))
+    cfg = CampaignConfig(trials=10**5, agents=(5, 8), seed=2, workers=2, time_limit=450)
     report = run_campaign(cfg)
     assert report.stopped and 0 < report.finished <= 2 * 4
     assert sum(report.counts.values()) == report.finished

@@ -269,7 +269,7 @@ def test_following_cycles_become_waits():
 
 
 def test_time_limit_is_respected(monkeypatch):
-    """40 agents on a crowded map, optimal with a 0.5 s limit that runs out during the
+    """40 agents on a crowded map, optimal with a 100 s limit that runs out during the
     first exact decision: nothing is solved after it, and the pipeline's plan stands.
 
     The clock is a fake one (the real one plus an offset that jumps by an hour during
@@ -293,7 +293,7 @@ def test_time_limit_is_respected(monkeypatch):
 
     monkeypatch.setattr(time, "perf_counter", lambda: real_clock() + offset[0])
     monkeypatch.setattr(planner, "_decide", decide)
-    plan = plan_transition(s, t, blocked, method="optimal", time_limit=0.5)
+    plan = plan_transition(s, t, blocked, method="optimal", time_limit=100)
     assert decided[0][1] != "unknown"  # the one decision started before the limit
     # after it, a model may be built but is not decided (it would not fit the time)
     assert all(status == "unknown" for _, status in decided[1:]), decided
