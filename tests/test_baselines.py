@@ -112,7 +112,7 @@ def test_row_shift_following_vs_strict():
     strict = optimal_makespan(starts, goals, ~free, following=False)
     assert (loose.makespan, strict.makespan) == (1, 3)
     assert loose.following is True and strict.following is False
-    assert loose.lower_bound == strict.lower_bound == 1
+    assert loose.lb_makespan == strict.lb_makespan == 1
     _assert_valid(loose, free, starts, goals, True)
     _assert_valid(strict, free, starts, goals, False)
     # the goals are a set: any order gives the same optimum
@@ -134,7 +134,7 @@ def test_corridor_cell_costs_more_than_the_bottleneck_bound():
     goals = [[0, 2], [2, 2]]
     assert bottleneck_lower_bound(starts, goals, ~free) == 4
     plan = optimal_makespan(starts, goals, ~free)
-    assert plan.lower_bound == 4
+    assert plan.lb_makespan == 4
     assert plan.makespan == brute_makespan(free, starts, goals, True) == 5
     _assert_valid(plan, free, starts, goals, True)
     strict = optimal_makespan(starts, goals, ~free, following=False)
@@ -179,7 +179,7 @@ def test_agrees_with_brute_force_on_tiny_instances(following):
                 continue
             plan = optimal_makespan(starts, goals, ~free, following=following)
             assert plan.makespan == want, (free.astype(int).tolist(), starts, goals)
-            assert plan.lower_bound <= plan.makespan
+            assert plan.lb_makespan <= plan.makespan
             _assert_valid(plan, free, starts, goals, following)
             checked += 1
     assert checked > 100 and infeasible > 0
@@ -191,7 +191,7 @@ def test_strict_never_below_following():
         free, starts, goals = _random_instance(rng, (3, 4), 4, p_block=0.0)
         loose = optimal_makespan(starts, goals, ~free, following=True)
         strict = optimal_makespan(starts, goals, ~free, following=False)
-        assert loose.lower_bound <= loose.makespan <= strict.makespan
+        assert loose.lb_makespan <= loose.makespan <= strict.makespan
 
 
 @settings(max_examples=25)
@@ -243,7 +243,7 @@ def test_swap_free_network_agrees_with_the_gadget_network():
             got = flow_mod._flow_paths(graph, ds, dg, s_idx, g_idx, T, gadget=True)
             assert (got is not None) == (T == plan.makespan)
             if got is not None:
-                gadget_plan = OptimalPlan(T, graph.cells[got], True, plan.lower_bound)
+                gadget_plan = OptimalPlan(T, graph.cells[got], True, plan.lb_makespan)
                 _assert_valid(gadget_plan, free, starts, goals, True)
 
 

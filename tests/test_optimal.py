@@ -100,7 +100,7 @@ def test_exact_makespan_equals_brute_force(shape, k, blocked, stride, following)
             t = np.array(sorted(states[j]), dtype=np.int64)
             res = solve_exact(free, s, t, following=following, lower=0)
             assert res.makespan == dist[j], (s.tolist(), t.tolist())  # free cells connected
-            assert res.optimal and res.lower_bound == dist[j]
+            assert res.optimal and res.lb_makespan == dist[j]
             assert validate_trajectory(
                 res.trajectory, shape=shape, obstacles=~free, start=s, target=t,
                 following=following,

@@ -29,7 +29,7 @@ def test_a_corridor_by_hand():
     traj = np.stack([np.zeros((7, 2), int), np.array(cols)], axis=2)
     assert _valid(traj, traj[0], traj[-1], ~free, True) == []
     rep = window_repair(free, traj, lower=4)
-    assert rep.makespan == 4 and rep.lower_bound == 4
+    assert rep.makespan == 4 and rep.lb_makespan == 4
     assert [w[0] for w in rep.windows] == [5, 4]  # the makespans tried, one step each
     assert _valid(rep.trajectory, traj[0], traj[-1], ~free, True) == []
 
@@ -45,7 +45,7 @@ def test_a_makespan_below_the_optimum_is_proven_impossible():
     plan = plan_transition(s, t, ~free, following=True, method="pipeline")
     assert plan.metrics.lb_makespan == 3 and plan.metrics.makespan == 4
     rep = window_repair(free, plan.trajectory, lower=3)
-    assert rep.makespan == 4 and rep.lower_bound == 4
+    assert rep.makespan == 4 and rep.lb_makespan == 4
     assert rep.windows[-1][-1] is False  # the last window: no plan of makespan 3
 
 
@@ -116,12 +116,12 @@ def test_repairs_are_valid_never_longer_and_exact_without_a_budget(
     assert lb <= rep.makespan <= len(traj) - 1
     assert rep.n_arcs <= (budget if budget is not None else rep.n_arcs)
     if not following:
-        assert rep.lower_bound == lb
+        assert rep.lb_makespan == lb
         return
     opt = solve_exact(free, s, t, following=True, lower=lb, soc_backend=None).makespan
-    assert opt <= rep.makespan and rep.lower_bound <= opt
+    assert opt <= rep.makespan and rep.lb_makespan <= opt
     if budget is None:
-        assert rep.makespan == opt == rep.lower_bound
+        assert rep.makespan == opt == rep.lb_makespan
 
 
 def test_auto_repairs_windows_when_the_network_is_too_big(monkeypatch):

@@ -98,7 +98,7 @@ class OptimalPlan:
     following : bool
         The semantics the plan obeys (``True``: standard MAPF; ``False``: the
         paper's rule, enter only cells free at the previous step).
-    lower_bound : int
+    lb_makespan : int
         The bottleneck-assignment lower bound (min over matchings of the largest
         BFS distance). The flow search starts from it; under ``following=False``
         the integer-program search starts from the flow optimum.
@@ -107,7 +107,7 @@ class OptimalPlan:
     makespan: int
     trajectory: Trajectory
     following: bool
-    lower_bound: int
+    lb_makespan: int
 
 
 @dataclass(frozen=True)
@@ -478,7 +478,7 @@ def optimal_makespan(
     -------
     OptimalPlan
         ``makespan``, ``trajectory`` of shape ``(makespan+1, N, 2)``, ``following``
-        and the bottleneck ``lower_bound``. The plan is optimal in makespan only;
+        and the bottleneck ``lb_makespan``. The plan is optimal in makespan only;
         agents may make detours that a sum-of-costs optimum would not.
 
     Raises
@@ -560,5 +560,5 @@ def optimal_makespan(
         makespan=len(paths) - 1,
         trajectory=trajectory,
         following=bool(following),
-        lower_bound=lb,
+        lb_makespan=lb,
     )

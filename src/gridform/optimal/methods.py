@@ -300,7 +300,7 @@ def apply_method(plan, *, method: str, time_limit: float | None):
         time_limit=left,
         **budget,
     )
-    return _better_of(best, res, method, max(lb, res.lower_bound), time.perf_counter() - t0)
+    return _better_of(best, res, method, max(lb, res.lb_makespan), time.perf_counter() - t0)
 
 
 def _left(time_limit: float | None, t0: float) -> float | None:
@@ -350,7 +350,7 @@ def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None,
     bounds the rule's. No plan is read off.
     """
     res = _flow_search(best, free, lower, time_limit, top, read_plan=False)
-    return lower if res is None else max(lower, res.lower_bound)
+    return lower if res is None else max(lower, res.lb_makespan)
 
 
 def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
@@ -374,8 +374,8 @@ def _windowed(best, free: BoolGrid, lower: int, auto: bool, time_limit: float | 
     rep = window_repair(free, best.trajectory, lower=lower, max_arcs=caps[0],
                         window_arcs=caps[1], time_limit=time_limit)  # fmt: skip
     if rep.makespan >= best.metrics.makespan:
-        return best, rep.lower_bound
-    return _as_plan(best, rep.trajectory, best.metrics.method, lower, False, 0.0), rep.lower_bound
+        return best, rep.lb_makespan
+    return _as_plan(best, rep.trajectory, best.metrics.method, lower, False, 0.0), rep.lb_makespan
 
 
 def _phased(best, free: BoolGrid, lb: int, time_limit: float | None, top: int):

@@ -35,6 +35,7 @@ from ..des import DESModel, build_model
 from ..exceptions import InvalidInputError
 from ..graph import free_graph
 from .constraints import build_constraints
+from .flow import flow_arcs, flow_feasible
 from .network import TimeNetwork, cell_distances, time_network
 from .solvers import Limits, soc_of_arcs, solve_model
 
@@ -60,10 +61,10 @@ class ExactResult:
         The plan (None when no plan below ``upper`` was found in time, or not
         read off: ``read_plan=False``).
     makespan : int or None
-    lower_bound : int
+    lb_makespan : int
         Proven: no plan has a smaller makespan.
     optimal : bool
-        ``makespan == lower_bound``.
+        ``makespan == lb_makespan``.
     soc : int or None
     soc_optimal : bool
         No plan of this makespan has a smaller sum of costs (proven).
@@ -76,7 +77,7 @@ class ExactResult:
 
     trajectory: Trajectory | None
     makespan: int | None
-    lower_bound: int
+    lb_makespan: int
     optimal: bool
     soc: int | None
     soc_optimal: bool
@@ -409,7 +410,6 @@ def _decide(
 
     The max flow decides without reading its arcs (read once, at the end).
     """
-    from .flow import flow_feasible
 
     if backend == "flow":
         if _too_big(net, lim, FLOW_SECONDS_PER_ARC):
@@ -433,7 +433,6 @@ def _plan_at(
 ) -> tuple[Trajectory, int, bool]:
     """The plan of the best makespan found, and its sum of costs: the least one when
     ``soc_backend`` proves it within ``lim`` (then True), else the decision's."""
-    from .flow import flow_arcs
 
     if backend == "flow":
         read = flow_arcs(net)

@@ -40,7 +40,7 @@ steps of its chequerboard colour, so no free agent enters a cell in the step
 another leaves it), and a fixed agent that enters a cell at step ``t + 1`` also
 reserves it at ``t`` (the rule wants it empty then). Every window's plan is then
 a plan of the rule; but a phased window without a plan proves nothing (the
-phases are a restriction), so ``lower_bound`` stays ``lower``. ``method="auto"``
+phases are a restriction), so ``lb_makespan`` stays ``lower``. ``method="auto"``
 does not use this yet (``docs/benchmarks.md``, issue 14: with ``auto``'s window
 budgets, Paris_1_256 with 10,000 agents 29 -> 24 steps in 0.9 s, warehouse-large
 with 5000 agents 16 -> 14 in 3.6 s).
@@ -82,7 +82,7 @@ class WindowRepair:
     trajectory : (T+1, N, 2) int array
         The shortest plan found (the given one if no window had a shorter one).
     makespan : int
-    lower_bound : int
+    lb_makespan : int
         ``lower``, or one more than a makespan proven impossible: a window that
         grew to all steps and to the whole component of the late agents decides
         its makespan exactly (with no budget the repair finds the optimum).
@@ -95,7 +95,7 @@ class WindowRepair:
 
     trajectory: Trajectory
     makespan: int
-    lower_bound: int
+    lb_makespan: int
     windows: tuple[tuple[int, int, int, int, int, bool], ...]
     n_arcs: int
 
