@@ -476,13 +476,13 @@ def test_as_bool_grid_keeps_bools_and_reads_0_1():
 @pytest.mark.parametrize(
     ("call", "name"),
     [
-        (lambda m: plan_route(m, (0, 0), (0, 2)), "blocked"),
-        (wall_distance, "blocked"),
-        (lambda m: route_cost_field(m, 2.0, 1.0), "blocked"),
+        (lambda m: plan_route((0, 0), (0, 2), m), "obstacles"),
+        (wall_distance, "obstacles"),
+        (lambda m: route_cost_field(m, 2.0, 1.0), "obstacles"),
         (free_graph, "free"),
         (free_labels, "free"),
         (lambda m: bfs_distance_field(m, (0, 0)), "free"),
-        (lambda m: feasible(m, np.array([[0, 0]]), np.array([[0, 2]])), "obstacles"),
+        (lambda m: feasible(np.array([[0, 0]]), np.array([[0, 2]]), m), "obstacles"),
     ],
     ids=[
         "plan_route",

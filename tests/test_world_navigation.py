@@ -28,17 +28,17 @@ def _check_route(world, route):
 
 def test_straight_route_in_open_world():
     w = np.zeros((10, 5), dtype=bool)
-    route = plan_route(w, (8, 2), (1, 2))
+    route = plan_route((8, 2), (1, 2), w)
     assert route.tolist() == [[r, 2] for r in range(8, 0, -1)]
 
 
 def test_prefers_the_wide_passage():
-    route = plan_route(TWO_GAPS, (16, 10), (0, 10))
+    route = plan_route((16, 10), (0, 10), TWO_GAPS)
     _check_route(TWO_GAPS, route)
     row8 = route[route[:, 0] == 8]
     assert len(row8) == 1 and 15 <= row8[0, 1] <= 19
     # without the wall cost, the direct narrow gap is shorter
-    plain = plan_route(TWO_GAPS, (16, 10), (0, 10), weight=0)
+    plain = plan_route((16, 10), (0, 10), TWO_GAPS, weight=0)
     assert plain[plain[:, 0] == 8][0, 1] == 10
     assert len(plain) < len(route)
 
@@ -47,7 +47,7 @@ def test_narrow_passage_taken_when_the_wide_one_is_far():
     w = TWO_GAPS.copy()
     w[8, 15:20] = True
     w[8, 24] = False  # a wider gap far away would need a long detour: only the narrow one
-    route = plan_route(w, (16, 10), (0, 10))
+    route = plan_route((16, 10), (0, 10), w)
     assert route[route[:, 0] == 8][0, 1] == 10
 
 
@@ -59,27 +59,27 @@ def test_no_corner_cutting():
         """
     )
     with pytest.raises(NoRouteError, match=r"goal \(1, 1\) cannot be reached from start \(0, 0\)"):
-        plan_route(w, (0, 0), (1, 1))
+        plan_route((0, 0), (1, 1), w)
 
 
 def test_no_route_when_walled_off():
     w = np.zeros((5, 5), dtype=bool)
     w[2, :] = True
     with pytest.raises(NoRouteError, match="no free 8-connected route"):
-        plan_route(w, (0, 0), (4, 4))
+        plan_route((0, 0), (4, 4), w)
 
 
 def test_bad_route_inputs():
     w = np.zeros((3, 3), dtype=bool)
     w[1, 1] = True
     with pytest.raises(InvalidInputError, match=r"goal \(1, 1\) is a blocked cell"):
-        plan_route(w, (0, 0), (1, 1))
+        plan_route((0, 0), (1, 1), w)
     with pytest.raises(InvalidInputError, match=r"start \(5, 0\) is off the 3x3 world"):
-        plan_route(w, (5, 0), (0, 0))
+        plan_route((5, 0), (0, 0), w)
     with pytest.raises(InvalidInputError, match="clearance must be a positive number"):
-        plan_route(w, (0, 0), (2, 2), clearance=0)
+        plan_route((0, 0), (2, 2), w, clearance=0)
     with pytest.raises(InvalidInputError, match="weight must be a non-negative number"):
-        plan_route(w, (0, 0), (2, 2), weight=-1)
+        plan_route((0, 0), (2, 2), w, weight=-1)
 
 
 def test_wall_distance_counts_the_world_edge():

@@ -44,14 +44,14 @@ _MOVES = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)]
 _SQRT2 = math.sqrt(2.0)
 
 
-def wall_distance(blocked: BoolGrid) -> np.ndarray:
+def wall_distance(obstacles: BoolGrid) -> np.ndarray:
     """Euclidean distance of each cell to the nearest blocked cell or the world edge.
 
     A free cell next to a wall (or on the border) has distance 1; blocked cells 0.
 
     Parameters
     ----------
-    blocked : (H, W) bool ndarray
+    obstacles : (H, W) bool ndarray
         True on blocked world cells.
 
     Examples
@@ -63,18 +63,18 @@ def wall_distance(blocked: BoolGrid) -> np.ndarray:
     """
     from scipy import ndimage
 
-    padded = np.pad(~as_bool_grid(blocked, "blocked"), 1, constant_values=False)
+    padded = np.pad(~as_bool_grid(obstacles, "obstacles"), 1, constant_values=False)
     return np.asarray(ndimage.distance_transform_edt(padded))[1:-1, 1:-1]
 
 
-def route_cost_field(blocked: BoolGrid, clearance: float, weight: float) -> np.ndarray:
+def route_cost_field(obstacles: BoolGrid, clearance: float, weight: float) -> np.ndarray:
     """The cost multiplier ``1 + weight * max(0, clearance - d) / clearance`` of each cell.
 
     Blocked cells get ``inf``.
 
     Parameters
     ----------
-    blocked : (H, W) bool ndarray
+    obstacles : (H, W) bool ndarray
         True on blocked world cells.
     clearance : float
         Distance to the walls below which a cell costs more.
@@ -86,7 +86,7 @@ def route_cost_field(blocked: BoolGrid, clearance: float, weight: float) -> np.n
     >>> route_cost_field(np.array([[0, 0, 1]], dtype=bool), 2.0, 1.0).tolist()
     [[1.5, 1.5, inf]]
     """
-    blocked = as_bool_grid(blocked, "blocked")
+    blocked = as_bool_grid(obstacles, "obstacles")
     d = wall_distance(blocked)
     field = 1.0 + weight * np.maximum(0.0, clearance - d) / clearance
     field[blocked] = np.inf
@@ -104,9 +104,9 @@ def _cell(value: Any, name: str, shape: tuple[int, int]) -> tuple[int, int]:
 
 
 def plan_route(
-    blocked: BoolGrid,
     start: Any,
     goal: Any,
+    obstacles: BoolGrid,
     *,
     clearance: float = 3.0,
     weight: float = 4.0,
@@ -115,10 +115,10 @@ def plan_route(
 
     Parameters
     ----------
-    blocked : BoolGrid
-        The world, ``True`` = blocked (:func:`gridform.world.load_world`).
     start, goal : (int, int)
         World cells ``(row, col)``; both must be free.
+    obstacles : BoolGrid
+        The world, ``True`` = blocked (:func:`gridform.world.load_world`).
     clearance : float
         Wall distance from which a cell costs nothing extra (about the formation's
         half width).
@@ -147,16 +147,18 @@ def plan_route(
     ... .##.
     ... ....
     ... ''')
-    >>> plan_route(w, (1, 0), (1, 3), weight=0).tolist()   # no cutting past '#'
+    >>> plan_route((1, 0), (1, 3), w, weight=0).tolist()   # no cutting past '#'
     [[1, 0], [0, 0], [0, 1], [0, 2], [0, 3], [1, 3]]
-    >>> plan_route(np.array([[0, 1, 0]], dtype=bool), (0, 0), (0, 2))  # doctest: +ELLIPSIS
+    >>> plan_route((0, 0), (0, 2), np.array([[0, 1, 0]], dtype=bool))  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     gridform.exceptions.NoRouteError: goal (0, 2) cannot be reached from start (0, 0): ...
     """
-    world = as_bool_grid(blocked, "blocked")
+    world = as_bool_grid(obstacles, "obstacles")
     if world.size == 0:
-        raise InvalidInputError(f"blocked must be a non-empty 2-D matrix, got shape {world.shape}")
+        raise InvalidInputError(
+            f"obstacles must be a non-empty 2-D matrix, got shape {world.shape}"
+        )
     shape = (int(world.shape[0]), int(world.shape[1]))
     s = _cell(start, "start", shape)
     g = _cell(goal, "goal", shape)

@@ -547,7 +547,7 @@ def _settings(world: Any, desired: Any, start: Any, goal: Any, **kw: Any) -> _Se
         clearance = float(max(F.max(axis=0) - F.min(axis=0))) / 2.0 + 1.0
     route = kw["route"]
     if route is None:
-        path = plan_route(blocked, s, g, clearance=clearance)
+        path = plan_route(s, g, blocked, clearance=clearance)
     else:
         path = _check_route(route, s, g, blocked)
     limit = kw["max_steps"]
