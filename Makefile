@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 
-.PHONY: demo test test-dask test-ros lint bench docs clean fuzz
+.PHONY: demo test test-dask test-ros test-pythons test-wheel lint bench docs clean fuzz
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,20 @@ lint: $(VENV)/.installed-test
 # GRIDFORM_REQUIRE_DASK: the Dask campaign test fails (not skips) without the extra
 test: $(VENV)/.installed-test lint
 	GRIDFORM_REQUIRE_DASK=1 MPLBACKEND=Agg $(PY) -m pytest -q
+
+# the other Pythons of requires-python (>=3.10): for each of OTHER_PYTHONS found (pyenv's,
+# python3.X on PATH, or GRIDFORM_PYTHON_3_X=path), a venv .venv-3.X with the extras of make
+# test and the smoke subset of the tests (GRIDFORM_PYTHONS_TESTS=all: the whole suite); a
+# version the machine lacks is skipped with a line "SKIPPED: ..." (.ci/test-pythons)
+OTHER_PYTHONS ?= 3.10 3.12 3.13
+test-pythons:
+	PYTHON=$(PYTHON) bash .ci/test-pythons $(OTHER_PYTHONS)
+
+# the wheel, not the source tree: pip wheel, install it into a clean venv, then from a
+# folder outside the repository gridform --version, gridform demo corridor and the tests of
+# the package data against it (.ci/test-wheel)
+test-wheel:
+	PYTHON=$(PYTHON) bash .ci/test-wheel
 
 # the Dask extra's tests alone (make test installs the extra and runs them too, on a
 # loopback LocalCluster)
@@ -64,5 +78,5 @@ bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_transition.py
 
 clean:
-	rm -rf $(VENV) out build *.egg-info src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .venv-3.* out build *.egg-info src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
 	rm -rf docs/_build docs/api docs/auto_tutorials docs/auto_examples

@@ -42,7 +42,7 @@ def builtin_scenario_path(name: str) -> str:
         )
     from importlib import resources  # not at import: it pulls in tempfile, zipfile (~7 ms)
 
-    return str(resources.files("gridform.world").joinpath("data", f"{name}.toml"))
+    return str(resources.files("gridform.world") / "data" / f"{name}.toml")
 
 
 def builtin_scenario(name: str) -> Scenario:

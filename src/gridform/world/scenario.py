@@ -1,7 +1,8 @@
 """Scenario files: a world, a formation, a start, a goal and moving obstacles.
 
-Design. A scenario is a TOML file (stdlib :mod:`tomllib`; YAML with the same keys
-when pyyaml is installed) read into a frozen :class:`Scenario` by
+Design. A scenario is a TOML file (stdlib :mod:`tomllib`; its original, the
+``tomli`` package, on Python 3.10; YAML with the same keys when pyyaml is
+installed) read into a frozen :class:`Scenario` by
 :func:`load_scenario`. Every field is checked once, and a bad one raises
 :class:`~gridform.exceptions.FileFormatError` whose message names the file and
 the field. Unknown keys are errors too (they are usually typos). The keys::
@@ -55,6 +56,7 @@ the field. Unknown keys are errors too (they are usually typos). The keys::
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -213,7 +215,10 @@ def load_scenario(path: str | Path) -> Scenario:
         except RecursionError:
             raise FileFormatError(f"scenario {p.name}: YAML nested too deep") from None
     else:
-        import tomllib
+        if sys.version_info >= (3, 11):
+            import tomllib
+        else:  # the same parser, as the tomli package (a dependency on 3.10 only)
+            import tomli as tomllib
 
         try:
             data = tomllib.loads(text)
@@ -410,7 +415,7 @@ def _map_path(base: Path, name: str) -> Path | None:
     if Path(name).name == name:
         from importlib import resources
 
-        bundled = resources.files("gridform.world").joinpath("data", name)
+        bundled = resources.files("gridform.world") / "data" / name
         if bundled.is_file():
             return Path(str(bundled))
     return None
