@@ -91,7 +91,10 @@ def test_a_small_solve_imports_no_scipy_at_all() -> None:
     )
     mods = _modules_after(code)
     assert "scipy.sparse" in mods  # read at the end, by p.model.Fv
-    assert not any(m.startswith(("scipy.optimize", "scipy.sparse.csgraph")) for m in mods)
+    # beyond what scipy.sparse itself imports (scipy < 1.16 imports csgraph with it)
+    base = set(_modules_after("import scipy.sparse"))
+    late = ("scipy.optimize", "scipy.sparse.csgraph")
+    assert not [m for m in mods if m.startswith(late) and m not in base]
 
 
 def test_the_scipy_check_of_a_small_solve_can_fail() -> None:

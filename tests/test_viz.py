@@ -218,7 +218,8 @@ def test_save_transition_png(tmp_path):
         small = im.size
     save_transition_png(_plan_dict(), tmp_path / "t2.png", dpi=100)
     with Image.open(tmp_path / "t2.png") as im:
-        assert im.size == (2 * small[0], 2 * small[1])
+        # twice the size, to the pixel (matplotlib 3.10 rounds the tight box 1 px wider)
+        assert all(abs(big - 2 * half) <= 1 for big, half in zip(im.size, small))
     with pytest.raises(InvalidInputError, match="dpi must be a positive integer, got 0"):
         save_transition_png(_plan_ns(), tmp_path / "t3.png", dpi=0)
 
