@@ -1,0 +1,373 @@
+"""Re-planning after robot failures: where a failed robot may stand, which target is dropped.
+
+Design. The decentralized executor (:mod:`.decentralized`) halts the robots when
+a heartbeat goes missing; every robot that is not suspected reports a
+:class:`Report` to the re-plan's leader, which turns them into a
+:class:`Decision` with :func:`decide` (a pure function: every robot given the
+same reports computes the same decision and, planning being deterministic, the
+same plan and plan hash).
+
+**Where a failed robot may stand.** A suspect cannot report; its cell is bounded
+from the others' reports. Its progress (moves done) in the latest plan is at
+least the largest progress any live robot heard from it, and at most what the
+plan's precedence allows given the live robots' final progress: its next move
+cannot start before the previous user of that cell has *arrived* (a least fixed
+point over the suspects, :func:`progress_bounds`). Every cell between the two is
+an obstacle of the new plan. That also covers a robot suspected wrongly: it keeps
+moving only until it hears it is excluded, and never past the bound.
+
+**Which target is dropped.** The formation is the latest plan's target set. A
+target on which a failed robot surely stands (its bound is that one cell) stays
+in the formation, *filled* by that robot; targets on other cells a failed robot
+may hold cannot be reached and are dropped. When more targets than live robots
+remain, the ones dropped are those that the least-total-L1 assignment of the live
+robots (``scipy.optimize.linear_sum_assignment`` on the rectangular cost, ties by
+cell order) leaves unmatched: the kept set minimises
+:func:`gridform.grid.formation_error`'s deviation from where the robots stand, so
+the shape keeps every target the live robots can fill cheapest. When fewer remain
+than there are live robots, the robots cannot finish: the decision says why.
+
+Examples
+--------
+>>> keep, filled, why = choose_targets([[0, 0], [0, 1], [0, 5]], [[0, 0]], [], [[0, 2]])
+>>> keep.tolist(), filled.tolist(), why
+([[0, 1]], [[0, 0]], None)
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
+
+from .._typing import Cells
+from .precedence import Precedence
+
+__all__ = [
+    "Decision",
+    "Report",
+    "choose_targets",
+    "decide",
+    "plan_hash",
+    "possible_cells",
+    "progress_bounds",
+]
+
+State = tuple[int, frozenset[int]]
+
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """What the robots execute: the original plan (epoch 0) or a re-plan.
+
+    Attributes
+    ----------
+    epoch : int
+        The barrier it ends (0: the original plan).
+    excluded : frozenset of int
+        Every robot taken out so far (failed, or suspected: both are obstacles).
+    robots : tuple of int
+        The live robots, the plan's agent order.
+    start : (n, 2) int array
+        Their cells when the plan starts.
+    targets : (n, 2) int array
+        The target cells they go to (a set).
+    filled : (k, 2) int array
+        Targets held by failed robots (part of the formation reached).
+    dead_cells : (d, 2) int array
+        Every cell a failed robot may stand on (obstacles of the plan).
+    leader : int
+        The robot that decided (-1 for the original plan).
+    plan_hash : str
+        The hash of the plan (:func:`plan_hash`); every robot checks its own.
+    reason : str or None
+        Why the robots cannot finish (then there is no plan).
+    """
+
+    epoch: int
+    excluded: frozenset[int]
+    robots: tuple[int, ...]
+    start: Cells
+    targets: Cells
+    filled: Cells
+    dead_cells: Cells
+    leader: int = -1
+    plan_hash: str = ""
+    reason: str | None = None
+
+    @property
+    def state(self) -> State:
+        """``(epoch, excluded)``, the barrier state this decision ends."""
+        return (self.epoch, self.excluded)
+
+
+@dataclass(frozen=True)
+class Report:
+    """What a halted robot tells the re-plan's leader.
+
+    Attributes
+    ----------
+    cell : (int, int)
+        Where it stands.
+    decision : Decision
+        The latest decision it received (started or not).
+    executing : bool
+        Whether it started executing it.
+    progress : int
+        Moves it made in that decision's plan (0 when not executing).
+    heard : mapping of int to int
+        The largest progress it heard of other robots in that plan.
+    """
+
+    cell: tuple[int, int]
+    decision: Decision
+    executing: bool
+    progress: int
+    heard: Mapping[int, int]
+
+
+def plan_hash(prec: Precedence) -> str:
+    """A short hash of a plan's moves (start cells, moves, precedence).
+
+    Parameters
+    ----------
+    prec : Precedence
+        The plan's precedence.
+
+    Examples
+    --------
+    >>> from gridform.execution import precedence_from_trajectory
+    >>> len(plan_hash(precedence_from_trajectory([[[0, 0]], [[0, 1]]])))
+    16
+    """
+    h = hashlib.sha256()
+    for a in (prec.start, prec.agent, prec.src, prec.dst, prec.after):
+        h.update(np.ascontiguousarray(a, dtype=np.int64).tobytes())
+    return h.hexdigest()[:16]
+
+
+def progress_bounds(
+    prec: Precedence, final: Mapping[int, int], lower: Mapping[int, int]
+) -> dict[int, int]:
+    """The most moves each suspect agent can have made, given the others' final progress.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The plan.
+    final : mapping of agent to int
+        The progress of every agent that reported (final: it is halted).
+    lower : mapping of agent to int
+        The suspects (keys) and the least progress known of each.
+
+    Returns
+    -------
+    dict of agent to int
+
+    Examples
+    --------
+    Agent 1 follows agent 0 along a row; agent 0 is halted before moving, so agent 1
+    (a suspect) cannot have moved:
+
+    >>> from gridform.execution import precedence_from_trajectory
+    >>> p = precedence_from_trajectory([[[0, 1], [0, 0]], [[0, 2], [0, 1]]], following=True)
+    >>> progress_bounds(p, {0: 0}, {1: 0}), progress_bounds(p, {0: 1}, {1: 0})
+    ({1: 0}, {1: 1})
+    """
+    off, after, agent = prec.move_offset, prec.after, prec.agent
+    prog = {**dict(final), **dict(lower)}
+    changed = True
+    while changed:
+        changed = False
+        for x in lower:
+            while prog[x] < off[x + 1] - off[x]:
+                p = int(after[off[x] + prog[x]])
+                if p >= 0 and prog.get(int(agent[p]), 0) <= p - int(off[agent[p]]):
+                    break
+                prog[x] += 1
+                changed = True
+    return {x: prog[x] for x in lower}
+
+
+def possible_cells(prec: Precedence, agent: int, low: int, high: int) -> Cells:
+    """The cells agent ``agent`` holds after ``low`` to ``high`` of its moves, in order.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The plan.
+    agent : int
+        The agent.
+    low, high : int
+        Least and most moves it can have made.
+
+    Examples
+    --------
+    >>> from gridform.execution import precedence_from_trajectory
+    >>> p = precedence_from_trajectory([[[0, 0]], [[0, 1]], [[0, 2]]])
+    >>> possible_cells(p, 0, 0, 1).tolist(), possible_cells(p, 0, 2, 2).tolist()
+    ([[0, 0], [0, 1]], [[0, 2]])
+    """
+    o = int(prec.move_offset[agent])
+    first = prec.start[agent] if low == 0 else prec.dst[o + low - 1]
+    return np.vstack([first[None, :], prec.dst[o + low : o + high]]).astype(np.int64)
+
+
+def _cell_set(cells: Any) -> set[tuple[int, int]]:
+    return {(int(r), int(c)) for r, c in np.asarray(cells, dtype=np.int64).reshape(-1, 2)}
+
+
+def _cells(cells: Sequence[tuple[int, int]] | set[tuple[int, int]]) -> Cells:
+    return np.array(sorted(cells), dtype=np.int64).reshape(-1, 2)
+
+
+def choose_targets(
+    formation: Any, filled: Any, dead: Any, alive: Any
+) -> tuple[Cells, Cells, str | None]:
+    """The targets the live robots go to after failures (the rule: module docstring).
+
+    Parameters
+    ----------
+    formation : (F, 2) cells
+        The formation (every target, filled ones included).
+    filled : (k, 2) cells
+        Targets failed robots surely hold.
+    dead : (d, 2) cells
+        Every other cell a failed robot may hold.
+    alive : (n, 2) cells
+        Where the live robots stand.
+
+    Returns
+    -------
+    targets, filled : (n, 2) and (k, 2) int arrays
+    reason : str or None
+        Why there are too few targets, when there are.
+    """
+    form, full, blocked = _cell_set(formation), _cell_set(filled), _cell_set(dead)
+    free = sorted(form - full - blocked)
+    pos = np.asarray(alive, dtype=np.int64).reshape(-1, 2)
+    if len(free) < len(pos):
+        return (
+            _cells(free),
+            _cells(full),
+            f"{len(pos)} live robots but only {len(free)} reachable target cells "
+            f"({len(form & blocked)} target cells may be held by failed robots)",
+        )
+    if len(free) > len(pos) and len(pos):
+        cand = np.array(free, dtype=np.int64)
+        cost = np.abs(pos[:, None, :] - cand[None, :, :]).sum(axis=2)
+        _, cols = linear_sum_assignment(cost)
+        free = sorted(map(tuple, cand[np.sort(cols)].tolist()))
+    elif not len(pos):
+        free = []
+    return _cells(free), _cells(full), None
+
+
+def decide(
+    epoch: int,
+    suspects: frozenset[int],
+    reports: Mapping[int, Report],
+    leader: int,
+    precedence_of: Any,
+) -> Decision:
+    """The re-plan's decision from the live robots' reports (without its plan hash).
+
+    Parameters
+    ----------
+    epoch : int
+        The barrier's epoch.
+    suspects : frozenset of int
+        Every robot excluded (earlier ones included).
+    reports : mapping of robot to Report
+        One report per robot not in ``suspects``.
+    leader : int
+        The deciding robot.
+    precedence_of : callable
+        ``Decision -> Precedence``, the plan of a decision.
+
+    Returns
+    -------
+    Decision
+        ``reason`` set when the robots cannot finish.
+    """
+    latest = max((r.decision for r in reports.values()), key=lambda d: d.epoch)
+    empty = np.zeros((0, 2), dtype=np.int64)
+    if 2 * len(reports) <= len(latest.robots):
+        why = f"no majority: {len(reports)} of {len(latest.robots)} robots reported"
+        return Decision(
+            epoch, suspects, tuple(sorted(reports)), empty, empty, empty, empty, leader, "", why
+        )
+    prec = precedence_of(latest)
+    index = {r: a for a, r in enumerate(latest.robots)}
+    final = {
+        index[r]: (rep.progress if rep.executing and rep.decision is latest else 0)
+        for r, rep in reports.items()
+        if r in index
+    }
+    new = sorted(r for r in latest.robots if r in suspects)
+    lower = {index[x]: 0 for x in new}
+    for rep in reports.values():
+        if rep.executing and rep.decision is latest:
+            for x, p in rep.heard.items():
+                if x in suspects and x in index:
+                    lower[index[x]] = max(lower[index[x]], int(p))
+    high = progress_bounds(prec, final, lower)
+    filled, dead = [latest.filled], [latest.dead_cells]
+    formation = np.vstack([latest.targets, latest.filled])
+    form = _cell_set(formation)
+    for x in new:
+        cells = possible_cells(prec, index[x], lower[index[x]], high[index[x]])
+        if len(cells) == 1 and (int(cells[0, 0]), int(cells[0, 1])) in form:
+            filled.append(cells)
+        else:
+            dead.append(cells)
+    alive = tuple(sorted(reports))
+    start = np.array([reports[r].cell for r in alive], dtype=np.int64).reshape(-1, 2)
+    dead_cells = _cells(_cell_set(np.vstack(dead)) | _cell_set(np.vstack(filled)))
+    targets, full, reason = choose_targets(formation, np.vstack(filled), np.vstack(dead), start)
+    return Decision(epoch, suspects, alive, start, targets, full, dead_cells, leader, "", reason)
+
+
+def original_decision(prec: Precedence) -> Decision:
+    """The original plan as the decision of epoch 0.
+
+    Parameters
+    ----------
+    prec : Precedence
+        The plan.
+    """
+    empty = np.zeros((0, 2), dtype=np.int64)
+    return Decision(
+        0,
+        frozenset(),
+        tuple(range(prec.n_agents)),
+        prec.start.copy(),
+        prec.targets,
+        empty,
+        empty,
+        -1,
+        plan_hash(prec),
+    )
+
+
+def dead_obstacles(decision: Decision, shape: tuple[int, int], base: Any) -> NDArray[np.bool_]:
+    """The obstacle grid of a re-plan: the grid's own plus every cell a failed robot may hold.
+
+    Parameters
+    ----------
+    decision : Decision
+        The re-plan's decision.
+    shape : (int, int)
+        The grid.
+    base : (R, C) bool array or None
+        The grid's obstacles.
+    """
+    grid = np.zeros(shape, dtype=bool) if base is None else np.array(base, dtype=bool)
+    d = decision.dead_cells
+    grid[d[:, 0], d[:, 1]] = True
+    return grid
