@@ -42,6 +42,7 @@ step ``k-1`` to step ``k``. Kinds of violation:
                     waiting steps or moves differ from its trajectory's, or its lower
                     bounds exceed them
 ``status``          a run that claims ``"goal"`` whose center ends off the goal
+``failed``          an execution's robot that moves after its ``failed_at`` time
 =================== ===========================================================
 
 Examples
@@ -1073,6 +1074,31 @@ def _sample_rules(
     return out
 
 
+def _failed_rules(robots: Sequence[Any], samples: list[np.ndarray]) -> list[Violation]:
+    """A robot with ``failed_at`` (a time, or null) stays on one cell from that time on."""
+    out = []
+    for i, (r, s) in enumerate(zip(robots, samples)):
+        t = r.get("failed_at")
+        if t is None:
+            continue
+        if not _is_number(t) or not np.isfinite(t) or t < 0:
+            raise _Bad(f"robots[{i}].failed_at must be a time >= 0 or null, got {t!r}")
+        at = int(np.searchsorted(s[:, 0], float(t), side="right")) - 1  # last sample <= t
+        cell = s[max(at, 0), 1:]
+        later = s[max(at, 0) + 1 :, 1:]
+        if at < 0 or (later != cell).any():
+            out.append(
+                Violation(
+                    "failed",
+                    None,
+                    (i,),
+                    (),
+                    f"robot {i} moves after it failed at t={float(t):.4g}",
+                )
+            )
+    return out
+
+
 def _segment_distance(s: tuple, u: tuple) -> tuple[float, float]:
     """Least distance of two linear motions over their common window, and when."""
     lo, hi = max(s[0], u[0]), min(s[1], u[1])
@@ -1141,7 +1167,8 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     moves on the straight line; after its last sample it stays. No two robots may
     ever be closer than one cell center to center (``"separation"``): the least
     distance of every pair of linear pieces that overlap in time is found in
-    closed form. A ``"done"`` execution ends on the ``target`` set when given
+    closed form. A robot with a ``failed_at`` time stays on its cell from then on
+    (``"failed"``). A ``"done"`` execution ends on the ``target`` set when given
     (``"target"``), and ``metrics.makespan`` / ``metrics.min_separation``, when
     given, must be what the samples give (``"metrics"``).
 
@@ -1186,6 +1213,10 @@ def validate_execution(execution: Mapping[str, Any]) -> list[Violation]:
     except _Bad as exc:
         return [_malformed(str(exc))]
     out = _sample_rules(samples, shape, blocked)
+    try:
+        out.extend(_failed_rules(execution["robots"], samples))
+    except _Bad as exc:
+        return [_malformed(str(exc))]
     if out:
         return out
     # closer than 1 means holding cells at most 1 apart (each robot is within 0.5 of a

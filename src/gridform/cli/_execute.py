@@ -15,10 +15,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..exceptions import InvalidInputError
 from ..io.outputs import check_outputs
 from ..io.plan import PlanRecord
 from ..io.records import RunFile, as_plan_or_run
-from ._exit import EXIT_OK
+from ._exit import EXIT_DEADLOCK, EXIT_OK
 
 __all__ = ["register"]
 
@@ -124,11 +125,71 @@ def register(sub: Any) -> None:
         help="asap: start a move as soon as allowed; plan: never before its "
         "planned step (default asap)",
     )
+    add_decentralized_options(p)
     p.add_argument("--out", help="write the execution (gridform/execution@1) here")
     p.add_argument("--png", help="write a time-space picture of the execution here (.png)")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run)
+
+
+def add_decentralized_options(p: argparse.ArgumentParser) -> None:
+    """``--decentralized`` and the network's faults (see gridform.execution.decentralized)."""
+    g = p.add_argument_group("decentralized execution (gridform.execution.decentralized)")
+    g.add_argument(
+        "--decentralized",
+        action="store_true",
+        help="one controller per robot over a simulated network, no supervisor",
+    )
+    g.add_argument("--loss", type=_number, default=0.0, metavar="P", help="message loss in [0, 1)")
+    g.add_argument(
+        "--msg-delay",
+        type=_number,
+        default=0.0,
+        metavar="D",
+        help="least message latency in move times (default 0)",
+    )
+    g.add_argument(
+        "--msg-jitter",
+        type=_number,
+        default=0.0,
+        metavar="J",
+        help="extra latency uniform on [0, J]: reorders messages (default 0)",
+    )
+    g.add_argument(
+        "--dup", type=_number, default=0.0, metavar="P", help="message duplication probability"
+    )
+    g.add_argument(
+        "--fail",
+        action="append",
+        default=[],
+        metavar="ID@T",
+        help="robot ID stops for good at time T (repeatable)",
+    )
+
+
+def _decentralized(args: argparse.Namespace, doc: Any) -> tuple[Any, str]:
+    from ..execution.decentralized import NetworkModel, execute_decentralized
+
+    net = NetworkModel(loss=args.loss, delay=args.msg_delay, jitter=args.msg_jitter, dup=args.dup)
+    dx = execute_decentralized(
+        doc,
+        delay_from_args(args),
+        network=net,
+        rng=args.seed,
+        fail=args.fail,
+        release=args.release,
+    )
+    m = dx.messages
+    moves = max(dx.execution.precedence.n_moves, 1)
+    line = (
+        f"decentralized: messages {m['sent']} ({m['sent'] / moves:.1f} per move, lost "
+        f"{m['lost']}, duplicated {m['duplicated']})  barrier rounds {dx.rounds}  "
+        f"re-plans {dx.replans}  excluded {list(dx.excluded)}"
+    )
+    if dx.reason:
+        line += f"  ({dx.status}: {dx.reason})"
+    return dx, line
 
 
 def summary_line(ex: Any, *, messages: bool = False) -> str:
@@ -159,11 +220,23 @@ def run(args: argparse.Namespace) -> int:
         force=args.force,
     )
     doc = load_plan_or_run(args.plan)
-    ex = execute(doc, delay_from_args(args), rng=args.seed, release=args.release)
+    if args.decentralized:
+        dx, line = _decentralized(args, doc)
+        ex, record = dx.execution, dx.to_dict(source=Path(args.plan).name)
+    else:
+        if args.loss or args.msg_delay or args.msg_jitter or args.dup or args.fail:
+            raise InvalidInputError(
+                "--loss, --msg-delay, --msg-jitter, --dup and --fail need --decentralized"
+            )
+        ex = execute(doc, delay_from_args(args), rng=args.seed, release=args.release)
+        line, record = "", None
     if not args.quiet:
         print(summary_line(ex))
+        if line:
+            print(line)
     if args.out:
-        save_execution(ex.to_dict(source=Path(args.plan).name), args.out, overwrite=args.force)
+        record = record or ex.to_dict(source=Path(args.plan).name)
+        save_execution(record, args.out, overwrite=args.force)
     if args.png:
         from ..execution.plot import save_execution_png
 
@@ -171,4 +244,4 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.out, args.png):
         if path and not args.quiet:
             print(f"wrote {path}", file=sys.stderr)
-    return EXIT_OK
+    return EXIT_OK if ex.status == "done" else EXIT_DEADLOCK

@@ -24,24 +24,29 @@ Examples
 
 from __future__ import annotations
 
+from .decentralized import DecentralizedExecution, execute_decentralized
 from .delays import NO_DELAY, DelayModel, Delays, delay_model, sample_delays
 from .executor import Execution, ExecutionMetrics, clock_samples, execute, execute_precedence
 from .fileio import execution_to_dict, load_execution, save_execution
+from .network import NetworkModel
 from .plot import plot_execution, plot_progress
 from .precedence import Precedence, cell_orders, plan_precedence, precedence_from_trajectory
 from .separation import min_separation
 
 __all__ = [
     "NO_DELAY",
+    "DecentralizedExecution",
     "DelayModel",
     "Delays",
     "Execution",
     "ExecutionMetrics",
+    "NetworkModel",
     "Precedence",
     "cell_orders",
     "clock_samples",
     "delay_model",
     "execute",
+    "execute_decentralized",
     "execute_precedence",
     "execution_to_dict",
     "load_execution",

@@ -228,7 +228,7 @@ class _Plans:
         prec = plan_precedence(plan)
         prec = replace(prec, obstacles=grid)
         model = replace(self.model or NO_DELAY, speed_min=1.0, speed_max=1.0, late_start=0.0)
-        seed = None if self.seed is None else [int(self.seed), d.epoch]
+        seed = None if self.seed is None else np.random.default_rng([int(self.seed), d.epoch])
         draw = sample_delays(model, n_agents=prec.n_agents, n_moves=prec.n_moves, rng=seed)
         speed = self.speed[np.asarray(d.robots, dtype=np.int64)][prec.agent]
         return prec, draw.stall, draw.duration / speed
@@ -284,7 +284,7 @@ class _World:
         if d.reason is None:
             try:
                 d = replace(d, plan_hash=plan_hash(self.plan(d)[0]))
-            except Exception as exc:  # noqa: BLE001 - any planner failure ends the run
+            except Exception as exc:
                 d = replace(d, reason=f"re-plan failed: {exc}")
         return d
 
@@ -337,6 +337,7 @@ def execute_decentralized(
     poll: float = 0.5,
     heartbeat: float = 1.0,
     suspect_after: float = 10.0,
+    lease: bool = True,
     max_time: float | None = None,
     separation: bool = True,
 ) -> DecentralizedExecution:
@@ -361,6 +362,10 @@ def execute_decentralized(
     poll, heartbeat, suspect_after : float
         Protocol periods: re-ask a missing arrival, heartbeat to the watcher,
         silence after which a robot is suspected of having failed.
+    lease : bool
+        A robot starts a move only after its watcher granted it (one round trip per
+        move; it bounds a failed robot's cell to the two of its move). ``False``: no
+        lease, the bound comes from the precedence alone (often wider).
     max_time : float, optional
         Stop (status ``"stuck"``) at this time; default
         ``100 + 10 * (plan makespan + suspect_after) * (1 + failures)``.
@@ -383,12 +388,12 @@ def execute_decentralized(
     if not isinstance(delay, DelayModel):
         raise InvalidInputError(f"delay must be a DelayModel, got {type(delay).__name__}")
     failures, proto = _check_args(prec, network, fail, poll, heartbeat, suspect_after)
-    proto = replace(proto, release_by_plan=release == "plan")
+    proto = replace(proto, release_by_plan=release == "plan", lease=as_bool(lease, "lease"))
     d = sample_delays(
         delay, n_agents=prec.n_agents, n_moves=prec.n_moves, move_agent=prec.agent, rng=rng
     )
     if net_rng is None and isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
-        net_rng = [int(rng), 1]
+        net_rng = np.random.default_rng([int(rng), 1])
     limit = (
         100 + 10 * (prec.makespan + proto.suspect_after) * (1 + len(failures))
         if max_time is None

@@ -21,9 +21,9 @@ Examples
 --------
 >>> net = Network(NetworkModel(loss=0.5, jitter=0.2), rng=3)
 >>> [len(net.transmit(0.0, "ping")) for _ in range(6)]
-[1, 0, 1, 1, 0, 0]
+[0, 0, 1, 0, 0, 0]
 >>> net.stats.sent, net.stats.lost, net.stats.by_kind
-(6, 3, {'ping': 6})
+(6, 5, {'ping': 6})
 """
 
 from __future__ import annotations

@@ -12,8 +12,11 @@ from the others' reports. Its progress (moves done) in the latest plan is at
 least the largest progress any live robot heard from it, and at most what the
 plan's precedence allows given the live robots' final progress: its next move
 cannot start before the previous user of that cell has *arrived* (a least fixed
-point over the suspects, :func:`progress_bounds`). Every cell between the two is
-an obstacle of the new plan. That also covers a robot suspected wrongly: it keeps
+point over the suspects, :func:`progress_bounds`); and at most the *lease* its
+watcher granted (a robot starts a move only with its watcher's lease), when the
+watcher reports; and at 0 when the decision's leader reports that it never said
+*go*. Every cell between the two bounds is an
+obstacle of the new plan. That also covers a robot suspected wrongly: it keeps
 moving only until it hears it is excluded, and never past the bound.
 
 **Which target is dropped.** The formation is the latest plan's target set. A
@@ -38,12 +41,11 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from .._typing import Cells
 from .precedence import Precedence
@@ -122,6 +124,9 @@ class Report:
         Moves it made in that decision's plan (0 when not executing).
     heard : mapping of int to int
         The largest progress it heard of other robots in that plan.
+    granted : mapping of int to int
+        The progress it allowed the robot it watches (a robot starts a move only
+        with its watcher's lease, so this bounds that robot's progress).
     """
 
     cell: tuple[int, int]
@@ -129,6 +134,7 @@ class Report:
     executing: bool
     progress: int
     heard: Mapping[int, int]
+    granted: Mapping[int, int] = field(default_factory=dict)
 
 
 def plan_hash(prec: Precedence) -> str:
@@ -259,6 +265,8 @@ def choose_targets(
             f"({len(form & blocked)} target cells may be held by failed robots)",
         )
     if len(free) > len(pos) and len(pos):
+        from scipy.optimize import linear_sum_assignment  # seconds of start-up for execution
+
         cand = np.array(free, dtype=np.int64)
         cost = np.abs(pos[:, None, :] - cand[None, :, :]).sum(axis=2)
         _, cols = linear_sum_assignment(cost)
@@ -317,6 +325,15 @@ def decide(
                 if x in suspects and x in index:
                     lower[index[x]] = max(lower[index[x]], int(p))
     high = progress_bounds(prec, final, lower)
+    lead = reports.get(latest.leader)
+    if lead is not None and lead.decision is latest and not lead.executing:
+        high = {a: 0 for a in lower}  # its leader never said go: nobody moved on it
+    for rep in reports.values():
+        if rep.executing and rep.decision is latest:
+            for x, p in rep.granted.items():
+                if x in suspects and x in index:
+                    a = index[x]
+                    high[a] = max(lower[a], min(high[a], int(p)))
     filled, dead = [latest.filled], [latest.dead_cells]
     formation = np.vstack([latest.targets, latest.filled])
     form = _cell_set(formation)

@@ -44,12 +44,15 @@ class Protocol:
         Silence after which a robot is suspected of having failed.
     release_by_plan : bool
         Hold the original plan's moves to their planned step.
+    lease : bool
+        Start a move only with the watcher's lease (bounds a failed robot's cell).
     """
 
     poll: float = 0.5
     heartbeat: float = 1.0
     suspect_after: float = 10.0
     release_by_plan: bool = False
+    lease: bool = True
 
 
 @dataclass(frozen=True)
@@ -63,7 +66,7 @@ class Msg:
 
 
 class _Move(NamedTuple):
-    index: int  # the move's index in the plan's precedence
+    move: int  # the move's index in the plan's precedence
     src: tuple[int, int]
     dst: tuple[int, int]
     step: int
@@ -139,7 +142,10 @@ class RobotController:
         self.moving = False
         self.heard: dict[int, int] = {}
         self.last: dict[int, float] = {}
-        self.blocked: tuple[int, int] | None = None
+        self.waiting = False
+        self.lease = 0  # the progress my watcher allowed
+        self.asked = 0  # the progress I asked my watcher for
+        self.granted: dict[int, int] = {}  # the progress I allowed my watchee
         self.since = 0.0  # start of the current silence window
         self.want_t = 0.0
         self.plan_since = self.done_t = 0.0
@@ -158,7 +164,8 @@ class RobotController:
         self.w.check_hash(d)
         self.bstate = None
         self.moves, self.cell = _moves(self.w, d, self.id)
-        self.k, self.heard, self.blocked = 0, {}, None
+        self.k, self.heard, self.waiting, self.lease, self.granted = 0, {}, False, 0, {}
+        self.asked = 0
         self.tok_move += 1
         self.tok_plan += 1
         now = self.w.now
@@ -167,6 +174,7 @@ class RobotController:
         n = len(d.robots)
         a = d.robots.index(self.id)
         self.watch_done = self.beat_acked = False
+        self.watcher = self.watchee = -1
         if n >= 2:
             self.watcher, self.watchee = d.robots[(a + 1) % n], d.robots[(a - 1) % n]
             self.w.at(now, self._beat, self.tok_plan)
@@ -207,34 +215,60 @@ class RobotController:
     def _want(self, tok: int) -> None:
         if tok != self.tok_move or self.out:
             return
+        self.want_t, self.waiting, self.since = self.w.now, True, self.w.now
+        if not self._try():  # (it asked for the lease if only that is missing)
+            if self._missing()[0]:
+                self._send(self.moves[self.k].pred, "ping", self.moves[self.k].need)
+            self.w.at(self.w.now + self.p.poll, self._poll, tok)
+
+    def _missing(self) -> tuple[bool, bool]:
+        """Is the arrival of my next cell's previous user missing; is my watcher's lease?"""
         m = self.moves[self.k]
-        self.want_t = self.w.now
-        if m.pred < 0 or self.heard.get(m.pred, 0) >= m.need:
-            self._go(m)
-            return
-        self.blocked, self.since = (m.pred, m.need), self.w.now
-        self._send(m.pred, "ping", m.need)
-        self.w.at(self.w.now + self.p.poll, self._poll, tok)
+        pred = m.pred >= 0 and self.heard.get(m.pred, 0) < m.need
+        return pred, self.p.lease and self.watcher >= 0 and self.lease < self.k + 1
+
+    def _try(self) -> bool:
+        """Start the next move if nothing is missing (ask for the lease once the cell is free)."""
+        if self.out or not self.waiting:
+            return False
+        pred, lease = self._missing()
+        if lease and not pred and self.asked <= self.k:
+            self.asked = self.k + 1
+            self._send(self.watcher, "intent", self.k + 1)
+        if pred or lease:
+            return False
+        self.tok_move += 1
+        self._go(self.moves[self.k])
+        return True
+
+    def _ask(self) -> None:
+        pred, lease = self._missing()
+        if pred:
+            self._send(self.moves[self.k].pred, "ping", self.moves[self.k].need)
+        if lease and not pred:  # the lease last: a granted robot is about to move
+            self.asked = self.k + 1
+            self._send(self.watcher, "intent", self.k + 1)
 
     def _poll(self, tok: int) -> None:
-        if tok != self.tok_move or self.blocked is None or self.out:
+        if tok != self.tok_move or not self.waiting or self.out or self._try():
             return
-        j = self.blocked[0]
-        if self._silence(j) >= self.p.suspect_after:
-            self._suspect({j})
-            return
-        self._send(j, "ping", self.blocked[1])
+        pred, lease = self._missing()
+        for j, miss in ((self.moves[self.k].pred, pred), (self.watcher, lease and not pred)):
+            if miss and self._silence(j) >= self.p.suspect_after:
+                self._suspect({j})
+                return
+        self._ask()
         self.w.at(self.w.now + self.p.poll, self._poll, tok)
 
     def _go(self, m: _Move) -> None:
-        self.blocked, self.moving = None, True
+        self.waiting, self.moving = False, True
         assert self.decision is not None
-        rec = (self.decision.epoch, m.index, m.src, m.dst, self.want_t, self.w.now)
-        self.w.start_move(self.id, rec + (0.0, m.stall, m.duration), m.duration)
+        rec = (self.decision.epoch, m.move, m.src, m.dst, self.want_t, self.w.now)
+        self.w.start_move(self.id, (*rec, 0.0, m.stall, m.duration), m.duration)
 
     def arrived(self, rec: tuple[Any, ...]) -> None:
         """The body arrived at the move's cell (``rec``: the move's record)."""
-        self.w.records[self.id].append(rec[:6] + (self.w.now,) + rec[7:])
+        self.w.records[self.id].append((*rec[:6], self.w.now, *rec[7:]))
         self.moving, self.k, self.cell = False, self.k + 1, rec[3]
         if self.dead:
             self.w.failed_at[self.id] = self.w.now
@@ -277,7 +311,7 @@ class RobotController:
         if self.dead or self.decision is None:
             return
         self.last[msg.src] = self.w.now
-        if msg.kind in ("arrived", "pong", "ping", "beat", "beat_ack"):
+        if msg.kind in ("arrived", "pong", "ping", "beat", "beat_ack", "intent", "grant"):
             self._run_message(msg)
         elif not self.out:
             self._barrier_message(msg)
@@ -286,19 +320,28 @@ class RobotController:
         assert self.decision is not None
         current = self.executing and self.bstate is None and msg.state == self.decision.state
         if not current:
-            if msg.kind in ("ping", "beat") and join(self._state(), msg.state) != msg.state:
+            if (
+                msg.kind in ("ping", "beat", "intent")
+                and join(self._state(), msg.state) != msg.state
+            ):
                 self._send(msg.src, "halt")  # the sender is behind: tell it
             return
         if msg.kind in ("arrived", "pong"):
             self.heard[msg.src] = max(self.heard.get(msg.src, 0), int(msg.value))
-            b = self.blocked
-            if b is not None and b[0] == msg.src and self.heard[msg.src] >= b[1] and not self.out:
-                self.tok_move += 1
-                self._go(self.moves[self.k])
+            self._try()
+        elif msg.kind == "intent":
+            if msg.src == self.watchee:
+                self.granted[msg.src] = max(self.granted.get(msg.src, 0), int(msg.value))
+                self._send(msg.src, "grant", self.granted[msg.src])
+        elif msg.kind == "grant":
+            if msg.src == self.watcher:
+                self.lease = max(self.lease, int(msg.value))
+                self._try()
         elif msg.kind == "ping":
             self._send(msg.src, "arrived" if self.k >= msg.value else "pong", self.k)
         elif msg.kind == "beat":
             self.heard[msg.src] = max(self.heard.get(msg.src, 0), int(msg.value[0]))
+            self._try()
             if msg.src == self.watchee and msg.value[1]:
                 self.watch_done = True
                 self._send(msg.src, "beat_ack")
@@ -328,7 +371,7 @@ class RobotController:
         self.bstate = s
         self.tok_move += 1
         self.tok_plan += 1
-        self.blocked = None
+        self.waiting = False
         self._reset_barrier()
         if self.id in s[1]:
             self.out = True  # excluded: halt for good (finish the move being made)
@@ -345,7 +388,12 @@ class RobotController:
         self.since = self.w.now
         ex = self.executing
         rep = Report(
-            self.cell, self.decision, ex, self.k if ex else 0, dict(self.heard) if ex else {}
+            self.cell,
+            self.decision,
+            ex,
+            self.k if ex else 0,
+            dict(self.heard) if ex else {},
+            dict(self.granted) if ex else {},
         )
         self.my_report = rep
         self.leader = self._alive()[0]
