@@ -145,6 +145,7 @@ class RobotController:
         self.waiting = False
         self.lease = 0  # the progress my watcher allowed
         self.asked = 0  # the progress I asked my watcher for
+        self.lease_since = 0.0
         self.granted: dict[int, int] = {}  # the progress I allowed my watchee
         self.since = 0.0  # start of the current silence window
         self.want_t = 0.0
@@ -233,7 +234,7 @@ class RobotController:
             return False
         pred, lease = self._missing()
         if lease and not pred and self.asked <= self.k:
-            self.asked = self.k + 1
+            self.asked, self.lease_since = self.k + 1, self.w.now
             self._send(self.watcher, "intent", self.k + 1)
         if pred or lease:
             return False
@@ -253,8 +254,10 @@ class RobotController:
         if tok != self.tok_move or not self.waiting or self.out or self._try():
             return
         pred, lease = self._missing()
-        for j, miss in ((self.moves[self.k].pred, pred), (self.watcher, lease and not pred)):
-            if miss and self._silence(j) >= self.p.suspect_after:
+        waits = ((self.moves[self.k].pred, pred, self.since),)
+        waits += ((self.watcher, lease and not pred, self.lease_since),)
+        for j, miss, since in waits:
+            if miss and self._silence(j, since) >= self.p.suspect_after:
                 self._suspect({j})
                 return
         self._ask()
