@@ -4,8 +4,11 @@ Reads a ``gridform/plan@2`` (or ``@1``) plan or a ``gridform/run@1`` run
 (:func:`gridform.io.as_plan_or_run`), executes its moves
 with :func:`gridform.execution.execute` (the event-driven supervisor) under the
 delay model given by the options, prints the metrics and, with ``--out``, writes
-the ``gridform/execution@1`` file (checked by ``gridform validate``). Exit 0 done,
-2 bad input (one line on stderr).
+the ``gridform/execution@1`` file (checked by ``gridform validate``). With
+``--decentralized`` each robot is its own controller over a simulated network
+(:func:`gridform.execution.execute_decentralized`; ``--loss``, ``--msg-delay``,
+``--msg-jitter``, ``--dup``, ``--fail ID@T``). Exit 0 done, 2 bad input (one line
+on stderr), 3 the robots could not finish (decentralized: the reason is printed).
 """
 
 from __future__ import annotations
@@ -113,7 +116,10 @@ def register(sub: Any) -> None:
             "Execute the moves of a plan (gridform/plan@2 or @1) or run (gridform/run@1) with the "
             "event-driven supervisor: a robot enters a cell only after the previous user of "
             "that cell arrived in its next cell. Prints makespan, waiting and minimum "
-            "separation; --out writes gridform/execution@1. Exit 0 done, 2 bad input."
+            "separation; --out writes gridform/execution@1. --decentralized: one controller "
+            "per robot over a simulated network with faults (--loss, --msg-delay, "
+            "--msg-jitter, --dup) and robot failures (--fail ID@T). Exit 0 done, 2 bad input, "
+            "3 the robots could not finish."
         ),
     )
     p.add_argument("plan", metavar="PLAN_OR_RUN.json", help="plan or run JSON file")
