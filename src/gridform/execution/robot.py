@@ -57,7 +57,20 @@ class Protocol:
 
 @dataclass(frozen=True)
 class Msg:
-    """A message: ``kind``, sender, the plan or barrier state it belongs to, a value."""
+    """A message of the protocol.
+
+    Attributes
+    ----------
+    kind : str
+        ``arrived``, ``ping``, ``pong``, ``intent``, ``grant``, ``beat``,
+        ``beat_ack``, ``halt``, ``report``, ``wait``, ``decide``, ``ack``, ``go``.
+    src : int
+        The sender.
+    state : (int, frozenset of int)
+        The plan's (or barrier's) state ``(epoch, excluded)`` it belongs to.
+    value : object
+        Progress, a lease, a :class:`~.replan.Report` or a :class:`~.replan.Decision`.
+    """
 
     kind: str
     src: int
@@ -158,7 +171,15 @@ class RobotController:
 
     # ------------------------------------------------------------------ plan
     def install(self, d: Decision, *, go: bool) -> None:
-        """Take decision ``d``; with ``go``, start executing its plan."""
+        """Take decision ``d``; with ``go``, start executing its plan.
+
+        Parameters
+        ----------
+        d : Decision
+            The decision (the original plan, or a re-plan).
+        go : bool
+            Start moving (the leader said *go*).
+        """
         self.decision, self.executing = d, go
         if not go or d.reason is not None:
             return
@@ -270,7 +291,13 @@ class RobotController:
         self.w.start_move(self.id, (*rec, 0.0, m.stall, m.duration), m.duration)
 
     def arrived(self, rec: tuple[Any, ...]) -> None:
-        """The body arrived at the move's cell (``rec``: the move's record)."""
+        """The body arrived at the move's cell.
+
+        Parameters
+        ----------
+        rec : tuple
+            The move's record ``(epoch, move, src, dst, want, start, -, stall, duration)``.
+        """
         self.w.records[self.id].append((*rec[:6], self.w.now, *rec[7:]))
         self.moving, self.k, self.cell = False, self.k + 1, rec[3]
         if self.dead:
@@ -310,7 +337,13 @@ class RobotController:
 
     # ------------------------------------------------------------- messages
     def receive(self, msg: Msg) -> None:
-        """A message delivered by the network."""
+        """A message delivered by the network.
+
+        Parameters
+        ----------
+        msg : Msg
+            The message.
+        """
         if self.dead or self.decision is None:
             return
         self.last[msg.src] = self.w.now
