@@ -175,6 +175,7 @@ def add_decentralized_options(p: argparse.ArgumentParser) -> None:
 
 
 def _decentralized(args: argparse.Namespace, doc: Any) -> tuple[Any, str]:
+    # the execution package loads on demand (start-up time of the CLI)
     from ..execution.decentralized import NetworkModel, execute_decentralized
 
     net = NetworkModel(loss=args.loss, delay=args.msg_delay, jitter=args.msg_jitter, dup=args.dup)

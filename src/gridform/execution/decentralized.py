@@ -63,6 +63,7 @@ from .._typing import RngLike
 from ..exceptions import InvalidInputError
 from .delays import NO_DELAY, DelayModel, Delays, sample_delays
 from .executor import Execution, assemble_execution
+from .fileio import execution_to_dict
 from .network import PERFECT_NETWORK, Network, NetworkModel
 from .precedence import Precedence, plan_precedence
 from .replan import Decision, Report, decide, original_decision, plan_hash
@@ -128,8 +129,6 @@ class DecentralizedExecution:
         source : str, optional
             The plan or run file the execution came from.
         """
-        from .fileio import execution_to_dict
-
         d = execution_to_dict(self.execution, source=source)
         d["status"] = self.status
         for r, t in zip(d["robots"], self.failed_at):
