@@ -275,8 +275,10 @@ class RobotController:
         if tok != self.tok_move or not self.waiting or self.out or self._try():
             return
         pred, lease = self._missing()
-        waits = ((self.moves[self.k].pred, pred, self.since),)
-        waits += ((self.watcher, lease and not pred, self.lease_since),)
+        waits = (
+            (self.moves[self.k].pred, pred, self.since),
+            (self.watcher, lease and not pred, self.lease_since),
+        )
         for j, miss, since in waits:
             if miss and self._silence(j, since) >= self.p.suspect_after:
                 self._suspect({j})
