@@ -3,13 +3,13 @@
 Differential tests: on random maps and instances the sparse path must give the
 same bottleneck value and an assignment of the same objective value (sum, or sum
 of cubes, over the pairs <= b) as the dense path, also when its first radius is
-far too small (the certificate must then force more searches), with either
-matching backend (OR-Tools, scipy's LAPJVsp); its plans must pass the validator.
+far too small (the certificate must then force more searches), with OR-Tools'
+matching (the only backend: no fallback, so no plan depends on the installed
+packages); its plans must pass the validator.
 """
 
 from __future__ import annotations
 
-import sys
 
 import numpy as np
 import pytest
@@ -55,10 +55,6 @@ def _dense_bottleneck(cost: np.ndarray) -> float:
         if over[r, c].sum() == 0:
             return float(v)
     return np.inf
-
-
-def _hide_ortools(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(sys.modules, "ortools.graph.python", None)
 
 
 @settings(max_examples=40, deadline=None)
@@ -121,13 +117,8 @@ def test_sparse_bottleneck_equals_dense(n, seed, holes):
         assert sa.sparse_bottleneck(r, c, cost[r, c], n, lower=want - 1) == want
 
 
-@pytest.mark.parametrize("backend", ["ortools", "scipy"])
 @pytest.mark.parametrize("objective", ["balanced", "bottleneck"])
-def test_within_bottleneck_both_backends(backend, objective, monkeypatch):
-    if backend == "ortools":
-        pytest.importorskip("ortools", reason="the 'large' extra (ortools) is not installed")
-    else:
-        _hide_ortools(monkeypatch)
+def test_within_bottleneck(objective):
     rng = np.random.default_rng(3)
     n = 30
     cost = rng.integers(0, 9, size=(n, n))
@@ -173,12 +164,7 @@ def test_free_labels_equal_ndimage_label(seed, holes):
     assert np.array_equal(graph.free_labels(free), want)
 
 
-@pytest.mark.parametrize("backend", ["ortools", "scipy"])
-def test_minsum_bound_both_backends(backend, monkeypatch):
-    if backend == "ortools":
-        pytest.importorskip("ortools", reason="the 'large' extra (ortools) is not installed")
-    else:
-        _hide_ortools(monkeypatch)
+def test_minsum_bound():
     rng = np.random.default_rng(5)
     n, far = 25, 6
     full = rng.integers(0, 12, size=(n, n))

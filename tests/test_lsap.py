@@ -57,9 +57,19 @@ def test_assign_targets_is_the_same_either_way(monkeypatch):
     start = rng.integers(0, 12, size=(30, 2))
     target = rng.permutation(np.argwhere(np.ones((12, 12), bool)))[:30]
     cost = l1_cost_matrix(start, target)
-    with_scipy = asg.assign_targets(cost, target, start=start)  # scipy.optimize is imported
-    import sys
-
-    monkeypatch.delitem(sys.modules, "scipy.optimize")
-    with_numpy = asg.assign_targets(cost, target, start=start)
+    with_numpy = asg.assign_targets(cost, target, start=start)  # 30 <= NUMPY_ASSIGNMENT_MAX
+    monkeypatch.setattr(asg, "NUMPY_ASSIGNMENT_MAX", 0)
+    with_scipy = asg.assign_targets(cost, target, start=start)
     assert np.array_equal(with_scipy, with_numpy)
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(150, 200))
+def test_same_assignment_as_scipy_up_to_the_threshold(seed, n):
+    """The largest matrices the numpy copy takes: grid distances, many ties."""
+    assert n <= asg.NUMPY_ASSIGNMENT_MAX
+    rng = np.random.default_rng(seed)
+    start, target = rng.integers(0, 20, size=(n, 2)), rng.integers(0, 20, size=(n, 2))
+    cost = l1_cost_matrix(start, target)
+    rows, cols = linear_sum_assignment(cost)
+    assert np.array_equal(_lsap.linear_sum_assignment(cost)[rows], cols)

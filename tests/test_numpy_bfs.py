@@ -65,11 +65,10 @@ def test_bfs_assignment_and_labels_the_same_with_either_search(seed, objective):
     n = min(8, len(cells) // 2)
     start, target = cells[:n], cells[n : 2 * n]
     out = []
-    for numpy_bfs in (True, False):
-        fake = lambda work, flag=numpy_bfs: flag  # noqa: E731
+    for work in (graph.NUMPY_SEARCH_WORK, 0):  # numpy, then csgraph, for both
         with (
-            mock.patch.object(graph, "_numpy_searches", fake),
-            mock.patch.object(searches, "_numpy_searches", fake),
+            mock.patch.object(graph, "NUMPY_SEARCH_WORK", work),
+            mock.patch.object(searches, "NUMPY_SEARCH_WORK", work),
         ):
             try:
                 labels = graph.free_labels(free)
@@ -82,17 +81,17 @@ def test_bfs_assignment_and_labels_the_same_with_either_search(seed, objective):
         assert np.array_equal(a, b)
 
 
-def test_numpy_searches_until_the_process_budget_is_spent(monkeypatch):
-    """The numpy BFS serves searches until their pairs add up to NUMPY_SEARCH_WORK;
-    after that (or once scipy's csgraph is imported) scipy does."""
+def test_the_search_is_chosen_by_the_instance_alone():
+    """numpy or csgraph by the size of the instance, never by what the process
+    imported or searched before (the csgraph module is imported by now)."""
     import sys
 
-    monkeypatch.delitem(sys.modules, "scipy.sparse.csgraph", raising=False)
-    monkeypatch.setattr(graph, "NUMPY_SEARCH_WORK", 100)
-    monkeypatch.setattr(graph, "_numpy_work", 0.0)
-    assert graph._numpy_searches(60) and graph._numpy_searches(40)
-    assert not graph._numpy_searches(1)  # 100 spent
-    monkeypatch.setattr(graph, "_numpy_work", 0.0)
-    assert not graph._numpy_searches(101)  # one search over the budget
-    monkeypatch.setitem(sys.modules, "scipy.sparse.csgraph", object())
-    assert not graph._numpy_searches(1)  # imported anyway: use it
+    assert "scipy.sparse.csgraph" in sys.modules
+    free = np.ones((6, 6), dtype=bool)
+    s, t = np.array([[0, 0], [5, 5]]), np.array([[5, 0], [0, 5]])
+    assert searches._Searches(free, s, t).numpy_bfs  # 2 targets x 36 cells: numpy
+    big = np.ones((100, 100), dtype=bool)
+    with mock.patch.object(searches, "NUMPY_SEARCH_WORK", 2 * 10_000 - 1):
+        assert not searches._Searches(big, s, t).numpy_bfs
+    with mock.patch.object(searches, "NUMPY_SEARCH_WORK", 2 * 10_000):
+        assert searches._Searches(big, s, t).numpy_bfs

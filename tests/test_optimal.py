@@ -249,8 +249,7 @@ def test_backends_agree_on_feasibility_and_soc(backend):
             assert ans.soc == 17 and ans.soc_optimal
 
 
-def test_cpsat_backend_when_installed():
-    pytest.importorskip("ortools", reason="OR-Tools (the cpsat extra) is not installed")
+def test_cpsat_backend():
     s, t = named_formation("wedge", 8), named_formation("line", 8)
     c = build_constraints(time_network(np.ones((17, 17), bool), s, t, 3), following=False)
     ans = solve_model(c, backend="cpsat", soc=True)
@@ -362,7 +361,7 @@ def test_flow_and_sat_decide_following_alike(seed, n, T):
     net = time_network(~blocked, s, t, T)
     ans = solve_model(build_constraints(net, following=True), backend="sat")
     assert flow_feasible(net) == (ans.status == "sat")
-    for backend in ("scipy", "ortools") if _has_ortools() else ("scipy",):
+    for backend in ("scipy", "ortools"):
         arcs = flow_arcs(net, backend=backend)
         assert (arcs is not None) == (ans.status == "sat")
         if arcs is not None:
@@ -370,14 +369,6 @@ def test_flow_and_sat_decide_following_alike(seed, n, T):
             v = validate_trajectory(traj, shape=(7, 7), obstacles=blocked, start=s, target=t,
                                     following=True)  # fmt: skip
             assert v == []
-
-
-def _has_ortools() -> bool:
-    try:
-        import ortools  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def test_rule_relaxation_gives_a_valid_shorter_plan():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 
 import numpy as np
 import pytest
@@ -209,23 +208,6 @@ def test_augmented_flow_decides_like_the_max_flow(seed, n, extra, share):
     if got is not None:
         traj = extract(net, got, following=True)
         assert _valid(traj, s, t, blocked, True) == []
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_augmented_flow_without_ortools(monkeypatch, seed):
-    """The scipy fallback of the augmented flow finds a plan where OR-Tools does."""
-    rng = np.random.default_rng(seed)
-    s, t, blocked = _random_transition(rng, 8, 8, 10, 0.1)
-    try:
-        pipe = plan_transition(s, t, blocked, following=True, method="pipeline")
-    except Exception:
-        return
-    traj = _stretched(pipe.trajectory, rng, 2)
-    with_ortools = window_repair(~blocked, traj, lower=pipe.metrics.lb_makespan)
-    monkeypatch.setitem(sys.modules, "ortools.graph.python", None)
-    without = window_repair(~blocked, traj, lower=pipe.metrics.lb_makespan)
-    assert without.makespan == with_ortools.makespan
-    assert _valid(without.trajectory, s, t, blocked, True) == []
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,8 @@ too and refused: it takes entries >= 1e6 (its ``LARGE``) as infinite, and gave a
 wrong 2x2 assignment with 1e12 entries, while the tie-breaking weights of
 :func:`gridform.assignment.assign_targets` reach 1e15.
 
-This module is private: :func:`gridform.assignment.assign_targets` chooses.
+This module is private: :func:`gridform.assignment.assign_targets` runs it on every
+square matrix of at most ``NUMPY_ASSIGNMENT_MAX`` rows (by the size alone), scipy above.
 """
 
 from __future__ import annotations

@@ -10,8 +10,7 @@ work on *pairs* — ``(agent, target, cost)`` triples in a CSR matrix, rows = ag
   :func:`gridform.assignment.bottleneck_assignment`, on the pairs;
 * :func:`sparse_within` — the least total (or least sum of cubes) assignment
   among the pairs of cost <= b, then the fewest agents that move, by OR-Tools'
-  sparse assignment (the ``large`` extra) or, without it, a dense
-  :func:`scipy.optimize.linear_sum_assignment`;
+  sparse assignment (OR-Tools is a core dependency; no dense fallback);
 * :class:`WindowFields` — each target's BFS field kept on the square window of
   side ``2 L + 1`` around it (``L`` the radius searched), in the smallest unsigned
   integer type; the searches run per *tile* of targets on the free cells of the
@@ -28,13 +27,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-
-if TYPE_CHECKING:
-    pass
 
 from ._typing import BoolGrid, Cells
 from .assignment import _flip_path
@@ -184,24 +180,17 @@ def _matching(
 ) -> NDArray[np.int64]:
     """A min-weight perfect matching of the pairs (integer weights): ``perm[row] = col``.
 
-    OR-Tools' cost-scaling assignment when the ``large`` extra is installed
-    (``ortools``; 0.6 s on 10,000 agents on Paris_1_256). Without it, scipy's
-    :func:`~scipy.optimize.linear_sum_assignment` on the dense matrix of the pairs
-    (``inf`` elsewhere): exact, but ``N x N`` memory and time again. (scipy's
-    sparse LAPJVsp, ``min_weight_full_bipartite_matching``, was tried: over three
-    minutes on that instance, and over a minute on a 100-agent brc202d one.)
+    OR-Tools' cost-scaling assignment (a core dependency: 0.6 s on 10,000 agents on
+    Paris_1_256). The alternatives on numpy and scipy were measured and are not used:
+    :func:`scipy.optimize.linear_sum_assignment` on the dense matrix of the pairs
+    needs ``N x N`` memory and time again (den520d, 10,000 agents: 1 GiB, 4x slower
+    in all); scipy's sparse LAPJVsp, ``min_weight_full_bipartite_matching``, ran over
+    three minutes on the Paris instance (``docs/benchmarks.md``, "Backends").
     """
-    perm = np.empty(n, dtype=np.int64)
-    try:
-        from ortools.graph.python import linear_sum_assignment as ort
-    except ImportError:
-        from scipy.optimize import linear_sum_assignment
+    # (imported here: ~0.15 s, and only more than SPARSE_ABOVE agents need it)
+    from ortools.graph.python import linear_sum_assignment as ort
 
-        dense = np.full((n, n), np.inf)
-        dense[rows, cols] = weight
-        r, c = linear_sum_assignment(dense)
-        perm[r] = c
-        return perm
+    perm = np.empty(n, dtype=np.int64)
     solver = ort.SimpleLinearSumAssignment()
     solver.add_arcs_with_cost(rows, cols, weight.astype(np.int64))
     if solver.solve() != solver.OPTIMAL:  # the callers pass pairs with a perfect matching
@@ -245,10 +234,9 @@ def sparse_minsum_bound(
 
     Its total is a lower bound of the min-sum assignment of any costs that agree
     with the given pairs and are ``>= far`` elsewhere. Solved as one min-cost flow
-    (OR-Tools, the ``large`` extra): every agent reaches its given targets at their
+    (OR-Tools): every agent reaches its given targets at their
     costs (at most ``far``) and every target through one extra node at cost
-    ``far``. Agents sent that way get the leftover targets in order. Without
-    OR-Tools, :func:`scipy.optimize.linear_sum_assignment` on the dense matrix.
+    ``far``. Agents sent that way get the leftover targets in order.
 
     Examples
     --------
@@ -256,17 +244,9 @@ def sparse_minsum_bound(
     >>> sparse_minsum_bound(r, c, np.array([1, 2]), 2, 5).tolist()
     [0, 1]
     """
-    try:
-        from ortools.graph.python import min_cost_flow
-    except ImportError:  # the dense fallback: the n x n matrix min(C, far) directly
-        from scipy.optimize import linear_sum_assignment
+    # (imported here: ~0.15 s, and only more than SPARSE_ABOVE agents need it)
+    from ortools.graph.python import min_cost_flow
 
-        dense = np.full((n, n), float(far))
-        dense[rows, cols] = np.minimum(cost.astype(np.float64), far)
-        r, c = linear_sum_assignment(dense)
-        out = np.empty(n, dtype=np.int64)
-        out[r] = c
-        return out
     # a min-cost flow: source -> agent -> target -> sink, the pairs at their costs,
     # and every agent -> X (cost far) -> any target (cost 0), X one node: half the
     # arcs of the 2n x 2n assignment (which repeats every pair), and 3x faster on

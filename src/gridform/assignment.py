@@ -5,8 +5,8 @@ come from :mod:`gridform.graph` (eq. (1), the L1 distance, or BFS on the free
 cells), the bounded searches of :func:`bfs_assignment` from :mod:`gridform.searches`.
 
 * :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`,
-  or for small matrices its numpy copy ``gridform._lsap``, which spares the
-  import) minimising the total distance; a target that no agent can reach raises
+  or up to ``NUMPY_ASSIGNMENT_MAX`` agents its numpy copy ``gridform._lsap``, the
+  same answer without the import) minimising the total distance; a target that no agent can reach raises
   :class:`~gridform.exceptions.InfeasibleTransitionError` naming the cell.
 * :func:`bfs_assignment` — the same assignments on BFS distances without the full
   matrix: one search per target on the free-cell graph, stopped at a radius, with
@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._checks import as_cost_matrix, as_int_cells
+from ._lsap import linear_sum_assignment as numpy_lsa
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
 from .graph import check_components
@@ -259,20 +260,22 @@ def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
 
 
 #: square assignments up to this size run on :func:`gridform._lsap.linear_sum_assignment`
-#: (numpy, scipy's algorithm and answer) while ``scipy.optimize`` is not imported yet:
-#: importing it takes ~0.13 s, the numpy routine ~11 ms on 100 x 100 and ~40 ms on
-#: 200 x 200 (scipy's: under 1 ms; measured)
+#: (numpy: scipy's algorithm, arithmetic and tie rule, so scipy's answer entry for
+#: entry, tested on random matrices with ties and ``inf``), larger ones on scipy's.
+#: The choice depends on the size alone, never on what the process imported before.
+#: Importing ``scipy.optimize`` takes ~0.25 s (``scipy.sparse`` with it), more than a
+#: small ``gridform solve`` in all; the numpy routine ~11 ms on 100 x 100 and ~40 ms
+#: on 200 x 200 (scipy's: under 1 ms; measured)
 NUMPY_ASSIGNMENT_MAX = 200
 
 
 def _linear_sum_assignment(cost: NDArray[np.float64]) -> tuple[NDArray[Any], NDArray[Any]]:
-    """``scipy.optimize.linear_sum_assignment`` of a square matrix, the same answer
-    without importing scipy.optimize for small matrices (:data:`NUMPY_ASSIGNMENT_MAX`)."""
+    """``scipy.optimize.linear_sum_assignment`` of a square matrix: by scipy above
+    :data:`NUMPY_ASSIGNMENT_MAX`, by its numpy copy up to it (the same answer)."""
     n = cost.shape[0]
-    if n <= NUMPY_ASSIGNMENT_MAX and "scipy.optimize" not in sys.modules:
-        from ._lsap import linear_sum_assignment as numpy_lsa
-
+    if n <= NUMPY_ASSIGNMENT_MAX:
         return np.arange(n), numpy_lsa(cost)
+    # (imported here: ~0.25 s, which no assignment up to NUMPY_ASSIGNMENT_MAX needs)
     from scipy.optimize import linear_sum_assignment
 
     return linear_sum_assignment(cost)

@@ -15,13 +15,13 @@ Every search of the pipeline runs on this graph: the assignment's distances
   as targets). The baselines and :func:`gridform.verify.feasible` keep their own
   copies on purpose: they check the planner.
 
-Small searches run in numpy (``gridform._numpy_bfs``) while
-:mod:`scipy.sparse.csgraph` is not imported yet (``NUMPY_SEARCH_WORK``).
+The searches and components of small instances run in numpy
+(``gridform._numpy_bfs``, the same answers), chosen by the instance's size alone
+(``NUMPY_SEARCH_WORK``).
 """
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "NEIGHBOURS",
+    "NUMPY_SEARCH_WORK",
     "FreeGraph",
     "bfs_cost_matrix",
     "bfs_distance_field",
@@ -281,8 +282,8 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     :func:`scipy.ndimage.label` numbers them; computed with
     :func:`scipy.sparse.csgraph.connected_components` on :class:`FreeGraph`, which
     the searches import anyway (``scipy.ndimage`` alone takes about 0.2 s to import),
-    or on small maps before csgraph is imported by the numpy union-find of
-    ``gridform._numpy_bfs`` (within the process's ``NUMPY_SEARCH_WORK``).
+    or on maps of at most ``NUMPY_SEARCH_WORK`` free cells by the numpy union-find of
+    ``gridform._numpy_bfs`` (the same labels, tested).
 
     Parameters
     ----------
@@ -298,7 +299,7 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     out = np.zeros(free.shape, dtype=np.int64)
     if not free.any():
         return out
-    if _numpy_searches(int(free.sum())):
+    if int(free.sum()) <= NUMPY_SEARCH_WORK:
         from ._numpy_bfs import component_labels
 
         g = free_graph(free)
@@ -318,25 +319,17 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     return out
 
 
-#: searches run in numpy (``gridform._numpy_bfs``, the same distances) while
-#: ``scipy.sparse.csgraph`` is not imported yet and the process has not spent more
-#: than this many (source, cell) pairs on them: importing csgraph costs ~0.15 s
-#: (scipy.sparse with it), the numpy BFS ~11 ns a pair more than dijkstra (measured
-#: with ``gridform solve --following`` on TSWAP instances: brc202d, 100 agents, 8.1 M
-#: pairs, 0.68 -> 0.56 s in numpy; 1000 agents, 36 M pairs, 1.85 s with scipy against
-#: 2.24 s in numpy), so a command that needs fewer pairs in all never imports csgraph
+#: an instance whose searches cover at most this many (target, free cell) pairs
+#: (targets times free cells: every search it could run) runs them in numpy
+#: (``gridform._numpy_bfs``, the same distances, tested against csgraph), and so do
+#: the components of a map of at most this many free cells; larger ones run on
+#: :mod:`scipy.sparse.csgraph`. The choice depends on the instance's size alone, never
+#: on what the process imported or searched before, and either way gives the same
+#: distances and labels. Importing csgraph costs ~0.15 s (scipy.sparse with it), the
+#: numpy BFS ~11 ns a pair more than dijkstra (measured with ``gridform solve
+#: --following`` on TSWAP instances: brc202d, 100 agents, 0.68 -> 0.56 s in numpy;
+#: 1000 agents, 1.85 s with scipy against 2.24 s in numpy)
 NUMPY_SEARCH_WORK = 10_000_000
-
-_numpy_work = 0.0  # (source, cell) pairs searched in numpy in this process
-
-
-def _numpy_searches(work: float) -> bool:
-    """Run a search of ``work`` (source, cell) pairs in numpy rather than scipy?"""
-    global _numpy_work
-    if "scipy.sparse.csgraph" in sys.modules or _numpy_work + work > NUMPY_SEARCH_WORK:
-        return False
-    _numpy_work += work
-    return True
 
 
 def check_components(free: BoolGrid, start: Cells, target: Cells) -> NDArray[np.int64]:

@@ -22,7 +22,13 @@ from numpy.typing import NDArray
 from ._checks import as_workers
 from ._typing import BoolGrid, Cells
 from .exceptions import GridformError
-from .graph import FreeGraph, _numpy_searches, bounded_distance_field, free_graph, l1_cost_matrix
+from .graph import (
+    NUMPY_SEARCH_WORK,
+    FreeGraph,
+    bounded_distance_field,
+    free_graph,
+    l1_cost_matrix,
+)
 from .limits import FIELD_CACHE_BYTES
 
 if TYPE_CHECKING:
@@ -153,6 +159,8 @@ class _Searches:
         self.graph = free_graph(free)
         n_free = len(self.graph.cells)
         self.windows = n_free > WINDOWS_ABOVE
+        # numpy or csgraph by the instance's size alone (the same distances either way)
+        self.numpy_bfs = len(t) * n_free <= NUMPY_SEARCH_WORK
         chunk = max(1, min(chunk, CHUNK_BYTES // (8 * max(n_free, 1))))
         self.start_nodes = self.graph.node[s[:, 0], s[:, 1]]
         self.target_nodes = self.graph.node[t[:, 0], t[:, 1]]
@@ -229,10 +237,7 @@ class _Searches:
             return
         if self.keep:
             self._room(max(lim for _, lim in shared))
-        work = sum(
-            len(idx) * min(2.0 * lim * (lim + 1.0) + 1.0, self.n_free) for idx, lim in shared
-        )
-        numpy_bfs = _numpy_searches(work)
+        numpy_bfs = self.numpy_bfs
 
         def run(job: tuple[NDArray[np.int64], float]) -> None:
             idx, lim = job

@@ -6,11 +6,15 @@ flow problem (Yu & LaValle, WAFR 2012): split every node ``(v, t)`` into
 the starts at ``t = 0`` from a source and drain the targets at ``t = T`` into a
 sink. A flow of value N is a plan; cycles of moves in one layer (swaps,
 rotations) are turned into waits when it is read off
-(:func:`gridform.optimal.planner.extract`). The flow is computed by
-:func:`scipy.sparse.csgraph.maximum_flow` with Edmonds–Karp: N shortest augmenting
-paths. On these unit networks it was 1.2–10x faster than scipy's Dinic (room-64-64-8,
-256 agents, T = 300, 3.5 M edges: 12.7 s against 123 s; 155 k edges: 0.58 s
-against 1.14 s), about as fast as OR-Tools' push-relabel on the large network.
+(:func:`gridform.optimal.planner.extract`). The flow is computed by OR-Tools'
+push-relabel (``SimpleMaxFlow``; OR-Tools is a core dependency), the reference:
+every plan read off a flow comes from it. :func:`scipy.sparse.csgraph.maximum_flow`
+(Edmonds–Karp) is there on request (``backend="scipy"``, for comparisons), never
+chosen by itself: both are exact but return different flows of the same value, so
+plans would depend on the installed packages. On these unit networks Edmonds–Karp
+was 1.2–10x faster than scipy's Dinic (room-64-64-8, 256 agents, T = 300, 3.5 M
+edges: 12.7 s against 123 s; 155 k edges: 0.58 s against 1.14 s), and OR-Tools
+3-6x faster again (``docs/benchmarks.md``, "Backends").
 
 Under the paper's rule the same flow is a *relaxation*: its optimum is a lower
 bound of the rule's. On a *phased* network
@@ -73,7 +77,7 @@ def _edges(net: TimeNetwork) -> tuple[IntArray, IntArray, IntArray, int, int]:
 
 
 def _ortools_flow(net: TimeNetwork, *, arcs: bool):
-    """OR-Tools' max flow on the network: ``(value, flow on each arc or None)``, or None."""
+    """OR-Tools' max flow on the network: ``(value, flow on each arc or None)``."""
     rows, cols, caps, size, first = _edges(net)
     return _ortools_max_flow(
         rows, cols, caps, size, slice(first, first + net.n_arcs) if arcs else None
@@ -88,16 +92,14 @@ def _scipy_flow(net: TimeNetwork):
 
 def _ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read):
     """OR-Tools' push-relabel max flow from node ``size - 2`` to ``size - 1`` over the
-    edges ``rows -> cols``: ``(value, flow on the edges[read] or None)``, or None if
-    OR-Tools is absent."""
-    try:
-        from ortools.graph.python import max_flow
-    except ImportError:
-        return None
+    edges ``rows -> cols``: ``(value, flow on the edges[read] or None)``."""
+    # (imported here: ~0.15 s, and only the exact stage of large instances needs it)
+    from ortools.graph.python import max_flow
+
     solver = max_flow.SimpleMaxFlow()
     ids = solver.add_arcs_with_capacity(rows, cols, caps)
     if solver.solve(size - 2, size - 1) != solver.OPTIMAL:  # pragma: no cover
-        return None
+        raise RuntimeError("OR-Tools' max flow did not solve a network with finite capacities")
     if read is None:
         return solver.optimal_flow(), None
     return solver.optimal_flow(), np.asarray(solver.flows(ids[read]), dtype=np.int64)
@@ -131,11 +133,9 @@ def arc_flows(net: TimeNetwork, *, backend: str | None = None) -> NDArray[np.int
     backend : {'ortools', 'scipy'}, optional
         See :func:`flow_arcs`.
     """
-    got = None if backend == "scipy" else _ortools_flow(net, arcs=True)
-    if got is None:
-        if backend == "ortools":
-            raise InvalidInputError("backend 'ortools' needs OR-Tools: pip install gridform[large]")
-        got = _scipy_flow(net)
+    if backend not in (None, "ortools", "scipy"):
+        raise InvalidInputError(f"backend must be 'ortools', 'scipy' or None, got {backend!r}")
+    got = _scipy_flow(net) if backend == "scipy" else _ortools_flow(net, arcs=True)
     value, flows = got
     if value < len(net.starts):
         return None
@@ -149,9 +149,9 @@ def flow_arcs(net: TimeNetwork, *, backend: str | None = None) -> IntArray | Non
     ----------
     net : TimeNetwork
     backend : {'ortools', 'scipy'}, optional
-        The max flow: OR-Tools' push-relabel (the ``large`` or ``cpsat`` extra;
-        3-6x faster here) when it is installed, else scipy's Edmonds–Karp. Both
-        find a plan exactly when one exists, but not always the same plan.
+        The max flow: OR-Tools' push-relabel (the default, and the reference), or
+        scipy's Edmonds–Karp on request (3-6x slower here). Both find a plan
+        exactly when one exists, but not always the same plan.
 
     Examples
     --------
@@ -185,9 +185,7 @@ def flow_feasible(net: TimeNetwork) -> bool:
     >>> flow_feasible(net)
     True
     """
-    got = _ortools_flow(net, arcs=False)
-    value = got[0] if got is not None else _scipy_flow(net)[0]
-    return bool(value >= len(net.starts))
+    return bool(_ortools_flow(net, arcs=False)[0] >= len(net.starts))
 
 
 def augmented_arcs(net: TimeNetwork, routed: IntArray, routed_arcs: IntArray) -> IntArray | None:
@@ -251,7 +249,5 @@ def augmented_arcs(net: TimeNetwork, routed: IntArray, routed_arcs: IntArray) ->
 
 def _edge_flows(rows: IntArray, cols: IntArray, caps: IntArray, size: int):
     """A max flow from node ``size - 2`` to ``size - 1``: ``(value, flow on each edge)``
-    (OR-Tools if installed, else scipy; no two edges join the same two nodes)."""
-    every = slice(None)
-    got = _ortools_max_flow(rows, cols, caps, size, every)
-    return got if got is not None else _scipy_max_flow(rows, cols, caps, size, every)
+    (OR-Tools'; no two edges join the same two nodes)."""
+    return _ortools_max_flow(rows, cols, caps, size, slice(None))
