@@ -34,6 +34,7 @@ from ._lsap import linear_sum_assignment as numpy_lsa
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
 from .graph import check_components
+from .limits import DENSE_ASSIGNMENT_SECONDS, check_time
 from .searches import FieldCache, _run_all, _Searches, check_workers
 
 if TYPE_CHECKING:
@@ -275,6 +276,8 @@ def _linear_sum_assignment(cost: NDArray[np.float64]) -> tuple[NDArray[Any], NDA
     n = cost.shape[0]
     if n <= NUMPY_ASSIGNMENT_MAX:
         return np.arange(n), numpy_lsa(cost)
+    # scipy's routine cannot be interrupted: refuse one that cannot end in time
+    check_time(DENSE_ASSIGNMENT_SECONDS * float(n) ** 3, what=f"a dense {n} x {n} assignment")
     # (imported here: ~0.25 s, which no assignment up to NUMPY_ASSIGNMENT_MAX needs)
     from scipy.optimize import linear_sum_assignment
 

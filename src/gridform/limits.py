@@ -18,7 +18,11 @@ estimate), rounded up. They are meant to refuse jobs that would need several
 times the machine, not to predict the last megabyte.
 
 Time. :class:`Deadline` is a point on the monotonic clock (``time.perf_counter``)
-that the long loops check between their steps.
+that the long loops check between their steps. A step that cannot be interrupted
+and may take long (a dense ``N x N`` assignment) is refused up front instead:
+:func:`check_time` raises :class:`~gridform.exceptions.TimeLimitError` when its
+estimated time exceeds what is left of the deadline in force
+(:func:`deadline_in_force`, set by :func:`gridform.transition.plan_transition`).
 
 Examples
 --------
@@ -43,12 +47,15 @@ from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
-from .exceptions import InvalidInputError, ResourceLimitError
+from .exceptions import InvalidInputError, ResourceLimitError, TimeLimitError
 
 __all__ = [
     "DEFAULT_FRACTION",
+    "DENSE_ASSIGNMENT_SECONDS",
     "Deadline",
     "check_memory",
+    "check_time",
+    "deadline_in_force",
     "default_max_memory",
     "format_size",
     "memory_limit",
@@ -74,6 +81,11 @@ BYTES_PER_PAIR = 80
 #: pairs per agent on the sparse path (measured: about 100 for 10,000 agents on
 #: Paris_1_256, ``docs/architecture.md``), rounded up
 SPARSE_PAIRS_PER_AGENT = 512
+#: seconds per ``N**3`` of a dense ``N x N`` linear sum assignment (scipy's): measured
+#: 0.14-0.21 ns at N = 300..4000 on grid distances with the tie-breaking weights of
+#: ``assign_targets`` (1200: 0.25 s, 2400: 2.0 s, 4000: 12 s, on a loaded 2-core
+#: machine), rounded up; :func:`check_time` refuses one that cannot end in time
+DENSE_ASSIGNMENT_SECONDS = 0.25e-9
 #: bytes per (agent, step) of the trajectory, paths and the model
 BYTES_PER_AGENT_STEP = 64
 #: bytes per arc of the exact time-expanded model (network, linear model, solver;
@@ -325,3 +337,55 @@ class Deadline:
     def left(self) -> float | None:
         """Seconds left (``>= 0``), or ``None`` without a limit."""
         return None if self.end is None else max(0.0, self.end - time.perf_counter())
+
+
+_deadline: ContextVar[Deadline | None] = ContextVar("gridform_deadline", default=None)
+
+
+@contextlib.contextmanager
+def deadline_in_force(deadline: Deadline) -> Iterator[None]:
+    """Make ``deadline`` the one :func:`check_time` checks inside the block.
+
+    Parameters
+    ----------
+    deadline : Deadline
+        The deadline (``Deadline(None)``: no limit).
+
+    Examples
+    --------
+    >>> with deadline_in_force(Deadline.after(1e-9)):
+    ...     check_time(1.0, what="a test")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.TimeLimitError: a test would take about 1 s, more than the 0 s left ...
+    >>> check_time(1e9, what="outside any deadline")
+    """
+    token = _deadline.set(deadline)
+    try:
+        yield
+    finally:
+        _deadline.reset(token)
+
+
+def check_time(seconds: float, *, what: str) -> None:
+    """Refuse a step that cannot be interrupted and would overrun the deadline in force.
+
+    Raises :class:`~gridform.exceptions.TimeLimitError` (exit 4 on the command line)
+    when ``seconds``, the step's estimated time, exceed the time left of the
+    deadline set by :func:`deadline_in_force`; nothing without one.
+
+    Parameters
+    ----------
+    seconds : float
+        The step's estimated time.
+    what : str
+        The step, for the message.
+    """
+    deadline = _deadline.get()
+    left = None if deadline is None else deadline.left()
+    if left is not None and seconds > left:
+        raise TimeLimitError(
+            f"{what} would take about {seconds:.3g} s, more than the {left:.3g} s left of "
+            "the time limit, and cannot be interrupted; raise time_limit= (command line: "
+            "--time-limit S)"
+        )

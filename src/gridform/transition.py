@@ -76,7 +76,14 @@ from .exceptions import (
 from .graph import bfs_distance_field, free_graph, l1_cost_matrix
 from .grid import as_cells, as_obstacles, check_shape, default_grid_shape
 from .io.plan import Deadlock, PlanRecord, TransitionMetrics
-from .limits import BASE_BYTES, BYTES_PER_ARC, Deadline, check_memory, transition_memory
+from .limits import (
+    BASE_BYTES,
+    BYTES_PER_ARC,
+    Deadline,
+    check_memory,
+    deadline_in_force,
+    transition_memory,
+)
 from .paths import allocate_paths, balance_paths, descend
 from .searches import FieldCache, _BeyondCap
 from .viz import plot_transition
@@ -608,7 +615,8 @@ def plan_transition(
         raise InvalidInputError("distance='l1' cannot be used with obstacles; use 'bfs' or 'auto'")
     use_bfs = distance == "bfs" or (distance == "auto" and bool(O.any()))
     free = ~O if use_bfs else None
-    walked = _walk(s, t, O, free, opts, deadline, improve)
+    with deadline_in_force(deadline):  # dense assignments that cannot end in time are refused
+        walked = _walk(s, t, O, free, opts, deadline, improve)
     plan = _plan_of(walked, shape, O, s, t, opts)
     if use_method == "pipeline" or deadline.expired():
         return plan
