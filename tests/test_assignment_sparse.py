@@ -10,7 +10,6 @@ packages); its plans must pass the validator.
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from hypothesis import given, settings

@@ -6,8 +6,9 @@ cells), the bounded searches of :func:`bfs_assignment` from :mod:`gridform.searc
 
 * :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`,
   or up to ``NUMPY_ASSIGNMENT_MAX`` agents its numpy copy ``gridform._lsap``, the
-  same answer without the import) minimising the total distance; a target that no agent can reach raises
-  :class:`~gridform.exceptions.InfeasibleTransitionError` naming the cell.
+  same answer without the import) minimising the total distance; a target that
+  no agent can reach raises :class:`~gridform.exceptions.InfeasibleTransitionError`
+  naming the cell.
 * :func:`bfs_assignment` — the same assignments on BFS distances without the full
   matrix: one search per target on the free-cell graph, stopped at a radius, with
   lower bounds beyond it and a certificate that the chosen pairs are exact; the
