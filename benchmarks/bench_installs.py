@@ -74,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
             for seed in (int(v) for v in args.seeds.split(",")):
                 inst = write_instance(name, args.N, seed, Path(tmp))
                 for label, py in pythons:
-                    out = Path(tmp) / f"{label}.json"
+                    out = Path(tmp) / "plan.json"  # (removed before each run: no overwrite)
+                    out.unlink(missing_ok=True)
                     base = [py, "-m", "gridform", "solve", "--tswap-instance", str(inst)]
                     base += ["--following", "--quiet"]
                     code, wall, rss = run([*base, "--out", str(out)], args.timeout)
@@ -87,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
                           f"| {mk} | {soc} |", flush=True)  # fmt: skip
                     if args.time_limit is not None:
                         lim = [*base, "--time-limit", f"{args.time_limit:g}"]
+                        out.unlink(missing_ok=True)
                         code, wall, rss = run([*lim, "--out", str(out)], args.timeout)
                         shown = "stopped" if code is None else code
                         print(f"| {name} `--time-limit {args.time_limit:g}` | {seed} | {label} "

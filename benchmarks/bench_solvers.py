@@ -7,7 +7,7 @@ shape changes on the free ``(2N+1)``-grid, both semantics:
   ``T`` decided), per backend (``flow`` only for following=True);
 * **sum of costs**: at the optimal makespan, the least sum of costs, per backend.
 
-CP-SAT needs the ``cpsat`` extra (``pip install -e .[cpsat]``); it is skipped
+CP-SAT comes with OR-Tools (a core dependency); it is skipped
 when OR-Tools is missing. Writes the section ``solvers`` of ``--write``.
 """
 

@@ -236,3 +236,32 @@ def test_campaign_accepts_workers_minus_one():
     import os
 
     assert CampaignConfig(workers=-1).workers == (os.cpu_count() or 1)
+
+
+def test_check_time_refuses_only_within_a_deadline():
+    from gridform.limits import Deadline, check_time, deadline_in_force
+
+    check_time(1e9, what="a step")  # no deadline in force: nothing to refuse
+    with deadline_in_force(Deadline.after(3600.0)):
+        check_time(1.0, what="a step")
+        with pytest.raises(TimeLimitError, match=r"a step would take about 7.2e\+03 s"):
+            check_time(7200.0, what="a step")
+    with deadline_in_force(Deadline(None)):
+        check_time(1e9, what="a step")
+
+
+def test_a_dense_assignment_is_refused_by_its_estimate_not_run():
+    """Above NUMPY_ASSIGNMENT_MAX, scipy's assignment cannot be interrupted: one whose
+    estimate exceeds the time left raises before it starts; the numpy one below runs."""
+    from gridform import assignment as asg
+    from gridform.limits import DENSE_ASSIGNMENT_SECONDS, Deadline, deadline_in_force
+
+    n = asg.NUMPY_ASSIGNMENT_MAX + 1
+    cost = np.random.default_rng(0).random((n, n))
+    left = 0.5 * DENSE_ASSIGNMENT_SECONDS * n**3  # half the estimate
+    with deadline_in_force(Deadline.after(left)):
+        with pytest.raises(TimeLimitError, match=f"a dense {n} x {n} assignment"):
+            asg.assign_targets(cost)
+        small = cost[: n - 1, : n - 1]
+        assert sorted(asg.assign_targets(small).tolist()) == list(range(n - 1))
+    assert sorted(asg.assign_targets(cost).tolist()) == list(range(n))
