@@ -110,7 +110,7 @@ def save_network(instance: str, extra: int, path: Path) -> dict[str, float]:
 
     inst = load_tswap(SHARED / "tswap-instances" / f"{instance}.txt")
     blocked, s, t = inst.obstacles, inst.start, inst.target
-    lb = solve_unlabeled(blocked, s, t, following=True, method="pipeline").metrics.lb_makespan
+    lb = solve_unlabeled(s, t, blocked, following=True, method="pipeline").metrics.lb_makespan
     net = time_network(~blocked, s, t, int(lb) + extra)
     rows, cols, caps, size, _ = _edges(net)
     np.savez(path, rows=rows, cols=cols, caps=caps, size=size)

@@ -66,7 +66,7 @@ DRIVER = textwrap.dedent(
     big = np.bincount(lab[lab > 0]).argmax()
     cells = cells[lab[cells[:, 0], cells[:, 1]] == big]
     s, t = cells[:60], cells[60:120]
-    plan = solve_unlabeled(blocked, s, t, following=policy == "f", policy="safe"
+    plan = solve_unlabeled(s, t, blocked, following=policy == "f", policy="safe"
                            if policy != "paper" else "paper")
     assert plan.status == "done"
     save_plan(plan, out)
