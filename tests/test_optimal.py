@@ -543,3 +543,12 @@ def test_ctrl_c_interrupts_a_sat_call_at_once():
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, previous)
+
+
+def test_flow_backend_is_checked():
+    from gridform.optimal.flow import flow_arcs
+
+    net = time_network(np.ones((1, 3), bool), np.array([[0, 0]]), np.array([[0, 2]]), 2)
+    with pytest.raises(InvalidInputError, match="backend must be 'ortools', 'scipy' or None"):
+        flow_arcs(net, backend="dinic")
+    assert flow_arcs(net, backend="scipy") is not None and flow_arcs(net) is not None
