@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import GridformError, InvalidInputError
+from ..exceptions import InvalidInputError, SolverError
 from .network import TimeNetwork
 
 __all__ = ["arc_flows", "augmented_arcs", "flow_arcs", "flow_feasible"]
@@ -99,7 +99,7 @@ def _ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int,
     solver = max_flow.SimpleMaxFlow()
     ids = solver.add_arcs_with_capacity(rows, cols, caps)
     if solver.solve(size - 2, size - 1) != solver.OPTIMAL:  # pragma: no cover
-        raise GridformError("OR-Tools' max flow did not solve a network with finite capacities")
+        raise SolverError("OR-Tools' max flow did not solve a network with finite capacities")
     if read is None:
         return solver.optimal_flow(), None
     return solver.optimal_flow(), np.asarray(solver.flows(ids[read]), dtype=np.int64)
