@@ -222,9 +222,9 @@ def test_window_searches_on_large_maps_give_the_same_assignment(objective, monke
     monkeypatch.setattr(A, "WINDOWS_ABOVE", 100)
     monkeypatch.setattr(A, "WINDOW_FRACTION", 0.5)
     calls = []
-    original = A._Searches._search_windows
+    original = A.TargetSearches._search_windows
     monkeypatch.setattr(
-        A._Searches, "_search_windows", lambda self, *a: calls.append(1) or original(self, *a)
+        A.TargetSearches, "_search_windows", lambda self, *a: calls.append(1) or original(self, *a)
     )
     perm_win, cost_win, cache = bfs_assignment(~blocked, s, t, objective=objective)
     assert calls  # the windows were used

@@ -196,5 +196,5 @@ def test_a_capped_replan_is_the_same_assignment_or_beyond_cap(seed, monkeypatch)
             free, s2, t, objective="balanced", reuse=caches[1], lower_bounds=False, cap=cap
         )
         assert np.array_equal(capped, perm)
-    with pytest.raises(searches._BeyondCap, match="no assignment within cap"):
+    with pytest.raises(searches.BeyondCap, match="no assignment within cap"):
         bfs_assignment(free, s2, t, objective="balanced", reuse=caches[1], cap=b - 1)

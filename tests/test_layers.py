@@ -185,7 +185,7 @@ def _packages_run(source: str, target: str) -> list[str]:
     is inside (being imported already) and the top package (it always runs first)."""
     parts = target.split(".")
     outer = [".".join(parts[:k]) for k in range(2, len(parts))]
-    return [p for p in outer if p in MODULES and not source.startswith(p + ".")]
+    return [p for p in outer if p in MODULES and p != source and not source.startswith(p + ".")]
 
 
 def run_graph() -> dict[str, set[str]]:

@@ -89,9 +89,9 @@ def test_the_search_is_chosen_by_the_instance_alone():
     assert "scipy.sparse.csgraph" in sys.modules
     free = np.ones((6, 6), dtype=bool)
     s, t = np.array([[0, 0], [5, 5]]), np.array([[5, 0], [0, 5]])
-    assert searches._Searches(free, s, t).numpy_bfs  # 2 targets x 36 cells: numpy
+    assert searches.TargetSearches(free, s, t).numpy_bfs  # 2 targets x 36 cells: numpy
     big = np.ones((100, 100), dtype=bool)
     with mock.patch.object(searches, "NUMPY_SEARCH_WORK", 2 * 10_000 - 1):
-        assert not searches._Searches(big, s, t).numpy_bfs
+        assert not searches.TargetSearches(big, s, t).numpy_bfs
     with mock.patch.object(searches, "NUMPY_SEARCH_WORK", 2 * 10_000):
-        assert searches._Searches(big, s, t).numpy_bfs
+        assert searches.TargetSearches(big, s, t).numpy_bfs

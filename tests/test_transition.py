@@ -387,9 +387,11 @@ def test_replans_reuse_the_first_plans_searches(monkeypatch):
     import gridform.searches as A
 
     made = []
-    original = A._Searches.__init__
+    original = A.TargetSearches.__init__
     monkeypatch.setattr(
-        A._Searches, "__init__", lambda self, *a, **k: made.append(1) or original(self, *a, **k)
+        A.TargetSearches,
+        "__init__",
+        lambda self, *a, **k: made.append(1) or original(self, *a, **k),
     )
     s, t, O = _crowded_instance()
     plan = plan_transition(s, t, O, following=True, objective="bottleneck", improve=2)

@@ -33,14 +33,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._typing import BoolGrid, Cells
-from .assignment import _flip_path
 from .exceptions import InfeasibleTransitionError
-from .searches import FieldCache, _BeyondCap
+from .graph import free_graph
+from .searches import BeyondCap, FieldCache
 
 __all__ = [
     "SparseCosts",
     "SparseSearch",
     "WindowFields",
+    "flip_path",
     "l1_bottleneck",
     "pairs_within",
     "search_windows",
@@ -168,7 +169,7 @@ def _sparse_augment(
         seen[c] = True
         free = c[row_of_col[c] < 0]
         if len(free):
-            _flip_path(int(free[0]), via, col_of_row, row_of_col)
+            flip_path(int(free[0]), via, col_of_row, row_of_col)
             return None
         frontier = row_of_col[c]
         visited.append(frontier)
@@ -349,8 +350,6 @@ def search_windows(
     ((1, 4, 5), 3, True)
     """
     from scipy.sparse.csgraph import dijkstra
-
-    from .graph import free_graph
 
     rows, cols = free.shape
     L = int(radius)
@@ -533,7 +532,6 @@ class SparseSearch:
     """
 
     def __init__(self, free: BoolGrid, target: Cells) -> None:
-        from .graph import free_graph
 
         self.free, self.t = free, target
         self.graph = free_graph(free)
@@ -604,7 +602,7 @@ def sparse_bfs_assignment(
         r, c, d = bfs.pairs(start, radius=int(cap))
         b = sparse_bottleneck(r, c, d, n)
         if b is None:
-            raise _BeyondCap(f"no assignment within cap {cap:g} of these starts")
+            raise BeyondCap(f"no assignment within cap {cap:g} of these starts")
         return _finish_sparse(r, c, d, n, b, objective, lower_bounds, bfs, run, float(int(cap)))
     misses = 0
     while True:
@@ -651,3 +649,18 @@ def _finish_sparse(
         searches=bfs,
     )
     return perm, SparseCosts(r, c, d, n, limit), cache
+
+
+def flip_path(
+    c: int, via: NDArray[np.int64], col_of_row: NDArray[np.int64], row_of_col: NDArray[np.int64]
+) -> None:
+    """Flip the augmenting path that ends at free column ``c`` (in place).
+
+    ``via[c]`` is the row the search reached column ``c`` from; the path runs back
+    through each row's matched column to the free row it started from.
+    """
+    while c >= 0:
+        r = int(via[c])
+        c_prev = int(col_of_row[r])
+        col_of_row[r], row_of_col[c] = c, r
+        c = c_prev

@@ -24,22 +24,19 @@ Unreachable pairs have cost ``inf`` in every cost matrix.
 
 from __future__ import annotations
 
-import sys
-from typing import TYPE_CHECKING, Any, TypeGuard
+from typing import Any, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ._checks import as_cost_matrix, as_int_cells
 from ._lsap import linear_sum_assignment as numpy_lsa
+from ._sparse_assignment import SparseCosts, flip_path, sparse_bfs_assignment
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
 from .graph import check_components
 from .limits import DENSE_ASSIGNMENT_SECONDS, check_time
-from .searches import FieldCache, _run_all, _Searches, check_workers
-
-if TYPE_CHECKING:
-    from ._sparse_assignment import SparseCosts
+from .searches import FieldCache, TargetSearches, check_workers, run_all
 
 __all__ = [
     "SPARSE_ABOVE",
@@ -122,7 +119,7 @@ def bfs_assignment(
     cap : float, optional
         A re-plan that must not be longer than the plan it may replace: on the
         sparse path, pairs costlier than ``cap`` are not read off the reused fields,
-        and an assignment whose bottleneck exceeds it raises ``_BeyondCap``. The
+        and an assignment whose bottleneck exceeds it raises ``BeyondCap``. The
         assignment is the same as without the cap whenever its bottleneck is
         ``<= cap``.
     workers : int
@@ -162,8 +159,6 @@ def bfs_assignment(
     n = len(s)
     labels = check_components(free, s, t)
     if objective != "sum" and n > SPARSE_ABOVE:
-        from ._sparse_assignment import sparse_bfs_assignment
-
         return sparse_bfs_assignment(
             free,
             s,
@@ -173,22 +168,22 @@ def bfs_assignment(
             reuse,
             lower_bounds,
             cap,
-            lambda fn, jobs: _run_all(fn, jobs, workers),
+            lambda fn, jobs: run_all(fn, jobs, workers),
         )
     apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
     bfs = reuse.searches if reuse is not None else None
-    if not isinstance(bfs, _Searches):
+    if not isinstance(bfs, TargetSearches):
         bfs = None
     reused = bfs is not None and bfs.restart(free, s, t)
     if bfs is None or not reused:
-        bfs = _Searches(free, s, t)
+        bfs = TargetSearches(free, s, t)
     if objective == "sum":
         return _min_sum_rounds(bfs, reused, apart, s, t, workers)
     return _bottleneck_rounds(bfs, reused, apart, s, t, objective, lower_bounds, workers)
 
 
 def _bottleneck_rounds(
-    bfs: _Searches,
+    bfs: TargetSearches,
     reused: bool,
     apart: NDArray[np.bool_],
     s: Cells,
@@ -218,12 +213,12 @@ def _bottleneck_rounds(
     jobs = [lambda: _within_bottleneck(cost, b, objective, t, s)]
     if lower_bounds:  # the min-sum bound, beside it
         jobs.append(lambda: _plain_assignment(cost))
-    perm, *minsum = _run_all(lambda job: job(), jobs, workers)
+    perm, *minsum = run_all(lambda job: job(), jobs, workers)
     return perm, cost, bfs.result(minsum[0] if minsum else None, b)
 
 
 def _min_sum_rounds(
-    bfs: _Searches, reused: bool, apart: NDArray[np.bool_], s: Cells, t: Cells, workers: int
+    bfs: TargetSearches, reused: bool, apart: NDArray[np.bool_], s: Cells, t: Cells, workers: int
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], FieldCache]:
     """:func:`bfs_assignment` for ``objective="sum"``: per-target radii; the targets
     matched beyond their radius are searched in full until every pair is exact."""
@@ -257,8 +252,7 @@ def _min_sum_rounds(
 
 def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
     """Is ``cost`` the :class:`~gridform._sparse_assignment.SparseCosts` of the sparse path?"""
-    sparse_module = sys.modules.get("gridform._sparse_assignment")  # not imported: cannot be
-    return sparse_module is not None and isinstance(cost, sparse_module.SparseCosts)
+    return isinstance(cost, SparseCosts)
 
 
 #: square assignments up to this size run on :func:`gridform._lsap.linear_sum_assignment`
@@ -572,21 +566,6 @@ def _small_integers(
     return np.where(finite, cost, np.iinfo(kind).max).astype(kind)
 
 
-def _flip_path(
-    c: int, via: NDArray[np.int64], col_of_row: NDArray[np.int64], row_of_col: NDArray[np.int64]
-) -> None:
-    """Flip the augmenting path that ends at free column ``c`` (in place).
-
-    ``via[c]`` is the row the search reached column ``c`` from; the path runs back
-    through each row's matched column to the free row it started from.
-    """
-    while c >= 0:
-        r = int(via[c])
-        c_prev = int(col_of_row[r])
-        col_of_row[r], row_of_col[c] = c, r
-        c = c_prev
-
-
 def _augment(
     adj: NDArray[np.bool_],
     col_of_row: NDArray[np.int64],
@@ -611,7 +590,7 @@ def _augment(
         seen[cols] = True
         free = cols[row_of_col[cols] < 0]
         if len(free):
-            _flip_path(int(free[0]), via, col_of_row, row_of_col)
+            flip_path(int(free[0]), via, col_of_row, row_of_col)
             return None
         frontier = row_of_col[cols]
         visited.append(frontier)

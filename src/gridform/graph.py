@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._checks import as_bool_grid, as_int_cells
+from ._numpy_bfs import component_labels
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
 
@@ -300,8 +301,6 @@ def free_labels(free: BoolGrid) -> NDArray[np.int64]:
     if not free.any():
         return out
     if int(free.sum()) <= NUMPY_SEARCH_WORK:
-        from ._numpy_bfs import component_labels
-
         g = free_graph(free)
         # a component's root is its first node (row-major): its rank is its label
         _, inverse = np.unique(component_labels(g.nbr), return_inverse=True)

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._checks import as_workers
+from ._numpy_bfs import level_fields
 from ._typing import BoolGrid, Cells
 from .exceptions import GridformError
 from .graph import (
@@ -83,10 +84,10 @@ class FieldCache:
     unreached: int = 0
     minsum: NDArray[np.int64] | None = None
     bottleneck: float | None = None
-    searches: _Searches | SparseSearch | None = None
+    searches: TargetSearches | SparseSearch | None = None
 
 
-class _BeyondCap(GridformError):
+class BeyondCap(GridformError):
     """The bottleneck of an assignment exceeds its ``cap`` (a re-plan that cannot end
     before the plan it was to improve)."""
 
@@ -124,7 +125,7 @@ def check_workers(workers: Any) -> int:
     return as_workers(workers, "workers")
 
 
-def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> list[Any]:
+def run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> list[Any]:
     """``[fn(job) for job in jobs]``, on ``workers`` threads when there is more than one."""
     if workers <= 1 or len(jobs) <= 1:
         return [fn(job) for job in jobs]
@@ -134,7 +135,7 @@ def _run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> lis
         return list(pool.map(fn, jobs))
 
 
-class _Searches:
+class TargetSearches:
     """BFS fields from the targets on the free-cell graph, each up to its own radius.
 
     ``exact[m, n]`` is the distance from start n to target m where target m's
@@ -258,14 +259,13 @@ class _Searches:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
                 self.fields[idx] = d
 
-        _run_all(run, shared, workers)
+        run_all(run, shared, workers)
         for idx, lim in shared:
             self._searched(idx, lim)
 
     def _numpy_fields(self, idx: NDArray[np.int64], lim: float) -> NDArray[np.unsignedinteger]:
         """The fields of targets ``idx`` up to ``lim`` by the numpy BFS, in the kept
         fields' dtype (its largest value beyond ``lim``) when they are kept."""
-        from ._numpy_bfs import level_fields
 
         if self.fields is not None:
             kind = self.fields.dtype.type

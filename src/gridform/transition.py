@@ -85,7 +85,7 @@ from .limits import (
     transition_memory,
 )
 from .paths import allocate_paths, balance_paths, descend
-from .searches import FieldCache, _BeyondCap
+from .searches import BeyondCap, FieldCache
 from .viz import plot_transition
 
 __all__ = ["Deadlock", "TransitionMetrics", "TransitionPlan", "plan_transition"]
@@ -456,7 +456,7 @@ def _replan(
         try:
             again = _schedule(traj[tau], t, free, opts, cache, cap)
             fin = _finish(again.result, t, ~O, opts, again.cache, deadline)
-        except _BeyondCap:  # no plan from traj[tau] can end in time
+        except BeyondCap:  # no plan from traj[tau] can end in time
             times = _add(times, (time.perf_counter() - tc, 0.0, 0.0, 0.0))
             idle += 1
             continue

@@ -19,6 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import InvalidInputError
+from ..execution import DelayModel, execute, save_execution
+from ..execution.plot import save_execution_png
 from ..io.outputs import check_outputs
 from ..io.plan import PlanRecord
 from ..io.records import RunFile, as_plan_or_run
@@ -90,7 +92,6 @@ def add_delay_options(p: argparse.ArgumentParser) -> None:
 
 
 def delay_from_args(args: argparse.Namespace) -> Any:
-    from ..execution import DelayModel
 
     return DelayModel(
         p_stall=args.delay,
@@ -219,7 +220,6 @@ def summary_line(ex: Any, *, messages: bool = False) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..execution import execute, save_execution
 
     check_outputs(
         [("--out", args.out, ()), ("--png", args.png, (".png",))],
@@ -245,8 +245,6 @@ def run(args: argparse.Namespace) -> int:
         record = record or ex.to_dict(source=Path(args.plan).name)
         save_execution(record, args.out, overwrite=args.force)
     if args.png:
-        from ..execution.plot import save_execution_png
-
         save_execution_png(ex, args.png)
     for path in (args.out, args.png):
         if path and not args.quiet:
