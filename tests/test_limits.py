@@ -265,3 +265,36 @@ def test_a_dense_assignment_is_refused_by_its_estimate_not_run():
         small = cost[: n - 1, : n - 1]
         assert sorted(asg.assign_targets(small).tolist()) == list(range(n - 1))
     assert sorted(asg.assign_targets(cost).tolist()) == list(range(n))
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_searches_stop_between_chunks_at_the_deadline(workers):
+    """run_all runs its first job, then stops at a passed deadline (issue 23: limits hold
+    inside the first pass); no deadline in force: every job runs."""
+    from gridform.searches import run_all
+
+    ran: list[int] = []
+    with limits.deadline_in_force(limits.Deadline.after(0.0)):
+        with pytest.raises(TimeLimitError, match="during the BFS searches"):
+            run_all(ran.append, [0, 1, 2, 3], workers, step="the BFS searches")
+        run_all(ran.append, [4, 5], workers)  # no step: no check
+    assert 0 in ran and 3 not in ran and {4, 5} <= set(ran)
+    ran.clear()
+    run_all(ran.append, [0, 1, 2, 3], workers)
+    assert sorted(ran) == [0, 1, 2, 3]
+
+
+def test_a_first_pass_of_many_searches_honours_the_time_limit(monkeypatch):
+    """200 agents on a 250x250 map search in 4 chunks (scipy's BFS); a limit that has
+    passed by the second chunk stops the pipeline before a complete plan: TimeLimitError,
+    not a plan that overran the limit."""
+    blocked = np.zeros((250, 250), bool)
+    blocked[20:230, 125] = True
+    free = np.argwhere(~blocked)
+    idx = np.random.default_rng(1).choice(len(free), 400, replace=False)
+    start, goal = free[idx[:200]], free[idx[200:]]
+    monkeypatch.setattr(limits.Deadline, "expired", lambda self: self.end is not None)
+    with pytest.raises(TimeLimitError, match="time limit passed during the BFS searches"):
+        solve_unlabeled(start, goal, blocked, method="pipeline", time_limit=100)
+    plan = solve_unlabeled(start, goal, blocked, method="pipeline")  # no limit: a plan
+    assert plan.done

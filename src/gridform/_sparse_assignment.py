@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
 from .graph import free_graph
+from .limits import check_expired, deadline_now
 from .searches import BeyondCap, FieldCache
 
 __all__ = [
@@ -388,11 +389,18 @@ def search_windows(
             k = np.arange(len(part))[:, None, None]
             data[part] = grid[k, rr[:, :, None], cc[:, None, :]]
 
+    deadline, first = deadline_now(), groups[0] if groups else None
+
+    def checked(group: NDArray[np.int64]) -> None:
+        if group is not first:  # a time limit stops the searches between two tiles
+            check_expired(deadline, what="the window searches")
+        one(group)
+
     if run is None:
         for grp in groups:
-            one(grp)
+            checked(grp)
     else:
-        run(one, groups)
+        run(checked, groups)
     return WindowFields(data=data, origin=origin, cells=cells, unreached=unreached, radius=L)
 
 

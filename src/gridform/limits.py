@@ -389,3 +389,46 @@ def check_time(seconds: float, *, what: str) -> None:
             "the time limit, and cannot be interrupted; raise time_limit= (command line: "
             "--time-limit S)"
         )
+
+
+def deadline_now() -> Deadline | None:
+    """The deadline in force (:func:`deadline_in_force`), or None.
+
+    Read it in the calling thread: worker threads do not see the caller's
+    context, so a loop that runs on threads takes it as an argument of
+    :func:`check_expired`.
+
+    Returns
+    -------
+    Deadline or None
+    """
+    return _deadline.get()
+
+
+def check_expired(deadline: Deadline | None, *, what: str) -> None:
+    """Stop a long step whose deadline has passed: :class:`~gridform.exceptions.TimeLimitError`.
+
+    The searches and the sparse assignment call it between their chunks, so a
+    time limit holds inside the first pass of a large plan too (before it there is
+    no complete plan to return; re-plans catch the error and keep the plan so far).
+
+    Parameters
+    ----------
+    deadline : Deadline or None
+        The deadline (:func:`deadline_now`); None: no limit.
+    what : str
+        The step, for the message.
+
+    Examples
+    --------
+    >>> check_expired(Deadline(None), what="a test")
+    >>> check_expired(Deadline.after(0.0), what="the searches")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    gridform.exceptions.TimeLimitError: the time limit passed during the searches, ...
+    """
+    if deadline is not None and deadline.expired():
+        raise TimeLimitError(
+            f"the time limit passed during {what}, before a complete plan existed; "
+            "raise time_limit= (command line: --time-limit S)"
+        )

@@ -30,7 +30,7 @@ from .graph import (
     free_graph,
     l1_cost_matrix,
 )
-from .limits import FIELD_CACHE_BYTES
+from .limits import FIELD_CACHE_BYTES, check_expired, deadline_now
 
 if TYPE_CHECKING:
     from ._sparse_assignment import SparseSearch, WindowFields
@@ -125,14 +125,28 @@ def check_workers(workers: Any) -> int:
     return as_workers(workers, "workers")
 
 
-def run_all(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> list[Any]:
-    """``[fn(job) for job in jobs]``, on ``workers`` threads when there is more than one."""
+def run_all(
+    fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int, *, step: str | None = None
+) -> list[Any]:
+    """``[fn(job) for job in jobs]``, on ``workers`` threads when there is more than one.
+
+    With ``step`` (a name for the message), the deadline in force is checked between
+    two jobs (:func:`gridform.limits.check_expired`): a time limit stops a long run of
+    searches after the job it is in.
+    """
+    deadline = deadline_now() if step else None  # the worker threads cannot read it
+
+    def guarded(k: int) -> Any:
+        if k:
+            check_expired(deadline, what=str(step))
+        return fn(jobs[k])
+
     if workers <= 1 or len(jobs) <= 1:
-        return [fn(job) for job in jobs]
+        return [guarded(k) for k in range(len(jobs))]
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-        return list(pool.map(fn, jobs))
+        return list(pool.map(guarded, range(len(jobs))))
 
 
 class TargetSearches:
@@ -259,7 +273,7 @@ class TargetSearches:
                 np.minimum(d, self.unreached, out=d)  # inf (beyond the radius) -> unreached
                 self.fields[idx] = d
 
-        run_all(run, shared, workers)
+        run_all(run, shared, workers, step="the BFS searches")
         for idx, lim in shared:
             self._searched(idx, lim)
 
