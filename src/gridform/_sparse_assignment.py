@@ -113,6 +113,7 @@ def sparse_bottleneck(
     cnt = np.bincount(row_of[val <= th], minlength=n)
     col_of_row = np.full(n, -1, dtype=np.int64)
     row_of_col = np.full(n, -1, dtype=np.int64)
+    deadline = deadline_now()
     for r in range(n):
         a = int(indptr[r])
         cand = col[a : a + int(cnt[r])]
@@ -120,6 +121,7 @@ def sparse_bottleneck(
         if len(direct):  # a free target within the threshold: no search needed
             col_of_row[r], row_of_col[direct[0]] = direct[0], r
             continue
+        check_expired(deadline, what="the bottleneck assignment")  # between two searches
         while True:
             reached = _sparse_augment(indptr, col, cnt, col_of_row, row_of_col, r)
             if reached is None:
