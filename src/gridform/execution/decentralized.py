@@ -344,7 +344,7 @@ def execute_decentralized(
 
     Parameters
     ----------
-    plan : TransitionPlan, PlanFile, RunFile or dict
+    plan : PlanRecord, RunFile or dict
         What :func:`~.precedence.plan_precedence` takes.
     delay : DelayModel
         The robots' delays (drawn as :func:`~.executor.execute` draws them).
