@@ -1,6 +1,6 @@
 """ROS 2: the discrete-event supervisor online, and simulated robots (optional extra ``ros``).
 
-Design. ``Supervisor`` (in :mod:`._ros_nodes`, with ``SimRobot``: the node
+Design. ``Supervisor`` (in ``execution._ros_nodes``, with ``SimRobot``: the node
 classes need ``rclpy`` to be defined, so that module is imported only once ROS 2 is
 known to be there) is the executor of :mod:`.executor` driven by messages instead
 of an event heap. For each robot ``robot_<i>`` it

@@ -21,7 +21,7 @@ record's serialisations (:func:`~gridform.io.plan_to_dict`,
 One normalising function per kind, used by every consumer: :func:`as_plan` (a
 record, a path, a plan@1 or plan@2 dict), :func:`as_run` (a :class:`RunFile`, a
 simulated ``Run``, a path, a run@1 dict) and :func:`as_plan_or_run` (either, told
-apart by ``format``); executions: :func:`gridform.execution.as_execution`. The
+apart by ``format``); executions: :func:`gridform.io.as_execution`. The
 pictures (:mod:`gridform.viz`) read runs through :meth:`RunFile.from_dict` too,
 so a run is parsed in one place (the validator keeps its own reader, on purpose:
 it checks the others).

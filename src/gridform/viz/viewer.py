@@ -270,7 +270,7 @@ def scene(source: Any) -> dict[str, Any]:
         :class:`~gridform.execution.Execution`. Each is checked as ``gridform
         validate`` checks it (:func:`gridform.io.as_plan`,
         :func:`gridform.io.load_instance`'s checks, :class:`~gridform.io.RunFile`,
-        :func:`gridform.execution.as_execution`): a malformed one is refused.
+        :func:`gridform.io.as_execution`): a malformed one is refused.
 
     Returns
     -------
