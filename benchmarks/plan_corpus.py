@@ -90,11 +90,16 @@ def _strip_timings(obj: object) -> object:
     return obj
 
 
+def without_timings(path: Path) -> str:
+    """A plan or run file without its timings, as canonical JSON (keys sorted): what two
+    plans are compared by (also ``tests/test_reproducible.py``)."""
+    data = _strip_timings(json.loads(path.read_text(encoding="utf-8")))
+    return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+
 def fingerprint(path: Path) -> str:
-    """SHA-256 of a plan or run file without its timings (keys as written, sorted)."""
-    data = _strip_timings(json.loads(path.read_text()))
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
+    """SHA-256 of :func:`without_timings`."""
+    return hashlib.sha256(without_timings(path).encode()).hexdigest()
 
 
 def run_case(argv: list[str], python: str) -> str:

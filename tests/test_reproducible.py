@@ -13,12 +13,13 @@ every optional library made unimportable (a blocking import hook on
 
 from __future__ import annotations
 
-import json
+import importlib.util
 import os
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -74,22 +75,17 @@ DRIVER = textwrap.dedent(
 )
 
 
-def _strip_timings(obj: object) -> object:
-    if isinstance(obj, dict):
-        return {
-            k: _strip_timings(v)
-            for k, v in obj.items()
-            if k != "timings" and not (isinstance(k, str) and k.startswith("t_"))
-        }
-    if isinstance(obj, list):
-        return [_strip_timings(v) for v in obj]
-    return obj
+def _corpus() -> ModuleType:
+    """benchmarks/plan_corpus.py, whose ``without_timings`` the plans are compared by."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "plan_corpus.py"
+    spec = importlib.util.spec_from_file_location("plan_corpus", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def _without_timings(path: Path) -> str:
-    """The plan file, timings removed, as canonical JSON (what is compared)."""
-    data = _strip_timings(json.loads(path.read_text(encoding="utf-8")))
-    return json.dumps(data, sort_keys=True, separators=(",", ":"))
+_without_timings = _corpus().without_timings
 
 
 def _env(block: Path | None = None) -> dict[str, str]:
