@@ -84,8 +84,12 @@ def module_edges(module: str, path: Path) -> list[Edge]:
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
             base = _resolve(module, path, node)
+            # a module taken by name (``from . import _style``) keeps its name: a private
+            # module imported that way is a private name too
             pairs = [
-                (f"{base}.{a.name}", ("",)) if f"{base}.{a.name}" in MODULES else (base, (a.name,))
+                (f"{base}.{a.name}", (a.name,))
+                if f"{base}.{a.name}" in MODULES
+                else (base, (a.name,))
                 for a in node.names
             ]
         elif isinstance(node, ast.Import):
@@ -154,6 +158,14 @@ def test_no_private_name_of_another_module():
         if name.startswith("_") and not name.startswith("__") and e.target != e.source
     ]
     assert bad == []
+
+
+def test_a_private_module_taken_by_name_is_a_private_name(tmp_path):
+    """``from . import _x`` is found (the reader does not take it for a plain import)."""
+    (tmp_path / "m.py").write_text("from . import _draw\nfrom ._draw import agent_colors\n")
+    found = {(e.target, e.names) for e in module_edges("gridform.viz.m", tmp_path / "m.py")}
+    assert ("gridform.viz._draw", ("_draw",)) in found
+    assert ("gridform.viz._draw", ("agent_colors",)) in found
 
 
 def _cycle(graph: dict[str, set[str]]) -> list[str] | None:

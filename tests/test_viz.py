@@ -39,8 +39,8 @@ from gridform.viz import (
     save_transition_png,
 )
 from gridform.viz._draw import AGENT_PALETTE
-from gridform.viz._style import WALL, rgb
 from gridform.viz.run import _BASE_COLORS, _MARGIN, _snapshot_frames, run_view
+from gridform.viz.style import WALL, rgb
 
 
 @pytest.fixture(autouse=True)

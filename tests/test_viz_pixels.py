@@ -28,12 +28,12 @@ from gridform.io import load_instance
 from gridform.transition import plan_transition
 from gridform.validator import validate, validate_run
 from gridform.viz import (
-    _style,
     animate_run,
     plot_formation_error,
     plot_paper_figure,
     plot_run_summary,
     plot_transition,
+    style,
 )
 from gridform.viz._draw import AGENT_PALETTE
 from gridform.viz.run import _MARGIN, _separated, _snapshot_frames, run_view
@@ -55,7 +55,7 @@ def _px(ax, img: np.ndarray, r: float, c: float) -> np.ndarray:
 
 
 def _close(pixel, color, tol: int = 10) -> bool:
-    want = _style.rgb(color) if isinstance(color, str) else color
+    want = style.rgb(color) if isinstance(color, str) else color
     return int(np.abs(np.asarray(pixel) - np.asarray(want)).max()) <= tol
 
 
@@ -103,7 +103,7 @@ def test_transition_picture_pixels():
     # obstacle cells in the wall colour
     for r, c in np.argwhere(obstacles):
         if x0 < c < x1 and y0 < r < y1:
-            assert _close(_px(ax, img, r + 0.3, c + 0.3), _style.WALL)
+            assert _close(_px(ax, img, r + 0.3, c + 0.3), style.WALL)
 
 
 def test_deadlock_picture_shows_the_waiting_relation():
@@ -116,12 +116,12 @@ def test_deadlock_picture_shows_the_waiting_relation():
     assert "makespan" not in title
     assert f"deadlock at step {plan.deadlock.step}" in title and "2 on a cycle" in title
     img = _render(fig)
-    red = (np.abs(img - _style.rgb(_style.WAIT)).max(axis=2) <= 20).sum()
+    red = (np.abs(img - style.rgb(style.WAIT)).max(axis=2) <= 20).sum()
     assert red > 300  # arrows, rings and outlined next cells
     for i, (r, c) in enumerate(plan.trajectory[-1]):  # filled discs where they wait
         assert _close(_px(ax, img, r, c), AGENT_PALETTE[i])
     legend = _legend_box(ax, img)
-    assert (np.abs(legend - _style.rgb(_style.WAIT)).max(axis=2) <= 20).sum() > 10
+    assert (np.abs(legend - style.rgb(style.WAIT)).max(axis=2) <= 20).sum() > 10
 
 
 # --------------------------------------------------------------------------- runs
@@ -144,7 +144,7 @@ def test_summary_pixels(two_gates):
         if all((r, c) != tuple(a) for k in picks for a in v.agents[k])
     )
     wall = _px(ax, img, wr + 0.35, wc + 0.35)
-    assert _close(wall, _style.WALL)
+    assert _close(wall, style.WALL)
     near = [
         k
         for k in picks
@@ -153,13 +153,13 @@ def test_summary_pixels(two_gates):
     assert near, "the cart passes the group in this scenario"
     r, c = v.moving[near[0]][np.abs(v.moving[near[0]] - v.center[near[0]]).max(axis=1).argmin()]
     moving = _px(ax, img, r + 0.4, c + 0.4)  # off the step number in the cell's middle
-    assert _close(moving, _style.MOVING, tol=30)
+    assert _close(moving, style.MOVING, tol=30)
     assert np.abs(wall - moving).max() > 60  # a moving obstacle does not look like a wall
     gr, gc = two_gates["goal"]
-    assert _close(_px(ax, img, gr, gc), _style.GOAL, tol=30)
+    assert _close(_px(ax, img, gr, gc), style.GOAL, tol=30)
     legend = _legend_box(ax, img)
-    for color in (_style.WALL, _style.MOVING_NEXT, _style.HEADING):
-        assert (np.abs(legend - _style.rgb(color)).max(axis=2) <= 10).sum() > 10, color
+    for color in (style.WALL, style.MOVING_NEXT, style.HEADING):
+        assert (np.abs(legend - style.rgb(color)).max(axis=2) <= 10).sum() > 10, color
 
 
 def test_summary_does_not_merge_moving_obstacles(two_gates):
@@ -173,7 +173,7 @@ def test_summary_does_not_merge_moving_obstacles(two_gates):
     every = {(r, c) for m in v.moving for r, c in m.tolist()}
     assert every - shown  # cells the cart held at other times
     for r, c in sorted(every - shown - {tuple(x) for m in v.next_moving for x in m.tolist()}):
-        assert not _close(_px(ax, img, r + 0.4, c + 0.4), _style.MOVING, tol=30), (r, c)
+        assert not _close(_px(ax, img, r + 0.4, c + 0.4), style.MOVING, tol=30), (r, c)
 
 
 def test_formation_error_axes():
@@ -211,14 +211,14 @@ def test_gif_colours_match_the_pngs(tmp_path, two_gates):
     for i, (r, c) in enumerate(v.agents[k]):
         assert _close(at(r, c), AGENT_PALETTE[i], tol=0)
     r, c = np.argwhere(v.blocked)[0]
-    assert _close(at(r, c), _style.WALL, tol=0)
+    assert _close(at(r, c), style.WALL, tol=0)
     r, c = v.moving[k][0]
-    assert _close(at(r, c), _style.MOVING, tol=0)
+    assert _close(at(r, c), style.MOVING, tol=0)
     nxt = {tuple(x) for x in v.next_moving[k].tolist()} - {tuple(x) for x in v.moving[k].tolist()}
     r, c = sorted(nxt)[0]
-    assert _close(at(r, c), _style.MOVING_NEXT, tol=0)
+    assert _close(at(r, c), style.MOVING_NEXT, tol=0)
     gr, gc = two_gates["goal"]
-    assert _close(at(gr, gc), _style.GOAL, tol=0)  # the star's center
+    assert _close(at(gr, gc), style.GOAL, tol=0)  # the star's center
     wall, moving, pred = at(*np.argwhere(v.blocked)[0]), at(*v.moving[k][0]), at(r, c)
     assert (
         min(np.abs(wall - moving).max(), np.abs(wall - pred).max(), np.abs(moving - pred).max())
@@ -271,7 +271,7 @@ def test_run_transition_picture_tells_moving_obstacles_from_walls():
     walls = {tuple(c) for c in plan["obstacles"]} - moving
     assert moving and walls
     (x0, x1), (y1, y0) = ax.get_xlim(), ax.get_ylim()
-    for cells, color in ((moving, _style.MOVING), (walls, _style.WALL)):
+    for cells, color in ((moving, style.MOVING), (walls, style.WALL)):
         seen = [(r, c) for r, c in cells if x0 < c < x1 and y0 < r < y1]
         assert seen
         for r, c in seen:

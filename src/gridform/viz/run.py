@@ -29,7 +29,7 @@ view. Two kinds of picture are made from it:
   to pillow as palette ("P") images, so a GIF of a few hundred frames takes a
   second or two and no colour is quantised.
 
-Colours (``gridform.viz._style``, the same in the PNGs, the GIF and the
+Colours (``gridform.viz.style``, the same in the PNGs, the GIF and the
 HTML viewer): walls slate, moving obstacles O(l) black and their cells at the
 next obstacle step O(l+1) grey, the desired cells (center + ``desired``) light
 green with a green outline, the goal a gold star, agents in the 20 tab10/tab20
@@ -52,7 +52,7 @@ from ..formats import RUN_V1
 from ..grid import formation_error
 from ..io.outputs import atomic_output
 from ..io.records import RunFile
-from . import _style
+from . import style
 from ._draw import (
     AGENT_PALETTE,
     agent_colors,
@@ -78,7 +78,7 @@ __all__ = [
 
 _SMALL_WORLD = 64  # worlds up to this many cells a side are shown whole
 
-# palette indices of the rasters (colours from gridform.viz._style, as in the PNGs)
+# palette indices of the rasters (colours from gridform.viz.style, as in the PNGs)
 (
     _FREE,
     _LINE,
@@ -96,16 +96,16 @@ _SMALL_WORLD = 64  # worlds up to this many cells a side are shown whole
 _AGENT0 = 16
 _BASE_COLORS = (
     (255, 255, 255),  # free
-    _style.rgb(_style.GRID),  # grid line
-    _style.rgb(_style.WALL),  # static obstacle
-    _style.rgb(_style.MOVING),  # moving obstacle O(l)
-    _style.rgb(_style.MOVING_NEXT),  # moving obstacle at the next obstacle step, O(l+1)
-    _style.rgb(_style.DESIRED),  # desired cell
-    _style.rgb(_style.GOAL),  # goal (a star)
-    _style.rgb(_style.HEADING),  # heading
+    style.rgb(style.GRID),  # grid line
+    style.rgb(style.WALL),  # static obstacle
+    style.rgb(style.MOVING),  # moving obstacle O(l)
+    style.rgb(style.MOVING_NEXT),  # moving obstacle at the next obstacle step, O(l+1)
+    style.rgb(style.DESIRED),  # desired cell
+    style.rgb(style.GOAL),  # goal (a star)
+    style.rgb(style.HEADING),  # heading
     (255, 255, 255),  # margins of the animation
     (0, 0, 0),  # text and axes of the animation
-    _style.rgb(_style.DESIRED_EDGE),  # outline of a desired cell
+    style.rgb(style.DESIRED_EDGE),  # outline of a desired cell
     (0, 0, 0),  # outline of the goal star
 )
 
@@ -368,14 +368,14 @@ def plot_run_summary(
     window = content_window(used, rows, cols, min_margin=3)
     ax = new_axes(ax, window[2] - window[0], window[3] - window[1])
     picks = _separated(v, _snapshot_frames(v, int(snapshots)))
-    cells_image(ax, [(v.blocked, _style.WALL)], rows, cols)
+    cells_image(ax, [(v.blocked, style.WALL)], rows, cols)
     setup_grid_axes(ax, rows, cols, show_grid=max(rows, cols) <= 100, window=window)
-    ax.plot(v.center[:, 1], v.center[:, 0], color=_style.ROUTE, linewidth=1.2, zorder=1.8)
+    ax.plot(v.center[:, 1], v.center[:, 0], color=style.ROUTE, linewidth=1.2, zorder=1.8)
     ax.plot(
         [v.center[0, 1]],
         [v.center[0, 0]],
         "o",
-        color=_style.ROUTE,
+        color=style.ROUTE,
         markerfacecolor="none",
         zorder=1.8,
     )
@@ -420,7 +420,7 @@ def _heading_arrow(ax: Axes, center: np.ndarray, next_center: np.ndarray) -> Non
         zorder=4.5,
         arrowprops={
             "arrowstyle": "-|>",
-            "color": _style.HEADING,
+            "color": style.HEADING,
             "lw": 2.0,
             "shrinkA": 0,
             "shrinkB": 0,
@@ -451,7 +451,7 @@ def _goal_star(ax: Axes, goal: np.ndarray) -> None:
         [goal[1]],
         [goal[0]],
         "*",
-        color=_style.GOAL,
+        color=style.GOAL,
         markeredgecolor="black",
         markersize=15,
         zorder=5,
@@ -483,7 +483,7 @@ def _snapshot_obstacles(ax: Axes, v: _RunView, picks: list[int]) -> None:
                     nxt.add((r, c))
     grey = [Rectangle((c - 0.4, r - 0.4), 0.8, 0.8) for r, c in nxt - set(now)]
     black = [Rectangle((c - 0.5, r - 0.5), 1.0, 1.0) for r, c in now]
-    for boxes, color, z in ((grey, _style.MOVING_NEXT, 1.6), (black, _style.MOVING, 1.7)):
+    for boxes, color, z in ((grey, style.MOVING_NEXT, 1.6), (black, style.MOVING, 1.7)):
         if boxes:
             ax.add_collection(PatchCollection(boxes, facecolors=color, edgecolors="none", zorder=z))
     if not _cells_fit_text(ax, 2):
@@ -545,20 +545,20 @@ def _summary_handles(v: _RunView, numbered: bool) -> list[Any]:
 
     h: list[Any] = []
     if v.blocked.any():
-        h.append(Patch(facecolor=_style.WALL, label="wall"))
+        h.append(Patch(facecolor=style.WALL, label="wall"))
     if any(len(m) for m in v.moving):
         h += [
             Patch(
-                facecolor=_style.MOVING,
+                facecolor=style.MOVING,
                 label="moving obstacle O(l)" + ("\n(number: its step l)" if numbered else ""),
             ),
-            Patch(facecolor=_style.MOVING_NEXT, label="predicted O(l+1)"),
+            Patch(facecolor=style.MOVING_NEXT, label="predicted O(l+1)"),
         ]
     h += [
         Line2D(
             [],
             [],
-            color=_style.ROUTE,
+            color=style.ROUTE,
             marker="o",
             markerfacecolor="none",
             markevery=[0],
@@ -568,13 +568,13 @@ def _summary_handles(v: _RunView, numbered: bool) -> list[Any]:
             [],
             [],
             marker="*",
-            color=_style.GOAL,
+            color=style.GOAL,
             markeredgecolor="black",
             linestyle="none",
             markersize=12,
             label="goal",
         ),
-        Line2D([], [], color=_style.HEADING, marker=">", markevery=[1], label="heading"),
+        Line2D([], [], color=style.HEADING, marker=">", markevery=[1], label="heading"),
         Line2D(
             [],
             [],

@@ -37,7 +37,7 @@ from ..formats import PLAN_FORMATS, PLAN_V1
 from ..grid import as_obstacles
 from ..io.outputs import atomic_output
 from ..io.records import as_plan, cell_rows
-from . import _style
+from . import style
 from ._draw import (
     agent_colors,
     cells_image,
@@ -255,7 +255,7 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
 
     on = _cycle(v.waits)
     for a, b, token, _, _ in v.waits:
-        color = _style.WAIT if a in on else _style.WAIT_OTHER
+        color = style.WAIT if a in on else style.WAIT_OTHER
         p, q = where[a].astype(float), where[b].astype(float)
         d = q - p
         side = np.array([d[1], -d[0]]) / max(np.hypot(*d), 1e-9) * 0.12  # two arrows apart
@@ -278,14 +278,14 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
         PatchCollection(
             boxes,
             facecolors="none",
-            edgecolors=_style.WAIT,
+            edgecolors=style.WAIT,
             linewidths=1.2,
             linestyles=":",
             zorder=5,
         )
     )
     if on:
-        draw_discs(ax, where[sorted(on)], _style.WAIT, size=0.95, hollow=True, zorder=5.5)
+        draw_discs(ax, where[sorted(on)], style.WAIT, size=0.95, hollow=True, zorder=5.5)
     # the waiting agents' numbers (colours repeat after 20 agents)
     for a in sorted({w[0] for w in v.waits} | {w[1] for w in v.waits}):
         r, c = where[a]
@@ -297,7 +297,7 @@ def _draw_waits(ax: Axes, v: _PlanView, where: np.ndarray) -> set[int]:
             fontweight="bold",
             ha="left",
             va="top",
-            color=_style.WAIT,
+            color=style.WAIT,
             zorder=6,
             clip_on=True,
         )
@@ -333,9 +333,9 @@ def _legend_handles(v: _PlanView, deadlocked: bool) -> list[Any]:
         ),
     ]
     if v.obstacles.any():
-        h.append(Patch(facecolor=_style.WALL, label="obstacle"))
+        h.append(Patch(facecolor=style.WALL, label="obstacle"))
     if v.moving is not None and len(v.moving):
-        h.append(Patch(facecolor=_style.MOVING, label="moving obstacle"))
+        h.append(Patch(facecolor=style.MOVING, label="moving obstacle"))
     if deadlocked:
         h += [
             Line2D(
@@ -350,7 +350,7 @@ def _legend_handles(v: _PlanView, deadlocked: bool) -> list[Any]:
             Line2D(
                 [],
                 [],
-                color=_style.WAIT,
+                color=style.WAIT,
                 marker=">",
                 markevery=[1],
                 label="waits for (dashed: a token)",
@@ -359,7 +359,7 @@ def _legend_handles(v: _PlanView, deadlocked: bool) -> list[Any]:
                 [],
                 [],
                 marker="o",
-                color=_style.WAIT,
+                color=style.WAIT,
                 markerfacecolor="none",
                 linestyle="none",
                 markersize=10,
@@ -497,12 +497,12 @@ def plot_transition(
 def _map_layers(v: _PlanView) -> list[tuple[np.ndarray, Any]]:
     """The obstacle cells, and the moving obstacles' cells, as image layers."""
     rows, cols = v.shape
-    layers: list[tuple[np.ndarray, Any]] = [(v.obstacles, _style.WALL)]
+    layers: list[tuple[np.ndarray, Any]] = [(v.obstacles, style.WALL)]
     if v.moving is not None and len(v.moving):
         moving = np.zeros((rows, cols), dtype=bool)
         inside = v.moving[(v.moving >= 0).all(axis=1) & (v.moving < (rows, cols)).all(axis=1)]
         moving[inside[:, 0], inside[:, 1]] = True
-        layers.append((moving, _style.MOVING))
+        layers.append((moving, style.MOVING))
     return layers
 
 

@@ -50,7 +50,7 @@ from ..io.outputs import write_text_atomic
 from ..io.plan import PlanRecord
 from ..io.records import RunFile, as_execution, as_plan
 from ..io.records import cell_rows as _cells
-from . import _style
+from . import style
 from ._draw import AGENT_PALETTE, read_json_file
 from .transition import wait_rows
 
@@ -58,14 +58,14 @@ __all__ = ["ViewerPage", "scene", "view", "viewer_html", "write_viewer"]
 
 FORMATS = (PLAN_V1, PLAN_V2, RUN_V1, INSTANCE_V1, EXECUTION_V1)
 
-#: colours shared with the static pictures (gridform.viz._style)
+#: colours shared with the static pictures (gridform.viz.style)
 COLORS = {
-    "wall": _style.WALL,
-    "moving": _style.MOVING,
-    "moving_next": _style.MOVING_NEXT,
-    "desired": _style.DESIRED,
-    "goal": _style.GOAL,
-    "grid": _style.GRID,
+    "wall": style.WALL,
+    "moving": style.MOVING,
+    "moving_next": style.MOVING_NEXT,
+    "desired": style.DESIRED,
+    "goal": style.GOAL,
+    "grid": style.GRID,
 }
 
 
