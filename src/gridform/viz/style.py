@@ -41,5 +41,20 @@ WAIT_OTHER = "#e08000"  # waiting relation, agents not on a cycle
 
 
 def rgb(color: str) -> tuple[int, int, int]:
-    """``'#rrggbb'`` as a ``(r, g, b)`` tuple of 0..255."""
+    """``'#rrggbb'`` as a ``(r, g, b)`` tuple of 0..255.
+
+    Parameters
+    ----------
+    color : str
+        A colour of this module, ``'#rrggbb'``.
+
+    Returns
+    -------
+    (int, int, int)
+
+    Examples
+    --------
+    >>> rgb("#ff8000")
+    (255, 128, 0)
+    """
     return (int(color[1:3], 16), int(color[3:5], 16), int(color[5:7], 16))
