@@ -1,4 +1,4 @@
-"""One code path for the BFS, and why the assignment keeps two (issue 24, item 3).
+"""One code path for the BFS and one for the dense assignment (issue 24, item 3).
 
 Design. Three measurements, each of the library routine against gridform's own:
 
@@ -9,8 +9,9 @@ Design. Three measurements, each of the library routine against gridform's own:
   distances are equal, and reports the CPU seconds (``time.process_time``) of each.
 * *Assignment*: dense ``n x n`` matrices with the tie-breaking weights of
   ``assign_targets`` (L1 costs of random cells on a 256 x 256 grid, seeded): the
-  seconds of ``gridform._lsap`` (numpy), scipy's ``linear_sum_assignment`` and
-  OR-Tools' ``SimpleLinearSumAssignment``, and whether each gives scipy's assignment.
+  seconds of scipy's ``linear_sum_assignment`` (the one path) and OR-Tools'
+  ``SimpleLinearSumAssignment``, and whether OR-Tools gives scipy's assignment.
+  (The numpy copy ``gridform._lsap`` this table also timed is gone: 7.6 s at n = 1000.)
 * *Imports*: ``python -X importtime`` of ``scipy.optimize``, ``scipy.sparse.csgraph``
   and OR-Tools' assignment after ``numpy`` and ``gridform``, in fresh processes, the
   fastest of ``--repeat`` (cumulative microseconds of the module's own line).
@@ -165,21 +166,15 @@ def _ortools_lsa(n: int) -> list[object]:
 
 
 def lsa_rows(sizes: list[int]) -> list[list[object]]:
-    """Seconds of each dense assignment and whether it gives scipy's answer."""
+    """Seconds of each dense assignment, and whether OR-Tools gives scipy's answer."""
     from scipy.optimize import linear_sum_assignment
-
-    from gridform._lsap import linear_sum_assignment as numpy_lsa
 
     rows = []
     for n in sizes:
         w = tie_weighted(n, seed=n)
         t0 = time.perf_counter()
-        want = linear_sum_assignment(w)[1]
-        t1 = time.perf_counter()
-        mine = numpy_lsa(w)
-        t2 = time.perf_counter()
-        same = "yes" if np.array_equal(mine, want) else "no"
-        rows.append([n, round(t2 - t1, 3), round(t1 - t0, 4), *_ortools_lsa(n), same])
+        linear_sum_assignment(w)
+        rows.append([n, round(time.perf_counter() - t0, 4), *_ortools_lsa(n)])
     return rows
 
 
@@ -258,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
         "Dense assignments with the tie-breaking weights of `assign_targets`, wall seconds:",
         "",
-        md_table(["n", "_lsap s", "scipy s", "OR-Tools s", "OR = scipy", "_lsap = scipy"], lsa),
+        md_table(["n", "scipy s", "OR-Tools s", "OR = scipy"], lsa),
         "",
         f"Import after numpy and gridform, fastest of {args.repeat}:",
         "",

@@ -258,19 +258,26 @@ def test_check_time_refuses_only_within_a_deadline():
 
 
 def test_a_dense_assignment_is_refused_by_its_estimate_not_run():
-    """Above NUMPY_ASSIGNMENT_MAX, scipy's assignment cannot be interrupted: one whose
-    estimate exceeds the time left raises before it starts; the numpy one below runs."""
+    """scipy's assignment cannot be interrupted: one whose estimate exceeds the time
+    left (and the floor) raises before it starts; one under the floor runs."""
     from gridform import assignment as asg
-    from gridform.limits import DENSE_ASSIGNMENT_SECONDS, Deadline, deadline_in_force
+    from gridform.limits import (
+        DENSE_ASSIGNMENT_SECONDS,
+        UNINTERRUPTIBLE_FLOOR_SECONDS,
+        Deadline,
+        deadline_in_force,
+    )
 
-    n = asg.NUMPY_ASSIGNMENT_MAX + 1
+    n = 400
+    assert DENSE_ASSIGNMENT_SECONDS * n**3 > UNINTERRUPTIBLE_FLOOR_SECONDS
+    assert DENSE_ASSIGNMENT_SECONDS * (n // 2) ** 3 < UNINTERRUPTIBLE_FLOOR_SECONDS
     cost = np.random.default_rng(0).random((n, n))
     left = 0.5 * DENSE_ASSIGNMENT_SECONDS * n**3  # half the estimate
     with deadline_in_force(Deadline.after(left)):
         with pytest.raises(TimeLimitError, match=f"a dense {n} x {n} assignment"):
             asg.assign_targets(cost)
-        small = cost[: n - 1, : n - 1]
-        assert sorted(asg.assign_targets(small).tolist()) == list(range(n - 1))
+        half = n // 2  # under the floor: it runs
+        assert sorted(asg.assign_targets(cost[:half, :half]).tolist()) == list(range(half))
     assert sorted(asg.assign_targets(cost).tolist()) == list(range(n))
 
 

@@ -31,11 +31,10 @@ TSWAP = ROOT.parent / "shared" / "benchmarks" / "tswap-instances"
 #: the extras' top-level modules: a plain ``pip install gridform`` has none of them
 OPTIONAL = ("dask", "distributed", "yaml", "imageio", "imageio_ffmpeg", "mcap", "rclpy")
 
-#: ``python -c DRIVER OUT PRE LSA SPARSE POLICY``: plan one random instance with
+#: ``python -c DRIVER OUT PRE SPARSE POLICY``: plan one random instance with
 #: ``solve_unlabeled`` after ``PRE`` (``none``, ``scipy``: import scipy.optimize and
 #: csgraph first, ``large``: run a large assignment and a large search first) with
-#: the thresholds ``NUMPY_ASSIGNMENT_MAX`` / ``SPARSE_ABOVE`` (``-`` keeps one), and
-#: save the plan to ``OUT``
+#: the threshold ``SPARSE_ABOVE`` (``-`` keeps it), and save the plan to ``OUT``
 DRIVER = textwrap.dedent(
     """
     import sys
@@ -44,7 +43,7 @@ DRIVER = textwrap.dedent(
     from gridform.io import save_plan
     from gridform.mapf import solve_unlabeled
 
-    out, pre, lsa, sparse, policy = sys.argv[1:]
+    out, pre, sparse, policy = sys.argv[1:]
     if pre == "scipy":
         import scipy.optimize, scipy.sparse.csgraph  # noqa: F401
     elif pre == "large":  # a large dense assignment and a large search, same process
@@ -53,8 +52,6 @@ DRIVER = textwrap.dedent(
         free = np.ones((120, 120), bool)
         cells = rng.permutation(np.argwhere(free))
         asg.bfs_assignment(free, cells[:800], cells[800:1600], objective="sum")
-    if lsa != "-":
-        asg.NUMPY_ASSIGNMENT_MAX = int(lsa)
     if sparse != "-":
         asg.SPARSE_ABOVE = int(sparse)
     rng = np.random.default_rng(7)
@@ -109,13 +106,9 @@ def _drive(tmp: Path, name: str, *args: str) -> str:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("policy", ["f", "safe", "paper"])
-def test_the_plan_is_the_same_in_every_import_order_and_code_path(tmp_path, policy):
-    want = _drive(tmp_path, "plain", "none", "-", "-", policy)
-    variants = {
-        "scipy first": ("scipy", "-", "-"),
-        "a large case first": ("large", "-", "-"),
-        "scipy's assignment": ("none", "0", "-"),
-    }
+def test_the_plan_is_the_same_in_every_import_order(tmp_path, policy):
+    want = _drive(tmp_path, "plain", "none", "-", policy)
+    variants = {"scipy first": ("scipy", "-"), "a large case first": ("large", "-")}
     for name, args in variants.items():
         got = _drive(tmp_path, name.replace(" ", "_"), *args, policy)
         assert got == want, name
@@ -124,9 +117,9 @@ def test_the_plan_is_the_same_in_every_import_order_and_code_path(tmp_path, poli
 @pytest.mark.slow
 def test_the_sparse_path_is_the_same_in_every_import_order(tmp_path):
     """The sparse path (OR-Tools' matching, its only backend) forced on 60 agents."""
-    want = _drive(tmp_path, "plain", "none", "-", "5", "safe")
+    want = _drive(tmp_path, "plain", "none", "5", "safe")
     for pre in ("scipy", "large"):
-        assert _drive(tmp_path, pre, pre, "-", "5", "safe") == want, pre
+        assert _drive(tmp_path, pre, pre, "5", "safe") == want, pre
 
 
 def _gridform(args: list[str], tmp: Path, block: Path | None = None) -> subprocess.CompletedProcess:

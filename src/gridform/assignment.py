@@ -5,8 +5,7 @@ come from :mod:`gridform.graph` (eq. (1), the L1 distance, or BFS on the free
 cells), the bounded searches of :func:`bfs_assignment` from :mod:`gridform.searches`.
 
 * :func:`assign_targets` — Kuhn–Munkres (:func:`scipy.optimize.linear_sum_assignment`,
-  or up to ``NUMPY_ASSIGNMENT_MAX`` agents its numpy copy ``gridform._lsap``, the
-  same answer without the import) minimising the total distance; a target that
+  at every size) minimising the total distance; a target that
   no agent can reach raises :class:`~gridform.exceptions.InfeasibleTransitionError`
   naming the cell.
 * :func:`bfs_assignment` — the same assignments on BFS distances without the full
@@ -30,7 +29,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._checks import as_cost_matrix, as_int_cells
-from ._lsap import linear_sum_assignment as numpy_lsa
 from ._sparse_assignment import SparseCosts, flip_path, sparse_bfs_assignment
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
@@ -261,25 +259,13 @@ def _is_sparse(cost: Any) -> TypeGuard[SparseCosts]:
     return isinstance(cost, SparseCosts)
 
 
-#: square assignments up to this size run on :func:`gridform._lsap.linear_sum_assignment`
-#: (numpy: scipy's algorithm, arithmetic and tie rule, so scipy's answer entry for
-#: entry, tested on random matrices with ties and ``inf``), larger ones on scipy's.
-#: The choice depends on the size alone, never on what the process imported before.
-#: Importing ``scipy.optimize`` takes ~0.25 s (``scipy.sparse`` with it), more than a
-#: small ``gridform solve`` in all; the numpy routine ~11 ms on 100 x 100 and ~40 ms
-#: on 200 x 200 (scipy's: under 1 ms; measured)
-NUMPY_ASSIGNMENT_MAX = 200
-
-
 def _linear_sum_assignment(cost: NDArray[np.float64]) -> tuple[NDArray[Any], NDArray[Any]]:
-    """``scipy.optimize.linear_sum_assignment`` of a square matrix: by scipy above
-    :data:`NUMPY_ASSIGNMENT_MAX`, by its numpy copy up to it (the same answer)."""
+    """:func:`scipy.optimize.linear_sum_assignment` of a square matrix, refused up
+    front when its estimate cannot end before the deadline (it cannot be interrupted)."""
     n = cost.shape[0]
-    if n <= NUMPY_ASSIGNMENT_MAX:
-        return np.arange(n), numpy_lsa(cost)
-    # scipy's routine cannot be interrupted: refuse one that cannot end in time
     check_time(DENSE_ASSIGNMENT_SECONDS * float(n) ** 3, what=f"a dense {n} x {n} assignment")
-    # (imported here: ~0.25 s, which no assignment up to NUMPY_ASSIGNMENT_MAX needs)
+    # lazy: importing scipy.optimize takes ~0.45 s, which only a dense assignment needs
+    # (the one code path at every size, issue 24: no numpy copy chosen by the size)
     from scipy.optimize import linear_sum_assignment
 
     return linear_sum_assignment(cost)
@@ -355,8 +341,7 @@ def assign_targets(
         moved *= n * float(sq.max()) + 1.0
         moved += sq
     work = np.where(finite, cost * (n * float(moved.max()) + 1.0) + moved, np.inf)
-    # (small matrices: the numpy copy of scipy's algorithm, see _linear_sum_assignment;
-    # scipy.sparse.csgraph's LAPJVsp on the finite entries ran over a minute on the
+    # (scipy.sparse.csgraph's LAPJVsp on the finite entries ran over a minute on the
     # within-bottleneck matrix of a 100-agent brc202d instance: measured, not used)
     try:  # inf entries are forbidden pairs for linear_sum_assignment
         rows, cols = _linear_sum_assignment(work)

@@ -52,6 +52,7 @@ from .exceptions import InvalidInputError, ResourceLimitError, TimeLimitError
 __all__ = [
     "DEFAULT_FRACTION",
     "DENSE_ASSIGNMENT_SECONDS",
+    "UNINTERRUPTIBLE_FLOOR_SECONDS",
     "Deadline",
     "check_memory",
     "check_time",
@@ -87,6 +88,10 @@ SPARSE_PAIRS_PER_AGENT = 512
 #: ``assign_targets`` (1200: 0.25 s, 2400: 2.0 s, 4000: 12 s, on a loaded 2-core
 #: machine), rounded up; :func:`check_time` refuses one that cannot end in time
 DENSE_ASSIGNMENT_SECONDS = 0.25e-9
+#: :func:`check_time` lets a step estimated under this many seconds run even past the
+#: deadline (a 340 x 340 dense assignment; the deadline checks that follow it stop the
+#: run with their own message)
+UNINTERRUPTIBLE_FLOOR_SECONDS = 0.01
 #: bytes per (agent, step) of the trajectory, paths and the model
 BYTES_PER_AGENT_STEP = 64
 #: bytes per arc of the exact time-expanded model (network, linear model, solver;
@@ -427,7 +432,8 @@ def check_time(seconds: float, *, what: str) -> None:
 
     Raises :class:`~gridform.exceptions.TimeLimitError` (exit 4 on the command line)
     when ``seconds``, the step's estimated time, exceed the time left of the
-    deadline set by :func:`deadline_in_force`; nothing without one.
+    deadline set by :func:`deadline_in_force`; nothing without one, nor for a step
+    estimated under :data:`UNINTERRUPTIBLE_FLOOR_SECONDS`.
 
     Parameters
     ----------
@@ -438,7 +444,7 @@ def check_time(seconds: float, *, what: str) -> None:
     """
     deadline = _deadline.get()
     left = None if deadline is None else deadline.left()
-    if left is not None and seconds > left:
+    if left is not None and seconds > max(left, UNINTERRUPTIBLE_FLOOR_SECONDS):
         raise TimeLimitError(
             f"{what} would take about {seconds:.3g} s, more than the {left:.3g} s left of "
             "the time limit, and cannot be interrupted; raise time_limit= (command line: "
