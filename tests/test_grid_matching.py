@@ -128,12 +128,32 @@ def test_a_cap_below_the_bottleneck_is_proven():
     assert b == want and len(match) == len(s)
 
 
-def test_price_pairs_finds_every_violation_at_its_distance():
-    free, s, t = _instance(2, 12, 0.2, "random")
+def _random_grid(seed: int, dims: int, holes: float, n: int):
+    """``n`` starts and goals on a random 2-D or 3-D grid's largest component (an
+    open box when ``holes`` is 0)."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(seed)
+    shape = (7, 8, 9) if dims == 3 else (11, 13)
+    blocked = rng.random(shape) < holes
+    labels, _ = ndimage.label(~blocked)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    free = labels == int(np.argmax(sizes))
+    g = free_graph(free)
+    n = min(n, len(g.cells))
+    s = g.cells[rng.choice(len(g.cells), n, replace=False)]
+    t = g.cells[rng.choice(len(g.cells), n, replace=False)]
+    return free, s, t, rng
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([2, 3]), st.sampled_from([0.0, 0.25]))
+def test_price_pairs_finds_every_violation_at_its_distance(seed, dims, holes):
+    free, s, t, rng = _random_grid(seed, dims, holes, 12)
     full = bfs_cost_matrix(free, s, t).astype(np.int64)
     g, sn, tn = _nodes(free, s, t)
-    rng = np.random.default_rng(0)
-    u = rng.integers(0, 8, len(s))
+    u = rng.integers(0, 8, len(s))  # few values: many equal prices
     v = rng.integers(0, 8, len(t))
     b = int(full.max())
     found = gm.price_pairs(g, sn, tn, u, v, lambda d: d, b)
@@ -148,6 +168,28 @@ def test_price_pairs_finds_every_violation_at_its_distance():
         assert (len(bad) > 0) == (len(hit) > 0)
         if len(hit):
             assert found.dist[hit].min() == full[bad, j].min()
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.sampled_from([2, 3]),
+    st.sampled_from([0.0, 0.25]),
+    st.sampled_from([np.inf, 3.0]),
+)
+def test_nearest_sources_against_the_full_bfs(seed, dims, holes, limit):
+    """The k-d tree of open boxes and the Dijkstra of other grids: each asked node's
+    distance to its nearest source (inf beyond the limit), and a source at it."""
+    free, s, t, _ = _random_grid(seed, dims, holes, 10)
+    full = bfs_cost_matrix(free, s, t)  # full[i, j]: source i to node j
+    g, sn, tn = _nodes(free, s, t)
+    dist, which = gm.nearest_sources(g, sn, limit=limit, at=tn)
+    want = full.min(axis=0)
+    want[want > limit] = np.inf
+    assert np.array_equal(dist, want)
+    hit = np.isfinite(want)
+    assert ((which >= 0) == hit).all()
+    assert np.array_equal(full[which[hit], np.flatnonzero(hit)], want[hit])
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)

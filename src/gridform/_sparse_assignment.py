@@ -662,16 +662,16 @@ def sparse_bfs_assignment(
         bfs = SparseSearch(free, target)
     g = bfs.graph
     sn, tn = g.node[tuple(start.T)], g.node[tuple(target.T)]
-    to_t, near_t = nearest_sources(g, tn)
-    to_s, near_s = nearest_sources(g, sn)
-    if (near_t[sn] < 0).any() or (near_s[tn] < 0).any():  # check_components rules this out
+    to_t, near_t = nearest_sources(g, tn, at=sn)
+    to_s, near_s = nearest_sources(g, sn, at=tn)
+    if (near_t < 0).any() or (near_s < 0).any():  # check_components rules this out
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
     every = np.arange(n, dtype=np.int64)
-    pairs = Pairs(every, near_t[sn], to_t[sn].astype(np.int64))
-    pairs = pairs.plus(near_s[tn], every, to_s[tn].astype(np.int64))
+    pairs = Pairs(every, near_t, to_t.astype(np.int64))
+    pairs = pairs.plus(near_s, every, to_s.astype(np.int64))
     if free.all():  # an open box: its L1 distances are the BFS distances
         pairs = pairs.plus(*nearest_l1_pairs(start, target, OPEN_NEAREST))
-    lower = int(max(to_t[sn].max(), to_s[tn].max()))
+    lower = int(max(to_t.max(), to_s.max()))
     reach = 1.25 * lower + 4.0
     few = reused and _kept_pairs(bfs, start) <= WINDOW_PAIRS
     windows = few or n * (2.0 * reach + 1.0) ** free.ndim <= WINDOW_WORK
@@ -701,7 +701,7 @@ def sparse_bfs_assignment(
     total, minsum = None, None
     check_expired(deadline, what="the assignment within the bottleneck")
     if lower_bounds:  # each agent goes at least to its nearest target, and vice versa
-        total = int(max(to_t[sn].sum(), to_s[tn].sum()))
+        total = int(max(to_t.sum(), to_s.sum()))
         if windows:  # and the min-sum of the pairs, every other one at limit + 1
             far = int(complete) + 1
             minsum = sparse_minsum_bound(pairs.rows, pairs.cols, pairs.dist, n, far)
