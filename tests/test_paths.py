@@ -420,3 +420,41 @@ def test_allocate_paths_bad_target_index():
         allocate_paths(s, t[perm], FREE, cache=cache, target_index=np.array([0, 2]))
     with pytest.raises(InvalidInputError, match=r"one integer per agent \(2\), got float64"):
         allocate_paths(s, t[perm], FREE, cache=cache, target_index=np.array([0.0, 1.0]))
+
+
+def test_allocate_paths_follows_a_maze_far_longer_than_the_grid_is_wide():
+    # a serpentine corridor: the BFS path (220 moves) is 11x the L1 distance and
+    # longer than any box the first searches try
+    from gridform.graph import bfs_distance_field
+
+    free = np.zeros((21, 21), bool)
+    free[::2, :] = True
+    for r in range(1, 21, 2):
+        free[r, 20 if (r // 2) % 2 == 0 else 0] = True
+    (path,) = allocate_paths(np.array([[0, 0]]), np.array([[20, 0]]), free)
+    assert len(path) - 1 == bfs_distance_field(free, (20, 0))[0, 0] == 220
+    assert free[tuple(path.T)].all() and (np.abs(np.diff(path, axis=0)).sum(axis=1) == 1).all()
+
+
+@given(st.integers(0, 2**32 - 1), st.sampled_from([2, 3]), st.integers(0, 6))
+def test_box_distance_field_is_exact_on_every_shortest_path(seed, dims, margin):
+    """Inside the box, the distance of every cell of a shortest path is the whole
+    grid's; None exactly when the grid's distance exceeds the limit L1 + 2 margin."""
+    from gridform.graph import bfs_distance_field, box_distance_field
+
+    rng = np.random.default_rng(seed)
+    shape = (5, 6, 7) if dims == 3 else (9, 11)
+    free = rng.random(shape) >= 0.3
+    cells = np.argwhere(free)
+    a, b = (tuple(int(v) for v in cells[k]) for k in rng.choice(len(cells), 2))
+    to_a, to_b = bfs_distance_field(free, a), bfs_distance_field(free, b)
+    d = to_a[b]
+    got = box_distance_field(free, a, b, margin)
+    limit = sum(abs(x - y) for x, y in zip(a, b)) + 2 * margin
+    assert (got is None) == (not d <= limit)
+    if got is not None:
+        field, origin = got
+        on_path = np.argwhere(np.isfinite(to_a) & (to_a + to_b == d))
+        local = on_path - np.asarray(origin)
+        assert ((local >= 0) & (local < field.shape)).all()
+        assert np.array_equal(field[tuple(local.T)], to_a[tuple(on_path.T)])

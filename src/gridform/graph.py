@@ -7,7 +7,8 @@ Every search of the pipeline runs on this graph: the assignment's distances
 * :class:`FreeGraph` / :func:`free_graph` — the free cells as nodes (row-major), a
   neighbour table in the fixed order :data:`NEIGHBOURS` and, on first use, a CSR
   adjacency for :mod:`scipy.sparse.csgraph`.
-* :func:`bfs_distance_field`, :func:`bounded_distance_field`, :func:`bfs_cost_matrix`
+* :func:`bfs_distance_field`, :func:`bounded_distance_field`, :func:`box_distance_field`,
+  :func:`bfs_cost_matrix`
   — shortest feasible path lengths (unweighted, i.e. BFS), from the target cells in
   chunks, so memory stays ``O(chunk * free cells)``; ``inf`` where unreachable.
 * :func:`free_labels`, :func:`check_components` — the 4-connected components, and the
@@ -45,6 +46,7 @@ __all__ = [
     "bfs_cost_matrix",
     "bfs_distance_field",
     "bounded_distance_field",
+    "box_distance_field",
     "check_components",
     "free_graph",
     "free_labels",
@@ -260,6 +262,62 @@ def bounded_distance_field(
     g = free_graph(win)
     d = _node_fields(g, [g.node[tuple(a - o for a, o in zip(at, lo))]], limit=radius)[0]
     return _on_grid(g, win.shape, d), tuple(lo)
+
+
+def box_distance_field(
+    free: BoolGrid, source: Any, toward: Any, margin: int
+) -> tuple[NDArray[np.float64], tuple[int, ...]] | None:
+    """BFS distances from ``source`` on the bounding box of ``source`` and ``toward``
+    grown by ``margin``, exact on every shortest path between the two, or None when
+    ``toward`` is not within ``L1 + 2 margin`` of ``source``.
+
+    A path between the two cells that leaves the box grown by ``m`` is at least
+    ``L1 + 2 (m + 1)`` long, so when the distance found inside the box is at most
+    ``L1 + 2 m`` (the search's limit) it is the distance on the whole grid, and every
+    shortest path between them, with every cell's distance to ``source`` along it,
+    lies in the box. A path allocation can then descend on it as on the whole field:
+    the cells one step closer to ``source`` on a shortest path are the same. Where
+    obstacles are few the box is much smaller than :func:`bounded_distance_field`'s
+    window (in 3-D, its cube of side ``2 radius + 1`` covers most volumes).
+
+    Parameters
+    ----------
+    free : (R, C) or (L, R, C) bool ndarray
+        True on free cells.
+    source, toward : tuple of int
+        The cells; the field holds the distances to ``source``.
+    margin : int
+        How far the box reaches past the two cells' bounding box.
+
+    Returns
+    -------
+    (field, origin) or None
+        The distances on the box (``inf`` beyond the limit and on blocked cells) and
+        the grid cell of its first corner; None when ``toward`` is farther than the
+        limit (or not reachable inside the box).
+
+    Examples
+    --------
+    >>> free = np.ones((5, 6), dtype=bool); free[1:4, 2] = False
+    >>> box_distance_field(free, (2, 0), (2, 4), 1) is None  # the wall is in the way
+    True
+    >>> field, origin = box_distance_field(free, (2, 0), (2, 4), 2)
+    >>> origin, int(field[2 - origin[0], 4 - origin[1]])  # around the wall: L1 + 4
+    ((0, 0), 8)
+    """
+    a = [int(v) for v in source]
+    b = [int(v) for v in toward]
+    m = int(margin)
+    lo = [max(0, min(x, y) - m) for x, y in zip(a, b)]
+    hi = [min(n, max(x, y) + m + 1) for n, x, y in zip(free.shape, a, b)]
+    win = np.asarray(free[tuple(slice(x, y) for x, y in zip(lo, hi))], dtype=bool)
+    g = free_graph(win)
+    limit = float(sum(abs(x - y) for x, y in zip(a, b)) + 2 * m)
+    d = _node_fields(g, [g.node[tuple(x - o for x, o in zip(a, lo))]], limit=limit)[0]
+    field = _on_grid(g, win.shape, d)
+    if not np.isfinite(field[tuple(y - o for y, o in zip(b, lo))]):
+        return None
+    return field, tuple(lo)
 
 
 def bfs_cost_matrix(

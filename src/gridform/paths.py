@@ -57,7 +57,7 @@ from .exceptions import (
     InvalidInputError,
     InvalidObstaclesError,
 )
-from .graph import bounded_distance_field, neighbours
+from .graph import box_distance_field, neighbours
 from .limits import check_expired, deadline_now
 from .searches import FieldCache
 
@@ -470,6 +470,24 @@ def _as_target_index(value: Any, n: int, cache: FieldCache) -> NDArray[np.int64]
     return arr.astype(np.int64, copy=False)
 
 
+def _path_field(
+    free: BoolGrid, a: NDArray[np.int64], b: NDArray[np.int64], n: int
+) -> tuple[NDArray[np.float64], tuple[int, ...]]:
+    """The distance field to ``b`` that agent ``n`` at ``a`` descends on: on the box of
+    the two cells, grown until it holds a path (the first try holds every path up to
+    25 % longer than the L1 distance; :func:`gridform.graph.box_distance_field`)."""
+    margin = int(np.ceil(0.125 * float(np.abs(a - b).sum()))) + 2
+    while True:
+        got = box_distance_field(free, b, a, margin)
+        if got is not None:
+            return got
+        if margin > free.size:  # the whole grid, and a limit above any path's length
+            raise InfeasibleTransitionError(
+                f"targets[{n}] {_cell(b)} cannot be reached from start[{n}] {_cell(a)}"
+            )
+        margin *= 2
+
+
 def _allocate(
     s: Cells,
     t: Cells,
@@ -498,19 +516,8 @@ def _allocate(
     deadline = deadline_now()
     for k, n in enumerate(moving):
         check_expired(deadline, what="the paths")
-        # grow the window until the start is inside the reach (the first try is
-        # exact whenever the path is at most 25% longer than the L1 distance)
-        radius = 1.25 * float(np.abs(s[n] - t[n]).sum()) + 4.0
-        while True:
-            field, origin = bounded_distance_field(free, t[n], radius)
-            at = s[n] - np.asarray(origin, dtype=np.int64)
-            if ((at >= 0) & (at < field.shape)).all() and np.isfinite(field[tuple(at)]):
-                break
-            if radius > free.size:
-                raise InfeasibleTransitionError(
-                    f"targets[{n}] {_cell(t[n])} cannot be reached from start[{n}] {_cell(s[n])}"
-                )
-            radius *= 2.0
+        field, origin = _path_field(free, s[n], t[n], n)
+        at = s[n] - np.asarray(origin, dtype=np.int64)
         window = None
         if load is not None:
             window = load[tuple(slice(o, o + h) for o, h in zip(origin, field.shape))]
