@@ -474,9 +474,11 @@ def _path_field(
     free: BoolGrid, a: NDArray[np.int64], b: NDArray[np.int64], n: int
 ) -> tuple[NDArray[np.float64], tuple[int, ...]]:
     """The distance field to ``b`` that agent ``n`` at ``a`` descends on: on the box of
-    the two cells, grown until it holds a path (the first try holds every path up to
-    25 % longer than the L1 distance; :func:`gridform.graph.box_distance_field`)."""
-    margin = int(np.ceil(0.125 * float(np.abs(a - b).sum()))) + 2
+    the two cells, grown until it holds a path (:func:`gridform.graph.box_distance_field`:
+    the first box holds every path up to 4 moves longer than the L1 distance, and
+    the margin doubles; each try costs the box, which grows with the margin in
+    every axis)."""
+    margin = 2
     while True:
         got = box_distance_field(free, b, a, margin)
         if got is not None:
