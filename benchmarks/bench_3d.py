@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_3d.py small            # N <= 20 shape changes, method="auto"
     python benchmarks/bench_3d.py named            # every pair of the named 3-D formations
     python benchmarks/bench_3d.py large [--agents 10000] [--side 64] [--voxels 0.1]
-        [--method auto|pipeline] [--timeout S] [--seeds 0 1 2]
+        [--method auto|pipeline] [--timeout S] [--seeds 0 1 2] [--following]
 
 ``small``: shape changes of 8 to 20 drones (``SHAPES``: a slab on the floor, layer
 0, to a vertical wall; a wall to a column; a slab to a cube-like block; a column to
@@ -19,7 +19,7 @@ drones from a block filling the lowest layers (C order) to a block filling the
 highest ones, in a ``side^3`` volume, free or with a fraction ``--voxels`` of the
 other cells blocked (uniform, ``--seeds``, default 0; cells of the two blocks kept
 free; without voxels each seed is a repeat of the same run),
-``--method`` (default ``auto``); each run in a fresh
+``--method`` (default ``auto``), the paper's rule or ``--following``; each run in a fresh
 process, whose peak resident memory (``ru_maxrss``) is reported.
 """
 
@@ -114,7 +114,9 @@ def named() -> None:
               f"({worst[1]}) |", flush=True)  # fmt: skip
 
 
-def large_one(n: int, side: int, voxels: float, method: str = "auto", seed: int = 0) -> dict:
+def large_one(
+    n: int, side: int, voxels: float, method: str = "auto", seed: int = 0, following: bool = False
+) -> dict:
     shape = (side, side, side)
     cells = np.argwhere(np.ones(shape, dtype=bool))
     s, t = cells[:n], cells[-n:]
@@ -124,14 +126,14 @@ def large_one(n: int, side: int, voxels: float, method: str = "auto", seed: int 
         O = rng.random(shape) < voxels
         O[tuple(s.T)] = O[tuple(t.T)] = False
     t0 = time.perf_counter()
-    plan = plan_transition(s, t, O, shape=shape, method=method)
+    plan = plan_transition(s, t, O, shape=shape, method=method, following=following)
     dt = time.perf_counter() - t0
     ok = plan.done and validate(plan) == []
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
     m = plan.metrics
     return {"n": n, "side": side, "voxels": voxels, "time": dt, "rss_gib": rss, "valid": ok,
             "makespan": m.makespan, "lb": m.lb_makespan, "method": m.method, "seed": seed,
-            "t_assign": m.t_assign, "t_paths": m.t_paths}  # fmt: skip
+            "t_assign": m.t_assign, "t_paths": m.t_paths, "following": following}  # fmt: skip
 
 
 def main() -> None:
@@ -143,6 +145,7 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=600)
     ap.add_argument("--method", default="auto", choices=["auto", "pipeline", "optimal"])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--following", action="store_true", help="standard MAPF semantics")
     args = ap.parse_args()
     if args.what == "small":
         small()
@@ -150,20 +153,25 @@ def main() -> None:
         named()
     elif args.what == "one":
         seed = args.seeds[0]
-        print(json.dumps(large_one(args.agents, args.side, args.voxels or 0.0, args.method, seed)))
+        row = large_one(
+            args.agents, args.side, args.voxels or 0.0, args.method, seed, args.following
+        )
+        print(json.dumps(row))
     else:
         large(args)
 
 
 def large(args: argparse.Namespace) -> None:
-    print("| drones | volume | voxels | seed | method | time | peak RSS | makespan | LB | valid |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    rule = "following" if args.following else "rule"
+    head = "| drones | volume | voxels | seed | method | time | peak RSS | makespan | LB | valid |"
+    print(f"{head} semantics |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     runs = [(v, k) for v in ((0.0, 0.1) if args.voxels is None else (args.voxels,))
             for k in args.seeds]  # fmt: skip
     for vox, seed in runs:
         cmd = [sys.executable, __file__, "one", "--agents", str(args.agents), "--side",
                str(args.side), "--voxels", str(vox), "--method", args.method,
-               "--seeds", str(seed)]  # fmt: skip
+               "--seeds", str(seed)] + (["--following"] if args.following else [])  # fmt: skip
         row = f"| {args.agents} | {args.side}^3 | {vox:.0%} | {seed} | {args.method} |"
         try:
             out = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
@@ -175,7 +183,7 @@ def large(args: argparse.Namespace) -> None:
             continue
         r = json.loads(out.stdout.strip().splitlines()[-1])
         print(f"{row} {r['time']:.1f} s | {r['rss_gib']:.2f} GiB | {r['makespan']} | {r['lb']} | "
-              f"{r['valid']} |", flush=True)  # fmt: skip
+              f"{r['valid']} | {rule} |", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":
