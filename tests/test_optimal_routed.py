@@ -213,6 +213,7 @@ def test_auto_flow_cap_grows_with_the_agents(monkeypatch):
     plan = plan_transition(start, target, following=True, method="pipeline")
     monkeypatch.setattr(methods, "AUTO_FLOW_ARCS", 10)  # too small for any network
     monkeypatch.setattr(methods, "AUTO_ROUTED_ARCS", 10)
+    monkeypatch.setattr(methods, "AUTO_ROUTED_ARCS_PER_STEP", 0)
     monkeypatch.setattr(methods, "AUTO_WINDOW_ARCS", 10)
     monkeypatch.setattr(methods, "AUTO_MAX_ARCS", 10)
     monkeypatch.setattr(methods, "AUTO_FLOW_ARCS_PER_AGENT", 0)
@@ -224,6 +225,23 @@ def test_auto_flow_cap_grows_with_the_agents(monkeypatch):
     exact = solve_exact(free, start, target, following=True, lower=1)
     assert stuck.metrics.makespan == plan.metrics.makespan > exact.makespan
     assert freed.metrics.makespan == exact.makespan
+
+
+def test_auto_routed_budget_grows_with_the_plan(monkeypatch):
+    """auto's routed flows may spend AUTO_ROUTED_ARCS arcs, or AUTO_ROUTED_ARCS_PER_STEP
+    per agent-step of the plan when that is more: with every other search capped
+    away, the per-step budget alone lets the routed flow shorten the plan."""
+    start, target = named_formation("column", 8), named_formation("line", 8)
+    plan = plan_transition(start, target, following=True, method="pipeline")
+    for name in ("AUTO_FLOW_ARCS", "AUTO_ROUTED_ARCS", "AUTO_WINDOW_ARCS", "AUTO_MAX_ARCS"):
+        monkeypatch.setattr(methods, name, 10)
+    monkeypatch.setattr(methods, "AUTO_FLOW_ARCS_PER_AGENT", 0)
+    monkeypatch.setattr(methods, "AUTO_ROUTED_ARCS_PER_STEP", 0)
+    stuck = methods.apply_method(plan, method="auto", time_limit=None)
+    monkeypatch.setattr(methods, "AUTO_ROUTED_ARCS_PER_STEP", 10**4)  # 44 agent-steps
+    routed = methods.apply_method(plan, method="auto", time_limit=None)
+    assert validate(routed) == [] and validate(stuck) == []
+    assert stuck.metrics.makespan == plan.metrics.makespan > routed.metrics.makespan
 
 
 def test_auto_out_of_time_after_the_bounds_keeps_the_plan(monkeypatch):

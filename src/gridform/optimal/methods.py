@@ -28,7 +28,8 @@ reserved cells), ``auto`` up to :data:`AUTO_WINDOW_ARCS` arcs
 (:data:`AUTO_WINDOW_EACH` a window); then, if the plan is still above the bound,
 they solve the *routed* max flow (:mod:`gridform.optimal.routed`: the moves of the
 visit-count bound's static flow, the packed blocks as queues), ``auto`` up to
-:data:`AUTO_ROUTED_ARCS` arcs. A plan at the bound ends the search. ``auto``
+:data:`AUTO_ROUTED_ARCS` arcs or :data:`AUTO_ROUTED_ARCS_PER_STEP` per agent-step of
+the plan it tries to shorten, whichever is more. A plan at the bound ends the search. ``auto``
 also solves the routed flow last, from the bound it has proven, when its capped
 searches (the flow up to the cap, the SAT model up to :data:`AUTO_MAX_ARCS`) leave
 the plan above that bound: the optimum lies at makespans whose full networks are
@@ -82,6 +83,7 @@ __all__ = [
     "AUTO_MAX_ARCS",
     "AUTO_NODES",
     "AUTO_ROUTED_ARCS",
+    "AUTO_ROUTED_ARCS_PER_STEP",
     "AUTO_SOC_ARCS",
     "AUTO_STATIC_ARCS",
     "AUTO_WINDOW_ARCS",
@@ -115,6 +117,13 @@ AUTO_CONFLICTS = 20_000
 #: arcs with following (0.4 s) and 273,000 under the rule (0.6-0.8 s); 500,000 took
 #: den312d's 256-agent block to 2.5 s on the shared 2-core machine (three networks)
 AUTO_ROUTED_ARCS = 350_000
+
+#: ... or this many per agent-step of the plan it tries to shorten (its sum of costs,
+#: the size of the pipeline's DES model and engine run), when that is more: the
+#: 400-agent room-64-64-8 block of seed 1 under the rule (``bench_rule_blocks.py``)
+#: needed one routed network of 749,000 arcs for its optimum, 684 steps against the
+#: pipeline's 835 (8.9 s), and its plan has 184,666 agent-steps
+AUTO_ROUTED_ARCS_PER_STEP = 5
 
 #: the arcs ``method="auto"`` may spend on windowed repairs (``following=True``,
 #: :mod:`gridform.optimal.window`) when the full network is bigger than the flow cap, in
@@ -319,7 +328,7 @@ def apply_method(plan, *, method: str, time_limit: float | None):
         if plan.following and dims == 2:  # windows of the plan, re-planned exactly (2-D)
             best, lb = _windowed(best, free, lb, auto, _left(time_limit, t0))
         if best.metrics.makespan > lb:
-            best, routed = _routed(best, free, lb, AUTO_ROUTED_ARCS if auto else None,
+            best, routed = _routed(best, free, lb, _routed_arcs(best) if auto else None,
                                    _left(time_limit, t0)), True  # fmt: skip
         if best.metrics.makespan <= lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
@@ -371,12 +380,12 @@ def _without_static(plan, free: BoolGrid, time_limit: float | None, t0: float):
 
 def _routed_above(plan, free: BoolGrid, time_limit: float | None):
     """``auto``, when the exact searches that fit its budgets leave ``plan`` above its
-    proven bound: the routed max flow from that bound (within :data:`AUTO_ROUTED_ARCS`),
+    proven bound: the routed max flow from that bound (within :func:`_routed_arcs`),
     whose networks are far smaller than the full ones that did not fit."""
     m, t0 = plan.metrics, time.perf_counter()
     if m.makespan <= m.lb_makespan or _out_of_time(time_limit):
         return plan
-    best = _routed(plan, free, m.lb_makespan, AUTO_ROUTED_ARCS, time_limit)
+    best = _routed(plan, free, m.lb_makespan, _routed_arcs(plan), time_limit)
     return _mark(best, m.method, m.lb_makespan, m.soc_optimal and best is plan,
                  time.perf_counter() - t0)  # fmt: skip
 
@@ -444,6 +453,13 @@ def _following_bound(best, free: BoolGrid, lower: int, time_limit: float | None,
     """
     res = _flow_search(best, free, lower, time_limit, top, read_plan=False)
     return lower if res is None else max(lower, res.lb_makespan)
+
+
+def _routed_arcs(plan) -> int:
+    """``auto``'s arc budget for the routed flows that try to shorten ``plan``:
+    :data:`AUTO_ROUTED_ARCS`, or :data:`AUTO_ROUTED_ARCS_PER_STEP` per agent-step of
+    the plan when that is more (deterministic: the plan's own size)."""
+    return max(AUTO_ROUTED_ARCS, AUTO_ROUTED_ARCS_PER_STEP * int(plan.metrics.sum_of_costs))
 
 
 def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
