@@ -28,16 +28,20 @@ from test_assignment import threshold_bottleneck
 LAYOUTS = ("random", "clustered", "far")
 
 
-def _instance(seed: int, n: int, holes: float, layout: str, side: int = 11):
-    """Starts and goals on the largest component of a random map, in ``layout``."""
+def _largest_free(rng: np.random.Generator, shape: tuple[int, ...], holes: float) -> np.ndarray:
+    """The largest component of a random grid with a share ``holes`` of blocked cells."""
     from scipy import ndimage
 
-    rng = np.random.default_rng(seed)
-    blocked = rng.random((side, side + 2)) < holes
-    labels, _ = ndimage.label(~blocked)
+    labels, _ = ndimage.label(rng.random(shape) >= holes)
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
-    free = labels == int(np.argmax(sizes))
+    return labels == int(np.argmax(sizes))
+
+
+def _instance(seed: int, n: int, holes: float, layout: str, side: int = 11):
+    """Starts and goals on the largest component of a random map, in ``layout``."""
+    rng = np.random.default_rng(seed)
+    free = _largest_free(rng, (side, side + 2), holes)
     g = free_graph(free)
     n = min(n, len(g.cells))
     if layout == "random":
@@ -131,15 +135,8 @@ def test_a_cap_below_the_bottleneck_is_proven():
 def _random_grid(seed: int, dims: int, holes: float, n: int):
     """``n`` starts and goals on a random 2-D or 3-D grid's largest component (an
     open box when ``holes`` is 0)."""
-    from scipy import ndimage
-
     rng = np.random.default_rng(seed)
-    shape = (7, 8, 9) if dims == 3 else (11, 13)
-    blocked = rng.random(shape) < holes
-    labels, _ = ndimage.label(~blocked)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    free = labels == int(np.argmax(sizes))
+    free = _largest_free(rng, (7, 8, 9) if dims == 3 else (11, 13), holes)
     g = free_graph(free)
     n = min(n, len(g.cells))
     s = g.cells[rng.choice(len(g.cells), n, replace=False)]
