@@ -149,6 +149,26 @@ def test_without_windows_every_layout_equals_dense(seed, n, holes, layout, objec
     sparse_equals_dense(free, s, t, objective, windows=False)
 
 
+def test_windows_beyond_the_work_cap_only_while_the_pairs_are_few(monkeypatch):
+    """Above WINDOW_WORK the windows are still searched, up to WINDOW_WORK_FEW cells,
+    when few pairs lie within the radius (spread agents), not for compact groups."""
+    rng = np.random.default_rng(5)
+    cells = np.argwhere(np.ones((200, 200), bool))
+    spread = cells[rng.choice(len(cells), 400, replace=False)]
+    block = cells[(cells[:, 0] < 20) & (cells[:, 1] < 20)]  # 400 cells, all near
+    work = 400 * (2 * 6.0 + 1) ** 2  # 67,600 cells at reach 6
+    monkeypatch.setattr(sa, "WINDOW_WORK", work - 1)
+    monkeypatch.setattr(sa, "WINDOW_PAIRS", 2_000)
+    monkeypatch.setattr(sa, "WINDOW_WORK_FEW", work)
+    assert sa._box_pairs(spread, spread[::-1], 6.0) <= 2_000 < sa._box_pairs(block, block, 6.0)
+    assert sa._use_windows(spread, spread[::-1], 6.0, 2)
+    assert not sa._use_windows(block, block, 6.0, 2)
+    monkeypatch.setattr(sa, "WINDOW_WORK_FEW", work - 1)  # beyond both caps: no windows
+    assert not sa._use_windows(spread, spread[::-1], 6.0, 2)
+    monkeypatch.setattr(sa, "WINDOW_WORK", work)  # within the first cap: always
+    assert sa._use_windows(block, block, 6.0, 2)
+
+
 @given(st.integers(1, 7), st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.3, 0.6]))
 def test_sparse_bottleneck_equals_dense(n, seed, holes):
     rng = np.random.default_rng(seed)

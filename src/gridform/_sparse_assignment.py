@@ -544,14 +544,37 @@ WINDOW_WORK = 6.0e7
 #: nearly all N^2 pairs, 10^8 at 10,000 agents) it takes the path without windows
 WINDOW_PAIRS = 2.0e7
 
+#: ... and the window searches also run up to this many searched cells when the pairs
+#: within the radius are few (at most ``WINDOW_PAIRS`` within Chebyshev distance):
+#: random layouts of tens of thousands of agents, whose windows cost seconds but
+#: whose Hall tests, without windows, searched the whole map thousands of times
+#: (30,000 agents on random-1024-1024-20: 4,739 searches, 141 of 169 s; measured)
+WINDOW_WORK_FEW = 4.0e8
+
 
 def _kept_pairs(bfs: SparseSearch, start: Cells) -> int:
     """How many ``(agent, target)`` pairs lie within Chebyshev distance of the kept
     fields' radius (an upper bound of the pairs :meth:`SparseSearch.pairs` reads)."""
+    return _box_pairs(bfs.t, start, float(bfs.limit))
+
+
+def _box_pairs(target: Cells, start: Cells, radius: float) -> int:
+    """How many ``(agent, target)`` pairs lie within Chebyshev distance ``radius``:
+    an upper bound of the pairs within BFS distance ``radius``."""
     from scipy.spatial import cKDTree
 
-    radius = float(bfs.limit)
-    return int(cKDTree(bfs.t).count_neighbors(cKDTree(start), radius, p=np.inf))
+    return int(cKDTree(target).count_neighbors(cKDTree(start), radius, p=np.inf))
+
+
+def _use_windows(target: Cells, start: Cells, reach: float, dims: int) -> bool:
+    """Search every target's window of radius ``reach``: while the searched cells
+    stay within :data:`WINDOW_WORK`, or within :data:`WINDOW_WORK_FEW` when the
+    pairs they hold are few (:data:`WINDOW_PAIRS`; compact groups far apart hold
+    nearly all ``N^2``)."""
+    work = len(start) * (2.0 * reach + 1.0) ** dims
+    if work <= WINDOW_WORK:
+        return True
+    return work <= WINDOW_WORK_FEW and _box_pairs(target, start, reach) <= WINDOW_PAIRS
 
 
 def _complete_pairs(
@@ -674,7 +697,7 @@ def sparse_bfs_assignment(
     lower = int(max(to_t.max(), to_s.max()))
     reach = 1.25 * lower + 4.0
     few = reused and _kept_pairs(bfs, start) <= WINDOW_PAIRS
-    windows = few or n * (2.0 * reach + 1.0) ** free.ndim <= WINDOW_WORK
+    windows = few or _use_windows(target, start, reach, free.ndim)
     if windows:  # every pair within a radius that holds a perfect matching
         r, c, d = _complete_pairs(bfs, start, reach, cap, run)
         pairs = pairs.plus(r, c, d)
