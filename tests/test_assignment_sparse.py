@@ -54,21 +54,21 @@ def objective_value(cost: np.ndarray, perm: np.ndarray, objective: str) -> float
 
 
 def sparse_equals_dense(free, s, t, objective: str, windows: bool = True):
-    """The sparse path (with window searches, or with none: ``WINDOW_WORK = 0``)
+    """The sparse path (with window searches, or with none: both work caps 0)
     against the dense assignment: the same bottleneck, a perfect assignment within
     it, the same objective value. Returns the full BFS matrix, the assignment, its
     cost "matrix" and the field cache."""
     full = bfs_cost_matrix(free, s, t)
     labels = check_components(free, s, t)
-    orig = sa.WINDOW_WORK
+    orig = sa.WINDOW_WORK, sa.WINDOW_WORK_FEW
     if not windows:  # the candidates grow where a certificate needs one
-        sa.WINDOW_WORK = 0.0
+        sa.WINDOW_WORK = sa.WINDOW_WORK_FEW = 0.0
     try:
         perm, cost, cache = sa.sparse_bfs_assignment(
             free, s, t, labels, objective, None, True, None, lambda fn, jobs: [fn(j) for j in jobs]
         )
     finally:
-        sa.WINDOW_WORK = orig
+        sa.WINDOW_WORK, sa.WINDOW_WORK_FEW = orig
     dense_perm, _, _ = bfs_assignment(free, s, t, objective=objective)
     b = threshold_bottleneck(full)
     assert cache.bottleneck == b

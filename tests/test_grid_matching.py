@@ -197,6 +197,7 @@ def test_solve_on_both_sparse_paths_validates(layout, windows, monkeypatch):
     monkeypatch.setattr(asg, "SPARSE_ABOVE", 5)
     if not windows:  # the candidates grow from the nearest pairs only
         monkeypatch.setattr(sa, "WINDOW_WORK", 0.0)
+        monkeypatch.setattr(sa, "WINDOW_WORK_FEW", 0.0)
     free, s, t = _instance(7, 40, 0.2, layout, side=16)
     full = bfs_cost_matrix(free, s, t)
     # the pipeline's bound is the bottleneck (auto's may be raised by its exact model)

@@ -69,6 +69,7 @@ def test_path_fields_are_skipped_when_too_big(monkeypatch):
     bfs = sa.SparseSearch(free, t)
     monkeypatch.setattr(sa, "FIELDS_3D_BYTES", 10)
     monkeypatch.setattr(sa, "WINDOW_WORK", 0.0)  # no window search of all pairs first
+    monkeypatch.setattr(sa, "WINDOW_WORK_FEW", 0.0)
     assert sa.path_fields(bfs, 4.0, lambda fn, jobs: [fn(j) for j in jobs]) is None
     labels = check_components(free, s, t)
     perm, _, cache = sa.sparse_bfs_assignment(
