@@ -149,6 +149,35 @@ def test_without_windows_every_layout_equals_dense(seed, n, holes, layout, objec
     sparse_equals_dense(free, s, t, objective, windows=False)
 
 
+def test_window_searches_keep_the_memory_limit():
+    """Each window search checks its fields' memory against the limit in force
+    before it runs: a limit below it raises, naming the searches."""
+    from gridform.exceptions import ResourceLimitError
+    from gridform.limits import memory_limit, window_fields_memory
+
+    free, s, t = _blocks(4, 30, 0.1, "random")
+    labels = check_components(free, s, t)
+    need = window_fields_memory(free.shape, len(t), 1)  # the smallest search
+    with memory_limit(need - 1):
+        with pytest.raises(ResourceLimitError, match=f"the window searches of {len(t)} targets"):
+            sa.sparse_bfs_assignment(
+                free,
+                s,
+                t,
+                labels,
+                "balanced",
+                None,
+                True,
+                None,
+                lambda fn, jobs: [fn(j) for j in jobs],
+            )
+    with memory_limit(float("inf")):  # no limit: the same call plans
+        perm, _, _ = sa.sparse_bfs_assignment(
+            free, s, t, labels, "balanced", None, True, None, lambda fn, jobs: [fn(j) for j in jobs]
+        )
+    assert sorted(perm.tolist()) == list(range(len(t)))
+
+
 def test_windows_beyond_the_work_cap_only_while_the_pairs_are_few(monkeypatch):
     """Above WINDOW_WORK the windows are still searched, up to WINDOW_WORK_FEW cells,
     when few pairs lie within the radius (spread agents), not for compact groups."""

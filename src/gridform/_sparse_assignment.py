@@ -44,7 +44,13 @@ from ._grid_matching import (
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError
 from .graph import free_graph
-from .limits import check_expired, check_memory, deadline_now, transition_memory
+from .limits import (
+    check_expired,
+    check_memory,
+    deadline_now,
+    transition_memory,
+    window_fields_memory,
+)
 from .searches import BeyondCap, FieldCache
 
 __all__ = [
@@ -625,8 +631,11 @@ class SparseSearch:
         )
 
     def search(self, reach: float, run: Callable[[Callable[[Any], Any], list[Any]], Any]) -> None:
-        """Search every target up to ``reach`` (at most the number of free cells)."""
+        """Search every target up to ``reach`` (at most the number of free cells),
+        within the memory limit in force (:func:`gridform.limits.check_memory`)."""
         lim = int(min(np.floor(reach), self.n_free))
+        need = window_fields_memory(self.free.shape, len(self.t), lim)
+        check_memory(need, what=f"the window searches of {len(self.t)} targets up to {lim}")
         self.fields = search_windows(self.free, self.t, lim, self.graph.cells, run=run)
         self.limit = float(lim)
 
