@@ -54,6 +54,7 @@ __all__ = [
     "certified_within",
     "dual_prices",
     "max_matching",
+    "min_weight_matching",
     "nearest_sources",
     "price_pairs",
 ]
@@ -416,17 +417,33 @@ def assignment_weights(d: NDArray[np.int64], n: int, objective: str, b: int) -> 
     return g
 
 
-def _solve(p: Pairs, n: int, w: NDArray[np.int64]) -> NDArray[np.int64] | None:
-    """OR-Tools' min-weight perfect matching of the pairs: ``perm[agent] = target``;
-    None when OR-Tools refuses the weights (``POSSIBLE_OVERFLOW``)."""
+def min_weight_matching(p: Pairs, n: int, w: NDArray[np.int64]) -> NDArray[np.int64]:
+    """A min-weight perfect matching of the pairs (integer weights ``w``):
+    ``perm[agent] = target``.
+
+    OR-Tools' cost-scaling assignment (a core dependency: 0.6 s on 10,000 agents on
+    Paris_1_256). The alternatives on numpy and scipy were measured and are not used:
+    :func:`scipy.optimize.linear_sum_assignment` on the dense matrix of the pairs
+    needs ``N x N`` memory and time again (den520d, 10,000 agents: 1 GiB, 4x slower
+    in all); scipy's sparse LAPJVsp, ``min_weight_full_bipartite_matching``, ran over
+    three minutes on the Paris instance (``docs/benchmarks.md``, "Backends").
+
+    Raises
+    ------
+    SolverError
+        OR-Tools refuses the weights (``POSSIBLE_OVERFLOW``; :func:`assignment_weights`
+        keeps below it).
+    InfeasibleTransitionError
+        The pairs hold no perfect matching (the callers pass pairs that do).
+    """
     from ortools.graph.python import linear_sum_assignment as ort  # lazy: OR-Tools loads slowly
 
     solver = ort.SimpleLinearSumAssignment()
-    solver.add_arcs_with_cost(p.rows, p.cols, w)
+    solver.add_arcs_with_cost(p.rows, p.cols, np.asarray(w, dtype=np.int64))
     status = solver.solve()
     if status == solver.POSSIBLE_OVERFLOW:
-        return None
-    if status != solver.OPTIMAL:  # the callers pass pairs with a perfect matching
+        raise SolverError("the assignment's weights overflow OR-Tools' integer costs")
+    if status != solver.OPTIMAL:
         raise InfeasibleTransitionError("the targets cannot all be matched to agents")
     return np.array([solver.right_mate(k) for k in range(n)], dtype=np.int64)
 
@@ -562,9 +579,7 @@ def certified_within(
     while True:
         rounds += 1
         w = weigh(pairs.dist)
-        perm = _solve(pairs, n, w)
-        if perm is None:  # assignment_weights keeps below OR-Tools' limit: not expected
-            raise SolverError("the assignment's weights overflow OR-Tools' integer costs")
+        perm = min_weight_matching(pairs, n, w)
         u, v = dual_prices(pairs, w, perm)
         extra = price_pairs(g, s_nodes, t_nodes, u, v, weigh, b)
         if not len(extra.rows):

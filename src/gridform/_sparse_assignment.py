@@ -39,6 +39,7 @@ from ._grid_matching import (
     certified_within,
     far_first_matching,
     max_matching,
+    min_weight_matching,
     nearest_sources,
 )
 from ._typing import BoolGrid, Cells
@@ -197,30 +198,6 @@ def _sparse_augment(
     return np.concatenate(visited), seen
 
 
-def _matching(
-    rows: NDArray[np.int64], cols: NDArray[np.int64], weight: NDArray[np.int64], n: int
-) -> NDArray[np.int64]:
-    """A min-weight perfect matching of the pairs (integer weights): ``perm[row] = col``.
-
-    OR-Tools' cost-scaling assignment (a core dependency: 0.6 s on 10,000 agents on
-    Paris_1_256). The alternatives on numpy and scipy were measured and are not used:
-    :func:`scipy.optimize.linear_sum_assignment` on the dense matrix of the pairs
-    needs ``N x N`` memory and time again (den520d, 10,000 agents: 1 GiB, 4x slower
-    in all); scipy's sparse LAPJVsp, ``min_weight_full_bipartite_matching``, ran over
-    three minutes on the Paris instance (``docs/benchmarks.md``, "Backends").
-    """
-    # (imported here: ~0.15 s, and only more than SPARSE_ABOVE agents need it)
-    from ortools.graph.python import linear_sum_assignment as ort
-
-    perm = np.empty(n, dtype=np.int64)
-    solver = ort.SimpleLinearSumAssignment()
-    solver.add_arcs_with_cost(rows, cols, weight.astype(np.int64))
-    if solver.solve() != solver.OPTIMAL:  # the callers pass pairs with a perfect matching
-        raise InfeasibleTransitionError("the targets cannot all be matched to agents")
-    perm[:] = [solver.right_mate(k) for k in range(n)]
-    return perm
-
-
 def sparse_within(
     rows: NDArray[np.int64],
     cols: NDArray[np.int64],
@@ -245,7 +222,7 @@ def sparse_within(
     r, c = rows[keep], cols[keep]
     d = cost[keep].astype(np.int64)
     # lexicographic: the objective first, then fewest agents that move
-    return _matching(r, c, assignment_weights(d, n, objective, int(b)), n)
+    return min_weight_matching(Pairs(r, c, d), n, assignment_weights(d, n, objective, int(b)))
 
 
 def sparse_minsum_bound(

@@ -258,10 +258,18 @@ def bounded_distance_field(
     k = int(min(radius, sum(free.shape)))
     lo = [max(0, a - k) for a in at]
     hi = [min(n, a + k + 1) for n, a in zip(free.shape, at)]
+    return _window_field(free, at, lo, hi, radius), tuple(lo)
+
+
+def _window_field(
+    free: BoolGrid, at: list[int], lo: list[int], hi: list[int], limit: float
+) -> NDArray[np.float64]:
+    """BFS distances from cell ``at`` up to ``limit`` on the free cells of the window
+    ``lo <= cell < hi`` (only paths inside it), as an image of the window."""
     win = np.asarray(free[tuple(slice(a, b) for a, b in zip(lo, hi))], dtype=bool)
     g = free_graph(win)
-    d = _node_fields(g, [g.node[tuple(a - o for a, o in zip(at, lo))]], limit=radius)[0]
-    return _on_grid(g, win.shape, d), tuple(lo)
+    d = _node_fields(g, [g.node[tuple(a - o for a, o in zip(at, lo))]], limit=limit)[0]
+    return _on_grid(g, win.shape, d)
 
 
 def box_distance_field(
@@ -310,11 +318,8 @@ def box_distance_field(
     m = int(margin)
     lo = [max(0, min(x, y) - m) for x, y in zip(a, b)]
     hi = [min(n, max(x, y) + m + 1) for n, x, y in zip(free.shape, a, b)]
-    win = np.asarray(free[tuple(slice(x, y) for x, y in zip(lo, hi))], dtype=bool)
-    g = free_graph(win)
     limit = float(sum(abs(x - y) for x, y in zip(a, b)) + 2 * m)
-    d = _node_fields(g, [g.node[tuple(x - o for x, o in zip(a, lo))]], limit=limit)[0]
-    field = _on_grid(g, win.shape, d)
+    field = _window_field(free, a, lo, hi, limit)
     if not np.isfinite(field[tuple(y - o for y, o in zip(b, lo))]):
         return None
     return field, tuple(lo)

@@ -309,6 +309,8 @@ def pair_groups(
     from scipy.sparse import coo_array  # lazy, as in _solve
     from scipy.sparse.csgraph import connected_components
 
+    if not pairs:
+        return [], 0, set()
     index = {pq: i for i, pq in enumerate(pairs)}
     same = [len(agent) > k + 1 and agent[k + 1] == agent[k] for k in range(len(agent))]
     links = [(i, index.get((p + 1, q + 1), -1)) for (p, q), i in index.items()]
@@ -318,8 +320,6 @@ def pair_groups(
         follows = q > 0 and agent[q - 1] == agent[q] and after[q - 1] == p
         if follows and (p - 1, q - 1) not in index:
             keep.add(i)
-    if not pairs:
-        return [], 0, set()
     # the groups: components of the links, numbered in the order of their first pair
     ends = np.array(links, dtype=np.int64).reshape(-1, 2)
     graph = coo_array((np.ones(len(ends)), (ends[:, 0], ends[:, 1])), shape=(len(pairs),) * 2)
