@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         f"and the median CPU time (user + system), {bytecode}; "
         "`gridform solve` reads the instance, plans, validates and writes the plan "
         "(`gridform/plan@2`). The floor is Python with numpy; `gridform solve` also "
-        "imports `scipy.optimize` (with `scipy.sparse`) for its dense assignment."
+        "loads scipy's compiled assignment module alone (`gridform._scipy_lsa`, without `scipy.optimize`)."
         + (
             f" `--compare {args.compare}`: the same commands with that gridform, "
             "interleaved run by run."

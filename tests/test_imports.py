@@ -72,25 +72,24 @@ def test_solve_unlabeled_and_violation_are_exported() -> None:
     assert {"solve_unlabeled", "Violation"} <= set(gridform.__all__)
 
 
-def test_a_small_solve_imports_scipy_optimize_but_not_csgraph() -> None:
+def test_a_small_solve_imports_neither_scipy_optimize_nor_csgraph() -> None:
     # small instances: numpy BFS and components (tests/test_numpy_bfs.py), scipy's
-    # assignment (its only code path: importing scipy.optimize brings scipy.sparse),
-    # and the matrix engine on the model's numpy patterns (tests/test_des.py)
+    # assignment loaded alone from its compiled module (tests/test_scipy_lsa.py), and
+    # the matrix engine on the model's numpy patterns (tests/test_des.py)
     code = (
         "import numpy as np, gridform, sys; b = np.zeros((40, 40), bool); b[5:30, 20] = True; "
         "p = gridform.solve_unlabeled([[0, 0], [39, 39], [10, 10]], "
         "[[39, 0], [0, 39], [20, 30]], b, following=True); "
         "assert p.status == 'done' and gridform.validate(p) == []; "
         "assert p.engine == 'matrix', p.engine; "
-        "assert 'scipy.optimize' in sys.modules; "
+        "assert 'scipy.optimize._lsap' in sys.modules; "
         "from gridform.io import save_plan; import tempfile, os; "
         "save_plan(p, os.path.join(tempfile.mkdtemp(), 'p.json')); "
         "assert type(p.model.Fv).__module__.startswith('scipy.sparse')"
     )
     mods = _modules_after(code)
-    # beyond what scipy.optimize itself imports (scipy < 1.16 imports csgraph with it)
-    base = set(_modules_after("import scipy.optimize"))
-    assert not [m for m in mods if m.startswith("scipy.sparse.csgraph") and m not in base]
+    assert "scipy.optimize" not in mods
+    assert not [m for m in mods if m.startswith("scipy.sparse.csgraph")]
 
 
 def test_the_scipy_check_of_a_small_solve_can_fail() -> None:

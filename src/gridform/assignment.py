@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._checks import as_cost_matrix, as_int_cells
+from ._scipy_lsa import linear_sum_assignment
 from ._sparse_assignment import SparseCosts, flip_path, sparse_bfs_assignment
 from ._typing import BoolGrid, Cells
 from .exceptions import InfeasibleTransitionError, InvalidInputError
@@ -264,10 +265,6 @@ def _linear_sum_assignment(cost: NDArray[np.float64]) -> tuple[NDArray[Any], NDA
     front when its estimate cannot end before the deadline (it cannot be interrupted)."""
     n = cost.shape[0]
     check_time(DENSE_ASSIGNMENT_SECONDS * float(n) ** 3, what=f"a dense {n} x {n} assignment")
-    # lazy: importing scipy.optimize takes ~0.45 s, which only a dense assignment needs
-    # (the one code path at every size, issue 24: no numpy copy chosen by the size)
-    from scipy.optimize import linear_sum_assignment
-
     return linear_sum_assignment(cost)
 
 

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from ._checks import as_grid_shape, as_int, as_real_array
 from ._decode import NPY_MAGIC, load_npy_bytes, read_input_bytes
+from ._scipy_lsa import linear_sum_assignment
 from ._typing import BoolGrid, Cells
 from .exceptions import FileFormatError, InvalidFormationError, InvalidObstaclesError
 from .limits import check_memory
@@ -593,8 +594,6 @@ def formation_error(positions: Any, desired: Any) -> tuple[int, int]:
     >>> formation_error([[1, 0, 0], [0, 0, 1]], [[0, 0, 0], [0, 0, 1]])
     (1, 1)
     """
-    from scipy.optimize import linear_sum_assignment
-
     pos = np.asarray(positions, dtype=np.int64)
     dims = pos.shape[-1] if pos.ndim == 2 else 2  # (N, 2) or (N, 3) cells
     pos = pos.reshape(-1, dims)

@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._scipy_lsa import linear_sum_assignment
 from .._typing import Cells
 from .precedence import Precedence
 
@@ -370,8 +371,6 @@ def choose_targets(
             f"({len(form & blocked)} target cells may be held by failed robots)",
         )
     if len(free) > len(pos) and len(pos):
-        from scipy.optimize import linear_sum_assignment  # seconds of start-up for execution
-
         cand = np.array(free, dtype=np.int64)
         cost = np.abs(pos[:, None, :] - cand[None, :, :]).sum(axis=2)
         _, cols = linear_sum_assignment(cost)
