@@ -238,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
         f"and the median CPU time (user + system), {bytecode}; "
         "`gridform solve` reads the instance, plans, validates and writes the plan "
         "(`gridform/plan@2`). The floor is Python with numpy; `gridform solve` also "
-        "loads scipy's compiled assignment module alone (`gridform._scipy_lsa`, without `scipy.optimize`)."
+        "loads scipy's compiled assignment module alone (`gridform._scipy_lsa`, "
+        "without `scipy.optimize`)."
         + (
             f" `--compare {args.compare}`: the same commands with that gridform, "
             "interleaved run by run."

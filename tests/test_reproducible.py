@@ -5,9 +5,10 @@ reach another, and compares the plan files byte for byte, timings removed (as
 ``benchmarks/plan_corpus.py`` fingerprints them): across import orders (scipy's
 optimize and csgraph imported first; a large assignment and search first in the
 same process; scipy's assignment is loaded alone unless ``scipy.optimize`` was
-imported first, see ``gridform._scipy_lsa``), across the sparse path's sizes, and across ``--workers 1`` and ``2``. Then the limits with
-every optional library made unimportable (a blocking import hook on
-``PYTHONPATH``): a dense assignment that cannot end in time is refused with exit 4.
+imported first, see ``gridform._scipy_lsa``), across the sparse path's sizes, and
+across ``--workers 1`` and ``2``. Then the limits with every optional library made
+unimportable (a blocking import hook on ``PYTHONPATH``): a dense assignment that cannot
+end in time is refused with exit 4.
 """
 
 from __future__ import annotations

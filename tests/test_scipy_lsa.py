@@ -61,3 +61,12 @@ def test_agrees_with_scipy_on_random_matrices(n: int, m: int, seed: int, ties: b
         ours = linear_sum_assignment(cost, maximize)
         theirs = scipy_lsa(cost, maximize)
         assert [a.tolist() for a in ours] == [b.tolist() for b in theirs]
+
+
+def test_a_scipy_without_the_file_gets_the_package_import(monkeypatch) -> None:
+    import scipy.optimize
+
+    from gridform import _scipy_lsa
+
+    monkeypatch.setattr(_scipy_lsa, "_load_alone", lambda: None)
+    assert assignment_solver() is scipy.optimize.linear_sum_assignment

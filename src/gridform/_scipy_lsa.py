@@ -68,12 +68,13 @@ def assignment_solver() -> _Solver:
     >>> assignment_solver() is scipy.optimize.linear_sum_assignment
     True
     """
-    module = _load_alone()
-    solver = getattr(module, "linear_sum_assignment", None)
-    if solver is None:
-        # scipy's layout differs from the one above: import it the documented way
-        from scipy.optimize import linear_sum_assignment as solver  # lazy: ~0.4 s
-    return solver  # type: ignore[no-any-return]
+    solver: _Solver | None = getattr(_load_alone(), "linear_sum_assignment", None)
+    if solver is not None:
+        return solver
+    # scipy's layout differs from the one above: import it the documented way
+    from scipy.optimize import linear_sum_assignment  # lazy: ~0.4 s
+
+    return linear_sum_assignment
 
 
 def linear_sum_assignment(
