@@ -90,3 +90,31 @@ def test_a_passed_deadline_leaves_a_true_bound(seed, looks, gallop):
     assert all(1 <= c <= f for c, f in zip(cut, full)) and cut[0] <= cut[1]
     exact = solve_exact(free, s, t, following=False, lower=1, sum_of_costs_solver=None)
     assert cut[1] <= exact.makespan
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 12),
+    density=st.sampled_from([0.0, 0.15]),
+    rule=st.booleans(),
+)
+def test_the_flows_kept_by_the_bounds_are_the_route_masks_at_the_bound(seed, n, density, rule):
+    """``visit_bounds(flows=...)`` keeps the flow of the least feasible makespan of each
+    semantics, and it is the mask ``route_mask`` solves for itself at that makespan."""
+    from gridform.optimal.routed import route_mask
+
+    s, t, blocked = _blocks(np.random.default_rng(seed), 6, 7, n, density)
+    if len(s) < n or len(t) < n or np.array_equal(np.sort(s, 0), np.sort(t, 0)):
+        return
+    flows: dict = {}
+    found = visit_bounds(~blocked, s, t, rule=rule, flows=flows)
+    assert visit_bounds(~blocked, s, t, rule=rule) == found  # the bounds do not change
+    g = free_graph(~blocked)
+    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    semantics = [True, False] if rule else [True]
+    assert sorted(flows) == sorted(zip(found, semantics))
+    for T, following in flows:
+        kept = route_mask(g, sn, tn, T, following=following, flows=flows)
+        solved = route_mask(g, sn, tn, T, following=following)
+        assert solved is not None and np.array_equal(kept, solved)

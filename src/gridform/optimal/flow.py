@@ -29,7 +29,14 @@ from numpy.typing import NDArray
 from ..exceptions import InvalidInputError, SolverError
 from .network import TimeNetwork
 
-__all__ = ["arc_flows", "augmented_arcs", "flow_arcs", "flow_edges", "flow_feasible"]
+__all__ = [
+    "arc_flows",
+    "augmented_arcs",
+    "flow_arcs",
+    "flow_edges",
+    "flow_feasible",
+    "ortools_max_flow",
+]
 
 IntArray = NDArray[np.int64]
 
@@ -96,7 +103,7 @@ def flow_edges(net: TimeNetwork) -> tuple[IntArray, IntArray, IntArray, int, int
 def _ortools_flow(net: TimeNetwork, *, arcs: bool):
     """OR-Tools' max flow on the network: ``(value, flow on each arc or None)``."""
     rows, cols, caps, size, first = flow_edges(net)
-    return _ortools_max_flow(
+    return ortools_max_flow(
         rows, cols, caps, size, slice(first, first + net.n_arcs) if arcs else None
     )
 
@@ -107,9 +114,17 @@ def _scipy_flow(net: TimeNetwork):
     return _scipy_max_flow(rows, cols, caps, size, slice(first, first + net.n_arcs))
 
 
-def _ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read):
+def ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read):
     """OR-Tools' push-relabel max flow from node ``size - 2`` to ``size - 1`` over the
-    edges ``rows -> cols``: ``(value, flow on the edges[read] or None)``."""
+    edges ``rows -> cols``: ``(value, flow on the edges[read] or None)``.
+
+    Examples
+    --------
+    >>> rows, cols = np.array([2, 2, 0, 1]), np.array([0, 1, 3, 3])
+    >>> value, flow = ortools_max_flow(rows, cols, np.array([1, 2, 5, 1]), 4, slice(2, 4))
+    >>> value, flow.tolist()
+    (2, [1, 1])
+    """
     # (imported here: ~0.15 s, and only the exact stage of large instances needs it)
     from ortools.graph.python import max_flow
 
@@ -123,7 +138,7 @@ def _ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int,
 
 
 def _scipy_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read: slice):
-    """scipy's Edmonds–Karp max flow, as :func:`_ortools_max_flow`. Parallel edges add
+    """scipy's Edmonds–Karp max flow, as :func:`ortools_max_flow`. Parallel edges add
     up; the edges read must each join two nodes no other edge joins."""
     from scipy.sparse import csr_array
     from scipy.sparse.csgraph import maximum_flow
@@ -267,4 +282,4 @@ def augmented_arcs(net: TimeNetwork, routed: IntArray, routed_arcs: IntArray) ->
 def _edge_flows(rows: IntArray, cols: IntArray, caps: IntArray, size: int):
     """A max flow from node ``size - 2`` to ``size - 1``: ``(value, flow on each edge)``
     (OR-Tools'; no two edges join the same two nodes)."""
-    return _ortools_max_flow(rows, cols, caps, size, slice(None))
+    return ortools_max_flow(rows, cols, caps, size, slice(None))
