@@ -287,3 +287,32 @@ def test_the_layered_search_reaches_every_target_within_the_threshold(seed, n, l
     elif (match < 0).any():  # a Hall set on the full matrix
         assert np.array_equal(near, via >= 0) and near.sum() < agents.sum()
         assert th < threshold_bottleneck(full)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    n=st.integers(1, 12),
+    density=st.floats(0.05, 0.9),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_a_matching_grown_from_a_start_is_maximum(n, density, seed):
+    """``max_matching(p, n, start)`` is a matching of the pairs of the same size as
+    scipy's maximum bipartite matching, whatever matching it starts from (one of
+    pairs not all in ``p`` included)."""
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import maximum_bipartite_matching
+
+    rng = np.random.default_rng(seed)
+    adj = rng.random((n, n)) < density
+    r, c = np.nonzero(adj)
+    p = gm.Pairs(r.astype(np.int64), c.astype(np.int64), np.ones(len(r), dtype=np.int64))
+    best = int((maximum_bipartite_matching(csr_array(adj.astype(np.int8))) >= 0).sum())
+    other = rng.random((n, n)) < density  # a start on other pairs, some not in p
+    r2, c2 = (a.astype(np.int64) for a in np.nonzero(other))
+    start = gm.max_matching(gm.Pairs(r2, c2, np.ones(len(r2), dtype=np.int64)), n)
+    for begin in (None, start, gm.max_matching(p, n)):
+        got = gm.max_matching(p, n, begin)
+        rows = np.flatnonzero(got >= 0)
+        assert adj[rows, got[rows]].all()  # pairs of p only
+        assert len(set(got[rows].tolist())) == len(rows)  # each target once
+        assert len(rows) == best

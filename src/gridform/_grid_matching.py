@@ -156,24 +156,44 @@ def _nearest_l1(
     return np.where(found, dist, np.inf), np.where(found, which, -1).astype(np.int64)
 
 
-def max_matching(p: Pairs, n: int) -> NDArray[np.int64]:
+def max_matching(p: Pairs, n: int, start: NDArray[np.int64] | None = None) -> NDArray[np.int64]:
     """A maximum matching of the pairs: the target of each agent, -1 if unmatched.
 
     OR-Tools' max flow (push-relabel) from a source through the agents and the
     targets to a sink. (scipy's ``maximum_bipartite_matching`` ran 107 s on one
     threshold graph of 10,000 agents, 420,000 pairs, Paris_1_256: measured.)
+
+    ``start``, a matching (the target of each agent, -1: none; its pairs not among
+    ``p`` are dropped), is grown instead of starting empty: the flow runs on its
+    residual graph (its pairs reversed, the source feeding only the agents it leaves
+    unmatched, the sink taking only its unmatched targets), so the flow needed is
+    only the augmenting paths missing, and the pairs the flow crosses change sides.
+
+    Examples
+    --------
+    >>> p = Pairs(np.array([0, 0, 1]), np.array([0, 1, 0]), np.array([1, 1, 1]))
+    >>> max_matching(p, 2).tolist() in ([0, -1], [1, 0])
+    True
+    >>> max_matching(p, 2, start=np.array([0, -1])).tolist()
+    [1, 0]
     """
     from ortools.graph.python import max_flow  # lazy: OR-Tools loads slowly
 
-    every = np.arange(n, dtype=np.int32)
+    on = np.zeros(len(p.rows), dtype=bool) if start is None else start[p.rows] == p.cols
+    free_row, free_col = np.ones(n, dtype=bool), np.ones(n, dtype=bool)
+    free_row[p.rows[on]], free_col[p.cols[on]] = False, False
+    rows, cols = np.flatnonzero(free_row), np.flatnonzero(free_col)
     src, sink = 2 * n, 2 * n + 1
-    tails = np.concatenate([np.full(n, src, np.int32), p.rows.astype(np.int32), n + every])
-    heads = np.concatenate([every, (n + p.cols).astype(np.int32), np.full(n, sink, np.int32)])
+    tails = np.concatenate([np.full(len(rows), src), np.where(on, n + p.cols, p.rows), n + cols])
+    heads = np.concatenate([rows, np.where(on, p.rows, n + p.cols), np.full(len(cols), sink)])
     flow = max_flow.SimpleMaxFlow()
-    arcs = flow.add_arcs_with_capacity(tails, heads, np.ones(len(tails), dtype=np.int64))
+    arcs = flow.add_arcs_with_capacity(
+        tails.astype(np.int32), heads.astype(np.int32), np.ones(len(tails), dtype=np.int64)
+    )
     if flow.solve(src, sink) != flow.OPTIMAL:
         raise SolverError("OR-Tools' max flow did not solve the matching")
-    used = np.asarray(flow.flows(np.asarray(arcs)[n : n + len(p.rows)])) > 0
+    crossed = np.asarray(flow.flows(np.asarray(arcs)[len(rows) : len(rows) + len(p.rows)])) > 0
+    used = on != crossed  # a start pair stays unless crossed back; a new one is taken
     col_of_row = np.full(n, -1, dtype=np.int64)
     col_of_row[p.rows[used]] = p.cols[used]
     return col_of_row
@@ -274,11 +294,13 @@ def _test(
     pairs: Pairs,
     th: int,
     complete: int,
-) -> tuple[Pairs, NDArray[np.int64] | None, float]:
+    start: NDArray[np.int64] | None = None,
+) -> tuple[Pairs, NDArray[np.int64] | None, float, NDArray[np.int64]]:
     """Is threshold ``th`` feasible? Returns the pairs (with any added), the perfect
-    matching (None if infeasible) and, when infeasible, the next threshold worth
-    testing (a proven lower bound of the bottleneck; inf: no perfect matching).
-    ``pairs`` holds every pair of distance ``<= complete``.
+    matching (None if infeasible), when infeasible the next threshold worth
+    testing (a proven lower bound of the bottleneck; inf: no perfect matching), and
+    the largest matching found (for the next test's ``start``, see
+    :func:`max_matching`). ``pairs`` holds every pair of distance ``<= complete``.
 
     From a maximum matching of the candidates ``<= th``, rounds of the alternating
     search on the whole graph (:func:`_layers`) each add a pair per target reached
@@ -287,14 +309,14 @@ def _test(
     """
     n = len(s_nodes)
     deadline = deadline_now()
-    col_of_row = max_matching(pairs.within(th), n)
+    col_of_row = max_matching(pairs.within(th), n, start)
     new: list[Pairs] = []  # merged when they outnumber the pairs (a merge sorts them all)
     while True:
         check_expired(deadline, what="the bottleneck assignment")
         if (col_of_row >= 0).all():
-            return _merged(pairs, new), col_of_row, float(th)
+            return _merged(pairs, new), col_of_row, float(th), col_of_row
         if th <= complete:  # every pair <= th is known: no perfect matching exists
-            return _merged(pairs, new), None, float(th + 1)
+            return _merged(pairs, new), None, float(th + 1), col_of_row
         found, via, agents = _layers(g, s_nodes, t_nodes, col_of_row, th)
         new.append(found)
         if sum(len(p.rows) for p in new) > max(len(pairs.rows), 4 * n):  # amortised
@@ -303,7 +325,7 @@ def _test(
         taken[col_of_row[col_of_row >= 0]] = True
         if not ((via >= 0) & ~taken).any():  # a Hall set: nothing within th leaves Y
             more, nxt = _hall_next(g, s_nodes, t_nodes, agents, via >= 0)
-            return _merged(pairs, [*new, more]), None, nxt
+            return _merged(pairs, [*new, more]), None, nxt, col_of_row
         col_of_row = _augment(via, col_of_row)
 
 
@@ -349,15 +371,16 @@ def certified_bottleneck(
     """
     lo, th, step = int(lower), int(lower), 0
     found: tuple[int, NDArray[np.int64]] | None = None
+    last = None  # the largest matching of the last test: each test grows it
     if upper is not None and lo < upper and (cap is None or upper <= cap):
-        pairs, m, _ = _test(g, s_nodes, t_nodes, pairs, int(upper), complete)
+        pairs, m, _, last = _test(g, s_nodes, t_nodes, pairs, int(upper), complete)
         found = None if m is None else (int(upper), m)
     while found is None:  # gallop up from the lower bound
         if cap is not None and th > cap:
             th = int(cap)
             if lo > cap:
                 return lo, np.zeros(0, dtype=np.int64), pairs
-        pairs, match, nxt = _test(g, s_nodes, t_nodes, pairs, th, complete)
+        pairs, match, nxt, last = _test(g, s_nodes, t_nodes, pairs, th, complete, last)
         if match is not None:
             found = (th, match)
             break
@@ -370,7 +393,7 @@ def certified_bottleneck(
     hi, match = found
     while lo < hi:  # bisect between the proven lower bound and the feasible threshold
         mid = (lo + hi) // 2
-        pairs, m, nxt = _test(g, s_nodes, t_nodes, pairs, mid, complete)
+        pairs, m, nxt, last = _test(g, s_nodes, t_nodes, pairs, mid, complete, last)
         if m is not None:
             hi, match = mid, m
         else:
