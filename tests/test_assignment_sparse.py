@@ -178,6 +178,26 @@ def test_window_searches_keep_the_memory_limit():
     assert sorted(perm.tolist()) == list(range(len(t)))
 
 
+def test_the_window_memory_counts_every_axis_in_3d():
+    """In 3-D a target's window is a cube: the estimate holds the fields searched,
+    and a limit between the square's and the cube's estimate refuses the search."""
+    from gridform.exceptions import ResourceLimitError
+    from gridform.limits import memory_limit, window_fields_memory
+
+    free = np.ones((12, 12, 12), dtype=bool)
+    t = np.argwhere(free)[::97][:8]
+    search = sa.SparseSearch(free, t)
+    r = 3
+    need = window_fields_memory(free.shape, len(t), r)
+    assert need == 2 * len(t) * (2 * r + 1) ** 3
+    square = 2 * len(t) * (2 * r + 1) ** 2  # what counting two axes gave
+    with memory_limit((square + need) // 2):
+        with pytest.raises(ResourceLimitError, match="the window searches"):
+            search.search(r, lambda fn, jobs: [fn(j) for j in jobs])
+    search.search(r, lambda fn, jobs: [fn(j) for j in jobs])
+    assert search.fields is not None and 2 * search.fields.data.nbytes <= need
+
+
 def test_windows_beyond_the_work_cap_only_while_the_pairs_are_few(monkeypatch):
     """Above WINDOW_WORK the windows are still searched, up to WINDOW_WORK_FEW cells,
     when few pairs lie within the radius (spread agents), not for compact groups."""

@@ -60,6 +60,7 @@ __all__ = [
     "SparseCosts",
     "SparseSearch",
     "WindowFields",
+    "fields_searched",
     "flip_path",
     "nearest_l1_pairs",
     "pairs_within",
@@ -718,7 +719,8 @@ def sparse_bfs_assignment(
             total = max(total, int(np.minimum(got[every, minsum], far).sum()))
             check_expired(deadline, what="the min-sum lower bound")
     if fields and bfs.limit < b:  # the fields the paths are read off (and the steps: >= b)
-        need = transition_memory(free.shape, n, bfs=True, dense_pairs=False, span=b, radius=b)
+        radius = b if fields_searched(bfs, float(b)) else 0  # 3-D: else per-agent searches
+        need = transition_memory(free.shape, n, bfs=True, dense_pairs=False, span=b, radius=radius)
         check_memory(need, what=f"a transition of {n} agents whose bottleneck is {b}")
     kept = path_fields(bfs, float(b), run) if fields else None
     cache = FieldCache(
@@ -789,11 +791,23 @@ def path_fields(
     [[[255, 2, 1, 0]]]
     """
     if bfs.limit < b:
-        window = np.minimum(2.0 * b + 1.0, np.asarray(bfs.free.shape)).prod()
-        if bfs.free.ndim == 3 and len(bfs.t) * window > FIELDS_3D_BYTES:
+        if not fields_searched(bfs, b):
             return None
         bfs.search(b, run)
     return bfs.fields
+
+
+def fields_searched(bfs: SparseSearch, b: float) -> bool:
+    """Does :func:`path_fields` search the window fields up to ``b`` (always in 2-D;
+    in 3-D while they take at most :data:`FIELDS_3D_BYTES`)?
+
+    Examples
+    --------
+    >>> fields_searched(SparseSearch(np.ones((64, 64, 64), bool), np.zeros((10_000, 3), int)), 73)
+    False
+    """
+    window = np.minimum(2.0 * b + 1.0, np.asarray(bfs.free.shape)).prod()
+    return bool(bfs.free.ndim != 3 or len(bfs.t) * window <= FIELDS_3D_BYTES)
 
 
 def flip_path(

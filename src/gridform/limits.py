@@ -285,14 +285,14 @@ def transition_memory(
 def window_fields_memory(shape: tuple[int, ...], n_agents: int, radius: int) -> int:
     """Bytes of the sparse path's target fields searched up to ``radius``.
 
-    Each of the ``n_agents`` targets keeps its BFS field on the square window of
-    side ``2 radius + 1`` around it (clipped to the grid), in the smallest unsigned
-    type that holds ``radius`` (``_sparse_assignment.WindowFields``), twice over
-    while a search replaces the fields of a smaller radius.
+    Each of the ``n_agents`` targets keeps its BFS field on the square (3-D: cubic)
+    window of side ``2 radius + 1`` around it (clipped to the grid), in the smallest
+    unsigned type that holds ``radius`` (``_sparse_assignment.WindowFields``), twice
+    over while a search replaces the fields of a smaller radius.
 
     Parameters
     ----------
-    shape : (int, int)
+    shape : (int, int) or (int, int, int)
         The grid.
     n_agents : int
         The targets.
@@ -305,13 +305,20 @@ def window_fields_memory(shape: tuple[int, ...], n_agents: int, radius: int) -> 
     '2.7 GiB'
     >>> window_fields_memory((1024, 1024), 100_000, 0)
     0
+
+    In 3-D every axis counts (10,000 drones in 64^3, radius 10: a cube of 21^3 each):
+
+    >>> window_fields_memory((64, 64, 64), 10_000, 10) == 2 * 10_000 * 21**3
+    True
     """
     r = int(radius)
     if r <= 0:
         return 0
-    side = [min(2 * r + 1, int(v)) for v in shape[-2:]]
+    cells = 1
+    for v in shape:  # every axis of the window (2-D: a square, 3-D: a cube)
+        cells *= min(2 * r + 1, int(v))
     item = 1 if r < 255 else 2 if r < 65535 else 4
-    return 2 * int(n_agents) * side[0] * side[1] * item
+    return 2 * int(n_agents) * cells * item
 
 
 def simulation_memory(
