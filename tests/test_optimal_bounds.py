@@ -92,29 +92,27 @@ def test_a_passed_deadline_leaves_a_true_bound(seed, looks, gallop):
     assert cut[1] <= exact.makespan
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 10_000),
     n=st.integers(2, 12),
     density=st.sampled_from([0.0, 0.15]),
+    extra=st.integers(0, 6),
     rule=st.booleans(),
 )
-def test_the_flows_kept_by_the_bounds_are_the_route_masks_at_the_bound(seed, n, density, rule):
-    """``visit_bounds(flows=...)`` keeps the flow of the least feasible makespan of each
-    semantics, and it is the mask ``route_mask`` solves for itself at that makespan."""
-    from gridform.optimal.routed import route_mask
+def test_the_value_alone_is_the_value_of_the_flow_on_the_edges(seed, n, density, extra, rule):
+    """The value of a makespan test (OR-Tools) is the value of scipy's Dinic, whose
+    flow the routes are read from, at every makespan from the span up."""
+    from gridform.optimal.bounds import static_flow
 
     s, t, blocked = _blocks(np.random.default_rng(seed), 6, 7, n, density)
-    if len(s) < n or len(t) < n or np.array_equal(np.sort(s, 0), np.sort(t, 0)):
+    if len(s) < n or len(t) < n:
         return
-    flows: dict = {}
-    found = visit_bounds(~blocked, s, t, rule=rule, flows=flows)
-    assert visit_bounds(~blocked, s, t, rule=rule) == found  # the bounds do not change
     g = free_graph(~blocked)
     sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
-    semantics = [True, False] if rule else [True]
-    assert sorted(flows) == sorted(zip(found, semantics))
-    for T, following in flows:
-        kept = route_mask(g, sn, tn, T, following=following, flows=flows)
-        solved = route_mask(g, sn, tn, T, following=following)
-        assert solved is not None and np.array_equal(kept, solved)
+    span = cell_distances(g, sn) + cell_distances(g, tn)
+    hold = holds(g, sn, tn) if rule else None
+    T = int(span[np.isfinite(span)].max(initial=0)) // 2 + extra
+    value, none = static_flow(g, sn, tn, span, T, not rule, edges=False, hold=hold)
+    dinic, edge = static_flow(g, sn, tn, span, T, not rule, edges=True, hold=hold)
+    assert none is None and edge is not None and value == dinic

@@ -8,8 +8,8 @@ the paper's rule a cell is entered only if it was free the step before, so two
 visits are at least one free step apart and at most ``floor((L(v) + 1) / 2)``
 agents visit ``v``. The walks of any plan therefore carry a flow of value N on the
 grid's static graph from the starts to the targets in which cell ``v`` carries at
-most that many agents. When the maximum flow (OR-Tools' push-relabel) is less,
-makespan ``T`` is impossible.
+most that many agents. When the maximum flow is less, makespan ``T`` is
+impossible.
 
 **Packed blocks under the rule** (:func:`holds`): a cell becomes free only when its
 agent moves into a cell that was free the step before, so the free cells spread at
@@ -43,7 +43,7 @@ from ..limits import Deadline
 from .flow import ortools_max_flow
 from .network import cell_distances
 
-__all__ = ["StaticFlows", "holds", "static_flow", "visit_bound", "visit_bounds"]
+__all__ = ["holds", "static_flow", "visit_bound", "visit_bounds"]
 
 
 def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
@@ -86,53 +86,54 @@ def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool 
     flow on each grid edge, ``(V, 4)`` in the order of ``g.nbr`` (agents ``u -> v``).
     ``hold``: :func:`holds`, for the rule (None: 1 everywhere).
 
-    Solved by OR-Tools' push-relabel (:func:`~gridform.optimal.flow.ortools_max_flow`,
-    as every flow that plans are read from): on the 1024 x 1024 map of 100,000 agents
-    it took 15.9 s where scipy's Dinic took 74.4 s (``docs/benchmarks.md``).
+    The value alone (every test of a makespan) is OR-Tools' push-relabel
+    (:func:`~gridform.optimal.flow.ortools_max_flow`): on the 1024 x 1024 map of
+    100,000 agents it took 15.9 s where scipy's Dinic took 74.4 s
+    (``benchmarks/bench_static_flow.py``); a max flow's value is unique. The flow on
+    the edges, which :func:`gridform.optimal.routed.route_mask` turns into routes, is
+    scipy's Dinic: push-relabel returns another max flow whose routes made worse
+    routed plans (room-64-64-8 blocks of 64 agents under the rule: 162 steps against
+    156, ``docs/benchmarks.md``, "The static flows on OR-Tools").
     """
     n, V = len(s), len(g.cells)
     steps = T - span + 1
     if hold is None:
         hold = np.ones(V)
     cap = steps if following else np.floor((steps - hold) / 2) + 1
-    cap = np.clip(np.nan_to_num(cap, nan=0.0, neginf=0.0), 0, n).astype(np.int64)
+    cap = np.clip(np.nan_to_num(cap, nan=0.0, neginf=0.0), 0, n).astype(np.int32)
     u = np.repeat(np.arange(V), g.nbr.shape[1])
     v = g.nbr.ravel()
     has = v >= 0
-    n_moves = int(has.sum())
-    # cell v is split into 2v (in) -> 2v + 1 (out) of capacity cap[v]; the source is
-    # 2V, the sink 2V + 1; every edge joins its own pair of nodes
-    rows = np.concatenate([2 * np.arange(V), 2 * u[has] + 1, np.full(n, 2 * V), 2 * tg + 1])
-    cols = np.concatenate([2 * np.arange(V) + 1, 2 * v[has], 2 * s, np.full(n, 2 * V + 1)])
-    caps = np.concatenate([cap, np.full(n_moves, n), np.ones(2 * n, dtype=np.int64)])
-    read = slice(V, V + n_moves) if edges else None
-    value, moved = ortools_max_flow(rows, cols, caps.astype(np.int64), 2 * V + 2, read)
-    if moved is None:
-        return int(value), None
+    source, sink = 2 * V, 2 * V + 1
+    # cell v is split into 2v (in) -> 2v + 1 (out) of capacity cap[v]; every edge
+    # joins its own pair of nodes
+    rows = np.concatenate([2 * np.arange(V), 2 * u[has] + 1, np.full(n, source), 2 * tg + 1])
+    cols = np.concatenate([2 * np.arange(V) + 1, 2 * v[has], 2 * s, np.full(n, sink)])
+    vals = np.concatenate([cap, np.full(int(has.sum()), n), np.ones(2 * n)]).astype(np.int32)
+    if not edges:
+        return int(ortools_max_flow(rows, cols, vals.astype(np.int64), 2 * V + 2, None)[0]), None
+    return _dinic_edges(rows, cols, vals, V, (u, v, has), g.nbr.shape)
+
+
+def _dinic_edges(rows, cols, vals, V: int, moves, shape: tuple[int, ...]):
+    """scipy's Dinic on the static flow's edges: its value and the flow on each grid
+    edge (``moves``: the tails, heads and which heads exist, of the grid's edges)."""
+    u, v, has = moves
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import maximum_flow
+
+    graph = csr_array((vals, (rows, cols)), shape=(2 * V + 2, 2 * V + 2))
+    graph.sum_duplicates()
+    res = maximum_flow(graph, 2 * V, 2 * V + 1, method="dinic")
     edge = np.zeros(len(v), dtype=np.int64)
-    edge[has] = moved
-    return int(value), np.maximum(edge, 0).reshape(g.nbr.shape)
+    flow = res.flow.tocsr()
+    edge[has] = np.asarray(flow[2 * u[has] + 1, 2 * v[has]]).ravel()
+    return int(res.flow_value), np.maximum(edge, 0).reshape(shape)
 
 
-#: the static flows that carried every agent, by ``(T, following)``: their flow on
-#: each grid edge (what :func:`gridform.optimal.routed.route_mask` reads), kept by
-#: :func:`visit_bounds` for the least ``T`` of each semantics (the same inputs give
-#: the same flow, so a later ``route_mask`` at that ``T`` need not solve it again)
-StaticFlows = dict[tuple[int, bool], NDArray[np.int64]]
-
-
-def _feasible(g: FreeGraph, s, tg, span, T: int, following: bool, hold=None,
-              flows: StaticFlows | None = None) -> bool:  # fmt: skip
-    """Whether the static flow of makespan ``T`` carries every agent (module doc);
-    the flow of one that does is kept in ``flows`` (the least ``T`` only)."""
-    value, edge = static_flow(g, s, tg, span, T, following, edges=flows is not None, hold=hold)
-    if value < len(s) or flows is None or edge is None:
-        return value >= len(s)
-    for key in [k for k in flows if k[1] == following and k[0] > T]:
-        del flows[key]
-    if not any(k[1] == following and k[0] < T for k in flows):
-        flows[(T, following)] = edge
-    return True
+def _feasible(g: FreeGraph, s, tg, span, T: int, following: bool, hold=None) -> bool:
+    """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
+    return static_flow(g, s, tg, span, T, following, edges=False, hold=hold)[0] >= len(s)
 
 
 def visit_bound(
@@ -192,7 +193,6 @@ def visit_bounds(
     upper: int | None = None,
     rule: bool = True,
     deadline: Deadline | None = None,
-    flows: StaticFlows | None = None,
 ) -> tuple[int, ...]:
     """:func:`visit_bound` with following, then (``rule``) under the paper's rule.
 
@@ -209,9 +209,6 @@ def visit_bounds(
         Also the bound of the paper's rule.
     deadline : Deadline, optional
         Stop the searches when it passes (see above).
-    flows : dict, optional
-        Filled with the flow of the least makespan found feasible for each
-        semantics (:data:`StaticFlows`), for :func:`~gridform.optimal.routed.route_mask`.
 
     Returns
     -------
@@ -231,10 +228,9 @@ def visit_bounds(
         return (max(lower, 0),) * (2 if rule else 1)
     span = cell_distances(g, s) + cell_distances(g, tg)
     stop = deadline if deadline is not None else _NO_DEADLINE
-    found = [_search(g, s, tg, span, True, lower, upper, stop=stop, flows=flows)]
+    found = [_search(g, s, tg, span, True, lower, upper, stop=stop)]
     if rule:
-        hold = holds(g, s, tg)
-        found.append(_search(g, s, tg, span, False, found[0], upper, hold, stop, flows))
+        found.append(_search(g, s, tg, span, False, found[0], upper, holds(g, s, tg), stop))
     return tuple(found)
 
 
@@ -243,14 +239,13 @@ _NO_DEADLINE = Deadline(None)
 
 
 def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int | None,
-            hold=None, stop: Deadline = _NO_DEADLINE,
-            flows: StaticFlows | None = None) -> int:  # fmt: skip
+            hold=None, stop: Deadline = _NO_DEADLINE) -> int:  # fmt: skip
     """The least ``T >= lower`` the static flow does not refute (gallop, then bisect);
     every makespan below ``lo`` is refuted, so ``lo`` is a bound when ``stop`` passes."""
     lo = max(int(lower), 1)
     if upper is None:  # gallop: lo, lo + 1, lo + 3, ... until one is not refuted
         step, ceiling = 1, len(g.cells) * len(s) + 1  # no solvable instance needs more
-        while not _feasible(g, s, tg, span, lo + step - 1, following, hold, flows):
+        while not _feasible(g, s, tg, span, lo + step - 1, following, hold):
             lo, step = lo + step, 2 * step
             if lo > ceiling or stop.expired():
                 return lo
@@ -259,6 +254,6 @@ def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int |
         hi = max(int(upper), lo)
     while lo < hi and not stop.expired():
         mid = (lo + hi) // 2
-        ok = _feasible(g, s, tg, span, mid, following, hold, flows)
+        ok = _feasible(g, s, tg, span, mid, following, hold)
         lo, hi = (lo, mid) if ok else (mid + 1, hi)
     return lo

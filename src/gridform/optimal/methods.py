@@ -70,7 +70,7 @@ from ..des import run_engine
 from ..exceptions import GridformError
 from ..graph import free_graph
 from ..limits import Deadline
-from .bounds import StaticFlows, visit_bounds
+from .bounds import visit_bounds
 from .network import cell_distances
 from .planner import ExactResult, model_of_trajectory, solve_exact
 from .routed import routed_plan
@@ -309,12 +309,10 @@ def apply_method(plan, *, method: str, time_limit: float | None):
     if auto and static_arcs(free) > max(AUTO_STATIC_ARCS, flow_cap):
         return _without_static(plan, free, _left(time_limit, t0), t0)
     deadline = Deadline.after(time_limit)
-    # the visit-count bounds (cheap: a max flow on the grid per makespan tried); the
-    # flow at the bound is kept for the routed flow's routes
-    flows: StaticFlows = {}
+    # the visit-count bounds (cheap: a max flow on the grid per makespan tried)
     bounds = visit_bounds(free, plan.start, plan.target, lower=m.lb_makespan,
                           upper=m.makespan, rule=not plan.following,
-                          deadline=deadline, flows=flows)  # fmt: skip
+                          deadline=deadline)  # fmt: skip
     lb_f, lb = bounds[0], bounds[-1]
     if (auto and m.makespan <= lb) or deadline.expired():  # at the bound, or out of time
         return _mark(plan, method, lb, False, time.perf_counter() - t0)
@@ -331,7 +329,7 @@ def apply_method(plan, *, method: str, time_limit: float | None):
             best, lb = _windowed(best, free, lb, auto, _left(time_limit, t0))
         if best.metrics.makespan > lb:
             best, routed = _routed(best, free, lb, _routed_arcs(best) if auto else None,
-                                   _left(time_limit, t0), flows), True  # fmt: skip
+                                   _left(time_limit, t0)), True  # fmt: skip
         if best.metrics.makespan <= lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
     if auto and t_flow < lb_f:
@@ -464,15 +462,13 @@ def _routed_arcs(plan) -> int:
     return max(AUTO_ROUTED_ARCS, AUTO_ROUTED_ARCS_PER_STEP * int(plan.metrics.sum_of_costs))
 
 
-def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None,
-            flows: StaticFlows | None = None):  # fmt: skip
-    """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter
-    (``flows``: the static flows the bounds kept, as for ``routed_plan``)."""
+def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
+    """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter."""
     if _out_of_time(time_limit):
         return best
     res = routed_plan(free, best.start, best.target, following=best.following, lower=lower,
                       upper=best.metrics.makespan, max_arcs=max_arcs,
-                      time_limit=time_limit, flows=flows)  # fmt: skip
+                      time_limit=time_limit)  # fmt: skip
     if res.trajectory is None:
         return best
     cand = _as_plan(best, res.trajectory, best.metrics.method, lower, False, 0.0)

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from .._typing import BoolGrid, Cells, Trajectory
 from ..graph import FreeGraph, free_graph
-from .bounds import StaticFlows, holds, static_flow
+from .bounds import holds, static_flow
 from .flow import arc_flows
 from .network import TimeNetwork, cell_distances, time_network
 from .planner import FLOW_SECONDS_PER_ARC, without_cycles
@@ -81,8 +81,7 @@ class _Trees:
     target: BoolArray  # (V,): in a target tree
 
 
-def route_mask(g: FreeGraph, start: IntArray, target: IntArray, T: int, *, following: bool,
-               flows: StaticFlows | None = None):  # fmt: skip
+def route_mask(g: FreeGraph, start: IntArray, target: IntArray, T: int, *, following: bool):
     """The moves of the static flow of makespan ``T`` (a ``(V, 4)`` bool mask), or None.
 
     None when the static flow does not carry every agent (``T`` is refuted by the
@@ -98,10 +97,6 @@ def route_mask(g: FreeGraph, start: IntArray, target: IntArray, T: int, *, follo
         The makespan of the static flow's capacities.
     following : bool
         The capacities of following (else those of the paper's rule).
-    flows : dict, optional
-        The static flows :func:`~gridform.optimal.bounds.visit_bounds` kept for
-        these cells, starts and targets: the one of ``(T, following)`` is read,
-        not solved again.
 
     Examples
     --------
@@ -111,8 +106,6 @@ def route_mask(g: FreeGraph, start: IntArray, target: IntArray, T: int, *, follo
     >>> route_mask(g, np.array([0]), np.array([2]), 2, following=True).astype(int).tolist()
     [[0, 0, 0, 1], [0, 0, 0, 1], [0, 0, 0, 0]]
     """
-    if flows is not None and (T, following) in flows:
-        return flows[(T, following)] > 0
     span = cell_distances(g, start) + cell_distances(g, target)
     hold = None if following else holds(g, start, target)
     value, edge = static_flow(g, start, target, span, T, following, hold=hold)
@@ -273,7 +266,6 @@ def routed_plan(
     upper: int,
     max_arcs: int | None = None,
     time_limit: float | None = None,
-    flows: StaticFlows | None = None,
 ) -> RoutedPlan:
     """The least makespan in ``[lower, upper)`` whose routed network has a plan.
 
@@ -308,8 +300,6 @@ def routed_plan(
         Seconds: a network whose max flow would overrun them (estimated from the
         last one's time per arc, or :data:`~gridform.optimal.planner.FLOW_SECONDS_PER_ARC`)
         is not solved.
-    flows : dict, optional
-        As for :func:`route_mask`.
 
     Examples
     --------
@@ -329,9 +319,7 @@ def routed_plan(
     s = g.node[tuple(start.T)].astype(np.int64)
     tg = g.node[tuple(target.T)].astype(np.int64)
     lower = max(int(lower), 1)
-    routes = (
-        route_mask(g, s, tg, lower, following=following, flows=flows) if lower < upper else None
-    )
+    routes = route_mask(g, s, tg, lower, following=following) if lower < upper else None
     if routes is None:
         return RoutedPlan(None, None, (), 0)
     dist = (cell_distances(g, s), cell_distances(g, tg))
