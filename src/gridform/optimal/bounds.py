@@ -82,10 +82,35 @@ def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
 
 def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True,
                  hold: NDArray[np.float64] | None = None):  # fmt: skip
-    """The static flow of makespan ``T`` (module doc): its value and (``edges``) the
-    flow on each grid edge, ``(V, 4)`` in the order of ``g.nbr`` (agents ``u -> v``).
-    ``hold``: :func:`holds`, for the rule (None: 1 everywhere).
+    """The static flow of makespan ``T`` (module doc).
 
+    Parameters
+    ----------
+    g : FreeGraph
+        The free cells.
+    s, tg : (N,) int arrays
+        Start and target nodes.
+    span : (V,) float array
+        Each cell's distance from the nearest start plus to the nearest target.
+    T : int
+        The makespan whose capacities the cells get.
+    following : bool
+        The capacities of following (else those of the paper's rule).
+    edges : bool
+        Also return the flow on each grid edge.
+    hold : (V,) float array, optional
+        :func:`holds`, for the rule (None: 1 everywhere).
+
+    Returns
+    -------
+    value : int
+        The flow's value (``N`` when ``T`` is not refuted).
+    edge : (V, k) int64 array or None
+        With ``edges``, the flow on each grid edge in the order of ``g.nbr`` (agents
+        ``u -> v``).
+
+    Notes
+    -----
     The value alone (every test of a makespan) is OR-Tools' push-relabel
     (:func:`~gridform.optimal.flow.ortools_max_flow`): on the 1024 x 1024 map of
     100,000 agents it took 15.9 s where scipy's Dinic took 74.4 s

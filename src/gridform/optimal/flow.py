@@ -115,8 +115,25 @@ def _scipy_flow(net: TimeNetwork):
 
 
 def ortools_max_flow(rows: IntArray, cols: IntArray, caps: IntArray, size: int, read):
-    """OR-Tools' push-relabel max flow from node ``size - 2`` to ``size - 1`` over the
-    edges ``rows -> cols``: ``(value, flow on the edges[read] or None)``.
+    """OR-Tools' push-relabel max flow from node ``size - 2`` to ``size - 1``.
+
+    Parameters
+    ----------
+    rows, cols : (E,) int arrays
+        The edges ``rows[e] -> cols[e]``.
+    caps : (E,) int array
+        Their capacities.
+    size : int
+        The number of nodes; the source is ``size - 2``, the sink ``size - 1``.
+    read : slice or None
+        The edges whose flow is returned (None: none).
+
+    Returns
+    -------
+    value : int
+        The maximum flow's value.
+    flow : (k,) int64 array or None
+        The flow on ``edges[read]``.
 
     Examples
     --------
