@@ -89,7 +89,9 @@ def test_a_small_solve_imports_neither_scipy_optimize_nor_csgraph() -> None:
     )
     mods = _modules_after(code)
     assert "scipy.optimize" not in mods
-    assert not [m for m in mods if m.startswith("scipy.sparse.csgraph")]
+    # csgraph beyond what scipy.sparse itself imports (scipy < 1.16 imports it with it)
+    base = set(_modules_after("import scipy.sparse"))
+    assert not [m for m in mods if m.startswith("scipy.sparse.csgraph") and m not in base]
 
 
 def test_the_scipy_check_of_a_small_solve_can_fail() -> None:
