@@ -158,6 +158,43 @@ def test_the_arc_budget_is_kept():
 
 
 @pytest.mark.parametrize("following", [False, True])
+def test_the_screen_stops_before_the_routes_only_far_over_the_budget(monkeypatch, following):
+    """The bound's OR-Tools flow screens the routed flow: its network far over the
+    budget returns no plan without solving the routes (route_mask is never called);
+    within the factor the search is the one without a screen."""
+    import gridform.optimal.routed as routed_mod
+    from gridform.optimal.bounds import visit_bounds as bounds_of
+
+    s, t, blocked = _blocks(np.random.default_rng(3), 12, 12, 20, 0.1)
+    free = ~blocked
+    flows: dict = {}
+    lb = bounds_of(free, s, t, rule=not following, flows=flows)[-1]
+    screen = flows[(lb, following)] > 0
+    plain = routed_plan(free, s, t, following=following, lower=lb, upper=lb + 60)
+    assert plain.n_arcs > 0
+    # a budget the screen's network exceeds more than SCREEN_FACTOR times
+    g = free_graph(free)
+    sn, tn = g.node[s[:, 0], s[:, 1]], g.node[t[:, 0], t[:, 1]]
+    dist = (routed_mod.cell_distances(g, sn), routed_mod.cell_distances(g, tn))
+    trial = routed_mod._network(free, g, dist, sn, tn, lb, screen,
+                                routed_mod._trees(g, screen, sn, tn), not following)  # fmt: skip
+    tight = trial.n_arcs // (routed_mod.SCREEN_FACTOR + 1)
+    loose = plain.n_arcs * 10
+    same = routed_plan(free, s, t, following=following, lower=lb, upper=lb + 60,
+                       max_arcs=loose, screen=screen)  # fmt: skip
+    assert same.tried == routed_plan(free, s, t, following=following, lower=lb, upper=lb + 60,
+                                     max_arcs=loose).tried  # fmt: skip
+
+    def never(*args, **kwargs):
+        raise AssertionError("the routes were solved")
+
+    monkeypatch.setattr(routed_mod, "route_mask", never)
+    stopped = routed_plan(free, s, t, following=following, lower=lb, upper=lb + 60,
+                          max_arcs=tight, screen=screen)  # fmt: skip
+    assert stopped.trajectory is None and stopped.tried == () and stopped.n_arcs == 0
+
+
+@pytest.mark.parametrize("following", [False, True])
 def test_auto_uses_the_routed_flow_on_big_networks(monkeypatch, following):
     """With AUTO_FLOW_ARCS below the network's size (and no windowed repair, which
     comes first under following=True), auto takes the routed flow: valid, never

@@ -43,7 +43,7 @@ from ..limits import Deadline
 from .flow import ortools_max_flow
 from .network import cell_distances
 
-__all__ = ["holds", "static_flow", "visit_bound", "visit_bounds"]
+__all__ = ["StaticFlows", "holds", "static_flow", "visit_bound", "visit_bounds"]
 
 
 def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
@@ -81,7 +81,7 @@ def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
 
 
 def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool = True,
-                 hold: NDArray[np.float64] | None = None):  # fmt: skip
+                 hold: NDArray[np.float64] | None = None, solver: str = "dinic"):  # fmt: skip
     """The static flow of makespan ``T`` (module doc).
 
     Parameters
@@ -100,6 +100,8 @@ def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool 
         Also return the flow on each grid edge.
     hold : (V,) float array, optional
         :func:`holds`, for the rule (None: 1 everywhere).
+    solver : {"dinic", "ortools"}
+        Whose flow the edges are read from (see Notes).
 
     Returns
     -------
@@ -135,9 +137,15 @@ def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool 
     rows = np.concatenate([2 * np.arange(V), 2 * u[has] + 1, np.full(n, source), 2 * tg + 1])
     cols = np.concatenate([2 * np.arange(V) + 1, 2 * v[has], 2 * s, np.full(n, sink)])
     vals = np.concatenate([cap, np.full(int(has.sum()), n), np.ones(2 * n)]).astype(np.int32)
-    if not edges:
-        return int(ortools_max_flow(rows, cols, vals.astype(np.int64), 2 * V + 2, None)[0]), None
-    return _dinic_edges(rows, cols, vals, V, (u, v, has), g.nbr.shape)
+    if edges and solver == "dinic":
+        return _dinic_edges(rows, cols, vals, V, (u, v, has), g.nbr.shape)
+    read = slice(V, V + int(has.sum())) if edges else None
+    value, moved = ortools_max_flow(rows, cols, vals.astype(np.int64), 2 * V + 2, read)
+    if moved is None:
+        return int(value), None
+    edge = np.zeros(len(v), dtype=np.int64)
+    edge[has] = moved
+    return int(value), np.maximum(edge, 0).reshape(g.nbr.shape)
 
 
 def _dinic_edges(rows, cols, vals, V: int, moves, shape: tuple[int, ...]):
@@ -156,9 +164,24 @@ def _dinic_edges(rows, cols, vals, V: int, moves, shape: tuple[int, ...]):
     return int(res.flow_value), np.maximum(edge, 0).reshape(shape)
 
 
-def _feasible(g: FreeGraph, s, tg, span, T: int, following: bool, hold=None) -> bool:
-    """Whether the static flow of makespan ``T`` carries every agent (module doc)."""
-    return static_flow(g, s, tg, span, T, following, edges=False, hold=hold)[0] >= len(s)
+#: the OR-Tools flows of the least makespan each search found feasible, by
+#: ``(T, following)`` (:func:`visit_bounds`' ``flows``): the flow on each grid edge
+StaticFlows = dict[tuple[int, bool], NDArray[np.int64]]
+
+
+def _feasible(g: FreeGraph, s, tg, span, T: int, following: bool, hold=None,
+              flows: StaticFlows | None = None) -> bool:  # fmt: skip
+    """Whether the static flow of makespan ``T`` carries every agent (module doc);
+    with ``flows``, the flow of the least feasible ``T`` is kept there."""
+    value, edge = static_flow(g, s, tg, span, T, following, edges=flows is not None,
+                              hold=hold, solver="ortools")  # fmt: skip
+    if value < len(s) or flows is None or edge is None:
+        return value >= len(s)
+    if all(k[0] > T for k in flows if k[1] == following):
+        for key in [k for k in flows if k[1] == following]:
+            del flows[key]
+        flows[(T, following)] = edge
+    return True
 
 
 def visit_bound(
@@ -218,6 +241,7 @@ def visit_bounds(
     upper: int | None = None,
     rule: bool = True,
     deadline: Deadline | None = None,
+    flows: StaticFlows | None = None,
 ) -> tuple[int, ...]:
     """:func:`visit_bound` with following, then (``rule``) under the paper's rule.
 
@@ -234,6 +258,9 @@ def visit_bounds(
         Also the bound of the paper's rule.
     deadline : Deadline, optional
         Stop the searches when it passes (see above).
+    flows : dict, optional
+        Filled with the OR-Tools flow of the least makespan each search found
+        feasible (:data:`StaticFlows`; ``auto`` screens the routed flow with it).
 
     Returns
     -------
@@ -253,9 +280,10 @@ def visit_bounds(
         return (max(lower, 0),) * (2 if rule else 1)
     span = cell_distances(g, s) + cell_distances(g, tg)
     stop = deadline if deadline is not None else _NO_DEADLINE
-    found = [_search(g, s, tg, span, True, lower, upper, stop=stop)]
+    found = [_search(g, s, tg, span, True, lower, upper, stop=stop, flows=flows)]
     if rule:
-        found.append(_search(g, s, tg, span, False, found[0], upper, holds(g, s, tg), stop))
+        hold = holds(g, s, tg)
+        found.append(_search(g, s, tg, span, False, found[0], upper, hold, stop, flows))
     return tuple(found)
 
 
@@ -264,13 +292,14 @@ _NO_DEADLINE = Deadline(None)
 
 
 def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int | None,
-            hold=None, stop: Deadline = _NO_DEADLINE) -> int:  # fmt: skip
+            hold=None, stop: Deadline = _NO_DEADLINE,
+            flows: StaticFlows | None = None) -> int:  # fmt: skip
     """The least ``T >= lower`` the static flow does not refute (gallop, then bisect);
     every makespan below ``lo`` is refuted, so ``lo`` is a bound when ``stop`` passes."""
     lo = max(int(lower), 1)
     if upper is None:  # gallop: lo, lo + 1, lo + 3, ... until one is not refuted
         step, ceiling = 1, len(g.cells) * len(s) + 1  # no solvable instance needs more
-        while not _feasible(g, s, tg, span, lo + step - 1, following, hold):
+        while not _feasible(g, s, tg, span, lo + step - 1, following, hold, flows):
             lo, step = lo + step, 2 * step
             if lo > ceiling or stop.expired():
                 return lo
@@ -279,6 +308,6 @@ def _search(g: FreeGraph, s, tg, span, following: bool, lower: int, upper: int |
         hi = max(int(upper), lo)
     while lo < hi and not stop.expired():
         mid = (lo + hi) // 2
-        ok = _feasible(g, s, tg, span, mid, following, hold)
+        ok = _feasible(g, s, tg, span, mid, following, hold, flows)
         lo, hi = (lo, mid) if ok else (mid + 1, hi)
     return lo

@@ -70,7 +70,7 @@ from ..des import run_engine
 from ..exceptions import GridformError
 from ..graph import free_graph
 from ..limits import Deadline
-from .bounds import visit_bounds
+from .bounds import StaticFlows, visit_bounds
 from .network import cell_distances
 from .planner import ExactResult, model_of_trajectory, solve_exact
 from .routed import routed_plan
@@ -310,9 +310,10 @@ def apply_method(plan, *, method: str, time_limit: float | None):
         return _without_static(plan, free, _left(time_limit, t0), t0)
     deadline = Deadline.after(time_limit)
     # the visit-count bounds (cheap: a max flow on the grid per makespan tried)
+    flows: StaticFlows = {}  # the flow at each bound, to screen the routed flow with
     bounds = visit_bounds(free, plan.start, plan.target, lower=m.lb_makespan,
                           upper=m.makespan, rule=not plan.following,
-                          deadline=deadline)  # fmt: skip
+                          deadline=deadline, flows=flows)  # fmt: skip
     lb_f, lb = bounds[0], bounds[-1]
     if (auto and m.makespan <= lb) or deadline.expired():  # at the bound, or out of time
         return _mark(plan, method, lb, False, time.perf_counter() - t0)
@@ -328,8 +329,9 @@ def apply_method(plan, *, method: str, time_limit: float | None):
         if plan.following and dims == 2:  # windows of the plan, re-planned exactly (2-D)
             best, lb = _windowed(best, free, lb, auto, _left(time_limit, t0))
         if best.metrics.makespan > lb:
+            screen = flows.get((lb, plan.following))
             best, routed = _routed(best, free, lb, _routed_arcs(best) if auto else None,
-                                   _left(time_limit, t0)), True  # fmt: skip
+                                   _left(time_limit, t0), screen), True  # fmt: skip
         if best.metrics.makespan <= lb:
             return _mark(best, method, lb, False, time.perf_counter() - t0)
     if auto and t_flow < lb_f:
@@ -462,13 +464,15 @@ def _routed_arcs(plan) -> int:
     return max(AUTO_ROUTED_ARCS, AUTO_ROUTED_ARCS_PER_STEP * int(plan.metrics.sum_of_costs))
 
 
-def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None):
-    """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter."""
+def _routed(best, free: BoolGrid, lower: int, max_arcs: int | None, time_limit: float | None,
+            screen=None):  # fmt: skip
+    """The plan of the routed max flow (:mod:`gridform.optimal.routed`), if shorter
+    (``screen``: the bound's OR-Tools flow on the grid edges, as for ``routed_plan``)."""
     if _out_of_time(time_limit):
         return best
     res = routed_plan(free, best.start, best.target, following=best.following, lower=lower,
-                      upper=best.metrics.makespan, max_arcs=max_arcs,
-                      time_limit=time_limit)  # fmt: skip
+                      upper=best.metrics.makespan, max_arcs=max_arcs, time_limit=time_limit,
+                      screen=None if screen is None else screen > 0)  # fmt: skip
     if res.trajectory is None:
         return best
     cand = _as_plan(best, res.trajectory, best.metrics.method, lower, False, 0.0)

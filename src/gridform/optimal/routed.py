@@ -256,6 +256,14 @@ def _read_plan(net: TimeNetwork, flows: IntArray, trees: _Trees, start: IntArray
     return net.graph.cells[out]
 
 
+#: :func:`routed_plan` gives up before solving its routes when the routed network of
+#: the ``screen`` routes is more than this many times its arc budget: two maximum
+#: flows of one static network route through different cells, but not by this much
+#: (100,000 agents on random-1024-1024-20: 10.9 M arcs against a budget of 3 M, where
+#: the Dinic flow of the routes took about 70 s)
+SCREEN_FACTOR = 2
+
+
 def routed_plan(
     free: BoolGrid,
     start: Cells,
@@ -266,6 +274,7 @@ def routed_plan(
     upper: int,
     max_arcs: int | None = None,
     time_limit: float | None = None,
+    screen: NDArray[np.bool_] | None = None,
 ) -> RoutedPlan:
     """The least makespan in ``[lower, upper)`` whose routed network has a plan.
 
@@ -300,6 +309,12 @@ def routed_plan(
         Seconds: a network whose max flow would overrun them (estimated from the
         last one's time per arc, or :data:`~gridform.optimal.planner.FLOW_SECONDS_PER_ARC`)
         is not solved.
+    screen : (V, k) bool array, optional
+        The moves of another static flow of makespan ``lower`` (OR-Tools', which the
+        visit-count bound solved anyway). With ``max_arcs``, when its routed network
+        at ``lower`` has more than :data:`SCREEN_FACTOR` times ``max_arcs`` arcs, the
+        search stops before solving the flow of its own routes (scipy's Dinic, the
+        costly part on large maps).
 
     Examples
     --------
@@ -319,10 +334,17 @@ def routed_plan(
     s = g.node[tuple(start.T)].astype(np.int64)
     tg = g.node[tuple(target.T)].astype(np.int64)
     lower = max(int(lower), 1)
-    routes = route_mask(g, s, tg, lower, following=following) if lower < upper else None
-    if routes is None:
+    if lower >= upper:
         return RoutedPlan(None, None, (), 0)
     dist = (cell_distances(g, s), cell_distances(g, tg))
+    if screen is not None and max_arcs is not None:
+        trial = _network(free, g, dist, s, tg, lower, screen, _trees(g, screen, s, tg),
+                         not following)  # fmt: skip
+        if trial.n_arcs > SCREEN_FACTOR * max_arcs:
+            return RoutedPlan(None, None, (), 0)
+    routes = route_mask(g, s, tg, lower, following=following)
+    if routes is None:
+        return RoutedPlan(None, None, (), 0)
     trees = _trees(g, routes, s, tg)
     budget = _Budget(max_arcs, None if time_limit is None else time.perf_counter() + time_limit)
     return _search(free, g, dist, s, tg, routes, trees, following, lower, upper, budget)
