@@ -43,7 +43,7 @@ from ..limits import Deadline
 from .flow import ortools_max_flow
 from .network import cell_distances
 
-__all__ = ["StaticFlows", "holds", "static_flow", "visit_bound", "visit_bounds"]
+__all__ = ["holds", "static_flow", "visit_bound", "visit_bounds"]
 
 
 def holds(g: FreeGraph, start, target) -> NDArray[np.float64]:
@@ -260,7 +260,8 @@ def visit_bounds(
         Stop the searches when it passes (see above).
     flows : dict, optional
         Filled with the OR-Tools flow of the least makespan each search found
-        feasible (:data:`StaticFlows`; ``auto`` screens the routed flow with it).
+        feasible (``StaticFlows``: by ``(T, following)``, the flow on each grid edge;
+        ``auto`` screens the routed flow with it).
 
     Returns
     -------

@@ -312,7 +312,7 @@ def routed_plan(
     screen : (V, k) bool array, optional
         The moves of another static flow of makespan ``lower`` (OR-Tools', which the
         visit-count bound solved anyway). With ``max_arcs``, when its routed network
-        at ``lower`` has more than :data:`SCREEN_FACTOR` times ``max_arcs`` arcs, the
+        at ``lower`` has more than ``SCREEN_FACTOR`` (2) times ``max_arcs`` arcs, the
         search stops before solving the flow of its own routes (scipy's Dinic, the
         costly part on large maps).
 
