@@ -6,9 +6,11 @@ of ``gridform/optimal/bounds.py``) per makespan tried. Until issue 26 it ran on
 :func:`scipy.sparse.csgraph.maximum_flow` (``method="dinic"``); it runs on OR-Tools'
 ``SimpleMaxFlow`` now. This script builds the same network for a seeded random
 instance (``large_instances.layout_on_map``) at a makespan ``T`` and times both
-solvers on it, one after the other in one process, checking that the flow values
-agree (a max flow's value is unique; the flows themselves may differ, which is why
-gridform reads its flows from one solver only).
+solvers on it through ``static_flow`` itself, one after the other in one process:
+the value alone (OR-Tools, what every makespan test runs) and the flow on the edges
+by scipy's Dinic (what ``route_mask`` reads, the edges included), checking that the
+values agree (a max flow's value is unique; the flows themselves may differ, which
+is why the routes are read from one solver only).
 
 Run (not part of ``make test``)::
 
@@ -28,26 +30,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from large_instances import layout_on_map, load_large_map
-
-
-def _scipy_dinic(g, s, tg, span, T: int, following: bool, hold) -> int:
-    """The network of ``static_flow``, solved by scipy's Dinic (the code before issue 26)."""
-    from scipy.sparse import csr_array
-    from scipy.sparse.csgraph import maximum_flow
-
-    n, V = len(s), len(g.cells)
-    steps = T - span + 1
-    cap = steps if following else np.floor((steps - hold) / 2) + 1
-    cap = np.clip(np.nan_to_num(cap, nan=0.0, neginf=0.0), 0, n).astype(np.int32)
-    u = np.repeat(np.arange(V), g.nbr.shape[1])
-    v = g.nbr.ravel()
-    has = v >= 0
-    rows = np.concatenate([2 * np.arange(V), 2 * u[has] + 1, np.full(n, 2 * V), 2 * tg + 1])
-    cols = np.concatenate([2 * np.arange(V) + 1, 2 * v[has], 2 * s, np.full(n, 2 * V + 1)])
-    vals = np.concatenate([cap, np.full(int(has.sum()), n), np.ones(2 * n)]).astype(np.int32)
-    graph = csr_array((vals, (rows, cols)), shape=(2 * V + 2, 2 * V + 2))
-    graph.sum_duplicates()
-    return int(maximum_flow(graph, 2 * V, 2 * V + 1, method="dinic").flow_value)
 
 
 def main() -> None:
@@ -74,7 +56,7 @@ def main() -> None:
     t0 = time.perf_counter()
     ours, _ = static_flow(g, s, tg, span, args.makespan, following, edges=False, hold=hold)
     t1 = time.perf_counter()
-    theirs = _scipy_dinic(g, s, tg, span, args.makespan, following, hold)
+    theirs, _ = static_flow(g, s, tg, span, args.makespan, following, hold=hold)
     t2 = time.perf_counter()
     assert ours == theirs, (ours, theirs)
     print("| map | N | seed | T | semantics | cells | flow | OR-Tools s | scipy Dinic s |")

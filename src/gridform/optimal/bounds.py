@@ -137,10 +137,12 @@ def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool 
     rows = np.concatenate([2 * np.arange(V), 2 * u[has] + 1, np.full(n, source), 2 * tg + 1])
     cols = np.concatenate([2 * np.arange(V) + 1, 2 * v[has], 2 * s, np.full(n, sink)])
     vals = np.concatenate([cap, np.full(int(has.sum()), n), np.ones(2 * n)]).astype(np.int32)
+    moves = slice(V, V + int(has.sum()))  # the grid's edges among all
     if edges and solver == "dinic":
-        return _dinic_edges(rows, cols, vals, V, (u, v, has), g.nbr.shape)
-    read = slice(V, V + int(has.sum())) if edges else None
-    value, moved = ortools_max_flow(rows, cols, vals.astype(np.int64), 2 * V + 2, read)
+        value, moved = _dinic_flow(rows, cols, vals, 2 * V + 2, moves)
+    else:
+        read = moves if edges else None
+        value, moved = ortools_max_flow(rows, cols, vals.astype(np.int64), 2 * V + 2, read)
     if moved is None:
         return int(value), None
     edge = np.zeros(len(v), dtype=np.int64)
@@ -148,20 +150,17 @@ def static_flow(g: FreeGraph, s, tg, span, T: int, following: bool, edges: bool 
     return int(value), np.maximum(edge, 0).reshape(g.nbr.shape)
 
 
-def _dinic_edges(rows, cols, vals, V: int, moves, shape: tuple[int, ...]):
-    """scipy's Dinic on the static flow's edges: its value and the flow on each grid
-    edge (``moves``: the tails, heads and which heads exist, of the grid's edges)."""
-    u, v, has = moves
+def _dinic_flow(rows, cols, vals, size: int, read: slice):
+    """scipy's Dinic from node ``size - 2`` to ``size - 1``: its value and the flow on
+    ``edges[read]`` (each of them joins its own pair of nodes)."""
     from scipy.sparse import csr_array
     from scipy.sparse.csgraph import maximum_flow
 
-    graph = csr_array((vals, (rows, cols)), shape=(2 * V + 2, 2 * V + 2))
+    graph = csr_array((vals, (rows, cols)), shape=(size, size))
     graph.sum_duplicates()
-    res = maximum_flow(graph, 2 * V, 2 * V + 1, method="dinic")
-    edge = np.zeros(len(v), dtype=np.int64)
-    flow = res.flow.tocsr()
-    edge[has] = np.asarray(flow[2 * u[has] + 1, 2 * v[has]]).ravel()
-    return int(res.flow_value), np.maximum(edge, 0).reshape(shape)
+    res = maximum_flow(graph, size - 2, size - 1, method="dinic")
+    moved = np.asarray(res.flow.tocsr()[rows[read], cols[read]]).ravel()
+    return int(res.flow_value), moved.astype(np.int64)
 
 
 #: the OR-Tools flows of the least makespan each search found feasible, by
